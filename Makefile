@@ -1,0 +1,111 @@
+# polydep — one entry point: deps, all, test, verify, bench, run, clean.
+#
+# Sources are found by wildcard, so a new module is a new file pair and nothing else:
+#   solver/*.c          -> $(B)/libpolydep.a   (physics; no HTTP, no JSON, no SQL)
+#   server/*.c          -> $(B)/libpdserver.a  (everything but the two mains)
+#   server/polydepd.c   -> $(B)/polydepd       (the HTTP daemon)
+#   server/polydep.c    -> $(B)/polydep        (the command-line tool)
+#   tests/unit/*.c tests/api/*.c + tests/harness.c -> $(B)/run_tests
+#   tests/bench/*.c     -> $(B)/bench_*         (one binary each)
+# Files under schema/ and server/web/ are compiled into the binaries by schema/embed.sh.
+# `make B=build-asan SAN=1` builds the same tree with AddressSanitizer + UBSan.
+
+B        ?= build
+PKGS     := libmicrohttpd libcjson sqlite3 gsl
+TESTPKGS := libcurl
+GIT_REV  := $(shell git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
+
+CC       ?= cc
+OPT      ?= -O2 -g
+WARN     := -std=c11 -Wall -Wextra -Wpedantic -Werror
+CPPFLAGS := -Iinclude -Iserver -Itests -I$(B)/gen -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE
+ifeq ($(SAN),1)
+OPT      := -O1 -g -fno-omit-frame-pointer
+SANFLAGS := -fsanitize=address,undefined -fno-sanitize-recover=undefined
+endif
+ifeq ($(SAN),thread)
+OPT      := -O1 -g
+SANFLAGS := -fsanitize=thread
+endif
+PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS) $(TESTPKGS) 2>/dev/null)
+PKG_LIBS   := $(shell pkg-config --libs $(PKGS) 2>/dev/null)
+TEST_LIBS  := $(shell pkg-config --libs $(TESTPKGS) 2>/dev/null)
+CFLAGS   += $(WARN) $(OPT) $(SANFLAGS) $(PKG_CFLAGS) -MMD -MP
+LDFLAGS  += $(SANFLAGS)
+LDLIBS   := $(PKG_LIBS) -lpthread -lm
+
+SOLVER_SRC := $(wildcard solver/*.c)
+MAINS      := server/polydepd.c server/polydep.c
+SERVER_SRC := $(filter-out $(MAINS),$(wildcard server/*.c))
+TEST_SRC   := tests/harness.c $(wildcard tests/unit/*.c) $(wildcard tests/api/*.c)
+BENCH_SRC  := $(wildcard tests/bench/*.c)
+EMBED_IN   := $(sort $(wildcard schema/migrations/*.sql) $(wildcard schema/materials/*.json) \
+              $(wildcard schema/openapi.*) $(wildcard server/web/*))
+
+obj = $(patsubst %.c,$(B)/obj/%.o,$(1))
+SOLVER_OBJ := $(call obj,$(SOLVER_SRC))
+SERVER_OBJ := $(call obj,$(SERVER_SRC)) $(B)/obj/gen/embedded.o
+TEST_OBJ   := $(call obj,$(TEST_SRC))
+BENCH_BIN  := $(patsubst tests/bench/%.c,$(B)/bench_%,$(BENCH_SRC))
+
+.PHONY: all deps test test-fast verify bench run clean asan format
+all: $(B)/polydepd $(B)/polydep $(B)/run_tests $(BENCH_BIN)
+
+$(B)/libpolydep.a: $(SOLVER_OBJ)
+	@mkdir -p $(@D); rm -f $@; ar rcs $@ $^
+$(B)/libpdserver.a: $(SERVER_OBJ)
+	@mkdir -p $(@D); rm -f $@; ar rcs $@ $^
+$(B)/polydepd: $(B)/obj/server/polydepd.o $(B)/libpdserver.a $(B)/libpolydep.a
+	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+$(B)/polydep: $(B)/obj/server/polydep.o $(B)/libpdserver.a $(B)/libpolydep.a
+	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+$(B)/run_tests: $(TEST_OBJ) $(B)/libpdserver.a $(B)/libpolydep.a
+	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS) $(TEST_LIBS)
+$(B)/bench_%: $(B)/obj/tests/bench/%.o $(B)/libpdserver.a $(B)/libpolydep.a
+	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+
+$(B)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	@echo "  CC    $<"; $(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+# The version object carries the git revision; rebuild it whenever the revision changes.
+$(B)/obj/server/version.o: CPPFLAGS += -DPD_GIT_REV='"$(GIT_REV)"'
+$(B)/obj/server/version.o: $(B)/gen/git_rev.txt
+$(B)/gen/git_rev.txt: FORCE
+	@mkdir -p $(@D); echo '$(GIT_REV)' | cmp -s - $@ || echo '$(GIT_REV)' > $@
+FORCE:
+
+# Embedded files: one C array per file plus a lookup table (schema/embed.sh).
+$(B)/gen/embedded.c: schema/embed.sh $(EMBED_IN) Makefile
+	@mkdir -p $(@D); sh schema/embed.sh $(EMBED_IN) > $@.tmp && mv $@.tmp $@
+$(B)/obj/gen/embedded.o: $(B)/gen/embedded.c
+	@mkdir -p $(@D)
+	@echo "  CC    $<"; $(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+
+deps:
+	@sh tests/deps.sh
+
+asan:
+	@$(MAKE) --no-print-directory B=build-asan SAN=1 build-asan/run_tests build-asan/polydepd build-asan/polydep
+
+# The whole suite, normal and sanitizer builds, ending in one `N passed, N failed` line.
+test: all asan
+	@sh tests/run_all.sh $(B) build-asan
+
+verify: all
+	@PD_VERIFY=1 $(B)/run_tests verify
+
+bench: all
+	@sh tests/bench/run.sh $(B)
+
+run: deps all
+	@mkdir -p var
+	$(B)/polydepd --migrate-only --db var/polydep.db
+	$(B)/polydepd --listen 127.0.0.1:8080 --db var/polydep.db
+
+format:
+	clang-format -i $(wildcard include/polydep/*.h solver/*.[ch] server/*.[ch] tests/*.[ch] tests/*/*.[ch])
+
+clean:
+	rm -rf build build-asan build-tsan
+
+-include $(shell find $(B)/obj -name '*.d' 2>/dev/null)

@@ -1,0 +1,85 @@
+/* impact.h — one rigid sphere hitting a polymer block: axisymmetric explicit FE (research/fe.md),
+ * TNM substrate (tnm.h), eta = (Vin^2 - Vr^2) / Vin^2 (the seed paper's Eq. 4).
+ *
+ * CONTRACT (the server and the CLI are written against it; the owner of solver/impact.c may add fields
+ * but keeps these names and meanings). Units SI. Re-entrant: no global state; several impacts may run
+ * at once in different threads. */
+#ifndef PD_IMPACT_H
+#define PD_IMPACT_H
+#include <stddef.h>
+#include "polydep/status.h"
+#include "polydep/tnm.h"
+
+typedef enum pd_mesh_level { PD_MESH_COARSE, PD_MESH_STANDARD, PD_MESH_FINE } pd_mesh_level;
+
+typedef enum pd_impact_end {
+    PD_END_SEPARATED,  /* the particle left the surface and moves away */
+    PD_END_EMBEDDED,   /* the particle came to rest in the substrate */
+    PD_END_TIME_LIMIT  /* time_limit_d_over_v reached first */
+} pd_impact_end;
+
+typedef struct pd_impact_input {
+    double particle_density_kg_m3;
+    double particle_diameter_m;
+    double velocity_m_s;             /* impact velocity, normal to the surface */
+    const pd_tnm_params *tnm;        /* substrate TNM set; NULL: linear-elastic substrate (verification) */
+    double substrate_density_kg_m3;
+    double elastic_youngs_pa;        /* used only when tnm == NULL */
+    double elastic_poisson;          /* used only when tnm == NULL */
+    double failure_strain;           /* von Mises log strain for element deletion (1.0); <= 0: none */
+    double friction;                 /* Coulomb coefficient (0.25) */
+    double width_radii, depth_radii; /* substrate size in particle radii (5, 5) */
+    double time_limit_d_over_v;      /* simulated time limit in units of diameter / velocity */
+    pd_mesh_level mesh;
+    int keep_history;                /* 1: fill pd_impact_result.history */
+    /* Called now and then with the fraction of the time limit done; non-zero return cancels the run
+     * (pd_impact_run returns PD_ECANCELED). May be NULL. */
+    int (*progress)(void *ctx, double fraction);
+    void *progress_ctx;
+} pd_impact_input;
+
+/* Energies of the whole (360 degree) model, in J, at time t_s. Like Abaqus ALLKE, ALLSE, ALLPD, ALLAE,
+ * ALLVD, ALLFD, ETOTAL (research/fe.md section 4). Deleted elements keep their share. */
+typedef struct pd_impact_energy {
+    double t_s;
+    double kinetic_particle_j;
+    double kinetic_substrate_j;
+    double strain_j;     /* recoverable elastic energy */
+    double plastic_j;    /* viscoplastic dissipation */
+    double artificial_j; /* hourglass control */
+    double viscous_j;    /* bulk viscosity */
+    double friction_j;
+    double contact_j;    /* work of the contact enforcement not counted above (penalty storage) */
+    double total_j;      /* kinetic + internal + viscous + friction + contact; constant ideally */
+} pd_impact_energy;
+
+typedef struct pd_impact_result {
+    double eta;                   /* (Vin^2 - Vr^2) / Vin^2 */
+    double rebound_velocity_m_s;  /* magnitude of the particle's velocity away from the surface, 0 if embedded */
+    pd_impact_end end;
+    double max_penetration_m;
+    double crater_radius_m;
+    double eroded_volume_m3;
+    double contact_time_s;
+    double wall_time_s;
+    long steps;
+    long nodes, elements, eroded_elements;
+    pd_impact_energy energy_final;
+    double energy_drift_frac;        /* max |total - total_0| / initial kinetic energy */
+    double artificial_over_internal; /* artificial / (strain + plastic + artificial) at the end */
+    pd_impact_energy *history;       /* keep_history: n_history samples, else NULL */
+    size_t n_history;
+} pd_impact_result;
+
+/* The paper's defaults: friction 0.25, failure strain 1.0, 5R x 5R, standard mesh. */
+void pd_impact_input_defaults(pd_impact_input *in);
+
+pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_error *err);
+
+void pd_impact_result_free(pd_impact_result *r);
+
+const char *pd_impact_end_str(pd_impact_end e);      /* "separated", "embedded", "time_limit" */
+const char *pd_mesh_level_str(pd_mesh_level m);      /* "coarse", "standard", "fine" */
+pd_status pd_mesh_level_parse(const char *s, pd_mesh_level *out);
+
+#endif

@@ -1,0 +1,49 @@
+/* polydep.c — the command-line tool over the solver library: one subcommand per operation. */
+#include <stdio.h>
+#include <string.h>
+#include "polydep/version.h"
+
+typedef int (*pd_cmd_fn)(int argc, char **argv);
+
+typedef struct {
+    const char *name;
+    pd_cmd_fn fn;
+    const char *summary;
+} pd_cmd;
+
+static int cmd_version(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    printf("%s %s (solver %s)\n", PD_NAME, PD_VERSION, PD_SOLVER_MODEL_VERSION);
+    return 0;
+}
+
+static const pd_cmd commands[] = {
+    {"version", cmd_version, "print the version and the solver model version"},
+};
+
+static void usage(FILE *out)
+{
+    fprintf(out, "usage: polydep COMMAND [OPTIONS]\ncommands:\n");
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        fprintf(out, "  %-14s %s\n", commands[i].name, commands[i].summary);
+    fprintf(out, "Run 'polydep COMMAND --help' for a command's options.\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
+    }
+    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
+        usage(stdout);
+        return 0;
+    }
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        if (strcmp(argv[1], commands[i].name) == 0) return commands[i].fn(argc - 1, argv + 1);
+    fprintf(stderr, "polydep: unknown command '%s'\n", argv[1]);
+    usage(stderr);
+    return 2;
+}

@@ -1,0 +1,147 @@
+/* polydepd.c — the HTTP daemon's main: options, signals, start, wait, clean stop. */
+#include <getopt.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "db.h"
+#include "polydep/version.h"
+#include "server.h"
+
+static void usage(FILE *out)
+{
+    fprintf(out,
+            "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
+            "                [--port-file PATH] [--migrate-only]\n"
+            "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
+            "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
+            "  --workers N         solver threads (default: number of cores)\n"
+            "  --http-threads N    libmicrohttpd thread pool size (default 2)\n"
+            "  --port-file PATH    write the bound port there once listening (for tests)\n"
+            "  --migrate-only      create/migrate the database and exit\n");
+}
+
+static int parse_listen(const char *arg, pd_server_config *cfg)
+{
+    const char *colon = strrchr(arg, ':');
+    if (!colon || colon == arg || (size_t)(colon - arg) >= sizeof cfg->listen_addr) return -1;
+    char *end = NULL;
+    long port = strtol(colon + 1, &end, 10);
+    if (!*(colon + 1) || *end || port < 0 || port > 65535) return -1;
+    memcpy(cfg->listen_addr, arg, (size_t)(colon - arg));
+    cfg->listen_addr[colon - arg] = '\0';
+    cfg->port = (int)port;
+    return 0;
+}
+
+static int parse_count(const char *arg, int lo, int hi, int *out)
+{
+    char *end = NULL;
+    long v = strtol(arg, &end, 10);
+    if (!*arg || *end || v < lo || v > hi) return -1;
+    *out = (int)v;
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    pd_server_config cfg;
+    pd_server srv;
+    pd_error err = {{0}};
+    const char *port_file = NULL;
+    int migrate_only = 0;
+    pd_server_config_defaults(&cfg);
+
+    static const struct option opts[] = {{"listen", required_argument, NULL, 'l'},
+                                          {"db", required_argument, NULL, 'd'},
+                                          {"workers", required_argument, NULL, 'w'},
+                                          {"http-threads", required_argument, NULL, 't'},
+                                          {"port-file", required_argument, NULL, 'p'},
+                                          {"migrate-only", no_argument, NULL, 'm'},
+                                          {"help", no_argument, NULL, 'h'},
+                                          {"version", no_argument, NULL, 'V'},
+                                          {NULL, 0, NULL, 0}};
+    int c;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'l':
+            if (parse_listen(optarg, &cfg)) {
+                fprintf(stderr, "polydepd: --listen wants ADDR:PORT, e.g. 127.0.0.1:8080, got '%s'\n", optarg);
+                return 2;
+            }
+            break;
+        case 'd':
+            if (strlen(optarg) >= sizeof cfg.db_path) {
+                fprintf(stderr, "polydepd: --db path too long\n");
+                return 2;
+            }
+            snprintf(cfg.db_path, sizeof cfg.db_path, "%s", optarg);
+            break;
+        case 'w':
+            if (parse_count(optarg, 1, 256, &cfg.workers)) {
+                fprintf(stderr, "polydepd: --workers wants 1..256, got '%s'\n", optarg);
+                return 2;
+            }
+            break;
+        case 't':
+            if (parse_count(optarg, 1, 64, &cfg.http_threads)) {
+                fprintf(stderr, "polydepd: --http-threads wants 1..64, got '%s'\n", optarg);
+                return 2;
+            }
+            break;
+        case 'p': port_file = optarg; break;
+        case 'm': migrate_only = 1; break;
+        case 'h': usage(stdout); return 0;
+        case 'V': printf("%s %s (solver %s)\n", PD_NAME, PD_VERSION, PD_SOLVER_MODEL_VERSION); return 0;
+        default: usage(stderr); return 2;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "polydepd: unexpected argument '%s'\n", argv[optind]);
+        usage(stderr);
+        return 2;
+    }
+
+    if (migrate_only) {
+        sqlite3 *db = NULL;
+        int v = 0;
+        if (pd_db_open(cfg.db_path, &db, &err) || pd_db_migrate(db, &v, &err)) {
+            fprintf(stderr, "polydepd: %s\n", err.msg);
+            pd_db_close(db);
+            return 1;
+        }
+        pd_db_close(db);
+        fprintf(stderr, "level=info msg=migrated db=%s schema_version=%d\n", cfg.db_path, v);
+        return 0;
+    }
+
+    /* Block the stop signals in every thread; main waits for them with sigwait. */
+    sigset_t stop;
+    sigemptyset(&stop);
+    sigaddset(&stop, SIGINT);
+    sigaddset(&stop, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &stop, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    if (pd_server_start(&srv, &cfg, &err)) {
+        fprintf(stderr, "polydepd: %s\n", err.msg);
+        pd_server_stop(&srv);
+        return 1;
+    }
+    fprintf(stderr, "level=info msg=listening addr=%s port=%d db=%s schema_version=%d\n", cfg.listen_addr,
+            srv.port, cfg.db_path, srv.schema_version);
+    if (port_file) {
+        FILE *f = fopen(port_file, "w");
+        if (f) {
+            fprintf(f, "%d\n", srv.port);
+            fclose(f);
+        }
+    }
+    int sig = 0;
+    sigwait(&stop, &sig);
+    fprintf(stderr, "level=info msg=stopping signal=%s\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
+    pd_server_stop(&srv);
+    fprintf(stderr, "level=info msg=stopped\n");
+    return 0;
+}

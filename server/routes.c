@@ -1,0 +1,74 @@
+/* routes.c — the HTTP API's route table. Each handler validates its input and answers JSON or a
+ * problem document; none blocks on a solve. */
+#include <stdio.h>
+#include <string.h>
+#include "db.h"
+#include "polydep/version.h"
+#include "routes.h"
+#include "server.h"
+#include "version.h"
+
+typedef enum MHD_Result (*pd_handler)(pd_request *req);
+
+typedef struct {
+    const char *method;
+    const char *path; /* exact match */
+    pd_handler fn;
+} pd_route;
+
+static enum MHD_Result get_healthz(pd_request *req)
+{
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddStringToObject(j, "status", "ok");
+    return pd_http_send_json(req, 200, j);
+}
+
+static enum MHD_Result get_readyz(pd_request *req)
+{
+    int ready = atomic_load(&req->srv->ready);
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddStringToObject(j, "status", ready ? "ready" : "starting");
+    cJSON_AddNumberToObject(j, "schema_version", req->srv->schema_version);
+    return pd_http_send_json(req, ready ? 200 : 503, j);
+}
+
+static enum MHD_Result get_version(pd_request *req)
+{
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddStringToObject(j, "name", PD_NAME);
+    cJSON_AddStringToObject(j, "version", PD_VERSION);
+    cJSON_AddStringToObject(j, "git_revision", pd_git_revision());
+    cJSON_AddStringToObject(j, "solver_model_version", PD_SOLVER_MODEL_VERSION);
+    cJSON_AddNumberToObject(j, "schema_version", pd_db_schema_version());
+    cJSON_AddStringToObject(j, "api_version", "v1");
+    return pd_http_send_json(req, 200, j);
+}
+
+static const pd_route routes[] = {
+    {"GET", "/healthz", get_healthz},
+    {"GET", "/readyz", get_readyz},
+    {"GET", "/v1/version", get_version},
+};
+
+enum MHD_Result pd_routes_dispatch(pd_request *req)
+{
+    int path_known = 0;
+    char allow[64] = "";
+    for (size_t i = 0; i < sizeof routes / sizeof routes[0]; i++) {
+        if (strcmp(routes[i].path, req->url) != 0) continue;
+        path_known = 1;
+        if (strcmp(routes[i].method, req->method) == 0 ||
+            (strcmp(req->method, "HEAD") == 0 && strcmp(routes[i].method, "GET") == 0))
+            return routes[i].fn(req);
+        size_t n = strlen(allow);
+        snprintf(allow + n, sizeof allow - n, "%s%s", n ? ", " : "", routes[i].method);
+    }
+    if (path_known) {
+        char detail[128];
+        snprintf(detail, sizeof detail, "%s is not allowed on %s; allowed: %s", req->method, req->url, allow);
+        return pd_http_problem(req, 405, NULL, NULL, detail);
+    }
+    char detail[160];
+    snprintf(detail, sizeof detail, "no resource at %.120s", req->url);
+    return pd_http_problem(req, 404, NULL, NULL, detail);
+}
