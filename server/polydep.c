@@ -1,6 +1,7 @@
 /* polydep.c — the command-line tool over the solver library: one subcommand per operation. */
 #include <stdio.h>
 #include <string.h>
+#include "commands.h"
 #include "polydep/version.h"
 
 typedef int (*pd_cmd_fn)(int argc, char **argv);
@@ -11,7 +12,7 @@ typedef struct {
     const char *summary;
 } pd_cmd;
 
-static int cmd_version(int argc, char **argv)
+int pd_cmd_version(int argc, char **argv)
 {
     (void)argc;
     (void)argv;
@@ -20,7 +21,7 @@ static int cmd_version(int argc, char **argv)
 }
 
 static const pd_cmd commands[] = {
-    {"version", cmd_version, "print the version and the solver model version"},
+    {"version", pd_cmd_version, "print the version and the solver model version"},
 };
 
 static void usage(FILE *out)
