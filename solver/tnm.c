@@ -1,0 +1,879 @@
+/* tnm.c — Bergström's Three Network Model at one material point (include/polydep/tnm.h).
+ *
+ * Method (research/tnm.md sec. 1 for the model, sec. 3.2 for the update):
+ *   networks A and B: F = Fe Fv; trial Fe_tr = F (Fv_n)^-1, b_tr = Fe_tr Fe_tr^T = sum beta_i n_i n_i;
+ *   principal elastic log strains eps_tr,i = ln(beta_i)/2 split into ln(J)/3 + e_tr,i (deviatoric);
+ *   backward Euler in log space, e = e_tr - dgamma N(e), dgamma = dt gamma_dot0 (tau(e)/s)^m with
+ *   N = dev sigma / tau, s = tau_hat + a R(p), p the network's own pressure (fixed by J in the step).
+ *   The return is solved in two stages: a scalar, globally convergent Newton on the flow with the
+ *   direction frozen and the stress linearised (gives a good start), then a full Newton on (e, ln dgamma)
+ *   with the analytic Jacobian (the log form keeps the m-th power harmless at any rate).
+ *   The exponential map keeps n_i (zero plastic spin): Fe_new = (sum exp(e_i - e_tr,i) n_i n_i) Fe_tr,
+ *   Fv_new = Fe_new^-1 F, so det Fv is preserved up to round-off.
+ *   mu_B is advanced exactly for the frozen dgamma_A before network B (sec. 3.2 step 6).
+ *   network C: eight-chain + q I2 term on the total F (sec. 1.3), no state.
+ * The axisymmetric path does the same on the (r,z) 2x2 block plus the hoop direction. */
+#include <math.h>
+#include <string.h>
+#include "polydep/tnm.h"
+
+/* Bergström's inverse Langevin approximation, switch point and coefficients (tnm.md sec. 3.6, S1). */
+#define IL_SWITCH 0.839
+#define IL_C1 1.31435
+#define IL_C2 1.59
+#define IL_C3 0.911249
+#define Y_MAX (1.0 - 1e-9)
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Parameter sets                                                                                   */
+
+static void params_common(pd_tnm_params *p)
+{
+    memset(p, 0, sizeof *p);
+    p->gamma_dot0_per_s = 1.0;
+    p->kappa_mode = PD_TNM_KAPPA_PER_NETWORK;
+    p->temperature_factors = 0;
+    p->temperature_k = 296.0;
+    p->theta0_k = 296.0;
+}
+
+/* Bergström & Bischoff 2010 Table 1, via S2 quick.py (tnm.md sec. 2.1). */
+void pd_tnm_params_uhmwpe(pd_tnm_params *p)
+{
+    params_common(p);
+    p->mu_a_pa = 200e6;
+    p->lambda_lock = 3.25;
+    p->kappa_pa = 6000e6;
+    p->tau_hat_a_pa = 3.25e6;
+    p->a_pressure = 0.073;
+    p->m_a = 20.0;
+    p->mu_bi_pa = 293e6;
+    p->mu_bf_pa = 79.1e6;
+    p->beta = 31.9;
+    p->tau_hat_b_pa = 20.1e6;
+    p->m_b = 20.0;
+    p->mu_c_pa = 10.0e6;
+    p->q = 0.23;
+}
+
+/* Bergström's book example, Chap08_TNM_compressible_uniaxial.py (tnm.md sec. 2.2), q absent = 0. */
+void pd_tnm_params_book_example(pd_tnm_params *p)
+{
+    params_common(p);
+    p->mu_a_pa = 290e6;
+    p->lambda_lock = 5.0;
+    p->kappa_pa = 2000e6;
+    p->tau_hat_a_pa = 7.0e6;
+    p->a_pressure = 0.0;
+    p->m_a = 9.5;
+    p->mu_bi_pa = 130e6;
+    p->mu_bf_pa = 50e6;
+    p->beta = 10.0;
+    p->tau_hat_b_pa = 24.0e6;
+    p->m_b = 9.0;
+    p->mu_c_pa = 8.0e6;
+    p->q = 0.0;
+}
+
+/* PROVISIONAL PA6 (dry) by hand from the tnm.md sec. 2.5 recipe and pa6_data.md sec. 6 targets:
+ * G0 = E/(2(1+nu)) = 1.08 GPa (E 3.0 GPa, nu 0.39), K_tot = 5.9 GPa (c_L 2600 m/s, impact), network A the
+ * rate-sensitive process (m 5), B the quasi-static one (m 50), C from the hardening to 0.8. Not fitted;
+ * the shipped set is schema/materials/pa6.json produced by `polydep calibrate`. */
+void pd_tnm_params_pa6_provisional(pd_tnm_params *p)
+{
+    params_common(p);
+    p->mu_a_pa = 600e6;
+    p->lambda_lock = 3.0;
+    p->kappa_pa = 5.9e9 / 3.0;
+    p->tau_hat_a_pa = 11e6;
+    p->a_pressure = 0.0;
+    p->m_a = 5.0;
+    p->mu_bi_pa = 430e6;
+    p->mu_bf_pa = 200e6;
+    p->beta = 10.0;
+    p->tau_hat_b_pa = 62e6;
+    p->m_b = 50.0;
+    p->mu_c_pa = 50e6;
+    p->q = 0.0;
+}
+
+static int bad(double x) { return !isfinite(x); }
+
+pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
+{
+    struct {
+        const char *name;
+        double v;
+        double lo;
+        int strict; /* 1: v > lo, 0: v >= lo */
+    } f[] = {
+        {"mu_a_pa", p->mu_a_pa, 0, 0},           {"lambda_lock", p->lambda_lock, 1, 1},
+        {"kappa_pa", p->kappa_pa, 0, 1},         {"tau_hat_a_pa", p->tau_hat_a_pa, 0, 1},
+        {"a_pressure", p->a_pressure, 0, 0},     {"m_a", p->m_a, 0, 1},
+        {"mu_bi_pa", p->mu_bi_pa, 0, 0},         {"mu_bf_pa", p->mu_bf_pa, 0, 0},
+        {"beta", p->beta, 0, 0},                 {"tau_hat_b_pa", p->tau_hat_b_pa, 0, 1},
+        {"m_b", p->m_b, 0, 1},                   {"mu_c_pa", p->mu_c_pa, 0, 0},
+        {"q", p->q, 0, 0},                       {"gamma_dot0_per_s", p->gamma_dot0_per_s, 0, 1},
+    };
+    for (size_t i = 0; i < sizeof f / sizeof f[0]; i++) {
+        if (bad(f[i].v)) return pd_fail(err, PD_EINVAL, "TNM parameter %s is not finite", f[i].name);
+        if (f[i].strict ? !(f[i].v > f[i].lo) : !(f[i].v >= f[i].lo))
+            return pd_fail(err, PD_EINVAL, "TNM parameter %s must be %s %g, got %g", f[i].name,
+                           f[i].strict ? ">" : ">=", f[i].lo, f[i].v);
+    }
+    if (p->mu_bf_pa > p->mu_bi_pa)
+        return pd_fail(err, PD_EINVAL, "TNM parameter mu_bf_pa (%g) must not exceed mu_bi_pa (%g)",
+                       p->mu_bf_pa, p->mu_bi_pa);
+    if (p->mu_a_pa + p->mu_bi_pa + p->mu_c_pa <= 0)
+        return pd_fail(err, PD_EINVAL, "TNM parameters: mu_a_pa + mu_bi_pa + mu_c_pa must be > 0");
+    if (p->kappa_mode != PD_TNM_KAPPA_PER_NETWORK && p->kappa_mode != PD_TNM_KAPPA_PAPER &&
+        p->kappa_mode != PD_TNM_KAPPA_TOTAL)
+        return pd_fail(err, PD_EINVAL, "TNM parameter kappa_mode must be per_network, paper or total");
+    if (p->temperature_factors) {
+        if (bad(p->temperature_k) || !(p->temperature_k > 0))
+            return pd_fail(err, PD_EINVAL, "TNM parameter temperature_k must be > 0 K");
+        if (bad(p->theta0_k) || !(p->theta0_k > 0))
+            return pd_fail(err, PD_EINVAL, "TNM parameter theta0_k must be > 0 K");
+        if (bad(p->theta_hat_k) || bad(p->n_temp))
+            return pd_fail(err, PD_EINVAL, "TNM parameters theta_hat_k and n_temp must be finite");
+    }
+    return PD_OK;
+}
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Inverse Langevin (tnm.md sec. 3.6, Bergström's approximation from S1 Chap05.py).                  */
+
+static double clamp_y(double y) { return y < 0 ? 0 : (y > Y_MAX ? Y_MAX : y); }
+
+double pd_tnm_inv_langevin(double y)
+{
+    y = clamp_y(y);
+    if (y < IL_SWITCH) return IL_C1 * tan(IL_C2 * y) + IL_C3 * y;
+    return 1.0 / (1.0 - y);
+}
+
+/* Value and derivative. */
+static double linv_d(double y, double *d)
+{
+    y = clamp_y(y);
+    if (y < IL_SWITCH) {
+        double t = tan(IL_C2 * y);
+        *d = IL_C1 * IL_C2 * (1.0 + t * t) + IL_C3;
+        return IL_C1 * t + IL_C3 * y;
+    }
+    double r = 1.0 / (1.0 - y);
+    *d = r * r;
+    return r;
+}
+
+/* Integral from 0 to y of the approximation (the energy it defines, sec. 1.2). */
+static double linv_int(double y)
+{
+    y = clamp_y(y);
+    if (y < IL_SWITCH) return -(IL_C1 / IL_C2) * log(cos(IL_C2 * y)) + 0.5 * IL_C3 * y * y;
+    double g0 = -(IL_C1 / IL_C2) * log(cos(IL_C2 * IL_SWITCH)) + 0.5 * IL_C3 * IL_SWITCH * IL_SWITCH;
+    return g0 - log(1.0 - y) + log(1.0 - IL_SWITCH);
+}
+
+/* Eight-chain energy per unit shear modulus at chain stretch lam (sec. 1.2):
+ * 3 lambda_L [G(lam/lambda_L) - G(1/lambda_L)] / L^-1(1/lambda_L). */
+static double w8_hat(double lam, double lam_l, double linv0)
+{
+    return 3.0 * lam_l * (linv_int(lam / lam_l) - linv_int(1.0 / lam_l)) / linv0;
+}
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Small linear algebra                                                                             */
+
+static double det3(const double a[9])
+{
+    return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) +
+           a[2] * (a[3] * a[7] - a[4] * a[6]);
+}
+
+static void inv3(const double a[9], double det, double r[9])
+{
+    double id = 1.0 / det;
+    r[0] = (a[4] * a[8] - a[5] * a[7]) * id;
+    r[1] = (a[2] * a[7] - a[1] * a[8]) * id;
+    r[2] = (a[1] * a[5] - a[2] * a[4]) * id;
+    r[3] = (a[5] * a[6] - a[3] * a[8]) * id;
+    r[4] = (a[0] * a[8] - a[2] * a[6]) * id;
+    r[5] = (a[2] * a[3] - a[0] * a[5]) * id;
+    r[6] = (a[3] * a[7] - a[4] * a[6]) * id;
+    r[7] = (a[1] * a[6] - a[0] * a[7]) * id;
+    r[8] = (a[0] * a[4] - a[1] * a[3]) * id;
+}
+
+static void mul3(const double a[9], const double b[9], double r[9])
+{
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            r[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+}
+
+/* r = a a^T */
+static void aat3(const double a[9], double r[9])
+{
+    for (int i = 0; i < 3; i++)
+        for (int j = i; j < 3; j++) {
+            double v = a[3 * i] * a[3 * j] + a[3 * i + 1] * a[3 * j + 1] + a[3 * i + 2] * a[3 * j + 2];
+            r[3 * i + j] = v;
+            r[3 * j + i] = v;
+        }
+}
+
+/* Symmetric 3x3 eigen-decomposition by cyclic Jacobi rotations (robust for repeated roots, which the
+ * virgin state and uniaxial paths produce exactly). w: eigenvalues; v: column k = eigenvector k. */
+static void eig_sym3(const double a_in[9], double w[3], double v[9])
+{
+    double a[9];
+    memcpy(a, a_in, sizeof a);
+    for (int i = 0; i < 9; i++) v[i] = (i % 4 == 0) ? 1.0 : 0.0;
+    for (int sweep = 0; sweep < 30; sweep++) {
+        double off = a[1] * a[1] + a[2] * a[2] + a[5] * a[5];
+        double dia = a[0] * a[0] + a[4] * a[4] + a[8] * a[8];
+        if (off <= 1e-34 * dia || off == 0.0) break;
+        static const int pq[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+        for (int k = 0; k < 3; k++) {
+            int p = pq[k][0], q = pq[k][1];
+            double apq = a[3 * p + q];
+            if (apq == 0.0) continue;
+            double theta = (a[3 * q + q] - a[3 * p + p]) / (2.0 * apq);
+            double t = (theta >= 0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1.0));
+            double c = 1.0 / sqrt(t * t + 1.0), s = t * c;
+            /* A <- J^T A J with J the rotation in the (p, q) plane */
+            for (int r = 0; r < 3; r++) {
+                double arp = a[3 * r + p], arq = a[3 * r + q];
+                a[3 * r + p] = c * arp - s * arq;
+                a[3 * r + q] = s * arp + c * arq;
+            }
+            for (int r = 0; r < 3; r++) {
+                double apr = a[3 * p + r], aqr = a[3 * q + r];
+                a[3 * p + r] = c * apr - s * aqr;
+                a[3 * q + r] = s * apr + c * aqr;
+            }
+            for (int r = 0; r < 3; r++) {
+                double vrp = v[3 * r + p], vrq = v[3 * r + q];
+                v[3 * r + p] = c * vrp - s * vrq;
+                v[3 * r + q] = s * vrp + c * vrq;
+            }
+        }
+    }
+    w[0] = a[0];
+    w[1] = a[4];
+    w[2] = a[8];
+}
+
+/* Symmetric 2x2 [[a, b], [b, d]] in closed form: eigenvalues l1 (vector (c, s)), l2 (vector (-s, c)). */
+static void eig_sym2(double a, double b, double d, double *l1, double *l2, double *c, double *s)
+{
+    double h = 0.5 * (a - d), r = sqrt(h * h + b * b), m = 0.5 * (a + d);
+    *l1 = m + r;
+    *l2 = m - r;
+    if (r == 0.0) {
+        *c = 1.0;
+        *s = 0.0;
+        return;
+    }
+    double cos2 = h / r; /* cos 2 theta; sin 2 theta = b / r */
+    if (cos2 >= 0) {
+        *c = sqrt(0.5 * (1.0 + cos2));
+        *s = b / (2.0 * r * *c);
+    } else {
+        *s = sqrt(0.5 * (1.0 - cos2));
+        *c = b / (2.0 * r * *s);
+    }
+}
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Per-step constants                                                                               */
+
+typedef struct net_par {
+    double mu;    /* shear modulus (temperature factor included) */
+    double kap;   /* this network's bulk term */
+    double lam_l; /* locking stretch */
+    double linv0; /* L^-1(1 / lambda_L) */
+    double s;     /* flow resistance tau_hat + a R(p) */
+    double m;     /* flow exponent */
+    double ln_a;  /* ln(dt gamma_dot0 g_theta); -INFINITY when dt = 0 */
+} net_par;
+
+typedef struct step_const {
+    double f_theta, g_theta;
+    double kap_a, kap_b, kap_c;
+    double linv0;
+} step_const;
+
+static void kappas(const pd_tnm_params *p, double *ka, double *kb, double *kc)
+{
+    switch (p->kappa_mode) {
+    case PD_TNM_KAPPA_PAPER:
+        *ka = *kb = p->kappa_pa;
+        *kc = p->kappa_pa / (1.0 + p->q);
+        break;
+    case PD_TNM_KAPPA_TOTAL:
+        *ka = *kb = *kc = p->kappa_pa / 3.0;
+        break;
+    default:
+        *ka = *kb = *kc = p->kappa_pa;
+        break;
+    }
+}
+
+/* Temperature factors of sec. 1.7 [L]; 1 unless switched on. */
+static void temp_factors(const pd_tnm_params *p, double *f_theta, double *g_theta)
+{
+    *f_theta = 1.0;
+    *g_theta = 1.0;
+    if (!p->temperature_factors) return;
+    if (p->theta_hat_k != 0.0) {
+        double f = 1.0 + (p->temperature_k - p->theta0_k) / p->theta_hat_k;
+        *f_theta = f < 0.01 ? 0.01 : f;
+    }
+    if (p->n_temp != 0.0) *g_theta = pow(p->temperature_k / p->theta0_k, p->n_temp);
+}
+
+static void step_init(const pd_tnm_params *p, step_const *c)
+{
+    temp_factors(p, &c->f_theta, &c->g_theta);
+    kappas(p, &c->kap_a, &c->kap_b, &c->kap_c);
+    c->linv0 = pd_tnm_inv_langevin(1.0 / p->lambda_lock);
+}
+
+static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, double kap, double tau_hat,
+                      double m, double J, double dt_s, net_par *np)
+{
+    np->mu = mu * c->f_theta;
+    np->kap = kap;
+    np->lam_l = p->lambda_lock;
+    np->linv0 = c->linv0;
+    /* sec. 1.5: s = tau_hat + a R(p), p = -kappa_N (J - 1) is the network's own pressure */
+    double pr = -kap * (J - 1.0);
+    np->s = tau_hat + p->a_pressure * (pr > 0 ? pr : 0.0);
+    np->m = m;
+    double rate = dt_s * p->gamma_dot0_per_s * c->g_theta;
+    np->ln_a = rate > 0 ? log(rate) : -INFINITY;
+}
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Principal eight-chain deviatoric stress of a network and its derivative (sec. 1.2)               */
+
+/* e: deviatoric principal log strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j. */
+static void dev_stress(const net_par *np, double J, const double e[3], double S[3], double *dS)
+{
+    double B[3] = {exp(2.0 * e[0]), exp(2.0 * e[1]), exp(2.0 * e[2])};
+    double i1 = B[0] + B[1] + B[2], lam = sqrt(i1 / 3.0), m3 = i1 / 3.0;
+    double dli, li = linv_d(lam / np->lam_l, &dli);
+    double cj = np->mu / (J * np->linv0);
+    double c = cj * li / lam;
+    for (int i = 0; i < 3; i++) S[i] = c * (B[i] - m3);
+    if (!dS) return;
+    double dc = cj * (dli / (np->lam_l * lam) - li / (lam * lam));
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            dS[3 * i + j] = dc * B[j] / (3.0 * lam) * (B[i] - m3) + c * ((i == j ? 2.0 * B[i] : 0.0) -
+                                                                          (2.0 / 3.0) * B[j]);
+}
+
+static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+/* Solve the 3x3 system m x = r by Cramer's rule. */
+static int solve3(const double m[9], const double r[3], double x[3])
+{
+    double d = det3(m);
+    if (!(fabs(d) > 0) || !isfinite(d)) return -1;
+    double inv[9];
+    inv3(m, d, inv);
+    for (int i = 0; i < 3; i++) x[i] = inv[3 * i] * r[0] + inv[3 * i + 1] * r[1] + inv[3 * i + 2] * r[2];
+    return 0;
+}
+
+/* Implicit log-space return of one network (sec. 3.2 step 4). In: e_tr. Out: e, S (deviatoric stress at
+ * e), tau, dgamma. Returns 0, or -1 if the Newton iteration failed. */
+static int net_return(const net_par *np, double J, const double etr[3], double e[3], double S[3],
+                      double *tau_out, double *dg_out)
+{
+    double dS[9];
+    dev_stress(np, J, etr, S, dS);
+    double tau = norm3(S);
+    memcpy(e, etr, 3 * sizeof *e);
+    *dg_out = 0.0;
+    *tau_out = tau;
+    if (!(tau > 1e-300) || np->ln_a == -INFINITY) return 0;
+    double N[3] = {S[0] / tau, S[1] / tau, S[2] / tau};
+    double ln_dg_tr = np->ln_a + np->m * (log(tau) - log(np->s));
+    /* stiffness along N, linearised at the trial state */
+    double k = 0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) k += N[i] * dS[3 * i + j] * N[j];
+    if (!(k > 0)) k = 2.0 * np->mu;
+    /* scalar stage: tau(dg) = tau (1 - k dg / tau) =: tau u, solve m ln u - ln(1 - u) = C for
+     * u in (0, 1), C = ln(tau / k) - ln dg_tr, by Newton on w = logit(u) (phi(w) concave, increasing) */
+    double C = log(tau / k) - ln_dg_tr;
+    double dg;
+    if (C > 36.0) {
+        /* negligible flow: forward value, error O(dg^2) (relative 1e-16) */
+        dg = exp(ln_dg_tr);
+        for (int i = 0; i < 3; i++) e[i] = etr[i] - dg * N[i];
+        dev_stress(np, J, e, S, NULL);
+        *tau_out = norm3(S);
+        *dg_out = dg;
+        return 0;
+    }
+    /* phi(w) = w - (m - 1) softplus(-w), phi' = u + m (1 - u), 1 - u = 1 / (1 + e^w) */
+    double w = C < 0 ? C / np->m : C;
+    for (int it = 0; it < 60; it++) {
+        double sp = w < 0 ? -w + log1p(exp(w)) : log1p(exp(-w));
+        double omu = 1.0 / (1.0 + exp(w));
+        double phi = w - (np->m - 1.0) * sp;
+        double dw = (phi - C) / ((1.0 - omu) + np->m * omu);
+        w -= dw;
+        if (fabs(dw) < 1e-7) break;
+    }
+    dg = tau / (k * (1.0 + exp(w)));
+    for (int i = 0; i < 3; i++) e[i] = etr[i] - dg * N[i];
+    /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y */
+    double y = log(dg);
+    const double ln_s = log(np->s);
+    for (int it = 0; it < 40; it++) {
+        dev_stress(np, J, e, S, dS);
+        tau = norm3(S);
+        if (!(tau > 1e-300)) tau = 1e-300;
+        for (int i = 0; i < 3; i++) N[i] = S[i] / tau;
+        double dtau[3], jm[9], r[3], de[3];
+        for (int j = 0; j < 3; j++) dtau[j] = N[0] * dS[j] + N[1] * dS[3 + j] + N[2] * dS[6 + j];
+        double r2 = np->ln_a + np->m * (log(tau) - ln_s) - y;
+        double mt = np->m / tau;
+        for (int i = 0; i < 3; i++) {
+            r[i] = -(e[i] - etr[i] + dg * N[i]) - dg * N[i] * r2;
+            for (int j = 0; j < 3; j++) {
+                double dn = (dS[3 * i + j] - N[i] * dtau[j]) / tau;
+                jm[3 * i + j] = (i == j ? 1.0 : 0.0) + dg * dn + dg * N[i] * mt * dtau[j];
+            }
+        }
+        if (solve3(jm, r, de)) return -1;
+        double dy = r2 + mt * (dtau[0] * de[0] + dtau[1] * de[1] + dtau[2] * de[2]);
+        double damp = fabs(dy) > 4.0 ? 4.0 / fabs(dy) : 1.0;
+        double demax = 0, emax = 0;
+        for (int i = 0; i < 3; i++) {
+            e[i] += damp * de[i];
+            if (fabs(de[i]) > demax) demax = fabs(de[i]);
+            if (fabs(e[i]) > emax) emax = fabs(e[i]);
+        }
+        y += damp * dy;
+        dg = exp(y);
+        if (damp == 1.0 && demax <= 1e-14 + 1e-11 * emax && fabs(dy) < 1e-8) {
+            dev_stress(np, J, e, S, NULL);
+            *tau_out = norm3(S);
+            *dg_out = dg;
+            return 0;
+        }
+    }
+    return -1;
+}
+
+/* From the eigenvalues beta_i of the trial b^e: deviatoric log strains. */
+static void dev_log(const double beta[3], double etr[3])
+{
+    double l[3] = {0.5 * log(beta[0]), 0.5 * log(beta[1]), 0.5 * log(beta[2])};
+    double m = (l[0] + l[1] + l[2]) / 3.0;
+    for (int i = 0; i < 3; i++) etr[i] = l[i] - m;
+}
+
+/* exp-map factors d_i = e_i - e_tr,i, made exactly trace-free so det Fv is preserved. */
+static void flow_factors(const double e[3], const double etr[3], double x[3])
+{
+    double d[3] = {e[0] - etr[0], e[1] - etr[1], e[2] - etr[2]};
+    double m = (d[0] + d[1] + d[2]) / 3.0;
+    for (int i = 0; i < 3; i++) x[i] = exp(d[i] - m);
+}
+
+/* Network C stress (sec. 1.3) from b = F F^T, full 3x3. */
+static void stress_c(const pd_tnm_params *p, const step_const *c, double J, const double b[9],
+                     double sig[9])
+{
+    double jm23 = pow(J, -2.0 / 3.0), bs[9], bb[9];
+    for (int i = 0; i < 9; i++) bs[i] = jm23 * b[i];
+    mul3(bs, bs, bb);
+    double i1 = bs[0] + bs[4] + bs[8], trbb = bb[0] + bb[4] + bb[8];
+    double i2 = 0.5 * (i1 * i1 - trbb), lam = sqrt(i1 / 3.0);
+    double ratio = pd_tnm_inv_langevin(lam / p->lambda_lock) / c->linv0;
+    double mu = p->mu_c_pa * c->f_theta / (1.0 + p->q);
+    double c8 = mu * ratio / (J * lam), cq = mu * p->q / J;
+    double vol = c->kap_c * (J - 1.0);
+    for (int i = 0; i < 9; i++) {
+        double del = (i % 4 == 0) ? 1.0 : 0.0;
+        sig[i] = c8 * (bs[i] - i1 / 3.0 * del) + cq * (i1 * bs[i] - bb[i] - (2.0 / 3.0) * i2 * del) +
+                 vol * del;
+    }
+}
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Public API                                                                                       */
+
+void pd_tnm_state_init(const pd_tnm_params *p, pd_tnm_state *s)
+{
+    memset(s, 0, sizeof *s);
+    for (int i = 0; i < 9; i += 4) s->fv_a[i] = s->fv_b[i] = s->f_prev[i] = 1.0;
+    s->mu_b_pa = p->mu_bi_pa;
+    s->dissipated_j_m3 = 0.0;
+}
+
+double pd_tnm_shear_modulus_pa(const pd_tnm_params *p)
+{
+    double ft, gt;
+    temp_factors(p, &ft, &gt);
+    return ft * (p->mu_a_pa + p->mu_bi_pa + p->mu_c_pa);
+}
+
+double pd_tnm_bulk_modulus_pa(const pd_tnm_params *p)
+{
+    double ka, kb, kc;
+    kappas(p, &ka, &kb, &kc);
+    return ka + kb + kc;
+}
+
+/* One network, full 3x3: trial, eigen-decomposition, return, stress and Fv update. */
+static int net_update3(const net_par *np, const double f[9], double J, double fv[9], double sig[9],
+                       double *tau, double *dg, double *w8_trial)
+{
+    double fvi[9], fe[9], be[9], beta[3], v[9], etr[3], e[3], S[3], x[3];
+    inv3(fv, det3(fv), fvi);
+    mul3(f, fvi, fe);
+    aat3(fe, be);
+    eig_sym3(be, beta, v);
+    for (int i = 0; i < 3; i++)
+        if (!(beta[i] > 0)) return -1;
+    dev_log(beta, etr);
+    if (w8_trial) {
+        double bs = exp(2 * etr[0]) + exp(2 * etr[1]) + exp(2 * etr[2]);
+        *w8_trial = w8_hat(sqrt(bs / 3.0), np->lam_l, np->linv0);
+    }
+    if (net_return(np, J, etr, e, S, tau, dg)) return -1;
+    double vol = np->kap * (J - 1.0);
+    flow_factors(e, etr, x);
+    double minv[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = i; j < 3; j++) {
+            double si = 0, mi = 0;
+            for (int k = 0; k < 3; k++) {
+                double nn = v[3 * i + k] * v[3 * j + k];
+                si += S[k] * nn;
+                mi += x[k] * nn;
+            }
+            sig[3 * i + j] = sig[3 * j + i] = si + (i == j ? vol : 0.0);
+            minv[3 * i + j] = minv[3 * j + i] = mi;
+        }
+    double fen[9], feni[9];
+    mul3(minv, fe, fen);
+    inv3(fen, det3(fen), feni);
+    mul3(feni, f, fv);
+    return 0;
+}
+
+static pd_status check_f(const double f[9], double dt_s, double J)
+{
+    for (int i = 0; i < 9; i++)
+        if (!isfinite(f[i])) return PD_ENUMERIC;
+    if (!(J > 0) || !isfinite(J) || !(dt_s >= 0) || !isfinite(dt_s)) return PD_ENUMERIC;
+    return PD_OK;
+}
+
+static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
+                       double sigma_pa[9])
+{
+    double J = det3(f);
+    if (check_f(f, dt_s, J)) return PD_ENUMERIC;
+    step_const c;
+    step_init(p, &c);
+    net_par na, nb;
+    double sa[9], sb[9], sc[9], b[9], tau_a, tau_b, dg_a, dg_b, w8b;
+    pd_tnm_state n = *s;
+    /* network A, then mu_B exactly for the frozen dgamma_A (sec. 3.2 step 6), then B */
+    net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, dt_s, &na);
+    if (net_update3(&na, f, J, n.fv_a, sa, &tau_a, &dg_a, NULL)) return PD_ENUMERIC;
+    n.mu_b_pa = p->mu_bf_pa + (s->mu_b_pa - p->mu_bf_pa) * exp(-p->beta * dg_a);
+    net_setup(p, &c, n.mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, dt_s, &nb);
+    if (net_update3(&nb, f, J, n.fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
+    aat3(f, b);
+    stress_c(p, &c, J, b, sc);
+    for (int i = 0; i < 9; i++) sigma_pa[i] = sa[i] + sb[i] + sc[i];
+    /* T9: D = J (dg_A tau_A + dg_B tau_B) + psi_hat_B (mu_B,n - mu_B,n+1) >= 0 */
+    n.dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + c.f_theta * w8b * (s->mu_b_pa - n.mu_b_pa);
+    for (int i = 0; i < 9; i++)
+        if (!isfinite(sigma_pa[i])) return PD_ENUMERIC;
+    *s = n;
+    return PD_OK;
+}
+
+/* ---- axisymmetric block form: (r, z) block [0 1; 3 4] and hoop 8 ---- */
+
+static int net_update_axi(const net_par *np, const double f[9], double J, double fv[9], double sig[9],
+                          double *tau, double *dg, double *w8_trial)
+{
+    /* Fe = F Fv^-1 on the block and the hoop component */
+    double d2 = fv[0] * fv[4] - fv[1] * fv[3];
+    double i0 = fv[4] / d2, i1 = -fv[1] / d2, i3 = -fv[3] / d2, i4 = fv[0] / d2;
+    double e0 = f[0] * i0 + f[1] * i3, e1 = f[0] * i1 + f[1] * i4;
+    double e3 = f[3] * i0 + f[4] * i3, e4 = f[3] * i1 + f[4] * i4;
+    double e8 = f[8] / fv[8];
+    double b00 = e0 * e0 + e1 * e1, b01 = e0 * e3 + e1 * e4, b11 = e3 * e3 + e4 * e4;
+    double beta[3], cs, sn, etr[3], e[3], S[3], x[3];
+    eig_sym2(b00, b01, b11, &beta[0], &beta[1], &cs, &sn);
+    beta[2] = e8 * e8;
+    if (!(beta[0] > 0) || !(beta[1] > 0) || !(beta[2] > 0)) return -1;
+    dev_log(beta, etr);
+    if (w8_trial) {
+        double bs = exp(2 * etr[0]) + exp(2 * etr[1]) + exp(2 * etr[2]);
+        *w8_trial = w8_hat(sqrt(bs / 3.0), np->lam_l, np->linv0);
+    }
+    if (net_return(np, J, etr, e, S, tau, dg)) return -1;
+    double vol = np->kap * (J - 1.0);
+    double cc = cs * cs, ss = sn * sn, csn = cs * sn;
+    sig[0] = S[0] * cc + S[1] * ss + vol;
+    sig[4] = S[0] * ss + S[1] * cc + vol;
+    sig[1] = sig[3] = (S[0] - S[1]) * csn;
+    sig[8] = S[2] + vol;
+    sig[2] = sig[5] = sig[6] = sig[7] = 0.0;
+    flow_factors(e, etr, x);
+    double m00 = x[0] * cc + x[1] * ss, m11 = x[0] * ss + x[1] * cc, m01 = (x[0] - x[1]) * csn;
+    /* Fe_new = Minv Fe; Fv_new = Fe_new^-1 F */
+    double n0 = m00 * e0 + m01 * e3, n1 = m00 * e1 + m01 * e4;
+    double n3 = m01 * e0 + m11 * e3, n4 = m01 * e1 + m11 * e4;
+    double dn = n0 * n4 - n1 * n3;
+    double k0 = n4 / dn, k1 = -n1 / dn, k3 = -n3 / dn, k4 = n0 / dn;
+    fv[0] = k0 * f[0] + k1 * f[3];
+    fv[1] = k0 * f[1] + k1 * f[4];
+    fv[3] = k3 * f[0] + k4 * f[3];
+    fv[4] = k3 * f[1] + k4 * f[4];
+    fv[8] = f[8] / (x[2] * e8);
+    return 0;
+}
+
+static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
+                          double sigma_pa[9])
+{
+    double J = (f[0] * f[4] - f[1] * f[3]) * f[8];
+    if (check_f(f, dt_s, J)) return PD_ENUMERIC;
+    step_const c;
+    step_init(p, &c);
+    net_par na, nb;
+    double sa[9], sb[9], tau_a, tau_b, dg_a, dg_b, w8b;
+    pd_tnm_state n = *s;
+    net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, dt_s, &na);
+    if (net_update_axi(&na, f, J, n.fv_a, sa, &tau_a, &dg_a, NULL)) return PD_ENUMERIC;
+    n.mu_b_pa = p->mu_bf_pa + (s->mu_b_pa - p->mu_bf_pa) * exp(-p->beta * dg_a);
+    net_setup(p, &c, n.mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, dt_s, &nb);
+    if (net_update_axi(&nb, f, J, n.fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
+    /* network C on the block form of b = F F^T */
+    double jm23 = pow(J, -2.0 / 3.0);
+    double b00 = jm23 * (f[0] * f[0] + f[1] * f[1]), b01 = jm23 * (f[0] * f[3] + f[1] * f[4]);
+    double b11 = jm23 * (f[3] * f[3] + f[4] * f[4]), b22 = jm23 * f[8] * f[8];
+    double bb00 = b00 * b00 + b01 * b01, bb01 = b01 * (b00 + b11), bb11 = b01 * b01 + b11 * b11;
+    double bb22 = b22 * b22;
+    double i1 = b00 + b11 + b22, i2 = 0.5 * (i1 * i1 - (bb00 + bb11 + bb22)), lam = sqrt(i1 / 3.0);
+    double ratio = pd_tnm_inv_langevin(lam / p->lambda_lock) / c.linv0;
+    double mu = p->mu_c_pa * c.f_theta / (1.0 + p->q);
+    double c8 = mu * ratio / (J * lam), cq = mu * p->q / J, vol = c.kap_c * (J - 1.0);
+    double iso = -c8 * i1 / 3.0 - cq * (2.0 / 3.0) * i2 + vol;
+    sigma_pa[0] = sa[0] + sb[0] + c8 * b00 + cq * (i1 * b00 - bb00) + iso;
+    sigma_pa[4] = sa[4] + sb[4] + c8 * b11 + cq * (i1 * b11 - bb11) + iso;
+    sigma_pa[8] = sa[8] + sb[8] + c8 * b22 + cq * (i1 * b22 - bb22) + iso;
+    sigma_pa[1] = sigma_pa[3] = sa[1] + sb[1] + c8 * b01 + cq * (i1 * b01 - bb01);
+    sigma_pa[2] = sigma_pa[5] = sigma_pa[6] = sigma_pa[7] = 0.0;
+    n.dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + c.f_theta * w8b * (s->mu_b_pa - n.mu_b_pa);
+    if (!isfinite(sigma_pa[0] + sigma_pa[1] + sigma_pa[4] + sigma_pa[8])) return PD_ENUMERIC;
+    *s = n;
+    return PD_OK;
+}
+
+/* Elastic energy of network N from its Fv (per unit reference volume; volumetric part added by caller). */
+static double net_energy(const pd_tnm_params *p, double mu, const double f[9], const double fv[9],
+                         double linv0)
+{
+    double fvi[9], fe[9], be[9];
+    inv3(fv, det3(fv), fvi);
+    mul3(f, fvi, fe);
+    aat3(fe, be);
+    double J = det3(fe);
+    double i1 = pow(J, -2.0 / 3.0) * (be[0] + be[4] + be[8]);
+    return mu * w8_hat(sqrt(i1 / 3.0), p->lambda_lock, linv0);
+}
+
+double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9])
+{
+    step_const c;
+    step_init(p, &c);
+    double J = det3(f), b[9], bb[9];
+    double wa = net_energy(p, p->mu_a_pa * c.f_theta, f, s->fv_a, c.linv0);
+    double wb = net_energy(p, s->mu_b_pa * c.f_theta, f, s->fv_b, c.linv0);
+    aat3(f, b);
+    double jm23 = pow(J, -2.0 / 3.0);
+    for (int i = 0; i < 9; i++) b[i] *= jm23;
+    mul3(b, b, bb);
+    double i1 = b[0] + b[4] + b[8], i2 = 0.5 * (i1 * i1 - (bb[0] + bb[4] + bb[8]));
+    double muc = p->mu_c_pa * c.f_theta / (1.0 + p->q);
+    /* sec. 1.3: W_C = mu_C/(1+q) [W8 + (q/2)(I2* - 3)] */
+    double wc = muc * (w8_hat(sqrt(i1 / 3.0), p->lambda_lock, c.linv0) + 0.5 * p->q * (i2 - 3.0));
+    double wv = 0.5 * (c.kap_a + c.kap_b + c.kap_c) * (J - 1.0) * (J - 1.0);
+    return wa + wb + wc + wv;
+}
+
+/* Chain-stiffening factor of the tangent shear stiffness relative to the initial one: the secant factor
+ * L^-1(y)/(lambda L^-1(y0)) times the normalised local log-slope of L^-1 (1 at rest, ~1/(1-y) near
+ * locking). An estimate for the stable time step, not an exact tangent. */
+static double stiffening(double i1_iso, double lam_l, double linv0)
+{
+    double lam = sqrt(i1_iso / 3.0), y = lam / lam_l, y0 = 1.0 / lam_l, d, d0;
+    double li = linv_d(y, &d), li0 = linv_d(y0, &d0);
+    double h = li / (lam * linv0) * ((d * y / li) / (d0 * y0 / li0));
+    return h > 1.0 ? h : 1.0;
+}
+
+static double net_i1(const double f[9], const double fv[9])
+{
+    double fvi[9], fe[9], be[9];
+    inv3(fv, det3(fv), fvi);
+    mul3(f, fvi, fe);
+    aat3(fe, be);
+    return pow(det3(fe), -2.0 / 3.0) * (be[0] + be[4] + be[8]);
+}
+
+double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9],
+                             double density_kg_m3)
+{
+    double K = pd_tnm_bulk_modulus_pa(p), g;
+    double ft, gt;
+    temp_factors(p, &ft, &gt);
+    if (!f || !s) {
+        g = pd_tnm_shear_modulus_pa(p);
+    } else {
+        double linv0 = pd_tnm_inv_langevin(1.0 / p->lambda_lock), b[9];
+        aat3(f, b);
+        double ic = pow(det3(f), -2.0 / 3.0) * (b[0] + b[4] + b[8]);
+        g = ft * (p->mu_a_pa * stiffening(net_i1(f, s->fv_a), p->lambda_lock, linv0) +
+                  s->mu_b_pa * stiffening(net_i1(f, s->fv_b), p->lambda_lock, linv0) +
+                  p->mu_c_pa * stiffening(ic, p->lambda_lock, linv0));
+    }
+    return sqrt((K + 4.0 / 3.0 * g) / density_kg_m3);
+}
+
+/* ---- sub-stepping of large increments ---- */
+
+/* Largest Green-strain increment of one sub-step; with it the backward Euler error at the yield knee
+ * stays well below 1 % for any step (T15), while impact-like increments (~1e-3) take one step. */
+#define SUB_GREEN_MAX 0.0025
+#define SUB_MAX 64
+
+static int n_sub(const double dc[9])
+{
+    double n2 = 0;
+    for (int i = 0; i < 9; i++) n2 += dc[i] * dc[i];
+    double de = 0.5 * sqrt(n2);
+    if (!(de > SUB_GREEN_MAX)) return 1;
+    double n = ceil(de / SUB_GREEN_MAX);
+    return n > SUB_MAX ? SUB_MAX : (int)n;
+}
+
+/* C = F^T F */
+static void ftf3(const double f[9], double c[9])
+{
+    for (int i = 0; i < 3; i++)
+        for (int j = i; j < 3; j++) {
+            double v = f[i] * f[j] + f[3 + i] * f[3 + j] + f[6 + i] * f[6 + j];
+            c[3 * i + j] = c[3 * j + i] = v;
+        }
+}
+
+/* Symmetric function of a symmetric 3x3 matrix: r = sum fn(lam_i) v_i v_i. */
+static void sym_fn3(const double a[9], double (*fn)(double), double r[9])
+{
+    double lam[3], v[9];
+    eig_sym3(a, lam, v);
+    for (int m = 0; m < 3; m++) lam[m] = fn(lam[m]);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            r[3 * i + j] =
+                lam[0] * v[3 * i] * v[3 * j] + lam[1] * v[3 * i + 1] * v[3 * j + 1] + lam[2] * v[3 * i + 2] * v[3 * j + 2];
+}
+
+static void sym_fn2(double a, double b, double d, double (*fn)(double), double *ra, double *rb, double *rd)
+{
+    double l1, l2, cs, sn;
+    eig_sym2(a, b, d, &l1, &l2, &cs, &sn);
+    l1 = fn(l1);
+    l2 = fn(l2);
+    *ra = l1 * cs * cs + l2 * sn * sn;
+    *rd = l1 * sn * sn + l2 * cs * cs;
+    *rb = (l1 - l2) * cs * sn;
+}
+
+static double half_exp(double x) { return exp(0.5 * x); }
+
+/* The update depends on F only through C (isotropy, zero plastic spin), so an intermediate sub-step
+ * may use U = exp(L/2) with L = ln C interpolated linearly (constant log-strain rate on coaxial paths):
+ * objective for any rotation between the steps. */
+pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
+                        double sigma_pa[9])
+{
+    double c0[9], c1[9], dc[9];
+    ftf3(s->f_prev, c0);
+    ftf3(f, c1);
+    for (int i = 0; i < 9; i++) dc[i] = c1[i] - c0[i];
+    int n = isfinite(dc[0]) ? n_sub(dc) : 1;
+    pd_tnm_state w = *s;
+    if (n > 1) {
+        double l0[9], l1[9];
+        sym_fn3(c0, log, l0);
+        sym_fn3(c1, log, l1);
+        for (int k = 1; k < n; k++) {
+            double lk[9], u[9], sig[9];
+            for (int i = 0; i < 9; i++) lk[i] = l0[i] + (double)k / n * (l1[i] - l0[i]);
+            sym_fn3(lk, half_exp, u);
+            if (step3(p, u, dt_s / n, &w, sig)) return PD_ENUMERIC;
+        }
+    }
+    pd_status rc = step3(p, f, dt_s / n, &w, sigma_pa);
+    if (rc) return rc;
+    memcpy(w.f_prev, f, sizeof w.f_prev);
+    *s = w;
+    return PD_OK;
+}
+
+pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
+                            double sigma_pa[9])
+{
+    const double *g = s->f_prev;
+    double c0[9] = {0}, c1[9] = {0}, dc[9];
+    c0[0] = g[0] * g[0] + g[3] * g[3];
+    c0[1] = c0[3] = g[0] * g[1] + g[3] * g[4];
+    c0[4] = g[1] * g[1] + g[4] * g[4];
+    c0[8] = g[8] * g[8];
+    c1[0] = f[0] * f[0] + f[3] * f[3];
+    c1[1] = c1[3] = f[0] * f[1] + f[3] * f[4];
+    c1[4] = f[1] * f[1] + f[4] * f[4];
+    c1[8] = f[8] * f[8];
+    for (int i = 0; i < 9; i++) dc[i] = c1[i] - c0[i];
+    int n = isfinite(dc[0] + dc[1] + dc[4] + dc[8]) ? n_sub(dc) : 1;
+    pd_tnm_state w = *s;
+    if (n > 1) {
+        double a0, b0, d0, a1, b1, d1;
+        sym_fn2(c0[0], c0[1], c0[4], log, &a0, &b0, &d0);
+        sym_fn2(c1[0], c1[1], c1[4], log, &a1, &b1, &d1);
+        double h0 = log(c0[8]), h1 = log(c1[8]);
+        for (int k = 1; k < n; k++) {
+            double t = (double)k / n, u[9] = {0}, sig[9];
+            sym_fn2(a0 + t * (a1 - a0), b0 + t * (b1 - b0), d0 + t * (d1 - d0), half_exp, &u[0], &u[1],
+                    &u[4]);
+            u[3] = u[1];
+            u[8] = exp(0.5 * (h0 + t * (h1 - h0)));
+            if (step_axi(p, u, dt_s / n, &w, sig)) return PD_ENUMERIC;
+        }
+    }
+    pd_status rc = step_axi(p, f, dt_s / n, &w, sigma_pa);
+    if (rc) return rc;
+    memcpy(w.f_prev, f, sizeof w.f_prev);
+    *s = w;
+    return PD_OK;
+}
