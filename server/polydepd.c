@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "db.h"
+#include "notify.h"
 #include "polydep/version.h"
 #include "server.h"
 
@@ -138,9 +139,12 @@ int main(int argc, char **argv)
             fclose(f);
         }
     }
+    /* Type=notify: ready once migrated and listening (a no-op outside systemd). */
+    if (pd_notify("READY=1\nSTATUS=serving", &err)) fprintf(stderr, "level=warn msg=\"%s\"\n", err.msg);
     int sig = 0;
     sigwait(&stop, &sig);
     fprintf(stderr, "level=info msg=stopping signal=%s\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
+    if (pd_notify("STOPPING=1", &err)) fprintf(stderr, "level=warn msg=\"%s\"\n", err.msg);
     pd_server_stop(&srv);
     fprintf(stderr, "level=info msg=stopped\n");
     return 0;

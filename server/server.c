@@ -6,6 +6,7 @@
 #include <unistd.h>
 #include "db.h"
 #include "http.h"
+#include "notify.h"
 #include "server.h"
 
 void pd_server_config_defaults(pd_server_config *cfg)
@@ -55,12 +56,14 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
     const union MHD_DaemonInfo *info = MHD_get_daemon_info(srv->httpd, MHD_DAEMON_INFO_BIND_PORT);
     srv->port = info ? (int)info->port : cfg->port;
     atomic_store(&srv->ready, 1);
-    return PD_OK;
+    return pd_watchdog_start_from_env(cfg->listen_addr, srv->port, &srv->watchdog, err);
 }
 
 void pd_server_stop(pd_server *srv)
 {
     atomic_store(&srv->ready, 0);
+    pd_watchdog_stop(srv->watchdog);
+    srv->watchdog = NULL;
     if (srv->httpd) MHD_stop_daemon(srv->httpd);
     srv->httpd = NULL;
 }

@@ -5,6 +5,7 @@
 #include "polydep/status.h"
 
 struct MHD_Daemon;
+struct pd_watchdog;
 
 typedef struct pd_server_config {
     char listen_addr[64];  /* IPv4 address to bind, default 127.0.0.1 */
@@ -24,6 +25,7 @@ typedef struct pd_server {
     int port;           /* the port actually bound */
     atomic_int ready;   /* 1 once the database is migrated and the service can answer */
     int schema_version; /* PRAGMA user_version after migration */
+    struct pd_watchdog *watchdog; /* systemd watchdog pinger (notify.h); NULL unless WatchdogSec= is set */
 } pd_server;
 
 void pd_server_config_defaults(pd_server_config *cfg);
