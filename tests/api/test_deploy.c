@@ -173,23 +173,9 @@ static int bind_notify_socket(const char *path)
     return fd;
 }
 
-PD_TEST(deploy, notify_ready_watchdog_stopping)
+static void notify_sequence(pd_test_ctx *t, pd_test_daemon *d, int fd)
 {
-    char dir[] = "/tmp/pd-test-XXXXXX", sock[128], buf[512];
-    PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp failed");
-    snprintf(sock, sizeof sock, "%s/notify.sock", dir);
-    int fd = bind_notify_socket(sock);
-    PD_EXPECT(fd >= 0, "cannot bind a datagram socket at %s", sock);
-
-    /* As systemd would start it with WatchdogSec=0.2s: pings expected every 100 ms. */
-    setenv("NOTIFY_SOCKET", sock, 1);
-    setenv("WATCHDOG_USEC", "200000", 1);
-    unsetenv("WATCHDOG_PID");
-    pd_test_daemon d;
-    int started = pd_daemon_start(&d, 0, NULL);
-    unsetenv("NOTIFY_SOCKET");
-    unsetenv("WATCHDOG_USEC");
-    PD_EXPECT(started == 0, "polydepd did not start (log in /tmp/pd-test-*)");
+    char buf[512];
 
     /* READY=1 comes (the daemon answered /healthz already, so it was sent after listening). */
     int ready = 0, pings = 0, other = 0;
@@ -219,13 +205,36 @@ PD_TEST(deploy, notify_ready_watchdog_stopping)
     PD_EXPECT(pings >= 4 && pings <= 13, "expected 4..13 WATCHDOG=1 in 1 s at a 100 ms period, got %d", pings);
     PD_EXPECT_INT(other, 0, "unexpected notify messages");
 
-    PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "exit status after SIGTERM");
+    PD_EXPECT_INT(pd_daemon_stop(d, 0), 0, "exit status after SIGTERM");
     int stopping = 0;
     while (pd_recv_timeout(fd, buf, sizeof buf, 200) >= 0)
         if (strcmp(buf, "STOPPING=1") == 0) stopping = 1;
     PD_EXPECT(stopping, "no STOPPING=1 after SIGTERM");
-    close(fd);
+}
+
+PD_TEST(deploy, notify_ready_watchdog_stopping)
+{
+    char dir[] = "/tmp/pd-test-XXXXXX", sock[128];
+    PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp failed");
+    snprintf(sock, sizeof sock, "%s/notify.sock", dir);
+    int fd = bind_notify_socket(sock);
+    PD_EXPECT(fd >= 0, "cannot bind a datagram socket at %s", sock);
+
+    /* As systemd would start it with WatchdogSec=0.2s: pings expected every 100 ms. */
+    setenv("NOTIFY_SOCKET", sock, 1);
+    setenv("WATCHDOG_USEC", "200000", 1);
+    unsetenv("WATCHDOG_PID");
+    pd_test_daemon d;
+    int started = pd_daemon_start(&d, 0, NULL);
+    unsetenv("NOTIFY_SOCKET");
+    unsetenv("WATCHDOG_USEC");
+    if (started == 0)
+        notify_sequence(t, &d, fd);
+    else
+        pd_test_fail(t, __FILE__, __LINE__, "polydepd did not start (log in /tmp/pd-test-*)");
+    pd_daemon_stop(&d, 0);
     pd_daemon_cleanup(&d);
+    close(fd);
     unlink(sock);
     rmdir(dir);
 }
@@ -272,14 +281,15 @@ PD_TEST(deploy, watchdog_pings_only_while_healthz_answers)
     /* Control: against a live daemon the same pinger pings, from the first period on. */
     pd_test_daemon d;
     PD_EXPECT(pd_daemon_start(&d, 0, NULL) == 0, "polydepd did not start");
-    PD_EXPECT(pd_watchdog_probe("0.0.0.0", d.port, 2000, &err) == PD_OK, "probe of a live daemon: %s", err.msg);
-    PD_EXPECT(pd_watchdog_start(sock, 100000, "127.0.0.1", d.port, &wd, &err) == PD_OK, "%s", err.msg);
+    pd_status probe_rc = pd_watchdog_probe("0.0.0.0", d.port, 2000, &err);
+    pd_status start_rc = probe_rc ? probe_rc : pd_watchdog_start(sock, 100000, "127.0.0.1", d.port, &wd, &err);
     t0 = pd_now_ms();
-    while (pd_now_ms() - t0 < 600)
+    while (!start_rc && pd_now_ms() - t0 < 600)
         if (pd_recv_timeout(fd, buf, sizeof buf, 50) >= 0 && strcmp(buf, "WATCHDOG=1") == 0) got++;
     pd_watchdog_stop(wd);
     pd_daemon_stop(&d, 0);
     pd_daemon_cleanup(&d);
+    PD_EXPECT(probe_rc == PD_OK && start_rc == PD_OK, "probe of / watchdog on a live daemon: %s", err.msg);
     pd_test_note(t, "pings in 0.6 s at a 50 ms period against a live daemon: %d", got);
     PD_EXPECT(got >= 3, "expected >= 3 pings against a live daemon in 0.6 s, got %d", got);
 
