@@ -3,7 +3,7 @@
 # Quiet and idempotent when everything is already there. Add a package here, not in the Makefile.
 set -eu
 PKGS="gcc make pkg-config git libmicrohttpd-dev libcjson-dev libsqlite3-dev sqlite3 libgsl-dev
-      libcurl4-openssl-dev curl nginx systemd"
+      libcurl4-openssl-dev curl nginx systemd python3-yaml"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

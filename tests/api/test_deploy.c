@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
+#include <cjson/cJSON.h>
 #include "daemon.h"
 #include "deploy_util.h"
 #include "harness.h"
@@ -329,4 +330,34 @@ PD_TEST(deploy, notify_abstract_socket_and_bad_address)
     PD_EXPECT(pd_notify_to("/nonexistent/dir/sock", "READY=1", &err) == PD_EIO, "send to nowhere succeeded");
     unsetenv("NOTIFY_SOCKET");
     PD_EXPECT(pd_notify("READY=1", &err) == PD_OK, "pd_notify without NOTIFY_SOCKET must be a no-op");
+}
+
+/* The Kubernetes and Slurm manifests (no cluster here) agree with each other and with the Dockerfile:
+ * tests/deploy/check_manifests.py parses them and lists the polydep commands they would run. */
+PD_TEST(deploy, cluster_manifests_agree)
+{
+    char root[4096], cmd[4400];
+    pd_src_path("deploy", root, sizeof root); /* "deploy" or "<build>/../deploy" */
+    root[strlen(root) - strlen("deploy")] = '\0';
+    if (!root[0]) snprintf(root, sizeof root, ".");
+    snprintf(cmd, sizeof cmd, "/usr/bin/python3 '%s/tests/deploy/check_manifests.py' '%s'", root, root);
+    char *out = NULL;
+    int rc = pd_run_capture(cmd, &out);
+    cJSON *j = out ? cJSON_Parse(out) : NULL;
+    const cJSON *errors = cJSON_GetObjectItem(j, "errors"), *cmds = cJSON_GetObjectItem(j, "commands");
+    int ok = rc == 0 && cJSON_IsArray(errors) && cJSON_GetArraySize(errors) == 0 && cJSON_IsArray(cmds);
+    int maps = 0, merges = 0;
+    const cJSON *c;
+    cJSON_ArrayForEach(c, cmds)
+    {
+        const char *verb = cJSON_GetStringValue(cJSON_GetArrayItem(c, 0));
+        maps += verb && strcmp(verb, "map") == 0;
+        merges += verb && strcmp(verb, "merge") == 0;
+    }
+    if (!ok) pd_test_fail(t, __FILE__, __LINE__, "check_manifests.py (exit %d): %.600s", rc, out ? out : "");
+    cJSON_Delete(j);
+    free(out);
+    if (!ok) return;
+    PD_EXPECT(maps == 2 && merges == 2, "expected a map and a merge command from k8s and from Slurm, got %d, %d",
+              maps, merges);
 }
