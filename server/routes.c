@@ -7,6 +7,7 @@
 #include "routes.h"
 #include "server.h"
 #include "version.h"
+#include "web.h"
 
 typedef enum MHD_Result (*pd_handler)(pd_request *req);
 
@@ -48,6 +49,10 @@ static const pd_route routes[] = {
     {"GET", "/healthz", get_healthz},
     {"GET", "/readyz", get_readyz},
     {"GET", "/v1/version", get_version},
+    {"GET", "/", pd_web_get},
+    {"GET", "/index.html", pd_web_get},
+    {"GET", "/app.js", pd_web_get},
+    {"GET", "/style.css", pd_web_get},
 };
 
 enum MHD_Result pd_routes_dispatch(pd_request *req)

@@ -3,12 +3,15 @@
 # Quiet and idempotent when everything is already there. Add a package here, not in the Makefile.
 set -eu
 PKGS="gcc make pkg-config git libmicrohttpd-dev libcjson-dev libsqlite3-dev sqlite3 libgsl-dev
-      libcurl4-openssl-dev curl"
+      libcurl4-openssl-dev curl chromium nodejs npm"
 missing=""
 for p in $PKGS; do
+    # node and npm may come from outside Debian's archive (for example a nodesource nodejs that bundles
+    # npm, where installing Debian's npm would conflict): a working command counts as installed.
+    case "$p" in nodejs) command -v node >/dev/null 2>&1 && continue ;; npm) command -v npm >/dev/null 2>&1 && continue ;; esac
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
-[ -z "$missing" ] && exit 0
+if [ -n "$missing" ]; then
 echo "deps: installing$missing"
 SUDO=""
 [ "$(id -u)" -ne 0 ] && SUDO="sudo"
@@ -16,3 +19,9 @@ export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 # shellcheck disable=SC2086
 $SUDO apt-get install -y -qq --no-install-recommends $missing >/dev/null
+fi
+# The browser test's npm package (playwright-core, no browser download), from its committed lock file.
+if [ -f tests/browser/package-lock.json ] && [ ! -f tests/browser/node_modules/playwright-core/package.json ]; then
+    echo "deps: npm ci in tests/browser"
+    (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+fi

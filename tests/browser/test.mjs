@@ -1,0 +1,442 @@
+// Browser tests of polydep's web page, against a real polydepd (started by run.sh), in Debian's Chromium
+// driven by playwright-core. Usage: node test.mjs BASE_URL SCRATCH_DIR. Ends with "N passed, N failed".
+//
+// Two kinds of test: "real" ones talk to the daemon's own API (the page as a user sees it), and "page"
+// ones replace one API answer with a known document (page.route) to check the drawing and the job
+// polling against values worked out by hand.
+import { chromium } from 'playwright-core';
+import fs from 'node:fs';
+import path from 'node:path';
+
+const BASE = process.argv[2];
+const SCRATCH = process.argv[3] || fs.mkdtempSync('/tmp/pd-browser-');
+const CHROMIUM = process.env.PD_CHROMIUM || '/usr/bin/chromium';
+const SCREENSHOT = process.env.PD_SCREENSHOT || '';
+const SOLVE_TIMEOUT_MS = Number(process.env.PD_BROWSER_SOLVE_TIMEOUT_MS || 240000);
+const FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync'];
+
+const tests = [];
+const test = (name, fn) => tests.push({ name, fn });
+function expect(cond, what) { if (!cond) throw new Error(what); }
+function near(got, want, tol, what) {
+  if (!(Math.abs(got - want) <= tol)) throw new Error(`${what}: expected ${want} ± ${tol}, got ${got}`);
+}
+
+async function api(method, p, body) {
+  const r = await fetch(BASE + p, {
+    method, headers: body ? { 'Content-Type': 'application/json' } : {}, body: body ? JSON.stringify(body) : undefined,
+  });
+  const text = await r.text();
+  let json = null;
+  try { json = JSON.parse(text); } catch (e) { /* not JSON */ }
+  return { status: r.status, headers: r.headers, text, json };
+}
+// Does the daemon answer predictions yet? (A 404 for the route means the API is not in this build.)
+async function hasRoute(method, p, body) {
+  const r = await api(method, p, body);
+  return !(r.status === 404 && r.json && /no resource/.test(r.json.detail || ''));
+}
+
+let ctx;
+async function freshPage(viewport = { width: 1366, height: 900 }) {
+  const page = await ctx.newPage();
+  await page.setViewportSize(viewport);
+  page.problems = [];
+  page.on('pageerror', (e) => page.problems.push(`page error: ${e.message}`));
+  page.on('console', (m) => { if (m.type() === 'error' && !/status of 4\d\d|404|422|400/.test(m.text())) page.problems.push(`console: ${m.text()}`); });
+  page.on('request', (req) => {
+    const u = new URL(req.url());
+    if (!['127.0.0.1', 'localhost'].includes(u.hostname) && u.protocol !== 'data:')
+      page.problems.push(`request off the machine: ${req.url()}`);
+  });
+  return page;
+}
+async function ready(page, url = '/') {
+  await page.goto(BASE + url);
+  await page.waitForFunction(() => document.body.dataset.ready === '1', null, { timeout: 10000 });
+}
+
+/* ---------------- static serving and loading ---------------- */
+
+test('page: /, /app.js, /style.css are served with their content types and a strict CSP', async () => {
+  const want = { '/': 'text/html', '/app.js': 'text/javascript', '/style.css': 'text/css' };
+  for (const [p, type] of Object.entries(want)) {
+    const r = await api('GET', p);
+    expect(r.status === 200, `${p}: status ${r.status}`);
+    expect((r.headers.get('content-type') || '').startsWith(type), `${p}: content type ${r.headers.get('content-type')}`);
+    expect(/default-src 'self'/.test(r.headers.get('content-security-policy') || ''), `${p}: no CSP`);
+  }
+  const html = (await api('GET', '/')).text;
+  expect(!/https?:\/\//.test(html.replace(/<a [^>]*>/g, '')), 'index.html names an external resource');
+  const etag = (await api('GET', '/app.js')).headers.get('etag');
+  const again = await fetch(BASE + '/app.js', { headers: { 'If-None-Match': etag } });
+  expect(again.status === 304, `If-None-Match with the ETag: want 304, got ${again.status}`);
+});
+
+test('page: loads with no script error and no request off the machine; defaults are Cu on PA6, 30 um, 300 m/s', async () => {
+  const page = await freshPage();
+  await ready(page);
+  expect(await page.inputValue('#substrate') === 'pa6', 'substrate default');
+  expect(await page.inputValue('#material') === 'Cu', 'material default');
+  expect(await page.inputValue('#diameter') === '30', 'diameter default');
+  expect(await page.inputValue('#velocity') === '300', 'velocity default');
+  expect(await page.inputValue('#mode') === 'auto', 'mode default');
+  expect(await page.isVisible('#diameter') && !(await page.isVisible('#d50')), 'one diameter shown, PSD hidden');
+  expect(page.problems.length === 0, page.problems.join('; '));
+  await page.close();
+});
+
+test('form: the materials list comes from /v1/materials, or the built-in presets when it does not answer', async () => {
+  const page = await freshPage();
+  await ready(page);
+  const opts = await page.$$eval('#material option', (os) => os.map((o) => o.value));
+  const source = await page.evaluate(() => document.body.dataset.materials);
+  const r = await api('GET', '/v1/materials');
+  if (r.status === 200) {
+    expect(source === 'api', `the API answered /v1/materials but the page used ${source}`);
+    const text = r.text;
+    for (const o of opts) expect(text.includes(`"${o}"`), `option ${o} is not in the API's list`);
+  } else {
+    expect(source === 'fallback', `no /v1/materials (HTTP ${r.status}) but the page says ${source}`);
+    for (const m of ['Cu', 'Sn', 'Al', 'Zn', 'Ni', 'Ti', 'Ag', 'Fe', 'W', 'Mg'])
+      expect(opts.includes(m), `built-in list lacks ${m}`);
+  }
+  expect(opts.includes('Cu') && opts.includes('Sn'), 'Cu and Sn (the paper\'s powders) are offered');
+  // The list with the API unreachable: the built-in presets.
+  await page.route('**/v1/materials', (route) => route.fulfill({ status: 503, body: '' }));
+  await ready(page);
+  expect(await page.evaluate(() => document.body.dataset.materials) === 'fallback', 'fallback not used on 503');
+  expect((await page.$$eval('#material option', (os) => os.length)) === 10, 'fallback has the 10 presets');
+  await page.close();
+});
+
+test('url: a link fills the form (density, PSD, spray settings, mode)', async () => {
+  const page = await freshPage();
+  // Keep the auto-submit of a shared link from reaching the solver: this test is about the form only.
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 503, headers: { 'Retry-After': '30' }, body: '' }));
+  await ready(page, '/?substrate=pa6&density_g_cm3=5.5&d10_um=18&d50_um=27&d90_um=39' +
+    '&gas=nitrogen&pressure_mpa=0.6&temperature_c=200&nozzle=generic-high-pressure&standoff_mm=25&mode=cached');
+  expect(await page.isChecked('input[name=particle_by][value=density]'), 'density radio not checked');
+  expect(await page.inputValue('#density') === '5.5', 'density');
+  expect(await page.isChecked('input[name=size_by][value=psd]'), 'PSD radio not checked');
+  expect(await page.inputValue('#d10') === '18' && await page.inputValue('#d50') === '27' &&
+    await page.inputValue('#d90') === '39', 'D10/D50/D90');
+  expect(await page.isChecked('input[name=velocity_by][value=process]'), 'spray settings radio not checked');
+  expect(await page.inputValue('#gas') === 'nitrogen' && await page.inputValue('#pressure') === '0.6' &&
+    await page.inputValue('#temperature') === '200' && await page.inputValue('#nozzle') === 'generic-high-pressure' &&
+    await page.inputValue('#standoff') === '25', 'spray settings');
+  expect(await page.inputValue('#mode') === 'cached', 'mode');
+  expect(!(await page.isVisible('#diameter')) && await page.isVisible('#d50'), 'PSD inputs shown, diameter hidden');
+  // The link also started the query (a shared link reproduces the answer, not only the form).
+  await page.waitForFunction(() => document.body.dataset.busy === '1', null, { timeout: 5000 });
+  await page.close();
+});
+
+test('url: submitting puts exactly the query into the URL; reloading that URL reproduces it; Back restores', async () => {
+  const page = await freshPage();
+  const bodies = [];
+  await page.route('**/v1/predict', async (route) => {
+    bodies.push(JSON.parse(route.request().postData()));
+    await route.fulfill({ status: 422, contentType: 'application/problem+json',
+      body: JSON.stringify({ type: 'about:blank', title: 'Unprocessable Content', status: 422, detail: 'stub', field: 'body' }) });
+  });
+  await ready(page);
+  await page.check('input[name=particle_by][value=density]');
+  await page.fill('#density', '4.5');
+  await page.fill('#diameter', '42');
+  await page.fill('#velocity', '350');
+  await page.selectOption('#mode', 'exact');
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.state === 'error');
+  const q = new URL(page.url()).searchParams;
+  expect(q.get('density_g_cm3') === '4.5' && q.get('diameter_um') === '42' && q.get('velocity_m_s') === '350' &&
+    q.get('mode') === 'exact' && q.get('substrate') === 'pa6', `URL ${page.url()}`);
+  expect(!q.has('material') && !q.has('d50_um') && !q.has('pressure_mpa'), `unused inputs in the URL: ${page.url()}`);
+  const b = bodies[0];
+  expect(b && b.particle.density_g_cm3 === 4.5 && b.diameter_um === 42 && b.velocity_m_s === 350 && b.mode === 'exact' &&
+    b.substrate === 'pa6' && !('material' in b.particle) && !('psd' in b), `request body ${JSON.stringify(b)}`);
+  const shared = page.url();
+  const page2 = await freshPage();
+  await page2.route('**/v1/predict', (route) => route.fulfill({ status: 503, headers: { 'Retry-After': '30' }, body: '' }));
+  await page2.goto(shared);
+  await page2.waitForFunction(() => document.body.dataset.ready === '1');
+  expect(await page2.inputValue('#density') === '4.5' && await page2.inputValue('#diameter') === '42' &&
+    await page2.inputValue('#velocity') === '350' && await page2.inputValue('#mode') === 'exact', 'reloaded link');
+  await page2.close();
+  await page.fill('#velocity', '250');
+  await page.click('#submit');
+  await page.waitForFunction(() => new URL(location.href).searchParams.get('velocity_m_s') === '250');
+  await page.goBack();
+  await page.waitForFunction(() => document.getElementById('velocity').value === '350', null, { timeout: 5000 });
+  await page.close();
+});
+
+test('keyboard: Tab reaches every input and Predict; Enter submits; arrow keys walk the map', async () => {
+  const page = await freshPage();
+  let posted = 0;
+  await page.route('**/v1/predict', (route) => { posted++; return route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeResult(0.9)) }); });
+  await page.route('**/v1/maps/**', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeMap()) }));
+  await ready(page);
+  const seen = new Set();
+  await page.focus('#substrate');
+  for (let i = 0; i < 40; i++) {
+    seen.add(await page.evaluate(() => document.activeElement.id || document.activeElement.name || document.activeElement.tagName));
+    await page.keyboard.press('Tab');
+  }
+  for (const id of ['substrate', 'material', 'diameter', 'velocity', 'mode', 'submit'])
+    expect(seen.has(id), `Tab never reached #${id} (reached: ${[...seen].join(', ')})`);
+  await page.focus('#velocity');
+  await page.keyboard.press('Enter');
+  await page.waitForFunction(() => document.body.dataset.map === 'drawn');
+  expect(posted === 1, `Enter posted ${posted} queries`);
+  await page.focus('#map-svg');
+  await page.keyboard.press('ArrowRight');
+  await page.keyboard.press('ArrowUp');
+  const readout = await page.textContent('#map-readout');
+  // Cursor starts at cell (0,0) on focus; right then up is density 4, diameter 20 (the fake map below).
+  expect(/ρ = 4 g\/cm³, d = 20 µm: η = 0\.400 \(rebound\)/.test(readout), `readout after arrows: ${readout}`);
+  await page.close();
+});
+
+/* ---------------- drawing and polling against known documents ---------------- */
+
+// eta = 0.1 * density - 0.1 + 0.01 * (diameter - 10), so eta = 0.8 where density = 9 - 0.1 * (diameter - 10).
+function fakeMap() {
+  const densities = [2, 4, 6, 8, 10, 12], diameters = [10, 20, 30, 40, 50];
+  const eta = densities.map((r) => diameters.map((d) => +(0.1 * r - 0.1 + 0.01 * (d - 10)).toFixed(4)));
+  eta[0][4] = null; // one missing cell: density 2, diameter 50
+  return { substrate: 'pa6', velocity_m_s: 300, eta_threshold: 0.8, densities_g_cm3: densities, diameters_um: diameters, eta };
+}
+function fakeResult(eta) {
+  return {
+    eta, verdict: eta > 0.8 ? 'deposit' : 'rebound', deposition_probability: 0.75, coverage_pct: 63.2,
+    rebound_velocity_m_s: 300 * Math.sqrt(1 - eta), source: 'solver', warnings: ['density outside the validated range'],
+    inputs: { substrate: 'pa6', particle: { material: 'Cu', density_g_cm3: 8.96 }, diameter_um: 30, velocity_m_s: 300 },
+    model: { solver_version: 'test', failure_strain: 1.0, friction: 0.25, mesh_level: 1 },
+    details: { penetration_um: 12.5, crater_diameter_um: 28.1, contact_time_s: 1.2e-7, energy: { kinetic_j: 1e-6, plastic_j: 2e-6 } },
+  };
+}
+
+test('map: cells, the missing cell, the 0.8 contour, the query marker and hover, from a known grid', async () => {
+  const page = await freshPage();
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeResult(0.86)) }));
+  await page.route('**/v1/maps/**', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeMap()) }));
+  await ready(page);
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.map === 'drawn');
+  expect(await page.$$eval('#map .cell', (c) => c.length) === 30, 'want 6 x 5 cells');
+  const missing = await page.$$eval('#map .cell.missing', (c) => c.map((x) => [x.dataset.i, x.dataset.j, x.getAttribute('fill')]));
+  expect(missing.length === 1 && missing[0][0] === '0' && missing[0][1] === '4' && missing[0][2] === 'url(#missing)',
+    `missing cells: ${JSON.stringify(missing)}`);
+  // The contour crosses diameter 30 um at density 7: check the path's points against the axes' scale.
+  const geo = await page.evaluate(() => {
+    const cells = [...document.querySelectorAll('#map .cell')];
+    const c = (i, j) => cells.find((x) => x.dataset.i === String(i) && x.dataset.j === String(j));
+    const cx = (r) => +r.getAttribute('x') + +r.getAttribute('width') / 2, cy = (r) => +r.getAttribute('y') + +r.getAttribute('height') / 2;
+    const d = document.querySelector('#map .contour').getAttribute('d');
+    const pts = [...d.matchAll(/[ML](-?[\d.]+),(-?[\d.]+)/g)].map((m) => [+m[1], +m[2]]);
+    const q = document.querySelector('#map .query circle');
+    return { x6: cx(c(2, 0)), x8: cx(c(3, 0)), y20: cy(c(0, 1)), y30: cy(c(0, 2)), y40: cy(c(0, 3)), pts,
+      qx: +q.getAttribute('cx'), qy: +q.getAttribute('cy'), inside: document.querySelector('#map .query').dataset.inside };
+  });
+  const dens = (x) => 6 + 2 * (x - geo.x6) / (geo.x8 - geo.x6), diam = (y) => 20 + 10 * (y - geo.y20) / (geo.y30 - geo.y20);
+  expect(geo.pts.length >= 4, `contour has ${geo.pts.length} points`);
+  for (const [x, y] of geo.pts) near(dens(x), 9 - 0.1 * (diam(y) - 10), 0.05, `contour point at d=${diam(y).toFixed(1)} um`);
+  near(dens(geo.qx), 8.96, 0.02, 'query marker density');
+  near(diam(geo.qy), 30, 0.05, 'query marker diameter');
+  expect(geo.inside === '1', 'query marked as outside');
+  // Hover: a computed cell and the missing one.
+  await page.hover('#map .cell[data-i="3"][data-j="2"]');
+  let tip = await page.textContent('#map .tip');
+  expect(/ρ = 8 g\/cm³, d = 30 µm: η = 0\.900 \(deposit\)/.test(tip), `hover tip: ${tip}`);
+  await page.hover('#map .cell[data-i="0"][data-j="4"]');
+  tip = await page.textContent('#map .tip');
+  expect(/missing/.test(tip), `hover on the missing cell: ${tip}`);
+  expect(page.problems.length === 0, page.problems.join('; '));
+  await page.close();
+});
+
+test('job: a 202 shows progress from polling /v1/jobs/{id}, the page stays usable, then the result appears', async () => {
+  const page = await freshPage();
+  let polls = 0;
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 202, contentType: 'application/json',
+    headers: { Location: '/v1/jobs/j42' }, body: JSON.stringify({ job_id: 'j42', state: 'queued', progress: 0 }) }));
+  await page.route('**/v1/jobs/j42', (route) => {
+    polls++;
+    const body = polls < 4 ? { id: 'j42', state: 'running', progress: polls / 4 }
+      : { id: 'j42', state: 'done', progress: 1, result: fakeResult(0.42) };
+    return route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(body) });
+  });
+  await page.route('**/v1/maps/**', (route) => route.fulfill({ status: 404, contentType: 'application/problem+json',
+    body: JSON.stringify({ status: 404, title: 'Not Found', detail: 'no map at 300 m/s yet' }) }));
+  await ready(page);
+  await page.click('#submit');
+  await page.waitForFunction(() => document.getElementById('progress-bar').value >= 0.5 &&
+    !document.getElementById('progress').hidden, null, { timeout: 10000 });
+  expect(/Job running/.test(await page.textContent('#progress-text')), 'progress text');
+  // Not frozen: the form still takes input while the job runs.
+  await page.fill('#diameter', '31');
+  expect(await page.inputValue('#diameter') === '31', 'form did not take input during the job');
+  await page.waitForFunction(() => document.body.dataset.state === 'done', null, { timeout: 15000 });
+  expect(await page.isHidden('#progress'), 'progress still shown after the result');
+  expect(await page.getAttribute('#verdict', 'data-verdict') === 'rebound', 'verdict');
+  expect(/Rebounds/.test(await page.textContent('#verdict')), 'verdict wording');
+  expect(await page.textContent('#r-eta') === '0.420', 'eta shown');
+  expect(/no map at 300 m\/s yet/.test(await page.textContent('#map-status')), 'map 404 detail shown');
+  expect(polls >= 4, `polled ${polls} times`);
+  await page.close();
+});
+
+test('job: Cancel stops polling and sends DELETE /v1/jobs/{id}', async () => {
+  const page = await freshPage();
+  let deleted = 0;
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 202, headers: { Location: '/v1/jobs/j7' },
+    contentType: 'application/json', body: '{"job_id":"j7","state":"queued"}' }));
+  await page.route('**/v1/jobs/j7', (route) => {
+    if (route.request().method() === 'DELETE') { deleted++; return route.fulfill({ status: 204, body: '' }); }
+    return route.fulfill({ status: 200, contentType: 'application/json', body: '{"id":"j7","state":"running","progress":0.1}' });
+  });
+  await ready(page);
+  await page.click('#submit');
+  await page.waitForSelector('#progress:not([hidden])');
+  await page.click('#cancel');
+  await page.waitForFunction(() => document.body.dataset.state === 'cancelled');
+  await page.waitForTimeout(300);
+  expect(deleted === 1, `DELETE sent ${deleted} times`);
+  expect(await page.isHidden('#progress') && !(await page.isDisabled('#submit')), 'page not usable after cancel');
+  await page.close();
+});
+
+test('layout: no horizontal scrolling at laptop (1366), tablet landscape (1024) and portrait (768) widths', async () => {
+  for (const [width, height] of [[1366, 768], [1024, 768], [768, 1024]]) {
+    const page = await freshPage({ width, height });
+    await page.route('**/v1/predict', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeResult(0.86)) }));
+    await page.route('**/v1/maps/**', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeMap()) }));
+    await ready(page);
+    await page.click('#submit');
+    await page.waitForFunction(() => document.body.dataset.map === 'drawn');
+    const over = await page.evaluate(() => document.documentElement.scrollWidth - document.documentElement.clientWidth);
+    expect(over <= 0, `${width}px wide: page scrolls sideways by ${over}px`);
+    const mapW = await page.evaluate(() => document.getElementById('map-svg').getBoundingClientRect().width);
+    expect(mapW >= 300, `${width}px wide: map only ${mapW}px wide`);
+    await page.close();
+  }
+});
+
+/* ---------------- against the real API ---------------- */
+
+const QUERY = { substrate: 'pa6', particle: { material: 'Cu' }, diameter_um: 30, velocity_m_s: 300 };
+
+test('predict (real API): Cu on PA6, 30 um, 300 m/s shows the verdict, the numbers and the map', async () => {
+  if (!(await hasRoute('POST', '/v1/predict', Object.assign({ mode: 'cached' }, QUERY))))
+    return 'skip: this build has no POST /v1/predict';
+  const page = await freshPage({ width: 1366, height: 1000 });
+  await ready(page);
+  await page.click('#submit');
+  await page.waitForFunction(() => ['done', 'error', 'cancelled'].includes(document.body.dataset.state),
+    null, { timeout: SOLVE_TIMEOUT_MS, polling: 250 });
+  const formError = await page.textContent('#form-error');
+  expect(await page.evaluate(() => document.body.dataset.state) === 'done', `no result: ${formError}`);
+  // The same query again, now answered at once, straight from the API: the page must show its numbers.
+  const r = await api('POST', '/v1/predict', Object.assign({ mode: 'auto', wait_s: 60 }, QUERY));
+  expect(r.status === 200 && r.json, `API answered ${r.status}: ${r.text.slice(0, 200)}`);
+  const want = r.json;
+  expect(want.eta >= 0 && want.eta <= 1, `eta out of [0,1]: ${want.eta}`);
+  expect(await page.textContent('#r-eta') === want.eta.toFixed(3), `page eta ${await page.textContent('#r-eta')} vs API ${want.eta}`);
+  const verdict = await page.getAttribute('#verdict', 'data-verdict');
+  expect(verdict === want.verdict, `page verdict ${verdict} vs API ${want.verdict}`);
+  expect((want.eta > 0.8) === (verdict === 'deposit'), `verdict ${verdict} for eta ${want.eta} and threshold 0.8`);
+  const vtext = await page.textContent('#verdict');
+  expect(verdict === 'deposit' ? /Deposits/.test(vtext) : /Rebounds/.test(vtext), `verdict wording: ${vtext}`);
+  const bg = await page.$eval('#verdict', (e) => getComputedStyle(e).backgroundColor);
+  expect(bg === (verdict === 'deposit' ? 'rgb(220, 245, 227)' : 'rgb(253, 226, 225)'), `verdict colour ${bg}`);
+  if (typeof want.rebound_velocity_m_s === 'number') {
+    expect(await page.textContent('#r-vr') === `${want.rebound_velocity_m_s.toFixed(1)} m/s`, 'rebound velocity shown');
+    // eta = (Vin^2 - Vr^2) / Vin^2 (paper Eq. 4)
+    near(want.eta, 1 - (want.rebound_velocity_m_s / 300) ** 2, 2e-3, 'API eta vs its rebound velocity');
+  }
+  if (typeof want.deposition_probability === 'number')
+    expect(await page.textContent('#r-prob') === `${(100 * want.deposition_probability).toFixed(1)} %`, 'probability shown');
+  if (typeof want.coverage_pct === 'number')
+    expect(await page.textContent('#r-coverage') === `${want.coverage_pct.toFixed(1)} %`, 'coverage shown');
+  expect((await page.textContent('#r-source')).startsWith(want.source), 'source shown');
+  // The map at 300 m/s: drawn from /v1/maps when the daemon has one, else its problem detail is shown.
+  await page.waitForFunction(() => document.body.dataset.map === 'drawn' || document.body.dataset.map === 'none',
+    null, { timeout: 30000 });
+  const m = await api('GET', '/v1/maps/pa6?velocity_m_s=300&format=json');
+  const mapState = await page.evaluate(() => document.body.dataset.map);
+  if (m.status === 200) {
+    expect(mapState === 'drawn', 'the API has the map but the page did not draw it');
+    const cells = await page.$$eval('#map .cell', (c) => c.length);
+    const computed = await page.$$eval('#map .cell:not(.missing)', (c) => c.length);
+    expect(cells > 0, 'no cells drawn');
+    const nulls = JSON.stringify(m.json).match(/null/g);
+    expect(cells - computed <= (nulls ? nulls.length : 0), `${cells - computed} cells drawn missing, the API had ${nulls ? nulls.length : 0} nulls`);
+    expect(await page.$('#map .query circle'), 'query not marked on the map');
+  } else {
+    expect(mapState === 'none', `map HTTP ${m.status} but page state ${mapState}`);
+  }
+  if (SCREENSHOT) await page.screenshot({ path: SCREENSHOT, fullPage: true });
+  expect(page.problems.length === 0, page.problems.join('; '));
+  await page.close();
+});
+
+test('invalid (real API): a diameter of 5000 um shows the API\'s problem detail next to the diameter field', async () => {
+  const bad = Object.assign({}, QUERY, { diameter_um: 5000, mode: 'cached' });
+  if (!(await hasRoute('POST', '/v1/predict', bad))) return 'skip: this build has no POST /v1/predict';
+  const r = await api('POST', '/v1/predict', bad);
+  expect(r.status >= 400 && r.status < 500 && r.json && r.json.field, `API answered ${r.status} ${r.text.slice(0, 200)}`);
+  const page = await freshPage();
+  await ready(page);
+  await page.fill('#diameter', '5000');
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.state === 'error', null, { timeout: 15000 });
+  const msg = await page.textContent('#diameter-err');
+  expect(msg.includes(r.json.detail), `next to the diameter: "${msg}", the API said "${r.json.detail}"`);
+  expect(await page.getAttribute('#diameter', 'aria-invalid') === 'true', 'diameter not marked invalid');
+  expect(await page.evaluate(() => document.activeElement.id) === 'diameter', 'focus not moved to the bad field');
+  expect(await page.isHidden('#form-error'), 'error also shown on top of the form');
+  // Fixing the value clears the message.
+  await page.fill('#diameter', '30');
+  expect((await page.textContent('#diameter-err')) === '', 'message stays after editing');
+  await page.close();
+});
+
+test('invalid (page): an empty velocity is flagged next to its field without a request', async () => {
+  const page = await freshPage();
+  let posted = 0;
+  await page.route('**/v1/predict', (route) => { posted++; return route.fulfill({ status: 500, body: '' }); });
+  await ready(page);
+  await page.fill('#velocity', '');
+  await page.click('#submit');
+  expect(/Enter a number/.test(await page.textContent('#velocity-err')), 'no message next to velocity');
+  expect(posted === 0, 'a request went out with an empty field');
+  await page.close();
+});
+
+/* ---------------- runner ---------------- */
+
+async function main() {
+  const userDataDir = fs.mkdtempSync(path.join(SCRATCH, 'chromium-'));
+  ctx = await chromium.launchPersistentContext(userDataDir, {
+    executablePath: CHROMIUM, headless: true, args: FLAGS, timeout: 60000,
+  });
+  ctx.setDefaultTimeout(15000);
+  let passed = 0, failed = 0, skipped = 0;
+  for (const t of tests) {
+    const t0 = Date.now();
+    try {
+      const r = await t.fn();
+      if (typeof r === 'string' && r.startsWith('skip')) { skipped++; console.log(`SKIP ${t.name} (${r.slice(6)})`); }
+      else { passed++; console.log(`PASS ${t.name} (${Date.now() - t0} ms)`); }
+    } catch (e) {
+      failed++;
+      console.log(`FAIL ${t.name}: ${e.message.split('\n')[0]}`);
+    }
+  }
+  await ctx.close();
+  console.log(`${passed} passed, ${failed} failed${skipped ? `, ${skipped} skipped` : ''}`);
+  process.exit(failed ? 1 : 0);
+}
+main().catch((e) => { console.log(`browser: ${e.message}`); console.log('0 passed, 1 failed'); process.exit(1); });
