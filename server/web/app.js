@@ -492,6 +492,9 @@ async function loadMap(q, r, vin) {
     if (run !== state.run) return;
     if (!resp.ok) {
       $('map').hidden = true;
+      $('map-links').hidden = true;
+      $('map-keys').hidden = true;
+      $('map-readout').textContent = '';
       status.textContent = `No map: ${(body && (body.detail || body.title)) || `HTTP ${resp.status}`}`;
       document.body.dataset.map = 'none';
       return;
@@ -506,6 +509,9 @@ async function loadMap(q, r, vin) {
     const threshold = pick(body, 'eta_threshold', 'threshold') ?? pick(r, 'threshold', 'eta_threshold') ??
       substrateThreshold(sub);
     drawMap(grid, { density, diameter, eta: pick(r, 'eta') }, threshold);
+    const base = `/v1/maps/${encodeURIComponent(sub)}?velocity_m_s=${v}&format=`;
+    $('map-json').href = `${base}json`; $('map-csv').href = `${base}csv`; $('map-svg-link').href = `${base}svg`;
+    $('map-links').hidden = false;
     const missing = grid.eta.flat().filter((x) => !isNum(x)).length;
     status.textContent = `${grid.x.length} densities × ${grid.y.length} diameters` +
       (missing ? `, ${missing} cell${missing > 1 ? 's' : ''} missing (hatched, not computed yet)` : '') +
