@@ -381,6 +381,7 @@ function showJob(job) {
     const done = pick(p, 'done', 'completed'), total = pick(p, 'total');
     p = isNum(pick(p, 'fraction')) ? p.fraction : isNum(done) && isNum(total) && total > 0 ? done / total : undefined;
   }
+  if (!isNum(p) && isNum(job.done) && isNum(job.total) && job.total > 0) p = job.done / job.total;
   if (isNum(p) && p > 1) p /= 100;
   if (isNum(p)) $('progress-bar').value = Math.max(0, Math.min(1, p)); else $('progress-bar').removeAttribute('value');
   $('progress').dataset.jobState = st;
@@ -455,7 +456,15 @@ function impactVelocity(r, q) {
   if (isNum(v)) return v;
   return q.velocity_by === 'velocity' ? Number(q.velocity) : undefined;
 }
-function label(k) { return k.replace(/_/g, ' ').replace(/ (m s|um|g cm3|pct|mpa|c|mm|s|j|m)$/i, (m) => ` (${m.trim()})`); }
+// "contact_time_s" -> "contact time (s)": the unit suffixes of the API's names, written out.
+const UNITS = [['_g_cm3', 'g/cm³'], ['_m_s', 'm/s'], ['_kg_m2', 'kg/m²'], ['_g_m2', 'g/m²'], ['_kg_s', 'kg/s'],
+  ['_um', 'µm'], ['_mm', 'mm'], ['_mpa', 'MPa'], ['_pct', '%'], ['_c', '°C'], ['_k', 'K'], ['_j', 'J'],
+  ['_ms', 'ms'], ['_s', 's'], ['_m', 'm'], ['_kg', 'kg'], ['_pa', 'Pa']];
+function label(k) {
+  for (const [suffix, unit] of UNITS)
+    if (k.toLowerCase().endsWith(suffix) && k.length > suffix.length) return `${k.slice(0, -suffix.length).replace(/_/g, ' ')} (${unit})`;
+  return k.replace(/_/g, ' ');
+}
 function cellText(v) {
   if (isNum(v)) return Math.abs(v) >= 1e5 || (v !== 0 && Math.abs(v) < 1e-3) ? v.toExponential(3) : String(+v.toPrecision(6));
   if (Array.isArray(v) && v.every((x) => !x || typeof x !== 'object')) return v.map(cellText).join(', ');
