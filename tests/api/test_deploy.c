@@ -336,7 +336,7 @@ PD_TEST(deploy, notify_abstract_socket_and_bad_address)
  * tests/deploy/check_manifests.py parses them and lists the polydep commands they would run. */
 PD_TEST(deploy, cluster_manifests_agree)
 {
-    char root[4096], cmd[4400];
+    char root[4096], cmd[8400];
     pd_src_path("deploy", root, sizeof root); /* "deploy" or "<build>/../deploy" */
     root[strlen(root) - strlen("deploy")] = '\0';
     if (!root[0]) snprintf(root, sizeof root, ".");
