@@ -18,7 +18,7 @@
 
 /* Calibrated constants (Table 4 fit, docs/coverage.md). */
 #define PD_COVERAGE_ETA_THRESHOLD 0.8 /* the paper's eta_c */
-#define PD_COVERAGE_ETA_WIDTH 0.0401  /* w, fitted */
+#define PD_COVERAGE_ETA_WIDTH 0.04012 /* w, fitted */
 #define PD_COVERAGE_EROSION_J_M2 323.4 /* G_e, fitted */
 
 typedef struct pd_coverage_model {
