@@ -82,7 +82,7 @@ pd_status pd_nozzle_preset(const char *name, pd_nozzle_geometry *g, pd_error *er
         /* coldspray.md 2.4: HPCS throats ~2-3 mm, exit/throat area ratio ~5-9 [L]; generic */
         snprintf(g->name, sizeof g->name, "%s", name);
         g->throat_d_m = 2.0e-3;
-        g->exit_d_m = 5.0e-3;
+        g->exit_d_m = 4.5e-3;
         g->divergent_len_m = 0.150;
         g->p0_min_pa = 1.5e6;
         g->p0_max_pa = 5.0e6;

@@ -4,7 +4,7 @@
  * research/coldspray.md sections 2.1-2.3; docs/coverage.md section "Nozzle".
  *
  * The presets are GENERIC: "generic-low-pressure" (2.5 -> 3.0 mm, 100 mm divergent, air 0.4-1.0 MPa,
- * like the paper's Rus Sonic class of machine) and "generic-high-pressure" (2.0 -> 5.0 mm, 150 mm,
+ * like the paper's Rus Sonic class of machine) and "generic-high-pressure" (2.0 -> 4.5 mm, 150 mm,
  * N2/He 1.5-5 MPa). They are not any vendor's drawing; give the real geometry when you have it.
  * Pressures are ABSOLUTE stagnation pressures. Units SI. Re-entrant, no global state. */
 #ifndef PD_NOZZLE_H

@@ -170,7 +170,7 @@ PD_TEST(nozzle, trends_and_warnings)
     PD_EXPECT(strlen(pd_nozzle_warning_str(PD_NOZ_WARN_STANDOFF)) > 10, "warning text");
     /* a high-pressure nozzle at low pressure: a shock inside */
     PD_EXPECT(pd_nozzle_preset("generic-high-pressure", &in.geometry, &e) == PD_OK, "%s", e.msg);
-    in.p0_pa = 0.5e6;
+    in.p0_pa = 0.4e6;
     in.particle_diameter_m = 30e-6;
     in.standoff_m = 0.03;
     PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_OK, "%s", e.msg);
