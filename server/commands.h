@@ -5,5 +5,7 @@
 #define PD_COMMANDS_H
 
 int pd_cmd_version(int argc, char **argv);
+int pd_cmd_nozzle(int argc, char **argv);
+int pd_cmd_coverage(int argc, char **argv);
 
 #endif

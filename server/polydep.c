@@ -22,6 +22,8 @@ int pd_cmd_version(int argc, char **argv)
 
 static const pd_cmd commands[] = {
     {"version", pd_cmd_version, "print the version and the solver model version"},
+    {"nozzle", pd_cmd_nozzle, "impact velocity per particle size from the spray settings (JSON)"},
+    {"coverage", pd_cmd_coverage, "deposition probability, PSD fractions and area coverage (JSON)"},
 };
 
 static void usage(FILE *out)

@@ -244,7 +244,7 @@ size_t pd_coverage_paper_cases(pd_coverage_case *cases, size_t max)
     size_t n = 0;
     for (size_t i = 0; i < sizeof rows / sizeof rows[0] && n < max; i++) {
         pd_coverage_case *c = &cases[n];
-        if (pd_psd_paper_powder(rows[i].powder, &c->psd, &c->density_kg_m3, NULL)) continue;
+        if (pd_psd_paper_powder(rows[i].powder, &c->psd, &c->density_kg_m3, NULL, NULL)) continue;
         c->label = rows[i].label;
         c->velocity_m_s = rows[i].v;
         c->eta = rows[i].eta;

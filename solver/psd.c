@@ -94,15 +94,16 @@ static const struct {
 };
 
 pd_status pd_psd_paper_powder(const char *name, pd_psd *psd, double *density_kg_m3,
-                              pd_error *err)
+                              pd_psd_fit_info *info, pd_error *err)
 {
     for (size_t i = 0; i < sizeof paper_powders / sizeof paper_powders[0]; i++) {
         if (name && strcmp(name, paper_powders[i].name) == 0) {
             if (density_kg_m3) *density_kg_m3 = paper_powders[i].density_g_cm3 * 1000.0;
-            if (!psd) return PD_OK;
+            pd_psd tmp;
             return pd_psd_from_d10_d50_d90(paper_powders[i].d10_um * 1e-6,
                                            paper_powders[i].d50_um * 1e-6,
-                                           paper_powders[i].d90_um * 1e-6, psd, NULL, err);
+                                           paper_powders[i].d90_um * 1e-6, psd ? psd : &tmp, info,
+                                           err);
         }
     }
     return pd_fail(err, PD_ENOTFOUND, "psd: no paper powder '%s' (known: Sn, Cu)",

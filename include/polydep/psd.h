@@ -54,9 +54,10 @@ pd_status pd_psd_from_d10_d50_d90(double d10_m, double d50_m, double d90_m, pd_p
 /* D50 (by mass) and geometric standard deviation sigma_g = d84/d50 >= 1 (1: one size). */
 pd_status pd_psd_from_median_gsd(double d50_m, double gsd, pd_psd *out, pd_error *err);
 
-/* The paper's Table 1 powders ("Sn", "Cu"): PSD fitted to D10/D50/D90 and density in kg/m3. */
+/* The paper's Table 1 powders ("Sn", "Cu"): PSD fitted to D10/D50/D90 and density in kg/m3.
+ * psd, density_kg_m3 and info may be NULL. */
 pd_status pd_psd_paper_powder(const char *name, pd_psd *psd, double *density_kg_m3,
-                              pd_error *err);
+                              pd_psd_fit_info *info, pd_error *err);
 
 /* Mass-weighted quantile, e.g. q = 0.5 for the mass median. */
 double pd_psd_quantile_m(const pd_psd *psd, double q);

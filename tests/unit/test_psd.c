@@ -72,9 +72,9 @@ PD_TEST(psd, paper_powders_fit_and_flags)
                  exp(p.mu_ln_m) * 1e6, exp(p.sigma_ln), pd_psd_sauter_m(&p) * 1e6,
                  100 * info.max_rel_misfit);
     double rho;
-    PD_EXPECT(pd_psd_paper_powder("Cu", &p, &rho, &e) == PD_OK, "%s", e.msg);
+    PD_EXPECT(pd_psd_paper_powder("Cu", &p, &rho, NULL, &e) == PD_OK, "%s", e.msg);
     PD_EXPECT_NEAR(rho, 8960, 1e-9, "Cu density");
-    PD_EXPECT(pd_psd_paper_powder("W", &p, &rho, &e) == PD_ENOTFOUND, "unknown powder accepted");
+    PD_EXPECT(pd_psd_paper_powder("W", &p, &rho, NULL, &e) == PD_ENOTFOUND, "unknown powder accepted");
 }
 
 PD_TEST(psd, nodes_carry_exact_fractions)

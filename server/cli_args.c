@@ -1,0 +1,160 @@
+/* cli_args.c — option helpers for the polydep subcommands (cli_args.h). */
+#include "cli_args.h"
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+int pd_cli_number(const char *cmd, const char *opt, const char *val, double lo, double hi,
+                  double *out)
+{
+    char *end = NULL;
+    double v = val ? strtod(val, &end) : NAN;
+    if (!val || end == val || *end || !isfinite(v) || v < lo || v > hi) {
+        fprintf(stderr, "polydep %s: %s needs a number in %g..%g, got '%s'\n", cmd, opt, lo, hi,
+                val ? val : "");
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+int pd_cli_number_list(const char *cmd, const char *opt, const char *val, double lo, double hi,
+                       double *out, int max)
+{
+    char buf[512];
+    if (!val || strlen(val) >= sizeof buf) {
+        fprintf(stderr, "polydep %s: %s needs a comma-separated list\n", cmd, opt);
+        return -1;
+    }
+    strcpy(buf, val);
+    int n = 0;
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        if (n >= max) {
+            fprintf(stderr, "polydep %s: %s takes at most %d values\n", cmd, opt, max);
+            return -1;
+        }
+        if (pd_cli_number(cmd, opt, tok, lo, hi, &out[n])) return -1;
+        n++;
+    }
+    if (n == 0) fprintf(stderr, "polydep %s: %s needs at least one value\n", cmd, opt);
+    return n ? n : -1;
+}
+
+const char pd_cli_process_usage[] =
+    "  --gas air|nitrogen|helium   process gas (air)\n"
+    "  --pressure-mpa P            inlet pressure, absolute (0.7)\n"
+    "  --temperature-c T           inlet gas temperature (25)\n"
+    "  --nozzle NAME               generic-low-pressure | generic-high-pressure (GENERIC presets)\n"
+    "  --throat-mm D --exit-mm D --divergent-mm L   custom conical nozzle instead of a preset\n"
+    "  --standoff-mm S             nozzle exit to substrate (30)\n"
+    "  --ambient-kpa P             ambient pressure (101.325)\n"
+    "  --injection-m-s V           particle speed at the throat (30)\n";
+
+static int custom_geometry(pd_nozzle_input *in)
+{
+    if (strcmp(in->geometry.name, "custom") != 0) {
+        memset(&in->geometry, 0, sizeof in->geometry);
+        strcpy(in->geometry.name, "custom");
+        in->geometry.throat_d_m = 2.5e-3;
+        in->geometry.exit_d_m = 3.0e-3;
+        in->geometry.divergent_len_m = 0.1;
+    }
+    return 1;
+}
+
+int pd_cli_process_option(const char *cmd, const char *opt, const char *val, pd_nozzle_input *in)
+{
+    double x;
+    pd_error e;
+    if (strcmp(opt, "--gas") == 0) {
+        if (pd_nozzle_gas_from_name(val, &in->gas, &e)) {
+            fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
+            return -1;
+        }
+        return 1;
+    }
+    if (strcmp(opt, "--nozzle") == 0) {
+        if (pd_nozzle_preset(val, &in->geometry, &e)) {
+            fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
+            return -1;
+        }
+        return 1;
+    }
+    static const struct {
+        const char *opt;
+        double lo, hi, scale, offset;
+        int what;
+    } nums[] = {
+        {"--pressure-mpa", 0.01, 20, 1e6, 0, 0},  {"--temperature-c", -100, 1300, 1, 273.15, 1},
+        {"--standoff-mm", 0, 500, 1e-3, 0, 2},    {"--ambient-kpa", 1, 1000, 1e3, 0, 3},
+        {"--injection-m-s", 0.1, 499, 1, 0, 4},   {"--throat-mm", 0.01, 100, 1e-3, 0, 5},
+        {"--exit-mm", 0.01, 200, 1e-3, 0, 6},     {"--divergent-mm", 1, 2000, 1e-3, 0, 7},
+    };
+    for (size_t i = 0; i < sizeof nums / sizeof nums[0]; i++) {
+        if (strcmp(opt, nums[i].opt) != 0) continue;
+        if (pd_cli_number(cmd, opt, val, nums[i].lo, nums[i].hi, &x)) return -1;
+        x = x * nums[i].scale + nums[i].offset;
+        switch (nums[i].what) {
+        case 0: in->p0_pa = x; break;
+        case 1: in->t0_k = x; break;
+        case 2: in->standoff_m = x; break;
+        case 3: in->ambient_pa = x; break;
+        case 4: in->injection_velocity_m_s = x; break;
+        case 5: custom_geometry(in), in->geometry.throat_d_m = x; break;
+        case 6: custom_geometry(in), in->geometry.exit_d_m = x; break;
+        default: custom_geometry(in), in->geometry.divergent_len_m = x; break;
+        }
+        return 1;
+    }
+    return 0;
+}
+
+void pd_cli_nozzle_json(cJSON *obj, const pd_nozzle_input *in, const pd_nozzle_result *r)
+{
+    cJSON *p = cJSON_AddObjectToObject(obj, "process");
+    cJSON_AddStringToObject(p, "gas", pd_nozzle_gas_name(in->gas));
+    cJSON_AddNumberToObject(p, "pressure_mpa", in->p0_pa * 1e-6);
+    cJSON_AddNumberToObject(p, "temperature_c", in->t0_k - 273.15);
+    cJSON_AddStringToObject(p, "nozzle", in->geometry.name);
+    cJSON_AddBoolToObject(p, "nozzle_is_generic", strncmp(in->geometry.name, "generic-", 8) == 0);
+    cJSON_AddNumberToObject(p, "throat_mm", in->geometry.throat_d_m * 1e3);
+    cJSON_AddNumberToObject(p, "exit_mm", in->geometry.exit_d_m * 1e3);
+    cJSON_AddNumberToObject(p, "divergent_mm", in->geometry.divergent_len_m * 1e3);
+    cJSON_AddNumberToObject(p, "standoff_mm", in->standoff_m * 1e3);
+    cJSON *g = cJSON_AddObjectToObject(obj, "gas_flow");
+    cJSON_AddNumberToObject(g, "mass_flow_g_s", r->mass_flow_kg_s * 1e3);
+    cJSON_AddNumberToObject(g, "exit_mach", r->exit_mach);
+    cJSON_AddNumberToObject(g, "exit_velocity_m_s", r->exit_velocity_m_s);
+    cJSON_AddNumberToObject(g, "exit_pressure_kpa", r->exit_pressure_pa * 1e-3);
+    cJSON_AddNumberToObject(g, "exit_temperature_c", r->exit_temperature_k - 273.15);
+    cJSON_AddNumberToObject(g, "jet_velocity_m_s", r->jet_velocity_m_s);
+    cJSON_AddNumberToObject(g, "jet_core_mm", r->core_length_m * 1e3);
+    cJSON_AddNumberToObject(g, "shock_layer_mm", r->shock_layer_m * 1e3);
+}
+
+void pd_cli_warnings_json(cJSON *arr, unsigned flags, int count, const char *(*str)(unsigned))
+{
+    for (int i = 0; i < count; i++) {
+        if (!(flags & (1u << i))) continue;
+        const char *s = str(1u << i);
+        int dup = 0;
+        cJSON *it;
+        cJSON_ArrayForEach(it, arr) if (cJSON_IsString(it) && strcmp(it->valuestring, s) == 0) dup = 1;
+        if (!dup) cJSON_AddItemToArray(arr, cJSON_CreateString(s));
+    }
+}
+
+int pd_cli_print_json(cJSON *json)
+{
+    char *text = json ? cJSON_Print(json) : NULL;
+    cJSON_Delete(json);
+    if (!text) {
+        fprintf(stderr, "polydep: out of memory printing JSON\n");
+        return 1;
+    }
+    puts(text);
+    cJSON_free(text);
+    return 0;
+}
