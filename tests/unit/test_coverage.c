@@ -6,6 +6,7 @@
 #include <string.h>
 #include "harness.h"
 #include "polydep/coverage.h"
+#include "polydep/nozzle.h"
 #include "polydep/psd.h"
 
 /* Coverage of one powder with one eta and one velocity at every node. */
@@ -218,4 +219,62 @@ PD_TEST(coverage, eta_for_inverts_predict_and_warns)
     PD_EXPECT(r.warnings & PD_COV_WARN_DOSE, "unsaturated dose not flagged");
     PD_EXPECT(strstr(pd_coverage_warning_str(PD_COV_WARN_VELOCITY), "200..400") != NULL,
               "warning text");
+}
+
+/* Table 5 of the seed paper (../shared/data/paper_table5_literature.csv) is COMPARED, not fitted: for
+ * each row the velocity comes from the nozzle model (generic low-pressure nozzle, air, 25 C, 30 mm)
+ * at the stated pressure, or from the stated velocity; the powder is its D50 with sigma_g = 1.5
+ * (assumed; only D50 is given); the dose is the paper's default. The note gives the eta our coverage
+ * model needs for the stated coverage beside the eta the paper read from its maps. The rows with 100 %
+ * coverage must be reachable with eta <= 1 at a velocity the nozzle gives; the ref-46 row is reported,
+ * not asserted (see docs/coverage.md). */
+PD_TEST(coverage, table5_comparison)
+{
+    static const struct {
+        const char *src, *powder;
+        double d50_um, rho, p_mpa, v_m_s, cov;
+        const char *eta_text;
+    } rows[] = {
+        {"seed paper", "Cu", 32, 8960, 0.7, 0, 1.00, ">0.85"},
+        {"seed paper", "Sn", 6.5, 7310, 0.7, 0, 1.00, ">0.8"},
+        {"ref 46 (PA6)", "Cu", 5, 8960, 0.5, 0, 0.2205, "<0.7"},
+        {"ref 47 (GFRP)", "Sn", 17, 7310, 0.7, 0, 1.00, ">0.9"},
+        {"ref 10 (PA6)", "Sn", 14, 7310, 0, 400, 1.00, ">0.9"},
+    };
+    pd_coverage_model m;
+    pd_coverage_model_default(&m);
+    double mass = paper_dose();
+    for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+        pd_psd psd;
+        pd_psd_node nd[10];
+        double vel[10];
+        pd_error e;
+        PD_EXPECT(pd_psd_from_median_gsd(rows[i].d50_um * 1e-6, 1.5, &psd, &e) == PD_OK, "%s", e.msg);
+        PD_EXPECT(pd_psd_nodes(&psd, 10, nd, &e) == PD_OK, "%s", e.msg);
+        double v50 = rows[i].v_m_s;
+        for (int k = 0; k < 10; k++) {
+            if (rows[i].p_mpa > 0) {
+                pd_nozzle_input in;
+                pd_nozzle_result r;
+                pd_nozzle_input_default(&in);
+                in.p0_pa = rows[i].p_mpa * 1e6;
+                in.particle_density_kg_m3 = rows[i].rho;
+                in.particle_diameter_m = nd[k].diameter_m;
+                PD_EXPECT(pd_nozzle_solve(&in, &r, &e) == PD_OK, "%s", e.msg);
+                vel[k] = r.impact_velocity_m_s;
+            } else {
+                vel[k] = rows[i].v_m_s;
+            }
+        }
+        if (rows[i].p_mpa > 0) v50 = 0.5 * (vel[4] + vel[5]);
+        pd_coverage_input in = {rows[i].rho, pd_psd_sauter_m(&psd), nd, 10, NULL, vel, mass};
+        double target = rows[i].cov >= 1 ? 0.99 : rows[i].cov, eta;
+        PD_EXPECT(pd_coverage_eta_for(&m, &in, target, &eta, &e) == PD_OK, "%s: %s", rows[i].src,
+                  e.msg);
+        pd_test_note(t, "%-13s %s D50 %4.1f um, V(D50) %3.0f m/s, coverage %5.1f %%: model needs eta "
+                     "%.3f, paper eta %s",
+                     rows[i].src, rows[i].powder, rows[i].d50_um, v50, 100 * rows[i].cov, eta,
+                     rows[i].eta_text);
+        if (rows[i].cov >= 1) PD_EXPECT(eta < 1.0, "%s: 99 %% coverage needs eta %g", rows[i].src, eta);
+    }
 }
