@@ -64,31 +64,21 @@ static double viscosity(pd_gas gas, double t_k)
     }
 }
 
+/* GENERIC presets. Low pressure: research/coldspray.md 2.2 nozzle A (2.5 -> 3.0 mm, 100 mm), near
+ * ideal expansion at 0.6 MPa. High pressure: coldspray.md 2.4, HPCS throats ~2-3 mm and exit/throat
+ * area ratios ~5-9 [L]; 2.0 -> 4.5 mm (ratio 5.1) is near ideal expansion for N2 at 3 MPa. */
+static const pd_nozzle_geometry presets[] = {
+    {"generic-low-pressure", 2.5e-3, 3.0e-3, 0.100, 0.4e6, 1.0e6, 273.15 + 600},
+    {"generic-high-pressure", 2.0e-3, 4.5e-3, 0.150, 1.5e6, 5.0e6, 273.15 + 1000},
+};
+
 pd_status pd_nozzle_preset(const char *name, pd_nozzle_geometry *g, pd_error *err)
 {
-    memset(g, 0, sizeof *g);
-    if (name && strcmp(name, "generic-low-pressure") == 0) {
-        /* research/coldspray.md 2.2 nozzle A (2.5 -> 3.0 mm, 100 mm), near ideal expansion at 0.6 MPa */
-        snprintf(g->name, sizeof g->name, "%s", name);
-        g->throat_d_m = 2.5e-3;
-        g->exit_d_m = 3.0e-3;
-        g->divergent_len_m = 0.100;
-        g->p0_min_pa = 0.4e6;
-        g->p0_max_pa = 1.0e6;
-        g->t0_max_k = 273.15 + 600;
-        return PD_OK;
-    }
-    if (name && strcmp(name, "generic-high-pressure") == 0) {
-        /* coldspray.md 2.4: HPCS throats ~2-3 mm, exit/throat area ratio ~5-9 [L]; generic */
-        snprintf(g->name, sizeof g->name, "%s", name);
-        g->throat_d_m = 2.0e-3;
-        g->exit_d_m = 4.5e-3;
-        g->divergent_len_m = 0.150;
-        g->p0_min_pa = 1.5e6;
-        g->p0_max_pa = 5.0e6;
-        g->t0_max_k = 273.15 + 1000;
-        return PD_OK;
-    }
+    for (size_t i = 0; i < sizeof presets / sizeof presets[0]; i++)
+        if (name && strcmp(name, presets[i].name) == 0) {
+            *g = presets[i];
+            return PD_OK;
+        }
     return pd_fail(err, PD_ENOTFOUND,
                    "nozzle: unknown preset '%s' (generic-low-pressure, generic-high-pressure)",
                    name ? name : "(null)");
