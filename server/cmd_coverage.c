@@ -4,6 +4,7 @@
  * JSON. `--calibrate` prints the Table 4 fit instead. solver/psd.c, solver/coverage.c. */
 #include <math.h>
 #include <stdio.h>
+#include <gsl/gsl_errno.h>
 #include <string.h>
 #include "cli_args.h"
 #include "commands.h"
@@ -136,6 +137,7 @@ static int print_calibration(void)
 
 int pd_cmd_coverage(int argc, char **argv)
 {
+    gsl_set_error_handler_off(); /* the solver checks GSL return codes; this is the CLI's main */
     pd_psd psd;
     pd_psd_fit_info fit_info = {0};
     double rho = 0, eta_all = NAN, v_all = NAN;

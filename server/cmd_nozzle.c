@@ -1,6 +1,7 @@
 /* cmd_nozzle.c — `polydep nozzle`: impact velocity per particle size from the spray settings
  * (solver/nozzle.c), printed as JSON. */
 #include <stdio.h>
+#include <gsl/gsl_errno.h>
 #include <string.h>
 #include "cli_args.h"
 #include "commands.h"
@@ -21,6 +22,7 @@ static void usage(FILE *out)
 
 int pd_cmd_nozzle(int argc, char **argv)
 {
+    gsl_set_error_handler_off(); /* the solver checks GSL return codes; this is the CLI's main */
     pd_nozzle_input in;
     pd_nozzle_input_default(&in);
     double d_um[MAX_SIZES] = {30};

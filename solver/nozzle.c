@@ -11,7 +11,8 @@
  * shock layer slows mainly fine and light particles). The particle is a sphere at the inlet
  * temperature, driven only by drag, C_D from Henderson (1976, coldspray.md 2.2):
  *   m dv/dt = (pi d^2 / 8) rho C_D |u - v| (u - v),   written in x: dv/dx = 3 rho C_D |u-v|(u-v) / (4 rho_p d v)
- * integrated with gsl_odeiv2 (RKF45, adaptive) segment by segment, from the throat to the wall. */
+ * integrated with gsl_odeiv2 (RKF45, adaptive) segment by segment, from the throat to the wall; in
+ * the stagnation layer in time instead of x, because a fine particle may never reach the wall. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -111,6 +112,7 @@ static const char *const warning_text[PD_NOZ_WARN_COUNT] = {
     "low-confidence",
     "particle outside 5..100 um or 1..20 g/cm3",
     "stand-off outside 10..60 mm: free-jet decay is extrapolated",
+    "the particle follows the gas in front of the substrate and does not impact (velocity 0)",
 };
 
 const char *pd_nozzle_warning_str(unsigned flag)
@@ -273,7 +275,7 @@ static void layer_state(const flow *f, double x, gas_state *s)
 
 typedef struct {
     flow *f;
-    int region; /* 0 nozzle, 1 jet, 2 layer */
+    int region; /* 0 nozzle, 1 free jet */
 } ode_ctx;
 
 static int particle_rhs(double x, const double y[], double dydx[], void *p)
@@ -282,16 +284,15 @@ static int particle_rhs(double x, const double y[], double dydx[], void *p)
     flow *f = c->f;
     gas_state s;
     double v = y[0];
-    if (!(v > 1e-6) || !isfinite(v)) return GSL_EBADFUNC;
+    /* a trial step that overshoots to v <= 0: GSL_FAILURE makes gsl_odeiv2 retry a smaller step */
+    if (!(v > 1e-6) || !isfinite(v)) return GSL_FAILURE;
     if (c->region == 0) {
         if (nozzle_state(f, x, &s)) {
             f->failed = 1;
             return GSL_EBADFUNC;
         }
-    } else if (c->region == 1) {
-        jet_state(f, x, &s);
     } else {
-        layer_state(f, x, &s);
+        jet_state(f, x, &s);
     }
     double rel = s.u - v;
     double ar = fabs(rel);
@@ -308,7 +309,71 @@ static int particle_rhs(double x, const double y[], double dydx[], void *p)
     return GSL_SUCCESS;
 }
 
-/* Advance the particle velocity *v from x0 to x1 through one region. */
+static int layer_rhs_time(double t, const double y[], double dydt[], void *p)
+{
+    (void)t;
+    flow *f = p;
+    gas_state s;
+    layer_state(f, fmin(y[0], f->wall), &s);
+    double rel = s.u - y[1], ar = fabs(rel);
+    dydt[0] = y[1];
+    dydt[1] = 0;
+    if (ar < 1e-12) return GSL_SUCCESS;
+    double re = s.rho * ar * f->d_p / viscosity(f->gas, s.t);
+    double mach = ar / sqrt(f->g * f->r * s.t);
+    double cd = pd_nozzle_drag_coefficient(re, mach, f->t0 / s.t, f->g);
+    /* m dv/dt = (pi d^2/8) rho C_D |u-v| (u-v) */
+    dydt[1] = 3 * s.rho * cd * ar * rel / (4 * f->rho_p * f->d_p);
+    return GSL_SUCCESS;
+}
+
+/* The stagnation layer in time, state (x, v): a fine particle that follows the decelerating gas
+ * approaches the wall ever more slowly (Stokes number below about 1/4 in a stagnation flow) and is
+ * reported as not impacting (*stalled = 1, *v = 0) when it has not arrived after 200 transit times. */
+static pd_status integrate_layer(flow *f, double x0, double x1, double *v, int *stalled,
+                                 pd_error *err)
+{
+    *stalled = 0;
+    if (x1 <= x0) return PD_OK;
+    gsl_odeiv2_system sys = {layer_rhs_time, NULL, 2, f};
+    gsl_odeiv2_step *st = gsl_odeiv2_step_alloc(gsl_odeiv2_step_rkf45, 2);
+    gsl_odeiv2_control *ct = gsl_odeiv2_control_y_new(1e-12, 1e-8);
+    gsl_odeiv2_evolve *ev = gsl_odeiv2_evolve_alloc(2);
+    pd_status rc = PD_OK;
+    if (!st || !ct || !ev) {
+        rc = pd_fail(err, PD_ENOMEM, "nozzle: out of memory");
+        goto done;
+    }
+    double transit = (x1 - x0) / fmax(*v, 1.0);
+    double t = 0, t_end = 200 * transit, h = transit * 1e-3;
+    double y[2] = {x0, *v};
+    for (long steps = 0;; steps++) {
+        double px = y[0], pv = y[1];
+        int status = gsl_odeiv2_evolve_apply(ev, ct, st, &sys, &t, t_end, &h, y);
+        if (status != GSL_SUCCESS || !isfinite(y[1]) || steps > 1000000) {
+            rc = pd_fail(err, PD_ENUMERIC, "nozzle: particle integration failed in the "
+                         "stagnation layer (%s)", gsl_strerror(status));
+            goto done;
+        }
+        if (y[0] >= x1) { /* crossed the wall during this step: interpolate linearly */
+            double w = y[0] > px ? (x1 - px) / (y[0] - px) : 1;
+            *v = pv + w * (y[1] - pv);
+            goto done;
+        }
+        if (t >= t_end) {
+            *stalled = 1;
+            *v = 0;
+            goto done;
+        }
+    }
+done:
+    if (ev) gsl_odeiv2_evolve_free(ev);
+    if (ct) gsl_odeiv2_control_free(ct);
+    if (st) gsl_odeiv2_step_free(st);
+    return rc;
+}
+
+/* Advance the particle velocity *v from x0 to x1 through the nozzle (region 0) or free jet (1). */
 static pd_status integrate(flow *f, int region, double x0, double x1, double *v, pd_error *err)
 {
     if (x1 <= x0) return PD_OK;
@@ -323,8 +388,7 @@ static pd_status integrate(flow *f, int region, double x0, double x1, double *v,
     int status = gsl_odeiv2_driver_apply(d, &x, x1, y);
     gsl_odeiv2_driver_free(d);
     if (status != GSL_SUCCESS || !isfinite(y[0])) {
-        static const char *const where[3] = {"in the nozzle", "in the free jet",
-                                             "in the stagnation layer"};
+        static const char *const where[2] = {"in the nozzle", "in the free jet"};
         return pd_fail(err, PD_ENUMERIC,
                        "nozzle: particle integration failed %s at x = %.1f mm (%s); a very fine "
                        "particle may have stopped",
@@ -435,8 +499,10 @@ pd_status pd_nozzle_solve(const pd_nozzle_input *in, pd_nozzle_result *out, pd_e
     if ((rc = integrate(&f, 0, 0, f.ld, &v, err))) return rc;
     out->particle_exit_velocity_m_s = v;
     if ((rc = integrate(&f, 1, f.ld, f.layer_start, &v, err))) return rc;
-    if ((rc = integrate(&f, 2, f.layer_start, f.wall, &v, err))) return rc;
+    int stalled = 0;
+    if ((rc = integrate_layer(&f, f.layer_start, f.wall, &v, &stalled, err))) return rc;
     out->impact_velocity_m_s = v;
+    if (stalled || v < 0.01 * f.u2) out->warnings |= PD_NOZ_WARN_NO_IMPACT;
 
     /* warnings: outside what was checked, never silent */
     if (geo->p0_max_pa > 0) {

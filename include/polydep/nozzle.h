@@ -57,7 +57,8 @@ void pd_nozzle_input_default(pd_nozzle_input *in);
 #define PD_NOZ_WARN_FINE_OR_LIGHT 0x40u /* d < 10 um or rho < 3 g/cm3: stand-off model weak */
 #define PD_NOZ_WARN_PARTICLE 0x80u     /* d outside 5..100 um or rho outside 1..20 g/cm3 */
 #define PD_NOZ_WARN_STANDOFF 0x100u    /* stand-off outside 10..60 mm */
-#define PD_NOZ_WARN_COUNT 9
+#define PD_NOZ_WARN_NO_IMPACT 0x200u   /* swept aside in front of the wall: impact velocity 0 */
+#define PD_NOZ_WARN_COUNT 10
 const char *pd_nozzle_warning_str(unsigned flag);
 
 typedef struct pd_nozzle_result {

@@ -176,6 +176,19 @@ PD_TEST(nozzle, trends_and_warnings)
     PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_OK, "%s", e.msg);
     PD_EXPECT(r2.warnings & PD_NOZ_WARN_SHOCK_INSIDE, "shock inside not flagged (pe %g)",
               r2.exit_pressure_pa);
+    /* a sub-micron particle follows the stagnation flow (Stokes number << 1/4) and does not impact;
+     * a 3 um one (Stokes number >> 1/4) does */
+    pd_nozzle_input_default(&in);
+    in.particle_density_kg_m3 = 2700;
+    in.particle_diameter_m = 0.3e-6;
+    PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_OK, "%s", e.msg);
+    PD_EXPECT(r2.warnings & PD_NOZ_WARN_NO_IMPACT, "0.3 um Al not flagged, %g m/s",
+              r2.impact_velocity_m_s);
+    PD_EXPECT(r2.impact_velocity_m_s < 1, "0.3 um Al impact %g m/s", r2.impact_velocity_m_s);
+    in.particle_diameter_m = 3e-6;
+    PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_OK, "%s", e.msg);
+    PD_EXPECT(!(r2.warnings & PD_NOZ_WARN_NO_IMPACT) && r2.impact_velocity_m_s > 100,
+              "3 um Al: %g m/s", r2.impact_velocity_m_s);
     /* errors a user can act on */
     in.p0_pa = 0.15e6;
     PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_EINVAL && strstr(e.msg, "choke"), "no choke: %s",
