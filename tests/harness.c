@@ -5,6 +5,7 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+#include <gsl/gsl_errno.h>
 #include "harness.h"
 
 #define PD_MAX_TESTS 2048
@@ -99,6 +100,8 @@ int main(int argc, char **argv)
     const char *slash = strrchr(argv[0], '/');
     if (slash) snprintf(self_dir, sizeof self_dir, "%.*s", (int)(slash - argv[0]), argv[0]);
 
+    /* As in the daemon: GSL errors come back as return codes, never as an abort (STYLE.md). */
+    gsl_set_error_handler_off();
     setvbuf(stdout, NULL, _IOLBF, 0);
     qsort(registry, (size_t)n_registered, sizeof registry[0], cmp_entry);
     for (int i = 0; i < n_registered; i++) {
