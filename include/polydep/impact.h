@@ -31,6 +31,9 @@ typedef struct pd_impact_input {
     double width_radii, depth_radii; /* substrate size in particle radii (5, 5) */
     double time_limit_d_over_v;      /* simulated time limit in units of diameter / velocity */
     pd_mesh_level mesh;
+    double mesh_h_radii;             /* > 0: element size under the contact in radii, overrides mesh's */
+    double mesh_fine_radii;          /* > 0: extent of the uniform fine zone in radii (1.5) */
+    const struct pd_fe_controls *fe_controls; /* NULL: the defaults of fe.h (hourglass, bulk viscosity, dt) */
     int keep_history;                /* 1: fill pd_impact_result.history */
     /* Called now and then with the fraction of the time limit done; non-zero return cancels the run
      * (pd_impact_run returns PD_ECANCELED). May be NULL. */
@@ -69,6 +72,11 @@ typedef struct pd_impact_result {
     double artificial_over_internal; /* artificial / (strain + plastic + artificial) at the end */
     pd_impact_energy *history;       /* keep_history: n_history samples, else NULL */
     size_t n_history;
+    /* added by the solver owner */
+    double max_contact_force_n;      /* full-ring contact force on the sphere, maximum of a short running mean */
+    long distorted_elements;         /* of eroded_elements: deleted because they inverted, not by the strain */
+    double h_contact_m;              /* element size under the contact (the fidelity level) */
+    double dt_min_s;                 /* smallest stable step taken */
 } pd_impact_result;
 
 /* The paper's defaults: friction 0.25, failure strain 1.0, 5R x 5R, standard mesh. */

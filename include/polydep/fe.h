@@ -1,0 +1,85 @@
+/* fe.h — explicit axisymmetric finite elements: CAX4R-like one-point quads (research/fe.md 1).
+ *
+ * Uniform-strain (Flanagan-Belytschko) gradient with the hoop row, true-volume (2 pi r) weighting stored per
+ * radian, lumped mass rho r A / 4 per node, deformation gradient at the centroid with F_tt = r / R, stress from
+ * F directly (no objective rate), linear + quadratic bulk viscosity (Abaqus b1 = 0.06, b2 = 1.2), combined
+ * viscous + stiffness FB hourglass control, explicit central differences with the stable step from the current
+ * wave speed, kinematic contact with an analytic rigid sphere (contact.h), element deletion at a von Mises
+ * logarithmic strain. Everything inside is per radian and SI; the energies come out for the full ring. */
+#ifndef PD_FE_H
+#define PD_FE_H
+#include <stddef.h>
+#include "polydep/contact.h"
+#include "polydep/impact.h"
+#include "polydep/mesh.h"
+#include "polydep/status.h"
+#include "polydep/tnm.h"
+
+typedef struct pd_fe pd_fe;
+
+typedef enum pd_fe_law {
+    PD_FE_NEO_HOOKE, /* compressible neo-Hookean, sigma = mu/J (B - I) + lambda ln J / J I (Bonet & Wood) */
+    PD_FE_TNM        /* Bergstrom's Three Network Model (tnm.h) */
+} pd_fe_law;
+
+typedef struct pd_fe_material {
+    pd_fe_law law;
+    double density_kg_m3;
+    double youngs_pa, poisson; /* PD_FE_NEO_HOOKE: small-strain E and nu */
+    const pd_tnm_params *tnm;  /* PD_FE_TNM */
+    double failure_strain;     /* von Mises log strain for deletion; <= 0: no deletion */
+} pd_fe_material;
+
+typedef struct pd_fe_controls {
+    double hourglass_viscous;   /* FB viscous coefficient (0.05) */
+    double hourglass_stiffness; /* FB stiffness coefficient (0.05) */
+    double bulk_linear;         /* b1 (0.06) */
+    double bulk_quadratic;      /* b2 (1.2) */
+    double dt_safety;           /* fraction of the element stable step (0.7) */
+} pd_fe_controls;
+
+void pd_fe_controls_defaults(pd_fe_controls *c);
+
+/* The node arrays, owned by the model (x, v: 2 per node, r then z). Callers may set x and v before the first
+ * step (initial velocities, prescribed motions in tests). */
+typedef struct pd_fe_nodes {
+    size_t n;
+    double *x, *v;
+    const double *m; /* lumped mass per radian */
+    const unsigned char *bc;
+} pd_fe_nodes;
+
+typedef struct pd_fe_step_info {
+    double t_s, dt_s;
+    size_t contact_nodes;
+    double sphere_force_n;        /* full-ring contact force on the sphere along +z this step */
+    double max_contact_radius_m;
+} pd_fe_step_info;
+
+pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_fe_controls *ctl, pd_fe **out,
+                       pd_error *err);
+void pd_fe_destroy(pd_fe *fe);
+
+void pd_fe_nodes_view(pd_fe *fe, pd_fe_nodes *nodes);
+
+/* Stresses, internal forces and the next stable step at the current x (velocities v at the half step, over the
+ * step dt_s just taken; 0 at the start). Called by pd_fe_step; tests call it after setting x. */
+pd_status pd_fe_evaluate(pd_fe *fe, double dt_s, pd_error *err);
+
+/* One central-difference step; sphere may be NULL (no contact). */
+pd_status pd_fe_step(pd_fe *fe, pd_sphere *sphere, double friction, pd_fe_step_info *info, pd_error *err);
+
+/* Element e: alive flag and Cauchy stress of the material (rr, zz, tt, rz) in Pa. */
+int pd_fe_element_alive(const pd_fe *fe, size_t e);
+void pd_fe_element_stress(const pd_fe *fe, size_t e, double sigma_pa[4]);
+/* Resultant nodal force (internal + hourglass + viscosity, per radian) of node k. */
+void pd_fe_node_force(const pd_fe *fe, size_t k, double f_n[2]);
+
+/* Energies of the full ring so far (sphere for its kinetic energy, may be NULL). */
+void pd_fe_energy(const pd_fe *fe, const pd_sphere *sphere, pd_impact_energy *e);
+
+double pd_fe_time_s(const pd_fe *fe);
+size_t pd_fe_n_elements(const pd_fe *fe);
+size_t pd_fe_eroded(const pd_fe *fe, size_t *distorted, double *eroded_volume_m3);
+
+#endif

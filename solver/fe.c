@@ -1,0 +1,482 @@
+/* fe.c — explicit axisymmetric one-point quads with hourglass control, bulk viscosity, erosion and energy
+ * accounting (fe.h; research/fe.md sections 1, 3, 4). Per radian inside; x 2 pi for full-ring output. */
+#include "polydep/fe.h"
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PD_TWO_PI 6.283185307179586
+
+typedef struct fe_elem {
+    int n[4];
+    double dn0[8];   /* reference dN/dR (0..3) and dN/dZ (4..7) at the centroid */
+    double r0, vol0; /* reference centroid radius, reference volume per radian (r0 * A0) */
+    double sig[4];   /* material Cauchy stress rr, zz, tt, rz */
+    double q[2];     /* hourglass mode displacement (stiffness part) */
+    double ks;       /* hourglass stiffness, fixed at the first evaluation (a constant spring conserves) */
+    unsigned char alive;
+} fe_elem;
+
+struct pd_fe {
+    pd_fe_material mat;
+    pd_fe_controls ctl;
+    double lambda_pa, mu_pa; /* neo-Hooke */
+    size_t nn, ne;
+    double *x, *v, *v_old, *m, *f, *fhg, *fbv, *x0;
+    unsigned char *bc, *cand;
+    fe_elem *el;
+    pd_tnm_state *tnm_state;
+    pd_contact_out co;
+    double t_s, dt_prev, dt_next;
+    long steps;
+    /* energies per radian */
+    double e_mat, e_hg, e_bv, e_cn, e_ct;
+    size_t eroded, distorted;
+    double eroded_vol;
+};
+
+void pd_fe_controls_defaults(pd_fe_controls *c)
+{
+    c->hourglass_viscous = 0.05;
+    c->hourglass_stiffness = 0.0; /* the stiffness form booked spurious negative energy (docs/impact.md) */
+    c->bulk_linear = 0.06;
+    c->bulk_quadratic = 1.2;
+    c->dt_safety = 0.7;
+}
+
+void pd_fe_destroy(pd_fe *fe)
+{
+    if (!fe) return;
+    free(fe->x);
+    free(fe->el);
+    free(fe->tnm_state);
+    free(fe->bc);
+    pd_contact_out_free(&fe->co);
+    free(fe);
+}
+
+pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_fe_controls *ctl, pd_fe **out,
+                       pd_error *err)
+{
+    *out = NULL;
+    if (!(mat->density_kg_m3 > 0)) return pd_fail(err, PD_EINVAL, "fe: substrate density must be > 0");
+    if (mat->law == PD_FE_NEO_HOOKE && (!(mat->youngs_pa > 0) || !(mat->poisson > -1) || !(mat->poisson < 0.5)))
+        return pd_fail(err, PD_EINVAL, "fe: elastic substrate needs E > 0 and -1 < nu < 0.5 (got %g Pa, %g)",
+                       mat->youngs_pa, mat->poisson);
+    if (mat->law == PD_FE_TNM && !mat->tnm) return pd_fail(err, PD_EINVAL, "fe: TNM substrate without parameters");
+    if (mesh->n_nodes == 0 || mesh->n_elems == 0) return pd_fail(err, PD_EINVAL, "fe: empty mesh");
+    pd_fe *fe = calloc(1, sizeof *fe);
+    if (!fe) return pd_fail(err, PD_ENOMEM, "fe: out of memory");
+    fe->mat = *mat;
+    if (ctl)
+        fe->ctl = *ctl;
+    else
+        pd_fe_controls_defaults(&fe->ctl);
+    size_t nn = mesh->n_nodes, ne = mesh->n_elems;
+    fe->nn = nn;
+    fe->ne = ne;
+    fe->x = calloc(15 * nn, sizeof(double)); /* x v v_old f fhg fbv (2 each), x0 (2), m */
+    fe->el = calloc(ne, sizeof *fe->el);
+    fe->bc = calloc(2 * nn, 1);
+    if (!fe->x || !fe->el || !fe->bc) goto nomem;
+    fe->v = fe->x + 2 * nn;
+    fe->v_old = fe->x + 4 * nn;
+    fe->f = fe->x + 6 * nn;
+    fe->fhg = fe->x + 8 * nn;
+    fe->fbv = fe->x + 10 * nn;
+    fe->x0 = fe->x + 12 * nn;
+    fe->m = fe->x + 14 * nn;
+    fe->cand = fe->bc + nn;
+    if (pd_contact_out_alloc(&fe->co, nn, err)) {
+        pd_fe_destroy(fe);
+        return PD_ENOMEM;
+    }
+    if (mat->law == PD_FE_NEO_HOOKE) {
+        double E = mat->youngs_pa, nu = mat->poisson;
+        fe->mu_pa = E / (2 * (1 + nu));
+        fe->lambda_pa = E * nu / ((1 + nu) * (1 - 2 * nu));
+    }
+    for (size_t k = 0; k < nn; k++) {
+        fe->x[2 * k] = fe->x0[2 * k] = mesh->r_m[k];
+        fe->x[2 * k + 1] = fe->x0[2 * k + 1] = mesh->z_m[k];
+        fe->bc[k] = mesh->flags[k] & (PD_MESH_FIX_R | PD_MESH_FIX_Z);
+        fe->cand[k] = (mesh->flags[k] & PD_MESH_SURFACE) ? 1 : 0;
+    }
+    for (size_t e = 0; e < ne; e++) {
+        fe_elem *el = &fe->el[e];
+        double r[4], z[4];
+        for (int i = 0; i < 4; i++) {
+            int k = mesh->conn[4 * e + (size_t)i];
+            if (k < 0 || (size_t)k >= nn) {
+                pd_fe_destroy(fe);
+                return pd_fail(err, PD_EINVAL, "fe: element %zu refers to node %d of %zu", e, k, nn);
+            }
+            el->n[i] = k;
+            r[i] = mesh->r_m[k];
+            z[i] = mesh->z_m[k];
+        }
+        /* fe.md 1.1: b_rI = (z_{I+1} - z_{I-1})/2, b_zI = (r_{I-1} - r_{I+1})/2, A */
+        double A = 0.5 * ((r[2] - r[0]) * (z[3] - z[1]) + (r[1] - r[3]) * (z[2] - z[0]));
+        double rc = 0.25 * (r[0] + r[1] + r[2] + r[3]);
+        if (!(A > 0) || !(rc > 0)) {
+            pd_fe_destroy(fe);
+            return pd_fail(err, PD_EINVAL, "fe: element %zu has area %g m^2 or centroid radius %g m (not CCW?)",
+                           e, A, rc);
+        }
+        for (int i = 0; i < 4; i++) {
+            el->dn0[i] = 0.5 * (z[(i + 1) & 3] - z[(i + 3) & 3]) / A;
+            el->dn0[4 + i] = 0.5 * (r[(i + 3) & 3] - r[(i + 1) & 3]) / A;
+        }
+        el->r0 = rc;
+        el->vol0 = rc * A;
+        el->alive = 1;
+        /* fe.md 1.2 (a): equal split of the element mass rho r A / 4 per radian */
+        for (int i = 0; i < 4; i++) fe->m[el->n[i]] += 0.25 * mat->density_kg_m3 * el->vol0;
+    }
+    if (mat->law == PD_FE_TNM) {
+        fe->tnm_state = calloc(ne, sizeof *fe->tnm_state);
+        if (!fe->tnm_state) goto nomem;
+#ifdef PD_FE_HAVE_TNM
+        for (size_t e = 0; e < ne; e++) pd_tnm_state_init(mat->tnm, &fe->tnm_state[e]);
+#else
+        pd_fe_destroy(fe);
+        return pd_fail(err, PD_EINVAL, "fe: this build has no TNM module");
+#endif
+    }
+    pd_status rc = pd_fe_evaluate(fe, 0.0, err);
+    if (rc) {
+        pd_fe_destroy(fe);
+        return rc;
+    }
+    *out = fe;
+    return PD_OK;
+nomem:
+    pd_fe_destroy(fe);
+    return pd_fail(err, PD_ENOMEM, "fe: out of memory for %zu nodes, %zu elements", nn, ne);
+}
+
+void pd_fe_nodes_view(pd_fe *fe, pd_fe_nodes *nd)
+{
+    nd->n = fe->nn;
+    nd->x = fe->x;
+    nd->v = fe->v;
+    nd->m = fe->m;
+    nd->bc = fe->bc;
+}
+
+/* fe.md 3: von Mises of the Hencky strain 1/2 ln(B), B = F F^T with the hoop stretch. */
+static double mises_log_strain(double brr, double bzz, double brz, double btt)
+{
+    double mean = 0.5 * (brr + bzz), dif = 0.5 * (brr - bzz);
+    double rad = sqrt(dif * dif + brz * brz);
+    double l1 = mean + rad, l2 = mean - rad;
+    if (!(l2 > 0) || !(btt > 0)) return INFINITY;
+    double e1 = 0.5 * log(l1), e2 = 0.5 * log(l2), e3 = 0.5 * log(btt);
+    double m = (e1 + e2 + e3) / 3.0;
+    e1 -= m;
+    e2 -= m;
+    e3 -= m;
+    return sqrt(2.0 / 3.0 * (e1 * e1 + e2 * e2 + e3 * e3));
+}
+
+static void erode(pd_fe *fe, fe_elem *el, int distorted)
+{
+    el->alive = 0;
+    el->sig[0] = el->sig[1] = el->sig[2] = el->sig[3] = 0;
+    el->q[0] = el->q[1] = 0;
+    fe->eroded++;
+    if (distorted) fe->distorted++;
+    fe->eroded_vol += el->vol0;
+    /* fe.md 3: nodes of the deleted element face the void now: contact candidates; their mass is kept */
+    for (int i = 0; i < 4; i++) fe->cand[el->n[i]] = 1;
+}
+
+/* Material Cauchy stress (rr, zz, tt, rz) from F and the current P-wave speed. */
+static pd_status material_stress(pd_fe *fe, size_t e, const double f9[9], double dt, double sig[4], double *c)
+{
+    if (fe->mat.law == PD_FE_NEO_HOOKE) {
+        double frr = f9[0], frz = f9[1], fzr = f9[3], fzz = f9[4], ftt = f9[8];
+        double J = (frr * fzz - frz * fzr) * ftt;
+        double brr = frr * frr + frz * frz, bzz = fzr * fzr + fzz * fzz, brz = frr * fzr + frz * fzz;
+        double btt = ftt * ftt;
+        double lnJ = log(J), mu = fe->mu_pa, lam = fe->lambda_pa;
+        double a = mu / J, p = lam * lnJ / J;
+        sig[0] = a * (brr - 1) + p;
+        sig[1] = a * (bzz - 1) + p;
+        sig[2] = a * (btt - 1) + p;
+        sig[3] = a * brz;
+        double bmax = fmax(btt, 0.5 * (brr + bzz) + hypot(0.5 * (brr - bzz), brz));
+        /* spatial tangent of neo-Hooke: lambda/J I x I + 2 (mu - lambda ln J)/J I, at density rho0/J */
+        double mod = lam + 2 * mu * fmax(1.0, bmax) - 2 * lam * fmin(0.0, lnJ);
+        *c = sqrt(mod / fe->mat.density_kg_m3);
+        return PD_OK;
+    }
+#ifdef PD_FE_HAVE_TNM
+    double s9[9];
+    pd_status rc = pd_tnm_update_axi(fe->mat.tnm, f9, dt, &fe->tnm_state[e], s9);
+    if (rc) return rc;
+    sig[0] = s9[0];
+    sig[1] = s9[4];
+    sig[2] = s9[8];
+    sig[3] = 0.5 * (s9[1] + s9[3]);
+    *c = pd_tnm_wave_speed_m_s(fe->mat.tnm, &fe->tnm_state[e], f9, fe->mat.density_kg_m3);
+    return PD_OK;
+#else
+    (void)e;
+    (void)dt;
+    return PD_EINTERNAL;
+#endif
+}
+
+pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
+{
+    const pd_fe_controls *ctl = &fe->ctl;
+    double *x = fe->x, *v = fe->v, *f = fe->f, *fhg = fe->fhg, *fbv = fe->fbv;
+    memset(f, 0, 6 * fe->nn * sizeof(double)); /* f, fhg, fbv are contiguous */
+    double dt_min = INFINITY, e_mat = 0;
+    const double rho0 = fe->mat.density_kg_m3, fail = fe->mat.failure_strain;
+    static const double hv[4] = {1, -1, 1, -1};
+    for (size_t e = 0; e < fe->ne; e++) {
+        fe_elem *el = &fe->el[e];
+        if (!el->alive) continue;
+        double r[4], z[4], vr[4], vz[4];
+        for (int i = 0; i < 4; i++) {
+            int k = el->n[i];
+            r[i] = x[2 * k];
+            z[i] = x[2 * k + 1];
+            vr[i] = v[2 * k];
+            vz[i] = v[2 * k + 1];
+        }
+        /* deformation gradient at the centroid, fe.md 1.3: F = sum x_I (x) dN_I/dX, F_tt = r / R */
+        double f9[9] = {0};
+        double rc = 0.25 * (r[0] + r[1] + r[2] + r[3]);
+        for (int i = 0; i < 4; i++) {
+            f9[0] += r[i] * el->dn0[i];
+            f9[1] += r[i] * el->dn0[4 + i];
+            f9[3] += z[i] * el->dn0[i];
+            f9[4] += z[i] * el->dn0[4 + i];
+        }
+        f9[8] = rc / el->r0;
+        double A = 0.5 * ((r[2] - r[0]) * (z[3] - z[1]) + (r[1] - r[3]) * (z[2] - z[0]));
+        double det2 = f9[0] * f9[4] - f9[1] * f9[3];
+        /* rate of deformation on the mid-step geometry (fe.md 1.1) */
+        double rm[4], zm[4];
+        for (int i = 0; i < 4; i++) {
+            rm[i] = r[i] - 0.5 * dt * vr[i];
+            zm[i] = z[i] - 0.5 * dt * vz[i];
+        }
+        double Am = 0.5 * ((rm[2] - rm[0]) * (zm[3] - zm[1]) + (rm[1] - rm[3]) * (zm[2] - zm[0]));
+        double drr = 0, dzz = 0, drz2 = 0, sum_vr = 0, sum_rm = 0;
+        for (int i = 0; i < 4; i++) {
+            double br = 0.5 * (zm[(i + 1) & 3] - zm[(i + 3) & 3]), bz = 0.5 * (rm[(i + 3) & 3] - rm[(i + 1) & 3]);
+            drr += br * vr[i];
+            dzz += bz * vz[i];
+            drz2 += bz * vr[i] + br * vz[i];
+            sum_vr += vr[i];
+            sum_rm += rm[i];
+        }
+        drr /= Am;
+        dzz /= Am;
+        drz2 /= Am;
+        double dtt = sum_vr / sum_rm;
+        double vol_m = 0.25 * sum_rm * Am;
+        int inverted = !(A > 0) || !(det2 > 0) || !(rc > 0) || !(Am > 0);
+        int failed = 0;
+        if (!inverted && fail > 0) {
+            double brr = f9[0] * f9[0] + f9[1] * f9[1], bzz = f9[3] * f9[3] + f9[4] * f9[4];
+            double brz = f9[0] * f9[3] + f9[1] * f9[4];
+            failed = mises_log_strain(brr, bzz, brz, f9[8] * f9[8]) >= fail;
+        }
+        if (inverted || failed) {
+            /* fe.md 3: delete; the work of the old stress over this last step stays in ALLIE */
+            if (!inverted)
+                e_mat += dt * vol_m * 0.5 *
+                         (el->sig[0] * drr + el->sig[1] * dzz + el->sig[2] * dtt + el->sig[3] * drz2);
+            erode(fe, el, inverted);
+            continue;
+        }
+        double sig[4], c;
+        pd_status rc_m = material_stress(fe, e, f9, dt, sig, &c);
+        if (rc_m) return pd_fail(err, rc_m, "fe: material update failed in element %zu at t = %g s", e, fe->t_s);
+        /* fe.md 4: ALLIE increment, trapezoidal stress power on the mid-step volume */
+        e_mat += dt * vol_m * 0.5 *
+                 ((el->sig[0] + sig[0]) * drr + (el->sig[1] + sig[1]) * dzz + (el->sig[2] + sig[2]) * dtt +
+                  (el->sig[3] + sig[3]) * drz2);
+        memcpy(el->sig, sig, sizeof sig);
+        /* current geometry: b-vectors, characteristic length */
+        double br[4], bz[4], bb = 0;
+        for (int i = 0; i < 4; i++) {
+            br[i] = 0.5 * (z[(i + 1) & 3] - z[(i + 3) & 3]);
+            bz[i] = 0.5 * (r[(i + 3) & 3] - r[(i + 1) & 3]);
+            bb += br[i] * br[i] + bz[i] * bz[i];
+        }
+        double d02 = hypot(r[2] - r[0], z[2] - z[0]), d13 = hypot(r[3] - r[1], z[3] - z[1]);
+        double le = A / fmax(d02, d13);
+        /* bulk viscosity, fe.md 1.6: sigma_bv = rho L eps_v (b1 c + b2^2 L |min(0, eps_v)|) */
+        double ev = drr + dzz + dtt, evc = fmin(0.0, ev);
+        double rho = rho0 / (det2 * f9[8]);
+        double sbv = rho * le * ev * (ctl->bulk_linear * c - ctl->bulk_quadratic * ctl->bulk_quadratic * le * evc);
+        /* hourglass, fe.md 1.4: gamma_I = (h_I - (h.r) b_rI/A - (h.z) b_zI/A)/4 */
+        double hr = r[0] - r[1] + r[2] - r[3], hz = z[0] - z[1] + z[2] - z[3];
+        double g[4], qr = 0, qz = 0;
+        for (int i = 0; i < 4; i++) {
+            g[i] = 0.25 * (hv[i] - (hr * br[i] + hz * bz[i]) / A);
+            qr += g[i] * vr[i];
+            qz += g[i] * vz[i];
+        }
+        el->q[0] += dt * qr;
+        el->q[1] += dt * qz;
+        double cv = ctl->hourglass_viscous * rho0 * c * sqrt(A) * rc;
+        if (!(el->ks > 0)) el->ks = ctl->hourglass_stiffness * rho0 * c * c * rc * bb / A;
+        double ks = el->ks;
+        double Qr = cv * qr + ks * el->q[0], Qz = cv * qz + ks * el->q[1];
+        /* nodal forces, volume weighted (fe.md 1.2): f_rI = r (s_rr b_r + s_rz b_z) + s_tt A/4 */
+        for (int i = 0; i < 4; i++) {
+            int k = el->n[i];
+            double fr = rc * (sig[0] * br[i] + sig[3] * bz[i]) + sig[2] * 0.25 * A;
+            double fz = rc * (sig[3] * br[i] + sig[1] * bz[i]);
+            double fbr = sbv * (rc * br[i] + 0.25 * A), fbz = sbv * rc * bz[i];
+            double hgr = -g[i] * Qr, hgz = -g[i] * Qz;
+            f[2 * k] -= fr + fbr - hgr;
+            f[2 * k + 1] -= fz + fbz - hgz;
+            fbv[2 * k] -= fbr;
+            fbv[2 * k + 1] -= fbz;
+            fhg[2 * k] += hgr;
+            fhg[2 * k + 1] += hgz;
+        }
+        /* stable step, fe.md 1.7: L_e / c reduced by the bulk-viscosity damping */
+        double xi = ctl->bulk_linear - ctl->bulk_quadratic * ctl->bulk_quadratic * (le / c) * evc;
+        double dte = le / c * (sqrt(1 + xi * xi) - xi);
+        if (dte < dt_min) dt_min = dte;
+    }
+    fe->e_mat += e_mat;
+    fe->dt_next = ctl->dt_safety * dt_min;
+    if (!isfinite(fe->dt_next) || !(fe->dt_next > 0)) {
+        if (fe->eroded == fe->ne) return pd_fail(err, PD_ENUMERIC, "fe: every element was deleted");
+        return pd_fail(err, PD_ENUMERIC, "fe: no finite stable time step at t = %g s", fe->t_s);
+    }
+    return PD_OK;
+}
+
+pd_status pd_fe_step(pd_fe *fe, pd_sphere *s, double mu, pd_fe_step_info *info, pd_error *err)
+{
+    size_t nn = fe->nn;
+    double dt = fe->dt_next;
+    /* avoid abrupt growth of the step (Abaqus limits it too) */
+    if (fe->dt_prev > 0 && dt > 1.1 * fe->dt_prev) dt = 1.1 * fe->dt_prev;
+    double dt_avg = fe->steps == 0 ? 0.5 * dt : 0.5 * (fe->dt_prev + dt);
+    double *x = fe->x, *v = fe->v, *vo = fe->v_old, *f = fe->f;
+    memcpy(vo, v, 2 * nn * sizeof *v);
+    /* fe.md 1.8: v^{n+1/2} = v^{n-1/2} + dt_avg a^n, x^{n+1} = x^n + dt v^{n+1/2} */
+    for (size_t k = 0; k < nn; k++) {
+        double im = 1.0 / fe->m[k];
+        unsigned char b = fe->bc[k];
+        if (b & PD_MESH_FIX_R)
+            v[2 * k] = 0;
+        else
+            v[2 * k] += dt_avg * f[2 * k] * im;
+        if (b & PD_MESH_FIX_Z)
+            v[2 * k + 1] = 0;
+        else
+            v[2 * k + 1] += dt_avg * f[2 * k + 1] * im;
+        x[2 * k] += dt * v[2 * k];
+        x[2 * k + 1] += dt * v[2 * k + 1];
+    }
+    /* energies of the hourglass and viscosity forces of step n: exact discrete work f . (v- + v+)/2 dt_avg */
+    double whg = 0, wbv = 0;
+    for (size_t i = 0; i < 2 * nn; i++) {
+        double vm = 0.5 * (vo[i] + v[i]) * dt_avg;
+        whg += fe->fhg[i] * vm;
+        wbv += fe->fbv[i] * vm;
+    }
+    fe->e_hg -= whg;
+    fe->e_bv -= wbv;
+    info->contact_nodes = 0;
+    info->sphere_force_n = 0;
+    info->max_contact_radius_m = 0;
+    if (s) {
+        double vs_old = s->v_m_s;
+        s->z_m += dt * s->v_m_s;
+        pd_contact_nodes cn = {nn, x, v, fe->m, fe->cand, fe->bc};
+        pd_contact_enforce(s, &cn, mu, dt, &fe->co);
+        /* the contact impulses J act like forces J/dt_avg at step n: work J . (v- + v+)/2 */
+        const pd_contact_out *o = &fe->co;
+        double wn = 0, wt = 0;
+        for (size_t i = 0; i < o->count; i++) {
+            int k = o->idx[i];
+            double vr = 0.5 * (vo[2 * k] + v[2 * k]), vz = 0.5 * (vo[2 * k + 1] + v[2 * k + 1]);
+            wn += o->jn_r[i] * vr + o->jn_z[i] * vz;
+            wt += o->jt_r[i] * vr + o->jt_z[i] * vz;
+        }
+        double vs = 0.5 * (vs_old + s->v_m_s);
+        wn += o->sphere_jn * vs;
+        wt += o->sphere_jt * vs;
+        fe->e_cn -= wn;
+        fe->e_ct -= wt;
+        info->contact_nodes = o->count;
+        info->sphere_force_n = PD_TWO_PI * (o->sphere_jn + o->sphere_jt) / dt_avg;
+        info->max_contact_radius_m = o->max_contact_radius_m;
+    }
+    fe->t_s += dt;
+    fe->dt_prev = dt;
+    fe->steps++;
+    pd_status rc = pd_fe_evaluate(fe, dt, err);
+    info->t_s = fe->t_s;
+    info->dt_s = dt;
+    return rc;
+}
+
+int pd_fe_element_alive(const pd_fe *fe, size_t e)
+{
+    return e < fe->ne && fe->el[e].alive;
+}
+
+void pd_fe_element_stress(const pd_fe *fe, size_t e, double s[4])
+{
+    memcpy(s, fe->el[e].sig, 4 * sizeof *s);
+}
+
+void pd_fe_node_force(const pd_fe *fe, size_t k, double f_n[2])
+{
+    f_n[0] = fe->f[2 * k];
+    f_n[1] = fe->f[2 * k + 1];
+}
+
+void pd_fe_energy(const pd_fe *fe, const pd_sphere *s, pd_impact_energy *e)
+{
+    memset(e, 0, sizeof *e);
+    double ke = 0;
+    for (size_t k = 0; k < fe->nn; k++)
+        ke += 0.5 * fe->m[k] * (fe->v[2 * k] * fe->v[2 * k] + fe->v[2 * k + 1] * fe->v[2 * k + 1]);
+    double pd = 0;
+    if (fe->tnm_state)
+        for (size_t el = 0; el < fe->ne; el++) pd += fe->el[el].vol0 * fe->tnm_state[el].dissipated_j_m3;
+    e->t_s = fe->t_s;
+    e->kinetic_substrate_j = PD_TWO_PI * ke;
+    e->kinetic_particle_j = (s && s->mass_kg > 0) ? PD_TWO_PI * 0.5 * s->mass_kg * s->v_m_s * s->v_m_s : 0;
+    e->plastic_j = PD_TWO_PI * pd;
+    e->strain_j = PD_TWO_PI * (fe->e_mat - pd);
+    e->artificial_j = PD_TWO_PI * fe->e_hg;
+    e->viscous_j = PD_TWO_PI * fe->e_bv;
+    e->friction_j = PD_TWO_PI * fe->e_ct;
+    e->contact_j = PD_TWO_PI * fe->e_cn;
+    e->total_j = e->kinetic_particle_j + e->kinetic_substrate_j + e->strain_j + e->plastic_j + e->artificial_j +
+                 e->viscous_j + e->friction_j + e->contact_j;
+}
+
+double pd_fe_time_s(const pd_fe *fe)
+{
+    return fe->t_s;
+}
+
+size_t pd_fe_n_elements(const pd_fe *fe)
+{
+    return fe->ne;
+}
+
+size_t pd_fe_eroded(const pd_fe *fe, size_t *distorted, double *vol)
+{
+    if (distorted) *distorted = fe->distorted;
+    if (vol) *vol = PD_TWO_PI * fe->eroded_vol;
+    return fe->eroded;
+}

@@ -1,0 +1,238 @@
+/* impact.c — one rigid sphere on a polymer block (impact.h): mesh, explicit FE loop, termination, eta.
+ * Method: research/fe.md sections 1-4 and 8; eta is the seed paper's Eq. 4. */
+#include "polydep/impact.h"
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include "polydep/fe.h"
+#include "polydep/mesh.h"
+
+#define PD_PI 3.141592653589793
+
+void pd_impact_input_defaults(pd_impact_input *in)
+{
+    memset(in, 0, sizeof *in);
+    in->failure_strain = 1.0;
+    in->friction = 0.25;
+    in->width_radii = 5;
+    in->depth_radii = 5;
+    in->time_limit_d_over_v = 8;
+    in->mesh = PD_MESH_STANDARD;
+}
+
+const char *pd_impact_end_str(pd_impact_end e)
+{
+    switch (e) {
+    case PD_END_SEPARATED: return "separated";
+    case PD_END_EMBEDDED: return "embedded";
+    case PD_END_TIME_LIMIT: return "time_limit";
+    }
+    return "unknown";
+}
+
+const char *pd_mesh_level_str(pd_mesh_level m)
+{
+    switch (m) {
+    case PD_MESH_COARSE: return "coarse";
+    case PD_MESH_STANDARD: return "standard";
+    case PD_MESH_FINE: return "fine";
+    }
+    return "unknown";
+}
+
+pd_status pd_mesh_level_parse(const char *s, pd_mesh_level *out)
+{
+    static const pd_mesh_level all[] = {PD_MESH_COARSE, PD_MESH_STANDARD, PD_MESH_FINE};
+    for (size_t i = 0; s && i < 3; i++)
+        if (strcmp(s, pd_mesh_level_str(all[i])) == 0) {
+            *out = all[i];
+            return PD_OK;
+        }
+    return PD_EINVAL;
+}
+
+void pd_impact_result_free(pd_impact_result *r)
+{
+    if (!r) return;
+    free(r->history);
+    r->history = NULL;
+    r->n_history = 0;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static pd_status validate(const pd_impact_input *in, pd_error *err)
+{
+    if (!(in->particle_density_kg_m3 > 0 && in->particle_density_kg_m3 < 1e5))
+        return pd_fail(err, PD_EINVAL, "particle density must be in (0, 1e5) kg/m3, got %g",
+                       in->particle_density_kg_m3);
+    if (!(in->particle_diameter_m > 1e-8 && in->particle_diameter_m < 1e-2))
+        return pd_fail(err, PD_EINVAL, "particle diameter must be in (1e-8, 1e-2) m, got %g", in->particle_diameter_m);
+    if (!(in->velocity_m_s > 0 && in->velocity_m_s < 1e4))
+        return pd_fail(err, PD_EINVAL, "impact velocity must be in (0, 1e4) m/s, got %g", in->velocity_m_s);
+    if (!(in->substrate_density_kg_m3 > 0 && in->substrate_density_kg_m3 < 1e5))
+        return pd_fail(err, PD_EINVAL, "substrate density must be in (0, 1e5) kg/m3, got %g",
+                       in->substrate_density_kg_m3);
+    if (!(in->friction >= 0 && in->friction <= 10))
+        return pd_fail(err, PD_EINVAL, "friction coefficient must be in [0, 10], got %g", in->friction);
+    if (!(in->width_radii >= 2 && in->width_radii <= 50 && in->depth_radii >= 2 && in->depth_radii <= 50))
+        return pd_fail(err, PD_EINVAL, "substrate width and depth must be 2..50 particle radii, got %g x %g",
+                       in->width_radii, in->depth_radii);
+    if (!(in->time_limit_d_over_v > 0 && in->time_limit_d_over_v <= 1000))
+        return pd_fail(err, PD_EINVAL, "time limit must be in (0, 1000] diameters/velocity, got %g",
+                       in->time_limit_d_over_v);
+    if (!isfinite(in->failure_strain)) return pd_fail(err, PD_EINVAL, "failure strain must be finite");
+    return PD_OK;
+}
+
+static pd_status push_history(pd_impact_result *out, size_t *cap, const pd_impact_energy *e, pd_error *err)
+{
+    if (out->n_history == *cap) {
+        size_t nc = *cap ? 2 * *cap : 256;
+        pd_impact_energy *h = realloc(out->history, nc * sizeof *h);
+        if (!h) return pd_fail(err, PD_ENOMEM, "impact: out of memory for the energy history");
+        out->history = h;
+        *cap = nc;
+    }
+    out->history[out->n_history++] = *e;
+    return PD_OK;
+}
+
+pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_error *err)
+{
+    memset(out, 0, sizeof *out);
+    pd_status rc = validate(in, err);
+    if (rc) return rc;
+    double t_start = now_s();
+    const double R = 0.5 * in->particle_diameter_m, V = in->velocity_m_s;
+    pd_mesh_spec spec;
+    pd_mesh mesh = {0};
+    pd_fe *fe = NULL;
+    size_t hist_cap = 0;
+    rc = pd_mesh_spec_for_level(in->mesh, R, in->width_radii, in->depth_radii, &spec, err);
+    if (rc) return rc;
+    if (in->mesh_h_radii > 0) spec.h_fine_m = in->mesh_h_radii * R;
+    if (in->mesh_fine_radii > 0) spec.fine_width_m = spec.fine_depth_m = in->mesh_fine_radii * R;
+    rc = pd_mesh_graded(&spec, &mesh, err);
+    if (rc) return rc;
+    pd_fe_material mat = {0};
+    mat.law = in->tnm ? PD_FE_TNM : PD_FE_NEO_HOOKE;
+    mat.density_kg_m3 = in->substrate_density_kg_m3;
+    mat.youngs_pa = in->elastic_youngs_pa;
+    mat.poisson = in->elastic_poisson;
+    mat.tnm = in->tnm;
+    mat.failure_strain = in->failure_strain;
+    rc = pd_fe_create(&mesh, &mat, in->fe_controls, &fe, err);
+    if (rc) goto done;
+    out->nodes = (long)mesh.n_nodes;
+    out->elements = (long)mesh.n_elems;
+    out->h_contact_m = mesh.h_contact_m;
+
+    /* fe.md 0: per radian, the sphere carries M / (2 pi); it starts just touching the surface */
+    const double M = 4.0 / 3.0 * PD_PI * R * R * R * in->particle_density_kg_m3;
+    pd_sphere sph = {R, R, -V, M / (2 * PD_PI)};
+    const double ke0 = 0.5 * M * V * V, t_dv = in->particle_diameter_m / V;
+    const double t_limit = in->time_limit_d_over_v * t_dv;
+    const double t_rest = 0.5 * t_dv, v_rest = 0.02 * V;
+    const double t_hist = t_limit / 2000;
+    double first_contact = -1, last_contact = -1, rest_since = -1, next_hist = 0, dt_min = INFINITY;
+    double drift = 0;
+    /* running mean of the contact force over a few steps: the kinematic contact force is spiky */
+    enum { NAVG = 8 };
+    double fbuf[NAVG] = {0}, fsum = 0;
+    pd_impact_energy e;
+    pd_impact_end end = PD_END_TIME_LIMIT;
+    long step = 0, last_contact_step = 0;
+    for (;;) {
+        pd_fe_step_info info;
+        rc = pd_fe_step(fe, &sph, in->friction, &info, err);
+        if (rc) goto done;
+        step++;
+        double t = info.t_s;
+        if (info.dt_s < dt_min) dt_min = info.dt_s;
+        fsum += info.sphere_force_n - fbuf[step % NAVG];
+        fbuf[step % NAVG] = info.sphere_force_n;
+        if (fsum / NAVG > out->max_contact_force_n) out->max_contact_force_n = fsum / NAVG;
+        if (info.contact_nodes) {
+            if (first_contact < 0) first_contact = t - info.dt_s;
+            last_contact = t;
+            last_contact_step = step;
+            if (info.max_contact_radius_m > out->crater_radius_m) out->crater_radius_m = info.max_contact_radius_m;
+        }
+        double pen = R - sph.z_m;
+        if (pen > out->max_penetration_m) out->max_penetration_m = pen;
+        int sample = (step % 8) == 0;
+        int hist = in->keep_history && t >= next_hist;
+        if (sample || hist) {
+            pd_fe_energy(fe, &sph, &e);
+            double d = fabs(e.total_j - ke0) / ke0;
+            if (d > drift) drift = d;
+            if (hist) {
+                rc = push_history(out, &hist_cap, &e, err);
+                if (rc) goto done;
+                next_hist += t_hist;
+            }
+        }
+        /* termination, impact.h: separated and moving away / at rest embedded / time limit */
+        /* separated: moving away and out of contact for a quarter of the contact duration (>= 50 steps) */
+        if (first_contact >= 0 && !info.contact_nodes && sph.v_m_s > 0 &&
+            t - last_contact >= 0.25 * (last_contact - first_contact) && step - last_contact_step >= 50) {
+            end = PD_END_SEPARATED;
+            break;
+        }
+        if (first_contact >= 0 && info.contact_nodes && fabs(sph.v_m_s) < v_rest) {
+            if (rest_since < 0) rest_since = t;
+            if (t - rest_since >= t_rest) {
+                end = PD_END_EMBEDDED;
+                break;
+            }
+        } else {
+            rest_since = -1;
+        }
+        if (t >= t_limit) {
+            end = PD_END_TIME_LIMIT;
+            break;
+        }
+        if (in->progress && step % 200 == 0 && in->progress(in->progress_ctx, t / t_limit)) {
+            rc = pd_fail(err, PD_ECANCELED, "impact: cancelled at t = %g s (%.0f%% of the time limit)", t,
+                         100 * t / t_limit);
+            goto done;
+        }
+    }
+    pd_fe_energy(fe, &sph, &e);
+    {
+        double d = fabs(e.total_j - ke0) / ke0;
+        if (d > drift) drift = d;
+    }
+    if (in->keep_history) {
+        rc = push_history(out, &hist_cap, &e, err);
+        if (rc) goto done;
+    }
+    out->end = end;
+    out->rebound_velocity_m_s = (end == PD_END_EMBEDDED || sph.v_m_s <= 0) ? 0 : sph.v_m_s;
+    /* seed paper Eq. 4 */
+    out->eta = (V * V - out->rebound_velocity_m_s * out->rebound_velocity_m_s) / (V * V);
+    out->contact_time_s = first_contact >= 0 ? last_contact - first_contact : 0;
+    out->steps = step;
+    size_t distorted = 0;
+    out->eroded_elements = (long)pd_fe_eroded(fe, &distorted, &out->eroded_volume_m3);
+    out->distorted_elements = (long)distorted;
+    out->energy_final = e;
+    out->energy_drift_frac = drift;
+    double internal = e.strain_j + e.plastic_j + e.artificial_j;
+    out->artificial_over_internal = internal > 0 ? e.artificial_j / internal : 0;
+    out->dt_min_s = dt_min;
+    if (in->progress) (void)in->progress(in->progress_ctx, 1.0);
+done:
+    pd_fe_destroy(fe);
+    pd_mesh_free(&mesh);
+    out->wall_time_s = now_s() - t_start;
+    if (rc) pd_impact_result_free(out);
+    return rc;
+}
