@@ -22,6 +22,7 @@ int pd_cmd_version(int argc, char **argv)
 
 static const pd_cmd commands[] = {
     {"version", pd_cmd_version, "print the version and the solver model version"},
+    {"impact", pd_cmd_impact, "one particle impact on a substrate: eta, rebound, crater (JSON)"},
 };
 
 static void usage(FILE *out)

@@ -63,7 +63,11 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
     if (mat->law == PD_FE_NEO_HOOKE && (!(mat->youngs_pa > 0) || !(mat->poisson > -1) || !(mat->poisson < 0.5)))
         return pd_fail(err, PD_EINVAL, "fe: elastic substrate needs E > 0 and -1 < nu < 0.5 (got %g Pa, %g)",
                        mat->youngs_pa, mat->poisson);
-    if (mat->law == PD_FE_TNM && !mat->tnm) return pd_fail(err, PD_EINVAL, "fe: TNM substrate without parameters");
+    if (mat->law == PD_FE_TNM) {
+        if (!mat->tnm) return pd_fail(err, PD_EINVAL, "fe: TNM substrate without parameters");
+        pd_status rc = pd_tnm_params_check(mat->tnm, err);
+        if (rc) return rc;
+    }
     if (mesh->n_nodes == 0 || mesh->n_elems == 0) return pd_fail(err, PD_EINVAL, "fe: empty mesh");
     pd_fe *fe = calloc(1, sizeof *fe);
     if (!fe) return pd_fail(err, PD_ENOMEM, "fe: out of memory");
@@ -136,12 +140,7 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
     if (mat->law == PD_FE_TNM) {
         fe->tnm_state = calloc(ne, sizeof *fe->tnm_state);
         if (!fe->tnm_state) goto nomem;
-#ifdef PD_FE_HAVE_TNM
         for (size_t e = 0; e < ne; e++) pd_tnm_state_init(mat->tnm, &fe->tnm_state[e]);
-#else
-        pd_fe_destroy(fe);
-        return pd_fail(err, PD_EINVAL, "fe: this build has no TNM module");
-#endif
     }
     pd_status rc = pd_fe_evaluate(fe, 0.0, err);
     if (rc) {
@@ -211,7 +210,6 @@ static pd_status material_stress(pd_fe *fe, size_t e, const double f9[9], double
         *c = sqrt(mod / fe->mat.density_kg_m3);
         return PD_OK;
     }
-#ifdef PD_FE_HAVE_TNM
     double s9[9];
     pd_status rc = pd_tnm_update_axi(fe->mat.tnm, f9, dt, &fe->tnm_state[e], s9);
     if (rc) return rc;
@@ -221,11 +219,6 @@ static pd_status material_stress(pd_fe *fe, size_t e, const double f9[9], double
     sig[3] = 0.5 * (s9[1] + s9[3]);
     *c = pd_tnm_wave_speed_m_s(fe->mat.tnm, &fe->tnm_state[e], f9, fe->mat.density_kg_m3);
     return PD_OK;
-#else
-    (void)e;
-    (void)dt;
-    return PD_EINTERNAL;
-#endif
 }
 
 pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)

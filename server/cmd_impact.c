@@ -1,0 +1,199 @@
+/* cmd_impact.c — `polydep impact`: one particle impact, summary as JSON on stdout (solver: impact.h).
+ * Units at this edge: density g/cm3, diameter um, velocity m/s, Young's modulus GPa; SI inside. */
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "commands.h"
+#include "polydep/impact.h"
+#include "polydep/tnm.h"
+
+static void impact_usage(FILE *out)
+{
+    fprintf(out,
+            "usage: polydep impact --density G_CM3 --diameter UM --velocity M_S [options]\n"
+            "  --substrate pa6|elastic     substrate (pa6: TNM set; elastic: neo-Hookean, for verification)\n"
+            "  --youngs-gpa E --poisson NU --substrate-density G_CM3   elastic substrate constants\n"
+            "  --failure-strain EPS        von Mises log strain for element deletion (1.0; 0: none)\n"
+            "  --friction MU               Coulomb coefficient (0.25)\n"
+            "  --mesh coarse|standard|fine fidelity level (standard)\n"
+            "  --width-radii W --depth-radii D   substrate size in particle radii (5, 5)\n"
+            "  --time-limit T              simulated time limit in diameters / velocity (8)\n"
+            "  --history FILE.csv          write the energy history (J, full ring) as CSV\n");
+}
+
+static int parse_num(const char *opt, const char *s, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s ? s : "", &end);
+    if (!s || end == s || *end || errno || !isfinite(v)) {
+        fprintf(stderr, "polydep impact: %s needs a number, got '%s'\n", opt, s ? s : "");
+        return 2;
+    }
+    *out = v;
+    return 0;
+}
+
+static int write_history(const char *path, const pd_impact_result *r)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        fprintf(stderr, "polydep impact: cannot write %s: %s\n", path, strerror(errno));
+        return 1;
+    }
+    fprintf(f, "t_s,kinetic_particle_j,kinetic_substrate_j,strain_j,plastic_j,artificial_j,viscous_j,friction_j,"
+               "contact_j,total_j\n");
+    for (size_t i = 0; i < r->n_history; i++) {
+        const pd_impact_energy *e = &r->history[i];
+        fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", e->t_s, e->kinetic_particle_j,
+                e->kinetic_substrate_j, e->strain_j, e->plastic_j, e->artificial_j, e->viscous_j, e->friction_j,
+                e->contact_j, e->total_j);
+    }
+    if (fclose(f)) {
+        fprintf(stderr, "polydep impact: error writing %s\n", path);
+        return 1;
+    }
+    return 0;
+}
+
+static cJSON *energy_json(const pd_impact_energy *e)
+{
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddNumberToObject(o, "t_s", e->t_s);
+    cJSON_AddNumberToObject(o, "kinetic_particle_j", e->kinetic_particle_j);
+    cJSON_AddNumberToObject(o, "kinetic_substrate_j", e->kinetic_substrate_j);
+    cJSON_AddNumberToObject(o, "strain_j", e->strain_j);
+    cJSON_AddNumberToObject(o, "plastic_j", e->plastic_j);
+    cJSON_AddNumberToObject(o, "artificial_j", e->artificial_j);
+    cJSON_AddNumberToObject(o, "viscous_j", e->viscous_j);
+    cJSON_AddNumberToObject(o, "friction_j", e->friction_j);
+    cJSON_AddNumberToObject(o, "contact_j", e->contact_j);
+    cJSON_AddNumberToObject(o, "total_j", e->total_j);
+    return o;
+}
+
+int pd_cmd_impact(int argc, char **argv)
+{
+    pd_impact_input in;
+    pd_impact_input_defaults(&in);
+    const char *substrate = "pa6", *history = NULL;
+    double density = NAN, diameter = NAN, velocity = NAN, youngs = NAN, poisson = NAN, sub_density = NAN;
+    double failure = NAN;
+    for (int i = 1; i < argc; i++) {
+        const char *o = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
+        int rc = 0;
+        if (strcmp(o, "--help") == 0 || strcmp(o, "-h") == 0) {
+            impact_usage(stdout);
+            return 0;
+        }
+        if (!val) {
+            fprintf(stderr, "polydep impact: %s needs a value\n", o);
+            return 2;
+        }
+        i++;
+        if (strcmp(o, "--substrate") == 0) substrate = val;
+        else if (strcmp(o, "--density") == 0) rc = parse_num(o, val, &density);
+        else if (strcmp(o, "--diameter") == 0) rc = parse_num(o, val, &diameter);
+        else if (strcmp(o, "--velocity") == 0) rc = parse_num(o, val, &velocity);
+        else if (strcmp(o, "--failure-strain") == 0) rc = parse_num(o, val, &failure);
+        else if (strcmp(o, "--friction") == 0) rc = parse_num(o, val, &in.friction);
+        else if (strcmp(o, "--width-radii") == 0) rc = parse_num(o, val, &in.width_radii);
+        else if (strcmp(o, "--depth-radii") == 0) rc = parse_num(o, val, &in.depth_radii);
+        else if (strcmp(o, "--time-limit") == 0) rc = parse_num(o, val, &in.time_limit_d_over_v);
+        else if (strcmp(o, "--youngs-gpa") == 0) rc = parse_num(o, val, &youngs);
+        else if (strcmp(o, "--poisson") == 0) rc = parse_num(o, val, &poisson);
+        else if (strcmp(o, "--substrate-density") == 0) rc = parse_num(o, val, &sub_density);
+        else if (strcmp(o, "--history") == 0) history = val;
+        else if (strcmp(o, "--mesh") == 0) {
+            if (pd_mesh_level_parse(val, &in.mesh)) {
+                fprintf(stderr, "polydep impact: --mesh must be coarse, standard or fine, got '%s'\n", val);
+                return 2;
+            }
+        } else {
+            fprintf(stderr, "polydep impact: unknown option '%s'\n", o);
+            impact_usage(stderr);
+            return 2;
+        }
+        if (rc) return rc;
+    }
+    if (isnan(density) || isnan(diameter) || isnan(velocity)) {
+        fprintf(stderr, "polydep impact: --density, --diameter and --velocity are required\n");
+        impact_usage(stderr);
+        return 2;
+    }
+    pd_tnm_params tnm;
+    if (strcmp(substrate, "pa6") == 0) {
+        /* the TNM module's provisional PA6 set (tnm.h) with dry PA6 density 1.14 g/cm3 (research/tnm.md 2.4) */
+        pd_tnm_params_pa6_provisional(&tnm);
+        in.tnm = &tnm;
+        in.substrate_density_kg_m3 = isnan(sub_density) ? 1140 : 1000 * sub_density;
+    } else if (strcmp(substrate, "elastic") == 0) {
+        if (isnan(youngs) || isnan(poisson) || isnan(sub_density)) {
+            fprintf(stderr, "polydep impact: --substrate elastic needs --youngs-gpa, --poisson and "
+                            "--substrate-density\n");
+            return 2;
+        }
+        in.tnm = NULL;
+        in.elastic_youngs_pa = 1e9 * youngs;
+        in.elastic_poisson = poisson;
+        in.substrate_density_kg_m3 = 1000 * sub_density;
+    } else {
+        fprintf(stderr, "polydep impact: unknown substrate '%s' (pa6, elastic)\n", substrate);
+        return 2;
+    }
+    if (!isnan(failure)) in.failure_strain = failure;
+    in.particle_density_kg_m3 = 1000 * density; /* g/cm3 -> kg/m3 */
+    in.particle_diameter_m = 1e-6 * diameter;   /* um -> m */
+    in.velocity_m_s = velocity;
+    in.keep_history = history != NULL;
+    pd_impact_result r;
+    pd_error err = {{0}};
+    pd_status st = pd_impact_run(&in, &r, &err);
+    if (st) {
+        fprintf(stderr, "polydep impact: %s (%s)\n", err.msg, pd_status_str(st));
+        return 1;
+    }
+    int rc = history ? write_history(history, &r) : 0;
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "substrate", substrate);
+    cJSON_AddNumberToObject(o, "density_g_cm3", density);
+    cJSON_AddNumberToObject(o, "diameter_um", diameter);
+    cJSON_AddNumberToObject(o, "velocity_m_s", velocity);
+    cJSON_AddNumberToObject(o, "failure_strain", in.failure_strain);
+    cJSON_AddNumberToObject(o, "friction", in.friction);
+    cJSON_AddStringToObject(o, "mesh", pd_mesh_level_str(in.mesh));
+    cJSON_AddNumberToObject(o, "eta", r.eta);
+    cJSON_AddStringToObject(o, "verdict", r.eta > 0.8 ? "deposit" : "rebound");
+    cJSON_AddNumberToObject(o, "rebound_velocity_m_s", r.rebound_velocity_m_s);
+    cJSON_AddStringToObject(o, "end", pd_impact_end_str(r.end));
+    cJSON_AddNumberToObject(o, "max_penetration_um", 1e6 * r.max_penetration_m);
+    cJSON_AddNumberToObject(o, "crater_radius_um", 1e6 * r.crater_radius_m);
+    cJSON_AddNumberToObject(o, "eroded_volume_um3", 1e18 * r.eroded_volume_m3);
+    cJSON_AddNumberToObject(o, "contact_time_ns", 1e9 * r.contact_time_s);
+    cJSON_AddNumberToObject(o, "max_contact_force_n", r.max_contact_force_n);
+    cJSON_AddNumberToObject(o, "steps", (double)r.steps);
+    cJSON_AddNumberToObject(o, "nodes", (double)r.nodes);
+    cJSON_AddNumberToObject(o, "elements", (double)r.elements);
+    cJSON_AddNumberToObject(o, "eroded_elements", (double)r.eroded_elements);
+    cJSON_AddNumberToObject(o, "distorted_elements", (double)r.distorted_elements);
+    cJSON_AddNumberToObject(o, "h_contact_um", 1e6 * r.h_contact_m);
+    cJSON_AddNumberToObject(o, "wall_time_s", r.wall_time_s);
+    cJSON_AddNumberToObject(o, "energy_drift_frac", r.energy_drift_frac);
+    cJSON_AddNumberToObject(o, "artificial_over_internal", r.artificial_over_internal);
+    cJSON_AddItemToObject(o, "energy_final", energy_json(&r.energy_final));
+    if (history) cJSON_AddStringToObject(o, "history_csv", history);
+    char *s = cJSON_PrintUnformatted(o);
+    if (s) {
+        printf("%s\n", s);
+        cJSON_free(s);
+    } else {
+        fprintf(stderr, "polydep impact: out of memory printing the result\n");
+        rc = 1;
+    }
+    cJSON_Delete(o);
+    pd_impact_result_free(&r);
+    return rc;
+}
