@@ -41,7 +41,7 @@ void pd_fe_controls_defaults(pd_fe_controls *c)
     c->hourglass_stiffness = 0.0; /* the stiffness form booked spurious negative energy (docs/impact.md) */
     c->bulk_linear = 0.06;
     c->bulk_quadratic = 1.2;
-    c->dt_safety = 0.7;
+    c->dt_safety = 0.8;
 }
 
 void pd_fe_destroy(pd_fe *fe)

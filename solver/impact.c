@@ -182,7 +182,7 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
         /* termination, impact.h: separated and moving away / at rest embedded / time limit */
         /* separated: moving away and out of contact for a quarter of the contact duration (>= 50 steps) */
         if (first_contact >= 0 && !info.contact_nodes && sph.v_m_s > 0 &&
-            t - last_contact >= 0.25 * (last_contact - first_contact) && step - last_contact_step >= 50) {
+            t - last_contact >= 0.15 * (last_contact - first_contact) && step - last_contact_step >= 50) {
             end = PD_END_SEPARATED;
             break;
         }

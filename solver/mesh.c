@@ -91,8 +91,8 @@ pd_status pd_mesh_spec_for_level(pd_mesh_level level, double radius, double widt
     double per_radius;
     switch (level) {
     case PD_MESH_COARSE: per_radius = 8; break;
-    case PD_MESH_STANDARD: per_radius = 16; break;
-    case PD_MESH_FINE: per_radius = 32; break;
+    case PD_MESH_STANDARD: per_radius = 12; break;
+    case PD_MESH_FINE: per_radius = 24; break;
     default: return pd_fail(err, PD_EINVAL, "mesh: unknown fidelity level %d", (int)level);
     }
     spec->width_m = width_radii * radius;
@@ -100,7 +100,7 @@ pd_status pd_mesh_spec_for_level(pd_mesh_level level, double radius, double widt
     spec->h_fine_m = radius / per_radius;
     spec->fine_width_m = 1.5 * radius;
     spec->fine_depth_m = 1.5 * radius;
-    spec->growth = level == PD_MESH_COARSE ? 1.25 : 1.15;
+    spec->growth = level == PD_MESH_COARSE ? 1.3 : 1.2;
     return PD_OK;
 }
 
