@@ -11,3 +11,10 @@ run() { # run NAME: one benchmark binary, if built
     fi
 }
 run tnm
+# impact solver: standard case median of 5 on one core, then the paper's full map on 2 threads
+if [ -x "$B/bench_impact" ]; then
+    echo "=== bench_impact"
+    "$B/bench_impact" --map 2
+else
+    echo "=== bench_impact: not built (make all)"
+fi

@@ -1,0 +1,109 @@
+/* bench_impact — wall time of the impact solver (issue 4):
+ *   1. the `standard` case (Cu 30 um on PA6 at 300 m/s), median of 5 runs on one core;
+ *   2. with --map [THREADS]: the seed paper's full Fig. 5 map (9 densities 2.95..10.95 g/cm3 x 9 diameters
+ *      10..50 um x 200/300/400 m/s) on THREADS threads (2), standard mesh. */
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include "polydep/impact.h"
+#include "polydep/tnm.h"
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp_d(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static void setup(pd_impact_input *in, pd_tnm_params *p, double rho_g_cm3, double d_um, double v)
+{
+    pd_tnm_params_pa6_provisional(p);
+    pd_impact_input_defaults(in);
+    in->particle_density_kg_m3 = 1000 * rho_g_cm3;
+    in->particle_diameter_m = 1e-6 * d_um;
+    in->velocity_m_s = v;
+    in->tnm = p;
+    in->substrate_density_kg_m3 = 1140;
+    in->mesh = PD_MESH_STANDARD;
+}
+
+typedef struct {
+    int next, total;
+    pthread_mutex_t lock;
+    double eta[243];
+    int failed;
+} map_job;
+
+static void *map_worker(void *arg)
+{
+    map_job *j = arg;
+    for (;;) {
+        pthread_mutex_lock(&j->lock);
+        int k = j->next++;
+        pthread_mutex_unlock(&j->lock);
+        if (k >= j->total) return NULL;
+        int a = k / 27, b = (k / 3) % 9, c = k % 3;
+        pd_impact_input in;
+        pd_tnm_params p;
+        setup(&in, &p, 2.95 + a, 10 + 5.0 * b, 200 + 100.0 * c);
+        pd_impact_result r;
+        pd_error err;
+        if (pd_impact_run(&in, &r, &err)) {
+            fprintf(stderr, "case %d failed: %s\n", k, err.msg);
+            pthread_mutex_lock(&j->lock);
+            j->failed++;
+            pthread_mutex_unlock(&j->lock);
+            continue;
+        }
+        j->eta[k] = r.eta;
+        pd_impact_result_free(&r);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    double w[5];
+    pd_impact_result r = {0};
+    for (int i = 0; i < 5; i++) {
+        pd_impact_input in;
+        pd_tnm_params p;
+        setup(&in, &p, 8.96, 30, 300);
+        pd_error err;
+        double t0 = now_s();
+        if (pd_impact_run(&in, &r, &err)) {
+            fprintf(stderr, "bench_impact: %s\n", err.msg);
+            return 1;
+        }
+        w[i] = now_s() - t0;
+        if (i < 4) pd_impact_result_free(&r);
+    }
+    qsort(w, 5, sizeof w[0], cmp_d);
+    printf("impact standard Cu 30 um PA6 300 m/s: median %.3f s (min %.3f, max %.3f) of 5; %ld elements, %ld steps, "
+           "%.3f us per element-step, eta %.4f\n",
+           w[2], w[0], w[4], r.elements, r.steps, 1e6 * w[2] / ((double)r.elements * (double)r.steps), r.eta);
+    pd_impact_result_free(&r);
+    if (argc > 1 && strcmp(argv[1], "--map") == 0) {
+        int threads = argc > 2 ? atoi(argv[2]) : 2;
+        if (threads < 1 || threads > 64) threads = 2;
+        map_job j = {0, 243, PTHREAD_MUTEX_INITIALIZER, {0}, 0};
+        pthread_t th[64];
+        double t0 = now_s();
+        for (int i = 0; i < threads; i++) pthread_create(&th[i], NULL, map_worker, &j);
+        for (int i = 0; i < threads; i++) pthread_join(th[i], NULL);
+        double wall = now_s() - t0;
+        int deposit = 0;
+        for (int k = 0; k < 243; k++) deposit += j.eta[k] > 0.8;
+        printf("impact full map 9 x 9 x 3 (standard) on %d threads: %.1f s wall, %.2f s per case, %d failed, "
+               "%d of 243 with eta > 0.8\n",
+               threads, wall, wall * threads / 243, j.failed, deposit);
+    }
+    return 0;
+}
