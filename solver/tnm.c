@@ -301,6 +301,7 @@ typedef struct net_par {
 
 typedef struct step_const {
     double f_theta, g_theta;
+    double ln_rate; /* ln(dt gamma_dot0 g_theta), -INFINITY when dt = 0 */
     double kap_a, kap_b, kap_c;
     double linv0;
 } step_const;
@@ -334,15 +335,17 @@ static void temp_factors(const pd_tnm_params *p, double *f_theta, double *g_thet
     if (p->n_temp != 0.0) *g_theta = pow(p->temperature_k / p->theta0_k, p->n_temp);
 }
 
-static void step_init(const pd_tnm_params *p, step_const *c)
+static void step_init(const pd_tnm_params *p, double dt_s, step_const *c)
 {
     temp_factors(p, &c->f_theta, &c->g_theta);
     kappas(p, &c->kap_a, &c->kap_b, &c->kap_c);
     c->linv0 = pd_tnm_inv_langevin(1.0 / p->lambda_lock);
+    double rate = dt_s * p->gamma_dot0_per_s * c->g_theta;
+    c->ln_rate = rate > 0 ? log(rate) : -INFINITY;
 }
 
 static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, double kap, double tau_hat,
-                      double m, double J, double dt_s, net_par *np)
+                      double m, double J, net_par *np)
 {
     np->mu = mu * c->f_theta;
     np->kap = kap;
@@ -352,18 +355,25 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
     double pr = -kap * (J - 1.0);
     np->s = tau_hat + p->a_pressure * (pr > 0 ? pr : 0.0);
     np->m = m;
-    double rate = dt_s * p->gamma_dot0_per_s * c->g_theta;
-    np->ln_a = rate > 0 ? log(rate) : -INFINITY;
+    np->ln_a = c->ln_rate;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
 /* Principal eight-chain deviatoric stress of a network and its derivative (sec. 1.2)               */
 
-/* e: deviatoric principal log strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j. */
-static void dev_stress(const net_par *np, double J, const double e[3], double S[3], double *dS)
+/* exp(x), by its Taylor series where |x| < 1e-3 (truncation below 1e-20 relative): the flow increments
+ * of one step are mostly that small, and libm's exp is a large share of the update's cost. */
+static double expx(double x)
 {
-    double B[3] = {exp(2.0 * e[0]), exp(2.0 * e[1]), exp(2.0 * e[2])};
-    double i1 = B[0] + B[1] + B[2], lam = sqrt(i1 / 3.0), m3 = i1 / 3.0;
+    if (fabs(x) < 1e-3) return 1.0 + x * (1.0 + 0.5 * x * (1.0 + x / 3.0 * (1.0 + 0.25 * x * (1.0 + 0.2 * x))));
+    return exp(x);
+}
+
+/* B: isochoric principal stretches squared, B_i = exp(2 e_i) with e the deviatoric principal log
+ * strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j (optional). */
+static void dev_stress(const net_par *np, double J, const double B[3], double S[3], double *dS)
+{
+    double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0, lam = sqrt(m3);
     double dli, li = linv_d(lam / np->lam_l, &dli);
     double cj = np->mu / (J * np->linv0);
     double c = cj * li / lam;
@@ -389,20 +399,37 @@ static int solve3(const double m[9], const double r[3], double x[3])
     return 0;
 }
 
-/* Implicit log-space return of one network (sec. 3.2 step 4). In: e_tr. Out: e, S (deviatoric stress at
- * e), tau, dgamma. Returns 0, or -1 if the Newton iteration failed. */
-static int net_return(const net_par *np, double J, const double etr[3], double e[3], double S[3],
-                      double *tau_out, double *dg_out)
+/* Move the strain state by de: d += de, B *= exp(2 de). */
+static void move(double e[3], double B[3], const double de[3])
+{
+    for (int i = 0; i < 3; i++) {
+        e[i] += de[i];
+        B[i] *= expx(2.0 * de[i]);
+    }
+}
+
+static void lin_stress(double S[3], const double dS[9], const double de[3])
+{
+    for (int i = 0; i < 3; i++) S[i] += dS[3 * i] * de[0] + dS[3 * i + 1] * de[1] + dS[3 * i + 2] * de[2];
+}
+
+/* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
+ * trial stretches squared. Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), B = exp(2 e),
+ * S (deviatoric stress at e), tau, dgamma. Returns 0, or -1 if Newton failed. */
+static int net_return(const net_par *np, double J, const double btr[3], double e[3], double B[3],
+                      double S[3], double *tau_out, double *dg_out)
 {
     double dS[9];
-    dev_stress(np, J, etr, S, dS);
+    e[0] = e[1] = e[2] = 0.0;
+    memcpy(B, btr, 3 * sizeof *B);
+    dev_stress(np, J, B, S, dS);
     double tau = norm3(S);
-    memcpy(e, etr, 3 * sizeof *e);
     *dg_out = 0.0;
     *tau_out = tau;
     if (!(tau > 1e-300) || np->ln_a == -INFINITY) return 0;
     double N[3] = {S[0] / tau, S[1] / tau, S[2] / tau};
-    double ln_dg_tr = np->ln_a + np->m * (log(tau) - log(np->s));
+    const double ln_s = log(np->s);
+    double ln_dg_tr = np->ln_a + np->m * (log(tau) - ln_s);
     /* stiffness along N, linearised at the trial state */
     double k = 0;
     for (int i = 0; i < 3; i++)
@@ -410,13 +437,16 @@ static int net_return(const net_par *np, double J, const double etr[3], double e
     if (!(k > 0)) k = 2.0 * np->mu;
     /* scalar stage: tau(dg) = tau (1 - k dg / tau) =: tau u, solve m ln u - ln(1 - u) = C for
      * u in (0, 1), C = ln(tau / k) - ln dg_tr, by Newton on w = logit(u) (phi(w) concave, increasing) */
-    double C = log(tau / k) - ln_dg_tr;
-    double dg;
-    if (C > 36.0) {
-        /* negligible flow: forward value, error O(dg^2) (relative 1e-16) */
-        dg = exp(ln_dg_tr);
-        for (int i = 0; i < 3; i++) e[i] = etr[i] - dg * N[i];
-        dev_stress(np, J, e, S, NULL);
+    double C = log(tau / k) - ln_dg_tr, dg, de[3];
+    if (C > 14.0) {
+        /* little flow, x = k dg / tau < 1e-6: ln x - m ln(1 - x) = -C gives x = e^-C (1 - m e^-C)
+         * + O(m^2 x^3); keep the linearised stress, the neglected terms are O(x^2) of tau */
+        double x = exp(-C);
+        x *= 1.0 - np->m * x;
+        dg = x * tau / k;
+        for (int i = 0; i < 3; i++) de[i] = -dg * N[i];
+        move(e, B, de);
+        lin_stress(S, dS, de);
         *tau_out = norm3(S);
         *dg_out = dg;
         return 0;
@@ -424,47 +454,50 @@ static int net_return(const net_par *np, double J, const double etr[3], double e
     /* phi(w) = w - (m - 1) softplus(-w), phi' = u + m (1 - u), 1 - u = 1 / (1 + e^w) */
     double w = C < 0 ? C / np->m : C;
     for (int it = 0; it < 60; it++) {
-        double sp = w < 0 ? -w + log1p(exp(w)) : log1p(exp(-w));
-        double omu = 1.0 / (1.0 + exp(w));
+        double ew = exp(w), omu = 1.0 / (1.0 + ew);
+        double sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
         double phi = w - (np->m - 1.0) * sp;
         double dw = (phi - C) / ((1.0 - omu) + np->m * omu);
         w -= dw;
-        if (fabs(dw) < 1e-7) break;
+        if (fabs(dw) < 1e-5) break;
     }
     dg = tau / (k * (1.0 + exp(w)));
-    for (int i = 0; i < 3; i++) e[i] = etr[i] - dg * N[i];
+    for (int i = 0; i < 3; i++) de[i] = -dg * N[i];
+    move(e, B, de);
     /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y */
     double y = log(dg);
-    const double ln_s = log(np->s);
     for (int it = 0; it < 40; it++) {
-        dev_stress(np, J, e, S, dS);
+        dev_stress(np, J, B, S, dS);
         tau = norm3(S);
         if (!(tau > 1e-300)) tau = 1e-300;
         for (int i = 0; i < 3; i++) N[i] = S[i] / tau;
-        double dtau[3], jm[9], r[3], de[3];
+        double dtau[3], jm[9], r[3];
         for (int j = 0; j < 3; j++) dtau[j] = N[0] * dS[j] + N[1] * dS[3 + j] + N[2] * dS[6 + j];
         double r2 = np->ln_a + np->m * (log(tau) - ln_s) - y;
-        double mt = np->m / tau;
+        double it_ = 1.0 / tau, mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
+        /* J = I + dg dN/de + dg N (m/tau) dtau/de = I + (dg/tau) [dS + (m - 1) N dtau] */
         for (int i = 0; i < 3; i++) {
-            r[i] = -(e[i] - etr[i] + dg * N[i]) - dg * N[i] * r2;
-            for (int j = 0; j < 3; j++) {
-                double dn = (dS[3 * i + j] - N[i] * dtau[j]) / tau;
-                jm[3 * i + j] = (i == j ? 1.0 : 0.0) + dg * dn + dg * N[i] * mt * dtau[j];
-            }
+            r[i] = -(e[i] + dg * N[i]) - dg * N[i] * r2;
+            double mn = m1 * N[i];
+            for (int j = 0; j < 3; j++) jm[3 * i + j] = g1 * (dS[3 * i + j] + mn * dtau[j]);
+            jm[4 * i] += 1.0;
         }
         if (solve3(jm, r, de)) return -1;
         double dy = r2 + mt * (dtau[0] * de[0] + dtau[1] * de[1] + dtau[2] * de[2]);
         double damp = fabs(dy) > 4.0 ? 4.0 / fabs(dy) : 1.0;
-        double demax = 0, emax = 0;
+        double demax = 0, emax = 0; /* emax: elastic strain scale |B - 1| / 2 */
         for (int i = 0; i < 3; i++) {
-            e[i] += damp * de[i];
+            de[i] *= damp;
             if (fabs(de[i]) > demax) demax = fabs(de[i]);
-            if (fabs(e[i]) > emax) emax = fabs(e[i]);
+            if (fabs(B[i] - 1.0) > emax) emax = fabs(B[i] - 1.0);
         }
+        emax *= 0.5;
+        move(e, B, de);
         y += damp * dy;
         dg = exp(y);
-        if (damp == 1.0 && demax <= 1e-14 + 1e-11 * emax && fabs(dy) < 1e-8) {
-            dev_stress(np, J, e, S, NULL);
+        /* quadratic convergence: after a step this small the remaining error is ~1e-16 */
+        if (damp == 1.0 && demax <= 1e-8 * (emax + 1e-8) && fabs(dy) < 1e-7) {
+            lin_stress(S, dS, de);
             *tau_out = norm3(S);
             *dg_out = dg;
             return 0;
@@ -473,20 +506,18 @@ static int net_return(const net_par *np, double J, const double etr[3], double e
     return -1;
 }
 
-/* From the eigenvalues beta_i of the trial b^e: deviatoric log strains. */
-static void dev_log(const double beta[3], double etr[3])
+/* From the eigenvalues beta_i of the trial b^e: the isochoric B_tr = beta / det^(1/3). */
+static void iso_b(const double beta[3], double btr[3])
 {
-    double l[3] = {0.5 * log(beta[0]), 0.5 * log(beta[1]), 0.5 * log(beta[2])};
-    double m = (l[0] + l[1] + l[2]) / 3.0;
-    for (int i = 0; i < 3; i++) etr[i] = l[i] - m;
+    double c = cbrt(beta[0] * beta[1] * beta[2]), ic = 1.0 / c;
+    for (int i = 0; i < 3; i++) btr[i] = beta[i] * ic;
 }
 
-/* exp-map factors d_i = e_i - e_tr,i, made exactly trace-free so det Fv is preserved. */
-static void flow_factors(const double e[3], const double etr[3], double x[3])
+/* exp-map factors exp(d_i), d = e - e_tr made exactly trace-free so det Fv is preserved. */
+static void flow_factors(const double d[3], double x[3])
 {
-    double d[3] = {e[0] - etr[0], e[1] - etr[1], e[2] - etr[2]};
     double m = (d[0] + d[1] + d[2]) / 3.0;
-    for (int i = 0; i < 3; i++) x[i] = exp(d[i] - m);
+    for (int i = 0; i < 3; i++) x[i] = expx(d[i] - m);
 }
 
 /* Network C stress (sec. 1.3) from b = F F^T, full 3x3. */
@@ -507,6 +538,13 @@ static void stress_c(const pd_tnm_params *p, const step_const *c, double J, cons
         sig[i] = c8 * (bs[i] - i1 / 3.0 * del) + cq * (i1 * bs[i] - bb[i] - (2.0 / 3.0) * i2 * del) +
                  vol * del;
     }
+}
+
+/* T9: energy released by the softening of mu_B, psi_hat_B (mu_B,n - mu_B,n+1) >= 0, at chain stretch lam. */
+static double softening_release(const pd_tnm_params *p, const step_const *c, double lam, double dmu)
+{
+    if (!(dmu > 1e-12 * p->mu_bi_pa)) return 0.0; /* skip the energy of negligible softening */
+    return c->f_theta * w8_hat(lam, p->lambda_lock, c->linv0) * dmu;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -534,25 +572,76 @@ double pd_tnm_bulk_modulus_pa(const pd_tnm_params *p)
     return ka + kb + kc;
 }
 
+/* Fast path for negligible flow, without eigen-decomposition (tensor form of sec. 1.2): the eight-chain
+ * deviatoric stress is c(lambda*) dev b*, so tau and the trial flow follow from b* directly. When the
+ * trial flow fraction x = k dgamma / tau is below 1e-7 (k bounded above by 6 c I1*), the step is taken
+ * with the forward dgamma: b* <- b* (I - 2 dgamma N), Fe <- (I - dgamma N + dgamma^2 N^2 / 2) Fe, with
+ * errors O(x^2) of tau and O(dgamma^3) in det Fv. Returns 1 if it took the step, 0 to use the full
+ * return. fe, be: trial Fe and b^e (3x3, be symmetric). */
+static int fast_step(const net_par *np, double J, const double fe[9], const double be[9], const double f[9],
+                     double fv[9], double sig[9], double *tau_out, double *dg_out, double *lam_out)
+{
+    if (np->ln_a == -INFINITY) return 0;
+    double cr = cbrt(J), jm23 = 1.0 / (cr * cr), bs[9];
+    for (int i = 0; i < 9; i++) bs[i] = jm23 * be[i];
+    double i1 = bs[0] + bs[4] + bs[8], m3 = i1 / 3.0, lam = sqrt(m3);
+    double dev[9];
+    memcpy(dev, bs, sizeof dev);
+    dev[0] -= m3;
+    dev[4] -= m3;
+    dev[8] -= m3;
+    double nd2 = 0;
+    for (int i = 0; i < 9; i++) nd2 += dev[i] * dev[i];
+    double nd = sqrt(nd2);
+    double c = np->mu / (J * np->linv0) * pd_tnm_inv_langevin(lam / np->lam_l) / lam;
+    double tau = c * nd;
+    if (!(tau > 1e-300)) return 0;
+    double ln_dg = np->ln_a + np->m * (log(tau) - log(np->s));
+    double k_up = 6.0 * c * i1;
+    if (!(ln_dg + log(k_up / tau) < -16.1)) return 0; /* x < 1e-7 */
+    double dg = exp(ln_dg), in = 1.0 / nd, n[9], nb[9], n2[9];
+    for (int i = 0; i < 9; i++) n[i] = dev[i] * in;
+    mul3(n, bs, nb);
+    mul3(n, n, n2);
+    double vol = np->kap * (J - 1.0), tr = nb[0] + nb[4] + nb[8];
+    for (int i = 0; i < 9; i++) {
+        double del = (i % 4 == 0) ? 1.0 : 0.0;
+        sig[i] = c * (dev[i] - 2.0 * dg * (nb[i] - tr / 3.0 * del)) + vol * del;
+    }
+    /* the deviatoric stress after the flow, for the dissipation J dgamma tau */
+    *tau_out = tau * (1.0 - 2.0 * dg * (nb[0] * n[0] + nb[1] * n[1] + nb[2] * n[2] + nb[3] * n[3] + nb[4] * n[4] +
+                                         nb[5] * n[5] + nb[6] * n[6] + nb[7] * n[7] + nb[8] * n[8]) / nd);
+    *dg_out = dg;
+    *lam_out = lam;
+    double minv[9], fen[9], feni[9];
+    for (int i = 0; i < 9; i++) minv[i] = ((i % 4 == 0) ? 1.0 : 0.0) - dg * n[i] + 0.5 * dg * dg * n2[i];
+    mul3(minv, fe, fen);
+    inv3(fen, det3(fen), feni);
+    mul3(feni, f, fv);
+    return 1;
+}
+
 /* One network, full 3x3: trial, eigen-decomposition, return, stress and Fv update. */
 static int net_update3(const net_par *np, const double f[9], double J, double fv[9], double sig[9],
                        double *tau, double *dg, double *w8_trial)
 {
-    double fvi[9], fe[9], be[9], beta[3], v[9], etr[3], e[3], S[3], x[3];
+    double fvi[9], fe[9], be[9], beta[3], v[9], btr[3], e[3], B[3], S[3], x[3];
     inv3(fv, det3(fv), fvi);
     mul3(f, fvi, fe);
     aat3(fe, be);
+    double lam_f;
+    if (fast_step(np, J, fe, be, f, fv, sig, tau, dg, &lam_f)) {
+        if (w8_trial) *w8_trial = lam_f;
+        return 0;
+    }
     eig_sym3(be, beta, v);
     for (int i = 0; i < 3; i++)
         if (!(beta[i] > 0)) return -1;
-    dev_log(beta, etr);
-    if (w8_trial) {
-        double bs = exp(2 * etr[0]) + exp(2 * etr[1]) + exp(2 * etr[2]);
-        *w8_trial = w8_hat(sqrt(bs / 3.0), np->lam_l, np->linv0);
-    }
-    if (net_return(np, J, etr, e, S, tau, dg)) return -1;
+    iso_b(beta, btr);
+    if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
+    if (net_return(np, J, btr, e, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);
-    flow_factors(e, etr, x);
+    flow_factors(e, x);
     double minv[9];
     for (int i = 0; i < 3; i++)
         for (int j = i; j < 3; j++) {
@@ -586,21 +675,21 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
     double J = det3(f);
     if (check_f(f, dt_s, J)) return PD_ENUMERIC;
     step_const c;
-    step_init(p, &c);
+    step_init(p, dt_s, &c);
     net_par na, nb;
     double sa[9], sb[9], sc[9], b[9], tau_a, tau_b, dg_a, dg_b, w8b;
     pd_tnm_state n = *s;
     /* network A, then mu_B exactly for the frozen dgamma_A (sec. 3.2 step 6), then B */
-    net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, dt_s, &na);
+    net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, &na);
     if (net_update3(&na, f, J, n.fv_a, sa, &tau_a, &dg_a, NULL)) return PD_ENUMERIC;
     n.mu_b_pa = p->mu_bf_pa + (s->mu_b_pa - p->mu_bf_pa) * exp(-p->beta * dg_a);
-    net_setup(p, &c, n.mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, dt_s, &nb);
+    net_setup(p, &c, n.mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
     if (net_update3(&nb, f, J, n.fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
     aat3(f, b);
     stress_c(p, &c, J, b, sc);
     for (int i = 0; i < 9; i++) sigma_pa[i] = sa[i] + sb[i] + sc[i];
     /* T9: D = J (dg_A tau_A + dg_B tau_B) + psi_hat_B (mu_B,n - mu_B,n+1) >= 0 */
-    n.dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + c.f_theta * w8b * (s->mu_b_pa - n.mu_b_pa);
+    n.dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, s->mu_b_pa - n.mu_b_pa);
     for (int i = 0; i < 9; i++)
         if (!isfinite(sigma_pa[i])) return PD_ENUMERIC;
     *s = n;
@@ -619,16 +708,28 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     double e3 = f[3] * i0 + f[4] * i3, e4 = f[3] * i1 + f[4] * i4;
     double e8 = f[8] / fv[8];
     double b00 = e0 * e0 + e1 * e1, b01 = e0 * e3 + e1 * e4, b11 = e3 * e3 + e4 * e4;
-    double beta[3], cs, sn, etr[3], e[3], S[3], x[3];
+    double beta[3], cs, sn, btr[3], e[3], B[3], S[3], x[3];
+    {
+        double fe3[9] = {e0, e1, 0, e3, e4, 0, 0, 0, e8}, be3[9] = {b00, b01, 0, b01, b11, 0, 0, 0, e8 * e8};
+        double lam_f, fv3[9], sig3[9];
+        if (fast_step(np, J, fe3, be3, f, fv3, sig3, tau, dg, &lam_f)) {
+            if (w8_trial) *w8_trial = lam_f;
+            fv[0] = fv3[0];
+            fv[1] = fv3[1];
+            fv[3] = fv3[3];
+            fv[4] = fv3[4];
+            fv[8] = fv3[8];
+            memcpy(sig, sig3, 9 * sizeof *sig);
+            sig[2] = sig[5] = sig[6] = sig[7] = 0.0;
+            return 0;
+        }
+    }
     eig_sym2(b00, b01, b11, &beta[0], &beta[1], &cs, &sn);
     beta[2] = e8 * e8;
     if (!(beta[0] > 0) || !(beta[1] > 0) || !(beta[2] > 0)) return -1;
-    dev_log(beta, etr);
-    if (w8_trial) {
-        double bs = exp(2 * etr[0]) + exp(2 * etr[1]) + exp(2 * etr[2]);
-        *w8_trial = w8_hat(sqrt(bs / 3.0), np->lam_l, np->linv0);
-    }
-    if (net_return(np, J, etr, e, S, tau, dg)) return -1;
+    iso_b(beta, btr);
+    if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
+    if (net_return(np, J, btr, e, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);
     double cc = cs * cs, ss = sn * sn, csn = cs * sn;
     sig[0] = S[0] * cc + S[1] * ss + vol;
@@ -636,7 +737,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     sig[1] = sig[3] = (S[0] - S[1]) * csn;
     sig[8] = S[2] + vol;
     sig[2] = sig[5] = sig[6] = sig[7] = 0.0;
-    flow_factors(e, etr, x);
+    flow_factors(e, x);
     double m00 = x[0] * cc + x[1] * ss, m11 = x[0] * ss + x[1] * cc, m01 = (x[0] - x[1]) * csn;
     /* Fe_new = Minv Fe; Fv_new = Fe_new^-1 F */
     double n0 = m00 * e0 + m01 * e3, n1 = m00 * e1 + m01 * e4;
@@ -657,17 +758,17 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     double J = (f[0] * f[4] - f[1] * f[3]) * f[8];
     if (check_f(f, dt_s, J)) return PD_ENUMERIC;
     step_const c;
-    step_init(p, &c);
+    step_init(p, dt_s, &c);
     net_par na, nb;
     double sa[9], sb[9], tau_a, tau_b, dg_a, dg_b, w8b;
     pd_tnm_state n = *s;
-    net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, dt_s, &na);
+    net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, &na);
     if (net_update_axi(&na, f, J, n.fv_a, sa, &tau_a, &dg_a, NULL)) return PD_ENUMERIC;
     n.mu_b_pa = p->mu_bf_pa + (s->mu_b_pa - p->mu_bf_pa) * exp(-p->beta * dg_a);
-    net_setup(p, &c, n.mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, dt_s, &nb);
+    net_setup(p, &c, n.mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
     if (net_update_axi(&nb, f, J, n.fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
     /* network C on the block form of b = F F^T */
-    double jm23 = pow(J, -2.0 / 3.0);
+    double cr = cbrt(J), jm23 = 1.0 / (cr * cr);
     double b00 = jm23 * (f[0] * f[0] + f[1] * f[1]), b01 = jm23 * (f[0] * f[3] + f[1] * f[4]);
     double b11 = jm23 * (f[3] * f[3] + f[4] * f[4]), b22 = jm23 * f[8] * f[8];
     double bb00 = b00 * b00 + b01 * b01, bb01 = b01 * (b00 + b11), bb11 = b01 * b01 + b11 * b11;
@@ -682,7 +783,7 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     sigma_pa[8] = sa[8] + sb[8] + c8 * b22 + cq * (i1 * b22 - bb22) + iso;
     sigma_pa[1] = sigma_pa[3] = sa[1] + sb[1] + c8 * b01 + cq * (i1 * b01 - bb01);
     sigma_pa[2] = sigma_pa[5] = sigma_pa[6] = sigma_pa[7] = 0.0;
-    n.dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + c.f_theta * w8b * (s->mu_b_pa - n.mu_b_pa);
+    n.dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, s->mu_b_pa - n.mu_b_pa);
     if (!isfinite(sigma_pa[0] + sigma_pa[1] + sigma_pa[4] + sigma_pa[8])) return PD_ENUMERIC;
     *s = n;
     return PD_OK;
@@ -704,7 +805,7 @@ static double net_energy(const pd_tnm_params *p, double mu, const double f[9], c
 double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9])
 {
     step_const c;
-    step_init(p, &c);
+    step_init(p, 0.0, &c);
     double J = det3(f), b[9], bb[9];
     double wa = net_energy(p, p->mu_a_pa * c.f_theta, f, s->fv_a, c.linv0);
     double wb = net_energy(p, s->mu_b_pa * c.f_theta, f, s->fv_b, c.linv0);

@@ -14,15 +14,16 @@
 static double now_s(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts); /* CPU time: other load on the machine excluded */
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-/* Impact-like deformation at step i: axial compression to -0.4 and back, rz shear, volume change. */
-static void path(long i, double f[9])
+/* Impact-like deformation at step i: axial compression to -0.4 * amp and back, rz shear, volume change;
+ * amp 1: ~1e-3 strain per step, flowing (contact zone); amp 0.005: the far field, nearly elastic. */
+static void path(long i, double amp, double f[9])
 {
-    double ph = 2.0 * M_PI * (double)(i % 2000) / 2000.0; /* one cycle per 2000 steps: ~1e-3 per step */
-    double ez = -0.2 * (1.0 - cos(ph)), g = 0.15 * sin(ph), er = -0.4 * ez * 0.9;
+    double ph = 2.0 * M_PI * (double)(i % 2000) / 2000.0; /* one cycle per 2000 steps */
+    double ez = -0.2 * amp * (1.0 - cos(ph)), g = 0.15 * amp * sin(ph), er = -0.4 * ez * 0.9;
     for (int k = 0; k < 9; k++) f[k] = 0.0;
     f[0] = exp(er);
     f[1] = g;
@@ -36,7 +37,7 @@ static int cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static double bench(const pd_tnm_params *p, int full, double *sink)
+static double bench(const pd_tnm_params *p, int full, double amp, double *sink)
 {
     double t[RUNS];
     /* a fixed rotation for the full path: the same work without the block structure */
@@ -47,7 +48,7 @@ static double bench(const pd_tnm_params *p, int full, double *sink)
         double f[9], fq[9], sig[9], acc = 0;
         double t0 = now_s();
         for (long i = 1; i <= STEPS; i++) {
-            path(i, f);
+            path(i, amp, f);
             if (full) {
                 for (int a = 0; a < 3; a++)
                     for (int b = 0; b < 3; b++)
@@ -71,16 +72,17 @@ int main(void)
     pd_tnm_params_pa6_provisional(&pa6);
     pd_tnm_params_uhmwpe(&uh);
     double sink = 0;
-    double a1 = bench(&pa6, 0, &sink), f1 = bench(&pa6, 1, &sink);
-    double a2 = bench(&uh, 0, &sink), f2 = bench(&uh, 1, &sink);
-    if (a1 < 0 || f1 < 0 || a2 < 0 || f2 < 0) {
+    double a1 = bench(&pa6, 0, 1, &sink), f1 = bench(&pa6, 1, 1, &sink);
+    double a2 = bench(&uh, 0, 1, &sink), f2 = bench(&uh, 1, 1, &sink);
+    double a3 = bench(&pa6, 0, 0.005, &sink), f3 = bench(&pa6, 1, 0.005, &sink);
+    if (a1 < 0 || f1 < 0 || a2 < 0 || f2 < 0 || a3 < 0 || f3 < 0) {
         fprintf(stderr, "bench_tnm: an update failed\n");
         return 1;
     }
-    printf("tnm update, impact-like increments (dt 1e-10 s, ~1e-3 strain/step), median of %d x %d:\n", RUNS,
-           STEPS);
-    printf("  pa6 (provisional)  axisymmetric %7.0f ns/update   full 3x3 %7.0f ns/update\n", a1, f1);
-    printf("  uhmwpe             axisymmetric %7.0f ns/update   full 3x3 %7.0f ns/update\n", a2, f2);
+    printf("tnm update, dt 1e-10 s, median of %d runs x %d updates:\n", RUNS, STEPS);
+    printf("  contact zone, ~1e-3 strain/step (flowing)  pa6 (provisional): axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a1, f1);
+    printf("  contact zone, ~1e-3 strain/step (flowing)  uhmwpe:            axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a2, f2);
+    printf("  far field,    ~5e-6 strain/step            pa6 (provisional): axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a3, f3);
     printf("  (checksum %g)\n", sink);
     return 0;
 }
