@@ -1,0 +1,94 @@
+/* cache.h — the SQLite eta cache: canonical keys, one result per key, lookups for maps and interpolation.
+ *
+ * A key is the canonical form of one impact: the substrate's material set and version, the solver model
+ * version, the mesh level, and the inputs rounded to the stated resolutions and stored as integers in
+ * SI units (velocity 1 m/s, density 10 kg/m3 = 0.01 g/cm3, diameter 100 nm = 0.1 um). Two queries that
+ * round to the same key share one result; a change of solver or material version is a different key.
+ * The schema is schema/migrations/002_results.sql, documented in docs/service.md.
+ *
+ * A pd_cache is one SQLite connection with its prepared statements: use it from one thread at a time.
+ * polydepd opens one per worker thread and a small pool for the HTTP threads; `polydep map --shard`
+ * and `polydep merge` open their own. */
+#ifndef PD_CACHE_H
+#define PD_CACHE_H
+#include <sqlite3.h>
+#include <stddef.h>
+#include "polydep/status.h"
+
+#define PD_CACHE_DENSITY_STEP_KG_M3 10 /* 0.01 g/cm3 */
+#define PD_CACHE_DIAMETER_STEP_NM 100  /* 0.1 um */
+#define PD_CACHE_VELOCITY_STEP_M_S 1
+#define PD_CACHE_KEY_MAX 192           /* enough for pd_cache_key_str */
+
+typedef struct pd_cache pd_cache;
+
+typedef struct pd_cache_key {
+    char substrate[32];        /* material set id, e.g. "pa6" */
+    char material_version[32]; /* its version, e.g. "1" */
+    char solver_version[32];   /* PD_SOLVER_MODEL_VERSION */
+    char mesh[16];             /* "coarse", "standard", "fine" */
+    long velocity_m_s;
+    long density_kg_m3;
+    long diameter_nm;
+} pd_cache_key;
+
+/* One solved point. energy_json is a JSON object (owned by the caller on put, malloc'd on get). */
+typedef struct pd_cache_result {
+    double eta;
+    double rebound_velocity_m_s;
+    char end_reason[16]; /* "separated", "embedded", "time_limit" */
+    double max_penetration_m;
+    double crater_radius_m;
+    double eroded_volume_m3;
+    double contact_time_s;
+    double energy_drift_frac;
+    double artificial_over_internal;
+    double wall_time_s;
+    long steps;
+    char *energy_json;
+} pd_cache_result;
+
+/* Open (creating and migrating if needed) the cache database at path, WAL, busy timeout, statements
+ * prepared. */
+pd_status pd_cache_open(const char *path, pd_cache **out, pd_error *err);
+void pd_cache_close(pd_cache *c);
+/* The underlying connection, for other modules' statements on the same thread (jobs.c). */
+sqlite3 *pd_cache_db(pd_cache *c);
+
+/* Round SI inputs to the key's resolutions. Fails (PD_EINVAL) on non-finite or non-positive inputs or
+ * identifiers that do not fit. */
+pd_status pd_cache_key_make(const char *substrate, const char *material_version, const char *solver_version,
+                            const char *mesh, double density_kg_m3, double diameter_m, double velocity_m_s,
+                            pd_cache_key *out, pd_error *err);
+/* The key as one string, "pa6@1|pd-impact-0.1|coarse|v=300|rho=8960|d=30000": the single-flight map's
+ * key and the form shown to users. Returns the length written (truncated at n - 1). */
+int pd_cache_key_str(const pd_cache_key *k, char *buf, size_t n);
+/* The key's inputs back in SI units. */
+double pd_cache_key_density_kg_m3(const pd_cache_key *k);
+double pd_cache_key_diameter_m(const pd_cache_key *k);
+
+/* *found = 1 and *out filled when the key is cached (free out with pd_cache_result_free). */
+pd_status pd_cache_get(pd_cache *c, const pd_cache_key *k, pd_cache_result *out, int *found, pd_error *err);
+/* Store one result (UPSERT in its own BEGIN IMMEDIATE transaction; an existing row is replaced). */
+pd_status pd_cache_put(pd_cache *c, const pd_cache_key *k, const pd_cache_result *r, pd_error *err);
+void pd_cache_result_free(pd_cache_result *r);
+
+/* Call fn for every cached row with the same substrate, versions and mesh as like (its numbers are
+ * ignored), at velocity_m_s when >= 0 (else all velocities), ordered by velocity, density, diameter.
+ * A non-zero return from fn stops the walk. */
+typedef int (*pd_cache_row_fn)(void *ctx, const pd_cache_key *k, const pd_cache_result *r);
+pd_status pd_cache_list(pd_cache *c, const pd_cache_key *like, long velocity_m_s, pd_cache_row_fn fn, void *ctx,
+                        pd_error *err);
+
+/* For interpolation: the nearest cached values on each axis at or below (lo) and at or above (hi) the
+ * key's value, among rows with the same substrate, versions and mesh. -1 where there is none. */
+typedef struct pd_cache_bracket {
+    long velocity_lo, velocity_hi, density_lo, density_hi, diameter_lo, diameter_hi;
+} pd_cache_bracket;
+pd_status pd_cache_bracket_find(pd_cache *c, const pd_cache_key *k, pd_cache_bracket *out, pd_error *err);
+
+/* Run fn inside one BEGIN IMMEDIATE transaction on the cache connection (commit on PD_OK, else roll
+ * back). For batched writes: `polydep merge`, job records. */
+pd_status pd_cache_transaction(pd_cache *c, pd_status (*fn)(void *ctx, pd_error *err), void *ctx, pd_error *err);
+
+#endif

@@ -1,0 +1,54 @@
+/* jobs.h — job records in the jobs table (schema/migrations/003_jobs.sql): accepted work that survives a
+ * restart. A 'point' job is one solve behind a 202; a 'map' job precomputes a grid. The in-memory side
+ * (queues, single-flight, progress) is pool.c; this file only reads and writes rows, with bound
+ * parameters on the caller's connection. */
+#ifndef PD_JOBS_H
+#define PD_JOBS_H
+#include <stddef.h>
+#include "cache.h"
+
+#define PD_JOB_ID_LEN 32 /* hex characters; 128 random bits, so an id is also a capability */
+
+typedef enum pd_job_kind { PD_JOB_POINT, PD_JOB_MAP } pd_job_kind;
+typedef enum pd_job_state { PD_JOB_QUEUED, PD_JOB_RUNNING, PD_JOB_DONE, PD_JOB_FAILED, PD_JOB_CANCELED } pd_job_state;
+
+typedef struct pd_job_row {
+    char id[PD_JOB_ID_LEN + 1];
+    pd_job_kind kind;
+    int priority;         /* 0 interactive, 1 background */
+    pd_job_state state;
+    char *spec;           /* JSON, malloc'd */
+    long total, done, failed;
+    char error[256];
+    char created_at[32], updated_at[32];
+} pd_job_row;
+
+/* A fresh random id (getrandom). */
+pd_status pd_job_new_id(char id[PD_JOB_ID_LEN + 1], pd_error *err);
+int pd_job_id_valid(const char *id);
+
+pd_status pd_job_insert(pd_cache *c, const pd_job_row *row, pd_error *err);
+/* Raise done/failed to at least the given counts and set the state unless the row is already final
+ * (done, failed, canceled) — so out-of-order writers never move a job backwards. */
+pd_status pd_job_progress(pd_cache *c, const char *id, long done, long failed, pd_job_state state,
+                          const char *error, pd_error *err);
+/* Mark canceled unless final. */
+pd_status pd_job_cancel(pd_cache *c, const char *id, pd_error *err);
+/* *found = 1 and *row filled (free with pd_job_row_free). */
+pd_status pd_job_get(pd_cache *c, const char *id, pd_job_row *row, int *found, pd_error *err);
+/* Unfinished jobs (queued or running), oldest first; *rows malloc'd, free each and the array. */
+pd_status pd_job_unfinished(pd_cache *c, pd_job_row **rows, size_t *n, pd_error *err);
+void pd_job_row_free(pd_job_row *row);
+
+/* The cache keys a job's spec names: one for a point job ({"key":{...}}), the grid for a map job
+ * ({"key":{substrate, versions, mesh}, "velocities_m_s":[..], "densities_kg_m3":[..], "diameters_nm":[..]},
+ * velocity outermost, diameter innermost). *keys malloc'd. */
+pd_status pd_job_spec_keys(const char *spec_json, pd_cache_key **keys, size_t *n, pd_error *err);
+/* The spec of a map job over the grid (integers in the cache's units); malloc'd JSON text. */
+char *pd_job_map_spec(const pd_cache_key *like, const long *velocity_m_s, size_t nv, const long *density_kg_m3,
+                      size_t nr, const long *diameter_nm, size_t nd); /* free with cJSON_free */
+
+const char *pd_job_state_str(pd_job_state s);
+const char *pd_job_kind_str(pd_job_kind k);
+
+#endif

@@ -1,0 +1,897 @@
+/* pool.c — the solver worker pool (pool.h).
+ *
+ * State, all under p->mu:
+ *   table     flights by key string (single-flight), while queued or running;
+ *   q[]       the interactive and background FIFO queues of queued flights;
+ *   jobs      jobs with flights still outstanding (the database holds every job; this is the live part);
+ *   waiters   suspended requests with a deadline (one list; the timer thread scans it).
+ * A flight is referenced by the table, by a running worker and by each waiter; it is freed at zero.
+ * A job is referenced by its flight links; when the last link goes it has finished (or was canceled).
+ *
+ * Order of a finished solve: result into the cache (worker's own connection, committed), then under the
+ * lock the flight leaves the table and its jobs count it, then the jobs' rows are written, then the
+ * waiting connections are resumed. So a done count in the jobs table never runs ahead of the cache. */
+#include <math.h>
+#include <microhttpd.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include "http.h"
+#include "pool.h"
+
+#define TABLE_SIZE 4096
+enum { Q_NONE, Q_INTERACTIVE, Q_BACKGROUND };
+
+typedef struct pd_job pd_job;
+typedef struct job_link {
+    pd_job *job;
+    struct job_link *next;
+} job_link;
+
+struct pd_job {
+    pd_job *prev, *next; /* active list */
+    char id[PD_JOB_ID_LEN + 1];
+    pd_job_kind kind;
+    pd_job_state state;
+    long total, done, failed;
+    int links; /* flights that still count towards this job */
+    char error[256];
+};
+
+struct pd_flight {
+    pd_flight *hnext;        /* table chain */
+    pd_flight *qprev, *qnext;
+    int queue;               /* Q_* while queued */
+    char key_str[PD_CACHE_KEY_MAX];
+    pd_cache_key key;
+    pd_job_state state;
+    int refs;
+    int in_table;
+    job_link *jobs;
+    char point_job[PD_JOB_ID_LEN + 1]; /* the point job answering for this key, "" if none */
+    atomic_int cancel;
+    atomic_int progress_pm; /* permille of the solve done */
+    int aborted;            /* stopped by shutdown: its jobs stay queued */
+    pd_cache_result result; /* when done */
+    char error[256];
+};
+
+typedef struct queue {
+    pd_flight *head, *tail;
+    size_t n;
+} queue;
+
+typedef struct worker {
+    pd_pool *pool;
+    pthread_t thread;
+    pd_cache *cache;
+    int started;
+} worker;
+
+struct pd_pool {
+    pd_pool_config cfg;
+    pthread_mutex_t mu;
+    pthread_cond_t work_cv, timer_cv;
+    pd_flight *table[TABLE_SIZE];
+    queue q[3];
+    pd_job *jobs;
+    pd_waiter *waiters;
+    int waiter_refs; /* waiters suspended or resumed but not yet finished */
+    pd_cache *db;    /* used under mu only */
+    worker *workers;
+    int n_workers;
+    pthread_t timer;
+    int timer_started;
+    atomic_int stopping;
+    int joined;
+};
+
+/* ---- small pieces (all called with p->mu held) ---- */
+
+static double now_s(void)
+{
+    return pd_monotonic_s();
+}
+
+static unsigned hash(const char *s)
+{
+    unsigned h = 2166136261u; /* FNV-1a */
+    for (; *s; s++) h = (h ^ (unsigned char)*s) * 16777619u;
+    return h % TABLE_SIZE;
+}
+
+static pd_flight *flight_find(pd_pool *p, const char *key_str)
+{
+    for (pd_flight *f = p->table[hash(key_str)]; f; f = f->hnext)
+        if (strcmp(f->key_str, key_str) == 0) return f;
+    return NULL;
+}
+
+static pd_flight *flight_new(pd_pool *p, const pd_cache_key *k)
+{
+    pd_flight *f = calloc(1, sizeof *f);
+    if (!f) return NULL;
+    f->key = *k;
+    pd_cache_key_str(k, f->key_str, sizeof f->key_str);
+    f->state = PD_JOB_QUEUED;
+    f->refs = 1; /* the table's */
+    f->in_table = 1;
+    unsigned h = hash(f->key_str);
+    f->hnext = p->table[h];
+    p->table[h] = f;
+    return f;
+}
+
+static void flight_unref(pd_flight *f)
+{
+    if (--f->refs > 0) return;
+    for (job_link *l = f->jobs, *n; l; l = n) {
+        n = l->next;
+        free(l);
+    }
+    pd_cache_result_free(&f->result);
+    free(f);
+}
+
+/* Take f out of the single-flight table (new submits make a new flight) and drop the table's reference. */
+static void table_remove(pd_pool *p, pd_flight *f)
+{
+    if (!f->in_table) return;
+    for (pd_flight **pp = &p->table[hash(f->key_str)]; *pp; pp = &(*pp)->hnext)
+        if (*pp == f) {
+            *pp = f->hnext;
+            break;
+        }
+    f->in_table = 0;
+    flight_unref(f);
+}
+
+static void gauges(pd_pool *p)
+{
+    if (!p->cfg.metrics) return;
+    atomic_store(&p->cfg.metrics->queue_interactive, (int)p->q[Q_INTERACTIVE].n);
+    atomic_store(&p->cfg.metrics->queue_background, (int)p->q[Q_BACKGROUND].n);
+}
+
+static void enqueue(pd_pool *p, pd_flight *f, int which)
+{
+    queue *q = &p->q[which];
+    f->queue = which;
+    f->qnext = NULL;
+    f->qprev = q->tail;
+    if (q->tail) q->tail->qnext = f;
+    else q->head = f;
+    q->tail = f;
+    q->n++;
+    gauges(p);
+}
+
+static void dequeue(pd_pool *p, pd_flight *f)
+{
+    if (f->queue == Q_NONE) return;
+    queue *q = &p->q[f->queue];
+    if (f->qprev) f->qprev->qnext = f->qnext;
+    else q->head = f->qnext;
+    if (f->qnext) f->qnext->qprev = f->qprev;
+    else q->tail = f->qprev;
+    q->n--;
+    f->queue = Q_NONE;
+    f->qprev = f->qnext = NULL;
+    gauges(p);
+}
+
+static pd_job *job_find(pd_pool *p, const char *id)
+{
+    for (pd_job *j = p->jobs; j; j = j->next)
+        if (strcmp(j->id, id) == 0) return j;
+    return NULL;
+}
+
+static pd_job *job_new(pd_pool *p, const char *id, pd_job_kind kind, long total, long done)
+{
+    pd_job *j = calloc(1, sizeof *j);
+    if (!j) return NULL;
+    snprintf(j->id, sizeof j->id, "%s", id);
+    j->kind = kind;
+    j->state = PD_JOB_QUEUED;
+    j->total = total;
+    j->done = done;
+    j->next = p->jobs;
+    if (p->jobs) p->jobs->prev = j;
+    p->jobs = j;
+    return j;
+}
+
+static void job_release_link(pd_pool *p, pd_job *j)
+{
+    if (--j->links > 0) return;
+    if (j->prev) j->prev->next = j->next;
+    else p->jobs = j->next;
+    if (j->next) j->next->prev = j->prev;
+    free(j);
+}
+
+static int link_job(pd_flight *f, pd_job *j)
+{
+    job_link *l = malloc(sizeof *l);
+    if (!l) return -1;
+    l->job = j;
+    l->next = f->jobs;
+    f->jobs = l;
+    j->links++;
+    return 0;
+}
+
+static int flight_has_job(const pd_flight *f, const pd_job *j)
+{
+    for (const job_link *l = f->jobs; l; l = l->next)
+        if (l->job == j) return 1;
+    return 0;
+}
+
+static void waiter_unlink(pd_pool *p, pd_waiter *w)
+{
+    if (w->prev) w->prev->next = w->next;
+    else p->waiters = w->next;
+    if (w->next) w->next->prev = w->prev;
+    w->prev = w->next = NULL;
+}
+
+/* Resume a batch of connections; called without the lock (research/service.md 1.4: resume is safe from
+ * any thread; holding our lock across it would invert lock order with MHD's own). */
+static void resume_all(struct MHD_Connection **conns, size_t n)
+{
+    for (size_t i = 0; i < n; i++) MHD_resume_connection(conns[i]);
+}
+
+/* Collect up to max pending waiters of f (all when f is NULL), setting their state. */
+static size_t take_waiters(pd_pool *p, const pd_flight *f, pd_wait_state st, struct MHD_Connection **conns,
+                           size_t max)
+{
+    size_t n = 0;
+    for (pd_waiter *w = p->waiters, *nx; w && n < max; w = nx) {
+        nx = w->next;
+        if (f && w->flight != f) continue;
+        w->state = st;
+        waiter_unlink(p, w);
+        conns[n++] = w->conn;
+    }
+    return n;
+}
+
+/* ---- job rows written after a flight finishes ---- */
+
+typedef struct snapshot {
+    char id[PD_JOB_ID_LEN + 1];
+    long done, failed;
+    pd_job_state state;
+    char error[256];
+} snapshot;
+
+static pd_job_state job_state_after(const pd_job *j)
+{
+    if (j->state == PD_JOB_CANCELED) return PD_JOB_CANCELED;
+    if (j->done + j->failed < j->total) return PD_JOB_RUNNING;
+    return j->done == 0 && j->failed > 0 ? PD_JOB_FAILED : PD_JOB_DONE;
+}
+
+/* Mark f finished with rc; count it in its jobs; return the snapshots to write (malloc'd, *n). */
+static snapshot *flight_finish(pd_pool *p, pd_flight *f, pd_status rc, pd_cache_result *res, const char *msg,
+                               size_t *n)
+{
+    *n = 0;
+    table_remove(p, f);
+    if (rc == PD_ECANCELED && atomic_load(&p->stopping) && !atomic_load(&f->cancel)) {
+        f->aborted = 1; /* shutdown, not a user's cancel: the jobs stay queued and resume next start */
+        f->state = PD_JOB_QUEUED;
+        snprintf(f->error, sizeof f->error, "the server is shutting down; the job resumes after restart");
+        return NULL;
+    }
+    if (rc == PD_OK) {
+        f->state = PD_JOB_DONE;
+        f->result = *res;
+        memset(res, 0, sizeof *res);
+    } else {
+        f->state = rc == PD_ECANCELED ? PD_JOB_CANCELED : PD_JOB_FAILED;
+        snprintf(f->error, sizeof f->error, "%s", rc == PD_ECANCELED ? "canceled" : msg);
+    }
+    size_t cnt = 0;
+    for (job_link *l = f->jobs; l; l = l->next) cnt++;
+    snapshot *s = cnt ? calloc(cnt, sizeof *s) : NULL;
+    for (job_link *l = f->jobs; l; l = l->next) {
+        pd_job *j = l->job;
+        if (j->state == PD_JOB_CANCELED) continue;
+        if (f->state == PD_JOB_DONE) j->done++;
+        else j->failed++;
+        if (f->state == PD_JOB_FAILED && !j->error[0]) snprintf(j->error, sizeof j->error, "%s", f->error);
+        j->state = job_state_after(j);
+        if (s) {
+            snprintf(s[*n].id, sizeof s[*n].id, "%s", j->id);
+            s[*n].done = j->done;
+            s[*n].failed = j->failed;
+            s[*n].state = j->state;
+            snprintf(s[*n].error, sizeof s[*n].error, "%s", j->error);
+            (*n)++;
+        }
+    }
+    return s;
+}
+
+static void drop_links(pd_pool *p, pd_flight *f)
+{
+    for (job_link *l = f->jobs, *nx; l; l = nx) {
+        nx = l->next;
+        job_release_link(p, l->job);
+        free(l);
+    }
+    f->jobs = NULL;
+}
+
+/* ---- worker and timer threads ---- */
+
+static int on_progress(void *ctx, double fraction)
+{
+    void **pair = ctx;
+    pd_pool *p = pair[0];
+    pd_flight *f = pair[1];
+    if (isfinite(fraction)) atomic_store(&f->progress_pm, (int)(1000 * fmin(1, fmax(0, fraction))));
+    return atomic_load(&f->cancel) || atomic_load(&p->stopping);
+}
+
+static void *worker_main(void *arg)
+{
+    worker *w = arg;
+    pd_pool *p = w->pool;
+    pd_metrics *m = p->cfg.metrics;
+    pthread_mutex_lock(&p->mu);
+    for (;;) {
+        while (!atomic_load(&p->stopping) && !p->q[Q_INTERACTIVE].head && !p->q[Q_BACKGROUND].head)
+            pthread_cond_wait(&p->work_cv, &p->mu);
+        if (atomic_load(&p->stopping)) break;
+        pd_flight *f = p->q[Q_INTERACTIVE].head ? p->q[Q_INTERACTIVE].head : p->q[Q_BACKGROUND].head;
+        dequeue(p, f);
+        f->state = PD_JOB_RUNNING;
+        f->refs++;
+        pthread_mutex_unlock(&p->mu);
+
+        pd_error err = {{0}};
+        pd_cache_result res;
+        memset(&res, 0, sizeof res);
+        int found = 0;
+        /* Someone may have stored this key since it was queued (another process, a merge). */
+        pd_status rc = pd_cache_get(w->cache, &f->key, &res, &found, &err);
+        if (rc == PD_OK && !found) {
+            void *pair[2] = {p, f};
+            if (m) atomic_fetch_add(&m->solves_running, 1);
+            double t0 = now_s();
+            rc = p->cfg.solve(p->cfg.solver_ctx, &f->key, on_progress, pair, &res, &err);
+            double dt = now_s() - t0;
+            if (m) {
+                atomic_fetch_sub(&m->solves_running, 1);
+                atomic_fetch_add(&m->solves_total, 1);
+                pd_metrics_observe(&m->solve_time, dt);
+                if (rc == PD_ECANCELED) atomic_fetch_add(&m->solves_canceled, 1);
+                else if (rc) atomic_fetch_add(&m->solves_failed, 1);
+            }
+            if (rc == PD_OK) rc = pd_cache_put(w->cache, &f->key, &res, &err);
+            fprintf(stderr, "level=%s msg=solve key=\"%s\" status=%s wall_s=%.3f%s%s%s\n", rc ? "warn" : "info",
+                    f->key_str, pd_status_str(rc), dt, rc ? " error=\"" : "", rc ? err.msg : "", rc ? "\"" : "");
+        }
+        if (rc) pd_cache_result_free(&res);
+
+        pthread_mutex_lock(&p->mu);
+        size_t n_snap = 0;
+        snapshot *snap = flight_finish(p, f, rc, &res, err.msg, &n_snap);
+        struct MHD_Connection *conns[64];
+        size_t n_conns = f->aborted ? 0 : take_waiters(p, f, PD_WAIT_DONE, conns, 64);
+        pthread_mutex_unlock(&p->mu);
+
+        for (size_t i = 0; i < n_snap; i++) {
+            pd_error e2;
+            if (pd_job_progress(w->cache, snap[i].id, snap[i].done, snap[i].failed, snap[i].state, snap[i].error,
+                                &e2))
+                fprintf(stderr, "level=error msg=job_write job=%s error=\"%s\"\n", snap[i].id, e2.msg);
+            else if (snap[i].state == PD_JOB_DONE || snap[i].state == PD_JOB_FAILED || snap[i].done % 10 == 0)
+                fprintf(stderr, "level=info msg=job_progress job=%s state=%s done=%ld failed=%ld\n", snap[i].id,
+                        pd_job_state_str(snap[i].state), snap[i].done, snap[i].failed);
+        }
+        free(snap);
+        resume_all(conns, n_conns);
+
+        pthread_mutex_lock(&p->mu);
+        while (!f->aborted && (n_conns = take_waiters(p, f, PD_WAIT_DONE, conns, 64)) > 0) { /* > 64 waiters */
+            pthread_mutex_unlock(&p->mu);
+            resume_all(conns, n_conns);
+            pthread_mutex_lock(&p->mu);
+        }
+        drop_links(p, f);
+        flight_unref(f);
+    }
+    pthread_mutex_unlock(&p->mu);
+    return NULL;
+}
+
+static void *timer_main(void *arg)
+{
+    pd_pool *p = arg;
+    pthread_mutex_lock(&p->mu);
+    while (!atomic_load(&p->stopping)) {
+        double now = now_s(), next = now + 1.0;
+        struct MHD_Connection *conns[64];
+        size_t n = 0;
+        for (pd_waiter *w = p->waiters, *nx; w && n < 64; w = nx) {
+            nx = w->next;
+            if (w->deadline_s <= now) {
+                w->state = PD_WAIT_TIMEOUT;
+                waiter_unlink(p, w);
+                conns[n++] = w->conn;
+            } else if (w->deadline_s < next) {
+                next = w->deadline_s;
+            }
+        }
+        if (n) {
+            pthread_mutex_unlock(&p->mu);
+            resume_all(conns, n);
+            pthread_mutex_lock(&p->mu);
+            continue;
+        }
+        struct timespec ts;
+        clock_gettime(CLOCK_MONOTONIC, &ts);
+        double wait = next - now;
+        ts.tv_sec += (time_t)wait;
+        ts.tv_nsec += (long)((wait - floor(wait)) * 1e9);
+        if (ts.tv_nsec >= 1000000000L) {
+            ts.tv_sec++;
+            ts.tv_nsec -= 1000000000L;
+        }
+        pthread_cond_timedwait(&p->timer_cv, &p->mu, &ts);
+    }
+    pthread_mutex_unlock(&p->mu);
+    return NULL;
+}
+
+/* ---- life cycle ---- */
+
+pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err)
+{
+    pd_status rc;
+    *out = NULL;
+    pd_pool *p = calloc(1, sizeof *p);
+    if (!p) return pd_fail(err, PD_ENOMEM, "out of memory starting the worker pool");
+    p->cfg = *cfg;
+    pthread_mutex_init(&p->mu, NULL);
+    pthread_cond_init(&p->work_cv, NULL);
+    pthread_condattr_t ca;
+    pthread_condattr_init(&ca);
+    pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+    pthread_cond_init(&p->timer_cv, &ca);
+    pthread_condattr_destroy(&ca);
+    *out = p; /* from here pd_pool_free cleans up */
+    if ((rc = pd_cache_open(cfg->db_path, &p->db, err))) return rc;
+    p->workers = calloc((size_t)cfg->workers, sizeof *p->workers);
+    if (!p->workers) return pd_fail(err, PD_ENOMEM, "out of memory starting the worker pool");
+    for (int i = 0; i < cfg->workers; i++) {
+        worker *w = &p->workers[i];
+        w->pool = p;
+        if ((rc = pd_cache_open(cfg->db_path, &w->cache, err))) return rc;
+    }
+    /* Threads start only once every connection is open, so a failure above leaves no thread behind. */
+    for (int i = 0; i < cfg->workers; i++) {
+        if (pthread_create(&p->workers[i].thread, NULL, worker_main, &p->workers[i]))
+            return pd_fail(err, PD_EINTERNAL, "cannot start solver thread %d", i);
+        p->workers[i].started = 1;
+        p->n_workers = i + 1;
+    }
+    if (pthread_create(&p->timer, NULL, timer_main, p)) return pd_fail(err, PD_EINTERNAL, "cannot start the timer");
+    p->timer_started = 1;
+    return PD_OK;
+}
+
+void pd_pool_shutdown(pd_pool *p)
+{
+    if (!p || p->joined) return;
+    pthread_mutex_lock(&p->mu);
+    atomic_store(&p->stopping, 1);
+    struct MHD_Connection *conns[64];
+    size_t n;
+    pthread_cond_broadcast(&p->work_cv);
+    pthread_cond_broadcast(&p->timer_cv);
+    while ((n = take_waiters(p, NULL, PD_WAIT_SHUTDOWN, conns, 64)) > 0) {
+        pthread_mutex_unlock(&p->mu);
+        resume_all(conns, n);
+        pthread_mutex_lock(&p->mu);
+    }
+    pthread_mutex_unlock(&p->mu);
+    for (int i = 0; i < p->n_workers; i++)
+        if (p->workers[i].started) pthread_join(p->workers[i].thread, NULL);
+    if (p->timer_started) pthread_join(p->timer, NULL);
+    p->joined = 1;
+}
+
+int pd_pool_waiters(pd_pool *p)
+{
+    pthread_mutex_lock(&p->mu);
+    int n = p->waiter_refs;
+    pthread_mutex_unlock(&p->mu);
+    return n;
+}
+
+void pd_pool_free(pd_pool *p)
+{
+    if (!p) return;
+    pd_pool_shutdown(p);
+    for (int q = Q_INTERACTIVE; q <= Q_BACKGROUND; q++)
+        while (p->q[q].head) dequeue(p, p->q[q].head);
+    for (int i = 0; i < TABLE_SIZE; i++)
+        while (p->table[i]) {
+            pd_flight *f = p->table[i];
+            drop_links(p, f);
+            table_remove(p, f);
+        }
+    while (p->jobs) {
+        pd_job *j = p->jobs;
+        p->jobs = j->next;
+        free(j);
+    }
+    for (int i = 0; p->workers && i < p->cfg.workers; i++) pd_cache_close(p->workers[i].cache);
+    free(p->workers);
+    pd_cache_close(p->db);
+    pthread_cond_destroy(&p->work_cv);
+    pthread_cond_destroy(&p->timer_cv);
+    pthread_mutex_destroy(&p->mu);
+    free(p);
+}
+
+/* ---- submitting work ---- */
+
+static char *point_spec(const pd_cache_key *k, const char *query_json)
+{
+    size_t n = strlen(query_json ? query_json : "null") + 512;
+    char *s = malloc(n);
+    if (!s) return NULL;
+    snprintf(s, n,
+             "{\"key\":{\"substrate\":\"%s\",\"material_version\":\"%s\",\"solver_version\":\"%s\","
+             "\"mesh\":\"%s\",\"velocity_m_s\":%ld,\"density_kg_m3\":%ld,\"diameter_nm\":%ld},\"query\":%s}",
+             k->substrate, k->material_version, k->solver_version, k->mesh, k->velocity_m_s, k->density_kg_m3,
+             k->diameter_nm, query_json ? query_json : "null");
+    return s;
+}
+
+/* A new point job for flight f (no row yet if write is 0). */
+static pd_job *point_job(pd_pool *p, pd_flight *f, const char *query_json, int write, pd_error *err)
+{
+    char id[PD_JOB_ID_LEN + 1];
+    if (pd_job_new_id(id, err)) return NULL;
+    if (write) {
+        pd_job_row row;
+        memset(&row, 0, sizeof row);
+        snprintf(row.id, sizeof row.id, "%s", id);
+        row.kind = PD_JOB_POINT;
+        row.priority = 0;
+        row.state = PD_JOB_QUEUED;
+        row.total = 1;
+        row.spec = point_spec(&f->key, query_json);
+        pd_error e2;
+        if (!row.spec || pd_job_insert(p->db, &row, &e2))
+            fprintf(stderr, "level=error msg=job_insert job=%s error=\"%s\"\n", id,
+                    row.spec ? e2.msg : "out of memory");
+        free(row.spec);
+    }
+    pd_job *j = job_new(p, id, PD_JOB_POINT, 1, 0);
+    if (!j || link_job(f, j)) {
+        if (j && !j->links) {
+            j->links = 1;
+            job_release_link(p, j);
+        }
+        pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
+        return NULL;
+    }
+    snprintf(f->point_job, sizeof f->point_job, "%s", id);
+    return j;
+}
+
+pd_status pd_pool_submit(pd_pool *p, pd_point_submit *pts, size_t n, pd_waiter *w, struct MHD_Connection *conn,
+                         double wait_s, pd_error *err)
+{
+    pd_metrics *m = p->cfg.metrics;
+    pthread_mutex_lock(&p->mu);
+    int tx = n > 1 && sqlite3_exec(pd_cache_db(p->db), "BEGIN IMMEDIATE", NULL, NULL, NULL) == SQLITE_OK;
+    pd_flight *last = NULL;
+    int queued_any = 0;
+    for (size_t i = 0; i < n; i++) {
+        pd_point_submit *s = &pts[i];
+        char ks[PD_CACHE_KEY_MAX];
+        s->job_id[0] = '\0';
+        last = NULL;
+        if (atomic_load(&p->stopping)) {
+            s->outcome = PD_SUBMIT_STOPPING;
+            continue;
+        }
+        pd_cache_key_str(&s->key, ks, sizeof ks);
+        pd_flight *f = flight_find(p, ks);
+        if (f) {
+            if (!f->point_job[0] && !point_job(p, f, s->query_json, 1, err)) {
+                s->outcome = PD_SUBMIT_ERROR;
+                continue;
+            }
+            if (f->queue == Q_BACKGROUND && p->q[Q_INTERACTIVE].n < p->cfg.queue_limit) {
+                dequeue(p, f); /* a person asked: ahead of the map */
+                enqueue(p, f, Q_INTERACTIVE);
+            }
+            s->outcome = PD_SUBMIT_JOINED;
+            if (m) atomic_fetch_add(&m->singleflight_joins, 1);
+        } else if (p->q[Q_INTERACTIVE].n >= p->cfg.queue_limit) {
+            s->outcome = PD_SUBMIT_FULL;
+            if (m) atomic_fetch_add(&m->rejected_full, 1);
+            continue;
+        } else {
+            if (!(f = flight_new(p, &s->key))) {
+                s->outcome = PD_SUBMIT_ERROR;
+                pd_fail(err, PD_ENOMEM, "out of memory queueing a solve");
+                continue;
+            }
+            if (!point_job(p, f, s->query_json, 1, err)) {
+                table_remove(p, f);
+                s->outcome = PD_SUBMIT_ERROR;
+                continue;
+            }
+            enqueue(p, f, Q_INTERACTIVE);
+            s->outcome = PD_SUBMIT_QUEUED;
+            queued_any = 1;
+        }
+        snprintf(s->job_id, sizeof s->job_id, "%s", f->point_job);
+        last = f;
+    }
+    if (tx) sqlite3_exec(pd_cache_db(p->db), "COMMIT", NULL, NULL, NULL);
+    if (queued_any) pthread_cond_broadcast(&p->work_cv);
+    if (w && n == 1 && last && wait_s > 0) {
+        w->flight = last;
+        last->refs++;
+        w->conn = conn;
+        w->state = PD_WAIT_PENDING;
+        w->deadline_s = now_s() + wait_s;
+        w->prev = NULL;
+        w->next = p->waiters;
+        if (p->waiters) p->waiters->prev = w;
+        p->waiters = w;
+        p->waiter_refs++;
+        /* Suspend before the lock is released, so no worker can resume it first. */
+        MHD_suspend_connection(conn);
+        pthread_cond_signal(&p->timer_cv);
+    }
+    pthread_mutex_unlock(&p->mu);
+    return PD_OK;
+}
+
+void pd_pool_waiter_finish(pd_pool *p, pd_waiter *w, pd_flight_outcome *out)
+{
+    memset(out, 0, sizeof *out);
+    pthread_mutex_lock(&p->mu);
+    pd_flight *f = w->flight;
+    if (w->state == PD_WAIT_PENDING) waiter_unlink(p, w);
+    if (f) {
+        snprintf(out->job_id, sizeof out->job_id, "%s", f->point_job);
+        out->state = f->state;
+        out->progress = 1e-3 * atomic_load(&f->progress_pm);
+        snprintf(out->error, sizeof out->error, "%s", f->error);
+        if (f->state == PD_JOB_DONE) {
+            out->result = f->result;
+            out->result.energy_json = strdup(f->result.energy_json ? f->result.energy_json : "{}");
+        }
+        if (w->state == PD_WAIT_SHUTDOWN) {
+            out->state = PD_JOB_QUEUED;
+            snprintf(out->error, sizeof out->error, "the server is shutting down");
+        }
+        flight_unref(f);
+        p->waiter_refs--;
+    }
+    w->flight = NULL;
+    pthread_mutex_unlock(&p->mu);
+}
+
+void pd_pool_waiter_abandon(pd_pool *p, pd_waiter *w)
+{
+    pd_flight_outcome o;
+    if (!w->flight) return;
+    pd_pool_waiter_finish(p, w, &o);
+    pd_cache_result_free(&o.result);
+}
+
+/* Link the missing keys of a map job to flights (new ones in the background queue). */
+static pd_status map_link(pd_pool *p, pd_job *j, const pd_cache_key *keys, const unsigned char *cached, size_t n,
+                          pd_error *err)
+{
+    for (size_t i = 0; i < n; i++) {
+        if (cached[i]) continue;
+        char ks[PD_CACHE_KEY_MAX];
+        pd_cache_key_str(&keys[i], ks, sizeof ks);
+        pd_flight *f = flight_find(p, ks);
+        if (f && flight_has_job(f, j)) continue; /* the same key twice in one grid */
+        if (!f) {
+            if (!(f = flight_new(p, &keys[i]))) return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
+            enqueue(p, f, Q_BACKGROUND);
+        }
+        if (link_job(f, j)) return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
+    }
+    pthread_cond_broadcast(&p->work_cv);
+    return PD_OK;
+}
+
+/* Which keys are cached already (c outside the lock). */
+static pd_status plan(pd_cache *c, const pd_cache_key *keys, size_t n, unsigned char **cached, long *n_cached,
+                      pd_error *err)
+{
+    *n_cached = 0;
+    *cached = calloc(n ? n : 1, 1);
+    if (!*cached) return pd_fail(err, PD_ENOMEM, "out of memory planning a map");
+    for (size_t i = 0; i < n; i++) {
+        pd_cache_result r;
+        int found = 0;
+        pd_status rc = pd_cache_get(c, &keys[i], &r, &found, err);
+        if (rc) return rc;
+        if (found) {
+            (*cached)[i] = 1;
+            (*n_cached)++;
+            pd_cache_result_free(&r);
+        }
+    }
+    return PD_OK;
+}
+
+pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
+                             char job_id[PD_JOB_ID_LEN + 1], pd_error *err)
+{
+    unsigned char *cached = NULL;
+    long n_cached = 0;
+    pd_status rc = plan(c, keys, n, &cached, &n_cached, err);
+    if (rc) goto out;
+    if ((rc = pd_job_new_id(job_id, err))) goto out;
+    pthread_mutex_lock(&p->mu);
+    if (atomic_load(&p->stopping)) {
+        rc = pd_fail(err, PD_ECANCELED, "the server is shutting down");
+    } else {
+        pd_job_row row;
+        memset(&row, 0, sizeof row);
+        snprintf(row.id, sizeof row.id, "%s", job_id);
+        row.kind = PD_JOB_MAP;
+        row.priority = 1;
+        row.state = (size_t)n_cached == n ? PD_JOB_DONE : PD_JOB_QUEUED;
+        row.spec = (char *)spec_json;
+        row.total = (long)n;
+        row.done = n_cached;
+        rc = pd_job_insert(p->db, &row, err);
+        if (rc == PD_OK && (size_t)n_cached < n) {
+            pd_job *j = job_new(p, job_id, PD_JOB_MAP, (long)n, n_cached);
+            if (!j) rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
+            else {
+                j->links = 1; /* held while linking */
+                rc = map_link(p, j, keys, cached, n, err);
+                job_release_link(p, j);
+            }
+        }
+    }
+    pthread_mutex_unlock(&p->mu);
+out:
+    free(cached);
+    return rc;
+}
+
+pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error *err)
+{
+    pd_job_row *rows = NULL;
+    size_t n = 0;
+    *resumed = 0;
+    pd_status rc = pd_job_unfinished(c, &rows, &n, err);
+    for (size_t i = 0; rc == PD_OK && i < n; i++) {
+        pd_cache_key *keys = NULL;
+        size_t nk = 0;
+        unsigned char *cached = NULL;
+        long n_cached = 0;
+        pd_error e2;
+        if (pd_job_spec_keys(rows[i].spec, &keys, &nk, &e2) || nk == 0 ||
+            plan(c, keys, nk, &cached, &n_cached, &e2)) {
+            fprintf(stderr, "level=error msg=job_resume job=%s error=\"%s\"\n", rows[i].id, e2.msg);
+            pd_job_progress(c, rows[i].id, rows[i].done, rows[i].failed, PD_JOB_FAILED, "cannot resume", &e2);
+        } else if ((size_t)n_cached == nk) {
+            rc = pd_job_progress(c, rows[i].id, n_cached, 0, PD_JOB_DONE, NULL, err);
+        } else {
+            pthread_mutex_lock(&p->mu);
+            pd_job *j = job_new(p, rows[i].id, rows[i].kind, (long)nk, n_cached);
+            if (!j) rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
+            else if (rows[i].kind == PD_JOB_POINT) {
+                char ks[PD_CACHE_KEY_MAX];
+                pd_cache_key_str(&keys[0], ks, sizeof ks);
+                pd_flight *f = flight_find(p, ks);
+                if (!f && (f = flight_new(p, &keys[0]))) enqueue(p, f, Q_INTERACTIVE);
+                if (!f || link_job(f, j)) rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
+                else if (!f->point_job[0]) snprintf(f->point_job, sizeof f->point_job, "%s", j->id);
+                pthread_cond_broadcast(&p->work_cv);
+            } else {
+                j->links = 1;
+                rc = map_link(p, j, keys, cached, nk, err);
+                job_release_link(p, j);
+            }
+            pthread_mutex_unlock(&p->mu);
+            fprintf(stderr, "level=info msg=job_resumed job=%s kind=%s total=%zu done=%ld\n", rows[i].id,
+                    pd_job_kind_str(rows[i].kind), nk, n_cached);
+            (*resumed)++;
+        }
+        free(keys);
+        free(cached);
+    }
+    for (size_t i = 0; i < n; i++) pd_job_row_free(&rows[i]);
+    free(rows);
+    return rc;
+}
+
+int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progress)
+{
+    pthread_mutex_lock(&p->mu);
+    pd_job *j = job_find(p, id);
+    if (j) {
+        row->state = j->state;
+        row->done = j->done;
+        row->failed = j->failed;
+        row->total = j->total;
+        *progress = j->total ? (double)(j->done + j->failed) / (double)j->total : 0;
+        if (j->kind == PD_JOB_POINT && j->state == PD_JOB_QUEUED) *progress = 0;
+        for (int h = 0; j->kind == PD_JOB_POINT && h < TABLE_SIZE; h++)
+            for (pd_flight *f = p->table[h]; f; f = f->hnext)
+                if (flight_has_job(f, j)) {
+                    *progress = 1e-3 * atomic_load(&f->progress_pm);
+                    if (f->state == PD_JOB_RUNNING) row->state = PD_JOB_RUNNING;
+                }
+        if (j->kind == PD_JOB_MAP && row->state == PD_JOB_QUEUED && j->done > 0) row->state = PD_JOB_RUNNING;
+    }
+    pthread_mutex_unlock(&p->mu);
+    return j != NULL;
+}
+
+pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
+{
+    pthread_mutex_lock(&p->mu);
+    pd_job *j = job_find(p, id);
+    if (!j) {
+        pthread_mutex_unlock(&p->mu);
+        return pd_fail(err, PD_ENOTFOUND, "job %s is not queued or running", id);
+    }
+    j->state = PD_JOB_CANCELED;
+    pd_status rc = pd_job_cancel(p->db, id, err);
+    struct MHD_Connection *conns[64];
+    size_t n_conns = 0;
+    /* Hold the job while its links go, so it is freed once, at the end. */
+    j->links++;
+    for (int h = 0; h < TABLE_SIZE; h++) {
+        for (pd_flight *f = p->table[h], *nx; f; f = nx) {
+            nx = f->hnext;
+            if (!flight_has_job(f, j)) continue;
+            for (job_link **pl = &f->jobs; *pl; pl = &(*pl)->next)
+                if ((*pl)->job == j) {
+                    job_link *dead = *pl;
+                    *pl = dead->next;
+                    free(dead);
+                    j->links--;
+                    break;
+                }
+            if (f->jobs) continue; /* another job still needs this point */
+            if (f->state == PD_JOB_RUNNING) {
+                atomic_store(&f->cancel, 1); /* the worker stops it at the next progress call */
+                table_remove(p, f);
+            } else {
+                dequeue(p, f);
+                f->state = PD_JOB_CANCELED;
+                snprintf(f->error, sizeof f->error, "canceled");
+                snprintf(f->point_job, sizeof f->point_job, "%s", id);
+                n_conns += take_waiters(p, f, PD_WAIT_DONE, conns + n_conns, 64 - n_conns);
+                table_remove(p, f);
+            }
+        }
+    }
+    job_release_link(p, j);
+    pthread_mutex_unlock(&p->mu);
+    resume_all(conns, n_conns);
+    return rc;
+}

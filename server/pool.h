@@ -1,0 +1,99 @@
+/* pool.h — the solver worker pool: bounded queues, single-flight, jobs in memory, waiting requests.
+ *
+ * A "flight" is one solve of one cache key. Identical in-flight keys share one flight (Go's singleflight,
+ * research/service.md 5.2). Flights wait in two queues: interactive (prediction misses, bounded: a full
+ * queue is refused, the caller answers 503) and background (map precomputation, bounded only by the map
+ * size limit); a worker always takes an interactive flight first, and an interactive query for a key
+ * that waits in the background queue moves it to the front. Each flight counts towards the jobs linked
+ * to it (its point job, the map jobs whose grid holds it); a job's progress is written to the jobs table
+ * after the result is in the cache, so a job never reports a point done that is not stored.
+ *
+ * HTTP threads never block on a solve: a request that wants to wait registers a pd_waiter and suspends
+ * its connection; the worker (on completion) or the timer thread (at the wait limit) resumes it.
+ * One mutex guards all of this; SQLite calls made under it use the pool's own connection only. */
+#ifndef PD_POOL_H
+#define PD_POOL_H
+#include <stddef.h>
+#include "cache.h"
+#include "jobs.h"
+#include "metrics.h"
+
+struct MHD_Connection;
+typedef struct pd_pool pd_pool;
+typedef struct pd_flight pd_flight;
+
+/* The solve: fill out for key k. progress(ctx, fraction) returns non-zero to cancel. */
+typedef pd_status (*pd_solve_fn)(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double),
+                                 void *progress_ctx, pd_cache_result *out, pd_error *err);
+
+typedef struct pd_pool_config {
+    const char *db_path;
+    int workers;
+    size_t queue_limit; /* interactive flights waiting at most */
+    pd_solve_fn solve;
+    void *solver_ctx;
+    pd_metrics *metrics;
+} pd_pool_config;
+
+typedef enum pd_wait_state { PD_WAIT_PENDING, PD_WAIT_DONE, PD_WAIT_TIMEOUT, PD_WAIT_SHUTDOWN } pd_wait_state;
+
+/* A suspended request waiting for a flight. Lives inside the request; the pool links it while pending. */
+typedef struct pd_waiter {
+    struct pd_waiter *prev, *next;
+    pd_flight *flight; /* referenced until pd_pool_waiter_finish */
+    struct MHD_Connection *conn;
+    double deadline_s;
+    pd_wait_state state;
+} pd_waiter;
+
+/* What a finished (or timed-out) wait saw. */
+typedef struct pd_flight_outcome {
+    pd_job_state state;      /* done, failed, canceled, or queued/running when the wait timed out */
+    pd_cache_result result;  /* when done; free with pd_cache_result_free */
+    char job_id[PD_JOB_ID_LEN + 1];
+    char error[256];
+    double progress;
+} pd_flight_outcome;
+
+/* One point to submit (predict miss). query_json is stored in the job's spec (may be NULL). */
+typedef struct pd_point_submit {
+    pd_cache_key key;
+    const char *query_json;
+    /* results: */
+    enum { PD_SUBMIT_QUEUED, PD_SUBMIT_JOINED, PD_SUBMIT_FULL, PD_SUBMIT_STOPPING, PD_SUBMIT_ERROR } outcome;
+    char job_id[PD_JOB_ID_LEN + 1];
+} pd_point_submit;
+
+pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err);
+/* Refuse new work, resume every waiter with PD_WAIT_SHUTDOWN, cancel running solves (their jobs stay
+ * queued in the database and resume on the next start), join the threads. Safe to call twice. */
+void pd_pool_shutdown(pd_pool *p);
+/* Number of waiters still suspended (shutdown waits for them to be answered). */
+int pd_pool_waiters(pd_pool *p);
+void pd_pool_free(pd_pool *p);
+
+/* Queue misses (HTTP thread). Creates point jobs (one transaction) and flights, or joins flights already
+ * in flight. When w is non-NULL (n must be 1) and the point is queued or joined, the waiter is linked
+ * and conn suspended before the pool lock is released; wait_s bounds the wait. */
+pd_status pd_pool_submit(pd_pool *p, pd_point_submit *pts, size_t n, pd_waiter *w, struct MHD_Connection *conn,
+                         double wait_s, pd_error *err);
+/* After the connection was resumed: what happened, and drop the waiter's reference. */
+void pd_pool_waiter_finish(pd_pool *p, pd_waiter *w, pd_flight_outcome *out);
+/* Drop a waiter that never got to finish (request torn down). */
+void pd_pool_waiter_abandon(pd_pool *p, pd_waiter *w);
+
+/* Start a map job over these keys (all of one substrate and mesh). Cached keys count as done at once.
+ * The job row is written before the call returns. c is the caller's connection (reads). */
+pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
+                             char job_id[PD_JOB_ID_LEN + 1], pd_error *err);
+
+/* Requeue the unfinished jobs found in the database (at start, before serving). */
+pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error *err);
+
+/* Live state of a job still in memory: 1 and *row overlaid (state, done, failed, progress) if active. */
+int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progress);
+/* Cancel: queued flights that no other job or waiter needs are dropped, running ones asked to stop.
+ * PD_ENOTFOUND if the job is not active in memory (it may be finished). */
+pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err);
+
+#endif

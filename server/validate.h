@@ -1,0 +1,73 @@
+/* validate.h — strict input: JSON request bodies to typed queries, or a problem naming the field.
+ *
+ * cJSON is lenient (duplicate keys, case-insensitive lookups, 1e999 as infinity; research/service.md
+ * 3.2), so the checks are ours: the body must be one JSON object, every member known, of the right type,
+ * finite, in its physical range, and not repeated. Pure functions: no I/O, no server state, so the fuzz
+ * targets can call them directly. */
+#ifndef PD_VALIDATE_H
+#define PD_VALIDATE_H
+#include <stddef.h>
+#include <cjson/cJSON.h>
+
+/* What went wrong, for an RFC 9457 problem document: status 400 (not JSON), 422 (JSON, but not a valid
+ * query), field the JSON path of the offending member ("particle.density_g_cm3", "queries[3]"). */
+typedef struct pd_problem {
+    unsigned status;
+    char field[96];
+    char detail[256];
+} pd_problem;
+
+typedef enum pd_mode { PD_MODE_AUTO, PD_MODE_CACHED, PD_MODE_EXACT } pd_mode;
+
+/* Ranges accepted (outside them: 422). Inside them but outside the map the paper validated (density
+ * 2.95-10.95 g/cm3, diameter 10-50 um, velocity 200-400 m/s) the answer carries a warning. */
+#define PD_DENSITY_MIN_G_CM3 0.5
+#define PD_DENSITY_MAX_G_CM3 25.0
+#define PD_DIAMETER_MIN_UM 1.0
+#define PD_DIAMETER_MAX_UM 200.0
+#define PD_VELOCITY_MIN_M_S 50.0
+#define PD_VELOCITY_MAX_M_S 1500.0
+#define PD_WAIT_MAX_S 60.0
+#define PD_POWDER_MASS_MAX_G_M2 10000.0
+#define PD_BATCH_MAX 1000
+#define PD_MAP_AXIS_MAX 64
+#define PD_MAP_POINTS_MAX 4096
+
+typedef struct pd_query {
+    char substrate[32];
+    char particle[16];       /* preset id ("Cu"), or "" when the density was given */
+    double density_g_cm3;    /* the preset's, or the given one */
+    double diameter_um;
+    double velocity_m_s;
+    pd_mode mode;
+    double wait_s;           /* < 0: not given (the server's default applies) */
+    double powder_mass_g_m2; /* <= 0: not given (the coverage model's default applies) */
+} pd_query;
+
+typedef struct pd_map_request {
+    char substrate[32];
+    size_t n_velocity, n_density, n_diameter;
+    double velocity_m_s[PD_MAP_AXIS_MAX];
+    double density_g_cm3[PD_MAP_AXIS_MAX];
+    double diameter_um[PD_MAP_AXIS_MAX];
+} pd_map_request;
+
+/* Parse body (len bytes, body[len] == '\0') as JSON. NULL with *p filled when it is not exactly one JSON
+ * value. The caller deletes the result. */
+cJSON *pd_validate_parse(const char *body, size_t len, pd_problem *p);
+
+/* One prediction query object; prefix is prepended to field names ("queries[3]." or ""). 0 or -1. */
+int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_problem *p);
+
+/* {"queries": [ ... ]}: the array (borrowed from root) and its size, or NULL with *p filled. */
+const cJSON *pd_validate_batch(const cJSON *root, size_t *n, pd_problem *p);
+
+/* A map precompute request (POST /v1/maps). 0 or -1. */
+int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p);
+
+/* A query-string number: strict decimal, finite, in [lo, hi]. 0 or -1 with *p filled. */
+int pd_validate_number_arg(const char *name, const char *text, double lo, double hi, double *out, pd_problem *p);
+
+const char *pd_mode_str(pd_mode m);
+
+#endif
