@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <time.h>
 #include "http.h"
 #include "routes.h"
@@ -27,6 +28,10 @@ enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *conte
     if (!resp) return MHD_NO;
     MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, content_type);
     MHD_add_response_header(resp, "Cache-Control", "no-store");
+    if (req->location[0]) MHD_add_response_header(resp, MHD_HTTP_HEADER_LOCATION, req->location);
+    if (req->retry_after[0]) MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, req->retry_after);
+    if (req->www_authenticate)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer realm=\"polydep\"");
     req->status = status;
     enum MHD_Result r = MHD_queue_response(req->conn, status, resp);
     MHD_destroy_response(resp);
@@ -86,6 +91,53 @@ enum MHD_Result pd_http_problem(pd_request *req, unsigned status, const char *ti
     return r;
 }
 
+int pd_http_is_json(pd_request *req)
+{
+    const char *ct = MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
+    if (!ct) return 0;
+    while (*ct == ' ') ct++;
+    size_t n = strlen("application/json");
+    return strncasecmp(ct, "application/json", n) == 0 && (ct[n] == '\0' || ct[n] == ';' || ct[n] == ' ');
+}
+
+const char *pd_http_arg(pd_request *req, const char *name)
+{
+    return MHD_lookup_connection_value(req->conn, MHD_GET_ARGUMENT_KIND, name);
+}
+
+typedef struct {
+    const char *const *allowed;
+    const char *bad;
+    const char *seen[8];
+    int n_seen;
+} args_walk;
+
+static enum MHD_Result check_arg(void *cls, enum MHD_ValueKind kind, const char *key, const char *value)
+{
+    args_walk *w = cls;
+    (void)kind;
+    (void)value;
+    int ok = 0;
+    for (int i = 0; w->allowed[i]; i++)
+        if (strcmp(key, w->allowed[i]) == 0) ok = 1;
+    for (int i = 0; ok && i < w->n_seen; i++)
+        if (strcmp(key, w->seen[i]) == 0) ok = 0;
+    if (!ok || w->n_seen == 8) {
+        w->bad = key;
+        return MHD_NO;
+    }
+    w->seen[w->n_seen++] = key;
+    return MHD_YES;
+}
+
+int pd_http_args_check(pd_request *req, const char *const *allowed, const char **bad_name)
+{
+    args_walk w = {allowed, NULL, {0}, 0};
+    MHD_get_connection_values(req->conn, MHD_GET_ARGUMENT_KIND, check_arg, &w);
+    *bad_name = w.bad;
+    return w.bad ? -1 : 0;
+}
+
 enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url,
                                const char *method, const char *version, const char *upload_data,
                                size_t *upload_data_size, void **req_cls)
@@ -122,7 +174,12 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
         req->body[req->body_len] = '\0';
         return MHD_YES;
     }
-    if (req->status) return MHD_YES; /* already answered (resumed after a suspend) */
+    if (req->on_resume) { /* resumed after a suspend: answer now */
+        enum MHD_Result (*fn)(pd_request *) = req->on_resume;
+        req->on_resume = NULL;
+        return fn(req);
+    }
+    if (req->status) return MHD_YES; /* already answered */
     if (req->body_too_large) {
         char detail[128];
         snprintf(detail, sizeof detail, "request body exceeds the limit of %u bytes", srv->cfg.body_limit);
@@ -139,6 +196,9 @@ void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
     (void)conn;
     if (!req) return;
     double ms = 1e3 * (pd_monotonic_s() - req->start_s);
+    if (req->cleanup) req->cleanup(req);
+    pd_metrics_request(&req->srv->metrics, pd_metrics_route(req->method ? req->method : "", req->url ? req->url : ""),
+                       req->status, 1e-3 * ms);
     /* One structured line per request (logfmt), on stderr for the journal. */
     fprintf(stderr, "level=info msg=request method=%s path=\"%s\" status=%u duration_ms=%.3f source=%s%s\n",
             req->method ? req->method : "-", req->url ? req->url : "-", req->status, ms,

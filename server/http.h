@@ -20,6 +20,15 @@ typedef struct pd_request {
     double start_s;     /* monotonic clock at the first callback */
     unsigned status;    /* status queued, for the log line */
     const char *source; /* "cache", "interpolated", "solver", ... for the log line; may stay NULL */
+    /* Extra response headers, added by pd_http_send when set. */
+    char location[128];
+    char retry_after[16];
+    int www_authenticate; /* add WWW-Authenticate: Bearer */
+    /* A handler that suspended the connection sets on_resume; MHD calls back after the resume and
+     * on_resume queues the answer. cleanup (may be NULL) runs when the request ends, answered or not. */
+    enum MHD_Result (*on_resume)(struct pd_request *req);
+    void (*cleanup)(struct pd_request *req);
+    void *ctx;
 } pd_request;
 
 /* Queue a response with this body (copied), content type and status. Returns an MHD result. */
@@ -40,6 +49,15 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
                                size_t *upload_data_size, void **req_cls);
 void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
                        enum MHD_RequestTerminationCode toe);
+
+/* 1 when the request's Content-Type is application/json (parameters such as charset allowed). */
+int pd_http_is_json(pd_request *req);
+
+/* The value of query-string argument name, or NULL. */
+const char *pd_http_arg(pd_request *req, const char *name);
+/* 0 when every query-string argument is in allowed (NULL-terminated) and given once; else -1 with
+ * *bad_name set (static storage per request is not needed: it points into MHD's copy). */
+int pd_http_args_check(pd_request *req, const char *const *allowed, const char **bad_name);
 
 double pd_monotonic_s(void);
 

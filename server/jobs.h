@@ -48,6 +48,11 @@ pd_status pd_job_spec_keys(const char *spec_json, pd_cache_key **keys, size_t *n
 char *pd_job_map_spec(const pd_cache_key *like, const long *velocity_m_s, size_t nv, const long *density_kg_m3,
                       size_t nr, const long *diameter_nm, size_t nd); /* free with cJSON_free */
 
+/* The spec of the newest map job whose key matches like (substrate, versions, mesh) and whose grid has
+ * velocity_m_s; *spec NULL when there is none (else malloc'd). */
+pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long velocity_m_s, char **spec,
+                                 pd_error *err);
+
 const char *pd_job_state_str(pd_job_state s);
 const char *pd_job_kind_str(pd_job_kind k);
 

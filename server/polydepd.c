@@ -1,10 +1,12 @@
 /* polydepd.c — the HTTP daemon's main: options, signals, start, wait, clean stop. */
 #include <getopt.h>
+#include <gsl/gsl_errno.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "auth.h"
 #include "db.h"
 #include "polydep/version.h"
 #include "server.h"
@@ -13,13 +15,20 @@ static void usage(FILE *out)
 {
     fprintf(out,
             "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
-            "                [--port-file PATH] [--migrate-only]\n"
+            "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--queue-limit N]\n"
+            "                [--wait-s S] [--token-file PATH] [--no-precompute]\n"
             "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
             "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
             "  --workers N         solver threads (default: number of cores)\n"
             "  --http-threads N    libmicrohttpd thread pool size (default 2)\n"
             "  --port-file PATH    write the bound port there once listening (for tests)\n"
-            "  --migrate-only      create/migrate the database and exit\n");
+            "  --migrate-only      create/migrate the database and exit\n"
+            "  --mesh LEVEL        solver mesh: coarse, standard (default) or fine; part of every cache key\n"
+            "  --queue-limit N     interactive solves waiting at most, beyond that 503 (default 256)\n"
+            "  --wait-s S          how long POST /v1/predict waits for a solve by default (10; 0..60)\n"
+            "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
+            "                      without one those endpoints refuse\n"
+            "  --no-precompute     do not queue the paper's PA6 map on first start\n");
 }
 
 static int parse_listen(const char *arg, pd_server_config *cfg)
@@ -59,6 +68,11 @@ int main(int argc, char **argv)
                                           {"http-threads", required_argument, NULL, 't'},
                                           {"port-file", required_argument, NULL, 'p'},
                                           {"migrate-only", no_argument, NULL, 'm'},
+                                          {"mesh", required_argument, NULL, 'M'},
+                                          {"queue-limit", required_argument, NULL, 'q'},
+                                          {"wait-s", required_argument, NULL, 'W'},
+                                          {"token-file", required_argument, NULL, 'T'},
+                                          {"no-precompute", no_argument, NULL, 'n'},
                                           {"help", no_argument, NULL, 'h'},
                                           {"version", no_argument, NULL, 'V'},
                                           {NULL, 0, NULL, 0}};
@@ -92,6 +106,39 @@ int main(int argc, char **argv)
             break;
         case 'p': port_file = optarg; break;
         case 'm': migrate_only = 1; break;
+        case 'M':
+            if (strcmp(optarg, "coarse") && strcmp(optarg, "standard") && strcmp(optarg, "fine")) {
+                fprintf(stderr, "polydepd: --mesh wants coarse, standard or fine, got '%s'\n", optarg);
+                return 2;
+            }
+            snprintf(cfg.mesh, sizeof cfg.mesh, "%s", optarg);
+            break;
+        case 'q': {
+            int q = 0;
+            if (parse_count(optarg, 1, 100000, &q)) {
+                fprintf(stderr, "polydepd: --queue-limit wants 1..100000, got '%s'\n", optarg);
+                return 2;
+            }
+            cfg.queue_limit = (unsigned)q;
+            break;
+        }
+        case 'W': {
+            char *end = NULL;
+            double w = strtod(optarg, &end);
+            if (!*optarg || *end || !(w >= 0 && w <= 60)) {
+                fprintf(stderr, "polydepd: --wait-s wants 0..60 seconds, got '%s'\n", optarg);
+                return 2;
+            }
+            cfg.default_wait_s = w;
+            break;
+        }
+        case 'T':
+            if (pd_auth_token_load(optarg, cfg.token, sizeof cfg.token, &err)) {
+                fprintf(stderr, "polydepd: %s\n", err.msg);
+                return 2;
+            }
+            break;
+        case 'n': cfg.no_precompute = 1; break;
         case 'h': usage(stdout); return 0;
         case 'V': printf("%s %s (solver %s)\n", PD_NAME, PD_VERSION, PD_SOLVER_MODEL_VERSION); return 0;
         default: usage(stderr); return 2;
@@ -116,6 +163,18 @@ int main(int argc, char **argv)
         return 0;
     }
 
+    const char *env_token = getenv("POLYDEP_TOKEN");
+    if (!cfg.token[0] && env_token && *env_token) {
+        if (strlen(env_token) < 16 || strlen(env_token) >= sizeof cfg.token) {
+            fprintf(stderr, "polydepd: POLYDEP_TOKEN must be 16 to %zu characters\n", sizeof cfg.token - 1);
+            return 2;
+        }
+        snprintf(cfg.token, sizeof cfg.token, "%s", env_token);
+    }
+    /* GSL's default handler aborts the process; turn it off before any thread starts (research/service.md
+     * 5.5) — the solver checks every return code. */
+    gsl_set_error_handler_off();
+
     /* Block the stop signals in every thread; main waits for them with sigwait. */
     sigset_t stop;
     sigemptyset(&stop);
@@ -129,8 +188,11 @@ int main(int argc, char **argv)
         pd_server_stop(&srv);
         return 1;
     }
-    fprintf(stderr, "level=info msg=listening addr=%s port=%d db=%s schema_version=%d\n", cfg.listen_addr,
-            srv.port, cfg.db_path, srv.schema_version);
+    fprintf(stderr,
+            "level=info msg=listening addr=%s port=%d db=%s schema_version=%d workers=%d mesh=%s queue_limit=%u "
+            "token=%s substrates=%zu\n",
+            cfg.listen_addr, srv.port, cfg.db_path, srv.schema_version, cfg.workers, cfg.mesh, cfg.queue_limit,
+            cfg.token[0] ? "configured" : "none", srv.substrates.n);
     if (port_file) {
         FILE *f = fopen(port_file, "w");
         if (f) {

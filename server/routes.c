@@ -2,7 +2,10 @@
  * problem document; none blocks on a solve. */
 #include <stdio.h>
 #include <string.h>
+#include "api.h"
 #include "db.h"
+#include "maps.h"
+#include "predict.h"
 #include "polydep/version.h"
 #include "routes.h"
 #include "server.h"
@@ -12,8 +15,9 @@ typedef enum MHD_Result (*pd_handler)(pd_request *req);
 
 typedef struct {
     const char *method;
-    const char *path; /* exact match */
+    const char *path; /* exact match, or with prefix set: path + one non-empty segment ("{id}") */
     pd_handler fn;
+    int prefix;
 } pd_route;
 
 static enum MHD_Result get_healthz(pd_request *req)
@@ -45,17 +49,34 @@ static enum MHD_Result get_version(pd_request *req)
 }
 
 static const pd_route routes[] = {
-    {"GET", "/healthz", get_healthz},
-    {"GET", "/readyz", get_readyz},
-    {"GET", "/v1/version", get_version},
+    {"GET", "/healthz", get_healthz, 0},
+    {"GET", "/readyz", get_readyz, 0},
+    {"GET", "/v1/version", get_version, 0},
+    {"GET", "/metrics", pd_api_metrics, 0},
+    {"GET", "/openapi.json", pd_api_openapi, 0},
+    {"POST", "/v1/predict", pd_predict_post, 0},
+    {"POST", "/v1/predict/batch", pd_predict_batch, 0},
+    {"GET", "/v1/jobs/", pd_api_job_get, 1},
+    {"DELETE", "/v1/jobs/", pd_api_job_delete, 1},
+    {"GET", "/v1/materials", pd_api_materials, 0},
+    {"GET", "/v1/materials/", pd_api_material, 1},
+    {"GET", "/v1/maps/", pd_maps_get, 1},
+    {"POST", "/v1/maps", pd_maps_post, 0},
 };
+
+static int path_matches(const pd_route *r, const char *url)
+{
+    if (!r->prefix) return strcmp(r->path, url) == 0;
+    size_t n = strlen(r->path);
+    return strncmp(r->path, url, n) == 0 && url[n] && !strchr(url + n, '/');
+}
 
 enum MHD_Result pd_routes_dispatch(pd_request *req)
 {
     int path_known = 0;
     char allow[64] = "";
     for (size_t i = 0; i < sizeof routes / sizeof routes[0]; i++) {
-        if (strcmp(routes[i].path, req->url) != 0) continue;
+        if (!path_matches(&routes[i], req->url)) continue;
         path_known = 1;
         if (strcmp(routes[i].method, req->method) == 0 ||
             (strcmp(req->method, "HEAD") == 0 && strcmp(routes[i].method, "GET") == 0))

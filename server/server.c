@@ -1,12 +1,19 @@
-/* server.c — polydepd's life cycle: migrate the database, start libmicrohttpd, stop cleanly. */
+/* server.c — polydepd's life cycle: migrate and seed the database, resume unfinished jobs, start the
+ * solver pool and libmicrohttpd; stop in the order of research/service.md 1.5 (quiesce, answer the
+ * suspended requests, stop the workers, stop MHD, close SQLite). */
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 #include "db.h"
 #include "http.h"
+#include "maps.h"
+#include "polydep/version.h"
 #include "server.h"
+#include "solve.h"
 
 void pd_server_config_defaults(pd_server_config *cfg)
 {
@@ -21,6 +28,78 @@ void pd_server_config_defaults(pd_server_config *cfg)
     cfg->conn_limit = 2048;
     cfg->per_ip_limit = 0; /* loopback clients (tests, nginx) open many; set for exposed ports */
     cfg->conn_timeout_s = 30;
+    cfg->queue_limit = 256;
+    cfg->default_wait_s = 10;
+    snprintf(cfg->mesh, sizeof cfg->mesh, "standard");
+}
+
+pd_cache *pd_server_cache(pd_server *srv, pd_error *err)
+{
+    pd_cache *c = NULL;
+    pthread_mutex_lock(&srv->caches.mu);
+    if (srv->caches.n_free > 0) c = srv->caches.free[--srv->caches.n_free];
+    pthread_mutex_unlock(&srv->caches.mu);
+    if (!c && pd_cache_open(srv->cfg.db_path, &c, err)) return NULL;
+    return c;
+}
+
+void pd_server_cache_return(pd_server *srv, pd_cache *c)
+{
+    if (!c) return;
+    pthread_mutex_lock(&srv->caches.mu);
+    if (srv->caches.n_free < (int)(sizeof srv->caches.free / sizeof srv->caches.free[0])) {
+        srv->caches.free[srv->caches.n_free++] = c;
+        c = NULL;
+    }
+    pthread_mutex_unlock(&srv->caches.mu);
+    pd_cache_close(c); /* more connections than the stack holds: close the extra one */
+}
+
+pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double density_kg_m3, double diameter_m,
+                        double velocity_m_s, pd_cache_key *k, pd_error *err)
+{
+    return pd_cache_key_make(sub->id, sub->version, PD_SOLVER_MODEL_VERSION, srv->cfg.mesh,
+                             density_kg_m3, diameter_m, velocity_m_s, k, err);
+}
+
+/* On the first start (no 'seeded' row in meta): record the material sets and queue the paper's PA6 map
+ * at background priority (unless --no-precompute). */
+static pd_status seed(pd_server *srv, pd_cache *c, pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st = NULL;
+    int seeded = 0;
+    if (sqlite3_prepare_v2(db, "SELECT 1 FROM meta WHERE key = 'seeded'", -1, &st, NULL) != SQLITE_OK)
+        return pd_fail(err, PD_EIO, "cannot read meta: %s", sqlite3_errmsg(db));
+    seeded = sqlite3_step(st) == SQLITE_ROW;
+    sqlite3_finalize(st);
+    for (size_t i = 0; i < srv->substrates.n; i++) {
+        const pd_substrate *s = &srv->substrates.v[i];
+        if (sqlite3_prepare_v2(db, "INSERT OR IGNORE INTO material_sets(id, version, json) VALUES (?1, ?2, ?3)", -1,
+                               &st, NULL) != SQLITE_OK)
+            return pd_fail(err, PD_EIO, "cannot seed material sets: %s", sqlite3_errmsg(db));
+        sqlite3_bind_text(st, 1, s->id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 2, s->version, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 3, s->json ? s->json : "{}", -1, SQLITE_STATIC);
+        int rc = sqlite3_step(st);
+        sqlite3_finalize(st);
+        if (rc != SQLITE_DONE) return pd_fail(err, PD_EIO, "cannot seed material sets: %s", sqlite3_errmsg(db));
+    }
+    if (seeded) return PD_OK;
+    if (!srv->cfg.no_precompute && pd_substrates_find(&srv->substrates, "pa6")) {
+        pd_map_request m;
+        char id[PD_JOB_ID_LEN + 1];
+        size_t total = 0;
+        pd_maps_paper_grid("pa6", &m);
+        pd_status rc = pd_maps_submit(srv, c, &m, id, &total, err);
+        if (rc) return rc;
+        fprintf(stderr, "level=info msg=precompute_queued job=%s substrate=pa6 points=%zu priority=background\n", id,
+                total);
+    }
+    if (sqlite3_exec(db, "INSERT OR IGNORE INTO meta(key, value) VALUES ('seeded', strftime('%Y-%m-%dT%H:%M:%SZ'))",
+                     NULL, NULL, NULL) != SQLITE_OK)
+        return pd_fail(err, PD_EIO, "cannot record the seeding: %s", sqlite3_errmsg(db));
+    return PD_OK;
 }
 
 pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error *err)
@@ -29,11 +108,26 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
     pd_status rc;
     memset(srv, 0, sizeof *srv);
     srv->cfg = *cfg;
+    pd_metrics_init(&srv->metrics);
+    pthread_mutex_init(&srv->caches.mu, NULL);
+    srv->caches_init = 1;
 
     if ((rc = pd_db_open(cfg->db_path, &db, err))) return rc;
     rc = pd_db_migrate(db, &srv->schema_version, err);
     pd_db_close(db);
     if (rc) return rc;
+    if ((rc = pd_substrates_load(&srv->substrates, err))) return rc;
+
+    pd_pool_config pc = {cfg->db_path, cfg->workers, cfg->queue_limit, pd_solve_point, srv, &srv->metrics};
+    if ((rc = pd_pool_start(&pc, &srv->pool, err))) return rc;
+    pd_cache *c = pd_server_cache(srv, err);
+    if (!c) return PD_EIO;
+    size_t resumed = 0;
+    rc = pd_pool_resume_jobs(srv->pool, c, &resumed, err);
+    if (rc == PD_OK) rc = seed(srv, c, err);
+    pd_server_cache_return(srv, c);
+    if (rc) return rc;
+    if (resumed) fprintf(stderr, "level=info msg=jobs_resumed count=%zu\n", resumed);
 
     struct sockaddr_in addr;
     memset(&addr, 0, sizeof addr);
@@ -61,6 +155,25 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
 void pd_server_stop(pd_server *srv)
 {
     atomic_store(&srv->ready, 0);
-    if (srv->httpd) MHD_stop_daemon(srv->httpd);
+    if (srv->httpd) {
+        MHD_socket ls = MHD_quiesce_daemon(srv->httpd);
+        /* answer the suspended requests (503), give MHD a moment to send them */
+        pd_pool_shutdown(srv->pool);
+        for (int i = 0; i < 200 && srv->pool && pd_pool_waiters(srv->pool) > 0; i++) {
+            struct timespec ts = {0, 10 * 1000000L};
+            nanosleep(&ts, NULL);
+        }
+        MHD_stop_daemon(srv->httpd);
+        if (ls != MHD_INVALID_SOCKET) close(ls);
+    }
     srv->httpd = NULL;
+    pd_pool_free(srv->pool);
+    srv->pool = NULL;
+    if (srv->caches_init) {
+        for (int i = 0; i < srv->caches.n_free; i++) pd_cache_close(srv->caches.free[i]);
+        srv->caches.n_free = 0;
+        pthread_mutex_destroy(&srv->caches.mu);
+        srv->caches_init = 0;
+    }
+    pd_substrates_free(&srv->substrates);
 }

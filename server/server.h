@@ -1,8 +1,13 @@
 /* server.h — polydepd's own state, in one place (Redis-style), and its life cycle. */
 #ifndef PD_SERVER_H
 #define PD_SERVER_H
+#include <pthread.h>
 #include <stdatomic.h>
+#include "cache.h"
+#include "metrics.h"
 #include "polydep/status.h"
+#include "pool.h"
+#include "substrates.h"
 
 struct MHD_Daemon;
 
@@ -16,7 +21,19 @@ typedef struct pd_server_config {
     unsigned conn_limit;   /* simultaneous connections */
     unsigned per_ip_limit; /* simultaneous connections per client address */
     unsigned conn_timeout_s;
+    unsigned queue_limit;  /* interactive solves waiting at most; beyond: 503 */
+    double default_wait_s; /* how long POST /v1/predict waits for a solve when wait_s is not given */
+    char mesh[16];         /* mesh level of the solves and of the cache keys: coarse, standard, fine */
+    int no_precompute;     /* 1: do not queue the default PA6 map on first start */
+    char token[256];       /* bearer token for write endpoints; "" = none configured (they refuse) */
 } pd_server_config;
+
+/* HTTP threads borrow cache connections from a small stack (one connection per thread at a time). */
+typedef struct pd_cache_stack {
+    pthread_mutex_t mu;
+    pd_cache *free[64];
+    int n_free;
+} pd_cache_stack;
 
 typedef struct pd_server {
     pd_server_config cfg;
@@ -24,14 +41,28 @@ typedef struct pd_server {
     int port;           /* the port actually bound */
     atomic_int ready;   /* 1 once the database is migrated and the service can answer */
     int schema_version; /* PRAGMA user_version after migration */
+    pd_metrics metrics;
+    pd_substrates substrates;
+    pd_pool *pool;
+    pd_cache_stack caches;
+    int caches_init;
 } pd_server;
 
 void pd_server_config_defaults(pd_server_config *cfg);
 
-/* Migrate the database, then start listening. On success the server answers requests. */
+/* Migrate the database, seed it on first start, resume unfinished jobs, start the workers, then start
+ * listening. On success the server answers requests. */
 pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error *err);
 
-/* Stop accepting, finish or cancel in-flight work, stop the HTTP daemon, close the database. */
+/* Stop accepting, answer waiting requests, stop the workers, stop the HTTP daemon, close the database. */
 void pd_server_stop(pd_server *srv);
+
+/* Borrow a cache connection for this thread (opened on first use); give it back when done. */
+pd_cache *pd_server_cache(pd_server *srv, pd_error *err);
+void pd_server_cache_return(pd_server *srv, pd_cache *c);
+
+/* The key of a query for this server (its mesh, the substrate's version, the solver's version). */
+pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double density_kg_m3, double diameter_m,
+                        double velocity_m_s, pd_cache_key *k, pd_error *err);
 
 #endif

@@ -1,0 +1,405 @@
+/* maps.c — eta maps (maps.h). A map's grid is the one its newest map job asked for (the jobs table), or
+ * the paper's 9 x 9 grid when no job covered that velocity; each cell is looked up in the cache and
+ * cells not (yet) computed are marked missing: null in JSON, "missing" in CSV, grey and crossed in SVG. */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "auth.h"
+#include "maps.h"
+#include "polydep/version.h"
+#include "server.h"
+
+#define MAX_AXIS PD_MAP_AXIS_MAX
+
+void pd_maps_paper_grid(const char *substrate, pd_map_request *m)
+{
+    memset(m, 0, sizeof *m);
+    snprintf(m->substrate, sizeof m->substrate, "%s", substrate);
+    /* seed paper Fig. 5: density 2.95-10.95 g/cm3, diameter 10-50 um, at 200, 300 and 400 m/s */
+    for (int i = 0; i < 9; i++) {
+        m->density_g_cm3[i] = 2.95 + i;
+        m->diameter_um[i] = 10 + 5 * i;
+    }
+    m->n_density = m->n_diameter = 9;
+    m->velocity_m_s[0] = 200, m->velocity_m_s[1] = 300, m->velocity_m_s[2] = 400;
+    m->n_velocity = 3;
+}
+
+/* Round an axis to the cache's integer units, dropping values that round together. */
+static size_t canonical_axis(const double *x, size_t n, double to_units, long step, long *out)
+{
+    size_t m = 0;
+    for (size_t i = 0; i < n; i++) {
+        long v = (long)llround(x[i] * to_units / (double)step) * step;
+        int dup = 0;
+        for (size_t j = 0; j < m; j++) dup |= out[j] == v;
+        if (!dup) out[m++] = v;
+    }
+    return m;
+}
+
+pd_status pd_maps_submit(pd_server *srv, pd_cache *c, const pd_map_request *m, char job_id[PD_JOB_ID_LEN + 1],
+                         size_t *total, pd_error *err)
+{
+    const pd_substrate *sub = pd_substrates_find(&srv->substrates, m->substrate);
+    if (!sub) return pd_fail(err, PD_ENOTFOUND, "unknown substrate '%s'", m->substrate);
+    long v[MAX_AXIS], r[MAX_AXIS], d[MAX_AXIS];
+    size_t nv = canonical_axis(m->velocity_m_s, m->n_velocity, 1, PD_CACHE_VELOCITY_STEP_M_S, v);
+    size_t nr = canonical_axis(m->density_g_cm3, m->n_density, 1e3, PD_CACHE_DENSITY_STEP_KG_M3, r);
+    size_t nd = canonical_axis(m->diameter_um, m->n_diameter, 1e3, PD_CACHE_DIAMETER_STEP_NM, d);
+    pd_cache_key like;
+    pd_status rc = pd_server_key(srv, sub, 1e3, 1e-6, 1, &like, err);
+    if (rc) return rc;
+    *total = nv * nr * nd;
+    pd_cache_key *keys = malloc(*total * sizeof *keys);
+    char *spec = pd_job_map_spec(&like, v, nv, r, nr, d, nd);
+    if (!keys || !spec) {
+        free(keys);
+        cJSON_free(spec);
+        return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < nv; i++)
+        for (size_t j = 0; j < nr; j++)
+            for (size_t l = 0; l < nd; l++) {
+                keys[k] = like;
+                keys[k].velocity_m_s = v[i];
+                keys[k].density_kg_m3 = r[j];
+                keys[k].diameter_nm = d[l];
+                k++;
+            }
+    rc = pd_pool_submit_map(srv->pool, c, keys, k, spec, job_id, err);
+    free(keys);
+    cJSON_free(spec);
+    return rc;
+}
+
+enum MHD_Result pd_maps_post(pd_request *req)
+{
+    enum MHD_Result answer;
+    pd_problem p;
+    pd_error err = {{0}};
+    pd_map_request m;
+    if (!pd_auth_require(req, &answer)) return answer;
+    if (!pd_http_is_json(req)) return pd_http_problem(req, 415, NULL, "Content-Type", "send application/json");
+    cJSON *root = pd_validate_parse(req->body, req->body_len, &p);
+    if (!root) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
+    int bad = pd_validate_map_request(root, &m, &p);
+    cJSON_Delete(root);
+    if (bad) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
+    if (!pd_substrates_find(&req->srv->substrates, m.substrate)) {
+        char detail[128];
+        snprintf(detail, sizeof detail, "unknown substrate '%s'; GET /v1/materials lists them", m.substrate);
+        return pd_http_problem(req, 422, NULL, "substrate", detail);
+    }
+    pd_cache *c = pd_server_cache(req->srv, &err);
+    if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    char id[PD_JOB_ID_LEN + 1];
+    size_t total = 0;
+    pd_status rc = pd_maps_submit(req->srv, c, &m, id, &total, &err);
+    pd_server_cache_return(req->srv, c);
+    if (rc == PD_ECANCELED) {
+        snprintf(req->retry_after, sizeof req->retry_after, "5");
+        return pd_http_problem(req, 503, NULL, NULL, err.msg);
+    }
+    if (rc) return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    fprintf(stderr, "level=info msg=map_job job=%s substrate=%s points=%zu\n", id, m.substrate, total);
+    snprintf(req->location, sizeof req->location, "/v1/jobs/%s", id);
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddStringToObject(j, "job_id", id);
+    cJSON_AddStringToObject(j, "kind", "map");
+    cJSON_AddNumberToObject(j, "total", (double)total);
+    cJSON_AddStringToObject(j, "location", req->location);
+    return pd_http_send_json(req, 202, j);
+}
+
+/* ---- reading a map ---- */
+
+typedef struct grid {
+    const pd_substrate *sub;
+    pd_cache_key like;
+    long velocity_m_s;
+    size_t nr, nd;
+    long r[MAX_AXIS], d[MAX_AXIS]; /* kg/m3, nm */
+    double eta[MAX_AXIS][MAX_AXIS]; /* [density][diameter]; NAN = missing */
+    size_t missing;
+} grid;
+
+static pd_status grid_axes(pd_cache *c, grid *g, pd_error *err)
+{
+    char *spec = NULL;
+    pd_status rc = pd_job_latest_map_spec(c, &g->like, g->velocity_m_s, &spec, err);
+    if (rc) return rc;
+    cJSON *s = spec ? cJSON_Parse(spec) : NULL;
+    free(spec);
+    const cJSON *rs = cJSON_GetObjectItemCaseSensitive(s, "densities_kg_m3");
+    const cJSON *ds = cJSON_GetObjectItemCaseSensitive(s, "diameters_nm");
+    g->nr = g->nd = 0;
+    if (cJSON_IsArray(rs) && cJSON_IsArray(ds)) {
+        for (const cJSON *v = rs->child; v && g->nr < MAX_AXIS; v = v->next) g->r[g->nr++] = (long)v->valuedouble;
+        for (const cJSON *v = ds->child; v && g->nd < MAX_AXIS; v = v->next) g->d[g->nd++] = (long)v->valuedouble;
+    }
+    cJSON_Delete(s);
+    if (!g->nr || !g->nd) {
+        pd_map_request paper;
+        pd_maps_paper_grid(g->sub->id, &paper);
+        g->nr = canonical_axis(paper.density_g_cm3, paper.n_density, 1e3, PD_CACHE_DENSITY_STEP_KG_M3, g->r);
+        g->nd = canonical_axis(paper.diameter_um, paper.n_diameter, 1e3, PD_CACHE_DIAMETER_STEP_NM, g->d);
+    }
+    /* ascending, for the plot */
+    for (size_t i = 1; i < g->nr; i++)
+        for (size_t j = i; j > 0 && g->r[j - 1] > g->r[j]; j--) {
+            long t = g->r[j];
+            g->r[j] = g->r[j - 1];
+            g->r[j - 1] = t;
+        }
+    for (size_t i = 1; i < g->nd; i++)
+        for (size_t j = i; j > 0 && g->d[j - 1] > g->d[j]; j--) {
+            long t = g->d[j];
+            g->d[j] = g->d[j - 1];
+            g->d[j - 1] = t;
+        }
+    return PD_OK;
+}
+
+static pd_status grid_fill(pd_cache *c, grid *g, pd_error *err)
+{
+    pd_status rc = grid_axes(c, g, err);
+    g->missing = 0;
+    for (size_t i = 0; rc == PD_OK && i < g->nr; i++)
+        for (size_t j = 0; rc == PD_OK && j < g->nd; j++) {
+            pd_cache_key k = g->like;
+            k.velocity_m_s = g->velocity_m_s;
+            k.density_kg_m3 = g->r[i];
+            k.diameter_nm = g->d[j];
+            pd_cache_result r;
+            int found = 0;
+            rc = pd_cache_get(c, &k, &r, &found, err);
+            g->eta[i][j] = found ? r.eta : NAN;
+            if (found) pd_cache_result_free(&r);
+            else g->missing++;
+        }
+    return rc;
+}
+
+static cJSON *grid_json(const grid *g)
+{
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddStringToObject(j, "substrate", g->sub->id);
+    cJSON_AddStringToObject(j, "material_set_version", g->like.material_version);
+    cJSON_AddStringToObject(j, "solver_version", g->like.solver_version);
+    cJSON_AddStringToObject(j, "mesh", g->like.mesh);
+    cJSON_AddNumberToObject(j, "velocity_m_s", (double)g->velocity_m_s);
+    cJSON_AddNumberToObject(j, "eta_threshold", g->sub->eta_threshold);
+    cJSON *rs = cJSON_AddArrayToObject(j, "densities_g_cm3"), *ds = cJSON_AddArrayToObject(j, "diameters_um");
+    for (size_t i = 0; i < g->nr; i++) cJSON_AddItemToArray(rs, cJSON_CreateNumber(1e-3 * (double)g->r[i]));
+    for (size_t i = 0; i < g->nd; i++) cJSON_AddItemToArray(ds, cJSON_CreateNumber(1e-3 * (double)g->d[i]));
+    cJSON *eta = cJSON_AddArrayToObject(j, "eta"); /* eta[diameter][density] */
+    for (size_t jd = 0; jd < g->nd; jd++) {
+        cJSON *row = cJSON_CreateArray();
+        for (size_t ir = 0; ir < g->nr; ir++)
+            cJSON_AddItemToArray(row, isnan(g->eta[ir][jd]) ? cJSON_CreateNull() : cJSON_CreateNumber(g->eta[ir][jd]));
+        cJSON_AddItemToArray(eta, row);
+    }
+    cJSON_AddStringToObject(j, "layout", "eta[i_diameter][i_density]; null = not computed yet");
+    cJSON_AddNumberToObject(j, "points", (double)(g->nr * g->nd));
+    cJSON_AddNumberToObject(j, "missing", (double)g->missing);
+    return j;
+}
+
+/* A growing text buffer. */
+typedef struct sbuf {
+    char *s;
+    size_t len, cap;
+    int oom;
+} sbuf;
+
+static void sb_put(sbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void sb_put(sbuf *b, const char *fmt, ...)
+{
+    while (!b->oom) {
+        va_list ap;
+        va_start(ap, fmt);
+        int n = vsnprintf(b->s ? b->s + b->len : NULL, b->s ? b->cap - b->len : 0, fmt, ap);
+        va_end(ap);
+        if (n < 0) b->oom = 1;
+        else if (b->s && (size_t)n < b->cap - b->len) {
+            b->len += (size_t)n;
+            return;
+        } else {
+            size_t cap = 2 * b->cap + (size_t)n + 256;
+            char *g = realloc(b->s, cap);
+            if (!g) b->oom = 1;
+            else b->s = g, b->cap = cap;
+        }
+    }
+}
+
+static void grid_csv(const grid *g, sbuf *b)
+{
+    sb_put(b, "density_g_cm3,diameter_um,velocity_m_s,eta,verdict\n");
+    for (size_t i = 0; i < g->nr; i++)
+        for (size_t j = 0; j < g->nd; j++) {
+            double e = g->eta[i][j];
+            if (isnan(e))
+                sb_put(b, "%.2f,%.1f,%ld,,missing\n", 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], g->velocity_m_s);
+            else
+                sb_put(b, "%.2f,%.1f,%ld,%.6f,%s\n", 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], g->velocity_m_s, e,
+                       e > g->sub->eta_threshold ? "deposit" : "rebound");
+        }
+}
+
+/* A perceptual blue-green-yellow scale (viridis stops) for eta in [0, 1]. */
+static void color(double t, int rgb[3])
+{
+    static const int stops[5][3] = {{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+    t = fmin(1, fmax(0, t)) * 4;
+    int i = (int)fmin(3, floor(t));
+    double f = t - i;
+    for (int c = 0; c < 3; c++) rgb[c] = (int)lround(stops[i][c] + f * (stops[i + 1][c] - stops[i][c]));
+}
+
+#define SVG_W 640
+#define SVG_H 540
+#define PX0 80  /* plot left */
+#define PY0 50  /* plot top */
+#define PW 440  /* plot width */
+#define PH 400  /* plot height */
+
+static void grid_svg(const grid *g, sbuf *b)
+{
+    double cw = (double)PW / (double)g->nr, ch = (double)PH / (double)g->nd;
+    sb_put(b,
+           "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" viewBox=\"0 0 %d %d\" "
+           "font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n"
+           "<text x=\"%d\" y=\"28\" font-size=\"15\">eta on %s at %ld m/s (solver %s, %s mesh)</text>\n",
+           SVG_W, SVG_H, SVG_W, SVG_H, PX0, g->sub->id, g->velocity_m_s, g->like.solver_version, g->like.mesh);
+    for (size_t i = 0; i < g->nr; i++)
+        for (size_t j = 0; j < g->nd; j++) {
+            double x = PX0 + cw * (double)i, y = PY0 + PH - ch * (double)(j + 1), e = g->eta[i][j];
+            if (isnan(e)) {
+                sb_put(b,
+                       "<g><title>%.2f g/cm3, %.1f um: missing</title><rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" "
+                       "height=\"%.1f\" fill=\"#dddddd\" stroke=\"white\"/><path d=\"M%.1f %.1fL%.1f %.1fM%.1f %.1f"
+                       "L%.1f %.1f\" stroke=\"#999999\"/></g>\n",
+                       1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], x, y, cw, ch, x + 4, y + 4, x + cw - 4,
+                       y + ch - 4, x + cw - 4, y + 4, x + 4, y + ch - 4);
+            } else {
+                int c[3];
+                color(e, c);
+                sb_put(b,
+                       "<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"rgb(%d,%d,%d)\" "
+                       "stroke=\"white\"><title>%.2f g/cm3, %.1f um: eta %.3f</title></rect>\n",
+                       x, y, cw, ch, c[0], c[1], c[2], 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], e);
+            }
+        }
+    /* The threshold contour by marching squares between cell centres (only where all four are known). */
+    double th = g->sub->eta_threshold;
+    sb_put(b, "<path fill=\"none\" stroke=\"white\" stroke-width=\"2.5\" stroke-dasharray=\"6 3\" d=\"");
+    for (size_t i = 0; i + 1 < g->nr; i++)
+        for (size_t j = 0; j + 1 < g->nd; j++) {
+            double v[4] = {g->eta[i][j], g->eta[i + 1][j], g->eta[i + 1][j + 1], g->eta[i][j + 1]};
+            double cx[4] = {0, 1, 1, 0}, cy[4] = {0, 0, 1, 1};
+            if (isnan(v[0]) || isnan(v[1]) || isnan(v[2]) || isnan(v[3])) continue;
+            double px[4], py[4];
+            int n = 0;
+            for (int e = 0; e < 4; e++) {
+                int a = e, bb = (e + 1) % 4;
+                if ((v[a] > th) == (v[bb] > th)) continue;
+                double t = (th - v[a]) / (v[bb] - v[a]);
+                px[n] = PX0 + cw * ((double)i + 0.5 + cx[a] + t * (cx[bb] - cx[a]));
+                py[n] = PY0 + PH - ch * ((double)j + 0.5 + cy[a] + t * (cy[bb] - cy[a]));
+                n++;
+            }
+            for (int s = 0; s + 1 < n; s += 2) sb_put(b, "M%.1f %.1fL%.1f %.1f", px[s], py[s], px[s + 1], py[s + 1]);
+        }
+    sb_put(b, "\"/>\n");
+    for (size_t i = 0; i < g->nr; i++)
+        sb_put(b, "<text x=\"%.1f\" y=\"%d\" text-anchor=\"middle\">%.2f</text>\n", PX0 + cw * ((double)i + 0.5),
+               PY0 + PH + 16, 1e-3 * (double)g->r[i]);
+    for (size_t j = 0; j < g->nd; j++)
+        sb_put(b, "<text x=\"%d\" y=\"%.1f\" text-anchor=\"end\">%.1f</text>\n", PX0 - 6,
+               PY0 + PH - ch * ((double)j + 0.5) + 4, 1e-3 * (double)g->d[j]);
+    sb_put(b,
+           "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">particle density (g/cm3)</text>\n"
+           "<text transform=\"translate(24 %d) rotate(-90)\" text-anchor=\"middle\">particle diameter (um)</text>\n",
+           PX0 + PW / 2, PY0 + PH + 40, PY0 + PH / 2);
+    for (int s = 0; s < 20; s++) {
+        int c[3];
+        color((s + 0.5) / 20.0, c);
+        sb_put(b, "<rect x=\"%d\" y=\"%.1f\" width=\"18\" height=\"%.1f\" fill=\"rgb(%d,%d,%d)\"/>\n", PX0 + PW + 30,
+               PY0 + PH - (s + 1) * PH / 20.0, PH / 20.0 + 0.5, c[0], c[1], c[2]);
+    }
+    for (int s = 0; s <= 4; s++)
+        sb_put(b, "<text x=\"%d\" y=\"%.1f\">%.2f</text>\n", PX0 + PW + 54, PY0 + PH - s * PH / 4.0 + 4, s / 4.0);
+    sb_put(b,
+           "<line x1=\"%d\" x2=\"%d\" y1=\"%.1f\" y2=\"%.1f\" stroke=\"white\" stroke-width=\"2.5\" "
+           "stroke-dasharray=\"6 3\"/><text x=\"%d\" y=\"%d\">dashed: eta = %.2f; grey: missing</text>\n</svg>\n",
+           PX0 + PW + 28, PX0 + PW + 50, PY0 + PH - th * PH, PY0 + PH - th * PH, PX0, SVG_H - 12, th);
+}
+
+enum MHD_Result pd_maps_get(pd_request *req)
+{
+    static const char *const allowed[] = {"velocity_m_s", "format", NULL};
+    const char *bad = NULL;
+    pd_problem p;
+    pd_error err = {{0}};
+    const char *id = req->url + strlen("/v1/maps/");
+    if (pd_http_args_check(req, allowed, &bad)) {
+        char detail[160];
+        snprintf(detail, sizeof detail, "unknown or repeated query parameter '%.60s'; allowed: velocity_m_s, format",
+                 bad);
+        return pd_http_problem(req, 400, NULL, bad, detail);
+    }
+    grid *g = calloc(1, sizeof *g);
+    if (!g) return pd_http_problem(req, 500, NULL, NULL, "out of memory");
+    enum MHD_Result answer;
+    double v = 0;
+    const char *format = pd_http_arg(req, "format");
+    if (!format) format = "json";
+    if (!(g->sub = pd_substrates_find(&req->srv->substrates, id))) {
+        char detail[160];
+        snprintf(detail, sizeof detail, "unknown substrate '%.60s'; GET /v1/materials lists them", id);
+        answer = pd_http_problem(req, 404, NULL, "substrate", detail);
+        goto out;
+    }
+    if (pd_validate_number_arg("velocity_m_s", pd_http_arg(req, "velocity_m_s"), PD_VELOCITY_MIN_M_S,
+                               PD_VELOCITY_MAX_M_S, &v, &p)) {
+        answer = pd_http_problem(req, p.status, NULL, p.field, p.detail);
+        goto out;
+    }
+    if (strcmp(format, "json") && strcmp(format, "csv") && strcmp(format, "svg")) {
+        answer = pd_http_problem(req, 400, NULL, "format", "expected json, csv or svg");
+        goto out;
+    }
+    if (pd_server_key(req->srv, g->sub, 1e3, 1e-6, v, &g->like, &err)) {
+        answer = pd_http_problem(req, 422, NULL, "velocity_m_s", err.msg);
+        goto out;
+    }
+    g->velocity_m_s = g->like.velocity_m_s;
+    pd_cache *c = pd_server_cache(req->srv, &err);
+    if (!c || grid_fill(c, g, &err)) {
+        if (c) pd_server_cache_return(req->srv, c);
+        answer = pd_http_problem(req, 500, NULL, NULL, err.msg);
+        goto out;
+    }
+    pd_server_cache_return(req->srv, c);
+    req->source = g->missing ? "cache-partial" : "cache";
+    if (strcmp(format, "json") == 0) {
+        answer = pd_http_send_json(req, 200, grid_json(g));
+        goto out;
+    }
+    sbuf b = {0};
+    if (strcmp(format, "csv") == 0) grid_csv(g, &b);
+    else grid_svg(g, &b);
+    if (b.oom || !b.s) answer = pd_http_problem(req, 500, NULL, NULL, "out of memory");
+    else
+        answer = pd_http_send(req, 200, strcmp(format, "csv") == 0 ? "text/csv; charset=utf-8" : "image/svg+xml",
+                              b.s, b.len);
+    free(b.s);
+out:
+    free(g);
+    return answer;
+}

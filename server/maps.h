@@ -1,0 +1,22 @@
+/* maps.h — eta maps over density x diameter at one velocity (the paper's Fig. 5): read them from the
+ * cache as JSON, CSV or SVG, and start precomputing a grid as a background job. */
+#ifndef PD_MAPS_H
+#define PD_MAPS_H
+#include "cache.h"
+#include "http.h"
+#include "jobs.h"
+#include "validate.h"
+
+struct pd_server;
+
+enum MHD_Result pd_maps_get(pd_request *req);  /* GET /v1/maps/{substrate} */
+enum MHD_Result pd_maps_post(pd_request *req); /* POST /v1/maps (bearer token) */
+
+/* The paper's grid for substrate: density 2.95-10.95 g/cm3 (9), diameter 10-50 um (9), 200/300/400 m/s. */
+void pd_maps_paper_grid(const char *substrate, pd_map_request *m);
+
+/* Queue a map job for m (validated). c: the caller's connection. */
+pd_status pd_maps_submit(struct pd_server *srv, pd_cache *c, const pd_map_request *m, char job_id[PD_JOB_ID_LEN + 1],
+                         size_t *total, pd_error *err);
+
+#endif

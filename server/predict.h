@@ -1,0 +1,34 @@
+/* predict.h — POST /v1/predict and /v1/predict/batch: canonicalise, look up, interpolate, or queue a
+ * solve; and the one rendering of a prediction used by every route that returns one. */
+#ifndef PD_PREDICT_H
+#define PD_PREDICT_H
+#include <cjson/cJSON.h>
+#include "cache.h"
+#include "http.h"
+#include "substrates.h"
+#include "validate.h"
+
+struct pd_server;
+
+/* How an interpolated answer was made: trilinear over the cached corners around the query. */
+typedef struct pd_interp {
+    int corners;           /* distinct cached points used (2, 4 or 8) */
+    double error_estimate; /* half the spread of the corner etas: how far eta may be off */
+    pd_cache_bracket box;
+} pd_interp;
+
+enum MHD_Result pd_predict_post(pd_request *req);
+enum MHD_Result pd_predict_batch(pd_request *req);
+
+/* The prediction document for query q answered by r (source "cache", "interpolated", "solver");
+ * ip is non-NULL for "interpolated". */
+cJSON *pd_predict_render(const struct pd_server *srv, const pd_query *q, const pd_substrate *sub,
+                         const pd_cache_key *k, const pd_cache_result *r, const char *source, const pd_interp *ip);
+
+/* The query as JSON (what the jobs table keeps to render a point job's result later). */
+cJSON *pd_predict_query_json(const pd_query *q);
+
+/* Seconds a client should wait before retrying, from queue depth and mean solve time. */
+int pd_predict_retry_after_s(const struct pd_server *srv);
+
+#endif
