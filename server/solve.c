@@ -1,21 +1,79 @@
-/* solve.c — cache key to pd_impact_run (include/polydep/impact.h) and back.
- * The impact solver is being written on branch impact; until it is merged this build has no solver and
- * every miss fails with a message saying so (no made-up numbers). */
+/* solve.c — cache key to pd_impact_run (include/polydep/impact.h) and back. The solver gets the key's
+ * canonical (rounded) inputs, so a stored result belongs exactly to its key. */
+#include <cjson/cJSON.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "polydep/impact.h"
 #include "server.h"
 #include "solve.h"
+
+static char *energy_json(const pd_impact_energy *e)
+{
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddNumberToObject(j, "t_s", e->t_s);
+    cJSON_AddNumberToObject(j, "kinetic_particle_j", e->kinetic_particle_j);
+    cJSON_AddNumberToObject(j, "kinetic_substrate_j", e->kinetic_substrate_j);
+    cJSON_AddNumberToObject(j, "strain_j", e->strain_j);
+    cJSON_AddNumberToObject(j, "plastic_j", e->plastic_j);
+    cJSON_AddNumberToObject(j, "artificial_j", e->artificial_j);
+    cJSON_AddNumberToObject(j, "viscous_j", e->viscous_j);
+    cJSON_AddNumberToObject(j, "friction_j", e->friction_j);
+    cJSON_AddNumberToObject(j, "contact_j", e->contact_j);
+    cJSON_AddNumberToObject(j, "total_j", e->total_j);
+    char *text = cJSON_PrintUnformatted(j);
+    cJSON_Delete(j);
+    return text;
+}
 
 pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double),
                          void *progress_ctx, pd_cache_result *out, pd_error *err)
 {
-    (void)solver_ctx;
-    (void)k;
-    (void)progress;
-    (void)progress_ctx;
-    (void)out;
-    return pd_fail(err, PD_EINTERNAL, "the impact solver is not part of this build yet");
+    const pd_server *srv = solver_ctx;
+    const pd_substrate *sub = pd_substrates_find(&srv->substrates, k->substrate);
+    if (!sub || strcmp(sub->version, k->material_version) != 0)
+        return pd_fail(err, PD_ENOTFOUND, "substrate %s version %s is not loaded", k->substrate, k->material_version);
+    pd_impact_input in;
+    pd_impact_input_defaults(&in);
+    pd_status rc = pd_mesh_level_parse(k->mesh, &in.mesh);
+    if (rc) return pd_fail(err, rc, "unknown mesh level '%s'", k->mesh);
+    in.particle_density_kg_m3 = pd_cache_key_density_kg_m3(k);
+    in.particle_diameter_m = pd_cache_key_diameter_m(k);
+    in.velocity_m_s = (double)k->velocity_m_s;
+    in.tnm = sub->tnm;
+    in.substrate_density_kg_m3 = sub->density_kg_m3;
+    in.failure_strain = sub->failure_strain;
+    in.progress = progress;
+    in.progress_ctx = progress_ctx;
+    pd_impact_result r;
+    memset(&r, 0, sizeof r);
+    if ((rc = pd_impact_run(&in, &r, err))) {
+        pd_impact_result_free(&r);
+        return rc;
+    }
+    memset(out, 0, sizeof *out);
+    out->eta = r.eta;
+    out->rebound_velocity_m_s = r.rebound_velocity_m_s;
+    snprintf(out->end_reason, sizeof out->end_reason, "%s", pd_impact_end_str(r.end));
+    out->max_penetration_m = r.max_penetration_m;
+    out->crater_radius_m = r.crater_radius_m;
+    out->eroded_volume_m3 = r.eroded_volume_m3;
+    out->contact_time_s = r.contact_time_s;
+    out->energy_drift_frac = r.energy_drift_frac;
+    out->artificial_over_internal = r.artificial_over_internal;
+    out->wall_time_s = r.wall_time_s;
+    out->steps = r.steps;
+    char *ej = energy_json(&r.energy_final);
+    out->energy_json = ej ? strdup(ej) : NULL;
+    cJSON_free(ej);
+    pd_impact_result_free(&r);
+    if (!out->energy_json) return pd_fail(err, PD_ENOMEM, "out of memory storing a result");
+    return PD_OK;
 }
 
 double pd_solve_friction(void)
 {
-    return 0.25; /* the paper's value; pd_impact_input_defaults() once the solver is merged */
+    pd_impact_input in;
+    pd_impact_input_defaults(&in);
+    return in.friction;
 }
