@@ -670,6 +670,7 @@ function drawMap(grid, query, threshold) {
       const rect = svg('rect', {
         x: x0.toFixed(2), y: y0.toFixed(2), width: (x1 - x0).toFixed(2), height: (y1 - y0).toFixed(2),
         fill: isNum(e) ? tone(e) : 'url(#missing)', class: `cell${isNum(e) ? '' : ' missing'}`,
+        stroke: '#fff', 'stroke-opacity': isNum(e) ? 0.25 : 0.9, 'stroke-width': 1,
         'data-i': i, 'data-j': j, 'data-eta': isNum(e) ? e : 'missing',
       });
       cells.append(rect);

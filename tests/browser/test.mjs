@@ -1,5 +1,6 @@
 // Browser tests of polydep's web page, against a real polydepd (started by run.sh), in Debian's Chromium
-// driven by playwright-core. Usage: node test.mjs BASE_URL SCRATCH_DIR. Ends with "N passed, N failed".
+// driven by playwright-core. Usage: node test.mjs BASE_URL SCRATCH_DIR. Ends with "chromium: N passed, N failed"
+// (run.sh adds it to the Firefox run's and prints the total).
 //
 // Two kinds of test: "real" ones talk to the daemon's own API (the page as a user sees it), and "page"
 // ones replace one API answer with a known document (page.route) to check the drawing and the job
@@ -492,7 +493,7 @@ async function main() {
     }
   }
   await ctx.close();
-  console.log(`${passed} passed, ${failed} failed${skipped ? `, ${skipped} skipped` : ''}`);
+  console.log(`chromium: ${passed} passed, ${failed} failed${skipped ? `, ${skipped} skipped` : ''}`);
   process.exit(failed ? 1 : 0);
 }
-main().catch((e) => { console.log(`browser: ${e.message}`); console.log('0 passed, 1 failed'); process.exit(1); });
+main().catch((e) => { console.log(`FAIL chromium: ${e.message}`); console.log('chromium: 0 passed, 1 failed'); process.exit(1); });
