@@ -460,6 +460,28 @@ test('invalid (real API): a diameter of 5000 um shows the API\'s problem detail 
   await page.close();
 });
 
+test('invalid (real API): a nested field (particle.density_g_cm3) goes next to the density box; a cached miss goes on top', async () => {
+  const bad = { substrate: 'pa6', particle: { density_g_cm3: 50 }, diameter_um: 30, velocity_m_s: 300, mode: 'cached' };
+  if (!(await hasRoute('POST', '/v1/predict', bad))) return 'skip: this build has no POST /v1/predict';
+  const r = await api('POST', '/v1/predict', bad);
+  expect(r.status === 422 && r.json && /density_g_cm3/.test(r.json.field || ''), `API answered ${r.status} ${r.text.slice(0, 200)}`);
+  const page = await freshPage();
+  await ready(page, '/?substrate=pa6&density_g_cm3=50&diameter_um=30&velocity_m_s=300&mode=cached');
+  await page.waitForFunction(() => document.body.dataset.state === 'error', null, { timeout: 15000 });
+  const msg = await page.textContent('#density-err');
+  expect(msg.includes(r.json.detail), `next to the density: "${msg}", the API said "${r.json.detail}"`);
+  // A point that is neither cached nor interpolable, in cached mode: a problem without a field.
+  const miss = { substrate: 'pa6', particle: { material: 'Sn' }, diameter_um: 44, velocity_m_s: 333, mode: 'cached' };
+  const m = await api('POST', '/v1/predict', miss);
+  expect(m.status === 404 && m.json && !m.json.field, `cached miss: ${m.status} ${m.text.slice(0, 200)}`);
+  await ready(page, '/?substrate=pa6&material=Sn&diameter_um=44&velocity_m_s=333&mode=cached');
+  await page.waitForFunction(() => document.body.dataset.state === 'error', null, { timeout: 15000 });
+  const top = await page.textContent('#form-error');
+  expect(await page.isVisible('#form-error') && top.includes(m.json.detail), `on top of the form: "${top}"`);
+  expect((await page.$$eval('.err', (es) => es.filter((e) => e.textContent).length)) === 0, 'a field error for a fieldless problem');
+  await page.close();
+});
+
 test('invalid (page): an empty velocity is flagged next to its field without a request', async () => {
   const page = await freshPage();
   let posted = 0;
