@@ -3,8 +3,10 @@
 # Quiet and idempotent when everything is already there. Add a package here, not in the Makefile.
 set -eu
 PKGS="gcc make pkg-config git libmicrohttpd-dev libcjson-dev libsqlite3-dev sqlite3 libgsl-dev
-      libcurl4-openssl-dev curl chromium firefox-esr nodejs npm"
+      libcurl4-openssl-dev curl nginx systemd python3-yaml chromium nodejs npm"
 missing=""
+# Firefox for the web page's second browser run (tests/browser/firefox.mjs).
+PKGS="$PKGS firefox-esr"
 for p in $PKGS; do
     # node and npm may come from outside Debian's archive (for example a nodesource nodejs that bundles
     # npm, where installing Debian's npm would conflict): a working command counts as installed.
@@ -12,13 +14,13 @@ for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
 if [ -n "$missing" ]; then
-echo "deps: installing$missing"
-SUDO=""
-[ "$(id -u)" -ne 0 ] && SUDO="sudo"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-# shellcheck disable=SC2086
-$SUDO apt-get install -y -qq --no-install-recommends $missing >/dev/null
+    echo "deps: installing$missing"
+    SUDO=""
+    [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+    export DEBIAN_FRONTEND=noninteractive
+    $SUDO apt-get update -qq
+    # shellcheck disable=SC2086
+    $SUDO apt-get install -y -qq --no-install-recommends $missing >/dev/null
 fi
 # The browser test's npm package (playwright-core, no browser download), from its committed lock file.
 if [ -f tests/browser/package-lock.json ] && [ ! -f tests/browser/node_modules/playwright-core/package.json ]; then
