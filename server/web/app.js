@@ -307,6 +307,8 @@ async function submit(pushUrl) {
   state.job = null;
   document.body.dataset.state = 'running';
   $('result-empty').hidden = true;
+  $('result').classList.add('stale'); // the last answer stays readable, dimmed, until the new one lands
+  $('map-card').classList.add('stale');
   $('progress-bar').removeAttribute('value');
   setBusy(true, 'Asking the server…');
   const t0 = performance.now();
@@ -346,14 +348,29 @@ async function submit(pushUrl) {
       failRun(r.body, r.resp.status);
     }
   } catch (e) {
-    if (run === state.run) { showFormError(`Could not reach the server: ${e.message}`); document.body.dataset.state = 'error'; }
+    if (run === state.run) {
+      showFormError(`Could not reach the server: ${e.message}`);
+      noResult('No result: the server did not answer.');
+      document.body.dataset.state = 'error';
+    }
   } finally {
     if (run === state.run) { setBusy(false); clearInterval(ticker); }
   }
 }
 function failRun(problem, status) {
   showProblem(problem, status);
+  noResult('No result for this query: see the message in the form.');
   document.body.dataset.state = 'error';
+}
+// Clears the panel so an earlier answer is never taken for this query's.
+function noResult(message) {
+  for (const id of ['verdict', 'numbers', 'warnings', 'details', 'map', 'map-links', 'map-keys']) $(id).hidden = true;
+  $('map-readout').textContent = '';
+  $('map-status').textContent = 'No map without a result.';
+  $('result-empty').textContent = message;
+  $('result-empty').hidden = false;
+  $('result').classList.remove('stale');
+  $('map-card').classList.remove('stale');
 }
 function jobUrl(b) {
   const id = pick(b || {}, 'job_id', 'job.id', 'id');
@@ -373,7 +390,12 @@ async function pollJob(url, run, first) {
       failRun(typeof e === 'object' ? e : { title: 'The solve failed', detail: e || `the job ${st}` }, 500);
       return null;
     }
-    if (/^(cancel+ed|canceled)$/.test(st)) { showFormError('The solve was cancelled.'); document.body.dataset.state = 'cancelled'; return null; }
+    if (/^(cancel+ed|canceled)$/.test(st)) {
+      showFormError('The solve was cancelled.');
+      noResult('Cancelled: no result.');
+      document.body.dataset.state = 'cancelled';
+      return null;
+    }
     await sleep(POLL_MS[Math.min(i, POLL_MS.length - 1)]);
     if (run !== state.run) return null;
     const r = await fetchJson(url);
@@ -401,6 +423,7 @@ async function cancelJob() {
   setBusy(false);
   document.body.dataset.state = 'cancelled';
   showFormError('Cancelled.');
+  noResult('Cancelled: no result.');
   if (url) { try { await fetch(url, { method: 'DELETE' }); } catch (e) { /* best effort */ } }
 }
 
@@ -408,6 +431,8 @@ async function cancelJob() {
 
 function renderResult(r, q) {
   state.lastResult = r;
+  $('result').classList.remove('stale');
+  $('map-card').classList.remove('stale');
   const eta = pick(r, 'eta');
   const threshold = pick(r, 'threshold', 'eta_threshold', 'model.eta_threshold', 'model.threshold') ??
     substrateThreshold(q.substrate);

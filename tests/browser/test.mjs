@@ -286,6 +286,15 @@ test('job: a 202 shows progress from polling /v1/jobs/{id}, the page stays usabl
   expect(await page.textContent('#r-eta') === '0.420', 'eta shown');
   expect(/no map at 300 m\/s yet/.test(await page.textContent('#map-status')), 'map 404 detail shown');
   expect(polls >= 4, `polled ${polls} times`);
+  // A later query that fails must not leave this answer on screen as if it were the new one's.
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 422, contentType: 'application/problem+json',
+    body: JSON.stringify({ status: 422, title: 'Unprocessable Content', detail: 'must be in [1, 200], got 500', field: 'diameter_um' }) }));
+  await page.fill('#diameter', '500');
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.state === 'error');
+  expect(await page.isHidden('#verdict') && await page.isHidden('#numbers'), 'the old verdict stays after a failed query');
+  expect(/No result/.test(await page.textContent('#result-empty')), 'no "no result" note');
+  expect(await page.textContent('#diameter-err') === 'must be in [1, 200], got 500', 'field error');
   await page.close();
 });
 
