@@ -5,6 +5,8 @@ set -eu
 PKGS="gcc make pkg-config git libmicrohttpd-dev libcjson-dev libsqlite3-dev sqlite3 libgsl-dev
       libcurl4-openssl-dev curl nginx systemd python3-yaml chromium nodejs npm"
 missing=""
+# Firefox for the web page's second browser run (tests/browser/firefox.mjs).
+PKGS="$PKGS firefox-esr"
 for p in $PKGS; do
     # node and npm may come from outside Debian's archive (for example a nodesource nodejs that bundles
     # npm, where installing Debian's npm would conflict): a working command counts as installed.

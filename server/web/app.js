@@ -27,13 +27,14 @@ const FALLBACK = {
 const NUMERIC = {
   density: 'density_g_cm3', diameter: 'diameter_um', d10: 'd10_um', d50: 'd50_um', d90: 'd90_um',
   velocity: 'velocity_m_s', pressure: 'pressure_mpa', temperature: 'temperature_c', standoff: 'standoff_mm',
+  dose: 'powder_mass_g_m2',
 };
 const CHOICES = { substrate: 'substrate', material: 'material', gas: 'gas', nozzle: 'nozzle', mode: 'mode' };
 const RADIOS = ['particle_by', 'size_by', 'velocity_by'];
 const DEFAULTS = {
   substrate: 'pa6', particle_by: 'material', material: 'Cu', density: '8.96', size_by: 'diameter',
   diameter: '30', d10: '22', d50: '32', d90: '41', velocity_by: 'velocity', velocity: '300', gas: 'air',
-  nozzle: 'generic-low-pressure', pressure: '0.7', temperature: '25', standoff: '30', mode: 'auto',
+  nozzle: 'generic-low-pressure', pressure: '0.7', temperature: '25', standoff: '30', mode: 'auto', dose: '',
 };
 const WAIT_S = 3;            // how long one POST may hold the connection before the API answers 202
 const POLL_MS = [300, 500, 800, 1000, 1500]; // poll back-off, then every 1.5 s
@@ -177,7 +178,10 @@ function toParams(q) {
     p.set('gas', q.gas); p.set('pressure_mpa', q.pressure); p.set('temperature_c', q.temperature);
     p.set('nozzle', q.nozzle); p.set('standoff_mm', q.standoff);
   } else p.set('velocity_m_s', q.velocity);
+  if (q.dose !== '') p.set('powder_mass_g_m2', q.dose);
   p.set('mode', q.mode);
+  const w = new URLSearchParams(location.search).get('wait_s');
+  if (w !== null) p.set('wait_s', w);
   return p;
 }
 function fromParams(p) {
@@ -275,8 +279,11 @@ function buildBody(q) {
       standoff_mm: num('standoff'),
     };
   } else body.velocity_m_s = num('velocity');
+  if (q.dose !== '') body.powder_mass_g_m2 = num('dose');
   body.mode = q.mode;
-  body.wait_s = WAIT_S;
+  // ?wait_s= in the URL overrides how long one POST may wait (0 always gives a job to follow).
+  const w = Number(new URLSearchParams(location.search).get('wait_s'));
+  body.wait_s = new URLSearchParams(location.search).has('wait_s') && Number.isFinite(w) ? w : WAIT_S;
   return document.querySelector('.err:not(:empty)') ? null : body;
 }
 
@@ -300,6 +307,8 @@ async function submit(pushUrl) {
   state.job = null;
   document.body.dataset.state = 'running';
   $('result-empty').hidden = true;
+  $('result').classList.add('stale'); // the last answer stays readable, dimmed, until the new one lands
+  $('map-card').classList.add('stale');
   $('progress-bar').removeAttribute('value');
   setBusy(true, 'Asking the server…');
   const t0 = performance.now();
@@ -339,14 +348,29 @@ async function submit(pushUrl) {
       failRun(r.body, r.resp.status);
     }
   } catch (e) {
-    if (run === state.run) { showFormError(`Could not reach the server: ${e.message}`); document.body.dataset.state = 'error'; }
+    if (run === state.run) {
+      showFormError(`Could not reach the server: ${e.message}`);
+      noResult('No result: the server did not answer.');
+      document.body.dataset.state = 'error';
+    }
   } finally {
     if (run === state.run) { setBusy(false); clearInterval(ticker); }
   }
 }
 function failRun(problem, status) {
   showProblem(problem, status);
+  noResult('No result for this query: see the message in the form.');
   document.body.dataset.state = 'error';
+}
+// Clears the panel so an earlier answer is never taken for this query's.
+function noResult(message) {
+  for (const id of ['verdict', 'numbers', 'warnings', 'details', 'map', 'map-links', 'map-keys']) $(id).hidden = true;
+  $('map-readout').textContent = '';
+  $('map-status').textContent = 'No map without a result.';
+  $('result-empty').textContent = message;
+  $('result-empty').hidden = false;
+  $('result').classList.remove('stale');
+  $('map-card').classList.remove('stale');
 }
 function jobUrl(b) {
   const id = pick(b || {}, 'job_id', 'job.id', 'id');
@@ -362,10 +386,16 @@ async function pollJob(url, run, first) {
     const st = String(pick(job, 'state', 'status') || '').toLowerCase();
     if (/^(done|succeeded|success|complete|completed|finished)$/.test(st)) return pick(job, 'result', 'prediction') || job;
     if (/^(failed|error)$/.test(st)) {
-      failRun(pick(job, 'error', 'problem') || { detail: `the job ${st}` }, 500);
+      const e = pick(job, 'error', 'problem');
+      failRun(typeof e === 'object' ? e : { title: 'The solve failed', detail: e || `the job ${st}` }, 500);
       return null;
     }
-    if (/^(cancel+ed|canceled)$/.test(st)) { showFormError('The solve was cancelled.'); document.body.dataset.state = 'cancelled'; return null; }
+    if (/^(cancel+ed|canceled)$/.test(st)) {
+      showFormError('The solve was cancelled.');
+      noResult('Cancelled: no result.');
+      document.body.dataset.state = 'cancelled';
+      return null;
+    }
     await sleep(POLL_MS[Math.min(i, POLL_MS.length - 1)]);
     if (run !== state.run) return null;
     const r = await fetchJson(url);
@@ -393,6 +423,7 @@ async function cancelJob() {
   setBusy(false);
   document.body.dataset.state = 'cancelled';
   showFormError('Cancelled.');
+  noResult('Cancelled: no result.');
   if (url) { try { await fetch(url, { method: 'DELETE' }); } catch (e) { /* best effort */ } }
 }
 
@@ -400,6 +431,8 @@ async function cancelJob() {
 
 function renderResult(r, q) {
   state.lastResult = r;
+  $('result').classList.remove('stale');
+  $('map-card').classList.remove('stale');
   const eta = pick(r, 'eta');
   const threshold = pick(r, 'threshold', 'eta_threshold', 'model.eta_threshold', 'model.threshold') ??
     substrateThreshold(q.substrate);
@@ -439,7 +472,7 @@ function renderResult(r, q) {
   const body = $('details-body');
   body.replaceChildren();
   const sections = [
-    ['Details', pick(r, 'details')], ['Distribution', pick(r, 'distribution', 'psd')],
+    ['Details', pick(r, 'details')], ['Interpolation', pick(r, 'interpolation')], ['Distribution', pick(r, 'distribution', 'psd')],
     ['Process', pick(r, 'process', 'velocities')], ['Model', pick(r, 'model')],
     ['Canonical inputs', pick(r, 'inputs', 'canonical', 'query')],
   ];
@@ -459,13 +492,26 @@ function impactVelocity(r, q) {
 // "contact_time_s" -> "contact time (s)": the unit suffixes of the API's names, written out.
 const UNITS = [['_g_cm3', 'g/cm³'], ['_m_s', 'm/s'], ['_kg_m2', 'kg/m²'], ['_g_m2', 'g/m²'], ['_kg_s', 'kg/s'],
   ['_um', 'µm'], ['_mm', 'mm'], ['_mpa', 'MPa'], ['_pct', '%'], ['_c', '°C'], ['_k', 'K'], ['_j', 'J'],
-  ['_ms', 'ms'], ['_s', 's'], ['_m', 'm'], ['_kg', 'kg'], ['_pa', 'Pa']];
+  ['_ms', 'ms'], ['_s', 's'], ['_m3', 'm³'], ['_m', 'm'], ['_kg', 'kg'], ['_pa', 'Pa'], ['_frac', 'fraction']];
 function label(k) {
   for (const [suffix, unit] of UNITS)
     if (k.toLowerCase().endsWith(suffix) && k.length > suffix.length) return `${k.slice(0, -suffix.length).replace(/_/g, ' ')} (${unit})`;
   return k.replace(/_/g, ' ');
 }
-function cellText(v) {
+// A value with the scale an engineer reads next to its SI number: 1.5e-5 m is "15.0 µm".
+function scaled(k, v) {
+  if (!isNum(v) || v === 0) return '';
+  const a = Math.abs(v);
+  if (/_m$/.test(k) && a < 1e-2) return `${(v * 1e6).toPrecision(3)} µm`;
+  if (/_m3$/.test(k) && a < 1e-6) return `${(v * 1e18).toPrecision(3)} µm³`;
+  if (/_s$/.test(k) && a < 1e-3) return a < 1e-6 ? `${(v * 1e9).toPrecision(3)} ns` : `${(v * 1e6).toPrecision(3)} µs`;
+  if (/_j$/.test(k) && a < 1e-3) return `${(v * 1e6).toPrecision(3)} µJ`;
+  if (/_frac$/.test(k) || /_over_/.test(k)) return `${(v * 100).toPrecision(3)} %`;
+  return '';
+}
+function cellText(v, k = '') {
+  const sc = scaled(k, v);
+  if (sc) return `${sc}  (${cellText(v)})`;
   if (isNum(v)) return Math.abs(v) >= 1e5 || (v !== 0 && Math.abs(v) < 1e-3) ? v.toExponential(3) : String(+v.toPrecision(6));
   if (Array.isArray(v) && v.every((x) => !x || typeof x !== 'object')) return v.map(cellText).join(', ');
   return v === null ? 'null' : String(v);
@@ -480,7 +526,7 @@ function kvTable(title, v, depth = 0) {
     const td = el('td');
     if (x && typeof x === 'object' && !(Array.isArray(x) && x.every((y) => !y || typeof y !== 'object')) && depth < 3)
       td.append(kvTable('', x, depth + 1));
-    else td.textContent = x && typeof x === 'object' ? JSON.stringify(x) : cellText(x);
+    else td.textContent = x && typeof x === 'object' ? JSON.stringify(x) : cellText(x, k);
     t.append(el('tr', {}, el('th', { scope: 'row', text: label(k) }), td));
   }
   return t;
@@ -517,14 +563,17 @@ async function loadMap(q, r, vin) {
       Number(q.size_by === 'psd' ? q.d50 : q.diameter);
     const threshold = pick(body, 'eta_threshold', 'threshold') ?? pick(r, 'threshold', 'eta_threshold') ??
       substrateThreshold(sub);
-    drawMap(grid, { density, diameter, eta: pick(r, 'eta') }, threshold);
+    const drawn = drawMap(grid, { density, diameter, eta: pick(r, 'eta') }, threshold);
     const base = `/v1/maps/${encodeURIComponent(sub)}?velocity_m_s=${v}&format=`;
     $('map-json').href = `${base}json`; $('map-csv').href = `${base}csv`; $('map-svg-link').href = `${base}svg`;
     $('map-links').hidden = false;
     const missing = grid.eta.flat().filter((x) => !isNum(x)).length;
     status.textContent = `${grid.x.length} densities × ${grid.y.length} diameters` +
       (missing ? `, ${missing} cell${missing > 1 ? 's' : ''} missing (hatched, not computed yet)` : '') +
-      `. Line: η = ${threshold}. Ring: this query.`;
+      (drawn.segments ? `. Dashed line: η = ${threshold}.` : !drawn.known ? '.' : drawn.above === drawn.known
+        ? `. Every computed cell is above η = ${threshold} (deposit): no threshold line.`
+        : drawn.above === 0 ? `. No computed cell reaches η = ${threshold} (all rebound): no threshold line.`
+          : `. Too few neighbouring cells to draw the η = ${threshold} line.`) + ' Ring: this query.';
     document.body.dataset.map = 'drawn';
   } catch (e) {
     if (run === state.run) status.textContent = `Could not load the map: ${e.message}`;
@@ -559,7 +608,7 @@ function parseMap(m) {
   const val = (e) => (isNum(e) ? e : null);
   let eta;
   // Rows by diameter when the document says so or when only that reading fits the sizes.
-  const rowsAreDiam = /^(diam|y)/i.test(layout) || /\[diam/i.test(layout) ||
+  const rowsAreDiam = /^(diam|y)/i.test(layout) || /^eta\[i?_?(diam|size|y)/i.test(layout) ||
     (g.length === y.length && g.length !== x.length);
   if (rowsAreDiam) eta = x.map((_, i) => y.map((_, j) => val((g[j] || [])[i])));
   else eta = x.map((_, i) => y.map((_, j) => val((g[i] || [])[j])));
@@ -616,11 +665,13 @@ function drawMap(grid, query, threshold) {
   const ex = edges(grid.x), ey = edges(grid.y);
   const sx = (v) => L + ((v - ex[0]) / (ex[ex.length - 1] - ex[0])) * pw;
   const sy = (v) => T + ph - ((v - ey[0]) / (ey[ey.length - 1] - ey[0])) * ph;
-  // Colours span [lo, 1]: lo is the smallest eta shown (to 0.1 below), and at least 0.1 under the threshold,
-  // so the range that matters is not squeezed into one hue.
+  // Colours span [lo, hi]: the computed values rounded out to 0.1, widened to reach at least 0.1 past the
+  // threshold on both sides, so the range that matters is not squeezed into one hue and the threshold is
+  // always on the colour bar.
   const known = grid.eta.flat().filter(isNum);
-  const lo = Math.max(0, Math.min(Math.floor(10 * Math.min(...known, 1)) / 10, Math.floor(10 * (threshold - 0.1)) / 10));
-  const tone = (e) => color((e - lo) / (1 - lo));
+  const lo = Math.max(0, Math.min(Math.floor(10 * Math.min(...known, 1) + 1e-9) / 10, Math.round(10 * (threshold - 0.1)) / 10));
+  const hi = Math.min(1, Math.max(Math.ceil(10 * Math.max(...known, 0) - 1e-9) / 10, Math.round(10 * (threshold + 0.1)) / 10));
+  const tone = (e) => color((e - lo) / (hi - lo));
   const s = svg('svg', {
     viewBox: `0 0 ${W} ${H}`, role: 'img', tabindex: '0', id: 'map-svg',
     'aria-label': `eta map over particle density ${grid.x[0]} to ${grid.x[grid.x.length - 1]} g/cm3 and ` +
@@ -644,6 +695,7 @@ function drawMap(grid, query, threshold) {
       const rect = svg('rect', {
         x: x0.toFixed(2), y: y0.toFixed(2), width: (x1 - x0).toFixed(2), height: (y1 - y0).toFixed(2),
         fill: isNum(e) ? tone(e) : 'url(#missing)', class: `cell${isNum(e) ? '' : ' missing'}`,
+        stroke: '#fff', 'stroke-opacity': isNum(e) ? 0.25 : 0.9, 'stroke-width': 1,
         'data-i': i, 'data-j': j, 'data-eta': isNum(e) ? e : 'missing',
       });
       cells.append(rect);
@@ -691,13 +743,13 @@ function drawMap(grid, query, threshold) {
   const bx = W - R + 26, bw = 16;
   axis.append(svg('rect', { x: bx, y: T, width: bw, height: ph, fill: 'url(#bar)', stroke: '#57606a' }));
   const ticks = [];
-  for (let v = lo; v <= 1.0001; v += (1 - lo) > 0.5 ? 0.2 : 0.1) ticks.push(+v.toFixed(1));
+  for (let v = lo; v <= hi + 1e-4; v += (hi - lo) > 0.5 ? 0.2 : 0.1) ticks.push(+v.toFixed(1));
   for (const v of ticks) {
-    const yy = T + ph - ((v - lo) / (1 - lo)) * ph;
+    const yy = T + ph - ((v - lo) / (hi - lo)) * ph;
     axis.append(svg('line', { x1: bx + bw, x2: bx + bw + 4, y1: yy, y2: yy, stroke: '#57606a' }));
     const t = svg('text', { x: bx + bw + 7, y: yy + 4 }); t.textContent = v.toFixed(1); axis.append(t);
   }
-  const ty = T + ph - ((Math.max(lo, Math.min(1, threshold)) - lo) / (1 - lo)) * ph;
+  const ty = T + ph - ((Math.max(lo, Math.min(hi, threshold)) - lo) / (hi - lo)) * ph;
   axis.append(svg('line', { x1: bx - 4, x2: bx + bw + 4, y1: ty, y2: ty, stroke: '#111', 'stroke-width': 2, 'stroke-dasharray': '4 2' }));
   const bl = svg('text', { x: bx - 6, y: T + ph + 18, 'font-size': 12 }); bl.textContent = 'η';
   const miss = svg('rect', { x: bx, y: T + ph + 26, width: bw, height: 12, fill: 'url(#missing)', stroke: '#57606a' });
@@ -762,6 +814,7 @@ function drawMap(grid, query, threshold) {
     show(i, j, true);
   });
   s.addEventListener('focus', () => { if (!cursor) show(0, 0, true); });
+  return { segments: segs.length, known: known.length, above: known.filter((e) => e > threshold).length };
 }
 
 /* ---------- start ---------- */
