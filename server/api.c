@@ -6,6 +6,7 @@
 #include "auth.h"
 #include "embedded.h"
 #include "particles.h"
+#include "powder.h"
 #include "predict.h"
 #include "server.h"
 
@@ -43,7 +44,8 @@ static cJSON *job_doc(pd_server *srv, pd_cache *c, pd_job_row *row)
     char loc[96];
     snprintf(loc, sizeof loc, "/v1/jobs/%s", row->id);
     cJSON_AddStringToObject(j, "job_id", row->id);
-    cJSON_AddStringToObject(j, "kind", pd_job_kind_str(row->kind));
+    int powder = row->kind == PD_JOB_MAP && row->priority == 0 && pd_powder_spec_is(row->spec);
+    cJSON_AddStringToObject(j, "kind", powder ? "powder" : pd_job_kind_str(row->kind));
     cJSON_AddStringToObject(j, "state", pd_job_state_str(row->state));
     cJSON_AddNumberToObject(j, "progress", progress);
     cJSON_AddNumberToObject(j, "total", (double)row->total);
@@ -56,8 +58,8 @@ static cJSON *job_doc(pd_server *srv, pd_cache *c, pd_job_row *row)
     if (row->error[0]) cJSON_AddStringToObject(j, "error", row->error);
     cJSON *spec = cJSON_Parse(row->spec);
     if (spec) cJSON_AddItemToObject(j, "spec", spec);
-    if (row->kind == PD_JOB_POINT && row->state == PD_JOB_DONE) {
-        cJSON *r = point_result(srv, c, row);
+    if ((row->kind == PD_JOB_POINT || powder) && row->state == PD_JOB_DONE) {
+        cJSON *r = powder ? pd_powder_job_result(srv, c, row->spec) : point_result(srv, c, row);
         if (r) cJSON_AddItemToObject(j, "result", r);
     }
     return j;
@@ -108,8 +110,9 @@ enum MHD_Result pd_api_job_delete(pd_request *req)
     enum MHD_Result answer;
     if (!find_job(req, &c, &row, &answer)) return answer;
     /* A point job's id is its capability (128 random bits, known only to who queued it); a map job is
-     * shared work started with the token, so canceling one needs the token too. */
-    if (row.kind == PD_JOB_MAP && !pd_auth_require(req, &answer)) goto out;
+     * shared work started with the token, so canceling one needs the token too. A powder query's job
+     * (interactive, powder.c) is a capability like a point job. */
+    if (row.kind == PD_JOB_MAP && row.priority != 0 && !pd_auth_require(req, &answer)) goto out;
     if (row.state == PD_JOB_DONE || row.state == PD_JOB_FAILED || row.state == PD_JOB_CANCELED) {
         char detail[96];
         snprintf(detail, sizeof detail, "the job is already %s", pd_job_state_str(row.state));

@@ -232,6 +232,29 @@ pd_status pd_job_spec_keys(const char *spec_json, pd_cache_key **keys, size_t *n
     }
     if ((rc = key_ids(key, &k, err))) goto out;
     const cJSON *vs = cJSON_GetObjectItemCaseSensitive(spec, "velocities_m_s");
+    const cJSON *pts = cJSON_GetObjectItemCaseSensitive(spec, "points");
+    if (cJSON_IsArray(pts)) { /* a group (one powder query): [[velocity_m_s, density_kg_m3, diameter_nm], ...] */
+        size_t np = (size_t)cJSON_GetArraySize(pts);
+        if (!np || !(*keys = malloc(np * sizeof **keys))) {
+            rc = pd_fail(err, np ? PD_ENOMEM : PD_EINVAL, np ? "out of memory" : "job spec: no points");
+            goto out;
+        }
+        for (const cJSON *pt = pts->child; pt; pt = pt->next) {
+            int ok = cJSON_IsArray(pt) && cJSON_GetArraySize(pt) == 3;
+            k.velocity_m_s = ok ? (long)cJSON_GetArrayItem(pt, 0)->valuedouble : 0;
+            k.density_kg_m3 = ok ? (long)cJSON_GetArrayItem(pt, 1)->valuedouble : 0;
+            k.diameter_nm = ok ? (long)cJSON_GetArrayItem(pt, 2)->valuedouble : 0;
+            if (k.velocity_m_s <= 0 || k.density_kg_m3 <= 0 || k.diameter_nm <= 0) {
+                free(*keys);
+                *keys = NULL;
+                *n = 0;
+                rc = pd_fail(err, PD_EINVAL, "job spec: a point is not [velocity, density, diameter]");
+                goto out;
+            }
+            (*keys)[(*n)++] = k;
+        }
+        goto out;
+    }
     if (!vs) { /* a point */
         k.velocity_m_s = num(key, "velocity_m_s");
         k.density_kg_m3 = num(key, "density_kg_m3");

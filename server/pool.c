@@ -593,6 +593,24 @@ static pd_job *point_job(pd_pool *p, pd_flight *f, const char *query_json, int w
     return j;
 }
 
+/* Link w to flight f (lock held) and suspend conn before the lock is released, so no worker can resume
+ * it first. */
+static void link_waiter(pd_pool *p, pd_flight *f, pd_waiter *w, struct MHD_Connection *conn, double wait_s)
+{
+    w->flight = f;
+    f->refs++;
+    w->conn = conn;
+    w->state = PD_WAIT_PENDING;
+    w->deadline_s = now_s() + wait_s;
+    w->prev = NULL;
+    w->next = p->waiters;
+    if (p->waiters) p->waiters->prev = w;
+    p->waiters = w;
+    p->waiter_refs++;
+    MHD_suspend_connection(conn);
+    pthread_cond_signal(&p->timer_cv);
+}
+
 pd_status pd_pool_submit(pd_pool *p, pd_point_submit *pts, size_t n, pd_waiter *w, struct MHD_Connection *conn,
                          double wait_s, pd_error *err)
 {
@@ -647,21 +665,7 @@ pd_status pd_pool_submit(pd_pool *p, pd_point_submit *pts, size_t n, pd_waiter *
     }
     if (tx) sqlite3_exec(pd_cache_db(p->db), "COMMIT", NULL, NULL, NULL);
     if (queued_any) pthread_cond_broadcast(&p->work_cv);
-    if (w && n == 1 && last && wait_s > 0) {
-        w->flight = last;
-        last->refs++;
-        w->conn = conn;
-        w->state = PD_WAIT_PENDING;
-        w->deadline_s = now_s() + wait_s;
-        w->prev = NULL;
-        w->next = p->waiters;
-        if (p->waiters) p->waiters->prev = w;
-        p->waiters = w;
-        p->waiter_refs++;
-        /* Suspend before the lock is released, so no worker can resume it first. */
-        MHD_suspend_connection(conn);
-        pthread_cond_signal(&p->timer_cv);
-    }
+    if (w && n == 1 && last && wait_s > 0) link_waiter(p, last, w, conn, wait_s);
     pthread_mutex_unlock(&p->mu);
     return PD_OK;
 }
@@ -700,9 +704,10 @@ void pd_pool_waiter_abandon(pd_pool *p, pd_waiter *w)
     pd_cache_result_free(&o.result);
 }
 
-/* Link the missing keys of a map job to flights (new ones in the background queue). */
+/* Link the missing keys of a map job to flights (new ones in queue `which`; an interactive group also pulls
+ * flights it shares out of the background queue, as a point submit does). */
 static pd_status map_link(pd_pool *p, pd_job *j, const pd_cache_key *keys, const unsigned char *cached, size_t n,
-                          pd_error *err)
+                          int which, pd_error *err)
 {
     for (size_t i = 0; i < n; i++) {
         if (cached[i]) continue;
@@ -712,7 +717,10 @@ static pd_status map_link(pd_pool *p, pd_job *j, const pd_cache_key *keys, const
         if (f && flight_has_job(f, j)) continue; /* the same key twice in one grid */
         if (!f) {
             if (!(f = flight_new(p, &keys[i]))) return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
-            enqueue(p, f, Q_BACKGROUND);
+            enqueue(p, f, which);
+        } else if (which == Q_INTERACTIVE && f->queue == Q_BACKGROUND) {
+            dequeue(p, f);
+            enqueue(p, f, Q_INTERACTIVE);
         }
         if (link_job(f, j)) return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
     }
@@ -741,23 +749,35 @@ static pd_status plan(pd_cache *c, const pd_cache_key *keys, size_t n, unsigned 
     return PD_OK;
 }
 
-pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
-                             char job_id[PD_JOB_ID_LEN + 1], pd_error *err)
+/* A job over keys: background (a map) or interactive (a group answering one query, bounded by the queue). */
+static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
+                            int background, char job_id[PD_JOB_ID_LEN + 1], int *full, pd_error *err)
 {
     unsigned char *cached = NULL;
     long n_cached = 0;
+    if (full) *full = 0;
     pd_status rc = plan(c, keys, n, &cached, &n_cached, err);
     if (rc) goto out;
     if ((rc = pd_job_new_id(job_id, err))) goto out;
     pthread_mutex_lock(&p->mu);
+    size_t fresh = 0; /* flights this group would add to the interactive queue */
+    for (size_t i = 0; i < n; i++) {
+        char ks[PD_CACHE_KEY_MAX];
+        pd_cache_key_str(&keys[i], ks, sizeof ks);
+        if (!cached[i] && !flight_find(p, ks)) fresh++;
+    }
     if (atomic_load(&p->stopping)) {
         rc = pd_fail(err, PD_ECANCELED, "the server is shutting down");
+    } else if (!background && fresh && p->q[Q_INTERACTIVE].n + fresh > p->cfg.queue_limit) {
+        if (full) *full = 1;
+        if (p->cfg.metrics) atomic_fetch_add(&p->cfg.metrics->rejected_full, 1);
+        rc = pd_fail(err, PD_ECANCELED, "the solver queue is full");
     } else {
         pd_job_row row;
         memset(&row, 0, sizeof row);
         snprintf(row.id, sizeof row.id, "%s", job_id);
         row.kind = PD_JOB_MAP;
-        row.priority = 1;
+        row.priority = background;
         row.state = (size_t)n_cached == n ? PD_JOB_DONE : PD_JOB_QUEUED;
         row.spec = (char *)spec_json;
         row.total = (long)n;
@@ -765,10 +785,10 @@ pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, 
         rc = pd_job_insert(p->db, &row, err);
         if (rc == PD_OK && (size_t)n_cached < n) {
             pd_job *j = job_new(p, job_id, PD_JOB_MAP, (long)n, n_cached);
-            if (!j) rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
+            if (!j) rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
             else {
-                j->links = 1; /* held while linking */
-                rc = map_link(p, j, keys, cached, n, err);
+                j->links = 1;
+                rc = map_link(p, j, keys, cached, n, background ? Q_BACKGROUND : Q_INTERACTIVE, err);
                 job_release_link(p, j);
             }
         }
@@ -777,6 +797,29 @@ pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, 
 out:
     free(cached);
     return rc;
+}
+
+pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
+                             char job_id[PD_JOB_ID_LEN + 1], pd_error *err)
+{
+    return submit_job(p, c, keys, n, spec_json, 1, job_id, NULL, err);
+}
+
+pd_status pd_pool_submit_group(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
+                               char job_id[PD_JOB_ID_LEN + 1], int *full, pd_error *err)
+{
+    return submit_job(p, c, keys, n, spec_json, 0, job_id, full, err);
+}
+
+int pd_pool_wait_key(pd_pool *p, const pd_cache_key *k, pd_waiter *w, struct MHD_Connection *conn, double wait_s)
+{
+    char ks[PD_CACHE_KEY_MAX];
+    pd_cache_key_str(k, ks, sizeof ks);
+    pthread_mutex_lock(&p->mu);
+    pd_flight *f = atomic_load(&p->stopping) || wait_s <= 0 ? NULL : flight_find(p, ks);
+    if (f) link_waiter(p, f, w, conn, wait_s);
+    pthread_mutex_unlock(&p->mu);
+    return f != NULL;
 }
 
 pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error *err)
@@ -811,7 +854,7 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
                 pthread_cond_broadcast(&p->work_cv);
             } else {
                 j->links = 1;
-                rc = map_link(p, j, keys, cached, nk, err);
+                rc = map_link(p, j, keys, cached, nk, rows[i].priority ? Q_BACKGROUND : Q_INTERACTIVE, err);
                 job_release_link(p, j);
             }
             pthread_mutex_unlock(&p->mu);

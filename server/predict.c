@@ -12,6 +12,7 @@
 #include <string.h>
 #include "polydep/coverage.h"
 #include "polydep/version.h"
+#include "powder.h"
 #include "predict.h"
 #include "server.h"
 #include "solve.h"
@@ -277,9 +278,8 @@ static int resolve(const pd_server *srv, const pd_query *q, const char *prefix, 
     return 0;
 }
 
-/* Exact hit, or interpolation when the mode allows. 1 with *r and *source filled. */
-static int lookup(pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache_key *k, pd_cache_result *r,
-                  const char **source, pd_interp *ip, pd_error *err)
+int pd_predict_lookup(pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache_key *k, pd_cache_result *r,
+                      const char **source, pd_interp *ip, pd_error *err)
 {
     int found = 0;
     if (pd_cache_get(c, k, r, &found, err) == PD_OK && found) {
@@ -296,7 +296,7 @@ static int lookup(pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache
     return 0;
 }
 
-static cJSON *accepted_doc(const char *job_id, const char *state, double progress)
+cJSON *pd_predict_accepted_doc(const char *job_id, const char *state, double progress)
 {
     cJSON *j = cJSON_CreateObject();
     char loc[96];
@@ -308,15 +308,15 @@ static cJSON *accepted_doc(const char *job_id, const char *state, double progres
     return j;
 }
 
-static enum MHD_Result send_accepted(pd_request *req, const char *job_id, const char *state, double progress)
+enum MHD_Result pd_predict_send_accepted(pd_request *req, const char *job_id, const char *state, double progress)
 {
     snprintf(req->location, sizeof req->location, "/v1/jobs/%s", job_id);
     snprintf(req->retry_after, sizeof req->retry_after, "%d", pd_predict_retry_after_s(req->srv));
     req->source = "queued";
-    return pd_http_send_json(req, 202, accepted_doc(job_id, state, progress));
+    return pd_http_send_json(req, 202, pd_predict_accepted_doc(job_id, state, progress));
 }
 
-static enum MHD_Result send_full(pd_request *req)
+enum MHD_Result pd_predict_send_full(pd_request *req)
 {
     snprintf(req->retry_after, sizeof req->retry_after, "%d", pd_predict_retry_after_s(req->srv));
     return pd_http_problem(req, 503, NULL, NULL, "the solver queue is full; retry later");
@@ -345,7 +345,7 @@ static enum MHD_Result predict_resumed(pd_request *req)
     } else if (o.state == PD_JOB_CANCELED) {
         r = pd_http_problem(req, 409, NULL, NULL, "the job was canceled (DELETE /v1/jobs/{id})");
     } else {
-        r = send_accepted(req, o.job_id, pd_job_state_str(o.state), o.progress);
+        r = pd_predict_send_accepted(req, o.job_id, pd_job_state_str(o.state), o.progress);
     }
     pd_cache_result_free(&o.result);
     return r;
@@ -359,23 +359,30 @@ enum MHD_Result pd_predict_post(pd_request *req)
     if (!pd_http_is_json(req)) return pd_http_problem(req, 415, NULL, "Content-Type", "send application/json");
     cJSON *root = pd_validate_parse(req->body, req->body_len, &p);
     if (!root) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
-    predict_ctx *ctx = calloc(1, sizeof *ctx);
-    if (!ctx) {
+    pd_query q;
+    if (pd_validate_query(root, "", &q, &p)) {
         cJSON_Delete(root);
-        return pd_http_problem(req, 500, NULL, NULL, "out of memory");
+        return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     }
+    if (q.has_psd || q.has_process || q.has_spray) { /* a powder, spray settings or a dose: powder.c */
+        enum MHD_Result answer = pd_powder_post(req, root, &q);
+        cJSON_Delete(root);
+        return answer;
+    }
+    cJSON_Delete(root);
+    predict_ctx *ctx = calloc(1, sizeof *ctx);
+    if (!ctx) return pd_http_problem(req, 500, NULL, NULL, "out of memory");
     req->ctx = ctx;
     req->cleanup = predict_cleanup;
-    int bad = pd_validate_query(root, "", &ctx->q, &p) || resolve(srv, &ctx->q, "", &ctx->sub, &ctx->key, &p);
-    cJSON_Delete(root);
-    if (bad) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
+    ctx->q = q;
+    if (resolve(srv, &ctx->q, "", &ctx->sub, &ctx->key, &p)) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
 
     pd_cache *c = pd_server_cache(srv, &err);
     if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
     pd_cache_result r;
     pd_interp ip;
     const char *source = NULL;
-    int hit = lookup(srv, c, &ctx->q, &ctx->key, &r, &source, &ip, &err);
+    int hit = pd_predict_lookup(srv, c, &ctx->q, &ctx->key, &r, &source, &ip, &err);
     pd_server_cache_return(srv, c);
     if (hit) {
         req->source = source;
@@ -407,8 +414,8 @@ enum MHD_Result pd_predict_post(pd_request *req)
     case PD_SUBMIT_QUEUED:
     case PD_SUBMIT_JOINED:
         if (wait_s > 0) return MHD_YES; /* suspended; predict_resumed answers */
-        return send_accepted(req, s.job_id, "queued", 0);
-    case PD_SUBMIT_FULL: req->on_resume = NULL; return send_full(req);
+        return pd_predict_send_accepted(req, s.job_id, "queued", 0);
+    case PD_SUBMIT_FULL: req->on_resume = NULL; return pd_predict_send_full(req);
     case PD_SUBMIT_STOPPING:
         req->on_resume = NULL;
         snprintf(req->retry_after, sizeof req->retry_after, "5");
@@ -419,7 +426,7 @@ enum MHD_Result pd_predict_post(pd_request *req)
 
 /* ---- POST /v1/predict/batch ---- */
 
-static cJSON *item_problem(unsigned status, const char *field, const char *detail)
+cJSON *pd_predict_item_problem(unsigned status, const char *field, const char *detail)
 {
     cJSON *j = cJSON_CreateObject(), *p = cJSON_CreateObject();
     cJSON_AddNumberToObject(j, "status", status);
@@ -462,19 +469,27 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         const pd_substrate *sub;
         pd_cache_key k;
         snprintf(prefix, sizeof prefix, "queries[%zu].", i);
-        if (pd_validate_query(e, prefix, &q, &p) || resolve(srv, &q, prefix, &sub, &k, &p)) {
-            items[i] = item_problem(p.status, p.field, p.detail);
+        if (pd_validate_query(e, prefix, &q, &p)) {
+            items[i] = pd_predict_item_problem(p.status, p.field, p.detail);
+            continue;
+        }
+        if (q.has_psd || q.has_process || q.has_spray) {
+            items[i] = pd_powder_batch_item(srv, c, e, &q, prefix);
+            continue;
+        }
+        if (resolve(srv, &q, prefix, &sub, &k, &p)) {
+            items[i] = pd_predict_item_problem(p.status, p.field, p.detail);
             continue;
         }
         pd_cache_result r;
         pd_interp ip;
         const char *source;
-        if (lookup(srv, c, &q, &k, &r, &source, &ip, &err)) {
+        if (pd_predict_lookup(srv, c, &q, &k, &r, &source, &ip, &err)) {
             items[i] = pd_predict_render(srv, &q, sub, &k, &r, source, strcmp(source, "interpolated") == 0 ? &ip : NULL);
             cJSON_AddNumberToObject(items[i], "status", 200);
             pd_cache_result_free(&r);
         } else if (q.mode == PD_MODE_CACHED) {
-            items[i] = item_problem(404, NULL, "not in the cache and cannot be interpolated");
+            items[i] = pd_predict_item_problem(404, NULL, "not in the cache and cannot be interpolated");
         } else {
             cJSON *qj = pd_predict_query_json(&q);
             qjson[n_sub] = qj ? cJSON_PrintUnformatted(qj) : NULL;
@@ -492,17 +507,17 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         switch (subs[s].outcome) {
         case PD_SUBMIT_QUEUED:
         case PD_SUBMIT_JOINED:
-            items[at] = accepted_doc(subs[s].job_id, "queued", 0);
+            items[at] = pd_predict_accepted_doc(subs[s].job_id, "queued", 0);
             cJSON_AddNumberToObject(items[at], "status", 202);
             break;
-        case PD_SUBMIT_FULL: items[at] = item_problem(503, NULL, "the solver queue is full; retry later"); break;
-        case PD_SUBMIT_STOPPING: items[at] = item_problem(503, NULL, "the server is shutting down"); break;
-        default: items[at] = item_problem(500, NULL, err.msg); break;
+        case PD_SUBMIT_FULL: items[at] = pd_predict_item_problem(503, NULL, "the solver queue is full; retry later"); break;
+        case PD_SUBMIT_STOPPING: items[at] = pd_predict_item_problem(503, NULL, "the server is shutting down"); break;
+        default: items[at] = pd_predict_item_problem(500, NULL, err.msg); break;
         }
         cJSON_free(qjson[s]);
     }
     cJSON *doc = cJSON_CreateObject(), *results = cJSON_AddArrayToObject(doc, "results");
-    for (i = 0; i < n; i++) cJSON_AddItemToArray(results, items[i] ? items[i] : item_problem(500, NULL, "out of memory"));
+    for (i = 0; i < n; i++) cJSON_AddItemToArray(results, items[i] ? items[i] : pd_predict_item_problem(500, NULL, "out of memory"));
     free(items), free(subs), free(sub_index), free(qjson);
     req->source = "batch";
     return pd_http_send_json(req, 200, doc);

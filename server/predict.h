@@ -28,6 +28,19 @@ cJSON *pd_predict_render(const struct pd_server *srv, const pd_query *q, const p
 /* The query as JSON (what the jobs table keeps to render a point job's result later). */
 cJSON *pd_predict_query_json(const pd_query *q);
 
+/* Exact hit, or interpolation when q's mode allows (counted in the metrics). 1 with *r (free it) and *source
+ * filled, ip filled when *source is "interpolated". */
+int pd_predict_lookup(struct pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache_key *k,
+                      pd_cache_result *r, const char **source, pd_interp *ip, pd_error *err);
+
+/* The 202 document {job_id, state, progress, location}, and the answer with Location and Retry-After. */
+cJSON *pd_predict_accepted_doc(const char *job_id, const char *state, double progress);
+enum MHD_Result pd_predict_send_accepted(pd_request *req, const char *job_id, const char *state, double progress);
+/* 503 + Retry-After: the interactive queue is full. */
+enum MHD_Result pd_predict_send_full(pd_request *req);
+/* One failed item of a batch: {"status": s, "problem": {...}}. */
+cJSON *pd_predict_item_problem(unsigned status, const char *field, const char *detail);
+
 /* Seconds a client should wait before retrying, from queue depth and mean solve time. */
 int pd_predict_retry_after_s(const struct pd_server *srv);
 

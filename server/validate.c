@@ -11,17 +11,34 @@
 
 static int fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
     __attribute__((format(printf, 5, 6)));
+static int vfail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, va_list ap)
+    __attribute__((format(printf, 5, 0)));
 
-static int fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
+static int vfail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, va_list ap)
 {
-    va_list ap;
     p->status = status;
     snprintf(p->field, sizeof p->field, "%s%s", prefix ? prefix : "", field ? field : "");
     /* "queries[3]." with no member: drop the trailing dot */
     size_t n = strlen(p->field);
     if (n && p->field[n - 1] == '.') p->field[n - 1] = '\0';
-    va_start(ap, fmt);
     vsnprintf(p->detail, sizeof p->detail, fmt, ap);
+    return -1;
+}
+
+static int fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vfail(p, status, prefix, field, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+int pd_validate_fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vfail(p, status, prefix, field, fmt, ap);
     va_end(ap);
     return -1;
 }
@@ -142,10 +159,31 @@ static int particle(const cJSON *v, const char *prefix, pd_query *q, pd_problem 
     return 0;
 }
 
+int pd_validate_members(const cJSON *obj, const char *prefix, const char *const *known, pd_problem *p)
+{
+    return check_members(obj, prefix, known, p);
+}
+
+int pd_validate_number(const cJSON *v, const char *prefix, const char *field, double lo, double hi, int lo_open,
+                       double *out, pd_problem *p)
+{
+    return number_in(v, prefix, field, lo, hi, lo_open, out, p);
+}
+
+int pd_validate_id(const cJSON *v, const char *prefix, const char *field, char *dst, size_t n, pd_problem *p)
+{
+    return string_id(v, prefix, field, dst, n, p);
+}
+
+const char *pd_validate_type_name(const cJSON *v)
+{
+    return type_name(v);
+}
+
 int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_problem *p)
 {
-    static const char *const known[] = {"substrate", "particle", "diameter_um", "velocity_m_s", "mode",
-                                        "wait_s",    "powder_mass_g_m2", NULL};
+    static const char *const known[] = {"substrate", "particle", "diameter_um", "velocity_m_s", "mode", "wait_s",
+                                        "powder_mass_g_m2", "psd", "process", "spray", NULL};
     memset(q, 0, sizeof *q);
     q->wait_s = -1;
     if (!prefix) prefix = "";
@@ -158,13 +196,26 @@ int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_prob
     if (!(v = cJSON_GetObjectItemCaseSensitive(obj, "particle")))
         return fail(p, 422, prefix, "particle", "required: {\"material\":\"Cu\"} or {\"density_g_cm3\":8.96}");
     if (particle(v, prefix, q, p)) return -1;
-    if (!(v = cJSON_GetObjectItemCaseSensitive(obj, "diameter_um")))
-        return fail(p, 422, prefix, "diameter_um", "required: the particle diameter in micrometres");
-    if (number_in(v, prefix, "diameter_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &q->diameter_um, p)) return -1;
-    if (!(v = cJSON_GetObjectItemCaseSensitive(obj, "velocity_m_s")))
-        return fail(p, 422, prefix, "velocity_m_s", "required: the impact velocity in m/s");
-    if (number_in(v, prefix, "velocity_m_s", PD_VELOCITY_MIN_M_S, PD_VELOCITY_MAX_M_S, 0, &q->velocity_m_s, p))
+    /* psd / process / spray: present here, their members checked by pd_powder_validate (powder.h) */
+    q->has_psd = cJSON_GetObjectItemCaseSensitive(obj, "psd") != NULL;
+    q->has_process = cJSON_GetObjectItemCaseSensitive(obj, "process") != NULL;
+    q->has_spray = cJSON_GetObjectItemCaseSensitive(obj, "spray") != NULL;
+    v = cJSON_GetObjectItemCaseSensitive(obj, "diameter_um");
+    if (v && q->has_psd) return fail(p, 422, prefix, "psd", "give either diameter_um or psd, not both");
+    if (!v && !q->has_psd)
+        return fail(p, 422, prefix, "diameter_um",
+                    "required: the particle diameter in micrometres (or a powder: psd {d10_um, d50_um, d90_um})");
+    if (v && number_in(v, prefix, "diameter_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &q->diameter_um, p))
         return -1;
+    v = cJSON_GetObjectItemCaseSensitive(obj, "velocity_m_s");
+    if (v && q->has_process) return fail(p, 422, prefix, "process", "give either velocity_m_s or process, not both");
+    if (!v && !q->has_process)
+        return fail(p, 422, prefix, "velocity_m_s",
+                    "required: the impact velocity in m/s (or the spray settings: process {gas, pressure_mpa, ...})");
+    if (v && number_in(v, prefix, "velocity_m_s", PD_VELOCITY_MIN_M_S, PD_VELOCITY_MAX_M_S, 0, &q->velocity_m_s, p))
+        return -1;
+    if (q->has_spray && cJSON_GetObjectItemCaseSensitive(obj, "powder_mass_g_m2"))
+        return fail(p, 422, prefix, "spray", "give either spray or powder_mass_g_m2 (the dose), not both");
     if ((v = cJSON_GetObjectItemCaseSensitive(obj, "mode"))) {
         if (!cJSON_IsString(v)) return fail(p, 422, prefix, "mode", "expected a string, got %s", type_name(v));
         if (strcmp(v->valuestring, "auto") == 0) q->mode = PD_MODE_AUTO;

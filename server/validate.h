@@ -42,6 +42,9 @@ typedef struct pd_query {
     pd_mode mode;
     double wait_s;           /* < 0: not given (the server's default applies) */
     double powder_mass_g_m2; /* <= 0: not given (the coverage model's default applies) */
+    /* Present in place of diameter_um / velocity_m_s, or for the dose: validated by pd_powder_validate
+     * (powder.h), which the caller runs when any is set. */
+    unsigned char has_psd, has_process, has_spray;
 } pd_query;
 
 typedef struct pd_map_request {
@@ -69,5 +72,18 @@ int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p)
 int pd_validate_number_arg(const char *name, const char *text, double lo, double hi, double *out, pd_problem *p);
 
 const char *pd_mode_str(pd_mode m);
+
+/* The building blocks, for other strict validators (powder.c). prefix is prepended to field ("psd.").
+ * Each returns 0, or -1 with *p filled (status 422). */
+int pd_validate_fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
+    __attribute__((format(printf, 5, 6)));
+/* Every member of obj is one of known (NULL-terminated) and appears once. */
+int pd_validate_members(const cJSON *obj, const char *prefix, const char *const *known, pd_problem *p);
+/* A finite number in [lo, hi] ((lo, hi] when lo_open). */
+int pd_validate_number(const cJSON *v, const char *prefix, const char *field, double lo, double hi, int lo_open,
+                       double *out, pd_problem *p);
+/* An identifier: 1..n-1 letters, digits, '_' or '-'. */
+int pd_validate_id(const cJSON *v, const char *prefix, const char *field, char *dst, size_t n, pd_problem *p);
+const char *pd_validate_type_name(const cJSON *v);
 
 #endif

@@ -1,0 +1,802 @@
+/* powder.c — predictions for powders and spray settings (powder.h).
+ *
+ * A query is planned into points, exactly the calls of docs/coverage.md section 5:
+ *   psd        -> log-normal fit (pd_psd_from_*) -> n equal-mass nodes (pd_psd_nodes);
+ *   process    -> pd_nozzle_solve per node (and once at the D50) -> impact velocity per node;
+ *   each node  -> a cache key (rho, d_i, v_i), looked up / interpolated per mode (pd_predict_lookup);
+ *   eta_i      -> P_i = pd_coverage_probability -> pd_psd_integrate (fractions) and pd_coverage_predict.
+ * All points there: 200 at once. Otherwise the missing keys go to the pool as one interactive job
+ * (pd_pool_submit_group: single-flight with every other query and map); the request waits up to wait_s
+ * on those flights one after the other, then answers 200, or 202 with the job, whose GET renders this
+ * same answer from the cache once it is done. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "polydep/coverage.h"
+#include "polydep/nozzle.h"
+#include "polydep/psd.h"
+#include "polydep/version.h"
+#include "powder.h"
+#include "predict.h"
+#include "server.h"
+#include "solve.h"
+
+/* What the API accepts (outside: 422); the solver's velocity range is validate.h's. */
+#define PRESSURE_MAX_MPA 10.0
+#define TEMPERATURE_MIN_C (-50.0)
+#define TEMPERATURE_MAX_C 1000.0
+#define STANDOFF_MAX_MM 500.0
+#define GSD_MAX 4.0
+#define FEED_MAX_G_MIN 1000.0
+#define TRAVERSE_MAX_MM_S 10000.0
+#define SPOT_MAX_MM 1000.0
+#define PASSES_MAX 10000
+
+/* ---- validation ---- */
+
+static int integer_in(const cJSON *v, const char *pre, const char *field, int lo, int hi, int *out, pd_problem *p)
+{
+    double x;
+    if (pd_validate_number(v, pre, field, lo, hi, 0, &x, p)) return -1;
+    if (x != floor(x)) return pd_validate_fail(p, 422, pre, field, "expected an integer, got %g", x);
+    *out = (int)x;
+    return 0;
+}
+
+static const cJSON *member(const cJSON *o, const char *name)
+{
+    return cJSON_GetObjectItemCaseSensitive(o, name);
+}
+
+static int validate_psd(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
+{
+    static const char *const known[] = {"d10_um", "d50_um", "d90_um", "gsd", "powder", "nodes", NULL};
+    char pre[96];
+    snprintf(pre, sizeof pre, "%spsd.", prefix);
+    if (!cJSON_IsObject(v))
+        return pd_validate_fail(p, 422, prefix, "psd", "expected an object, got %s", pd_validate_type_name(v));
+    if (pd_validate_members(v, pre, known, p)) return -1;
+    const cJSON *d10 = member(v, "d10_um"), *d50 = member(v, "d50_um"), *d90 = member(v, "d90_um");
+    const cJSON *gsd = member(v, "gsd"), *powder = member(v, "powder"), *nodes = member(v, "nodes");
+    pq->nodes = PD_POWDER_NODES_DEFAULT;
+    if (nodes && integer_in(nodes, pre, "nodes", 1, PD_POWDER_NODES_MAX, &pq->nodes, p)) return -1;
+    if (powder) {
+        if (d10 || d50 || d90 || gsd)
+            return pd_validate_fail(p, 422, pre, "powder", "give a Table 1 powder or its sizes, not both");
+        if (pd_validate_id(powder, pre, "powder", pq->powder, sizeof pq->powder, p)) return -1;
+        pd_error err;
+        if (pd_psd_paper_powder(pq->powder, NULL, NULL, NULL, &err))
+            return pd_validate_fail(p, 422, pre, "powder", "unknown powder '%s'; the paper's Table 1 has \"Sn\" and \"Cu\"",
+                                    pq->powder);
+        pq->size = PD_POWDER_PAPER;
+        return 0;
+    }
+    if (!d50) return pd_validate_fail(p, 422, pre, "d50_um", "required: the mass median diameter in micrometres");
+    if (pd_validate_number(d50, pre, "d50_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &pq->d50_um, p)) return -1;
+    if (gsd) {
+        if (d10 || d90)
+            return pd_validate_fail(p, 422, pre, "gsd", "give d10_um and d90_um, or gsd, not both");
+        if (pd_validate_number(gsd, pre, "gsd", 1.0, GSD_MAX, 0, &pq->gsd, p)) return -1;
+        pq->size = PD_POWDER_GSD;
+        return 0;
+    }
+    if (!d10) return pd_validate_fail(p, 422, pre, "d10_um", "required with d50_um and d90_um (or give gsd)");
+    if (!d90) return pd_validate_fail(p, 422, pre, "d90_um", "required with d10_um and d50_um (or give gsd)");
+    if (pd_validate_number(d10, pre, "d10_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &pq->d10_um, p) ||
+        pd_validate_number(d90, pre, "d90_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &pq->d90_um, p))
+        return -1;
+    if (!(pq->d10_um < pq->d50_um))
+        return pd_validate_fail(p, 422, pre, "d50_um", "must be above d10_um (%g), got %g", pq->d10_um, pq->d50_um);
+    if (!(pq->d50_um < pq->d90_um))
+        return pd_validate_fail(p, 422, pre, "d90_um", "must be above d50_um (%g), got %g", pq->d50_um, pq->d90_um);
+    pq->size = PD_POWDER_QUANTILES;
+    return 0;
+}
+
+static int validate_process(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
+{
+    static const char *const known[] = {"gas", "pressure_mpa", "temperature_c", "nozzle", "standoff_mm", NULL};
+    char pre[96];
+    snprintf(pre, sizeof pre, "%sprocess.", prefix);
+    if (!cJSON_IsObject(v))
+        return pd_validate_fail(p, 422, prefix, "process", "expected an object, got %s", pd_validate_type_name(v));
+    if (pd_validate_members(v, pre, known, p)) return -1;
+    pd_nozzle_input def;
+    pd_nozzle_input_default(&def);
+    snprintf(pq->gas, sizeof pq->gas, "%s", pd_nozzle_gas_name(def.gas));
+    snprintf(pq->nozzle, sizeof pq->nozzle, "%s", def.geometry.name);
+    pq->pressure_mpa = 1e-6 * def.p0_pa;
+    pq->temperature_c = def.t0_k - 273.15;
+    pq->standoff_mm = 1e3 * def.standoff_m;
+    const cJSON *m;
+    pd_error err;
+    if ((m = member(v, "gas"))) {
+        pd_gas g;
+        if (pd_validate_id(m, pre, "gas", pq->gas, sizeof pq->gas, p)) return -1;
+        if (pd_nozzle_gas_from_name(pq->gas, &g, &err))
+            return pd_validate_fail(p, 422, pre, "gas", "unknown gas '%s'; known: air, nitrogen, helium", pq->gas);
+    }
+    if ((m = member(v, "nozzle"))) {
+        pd_nozzle_geometry g;
+        if (pd_validate_id(m, pre, "nozzle", pq->nozzle, sizeof pq->nozzle, p)) return -1;
+        if (pd_nozzle_preset(pq->nozzle, &g, &err))
+            return pd_validate_fail(p, 422, pre, "nozzle",
+                                    "unknown nozzle '%s'; presets: generic-low-pressure, generic-high-pressure",
+                                    pq->nozzle);
+    }
+    if ((m = member(v, "pressure_mpa")) &&
+        pd_validate_number(m, pre, "pressure_mpa", 0, PRESSURE_MAX_MPA, 1, &pq->pressure_mpa, p))
+        return -1;
+    if ((m = member(v, "temperature_c")) &&
+        pd_validate_number(m, pre, "temperature_c", TEMPERATURE_MIN_C, TEMPERATURE_MAX_C, 0, &pq->temperature_c, p))
+        return -1;
+    if ((m = member(v, "standoff_mm")) &&
+        pd_validate_number(m, pre, "standoff_mm", 0, STANDOFF_MAX_MM, 0, &pq->standoff_mm, p))
+        return -1;
+    return 0;
+}
+
+static int validate_spray(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
+{
+    static const char *const known[] = {"feed_g_min", "traverse_mm_s", "spot_width_mm", "passes", NULL};
+    char pre[96];
+    snprintf(pre, sizeof pre, "%sspray.", prefix);
+    if (!cJSON_IsObject(v))
+        return pd_validate_fail(p, 422, prefix, "spray", "expected an object, got %s", pd_validate_type_name(v));
+    if (pd_validate_members(v, pre, known, p)) return -1;
+    const cJSON *m;
+    if ((m = member(v, "feed_g_min")) && pd_validate_number(m, pre, "feed_g_min", 0, FEED_MAX_G_MIN, 1, &pq->feed_g_min, p))
+        return -1;
+    if ((m = member(v, "traverse_mm_s")) &&
+        pd_validate_number(m, pre, "traverse_mm_s", 0, TRAVERSE_MAX_MM_S, 1, &pq->traverse_mm_s, p))
+        return -1;
+    if ((m = member(v, "spot_width_mm")) &&
+        pd_validate_number(m, pre, "spot_width_mm", 0, SPOT_MAX_MM, 1, &pq->spot_width_mm, p))
+        return -1;
+    if ((m = member(v, "passes")) && integer_in(m, pre, "passes", 1, PASSES_MAX, &pq->passes, p)) return -1;
+    return 0;
+}
+
+int pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, pd_powder_query *pq, pd_problem *p)
+{
+    memset(pq, 0, sizeof *pq);
+    pq->q = *q;
+    pq->size = PD_POWDER_ONE_SIZE;
+    pq->nodes = 1;
+    pd_spray sp;
+    pd_spray_default(&sp);
+    pq->feed_g_min = 60e3 * sp.feed_rate_kg_s;
+    pq->traverse_mm_s = 1e3 * sp.traverse_m_s;
+    pq->spot_width_mm = 1e3 * sp.spot_width_m;
+    pq->passes = sp.passes;
+    if (!prefix) prefix = "";
+    if (q->has_psd && validate_psd(member(obj, "psd"), prefix, pq, p)) return -1;
+    if (q->has_process && validate_process(member(obj, "process"), prefix, pq, p)) return -1;
+    if (q->has_spray && validate_spray(member(obj, "spray"), prefix, pq, p)) return -1;
+    return 0;
+}
+
+/* ---- the plan: nodes, velocities, keys ---- */
+
+typedef struct plan {
+    pd_powder_query pq;
+    const pd_substrate *sub;
+    double rho_kg_m3;
+    pd_psd psd;
+    pd_psd_fit_info fit;
+    double paper_rho_kg_m3; /* the Table 1 powder's density, 0 otherwise */
+    size_t n;
+    pd_psd_node nodes[PD_POWDER_NODES_MAX];
+    double v_m_s[PD_POWDER_NODES_MAX];   /* impact velocity at each node */
+    double d_key_m[PD_POWDER_NODES_MAX]; /* the diameter its eta is taken at (clamped to the solver's range) */
+    int solvable[PD_POWDER_NODES_MAX];   /* 0: impact below the solver's velocity range: eta taken as 0 */
+    pd_cache_key key[PD_POWDER_NODES_MAX];
+    double d50_m, v_d50_m_s;
+    pd_nozzle_result noz_d50;
+    unsigned noz_warn;
+    /* lookup state */
+    int have[PD_POWDER_NODES_MAX];
+    int was_missing[PD_POWDER_NODES_MAX];
+    double eta[PD_POWDER_NODES_MAX], eta_err[PD_POWDER_NODES_MAX];
+    const char *source[PD_POWDER_NODES_MAX];
+} plan;
+
+/* 422 naming field; 0/-1 like the validators. */
+static int plan_fail(pd_problem *p, const char *prefix, const char *field, const char *msg)
+{
+    return pd_validate_fail(p, 422, prefix, field, "%s", msg);
+}
+
+static void nozzle_input(const plan *pl, double d_m, pd_nozzle_input *in)
+{
+    pd_error err;
+    pd_nozzle_input_default(in);
+    pd_nozzle_gas_from_name(pl->pq.gas, &in->gas, &err);
+    pd_nozzle_preset(pl->pq.nozzle, &in->geometry, &err);
+    in->p0_pa = 1e6 * pl->pq.pressure_mpa;
+    in->t0_k = pl->pq.temperature_c + 273.15;
+    in->standoff_m = 1e-3 * pl->pq.standoff_mm;
+    in->particle_density_kg_m3 = pl->rho_kg_m3;
+    in->particle_diameter_m = d_m;
+}
+
+static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *prefix, plan *pl, pd_problem *p)
+{
+    memset(pl, 0, sizeof *pl);
+    pl->pq = *pq;
+    pl->sub = pd_substrates_find(&srv->substrates, pq->q.substrate);
+    if (!pl->sub) {
+        p->status = 422;
+        snprintf(p->field, sizeof p->field, "%ssubstrate", prefix);
+        snprintf(p->detail, sizeof p->detail, "unknown substrate '%s'; GET /v1/materials lists them", pq->q.substrate);
+        return -1;
+    }
+    pl->rho_kg_m3 = 1e3 * pq->q.density_g_cm3;
+    pd_error err = {{0}};
+    pd_status rc = PD_OK;
+    switch (pq->size) {
+    case PD_POWDER_ONE_SIZE: rc = pd_psd_from_median_gsd(1e-6 * pq->q.diameter_um, 1.0, &pl->psd, &err); break;
+    case PD_POWDER_GSD: rc = pd_psd_from_median_gsd(1e-6 * pq->d50_um, pq->gsd, &pl->psd, &err); break;
+    case PD_POWDER_QUANTILES:
+        rc = pd_psd_from_d10_d50_d90(1e-6 * pq->d10_um, 1e-6 * pq->d50_um, 1e-6 * pq->d90_um, &pl->psd, &pl->fit, &err);
+        break;
+    case PD_POWDER_PAPER: rc = pd_psd_paper_powder(pq->powder, &pl->psd, &pl->paper_rho_kg_m3, &pl->fit, &err); break;
+    }
+    if (rc) return plan_fail(p, prefix, pq->size == PD_POWDER_ONE_SIZE ? "diameter_um" : "psd", err.msg);
+    pl->n = pq->size == PD_POWDER_ONE_SIZE ? 1 : (size_t)pq->nodes;
+    if (pd_psd_nodes(&pl->psd, pl->n, pl->nodes, &err)) return plan_fail(p, prefix, "psd.nodes", err.msg);
+    pl->d50_m = pd_psd_quantile_m(&pl->psd, 0.5);
+    if (pq->size == PD_POWDER_ONE_SIZE) pl->d50_m = pl->nodes[0].diameter_m = 1e-6 * pq->q.diameter_um;
+
+    pl->v_d50_m_s = pq->q.velocity_m_s;
+    if (pq->q.has_process) { /* docs/coverage.md section 5: one nozzle solve per node, and one at the D50 */
+        pd_nozzle_input in;
+        nozzle_input(pl, pl->d50_m, &in);
+        if (pd_nozzle_solve(&in, &pl->noz_d50, &err)) return plan_fail(p, prefix, "process.pressure_mpa", err.msg);
+        pl->v_d50_m_s = pl->noz_d50.impact_velocity_m_s;
+        pl->noz_warn |= pl->noz_d50.warnings;
+    }
+    for (size_t i = 0; i < pl->n; i++) {
+        double d = pl->nodes[i].diameter_m;
+        pl->v_m_s[i] = pq->q.velocity_m_s;
+        if (pq->q.has_process) {
+            pd_nozzle_input in;
+            pd_nozzle_result nr;
+            nozzle_input(pl, d, &in);
+            if (pd_nozzle_solve(&in, &nr, &err)) return plan_fail(p, prefix, "process", err.msg);
+            pl->v_m_s[i] = nr.impact_velocity_m_s;
+            pl->noz_warn |= nr.warnings;
+        }
+        if (pl->v_m_s[i] > PD_VELOCITY_MAX_M_S)
+            return plan_fail(p, prefix, "process", "the computed impact velocity is above 1500 m/s, beyond the solver");
+        pl->d_key_m[i] = fmin(1e-6 * PD_DIAMETER_MAX_UM, fmax(1e-6 * PD_DIAMETER_MIN_UM, d));
+        pl->solvable[i] = pl->v_m_s[i] >= PD_VELOCITY_MIN_M_S;
+        pl->source[i] = "none";
+        if (!pl->solvable[i]) continue;
+        if (pd_server_key(srv, pl->sub, pl->rho_kg_m3, pl->d_key_m[i], pl->v_m_s[i], &pl->key[i], &err))
+            return plan_fail(p, prefix, "body", err.msg);
+    }
+    return 0;
+}
+
+/* Look up every point not yet had; the number still missing. */
+static size_t plan_lookup(pd_server *srv, pd_cache *c, plan *pl)
+{
+    size_t missing = 0;
+    for (size_t i = 0; i < pl->n; i++) {
+        if (pl->have[i]) continue;
+        if (!pl->solvable[i]) { /* no impact worth solving: nothing deposits */
+            pl->have[i] = 1;
+            pl->eta[i] = 0;
+            continue;
+        }
+        pd_cache_result r;
+        pd_interp ip;
+        const char *source = NULL;
+        pd_error err;
+        if (pd_predict_lookup(srv, c, &pl->pq.q, &pl->key[i], &r, &source, &ip, &err)) {
+            pl->have[i] = 1;
+            pl->eta[i] = r.eta;
+            pl->eta_err[i] = strcmp(source, "interpolated") == 0 ? ip.error_estimate : 0;
+            pl->source[i] = pl->was_missing[i] && strcmp(source, "cache") == 0 ? "solver" : source;
+            pd_cache_result_free(&r);
+        } else {
+            pl->was_missing[i] = 1;
+            missing++;
+        }
+    }
+    return missing;
+}
+
+/* The distinct keys of the solvable points (for the job); *n of them, into keys[PD_POWDER_NODES_MAX]. */
+static size_t plan_keys(const plan *pl, pd_cache_key *keys)
+{
+    size_t n = 0;
+    for (size_t i = 0; i < pl->n; i++) {
+        if (!pl->solvable[i]) continue;
+        int dup = 0;
+        for (size_t j = 0; j < n; j++)
+            if (keys[j].velocity_m_s == pl->key[i].velocity_m_s && keys[j].diameter_nm == pl->key[i].diameter_nm &&
+                keys[j].density_kg_m3 == pl->key[i].density_kg_m3)
+                dup = 1;
+        if (!dup) keys[n++] = pl->key[i];
+    }
+    return n;
+}
+
+/* {"kind":"powder","key":{ids},"points":[[v, rho, d_nm], ...],"query":obj}: what the job table keeps. */
+static char *plan_spec(const plan *pl, const cJSON *obj, const pd_cache_key *keys, size_t n)
+{
+    cJSON *spec = cJSON_CreateObject();
+    cJSON_AddStringToObject(spec, "kind", "powder");
+    cJSON *key = cJSON_AddObjectToObject(spec, "key");
+    cJSON_AddStringToObject(key, "substrate", keys[0].substrate);
+    cJSON_AddStringToObject(key, "material_version", keys[0].material_version);
+    cJSON_AddStringToObject(key, "solver_version", keys[0].solver_version);
+    cJSON_AddStringToObject(key, "mesh", keys[0].mesh);
+    cJSON *pts = cJSON_AddArrayToObject(spec, "points");
+    for (size_t i = 0; i < n; i++) {
+        cJSON *pt = cJSON_CreateArray();
+        cJSON_AddItemToArray(pt, cJSON_CreateNumber((double)keys[i].velocity_m_s));
+        cJSON_AddItemToArray(pt, cJSON_CreateNumber((double)keys[i].density_kg_m3));
+        cJSON_AddItemToArray(pt, cJSON_CreateNumber((double)keys[i].diameter_nm));
+        cJSON_AddItemToArray(pts, pt);
+    }
+    cJSON *q = cJSON_Duplicate(obj, 1);
+    if (q) cJSON_DeleteItemFromObjectCaseSensitive(q, "wait_s");
+    cJSON_AddItemToObject(spec, "query", q ? q : cJSON_CreateNull());
+    (void)pl;
+    char *text = cJSON_PrintUnformatted(spec);
+    cJSON_Delete(spec);
+    return text;
+}
+
+/* ---- rendering ---- */
+
+static void warn(cJSON *w, const char *text)
+{
+    cJSON *it;
+    cJSON_ArrayForEach(it, w) if (cJSON_IsString(it) && strcmp(it->valuestring, text) == 0) return;
+    cJSON_AddItemToArray(w, cJSON_CreateString(text));
+}
+
+static void warn_bits(cJSON *w, const char *what, unsigned bits, int count, const char *(*str)(unsigned))
+{
+    for (int b = 0; b < count; b++)
+        if (bits & (1u << b)) {
+            char text[256];
+            snprintf(text, sizeof text, "%s: %s", what, str(1u << b));
+            warn(w, text);
+        }
+}
+
+static const char *psd_warning_str(unsigned bit)
+{
+    return bit == PD_PSD_WARN_NOT_LOGNORMAL ? "the quantiles misfit a log-normal by more than 10 %"
+                                            : "geometric standard deviation above 3: a very wide powder";
+}
+
+/* eta at the D50: the middle node for odd n, else linear in ln d between the nodes around it. */
+static double eta_at(const plan *pl, double d_m)
+{
+    if (pl->n == 1 || d_m <= pl->nodes[0].diameter_m) return pl->eta[0];
+    for (size_t i = 1; i < pl->n; i++)
+        if (d_m <= pl->nodes[i].diameter_m) {
+            double t = log(d_m / pl->nodes[i - 1].diameter_m) / log(pl->nodes[i].diameter_m / pl->nodes[i - 1].diameter_m);
+            return (1 - t) * pl->eta[i - 1] + t * pl->eta[i];
+        }
+    return pl->eta[pl->n - 1];
+}
+
+static cJSON *plan_render(pd_server *srv, const plan *pl)
+{
+    const pd_substrate *sub = pl->sub;
+    const pd_powder_query *pq = &pl->pq;
+    pd_error err;
+    cJSON *j = cJSON_CreateObject(), *warnings = cJSON_CreateArray();
+    pd_coverage_model cm;
+    pd_coverage_model_default(&cm);
+    cm.eta_threshold = sub->eta_threshold;
+    double p[PD_POWDER_NODES_MAX];
+    for (size_t i = 0; i < pl->n; i++) p[i] = pd_coverage_probability(&cm, pl->eta[i]);
+    pd_psd_deposit dep;
+    memset(&dep, 0, sizeof dep);
+    pd_psd_integrate(pl->nodes, pl->n, p, &dep, &err);
+
+    /* the dose: spray, powder_mass_g_m2, or the paper's default spray */
+    pd_spray sp;
+    pd_spray_default(&sp);
+    sp.feed_rate_kg_s = pq->feed_g_min / 60e3;
+    sp.traverse_m_s = 1e-3 * pq->traverse_mm_s;
+    sp.spot_width_m = 1e-3 * pq->spot_width_mm;
+    sp.passes = pq->passes;
+    double m_a = 0;
+    if (pq->q.powder_mass_g_m2 > 0) m_a = 1e-3 * pq->q.powder_mass_g_m2;
+    else if (pd_spray_mass_per_area(&sp, &m_a, &err)) m_a = 0;
+    double d32 = pq->size == PD_POWDER_ONE_SIZE ? pl->nodes[0].diameter_m : pd_psd_sauter_m(&pl->psd);
+    pd_coverage_input ci = {pl->rho_kg_m3, d32, pl->nodes, pl->n, p, pl->v_m_s, m_a};
+    pd_coverage_result cr;
+    int have_cov = pd_coverage_predict(&cm, &ci, &cr, &err) == PD_OK;
+
+    double eta50 = eta_at(pl, pl->d50_m), v50 = pl->v_d50_m_s;
+    cJSON_AddNumberToObject(j, "eta", eta50);
+    cJSON_AddStringToObject(j, "verdict", eta50 > sub->eta_threshold ? "deposit" : "rebound");
+    cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
+    cJSON_AddNumberToObject(j, "deposition_probability", pd_coverage_probability(&cm, eta50));
+    if (have_cov) cJSON_AddNumberToObject(j, "coverage_pct", 100 * cr.coverage);
+    else cJSON_AddNullToObject(j, "coverage_pct");
+    cJSON_AddNumberToObject(j, "rebound_velocity_m_s", v50 * sqrt(fmax(0, 1 - eta50)));
+    cJSON_AddNumberToObject(j, "velocity_m_s", v50);
+    int solved = 0, interp = 0, cached = 0;
+    for (size_t i = 0; i < pl->n; i++) {
+        solved += strcmp(pl->source[i], "solver") == 0;
+        interp += strcmp(pl->source[i], "interpolated") == 0;
+        cached += strcmp(pl->source[i], "cache") == 0;
+    }
+    cJSON_AddStringToObject(j, "source", solved ? "solver" : interp ? "interpolated" : "cache");
+
+    cJSON *dist = cJSON_AddObjectToObject(j, "distribution");
+    cJSON_AddStringToObject(dist, "basis", "by mass (log-normal), n equal-mass slices, each at its mass median");
+    cJSON_AddNumberToObject(dist, "nodes", (double)pl->n);
+    cJSON_AddNumberToObject(dist, "mass_median_um", 1e6 * pl->d50_m);
+    cJSON_AddNumberToObject(dist, "gsd", exp(pl->psd.sigma_ln));
+    cJSON_AddNumberToObject(dist, "sauter_um", 1e6 * d32);
+    cJSON_AddNumberToObject(dist, "number_median_um", 1e6 * pd_psd_number_median_m(&pl->psd));
+    if (pq->size == PD_POWDER_QUANTILES || pq->size == PD_POWDER_PAPER) {
+        cJSON_AddNumberToObject(dist, "fit_max_rel_misfit", pl->fit.max_rel_misfit);
+        cJSON_AddNumberToObject(dist, "fitted_d10_um", 1e6 * pd_psd_quantile_m(&pl->psd, 0.1));
+        cJSON_AddNumberToObject(dist, "fitted_d90_um", 1e6 * pd_psd_quantile_m(&pl->psd, 0.9));
+    }
+    cJSON_AddNumberToObject(dist, "mass_fraction_deposited", dep.mass_fraction);
+    cJSON_AddNumberToObject(dist, "number_fraction_deposited", dep.number_fraction);
+    cJSON_AddNumberToObject(dist, "area_fraction_deposited", dep.area_fraction);
+    if (dep.deposit_d_max_m > 0) {
+        cJSON_AddNumberToObject(dist, "deposit_d_min_um", 1e6 * dep.deposit_d_min_m);
+        cJSON_AddNumberToObject(dist, "deposit_d_max_um", 1e6 * dep.deposit_d_max_m);
+    } else {
+        cJSON_AddNullToObject(dist, "deposit_d_min_um");
+        cJSON_AddNullToObject(dist, "deposit_d_max_um");
+    }
+    cJSON *sizes = cJSON_AddArrayToObject(dist, "sizes");
+    double d_lo = INFINITY, d_hi = 0, v_lo = INFINITY, v_hi = 0, err_max = 0;
+    for (size_t i = 0; i < pl->n; i++) {
+        cJSON *s = cJSON_CreateObject();
+        const pd_psd_node *nd = &pl->nodes[i];
+        cJSON_AddNumberToObject(s, "diameter_um", 1e6 * nd->diameter_m);
+        cJSON_AddNumberToObject(s, "d_lo_um", 1e6 * nd->d_lo_m);
+        if (isfinite(nd->d_hi_m)) cJSON_AddNumberToObject(s, "d_hi_um", 1e6 * nd->d_hi_m);
+        else cJSON_AddNullToObject(s, "d_hi_um");
+        cJSON_AddNumberToObject(s, "mass_fraction", nd->mass_fraction);
+        cJSON_AddNumberToObject(s, "number_fraction", nd->number_fraction);
+        cJSON_AddNumberToObject(s, "area_fraction", nd->area_fraction);
+        cJSON_AddNumberToObject(s, "velocity_m_s", pl->v_m_s[i]);
+        cJSON_AddNumberToObject(s, "eta", pl->eta[i]);
+        cJSON_AddNumberToObject(s, "deposition_probability", p[i]);
+        cJSON_AddStringToObject(s, "verdict", pl->eta[i] > sub->eta_threshold ? "deposit" : "rebound");
+        cJSON_AddStringToObject(s, "source", pl->source[i]);
+        if (pl->solvable[i]) {
+            char key[PD_CACHE_KEY_MAX];
+            pd_cache_key_str(&pl->key[i], key, sizeof key);
+            cJSON_AddStringToObject(s, "cache_key", key);
+        }
+        cJSON_AddItemToArray(sizes, s);
+        d_lo = fmin(d_lo, nd->diameter_m), d_hi = fmax(d_hi, nd->diameter_m);
+        if (pl->solvable[i]) v_lo = fmin(v_lo, pl->v_m_s[i]), v_hi = fmax(v_hi, pl->v_m_s[i]);
+        err_max = fmax(err_max, pl->eta_err[i]);
+        if (pl->d_key_m[i] != nd->diameter_m) {
+            char t[200];
+            snprintf(t, sizeof t, "the %.3g um size slice is outside the solver's 1-200 um: its eta is taken at %g um",
+                     1e6 * nd->diameter_m, 1e6 * pl->d_key_m[i]);
+            warn(warnings, t);
+        }
+        if (!pl->solvable[i]) {
+            char t[200];
+            snprintf(t, sizeof t, "the %.3g um size slice impacts at %.0f m/s, below the solver's 50 m/s: taken as "
+                                  "not depositing (eta 0)", 1e6 * nd->diameter_m, pl->v_m_s[i]);
+            warn(warnings, t);
+        }
+    }
+
+    if (pq->q.has_process) {
+        cJSON *pr = cJSON_AddObjectToObject(j, "process");
+        cJSON_AddStringToObject(pr, "gas", pq->gas);
+        cJSON_AddNumberToObject(pr, "pressure_mpa", pq->pressure_mpa);
+        cJSON_AddStringToObject(pr, "pressure_basis", "absolute stagnation pressure at the nozzle inlet");
+        cJSON_AddNumberToObject(pr, "temperature_c", pq->temperature_c);
+        cJSON_AddStringToObject(pr, "nozzle", pq->nozzle);
+        cJSON_AddStringToObject(pr, "nozzle_note", "GENERIC preset, not a vendor's drawing (include/polydep/nozzle.h)");
+        cJSON_AddNumberToObject(pr, "standoff_mm", pq->standoff_mm);
+        cJSON_AddNumberToObject(pr, "mass_flow_g_s", 1e3 * pl->noz_d50.mass_flow_kg_s);
+        cJSON_AddNumberToObject(pr, "exit_mach", pl->noz_d50.exit_mach);
+        cJSON_AddNumberToObject(pr, "jet_velocity_m_s", pl->noz_d50.jet_velocity_m_s);
+        cJSON_AddNumberToObject(pr, "velocity_m_s", v50);
+        cJSON_AddNumberToObject(pr, "velocity_d50_m_s", v50);
+        cJSON_AddNumberToObject(pr, "particle_exit_velocity_d50_m_s", pl->noz_d50.particle_exit_velocity_m_s);
+    }
+    cJSON *spj = cJSON_AddObjectToObject(j, "spray");
+    if (pq->q.powder_mass_g_m2 > 0) {
+        cJSON_AddStringToObject(spj, "dose_from", "powder_mass_g_m2");
+    } else {
+        cJSON_AddStringToObject(spj, "dose_from", pq->q.has_spray ? "spray" : "default (the paper's experiment)");
+        cJSON_AddNumberToObject(spj, "feed_g_min", pq->feed_g_min);
+        cJSON_AddNumberToObject(spj, "traverse_mm_s", pq->traverse_mm_s);
+        cJSON_AddNumberToObject(spj, "spot_width_mm", pq->spot_width_mm);
+        cJSON_AddNumberToObject(spj, "passes", pq->passes);
+    }
+    cJSON_AddNumberToObject(spj, "powder_mass_g_m2", 1e3 * m_a);
+    if (have_cov) {
+        cJSON_AddNumberToObject(spj, "saturation_coverage_pct", 100 * cr.saturation_coverage);
+        cJSON_AddNumberToObject(spj, "saturation_mass_g_m2", 1e3 * cr.saturation_mass_kg_m2);
+        cJSON_AddNumberToObject(spj, "projected_area_ratio", cr.projected_area_ratio);
+    }
+
+    cJSON *in = cJSON_AddObjectToObject(j, "inputs");
+    cJSON_AddStringToObject(in, "substrate", sub->id);
+    cJSON *part = cJSON_AddObjectToObject(in, "particle");
+    if (pq->q.particle[0]) cJSON_AddStringToObject(part, "material", pq->q.particle);
+    cJSON_AddNumberToObject(part, "density_g_cm3", pq->q.density_g_cm3);
+    if (pq->size == PD_POWDER_ONE_SIZE) {
+        cJSON_AddNumberToObject(in, "diameter_um", pq->q.diameter_um);
+    } else {
+        cJSON *ps = cJSON_AddObjectToObject(in, "psd");
+        if (pq->size == PD_POWDER_PAPER) cJSON_AddStringToObject(ps, "powder", pq->powder);
+        if (pq->size == PD_POWDER_QUANTILES) cJSON_AddNumberToObject(ps, "d10_um", pq->d10_um);
+        cJSON_AddNumberToObject(ps, "d50_um", pq->size == PD_POWDER_PAPER ? 1e6 * pl->d50_m : pq->d50_um);
+        if (pq->size == PD_POWDER_QUANTILES) cJSON_AddNumberToObject(ps, "d90_um", pq->d90_um);
+        if (pq->size == PD_POWDER_GSD) cJSON_AddNumberToObject(ps, "gsd", pq->gsd);
+        cJSON_AddNumberToObject(ps, "nodes", (double)pl->n);
+    }
+    if (!pq->q.has_process) cJSON_AddNumberToObject(in, "velocity_m_s", pq->q.velocity_m_s);
+    cJSON_AddStringToObject(in, "mode", pd_mode_str(pq->q.mode));
+
+    cJSON *model = cJSON_AddObjectToObject(j, "model");
+    cJSON_AddStringToObject(model, "solver_version", PD_SOLVER_MODEL_VERSION);
+    cJSON_AddStringToObject(model, "material_set", sub->id);
+    cJSON_AddStringToObject(model, "material_set_version", sub->version);
+    cJSON_AddNumberToObject(model, "failure_strain", sub->failure_strain);
+    cJSON_AddNumberToObject(model, "friction", pd_solve_friction());
+    cJSON_AddStringToObject(model, "mesh", srv->cfg.mesh);
+    cJSON_AddStringToObject(model, "coverage_model", "include/polydep/coverage.h, Table 4 fit");
+    cJSON_AddStringToObject(model, "velocity_model",
+                            pq->q.has_process ? "include/polydep/nozzle.h (quasi-1-D isentropic, Henderson drag)"
+                                              : "given velocity_m_s, the same for every size");
+
+    /* everything outside a validated range says so */
+    if (pl->fit.warnings) warn_bits(warnings, "psd", pl->fit.warnings, 2, psd_warning_str);
+    if (pq->size == PD_POWDER_GSD && pq->gsd > 3) warn(warnings, "psd: geometric standard deviation above 3: a very wide powder");
+    if (pl->paper_rho_kg_m3 > 0 && fabs(pl->paper_rho_kg_m3 - pl->rho_kg_m3) > 0.01 * pl->paper_rho_kg_m3)
+        warn(warnings, "psd.powder is a Table 1 powder of another metal than particle: its sizes are used with the "
+                       "particle's density");
+    warn_bits(warnings, "nozzle", pl->noz_warn, PD_NOZ_WARN_COUNT, pd_nozzle_warning_str);
+    if (have_cov) warn_bits(warnings, "coverage", cr.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
+    if (pq->q.density_g_cm3 < 2.95 || pq->q.density_g_cm3 > 10.95)
+        warn(warnings, "density outside 2.95-10.95 g/cm3, the range the paper's maps cover: extrapolation");
+    if (1e6 * d_lo < 10 || 1e6 * d_hi > 50)
+        warn(warnings, "some sizes lie outside 10-50 um, the range the paper's maps cover: extrapolation");
+    if (v_lo < 200 || v_hi > 400)
+        warn(warnings, "some impact velocities lie outside 200-400 m/s, the range the paper's maps cover: extrapolation");
+    if (interp && fabs(eta50 - sub->eta_threshold) < err_max)
+        warn(warnings, "eta is within the interpolation error of the threshold: the verdict is uncertain; use mode "
+                       "\"exact\"");
+    if (pl->n > 1 && pl->n < 9)
+        warn(warnings, "number_fraction_deposited is dominated by the finest slice; use psd.nodes 9 or more when it "
+                       "matters");
+    cJSON_AddItemToObject(j, "warnings", warnings);
+
+    cJSON *det = cJSON_AddObjectToObject(j, "details");
+    cJSON_AddNumberToObject(det, "points", (double)pl->n);
+    cJSON_AddNumberToObject(det, "from_cache", cached);
+    cJSON_AddNumberToObject(det, "interpolated", interp);
+    cJSON_AddNumberToObject(det, "solved", solved);
+    cJSON_AddNumberToObject(det, "not_impacting", (double)(pl->n - (size_t)(cached + interp + solved)));
+    cJSON_AddNumberToObject(det, "max_interpolation_error", err_max);
+    return j;
+}
+
+/* ---- POST /v1/predict ---- */
+
+typedef struct powder_ctx {
+    pd_waiter waiter;
+    plan pl;
+    double deadline_s;
+    char job_id[PD_JOB_ID_LEN + 1];
+} powder_ctx;
+
+static void powder_cleanup(pd_request *req)
+{
+    powder_ctx *ctx = req->ctx;
+    if (!ctx) return;
+    pd_pool_waiter_abandon(req->srv->pool, &ctx->waiter);
+    free(ctx);
+    req->ctx = NULL;
+}
+
+static enum MHD_Result powder_resumed(pd_request *req);
+
+/* 202 with the job and its live state. */
+static enum MHD_Result pending(pd_request *req, const powder_ctx *ctx)
+{
+    pd_job_row row;
+    double progress = 0;
+    memset(&row, 0, sizeof row);
+    pd_pool_job_live(req->srv->pool, ctx->job_id, &row, &progress);
+    return pd_predict_send_accepted(req, ctx->job_id, pd_job_state_str(row.state), progress);
+}
+
+/* Every point there: 200. Time left: wait for the next missing point's flight. Else 202, or the job's end. */
+static enum MHD_Result answer_or_wait(pd_request *req, pd_cache *c)
+{
+    powder_ctx *ctx = req->ctx;
+    pd_server *srv = req->srv;
+    size_t missing = plan_lookup(srv, c, &ctx->pl);
+    pd_server_cache_return(srv, c);
+    if (!missing) {
+        req->source = "solver";
+        return pd_http_send_json(req, 200, plan_render(srv, &ctx->pl));
+    }
+    double left = ctx->deadline_s - pd_monotonic_s();
+    if (left <= 0) return pending(req, ctx);
+    for (size_t i = 0; i < ctx->pl.n; i++) {
+        if (ctx->pl.have[i]) continue;
+        req->on_resume = powder_resumed; /* before the pool may suspend the connection */
+        if (pd_pool_wait_key(srv->pool, &ctx->pl.key[i], &ctx->waiter, req->conn, left)) return MHD_YES;
+        req->on_resume = NULL;
+    }
+    /* No missing point is in flight: it finished after the lookup, or the job ended without it. */
+    pd_error err = {{0}};
+    if (!(c = pd_server_cache(srv, &err))) return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    missing = plan_lookup(srv, c, &ctx->pl);
+    pd_job_row row;
+    int found = 0;
+    memset(&row, 0, sizeof row);
+    pd_status rc = missing ? pd_job_get(c, ctx->job_id, &row, &found, &err) : PD_OK;
+    pd_server_cache_return(srv, c);
+    if (!missing) {
+        req->source = "solver";
+        return pd_http_send_json(req, 200, plan_render(srv, &ctx->pl));
+    }
+    enum MHD_Result answer;
+    if (rc == PD_OK && found && row.state == PD_JOB_CANCELED)
+        answer = pd_http_problem(req, 409, NULL, NULL, "the job was canceled (DELETE /v1/jobs/{id})");
+    else if (rc == PD_OK && found && (row.state == PD_JOB_FAILED || row.state == PD_JOB_DONE))
+        answer = pd_http_problem(req, 500, "Solver Failed", NULL,
+                                 row.error[0] ? row.error : "a point of the powder could not be solved");
+    else
+        answer = pending(req, ctx);
+    pd_job_row_free(&row);
+    return answer;
+}
+
+static enum MHD_Result powder_resumed(pd_request *req)
+{
+    powder_ctx *ctx = req->ctx;
+    pd_wait_state how = ctx->waiter.state;
+    pd_flight_outcome o;
+    pd_pool_waiter_finish(req->srv->pool, &ctx->waiter, &o);
+    pd_cache_result_free(&o.result);
+    if (how == PD_WAIT_SHUTDOWN) {
+        snprintf(req->retry_after, sizeof req->retry_after, "5");
+        return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down; the job resumes after restart");
+    }
+    pd_error err = {{0}};
+    pd_cache *c = pd_server_cache(req->srv, &err);
+    if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    return answer_or_wait(req, c);
+}
+
+enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query *q)
+{
+    pd_server *srv = req->srv;
+    pd_problem p;
+    pd_error err = {{0}};
+    pd_powder_query pq;
+    if (pd_powder_validate(obj, "", q, &pq, &p)) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
+    powder_ctx *ctx = calloc(1, sizeof *ctx);
+    if (!ctx) return pd_http_problem(req, 500, NULL, NULL, "out of memory");
+    req->ctx = ctx;
+    req->cleanup = powder_cleanup;
+    if (plan_make(srv, &pq, "", &ctx->pl, &p)) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
+    pd_cache *c = pd_server_cache(srv, &err);
+    if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    size_t missing = plan_lookup(srv, c, &ctx->pl);
+    if (!missing) {
+        pd_server_cache_return(srv, c);
+        req->source = "cache";
+        return pd_http_send_json(req, 200, plan_render(srv, &ctx->pl));
+    }
+    if (pq.q.mode == PD_MODE_CACHED) {
+        pd_server_cache_return(srv, c);
+        req->source = "miss";
+        char detail[200];
+        snprintf(detail, sizeof detail,
+                 "%zu of the powder's %zu points are not in the cache and cannot be interpolated; use mode \"auto\" "
+                 "or \"exact\" to solve them", missing, ctx->pl.n);
+        return pd_http_problem(req, 404, "Not Cached", NULL, detail);
+    }
+    pd_cache_key keys[PD_POWDER_NODES_MAX];
+    size_t nk = plan_keys(&ctx->pl, keys);
+    char *spec = plan_spec(&ctx->pl, obj, keys, nk);
+    int full = 0;
+    pd_status rc = spec ? pd_pool_submit_group(srv->pool, c, keys, nk, spec, ctx->job_id, &full, &err)
+                        : pd_fail(&err, PD_ENOMEM, "out of memory");
+    cJSON_free(spec);
+    req->source = "miss";
+    if (rc) {
+        pd_server_cache_return(srv, c);
+        if (full) return pd_predict_send_full(req);
+        if (rc == PD_ECANCELED) {
+            snprintf(req->retry_after, sizeof req->retry_after, "5");
+            return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
+        }
+        return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    }
+    double wait_s = pq.q.wait_s >= 0 ? pq.q.wait_s : srv->cfg.default_wait_s;
+    ctx->deadline_s = pd_monotonic_s() + wait_s;
+    return answer_or_wait(req, c);
+}
+
+/* ---- batch and jobs ---- */
+
+cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const pd_query *q, const char *prefix)
+{
+    pd_problem p;
+    pd_powder_query pq;
+    pd_error err = {{0}};
+    plan *pl = calloc(1, sizeof *pl);
+    cJSON *item = NULL;
+    if (!pl) return pd_predict_item_problem(500, NULL, "out of memory");
+    if (pd_powder_validate(obj, prefix, q, &pq, &p) || plan_make(srv, &pq, prefix, pl, &p)) {
+        item = pd_predict_item_problem(p.status, p.field, p.detail);
+    } else if (plan_lookup(srv, c, pl) == 0) {
+        item = plan_render(srv, pl);
+        cJSON_AddNumberToObject(item, "status", 200);
+    } else if (pq.q.mode == PD_MODE_CACHED) {
+        item = pd_predict_item_problem(404, NULL, "points of the powder are not in the cache and cannot be interpolated");
+    } else {
+        pd_cache_key keys[PD_POWDER_NODES_MAX];
+        size_t nk = plan_keys(pl, keys);
+        char *spec = plan_spec(pl, obj, keys, nk);
+        char job_id[PD_JOB_ID_LEN + 1];
+        int full = 0;
+        pd_status rc = spec ? pd_pool_submit_group(srv->pool, c, keys, nk, spec, job_id, &full, &err)
+                            : pd_fail(&err, PD_ENOMEM, "out of memory");
+        cJSON_free(spec);
+        if (rc) {
+            item = pd_predict_item_problem(full || rc == PD_ECANCELED ? 503 : 500, NULL,
+                                           full ? "the solver queue is full; retry later" : err.msg);
+        } else {
+            item = pd_predict_accepted_doc(job_id, "queued", 0);
+            cJSON_AddNumberToObject(item, "status", 202);
+        }
+    }
+    free(pl);
+    return item;
+}
+
+int pd_powder_spec_is(const char *spec_json)
+{
+    cJSON *spec = cJSON_Parse(spec_json ? spec_json : "");
+    const cJSON *kind = cJSON_GetObjectItemCaseSensitive(spec, "kind");
+    int is = cJSON_IsString(kind) && strcmp(kind->valuestring, "powder") == 0;
+    cJSON_Delete(spec);
+    return is;
+}
+
+cJSON *pd_powder_job_result(pd_server *srv, pd_cache *c, const char *spec_json)
+{
+    cJSON *spec = cJSON_Parse(spec_json ? spec_json : ""), *out = NULL;
+    const cJSON *obj = cJSON_GetObjectItemCaseSensitive(spec, "query");
+    pd_query q;
+    pd_powder_query pq;
+    pd_problem p;
+    plan *pl = calloc(1, sizeof *pl);
+    if (pl && obj && pd_validate_query(obj, "", &q, &p) == 0 && pd_powder_validate(obj, "", &q, &pq, &p) == 0 &&
+        plan_make(srv, &pq, "", pl, &p) == 0) {
+        for (size_t i = 0; i < pl->n; i++) pl->was_missing[i] = 1; /* the job solved what was missing */
+        if (plan_lookup(srv, c, pl) == 0) out = plan_render(srv, pl);
+    }
+    free(pl);
+    cJSON_Delete(spec);
+    return out;
+}

@@ -1,0 +1,59 @@
+/* powder.h — predictions for a powder and spray settings (issue 6, API part): "psd" in place of
+ * diameter_um, "process" in place of velocity_m_s, "spray" for the dose. A query becomes several
+ * (diameter, velocity) points — the nodes of the size distribution (psd.h) at the velocities the nozzle
+ * model gives them (nozzle.h) — each looked up in the cache / interpolated like a point query; the
+ * missing ones are queued together as one interactive job on the existing pool (single-flight with
+ * every other query), and the answer integrates eta -> P over the distribution (coverage.h).
+ * docs/service.md "Powders and spray settings". */
+#ifndef PD_POWDER_H
+#define PD_POWDER_H
+#include <cjson/cJSON.h>
+#include "cache.h"
+#include "http.h"
+#include "validate.h"
+
+struct pd_server;
+
+#define PD_POWDER_NODES_DEFAULT 5 /* odd: the middle node is the mass median D50 */
+#define PD_POWDER_NODES_MAX 16
+
+typedef enum pd_powder_size {
+    PD_POWDER_ONE_SIZE,  /* diameter_um */
+    PD_POWDER_QUANTILES, /* psd {d10_um, d50_um, d90_um} */
+    PD_POWDER_GSD,       /* psd {d50_um, gsd} */
+    PD_POWDER_PAPER      /* psd {powder: "Sn" | "Cu"}: the paper's Table 1 */
+} pd_powder_size;
+
+/* A validated powder query: the base query and the three objects, SI-free (units as in the API). */
+typedef struct pd_powder_query {
+    pd_query q;
+    pd_powder_size size;
+    double d10_um, d50_um, d90_um, gsd;
+    char powder[8];
+    int nodes;
+    /* process (q.has_process): defaults are the paper's LPCS settings */
+    char gas[16], nozzle[32];
+    double pressure_mpa, temperature_c, standoff_mm;
+    /* spray (q.has_spray): defaults are pd_spray_default's */
+    double feed_g_min, traverse_mm_s, spot_width_mm;
+    int passes;
+} pd_powder_query;
+
+/* Check the psd, process and spray members of obj (the base query q already validated by
+ * pd_validate_query); prefix as there. 0, or -1 with *p naming the field ("psd.d90_um"). Pure. */
+int pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, pd_powder_query *pq, pd_problem *p);
+
+/* POST /v1/predict for a query with psd/process/spray (obj: the request body, q: its base query). */
+enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query *q);
+
+/* One item of POST /v1/predict/batch: the answer with "status" 200, a 202 job, or a problem. c is the
+ * caller's cache connection. */
+cJSON *pd_powder_batch_item(struct pd_server *srv, pd_cache *c, const cJSON *obj, const pd_query *q,
+                            const char *prefix);
+
+/* 1 when a job spec is a powder job's (kind 'map' in the table, interactive, {"kind":"powder",...}). */
+int pd_powder_spec_is(const char *spec_json);
+/* The rendered answer of a finished powder job, from the cache; NULL if a point is missing. */
+cJSON *pd_powder_job_result(struct pd_server *srv, pd_cache *c, const char *spec_json);
+
+#endif
