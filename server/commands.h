@@ -5,5 +5,6 @@
 #define PD_COMMANDS_H
 
 int pd_cmd_version(int argc, char **argv);
+int pd_cmd_stress_strain(int argc, char **argv);
 
 #endif
