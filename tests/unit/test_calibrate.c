@@ -1,0 +1,82 @@
+/* test_calibrate.c — calibration recovers known TNM parameters from curves generated with them, honours
+ * the bounds (mu_Bf <= mu_Bi, tau_hat_A <= tau_hat_B) and reports R^2 and worst errors per curve. */
+#include <gsl/gsl_errno.h>
+#include <math.h>
+#include <string.h>
+#include "harness.h"
+#include "polydep/calibrate.h"
+
+PD_TEST(calibrate, recovers_known_parameters)
+{
+    gsl_set_error_handler_off();
+    pd_tnm_params truth;
+    pd_tnm_params_pa6_provisional(&truth);
+    static const double rates[3] = {1e-3, 1.0, 1e3}, strains[5] = {-0.02, -0.05, -0.1, -0.2, -0.4};
+    pd_calib_point pts[16];
+    size_t n = 0;
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 5; k++)
+            pts[n++] = (pd_calib_point){.rate_per_s = rates[r], .strain_lo = strains[k], .strain_hi = strains[k]};
+    /* one peak-window point: the largest |stress| between 5 % and 10 % at 1e3 /s */
+    pts[n++] = (pd_calib_point){.rate_per_s = 1e3, .strain_lo = -0.1, .strain_hi = -0.05};
+    double model[16];
+    pd_error err;
+    PD_EXPECT(pd_calib_predict(&truth, pts, n, 2e-3, model, &err) == PD_OK, "%s", err.msg);
+    for (size_t i = 0; i < n; i++) pts[i].stress_pa = model[i];
+    PD_EXPECT(fabs(model[n - 1]) >= fabs(model[11]) && fabs(model[n - 1]) >= fabs(model[12]), "peak >= window ends");
+
+    pd_tnm_params start = truth;
+    start.tau_hat_a_pa *= 1.3;
+    start.tau_hat_b_pa *= 0.8;
+    start.m_b = 35;
+    start.mu_c_pa *= 1.5;
+    pd_calib_options opt = {.max_dstrain = 2e-3};
+    opt.fit[PD_CAL_TAU_HAT_A] = opt.fit[PD_CAL_TAU_HAT_B] = opt.fit[PD_CAL_M_B] = opt.fit[PD_CAL_MU_C] = 1;
+    pd_calib_result res;
+    PD_EXPECT(pd_calibrate(&start, pts, n, &opt, &res, NULL, &err) == PD_OK, "%s", err.msg);
+    pd_test_note(t, "%d iterations, cost %.3g -> %.3g, R2 %.8f, worst %.2e", res.iterations, res.cost_start, res.cost_end,
+                 res.r2_all, res.worst_rel_all);
+    PD_EXPECT_REL(res.fitted.tau_hat_a_pa, truth.tau_hat_a_pa, 0.01, "tau_hat_a recovered");
+    PD_EXPECT_REL(res.fitted.tau_hat_b_pa, truth.tau_hat_b_pa, 0.01, "tau_hat_b recovered");
+    PD_EXPECT_REL(res.fitted.m_b, truth.m_b, 0.01, "m_b recovered");
+    PD_EXPECT_REL(res.fitted.mu_c_pa, truth.mu_c_pa, 0.01, "mu_c recovered");
+    PD_EXPECT_INT(res.n_curves, 3, "three curves (one per rate)");
+    for (int c = 0; c < res.n_curves; c++) {
+        PD_EXPECT(res.curve[c].r2 > 0.99999, "curve %d R2 %g", c, res.curve[c].r2);
+        PD_EXPECT(res.curve[c].worst_rel < 1e-3, "curve %d worst error %g", c, res.curve[c].worst_rel);
+    }
+    PD_EXPECT_NEAR(res.fitted.mu_a_pa, truth.mu_a_pa, 0, "unfitted parameters unchanged");
+}
+
+PD_TEST(calibrate, bounds_and_modulus_target)
+{
+    gsl_set_error_handler_off();
+    pd_tnm_params truth;
+    pd_tnm_params_pa6_provisional(&truth);
+    pd_calib_point pts[4] = {
+        {.rate_per_s = 1e-3, .strain_lo = -0.05, .strain_hi = -0.05},
+        {.rate_per_s = 1e-3, .strain_lo = -0.2, .strain_hi = -0.2},
+        {.rate_per_s = 1e3, .strain_lo = -0.05, .strain_hi = -0.05},
+        {.rate_per_s = 1e3, .strain_lo = -0.2, .strain_hi = -0.2},
+    };
+    double model[4];
+    pd_error err;
+    PD_EXPECT(pd_calib_predict(&truth, pts, 4, 2e-3, model, &err) == PD_OK, "%s", err.msg);
+    /* data demanding a much larger tau_A and mu_Bf than the partners allow */
+    for (int i = 0; i < 4; i++) pts[i].stress_pa = 3.0 * model[i];
+    pd_calib_options opt = {.max_dstrain = 2e-3, .max_iter = 15, .modulus_target_pa = 2.5e9, .modulus_weight = 1};
+    opt.fit[PD_CAL_TAU_HAT_A] = opt.fit[PD_CAL_MU_BF] = opt.fit[PD_CAL_MU_A] = 1;
+    pd_calib_result res;
+    PD_EXPECT(pd_calibrate(&truth, pts, 4, &opt, &res, NULL, &err) == PD_OK, "%s", err.msg);
+    PD_EXPECT(res.fitted.tau_hat_a_pa <= res.fitted.tau_hat_b_pa, "tau_hat_a %g <= tau_hat_b %g",
+              res.fitted.tau_hat_a_pa, res.fitted.tau_hat_b_pa);
+    PD_EXPECT(res.fitted.mu_bf_pa <= res.fitted.mu_bi_pa, "mu_bf %g <= mu_bi %g", res.fitted.mu_bf_pa,
+              res.fitted.mu_bi_pa);
+    PD_EXPECT(res.fitted.mu_a_pa >= truth.mu_a_pa / 20 && res.fitted.mu_a_pa <= truth.mu_a_pa * 20, "mu_a in its box");
+    PD_EXPECT(pd_tnm_params_check(&res.fitted, &err) == PD_OK, "fitted set valid: %s", err.msg);
+    pd_calib_options none = {0};
+    PD_EXPECT(pd_calibrate(&truth, pts, 4, &none, &res, NULL, &err) == PD_EINVAL, "nothing to fit refused");
+    pts[0].stress_pa = -pts[0].stress_pa;
+    PD_EXPECT(pd_calibrate(&truth, pts, 4, &opt, &res, NULL, &err) == PD_EINVAL && strstr(err.msg, "opposite sign"),
+              "sign mismatch refused: %s", err.msg);
+}
