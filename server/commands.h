@@ -6,5 +6,6 @@
 
 int pd_cmd_version(int argc, char **argv);
 int pd_cmd_stress_strain(int argc, char **argv);
+int pd_cmd_calibrate(int argc, char **argv);
 
 #endif

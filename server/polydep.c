@@ -23,6 +23,7 @@ int pd_cmd_version(int argc, char **argv)
 static const pd_cmd commands[] = {
     {"version", pd_cmd_version, "print the version and the solver model version"},
     {"stress-strain", pd_cmd_stress_strain, "TNM material point: uniaxial stress-strain curve as CSV"},
+    {"calibrate", pd_cmd_calibrate, "fit TNM parameters to stress-strain curves, write a material set"},
 };
 
 static void usage(FILE *out)

@@ -80,3 +80,55 @@ PD_TEST(calibrate, bounds_and_modulus_target)
     PD_EXPECT(pd_calibrate(&truth, pts, 4, &opt, &res, NULL, &err) == PD_EINVAL && strstr(err.msg, "opposite sign"),
               "sign mismatch refused: %s", err.msg);
 }
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <unistd.h>
+#include "materials.h"
+
+/* The CLI: T6 UHMWPE numbers at two rates as data, start from a perturbed set, recover Table 1's
+ * tau_hat_B and m_B, and write a valid material file whose provenance names the command and the fit. */
+PD_TEST(calibrate, cli_writes_a_material_with_provenance)
+{
+    char bin[512], data[] = "/tmp/pd-test-cal-XXXXXX", start[] = "/tmp/pd-test-cal-start-XXXXXX",
+                   out[] = "/tmp/pd-test-cal-out-XXXXXX", cmd[2048];
+    PD_EXPECT(pd_test_bin("polydep", bin, sizeof bin) != NULL, "polydep binary");
+    int fd = mkstemp(data);
+    FILE *fp = fdopen(fd, "w");
+    fprintf(fp, "# tnm.md T6, UHMWPE, compression positive\nstrain_rate_per_s,true_strain,true_stress_MPa\n"
+                "1e-2,0.05,21.86\n1e-2,0.1,25.98\n1e-2,0.2,29.15\n1e-2,0.5,38.07\n"
+                "1e3,0.05,25.69\n1e3,0.1,33.57\n1e3,0.2,47.86\n1e3,0.5,56.94\n");
+    fclose(fp);
+    pd_material_set m;
+    pd_error err;
+    PD_EXPECT(pd_material_load_embedded("uhmwpe", &m, &err) == PD_OK, "%s", err.msg);
+    m.tnm.tau_hat_b_pa = 28e6;
+    m.tnm.m_b = 14;
+    char *txt = pd_material_format(&m, "{\"summary\": \"perturbed start\"}", &err);
+    pd_material_free(&m);
+    fd = mkstemp(start);
+    fp = fdopen(fd, "w");
+    fputs(txt, fp);
+    fclose(fp);
+    free(txt);
+    close(mkstemp(out));
+    snprintf(cmd, sizeof cmd,
+             "%s calibrate --start %s --data %s --compression --fit tau_hat_b,m_b --step 1e-3 --id uhmwpe_fit "
+             "--version 9.9 --summary 'T6 numbers' --note data_status=test --out %s >/dev/null 2>&1",
+             bin, start, data, out);
+    int rc = system(cmd);
+    pd_status lr = pd_material_load_file(out, &m, &err);
+    unlink(data);
+    unlink(start);
+    unlink(out);
+    PD_EXPECT(rc == 0, "%s failed", cmd);
+    PD_EXPECT(lr == PD_OK, "written file loads: %s", err.msg);
+    PD_EXPECT_REL(m.tnm.tau_hat_b_pa, 20.1e6, 0.03, "tau_hat_b back near Table 1");
+    PD_EXPECT_REL(m.tnm.m_b, 20, 0.05, "m_b back near Table 1");
+    PD_EXPECT(strcmp(m.id, "uhmwpe_fit") == 0 && strcmp(m.version, "9.9") == 0, "identity options");
+    PD_EXPECT(strstr(m.json, "\"command\"") && strstr(m.json, "calibrate --start"), "provenance has the command");
+    PD_EXPECT(strstr(m.json, "\"r2\"") && strstr(m.json, "worst_error_percent"), "provenance has the fit figures");
+    PD_EXPECT(strstr(m.json, "\"data_status\":\t\"test\"") || strstr(m.json, "\"data_status\": \"test\""),
+              "notes are kept");
+    pd_material_free(&m);
+}

@@ -1,0 +1,389 @@
+/* cmd_calibrate.c — `polydep calibrate`: fit TNM parameters to stress-strain curves (CSV) at several
+ * rates (solver/calibrate.c) and write a material file with its provenance (server/materials.h). */
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <gsl/gsl_errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "commands.h"
+#include "materials.h"
+#include "polydep/calibrate.h"
+#include "polydep/version.h"
+
+#define MAX_POINTS 4096
+#define MAX_FILES 16
+#define MAX_NOTES 16
+
+static void usage(FILE *o)
+{
+    fprintf(o,
+            "usage: polydep calibrate --start ID|FILE.json --data FILE.csv [--data FILE.csv ...]\n"
+            "                         --fit NAME[,NAME...] --out FILE.json [options]\n"
+            "  Fits the named TNM parameters (mu_a lambda_lock kappa tau_hat_a a m_a mu_bi mu_bf beta tau_hat_b\n"
+            "  m_b mu_c q) of the start set to uniaxial stress-strain data with GSL nonlinear least squares,\n"
+            "  honouring bounds (mu_bf <= mu_bi, tau_hat_a <= tau_hat_b), and writes the fitted set with its\n"
+            "  provenance. Data CSV: a header line, then rows 'strain_rate_per_s,true_strain,true_stress_MPa'\n"
+            "  (more columns are ignored; '#' lines are comments); true_strain may be 'peak(A-B)': the largest\n"
+            "  stress between true strains A and B. Tension > 0, compression < 0 unless --compression.\n"
+            "options:\n"
+            "  --compression        the data give compression as positive strain and stress\n"
+            "  --engineering        the data are engineering strain and stress; converted to true values\n"
+            "                       assuming constant volume: true strain ln(1+e), true stress s(1+e)\n"
+            "  --bound NAME=LO:HI   bounds in SI units (default start/20..start*20; m 1..100;\n"
+            "                       lambda_lock 1.05..20; a, q 0..2)\n"
+            "  --kappa-total PA     set kappa so that the total bulk modulus is PA (not fitted)\n"
+            "  --modulus PA         also fit the small-strain Young's modulus to PA (--modulus-weight W, 1)\n"
+            "  --density KG_M3      density of the written set (default: the start set's)\n"
+            "  --id ID --name TEXT --version V    identity of the written set (default: the start set's)\n"
+            "  --summary TEXT       provenance summary (what the data are)\n"
+            "  --note KEY=TEXT      an extra provenance entry (repeatable)\n"
+            "  --step DE            simulation strain step (1e-3)   --max-iter N (200)\n");
+}
+
+typedef struct {
+    const char *files[MAX_FILES];
+    int n_files;
+    int compression, engineering;
+} data_opts;
+
+/* Parse "peak(A-B)" or "peak(A..B)". */
+static int parse_peak(const char *s, double *a, double *b)
+{
+    if (strncmp(s, "peak(", 5)) return -1;
+    char *end;
+    *a = strtod(s + 5, &end);
+    if (end == s + 5) return -1;
+    if (*end == '-') end++;
+    else if (end[0] == '.' && end[1] == '.') end += 2;
+    else return -1;
+    char *e2;
+    *b = strtod(end, &e2);
+    if (e2 == end || *e2 != ')') return -1;
+    return 0;
+}
+
+static int read_data(const data_opts *d, pd_calib_point *pts, size_t *n)
+{
+    *n = 0;
+    for (int f = 0; f < d->n_files; f++) {
+        FILE *fp = fopen(d->files[f], "r");
+        if (!fp) {
+            fprintf(stderr, "polydep calibrate: cannot open %s: %s\n", d->files[f], strerror(errno));
+            return -1;
+        }
+        char line[2048];
+        int header = 0;
+        long row = 0;
+        while (fgets(line, sizeof line, fp)) {
+            row++;
+            char *p = line;
+            while (*p == ' ' || *p == '\t') p++;
+            if (*p == '#' || *p == '\n' || *p == '\r' || !*p) continue;
+            if (!header) {
+                header = 1;
+                continue;
+            }
+            char *f1 = strtok(p, ","), *f2 = strtok(NULL, ","), *f3 = strtok(NULL, ",\r\n");
+            double rate, e1, e2, s;
+            char *end;
+            if (!f1 || !f2 || !f3) goto bad;
+            rate = strtod(f1, &end);
+            if (end == f1) goto bad;
+            if (parse_peak(f2, &e1, &e2)) {
+                e1 = strtod(f2, &end);
+                if (end == f2) goto bad;
+                e2 = e1;
+            }
+            s = strtod(f3, &end);
+            if (end == f3) goto bad;
+            s *= 1e6;
+            if (d->compression) {
+                e1 = -e1;
+                e2 = -e2;
+                s = -s;
+            }
+            if (d->engineering) {
+                double e = 0.5 * (e1 + e2);
+                if (!(e1 > -1) || !(e2 > -1)) goto bad;
+                s *= 1.0 + e;
+                e1 = log1p(e1);
+                e2 = log1p(e2);
+            }
+            if (*n == MAX_POINTS) {
+                fprintf(stderr, "polydep calibrate: more than %d data points\n", MAX_POINTS);
+                fclose(fp);
+                return -1;
+            }
+            pts[(*n)++] = (pd_calib_point){.rate_per_s = rate, .strain_lo = e1, .strain_hi = e2, .stress_pa = s};
+            continue;
+        bad:
+            fprintf(stderr, "polydep calibrate: %s line %ld: expected 'rate,true_strain,true_stress_MPa'\n",
+                    d->files[f], row);
+            fclose(fp);
+            return -1;
+        }
+        fclose(fp);
+    }
+    if (*n == 0) {
+        fprintf(stderr, "polydep calibrate: no data points\n");
+        return -1;
+    }
+    return 0;
+}
+
+static char *join_args(int argc, char **argv)
+{
+    size_t len = strlen("polydep") + 1;
+    for (int i = 0; i < argc; i++) len += strlen(argv[i]) + 3;
+    char *s = malloc(len + 1);
+    if (!s) return NULL;
+    strcpy(s, "polydep");
+    for (int i = 0; i < argc; i++) {
+        int q = strpbrk(argv[i], " \t'\"$*?;&|<>()") != NULL;
+        strcat(s, q ? " '" : " ");
+        strcat(s, argv[i]);
+        if (q) strcat(s, "'");
+    }
+    return s;
+}
+
+static cJSON *num_or_null(double v) { return isfinite(v) ? cJSON_CreateNumber(v) : cJSON_CreateNull(); }
+
+int pd_cmd_calibrate(int argc, char **argv)
+{
+    gsl_set_error_handler_off();
+    const char *start_s = NULL, *out = NULL, *fit_s = NULL, *id = NULL, *name = NULL, *version = NULL,
+               *summary = NULL;
+    const char *notes[MAX_NOTES];
+    int n_notes = 0;
+    data_opts d = {0};
+    pd_calib_options opt = {0};
+    double kappa_total = 0, density = 0;
+    struct {
+        const char *spec;
+    } bounds[PD_CAL_N_PARAMS];
+    int n_bounds = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return 0;
+        }
+        if (!strcmp(a, "--compression")) {
+            d.compression = 1;
+            continue;
+        }
+        if (!strcmp(a, "--engineering")) {
+            d.engineering = 1;
+            continue;
+        }
+        if (i + 1 >= argc) {
+            fprintf(stderr, "polydep calibrate: %s needs a value (or is unknown)\n", a);
+            return 2;
+        }
+        const char *v = argv[++i];
+        char *end = NULL;
+        if (!strcmp(a, "--start")) start_s = v;
+        else if (!strcmp(a, "--out")) out = v;
+        else if (!strcmp(a, "--fit")) fit_s = v;
+        else if (!strcmp(a, "--id")) id = v;
+        else if (!strcmp(a, "--name")) name = v;
+        else if (!strcmp(a, "--version")) version = v;
+        else if (!strcmp(a, "--summary")) summary = v;
+        else if (!strcmp(a, "--note") && n_notes < MAX_NOTES && strchr(v, '=')) notes[n_notes++] = v;
+        else if (!strcmp(a, "--data") && d.n_files < MAX_FILES) d.files[d.n_files++] = v;
+        else if (!strcmp(a, "--bound") && n_bounds < PD_CAL_N_PARAMS) bounds[n_bounds++].spec = v;
+        else if (!strcmp(a, "--kappa-total")) kappa_total = strtod(v, &end);
+        else if (!strcmp(a, "--modulus")) opt.modulus_target_pa = strtod(v, &end);
+        else if (!strcmp(a, "--modulus-weight")) opt.modulus_weight = strtod(v, &end);
+        else if (!strcmp(a, "--density")) density = strtod(v, &end);
+        else if (!strcmp(a, "--step")) opt.max_dstrain = strtod(v, &end);
+        else if (!strcmp(a, "--max-iter")) opt.max_iter = (int)strtol(v, &end, 10);
+        else {
+            fprintf(stderr, "polydep calibrate: unknown option '%s' (or too many of it)\n", a);
+            usage(stderr);
+            return 2;
+        }
+        if (end && (end == v || *end)) {
+            fprintf(stderr, "polydep calibrate: %s needs a number, got '%s'\n", a, v);
+            return 2;
+        }
+    }
+    if (!start_s || !out || !fit_s || d.n_files == 0) {
+        fprintf(stderr, "polydep calibrate: --start, --data, --fit and --out are required\n");
+        usage(stderr);
+        return 2;
+    }
+    pd_error err;
+    pd_material_set m;
+    if (pd_material_load_any(start_s, &m, &err)) {
+        fprintf(stderr, "polydep calibrate: %s\n", err.msg);
+        return 1;
+    }
+    int rc = 1;
+    pd_calib_point *pts = malloc(MAX_POINTS * sizeof *pts);
+    double *model = malloc(MAX_POINTS * sizeof *model);
+    char *cmdline = join_args(argc, argv), *text = NULL, *prov_txt = NULL;
+    cJSON *prov = NULL;
+    if (!pts || !model || !cmdline) {
+        fprintf(stderr, "polydep calibrate: out of memory\n");
+        goto done;
+    }
+    /* the fitted names */
+    char fit_buf[512];
+    snprintf(fit_buf, sizeof fit_buf, "%s", fit_s);
+    for (char *tok = strtok(fit_buf, ","); tok; tok = strtok(NULL, ",")) {
+        pd_calib_param k;
+        if (pd_calib_param_from_name(tok, &k, &err)) {
+            fprintf(stderr, "polydep calibrate: --fit: %s\n", err.msg);
+            rc = 2;
+            goto done;
+        }
+        opt.fit[k] = 1;
+    }
+    for (int b = 0; b < n_bounds; b++) {
+        char nm[32];
+        double lo, hi;
+        const char *eq = strchr(bounds[b].spec, '=');
+        size_t l = eq ? (size_t)(eq - bounds[b].spec) : 0;
+        pd_calib_param k;
+        if (!eq || l >= sizeof nm || sscanf(eq + 1, "%lf:%lf", &lo, &hi) != 2) {
+            fprintf(stderr, "polydep calibrate: --bound needs NAME=LO:HI, got '%s'\n", bounds[b].spec);
+            rc = 2;
+            goto done;
+        }
+        memcpy(nm, bounds[b].spec, l);
+        nm[l] = 0;
+        if (pd_calib_param_from_name(nm, &k, &err)) {
+            fprintf(stderr, "polydep calibrate: --bound: %s\n", err.msg);
+            rc = 2;
+            goto done;
+        }
+        opt.lo[k] = lo;
+        opt.hi[k] = hi;
+    }
+    if (kappa_total > 0) {
+        if (opt.fit[PD_CAL_KAPPA]) {
+            fprintf(stderr, "polydep calibrate: --kappa-total and --fit kappa exclude each other\n");
+            rc = 2;
+            goto done;
+        }
+        double k1 = pd_tnm_bulk_modulus_pa(&m.tnm) / m.tnm.kappa_pa; /* total per unit kappa */
+        m.tnm.kappa_pa = kappa_total / k1;
+    }
+    size_t n;
+    if (read_data(&d, pts, &n)) goto done;
+    pd_calib_result res;
+    fprintf(stderr, "polydep calibrate: %zu points, fitting %s ...\n", n, fit_s);
+    if (pd_calibrate(&m.tnm, pts, n, &opt, &res, model, &err)) {
+        fprintf(stderr, "polydep calibrate: %s\n", err.msg);
+        goto done;
+    }
+    /* report */
+    printf("calibration: %d iterations%s, cost %.4g -> %.4g\n", res.iterations,
+           res.converged ? "" : " (stopped before convergence)", res.cost_start, res.cost_end);
+    printf("%-12s %-6s %-10s %-12s %-12s\n", "rate_per_s", "points", "R2", "worst_err_%", "worst_err_MPa");
+    for (int c = 0; c < res.n_curves; c++)
+        printf("%-12g %-6d %-10.4f %-12.2f %-12.2f%s\n", res.curve[c].rate_per_s, res.curve[c].n_points, res.curve[c].r2,
+               100 * res.curve[c].worst_rel, res.curve[c].worst_abs_pa / 1e6, res.curve[c].sign < 0 ? "  (compression)" : "");
+    printf("all points: R2 %.4f, worst error %.2f %%; small-strain E %.4g GPa, K %.4g GPa\n", res.r2_all,
+           100 * res.worst_rel_all, res.modulus_pa / 1e9, pd_tnm_bulk_modulus_pa(&res.fitted) / 1e9);
+    printf("%-12s %-14s %-14s\n", "parameter", "start", "fitted");
+    for (int k = 0; k < PD_CAL_N_PARAMS; k++)
+        if (opt.fit[k])
+            printf("%-12s %-14.6g %-14.6g\n", pd_calib_param_name((pd_calib_param)k),
+                   pd_calib_param_get(&m.tnm, (pd_calib_param)k), pd_calib_param_get(&res.fitted, (pd_calib_param)k));
+    printf("%-12s %-14s %-14s\n", "rate_per_s", "true_strain", "data_MPa model_MPa");
+    for (size_t i = 0; i < n; i++) {
+        char e[48];
+        if (pts[i].strain_lo == pts[i].strain_hi) snprintf(e, sizeof e, "%g", pts[i].strain_lo);
+        else snprintf(e, sizeof e, "peak(%g..%g)", pts[i].strain_lo, pts[i].strain_hi);
+        printf("%-12g %-14s %-9.2f %-9.2f\n", pts[i].rate_per_s, e, pts[i].stress_pa / 1e6, model[i] / 1e6);
+    }
+    /* provenance */
+    prov = cJSON_CreateObject();
+    if (!prov) goto nomem;
+    cJSON_AddStringToObject(prov, "summary", summary ? summary : "fitted by polydep calibrate");
+    cJSON_AddStringToObject(prov, "command", cmdline);
+    cJSON *files = cJSON_AddArrayToObject(prov, "data");
+    for (int f = 0; f < d.n_files; f++) cJSON_AddItemToArray(files, cJSON_CreateString(d.files[f]));
+    {
+        char sb[256];
+        snprintf(sb, sizeof sb, "%s version %s: every parameter not fitted%s", m.id, m.version,
+                 kappa_total > 0 ? "; kappa set from --kappa-total" : "");
+        cJSON_AddStringToObject(prov, "start", sb);
+    }
+    cJSON *fitted = cJSON_AddArrayToObject(prov, "fitted");
+    for (int k = 0; k < PD_CAL_N_PARAMS; k++)
+        if (opt.fit[k]) cJSON_AddItemToArray(fitted, cJSON_CreateString(pd_calib_param_name((pd_calib_param)k)));
+    cJSON *fit = cJSON_AddObjectToObject(prov, "fit");
+    cJSON_AddItemToObject(fit, "r2_all_points", num_or_null(res.r2_all));
+    cJSON_AddNumberToObject(fit, "worst_error_percent", 100 * res.worst_rel_all);
+    cJSON_AddNumberToObject(fit, "iterations", res.iterations);
+    cJSON_AddBoolToObject(fit, "converged", res.converged);
+    cJSON_AddNumberToObject(fit, "youngs_modulus_pa", res.modulus_pa);
+    if (opt.modulus_target_pa > 0) cJSON_AddNumberToObject(fit, "youngs_modulus_target_pa", opt.modulus_target_pa);
+    cJSON_AddNumberToObject(fit, "bulk_modulus_pa", pd_tnm_bulk_modulus_pa(&res.fitted));
+    cJSON *curves = cJSON_AddArrayToObject(fit, "curves");
+    for (int c = 0; c < res.n_curves; c++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddNumberToObject(o, "strain_rate_per_s", res.curve[c].rate_per_s);
+        cJSON_AddStringToObject(o, "mode", res.curve[c].sign < 0 ? "compression" : "tension");
+        cJSON_AddNumberToObject(o, "points", res.curve[c].n_points);
+        cJSON_AddItemToObject(o, "r2", num_or_null(res.curve[c].r2));
+        cJSON_AddNumberToObject(o, "worst_error_percent", 100 * res.curve[c].worst_rel);
+        cJSON_AddNumberToObject(o, "worst_error_mpa", res.curve[c].worst_abs_pa / 1e6);
+        cJSON_AddItemToArray(curves, o);
+    }
+    for (int k = 0; k < n_notes; k++) {
+        const char *eq = strchr(notes[k], '=');
+        char key[64];
+        size_t l = (size_t)(eq - notes[k]);
+        if (l == 0 || l >= sizeof key) continue;
+        memcpy(key, notes[k], l);
+        key[l] = 0;
+        cJSON_AddStringToObject(prov, key, eq + 1);
+    }
+    cJSON_AddStringToObject(prov, "polydep_version", PD_VERSION);
+    prov_txt = cJSON_PrintUnformatted(prov);
+    if (!prov_txt) goto nomem;
+    pd_material_set outm = m;
+    outm.tnm = res.fitted;
+    if (density > 0) outm.density_kg_m3 = density;
+    if (id) snprintf(outm.id, sizeof outm.id, "%s", id);
+    if (name) snprintf(outm.name, sizeof outm.name, "%s", name);
+    if (version) snprintf(outm.version, sizeof outm.version, "%s", version);
+    text = pd_material_format(&outm, prov_txt, &err);
+    if (!text) {
+        fprintf(stderr, "polydep calibrate: %s\n", err.msg);
+        goto done;
+    }
+    /* check that what we write loads back */
+    pd_material_set back;
+    if (pd_material_parse(text, strlen(text), &back, &err)) {
+        fprintf(stderr, "polydep calibrate: the fitted set does not validate: %s\n", err.msg);
+        goto done;
+    }
+    pd_material_free(&back);
+    FILE *fo = fopen(out, "w");
+    if (!fo || fputs(text, fo) < 0 || fclose(fo) != 0) {
+        fprintf(stderr, "polydep calibrate: cannot write %s\n", out);
+        goto done;
+    }
+    printf("wrote %s\n", out);
+    rc = 0;
+    goto done;
+nomem:
+    fprintf(stderr, "polydep calibrate: out of memory\n");
+done:
+    cJSON_Delete(prov);
+    cJSON_free(prov_txt);
+    free(text);
+    free(cmdline);
+    free(pts);
+    free(model);
+    pd_material_free(&m);
+    return rc;
+}
