@@ -133,19 +133,29 @@ static int read_data(const data_opts *d, pd_calib_point *pts, size_t *n)
     return 0;
 }
 
+/* The command line, each argument shell-quoted where needed (' written as '\''). */
 static char *join_args(int argc, char **argv)
 {
     size_t len = strlen("polydep") + 1;
-    for (int i = 0; i < argc; i++) len += strlen(argv[i]) + 3;
-    char *s = malloc(len + 1);
+    for (int i = 0; i < argc; i++) len += 4 * strlen(argv[i]) + 3;
+    char *s = malloc(len + 1), *w = s;
     if (!s) return NULL;
-    strcpy(s, "polydep");
+    w += sprintf(w, "polydep");
     for (int i = 0; i < argc; i++) {
-        int q = strpbrk(argv[i], " \t'\"$*?;&|<>()") != NULL;
-        strcat(s, q ? " '" : " ");
-        strcat(s, argv[i]);
-        if (q) strcat(s, "'");
+        int q = strpbrk(argv[i], " \t'\"$*?;&|<>()\\`") != NULL;
+        *w++ = ' ';
+        if (q) *w++ = '\'';
+        for (const char *c = argv[i]; *c; c++) {
+            if (*c == '\'') {
+                memcpy(w, "'\\''", 4);
+                w += 4;
+            } else {
+                *w++ = *c;
+            }
+        }
+        if (q) *w++ = '\'';
     }
+    *w = 0;
     return s;
 }
 

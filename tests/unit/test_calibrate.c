@@ -132,3 +132,48 @@ PD_TEST(calibrate, cli_writes_a_material_with_provenance)
               "notes are kept");
     pd_material_free(&m);
 }
+
+/* The shipped pa6 set: it meets the provisional targets as its provenance says (worst error 2.6 %), has
+ * the measured scalars, and stays finite in impact-like compression (to the deletion strain, huge rate). */
+PD_TEST(calibrate, shipped_pa6_meets_its_provenance)
+{
+    pd_material_set m;
+    pd_error err;
+    PD_EXPECT(pd_material_load_embedded("pa6", &m, &err) == PD_OK, "%s", err.msg);
+    static const struct {
+        double rate, lo, hi, mpa;
+    } tg[13] = {{1e-3, 0.07, 0.10, 90}, {1e-3, 0.2, 0.2, 88},    {1e-3, 0.5, 0.5, 100},  {1e-3, 0.8, 0.8, 125},
+                {1e-1, 0.07, 0.10, 98}, {1e-1, 0.2, 0.2, 95},    {1e-1, 0.5, 0.5, 105},  {1e3, 0.05, 0.08, 145},
+                {1e3, 0.2, 0.2, 135},   {1e3, 0.4, 0.4, 130},    {5e3, 0.05, 0.08, 158}, {5e3, 0.2, 0.2, 145},
+                {5e3, 0.4, 0.4, 138}};
+    pd_calib_point pts[13];
+    double model[13], worst = 0;
+    for (int i = 0; i < 13; i++)
+        pts[i] = (pd_calib_point){.rate_per_s = tg[i].rate, .strain_lo = -tg[i].hi, .strain_hi = -tg[i].lo,
+                                  .stress_pa = -tg[i].mpa * 1e6};
+    PD_EXPECT(pd_calib_predict(&m.tnm, pts, 13, 1e-3, model, &err) == PD_OK, "%s", err.msg);
+    for (int i = 0; i < 13; i++) worst = fmax(worst, fabs(model[i] / pts[i].stress_pa - 1));
+    pd_test_note(t, "pa6 vs provisional targets: worst error %.2f %%", 100 * worst);
+    PD_EXPECT(worst < 0.03, "worst error %.2f %% (provenance: 2.61 %%)", 100 * worst);
+    double g = pd_tnm_shear_modulus_pa(&m.tnm), k = pd_tnm_bulk_modulus_pa(&m.tnm);
+    PD_EXPECT_REL(9 * k * g / (3 * k + g), 3e9, 0.01, "E0 near 3 GPa");
+    PD_EXPECT_REL(k, 5.9e9, 1e-9, "K_tot 5.9 GPa");
+    double cl = pd_tnm_wave_speed_m_s(&m.tnm, NULL, NULL, m.density_kg_m3);
+    PD_EXPECT(cl > 2400 && cl < 2700, "c_L %g m/s near 2600", cl);
+    PD_EXPECT(m.tnm.mu_bf_pa <= m.tnm.mu_bi_pa && m.tnm.tau_hat_a_pa <= m.tnm.tau_hat_b_pa, "PolyUMod bounds");
+    /* impact-like: compression to the deletion strain at 1e9 /s in 0.05 steps, and simple shear */
+    pd_tnm_state s;
+    pd_tnm_state_init(&m.tnm, &s);
+    for (int i = 1; i <= 20; i++) {
+        double e = -0.05 * i, f[9] = {exp(-0.45 * e), 0, 0, 0, exp(e), 0, 0, 0, exp(-0.45 * e)}, sig[9];
+        PD_EXPECT(pd_tnm_update_axi(&m.tnm, f, 0.05 / 1e9, &s, sig) == PD_OK, "compression step %d", i);
+        PD_EXPECT(isfinite(sig[4]) && fabs(sig[4]) < 5e9, "finite stress %g", sig[4]);
+    }
+    pd_tnm_state_init(&m.tnm, &s);
+    for (int i = 1; i <= 35; i++) {
+        double f[9] = {1, 0.05 * i, 0, 0, 1, 0, 0, 0, 1}, sig[9]; /* shear to gamma 1.75 (von Mises ~1) */
+        PD_EXPECT(pd_tnm_update_axi(&m.tnm, f, 0.05 / 1e7, &s, sig) == PD_OK, "shear step %d", i);
+        PD_EXPECT(isfinite(sig[1]) && fabs(sig[1]) < 5e9, "finite shear stress %g", sig[1]);
+    }
+    pd_material_free(&m);
+}
