@@ -297,6 +297,7 @@ typedef struct net_par {
     double s;     /* flow resistance tau_hat + a R(p) */
     double m;     /* flow exponent */
     double ln_a;  /* ln(dt gamma_dot0 g_theta); -INFINITY when dt = 0 */
+    double jm23;  /* J^(-2/3) */
 } net_par;
 
 typedef struct step_const {
@@ -356,6 +357,8 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
     np->s = tau_hat + p->a_pressure * (pr > 0 ? pr : 0.0);
     np->m = m;
     np->ln_a = c->ln_rate;
+    double cr = cbrt(J);
+    np->jm23 = 1.0 / (cr * cr);
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -495,8 +498,8 @@ static int net_return(const net_par *np, double J, const double btr[3], double e
         move(e, B, de);
         y += damp * dy;
         dg = exp(y);
-        /* quadratic convergence: after a step this small the remaining error is ~1e-16 */
-        if (damp == 1.0 && demax <= 1e-8 * (emax + 1e-8) && fabs(dy) < 1e-7) {
+        /* quadratic convergence: after a step this small the remaining error is ~1e-12 relative */
+        if (damp == 1.0 && demax <= 1e-6 * (emax + 1e-8) && fabs(dy) < 1e-5) {
             lin_stress(S, dS, de);
             *tau_out = norm3(S);
             *dg_out = dg;
@@ -506,11 +509,10 @@ static int net_return(const net_par *np, double J, const double btr[3], double e
     return -1;
 }
 
-/* From the eigenvalues beta_i of the trial b^e: the isochoric B_tr = beta / det^(1/3). */
-static void iso_b(const double beta[3], double btr[3])
+/* From the eigenvalues beta_i of the trial b^e: the isochoric B_tr = J_e^(-2/3) beta, J_e = J (det Fv = 1). */
+static void iso_b(const double beta[3], double jm23, double btr[3])
 {
-    double c = cbrt(beta[0] * beta[1] * beta[2]), ic = 1.0 / c;
-    for (int i = 0; i < 3; i++) btr[i] = beta[i] * ic;
+    for (int i = 0; i < 3; i++) btr[i] = beta[i] * jm23;
 }
 
 /* exp-map factors exp(d_i), d = e - e_tr made exactly trace-free so det Fv is preserved. */
@@ -582,7 +584,7 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
                      double fv[9], double sig[9], double *tau_out, double *dg_out, double *lam_out)
 {
     if (np->ln_a == -INFINITY) return 0;
-    double cr = cbrt(J), jm23 = 1.0 / (cr * cr), bs[9];
+    double jm23 = np->jm23, bs[9];
     for (int i = 0; i < 9; i++) bs[i] = jm23 * be[i];
     double i1 = bs[0] + bs[4] + bs[8], m3 = i1 / 3.0, lam = sqrt(m3);
     double dev[9];
@@ -637,7 +639,7 @@ static int net_update3(const net_par *np, const double f[9], double J, double fv
     eig_sym3(be, beta, v);
     for (int i = 0; i < 3; i++)
         if (!(beta[i] > 0)) return -1;
-    iso_b(beta, btr);
+    iso_b(beta, np->jm23, btr);
     if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
     if (net_return(np, J, btr, e, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);
@@ -709,25 +711,48 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     double e8 = f[8] / fv[8];
     double b00 = e0 * e0 + e1 * e1, b01 = e0 * e3 + e1 * e4, b11 = e3 * e3 + e4 * e4;
     double beta[3], cs, sn, btr[3], e[3], B[3], S[3], x[3];
-    {
-        double fe3[9] = {e0, e1, 0, e3, e4, 0, 0, 0, e8}, be3[9] = {b00, b01, 0, b01, b11, 0, 0, 0, e8 * e8};
-        double lam_f, fv3[9], sig3[9];
-        if (fast_step(np, J, fe3, be3, f, fv3, sig3, tau, dg, &lam_f)) {
-            if (w8_trial) *w8_trial = lam_f;
-            fv[0] = fv3[0];
-            fv[1] = fv3[1];
-            fv[3] = fv3[3];
-            fv[4] = fv3[4];
-            fv[8] = fv3[8];
-            memcpy(sig, sig3, 9 * sizeof *sig);
+    if (np->ln_a != -INFINITY) {
+        /* the fast path of fast_step (see there) on the block form */
+        double j = np->jm23, s00 = j * b00, s01 = j * b01, s11 = j * b11, s22 = j * e8 * e8;
+        double m3 = (s00 + s11 + s22) / 3.0, lam = sqrt(m3);
+        double d00 = s00 - m3, d11 = s11 - m3, d22 = s22 - m3;
+        double nd = sqrt(d00 * d00 + 2.0 * s01 * s01 + d11 * d11 + d22 * d22);
+        double c = np->mu / (J * np->linv0) * pd_tnm_inv_langevin(lam / np->lam_l) / lam, t = c * nd;
+        double ln_dg = t > 1e-300 ? np->ln_a + np->m * (log(t) - log(np->s)) : 0.0;
+        if (t > 1e-300 && ln_dg + log(6.0 * c * 3.0 * m3 / t) < -16.1) {
+            double g = exp(ln_dg), in = 1.0 / nd;
+            double n00 = d00 * in, n01 = s01 * in, n11 = d11 * in, n22 = d22 * in;
+            /* N b* (symmetric: N and b* commute) and N^2 */
+            double q00 = n00 * s00 + n01 * s01, q01 = n00 * s01 + n01 * s11, q11 = n01 * s01 + n11 * s11;
+            double q22 = n22 * s22, tq = (q00 + q11 + q22) / 3.0;
+            double vol = np->kap * (J - 1.0);
+            sig[0] = c * (d00 - 2.0 * g * (q00 - tq)) + vol;
+            sig[4] = c * (d11 - 2.0 * g * (q11 - tq)) + vol;
+            sig[8] = c * (d22 - 2.0 * g * (q22 - tq)) + vol;
+            sig[1] = sig[3] = c * (s01 - 2.0 * g * q01);
             sig[2] = sig[5] = sig[6] = sig[7] = 0.0;
+            double nq = q00 * n00 + 2.0 * q01 * n01 + q11 * n11 + q22 * n22;
+            *tau = t * (1.0 - 2.0 * g * nq / nd);
+            *dg = g;
+            if (w8_trial) *w8_trial = lam;
+            double h = 0.5 * g * g;
+            double m00 = 1.0 - g * n00 + h * (n00 * n00 + n01 * n01), m01 = -g * n01 + h * n01 * (n00 + n11);
+            double m11 = 1.0 - g * n11 + h * (n01 * n01 + n11 * n11), m22 = 1.0 - g * n22 + h * n22 * n22;
+            double a0 = m00 * e0 + m01 * e3, a1 = m00 * e1 + m01 * e4, a3 = m01 * e0 + m11 * e3, a4 = m01 * e1 + m11 * e4;
+            double da = a0 * a4 - a1 * a3;
+            double k0 = a4 / da, k1 = -a1 / da, k3 = -a3 / da, k4 = a0 / da;
+            fv[0] = k0 * f[0] + k1 * f[3];
+            fv[1] = k0 * f[1] + k1 * f[4];
+            fv[3] = k3 * f[0] + k4 * f[3];
+            fv[4] = k3 * f[1] + k4 * f[4];
+            fv[8] = f[8] / (m22 * e8);
             return 0;
         }
     }
     eig_sym2(b00, b01, b11, &beta[0], &beta[1], &cs, &sn);
     beta[2] = e8 * e8;
     if (!(beta[0] > 0) || !(beta[1] > 0) || !(beta[2] > 0)) return -1;
-    iso_b(beta, btr);
+    iso_b(beta, np->jm23, btr);
     if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
     if (net_return(np, J, btr, e, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);

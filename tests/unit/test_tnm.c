@@ -478,6 +478,30 @@ PD_TEST(tnm, axi_equals_full)
     PD_EXPECT_REL(sa.dissipated_j_m3, s.dissipated_j_m3, 1e-8, "same dissipation");
 }
 
+/* ---- the same with small strains, where the negligible-flow fast paths take the steps ---- */
+PD_TEST(tnm, axi_equals_full_fast_paths)
+{
+    pd_tnm_params p;
+    pd_tnm_params_pa6_provisional(&p);
+    pd_tnm_state s, sa;
+    pd_tnm_state_init(&p, &s);
+    pd_tnm_state_init(&p, &sa);
+    double smax = 0;
+    for (int i = 1; i <= 4000; i++) {
+        double ph = 2 * M_PI * (i % 1000) / 1000.0, amp = i <= 2000 ? 0.005 : 0.05;
+        double ez = -0.2 * amp * (1 - cos(ph)), g = 0.15 * amp * sin(ph), er = -0.36 * ez;
+        double f[9] = {exp(er), g, 0, 0, exp(ez), 0, 0, 0, exp(er)}, sig[9], sig_a[9];
+        PD_EXPECT(pd_tnm_update(&p, f, 1e-7, &s, sig) == PD_OK, "full update");
+        PD_EXPECT(pd_tnm_update_axi(&p, f, 1e-7, &sa, sig_a) == PD_OK, "axi update");
+        PD_EXPECT(max_abs_diff(sig, sig_a, 9) < 1e-2, "axi sigma = full sigma (diff %g Pa)", max_abs_diff(sig, sig_a, 9));
+        PD_EXPECT(max_abs_diff(s.fv_a, sa.fv_a, 9) < 1e-11, "axi Fv_A = full Fv_A");
+        if (fabs(sig[4]) > smax) smax = fabs(sig[4]);
+    }
+    PD_EXPECT(smax > 1e7, "the path reaches flow (max |sigma_zz| %g)", smax);
+    PD_EXPECT(s.dissipated_j_m3 > 0, "and dissipates");
+    PD_EXPECT_REL(sa.dissipated_j_m3, s.dissipated_j_m3, 1e-9, "same dissipation");
+}
+
 /* ---- T15: implicit update stable and within 1 % of converged at increments up to 0.05 ---- */
 PD_TEST(tnm, large_step_stability)
 {

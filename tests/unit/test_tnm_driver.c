@@ -39,7 +39,7 @@ PD_TEST(tnm_driver, program_unload_and_recovery)
     /* the first sample at zero stress ends the unloading */
     int z = -1;
     for (int i = peak; i < r->n; i++)
-        if (fabs(r->s[i].sigma_zz_pa) < 1.0) {
+        if (fabs(r->s[i].sigma_zz_pa) <= 1e-10 * pd_tnm_bulk_modulus_pa(&p)) {
             z = i;
             break;
         }
@@ -48,8 +48,9 @@ PD_TEST(tnm_driver, program_unload_and_recovery)
     const pd_tnm_sample *end = &r->s[r->n - 1];
     PD_EXPECT_NEAR(end->time_s - r->s[z].time_s, 1e4, 1e-6, "recovery lasted 1e4 s");
     PD_EXPECT_NEAR(end->strain_zz, -0.1092, 5e-4, "T11 residual strain after 1e4 s at zero stress");
-    PD_EXPECT_NEAR(end->sigma_zz_pa, 0.0, 1.0, "zero stress during recovery");
-    PD_EXPECT(fabs(end->sigma_rr_pa) < 1.0, "zero lateral stress");
+    /* the driver's tolerance: 1e-10 of the bulk modulus (1.8 Pa here) */
+    PD_EXPECT_NEAR(end->sigma_zz_pa, 0.0, 1e-10 * pd_tnm_bulk_modulus_pa(&p), "zero stress during recovery");
+    PD_EXPECT(fabs(end->sigma_rr_pa) <= 1e-10 * pd_tnm_bulk_modulus_pa(&p), "zero lateral stress");
     free(r);
 }
 
