@@ -298,6 +298,7 @@ typedef struct net_par {
     double m;     /* flow exponent */
     double ln_a;  /* ln(dt gamma_dot0 g_theta); -INFINITY when dt = 0 */
     double jm23;  /* J^(-2/3) */
+    double ln_s;  /* ln s */
 } net_par;
 
 typedef struct step_const {
@@ -357,6 +358,7 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
     np->s = tau_hat + p->a_pressure * (pr > 0 ? pr : 0.0);
     np->m = m;
     np->ln_a = c->ln_rate;
+    np->ln_s = log(np->s);
     double cr = cbrt(J);
     np->jm23 = 1.0 / (cr * cr);
 }
@@ -374,10 +376,17 @@ static double expx(double x)
 
 /* B: isochoric principal stretches squared, B_i = exp(2 e_i) with e the deviatoric principal log
  * strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j (optional). */
-static void dev_stress(const net_par *np, double J, const double B[3], double S[3], double *dS)
+static void dev_stress_pre(const net_par *np, double J, const double B[3], double S[3], double *dS,
+                           const double *pre)
 {
     double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0, lam = sqrt(m3);
-    double dli, li = linv_d(lam / np->lam_l, &dli);
+    double dli, li;
+    if (pre) {
+        li = pre[0];
+        dli = pre[1];
+    } else {
+        li = linv_d(lam / np->lam_l, &dli);
+    }
     double cj = np->mu / (J * np->linv0);
     double c = cj * li / lam;
     for (int i = 0; i < 3; i++) S[i] = c * (B[i] - m3);
@@ -387,6 +396,11 @@ static void dev_stress(const net_par *np, double J, const double B[3], double S[
         for (int j = 0; j < 3; j++)
             dS[3 * i + j] = dc * B[j] / (3.0 * lam) * (B[i] - m3) + c * ((i == j ? 2.0 * B[i] : 0.0) -
                                                                           (2.0 / 3.0) * B[j]);
+}
+
+static void dev_stress(const net_par *np, double J, const double B[3], double S[3], double *dS)
+{
+    dev_stress_pre(np, J, B, S, dS, NULL);
 }
 
 static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
@@ -419,19 +433,19 @@ static void lin_stress(double S[3], const double dS[9], const double de[3])
 /* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
  * trial stretches squared. Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), B = exp(2 e),
  * S (deviatoric stress at e), tau, dgamma. Returns 0, or -1 if Newton failed. */
-static int net_return(const net_par *np, double J, const double btr[3], double e[3], double B[3],
-                      double S[3], double *tau_out, double *dg_out)
+static int net_return(const net_par *np, double J, const double btr[3], const double *pre, double e[3],
+                      double B[3], double S[3], double *tau_out, double *dg_out)
 {
     double dS[9];
     e[0] = e[1] = e[2] = 0.0;
     memcpy(B, btr, 3 * sizeof *B);
-    dev_stress(np, J, B, S, dS);
+    dev_stress_pre(np, J, B, S, dS, pre);
     double tau = norm3(S);
     *dg_out = 0.0;
     *tau_out = tau;
     if (!(tau > 1e-300) || np->ln_a == -INFINITY) return 0;
     double N[3] = {S[0] / tau, S[1] / tau, S[2] / tau};
-    const double ln_s = log(np->s);
+    const double ln_s = np->ln_s;
     double ln_dg_tr = np->ln_a + np->m * (log(tau) - ln_s);
     /* stiffness along N, linearised at the trial state */
     double k = 0;
@@ -598,7 +612,7 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
     double c = np->mu / (J * np->linv0) * pd_tnm_inv_langevin(lam / np->lam_l) / lam;
     double tau = c * nd;
     if (!(tau > 1e-300)) return 0;
-    double ln_dg = np->ln_a + np->m * (log(tau) - log(np->s));
+    double ln_dg = np->ln_a + np->m * (log(tau) - np->ln_s);
     double k_up = 6.0 * c * i1;
     if (!(ln_dg + log(k_up / tau) < -16.1)) return 0; /* x < 1e-7 */
     double dg = exp(ln_dg), in = 1.0 / nd, n[9], nb[9], n2[9];
@@ -641,7 +655,7 @@ static int net_update3(const net_par *np, const double f[9], double J, double fv
         if (!(beta[i] > 0)) return -1;
     iso_b(beta, np->jm23, btr);
     if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
-    if (net_return(np, J, btr, e, B, S, tau, dg)) return -1;
+    if (net_return(np, J, btr, NULL, e, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);
     flow_factors(e, x);
     double minv[9];
@@ -711,14 +725,18 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     double e8 = f[8] / fv[8];
     double b00 = e0 * e0 + e1 * e1, b01 = e0 * e3 + e1 * e4, b11 = e3 * e3 + e4 * e4;
     double beta[3], cs, sn, btr[3], e[3], B[3], S[3], x[3];
+    double pre[2];
+    int have_pre = 0;
     if (np->ln_a != -INFINITY) {
         /* the fast path of fast_step (see there) on the block form */
         double j = np->jm23, s00 = j * b00, s01 = j * b01, s11 = j * b11, s22 = j * e8 * e8;
         double m3 = (s00 + s11 + s22) / 3.0, lam = sqrt(m3);
         double d00 = s00 - m3, d11 = s11 - m3, d22 = s22 - m3;
         double nd = sqrt(d00 * d00 + 2.0 * s01 * s01 + d11 * d11 + d22 * d22);
-        double c = np->mu / (J * np->linv0) * pd_tnm_inv_langevin(lam / np->lam_l) / lam, t = c * nd;
-        double ln_dg = t > 1e-300 ? np->ln_a + np->m * (log(t) - log(np->s)) : 0.0;
+        pre[0] = linv_d(lam / np->lam_l, &pre[1]);
+        have_pre = 1;
+        double c = np->mu / (J * np->linv0) * pre[0] / lam, t = c * nd;
+        double ln_dg = t > 1e-300 ? np->ln_a + np->m * (log(t) - np->ln_s) : 0.0;
         if (t > 1e-300 && ln_dg + log(6.0 * c * 3.0 * m3 / t) < -16.1) {
             double g = exp(ln_dg), in = 1.0 / nd;
             double n00 = d00 * in, n01 = s01 * in, n11 = d11 * in, n22 = d22 * in;
@@ -754,7 +772,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     if (!(beta[0] > 0) || !(beta[1] > 0) || !(beta[2] > 0)) return -1;
     iso_b(beta, np->jm23, btr);
     if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
-    if (net_return(np, J, btr, e, B, S, tau, dg)) return -1;
+    if (net_return(np, J, btr, have_pre ? pre : NULL, e, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);
     double cc = cs * cs, ss = sn * sn, csn = cs * sn;
     sig[0] = S[0] * cc + S[1] * ss + vol;
@@ -937,18 +955,10 @@ static void sym_fn2(double a, double b, double d, double (*fn)(double), double *
 
 static double half_exp(double x) { return exp(0.5 * x); }
 
-/* The update depends on F only through C (isotropy, zero plastic spin), so an intermediate sub-step
- * may use U = exp(L/2) with L = ln C interpolated linearly (constant log-strain rate on coaxial paths):
- * objective for any rotation between the steps. */
-pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
-                        double sigma_pa[9])
+/* n sub-steps from the state's f_prev to f, full 3x3. */
+static pd_status substeps3(const pd_tnm_params *p, const double f[9], double dt_s, const double c0[9],
+                           const double c1[9], int n, pd_tnm_state *w, double sigma_pa[9])
 {
-    double c0[9], c1[9], dc[9];
-    ftf3(s->f_prev, c0);
-    ftf3(f, c1);
-    for (int i = 0; i < 9; i++) dc[i] = c1[i] - c0[i];
-    int n = isfinite(dc[0]) ? n_sub(dc) : 1;
-    pd_tnm_state w = *s;
     if (n > 1) {
         double l0[9], l1[9];
         sym_fn3(c0, log, l0);
@@ -957,21 +967,73 @@ pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, 
             double lk[9], u[9], sig[9];
             for (int i = 0; i < 9; i++) lk[i] = l0[i] + (double)k / n * (l1[i] - l0[i]);
             sym_fn3(lk, half_exp, u);
-            if (step3(p, u, dt_s / n, &w, sig)) return PD_ENUMERIC;
+            if (step3(p, u, dt_s / n, w, sig)) return PD_ENUMERIC;
         }
     }
-    pd_status rc = step3(p, f, dt_s / n, &w, sigma_pa);
-    if (rc) return rc;
-    memcpy(w.f_prev, f, sizeof w.f_prev);
-    *s = w;
-    return PD_OK;
+    return step3(p, f, dt_s / n, w, sigma_pa);
+}
+
+/* The same on the axisymmetric block form (c0, c1: block C). */
+static pd_status substeps_axi(const pd_tnm_params *p, const double f[9], double dt_s, const double c0[9],
+                              const double c1[9], int n, pd_tnm_state *w, double sigma_pa[9])
+{
+    if (n > 1) {
+        double a0, b0, d0, a1, b1, d1;
+        sym_fn2(c0[0], c0[1], c0[4], log, &a0, &b0, &d0);
+        sym_fn2(c1[0], c1[1], c1[4], log, &a1, &b1, &d1);
+        double h0 = log(c0[8]), h1 = log(c1[8]);
+        for (int k = 1; k < n; k++) {
+            double t = (double)k / n, u[9] = {0}, sig[9];
+            sym_fn2(a0 + t * (a1 - a0), b0 + t * (b1 - b0), d0 + t * (d1 - d0), half_exp, &u[0], &u[1], &u[4]);
+            u[3] = u[1];
+            u[8] = exp(0.5 * (h0 + t * (h1 - h0)));
+            if (step_axi(p, u, dt_s / n, w, sig)) return PD_ENUMERIC;
+        }
+    }
+    return step_axi(p, f, dt_s / n, w, sigma_pa);
+}
+
+/* Run the sub-steps; should the implicit return fail (it has not in any test), retry with 4, 16, ...
+ * times as many sub-steps before giving up. */
+static pd_status update_common(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
+                               double sigma_pa[9], int axi, const double c0[9], const double c1[9])
+{
+    double dc[9];
+    for (int i = 0; i < 9; i++) dc[i] = c1[i] - c0[i];
+    int n = isfinite(dc[0] + dc[1] + dc[2] + dc[4] + dc[5] + dc[8]) ? n_sub(dc) : 1;
+    for (;;) {
+        pd_tnm_state w = *s;
+        pd_status rc = axi ? substeps_axi(p, f, dt_s, c0, c1, n, &w, sigma_pa)
+                           : substeps3(p, f, dt_s, c0, c1, n, &w, sigma_pa);
+        if (rc == PD_OK) {
+            memcpy(w.f_prev, f, sizeof w.f_prev);
+            *s = w;
+            return PD_OK;
+        }
+        if (n >= 4 * SUB_MAX || !isfinite(dc[0] + dc[4] + dc[8])) return rc;
+        n = n < 4 ? 4 : 4 * n;
+    }
+}
+
+/* The update depends on F only through C (isotropy, zero plastic spin), so an intermediate sub-step
+ * may use U = exp(L/2) with L = ln C interpolated linearly (constant log-strain rate on coaxial paths):
+ * objective for any rotation between the steps. */
+pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
+                        double sigma_pa[9])
+{
+    if (check_f(f, dt_s, det3(f))) return PD_ENUMERIC;
+    double c0[9], c1[9];
+    ftf3(s->f_prev, c0);
+    ftf3(f, c1);
+    return update_common(p, f, dt_s, s, sigma_pa, 0, c0, c1);
 }
 
 pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
                             double sigma_pa[9])
 {
+    if (check_f(f, dt_s, (f[0] * f[4] - f[1] * f[3]) * f[8])) return PD_ENUMERIC;
     const double *g = s->f_prev;
-    double c0[9] = {0}, c1[9] = {0}, dc[9];
+    double c0[9] = {0}, c1[9] = {0};
     c0[0] = g[0] * g[0] + g[3] * g[3];
     c0[1] = c0[3] = g[0] * g[1] + g[3] * g[4];
     c0[4] = g[1] * g[1] + g[4] * g[4];
@@ -980,26 +1042,5 @@ pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt
     c1[1] = c1[3] = f[0] * f[1] + f[3] * f[4];
     c1[4] = f[1] * f[1] + f[4] * f[4];
     c1[8] = f[8] * f[8];
-    for (int i = 0; i < 9; i++) dc[i] = c1[i] - c0[i];
-    int n = isfinite(dc[0] + dc[1] + dc[4] + dc[8]) ? n_sub(dc) : 1;
-    pd_tnm_state w = *s;
-    if (n > 1) {
-        double a0, b0, d0, a1, b1, d1;
-        sym_fn2(c0[0], c0[1], c0[4], log, &a0, &b0, &d0);
-        sym_fn2(c1[0], c1[1], c1[4], log, &a1, &b1, &d1);
-        double h0 = log(c0[8]), h1 = log(c1[8]);
-        for (int k = 1; k < n; k++) {
-            double t = (double)k / n, u[9] = {0}, sig[9];
-            sym_fn2(a0 + t * (a1 - a0), b0 + t * (b1 - b0), d0 + t * (d1 - d0), half_exp, &u[0], &u[1],
-                    &u[4]);
-            u[3] = u[1];
-            u[8] = exp(0.5 * (h0 + t * (h1 - h0)));
-            if (step_axi(p, u, dt_s / n, &w, sig)) return PD_ENUMERIC;
-        }
-    }
-    pd_status rc = step_axi(p, f, dt_s / n, &w, sigma_pa);
-    if (rc) return rc;
-    memcpy(w.f_prev, f, sizeof w.f_prev);
-    *s = w;
-    return PD_OK;
+    return update_common(p, f, dt_s, s, sigma_pa, 1, c0, c1);
 }
