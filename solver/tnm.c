@@ -75,25 +75,24 @@ void pd_tnm_params_book_example(pd_tnm_params *p)
     p->q = 0.0;
 }
 
-/* PROVISIONAL PA6 (dry) by hand from the tnm.md sec. 2.5 recipe and pa6_data.md sec. 6 targets:
- * G0 = E/(2(1+nu)) = 1.08 GPa (E 3.0 GPa, nu 0.39), K_tot = 5.9 GPa (c_L 2600 m/s, impact), network A the
- * rate-sensitive process (m 5), B the quasi-static one (m 50), C from the hardening to 0.8. Not fitted;
- * the shipped set is schema/materials/pa6.json produced by `polydep calibrate`. */
+/* PA6 (dry), PROVISIONAL: the shipped schema/materials/pa6.json to 6 digits, for code that has no JSON
+ * loader (solver tests, the impact solver's own tests). That set is fitted by `polydep calibrate` to
+ * provisional targets, NOT to measured curves (docs/tnm.md sec. 4); a test keeps the two in step. */
 void pd_tnm_params_pa6_provisional(pd_tnm_params *p)
 {
     params_common(p);
-    p->mu_a_pa = 600e6;
-    p->lambda_lock = 3.0;
-    p->kappa_pa = 5.9e9 / 3.0;
-    p->tau_hat_a_pa = 11e6;
+    p->mu_a_pa = 4.22865e8;
+    p->lambda_lock = 1.7;
+    p->kappa_pa = 5.9e9 / 3.0; /* K_tot 5.9 GPa, per-network convention */
+    p->tau_hat_a_pa = 1.54493e7;
     p->a_pressure = 0.0;
-    p->m_a = 5.0;
-    p->mu_bi_pa = 430e6;
-    p->mu_bf_pa = 200e6;
-    p->beta = 10.0;
-    p->tau_hat_b_pa = 62e6;
-    p->m_b = 50.0;
-    p->mu_c_pa = 50e6;
+    p->m_a = 8.1724;
+    p->mu_bi_pa = 6.28636e8;
+    p->mu_bf_pa = 5.00065e7;
+    p->beta = 8.48744;
+    p->tau_hat_b_pa = 7.46383e7;
+    p->m_b = 99.9934;
+    p->mu_c_pa = 1.18909e7;
     p->q = 0.0;
 }
 

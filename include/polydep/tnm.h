@@ -76,8 +76,8 @@ pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt
                             double sigma_pa[9]);
 
 /* Parameter sets. UHMWPE: Bergstrom & Bischoff 2010 Table 1 (research/tnm.md sec. 2.1). Book example:
- * sec. 2.2 (not a real material). PA6 provisional: the sec. 2.5 recipe with the pa6_data.md targets by
- * hand (dry, E 3 GPa, nu 0.39, K_tot 5.9 GPa); NOT a calibration, superseded by schema/materials/pa6.json. */
+ * sec. 2.2 (not a real material). PA6 provisional: the shipped schema/materials/pa6.json to 6 digits
+ * (fitted by `polydep calibrate` to PROVISIONAL targets, not measured curves; docs/tnm.md). */
 void pd_tnm_params_uhmwpe(pd_tnm_params *p);
 void pd_tnm_params_book_example(pd_tnm_params *p);
 void pd_tnm_params_pa6_provisional(pd_tnm_params *p);

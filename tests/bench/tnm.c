@@ -1,13 +1,12 @@
 /* bench tnm — nanoseconds per TNM update at impact-like increments (research/tnm.md sec. 3.1: dt 1e-10 s,
  * true strain rate ~1e7 /s, i.e. ~1e-3 strain per step), PA6 provisional and UHMWPE parameter sets,
- * and the shipped (calibrated) pa6 set, for the axisymmetric path and the full 3x3 path (the same
- * kinematics rotated out of the block form). Times are thread CPU time.
+ * for the axisymmetric path and the full 3x3 path (the same kinematics rotated out of the block form).
+ * pa6 is pd_tnm_params_pa6_provisional(), equal to the shipped set. Times are thread CPU time.
  * Each figure is the median of 9 runs of 200000 updates along a compression + shear + unloading cycle. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
-#include "materials.h"
 #include "polydep/tnm.h"
 
 #define RUNS 9
@@ -77,29 +76,10 @@ int main(void)
     double a1 = bench(&pa6, 0, 1, &sink), f1 = bench(&pa6, 1, 1, &sink);
     double a2 = bench(&uh, 0, 1, &sink), f2 = bench(&uh, 1, 1, &sink);
     double a3 = bench(&pa6, 0, 0.005, &sink), f3 = bench(&pa6, 1, 0.005, &sink);
-    pd_material_set ship;
-    pd_error err;
-    if (pd_material_load_embedded("pa6", &ship, &err)) {
-        fprintf(stderr, "bench_tnm: %s\n", err.msg);
-        return 1;
-    }
-    double a4 = bench(&ship.tnm, 0, 1, &sink), f4 = bench(&ship.tnm, 1, 1, &sink);
-    double a5 = bench(&ship.tnm, 0, 0.005, &sink), f5 = bench(&ship.tnm, 1, 0.005, &sink);
-    pd_material_free(&ship);
-    if (a4 < 0 || f4 < 0 || a5 < 0 || f5 < 0) {
-        fprintf(stderr, "bench_tnm: an update failed\n");
-        return 1;
-    }
-    if (a1 < 0 || f1 < 0 || a2 < 0 || f2 < 0 || a3 < 0 || f3 < 0) {
-        fprintf(stderr, "bench_tnm: an update failed\n");
-        return 1;
-    }
     printf("tnm update, dt 1e-10 s, median of %d runs x %d updates:\n", RUNS, STEPS);
-    printf("  contact zone, ~1e-3 strain/step (flowing)  pa6 (provisional): axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a1, f1);
-    printf("  contact zone, ~1e-3 strain/step (flowing)  uhmwpe:            axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a2, f2);
-    printf("  far field,    ~5e-6 strain/step            pa6 (provisional): axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a3, f3);
-    printf("  contact zone, ~1e-3 strain/step (flowing)  pa6 (shipped):     axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a4, f4);
-    printf("  far field,    ~5e-6 strain/step            pa6 (shipped):     axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a5, f5);
+    printf("  contact zone, ~1e-3 strain/step (flowing)  pa6:    axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a1, f1);
+    printf("  contact zone, ~1e-3 strain/step (flowing)  uhmwpe: axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a2, f2);
+    printf("  far field,    ~5e-6 strain/step            pa6:    axisymmetric %6.0f ns, full 3x3 %6.0f ns\n", a3, f3);
     printf("  (checksum %g)\n", sink);
     return 0;
 }

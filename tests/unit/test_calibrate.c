@@ -11,6 +11,7 @@ PD_TEST(calibrate, recovers_known_parameters)
     gsl_set_error_handler_off();
     pd_tnm_params truth;
     pd_tnm_params_pa6_provisional(&truth);
+    truth.m_b = 40; /* inside its default bounds 1..100 (the shipped set sits on 100) */
     static const double rates[3] = {1e-3, 1.0, 1e3}, strains[5] = {-0.02, -0.05, -0.1, -0.2, -0.4};
     pd_calib_point pts[16];
     size_t n = 0;

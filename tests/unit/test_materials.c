@@ -1,6 +1,7 @@
 /* test_materials.c — material sets as data: the embedded sets load and equal the solver's reference
  * parameters; malformed files are refused with a message naming the field; a set survives a
  * format -> parse round trip. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -152,5 +153,23 @@ PD_TEST(materials, files_and_round_trip)
     PD_EXPECT(pd_material_load_file("/nonexistent/x.json", &m, &err) == PD_ENOTFOUND, "missing file");
     PD_EXPECT(strstr(err.msg, "/nonexistent/x.json") != NULL, "message names the file: %s", err.msg);
     PD_EXPECT(pd_material_load_any("pa6", &m, &err) == PD_OK, "an id loads the embedded set: %s", err.msg);
+    pd_material_free(&m);
+}
+
+/* The solver's built-in PA6 (for code without a JSON loader) is the shipped pa6.json to 6 digits. */
+PD_TEST(materials, builtin_pa6_equals_shipped)
+{
+    pd_material_set m;
+    pd_error err;
+    PD_EXPECT(pd_material_load_embedded("pa6", &m, &err) == PD_OK, "%s", err.msg);
+    pd_tnm_params b;
+    pd_tnm_params_pa6_provisional(&b);
+    const double got[13] = {b.mu_a_pa, b.lambda_lock, b.kappa_pa, b.tau_hat_a_pa, b.a_pressure, b.m_a, b.mu_bi_pa,
+                            b.mu_bf_pa, b.beta, b.tau_hat_b_pa, b.m_b, b.mu_c_pa, b.q};
+    const double want[13] = {m.tnm.mu_a_pa, m.tnm.lambda_lock, m.tnm.kappa_pa, m.tnm.tau_hat_a_pa, m.tnm.a_pressure,
+                             m.tnm.m_a, m.tnm.mu_bi_pa, m.tnm.mu_bf_pa, m.tnm.beta, m.tnm.tau_hat_b_pa, m.tnm.m_b,
+                             m.tnm.mu_c_pa, m.tnm.q};
+    for (int i = 0; i < 13; i++) PD_EXPECT_NEAR(got[i], want[i], 1e-5 * fabs(want[i]), "built-in pa6 parameter");
+    PD_EXPECT_INT(b.kappa_mode, m.tnm.kappa_mode, "kappa_mode");
     pd_material_free(&m);
 }

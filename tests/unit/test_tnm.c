@@ -614,7 +614,8 @@ PD_TEST(tnm, wave_speed)
     pd_tnm_params p;
     pd_tnm_params_pa6_provisional(&p);
     double c0 = pd_tnm_wave_speed_m_s(&p, NULL, NULL, 1140);
-    PD_EXPECT_REL(c0, sqrt((5.9e9 + 4.0 / 3.0 * 1.08e9) / 1140), 1e-9, "c_L at rest");
+    double g0 = p.mu_a_pa + p.mu_bi_pa + p.mu_c_pa;
+    PD_EXPECT_REL(c0, sqrt((5.9e9 + 4.0 / 3.0 * g0) / 1140), 1e-9, "c_L at rest");
     PD_EXPECT(c0 > 2400 && c0 < 2700, "PA6 provisional c_L %g near 2600 m/s", c0);
     pd_tnm_state s;
     pd_tnm_state_init(&p, &s);
