@@ -624,3 +624,41 @@ PD_TEST(tnm, wave_speed)
     double fl[9] = {1.6, 0, 0, 0, 1 / (1.6 * 1.6), 0, 0, 0, 1.6};
     PD_EXPECT(pd_tnm_wave_speed_m_s(&p, &s, fl, 1140) > c0, "stretched chains stiffen");
 }
+
+/* ---- temperature factors (tnm.md sec. 1.7): off by default; when on, f_theta scales the moduli and
+ * g_theta = (theta/theta0)^n the flow rates ---- */
+PD_TEST(tnm, temperature_factors_switch)
+{
+    pd_tnm_params p, q;
+    pd_tnm_params_uhmwpe(&p);
+    PD_EXPECT_INT(p.temperature_factors, 0, "off by default");
+    q = p;
+    q.temperature_factors = 1;
+    q.theta0_k = 296;
+    q.temperature_k = 346;
+    q.theta_hat_k = -100; /* f = 1 + 50 / -100 = 0.5 */
+    q.n_temp = 0;
+    PD_EXPECT_REL(pd_tnm_shear_modulus_pa(&q), 0.5 * pd_tnm_shear_modulus_pa(&p), 1e-12, "G0 halves");
+    /* off again: the same temperature data change nothing */
+    pd_tnm_params r = q;
+    r.temperature_factors = 0;
+    PD_EXPECT_REL(pd_tnm_shear_modulus_pa(&r), pd_tnm_shear_modulus_pa(&p), 1e-12, "switch off ignores theta");
+    /* g_theta: single network in steady flow; (theta/theta0)^n = 10 is worth one decade of rate */
+    pd_tnm_params s1 = p;
+    s1.mu_c_pa = 0;
+    s1.mu_bi_pa = s1.mu_bf_pa = 0;
+    s1.a_pressure = 0;
+    pd_tnm_params s2 = s1;
+    s2.temperature_factors = 1;
+    s2.theta0_k = 300;
+    s2.temperature_k = 600;
+    s2.theta_hat_k = 0; /* no modulus change */
+    s2.n_temp = log(10.0) / log(2.0);
+    double at = -0.6, g1, g2;
+    pd_tnm_point pt;
+    pd_tnm_point_init(&s1, &pt);
+    PD_EXPECT(ramp(&s1, &pt, -0.6, 1.0, 1e-4, &at, &g1, 1) == 0, "ramp");
+    pd_tnm_point_init(&s2, &pt);
+    PD_EXPECT(ramp(&s2, &pt, -0.6, 1.0, 1e-4, &at, &g2, 1) == 0, "ramp hot");
+    PD_EXPECT_REL(g1 / g2, pow(10.0, 1.0 / s1.m_a), 2e-4, "a tenfold flow rate lowers the flow stress by 10^(1/m)");
+}
