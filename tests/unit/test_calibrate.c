@@ -119,11 +119,31 @@ PD_TEST(calibrate, cli_writes_a_material_with_provenance)
              bin, start, data, out);
     int rc = system(cmd);
     pd_status lr = pd_material_load_file(out, &m, &err);
+    /* the same curves as engineering values (compression positive): e = 1 - exp(-eps), s = sigma exp(eps) */
+    static const double tr[8][3] = {{1e-2, 0.05, 21.86}, {1e-2, 0.1, 25.98}, {1e-2, 0.2, 29.15}, {1e-2, 0.5, 38.07},
+                                    {1e3, 0.05, 25.69},  {1e3, 0.1, 33.57},  {1e3, 0.2, 47.86},  {1e3, 0.5, 56.94}};
+    fp = fopen(data, "w");
+    fprintf(fp, "strain_rate_per_s,eng_strain,eng_stress_MPa\n");
+    for (int i = 0; i < 8; i++) fprintf(fp, "%g,%.17g,%.17g\n", tr[i][0], 1 - exp(-tr[i][1]), tr[i][2] * exp(tr[i][1]));
+    fclose(fp);
+    char out2[] = "/tmp/pd-test-cal-out2-XXXXXX", cmd2[2048];
+    close(mkstemp(out2));
+    snprintf(cmd2, sizeof cmd2,
+             "%s calibrate --start %s --data %s --compression --engineering --fit tau_hat_b,m_b --step 1e-3 --out %s "
+             ">/dev/null 2>&1",
+             bin, start, data, out2);
+    int rc2 = system(cmd2);
+    pd_material_set m2;
+    pd_status lr2 = pd_material_load_file(out2, &m2, &err);
     unlink(data);
     unlink(start);
     unlink(out);
+    unlink(out2);
     PD_EXPECT(rc == 0, "%s failed", cmd);
     PD_EXPECT(lr == PD_OK, "written file loads: %s", err.msg);
+    PD_EXPECT(rc2 == 0 && lr2 == PD_OK, "%s failed", cmd2);
+    PD_EXPECT_REL(m2.tnm.tau_hat_b_pa, m.tnm.tau_hat_b_pa, 1e-6, "engineering input converted to the same fit");
+    pd_material_free(&m2);
     PD_EXPECT_REL(m.tnm.tau_hat_b_pa, 20.1e6, 0.03, "tau_hat_b back near Table 1");
     PD_EXPECT_REL(m.tnm.m_b, 20, 0.05, "m_b back near Table 1");
     PD_EXPECT(strcmp(m.id, "uhmwpe_fit") == 0 && strcmp(m.version, "9.9") == 0, "identity options");
