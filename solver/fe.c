@@ -6,6 +6,7 @@
 #include <string.h>
 
 #define PD_TWO_PI 6.283185307179586
+#define PD_FE_C_EVERY 4
 
 typedef struct fe_elem {
     int n[4];
@@ -14,6 +15,7 @@ typedef struct fe_elem {
     double sig[4];   /* material Cauchy stress rr, zz, tt, rz */
     double q[2];     /* hourglass mode displacement (stiffness part) */
     double ks;       /* hourglass stiffness, fixed at the first evaluation (a constant spring conserves) */
+    double c;        /* P-wave speed, refreshed every PD_FE_C_EVERY steps for the TNM (it costs 13 % of a step) */
     unsigned char alive;
 } fe_elem;
 
@@ -217,7 +219,10 @@ static pd_status material_stress(pd_fe *fe, size_t e, const double f9[9], double
     sig[1] = s9[4];
     sig[2] = s9[8];
     sig[3] = 0.5 * (s9[1] + s9[3]);
-    *c = pd_tnm_wave_speed_m_s(fe->mat.tnm, &fe->tnm_state[e], f9, fe->mat.density_kg_m3);
+    fe_elem *el = &fe->el[e];
+    if (!(el->c > 0) || (size_t)(fe->steps % PD_FE_C_EVERY) == e % PD_FE_C_EVERY)
+        el->c = pd_tnm_wave_speed_m_s(fe->mat.tnm, &fe->tnm_state[e], f9, fe->mat.density_kg_m3);
+    *c = el->c;
     return PD_OK;
 }
 
