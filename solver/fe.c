@@ -40,7 +40,7 @@ struct pd_fe {
 void pd_fe_controls_defaults(pd_fe_controls *c)
 {
     c->hourglass_viscous = 0.05;
-    c->hourglass_stiffness = 0.0; /* the stiffness form booked spurious negative energy (docs/impact.md) */
+    c->hourglass_stiffness = 0.0; /* off: see docs/impact.md (mesh convergence with deletion) */
     c->bulk_linear = 0.06;
     c->bulk_quadratic = 1.2;
     c->dt_safety = 0.8;
@@ -380,15 +380,6 @@ pd_status pd_fe_step(pd_fe *fe, pd_sphere *s, double mu, pd_fe_step_info *info, 
         x[2 * k] += dt * v[2 * k];
         x[2 * k + 1] += dt * v[2 * k + 1];
     }
-    /* energies of the hourglass and viscosity forces of step n: exact discrete work f . (v- + v+)/2 dt_avg */
-    double whg = 0, wbv = 0;
-    for (size_t i = 0; i < 2 * nn; i++) {
-        double vm = 0.5 * (vo[i] + v[i]) * dt_avg;
-        whg += fe->fhg[i] * vm;
-        wbv += fe->fbv[i] * vm;
-    }
-    fe->e_hg -= whg;
-    fe->e_bv -= wbv;
     info->contact_nodes = 0;
     info->sphere_force_n = 0;
     info->max_contact_radius_m = 0;
@@ -415,6 +406,16 @@ pd_status pd_fe_step(pd_fe *fe, pd_sphere *s, double mu, pd_fe_step_info *info, 
         info->sphere_force_n = PD_TWO_PI * (o->sphere_jn + o->sphere_jt) / dt_avg;
         info->max_contact_radius_m = o->max_contact_radius_m;
     }
+    /* energies of the hourglass and viscosity forces of step n, with the velocities after the contact
+     * correction (the velocities the step really produced): exact discrete work f . (v- + v+)/2 dt_avg */
+    double whg = 0, wbv = 0;
+    for (size_t i = 0; i < 2 * nn; i++) {
+        double vm = 0.5 * (vo[i] + v[i]) * dt_avg;
+        whg += fe->fhg[i] * vm;
+        wbv += fe->fbv[i] * vm;
+    }
+    fe->e_hg -= whg;
+    fe->e_bv -= wbv;
     fe->t_s += dt;
     fe->dt_prev = dt;
     fe->steps++;

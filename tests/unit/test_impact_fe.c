@@ -219,3 +219,32 @@ PD_TEST(impact_fe, hertz_rigid_sphere_10_m_s)
     PD_EXPECT_NEAR(r.energy_drift_frac, 0, 0.01, "total energy drift / KE0");
     pd_impact_result_free(&r);
 }
+
+/* the stiffness form of the hourglass control (off by default) must conserve energy as well */
+PD_TEST(impact_fe, hertz_energy_balance_with_hourglass_stiffness)
+{
+    pd_impact_input in;
+    pd_impact_input_defaults(&in);
+    in.particle_density_kg_m3 = 7800;
+    in.particle_diameter_m = 20e-6;
+    in.velocity_m_s = 10;
+    in.substrate_density_kg_m3 = 1300;
+    in.elastic_youngs_pa = 3e9;
+    in.elastic_poisson = 0.4;
+    in.failure_strain = 0;
+    in.friction = 0.25;
+    in.mesh = PD_MESH_COARSE;
+    pd_fe_controls ctl;
+    pd_fe_controls_defaults(&ctl);
+    ctl.hourglass_stiffness = 0.05;
+    in.fe_controls = &ctl;
+    pd_impact_result r;
+    pd_error err;
+    PD_EXPECT(pd_impact_run(&in, &r, &err) == PD_OK, "run: %s", err.msg);
+    pd_test_note(t, "coarse Hertz, hourglass stiffness 0.05, friction 0.25: drift %.2e, artificial %.3g J, friction %.3g J",
+                 r.energy_drift_frac, r.energy_final.artificial_j, r.energy_final.friction_j);
+    PD_EXPECT(r.energy_final.artificial_j >= 0, "artificial energy is not negative");
+    PD_EXPECT(r.energy_final.friction_j >= 0, "friction dissipation is not negative");
+    PD_EXPECT_NEAR(r.energy_drift_frac, 0, 0.01, "total energy drift / KE0");
+    pd_impact_result_free(&r);
+}
