@@ -248,3 +248,41 @@ PD_TEST(impact_fe, hertz_energy_balance_with_hourglass_stiffness)
     PD_EXPECT_NEAR(r.energy_drift_frac, 0, 0.01, "total energy drift / KE0");
     pd_impact_result_free(&r);
 }
+
+/* The kinematic contact conserves momentum: a free block (no fixed nodes) hit by the sphere, with friction,
+ * keeps the total axial momentum of block + sphere (per radian) to round-off. */
+PD_TEST(impact_fe, contact_conserves_momentum_with_friction)
+{
+    pd_mesh m;
+    pd_error err;
+    PD_EXPECT(pd_mesh_rect(12, 8, 0, 30e-6, -20e-6, 20e-6, &m, &err) == PD_OK, "mesh");
+    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1140, 3e9, 0.4, NULL, 0.8};
+    pd_fe *fe = NULL;
+    PD_EXPECT(pd_fe_create(&m, &mat, NULL, &fe, &err) == PD_OK, "fe");
+    const double R = 10e-6, V = 200;
+    pd_sphere s = {R, R, -V, 4.0 / 3.0 * PI * R * R * R * 8960 / (2 * PI)};
+    pd_fe_nodes nd;
+    pd_fe_nodes_view(fe, &nd);
+    double p0 = s.mass_kg * s.v_m_s, worst = 0;
+    long contacts = 0;
+    pd_fe_step_info info;
+    pd_status rc = PD_OK;
+    for (int i = 0; i < 400 && !rc; i++) {
+        rc = pd_fe_step(fe, &s, 0.25, &info, &err);
+        contacts += info.contact_nodes > 0;
+        double p = s.mass_kg * s.v_m_s;
+        for (size_t k = 0; k < nd.n; k++) p += nd.m[k] * nd.v[2 * k + 1];
+        worst = fmax(worst, fabs(p - p0) / fabs(p0));
+    }
+    pd_impact_energy en;
+    pd_fe_energy(fe, &s, &en);
+    pd_fe_destroy(fe);
+    pd_mesh_free(&m);
+    PD_EXPECT(rc == PD_OK, "run: %s", err.msg);
+    PD_EXPECT(contacts > 100, "the sphere was in contact (%ld steps)", contacts);
+    pd_test_note(t, "free block: max |p - p0| / p0 = %.2e over 400 steps; friction %.3g J, contact %.3g J", worst,
+                 en.friction_j, en.contact_j);
+    PD_EXPECT_NEAR(worst, 0, 1e-10, "relative change of the total axial momentum");
+    PD_EXPECT(en.friction_j > 0, "friction dissipated energy");
+    PD_EXPECT(en.contact_j >= 0, "the kinematic contact does not create energy");
+}
