@@ -141,7 +141,7 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
     const double t_limit = in->time_limit_d_over_v * t_dv;
     const double t_rest = 0.5 * t_dv, v_rest = 0.02 * V;
     const double t_hist = t_limit / 2000;
-    double first_contact = -1, last_contact = -1, rest_since = -1, next_hist = 0, dt_min = INFINITY;
+    double first_contact = -1, last_contact = -1, rest_since = -1, next_hist = 0, dt_min = INFINITY, dt_first = 0;
     double drift = 0;
     /* running mean of the contact force over a few steps: the kinematic contact force is spiky */
     enum { NAVG = 8 };
@@ -156,6 +156,15 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
         step++;
         double t = info.t_s;
         if (info.dt_s < dt_min) dt_min = info.dt_s;
+        if (step == 1) dt_first = info.dt_s;
+        /* collapsing elements drive the stable step to zero and the run would never end */
+        if (info.dt_s < 1e-2 * dt_first) {
+            rc = pd_fail(err, PD_ENUMERIC,
+                         "impact: the stable time step fell to %.3g s (1/100 of the initial %.3g s) at t = %.3g s: "
+                         "elements are collapsing; use element deletion (failure strain > 0) or another mesh",
+                         info.dt_s, dt_first, t);
+            goto done;
+        }
         fsum += info.sphere_force_n - fbuf[step % NAVG];
         fbuf[step % NAVG] = info.sphere_force_n;
         if (fsum / NAVG > out->max_contact_force_n) out->max_contact_force_n = fsum / NAVG;

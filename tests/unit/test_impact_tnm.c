@@ -130,3 +130,22 @@ PD_TEST(impact_tnm, concurrent_runs_give_identical_results)
     PD_EXPECT(a.r.max_penetration_m == b.r.max_penetration_m && a.r.energy_final.total_j == b.r.energy_final.total_j,
               "bit-identical results from two threads (%.17g vs %.17g)", a.r.max_penetration_m, b.r.max_penetration_m);
 }
+
+PD_TEST(impact_tnm, collapsing_elements_end_the_run_with_an_error)
+{
+    /* a very soft TNM without deletion: elements collapse near the locking stretch and the stable step falls
+     * to nothing; the run must stop with PD_ENUMERIC instead of running for ever */
+    pd_impact_input in;
+    pd_tnm_params p;
+    cu30_on_pa6(&in, &p, 300, 0.0, PD_MESH_COARSE);
+    p.tau_hat_a_pa /= 20;
+    p.tau_hat_b_pa /= 20;
+    p.mu_a_pa /= 3;
+    p.mu_bi_pa /= 3;
+    p.mu_bf_pa /= 3;
+    p.mu_c_pa /= 20;
+    pd_impact_result r;
+    pd_error err;
+    PD_EXPECT_INT(pd_impact_run(&in, &r, &err), PD_ENUMERIC, "status");
+    PD_EXPECT(strstr(err.msg, "time step") != NULL, "the message names the time step: %s", err.msg);
+}
