@@ -24,6 +24,7 @@ static const pd_cmd commands[] = {
     {"version", pd_cmd_version, "print the version and the solver model version"},
     {"impact", pd_cmd_impact, "one particle impact on a substrate: eta, rebound, crater (JSON)"},
     {"stress-strain", pd_cmd_stress_strain, "TNM material point: uniaxial stress-strain curve as CSV"},
+    {"calibrate", pd_cmd_calibrate, "fit TNM parameters to stress-strain curves, write a material set"},
 };
 
 static void usage(FILE *out)
