@@ -7,6 +7,8 @@
 
 #define PD_TWO_PI 6.283185307179586
 #define PD_FE_C_EVERY 4
+#define PD_FE_DT_FLOOR 0.1
+#define PD_FE_LOCK_FRACTION 0.97
 
 typedef struct fe_elem {
     int n[4];
@@ -16,6 +18,7 @@ typedef struct fe_elem {
     double q[2];     /* hourglass mode displacement (stiffness part) */
     double ks;       /* hourglass stiffness, fixed at the first evaluation (a constant spring conserves) */
     double c;        /* P-wave speed, refreshed every PD_FE_C_EVERY steps for the TNM (it costs 13 % of a step) */
+    double c0;       /* the first one */
     unsigned char alive;
 } fe_elem;
 
@@ -30,6 +33,7 @@ struct pd_fe {
     pd_tnm_state *tnm_state;
     pd_contact_out co;
     double t_s, dt_prev, dt_next;
+    double dt_floor; /* element step below which an element counts as collapsed (set at the start) */
     long steps;
     /* energies per radian */
     double e_mat, e_hg, e_bv, e_cn, e_ct;
@@ -220,8 +224,10 @@ static pd_status material_stress(pd_fe *fe, size_t e, const double f9[9], double
     sig[2] = s9[8];
     sig[3] = 0.5 * (s9[1] + s9[3]);
     fe_elem *el = &fe->el[e];
-    if (!(el->c > 0) || (size_t)(fe->steps % PD_FE_C_EVERY) == e % PD_FE_C_EVERY)
+    /* refreshed every step once the element stiffens (chain locking makes c rise fast) */
+    if (!(el->c > 0) || el->c > 1.2 * el->c0 || (size_t)(fe->steps % PD_FE_C_EVERY) == e % PD_FE_C_EVERY)
         el->c = pd_tnm_wave_speed_m_s(fe->mat.tnm, &fe->tnm_state[e], f9, fe->mat.density_kg_m3);
+    if (!(el->c0 > 0)) el->c0 = el->c;
     *c = el->c;
     return PD_OK;
 }
@@ -285,12 +291,21 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
             double brz = f9[0] * f9[3] + f9[1] * f9[4];
             failed = mises_log_strain(brr, bzz, brz, f9[8] * f9[8]) >= fail;
         }
-        if (inverted || failed) {
+        int locked = 0;
+        if (!inverted && fe->mat.law == PD_FE_TNM) {
+            /* the eight-chain network C sees the total F: chain stretch sqrt(tr(J^-2/3 B)/3); at lambda_L its
+             * stiffness and wave speed have no bound. Such an element is deleted (counted as distorted). */
+            double J = det2 * f9[8];
+            double tr = f9[0] * f9[0] + f9[1] * f9[1] + f9[3] * f9[3] + f9[4] * f9[4] + f9[8] * f9[8];
+            double lam_ch = sqrt(tr * pow(J, -2.0 / 3.0) / 3.0);
+            locked = lam_ch >= PD_FE_LOCK_FRACTION * fe->mat.tnm->lambda_lock;
+        }
+        if (inverted || failed || locked) {
             /* fe.md 3: delete; the work of the old stress over this last step stays in ALLIE */
             if (!inverted)
                 e_mat += dt * vol_m * 0.5 *
                          (el->sig[0] * drr + el->sig[1] * dzz + el->sig[2] * dtt + el->sig[3] * drz2);
-            erode(fe, el, inverted);
+            erode(fe, el, inverted || locked);
             continue;
         }
         double sig[4], c;
@@ -328,6 +343,16 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
         if (!(el->ks > 0)) el->ks = ctl->hourglass_stiffness * rho0 * c * c * rc * bb / A;
         double ks = el->ks;
         double Qr = cv * qr + ks * el->q[0], Qz = cv * qz + ks * el->q[1];
+        /* stable step, fe.md 1.7: L_e / c reduced by the bulk-viscosity damping */
+        double xi = ctl->bulk_linear - ctl->bulk_quadratic * ctl->bulk_quadratic * (le / c) * evc;
+        double dte = le / c * (sqrt(1 + xi * xi) - xi);
+        /* an element whose own step fell below PD_FE_DT_FLOOR of the initial smallest one is collapsing (for
+         * the TNM: chain locking, wave speed without bound); it is deleted like LS-DYNA's ERODE=1 at TSMIN and
+         * counted as distorted. Its work so far stays in the totals. */
+        if (fe->dt_floor > 0 && dte < fe->dt_floor) {
+            erode(fe, el, 1);
+            continue;
+        }
         /* nodal forces, volume weighted (fe.md 1.2): f_rI = r (s_rr b_r + s_rz b_z) + s_tt A/4 */
         for (int i = 0; i < 4; i++) {
             int k = el->n[i];
@@ -342,12 +367,10 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
             fhg[2 * k] += hgr;
             fhg[2 * k + 1] += hgz;
         }
-        /* stable step, fe.md 1.7: L_e / c reduced by the bulk-viscosity damping */
-        double xi = ctl->bulk_linear - ctl->bulk_quadratic * ctl->bulk_quadratic * (le / c) * evc;
-        double dte = le / c * (sqrt(1 + xi * xi) - xi);
         if (dte < dt_min) dt_min = dte;
     }
     fe->e_mat += e_mat;
+    if (!(fe->dt_floor > 0) && isfinite(dt_min)) fe->dt_floor = PD_FE_DT_FLOOR * dt_min;
     fe->dt_next = ctl->dt_safety * dt_min;
     if (!isfinite(fe->dt_next) || !(fe->dt_next > 0)) {
         if (fe->eroded == fe->ne) return pd_fail(err, PD_ENUMERIC, "fe: every element was deleted");

@@ -182,6 +182,12 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
             pd_fe_energy(fe, &sph, &e);
             double d = fabs(e.total_j - ke0) / ke0;
             if (d > drift) drift = d;
+            if (!(d < 0.5)) {
+                rc = pd_fail(err, PD_ENUMERIC,
+                             "impact: the total energy left the initial kinetic energy by %.3g of it at t = %.3g s "
+                             "(numerical instability)", d, t);
+                goto done;
+            }
             if (hist) {
                 rc = push_history(out, &hist_cap, &e, err);
                 if (rc) goto done;

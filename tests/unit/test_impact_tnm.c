@@ -131,10 +131,10 @@ PD_TEST(impact_tnm, concurrent_runs_give_identical_results)
               "bit-identical results from two threads (%.17g vs %.17g)", a.r.max_penetration_m, b.r.max_penetration_m);
 }
 
-PD_TEST(impact_tnm, collapsing_elements_end_the_run_with_an_error)
+PD_TEST(impact_tnm, chain_locking_elements_are_deleted_as_distorted)
 {
-    /* a very soft TNM without deletion: elements collapse near the locking stretch and the stable step falls
-     * to nothing; the run must stop with PD_ENUMERIC instead of running for ever */
+    /* a very soft TNM without strain-based deletion: elements reach the locking stretch of network C, where the
+     * wave speed has no bound; they are deleted and counted as distorted, and the run stays in energy balance */
     pd_impact_input in;
     pd_tnm_params p;
     cu30_on_pa6(&in, &p, 300, 0.0, PD_MESH_COARSE);
@@ -144,8 +144,14 @@ PD_TEST(impact_tnm, collapsing_elements_end_the_run_with_an_error)
     p.mu_bi_pa /= 3;
     p.mu_bf_pa /= 3;
     p.mu_c_pa /= 20;
+    in.time_limit_d_over_v = 2.5; /* long enough for locking, short enough for make test */
     pd_impact_result r;
     pd_error err;
-    PD_EXPECT_INT(pd_impact_run(&in, &r, &err), PD_ENUMERIC, "status");
-    PD_EXPECT(strstr(err.msg, "time step") != NULL, "the message names the time step: %s", err.msg);
+    PD_EXPECT(pd_impact_run(&in, &r, &err) == PD_OK, "run: %s", err.msg);
+    pd_test_note(t, "soft TNM, no strain deletion: eta %.4f (%s), %ld deleted, %ld of them distorted, drift %.2e",
+                 r.eta, pd_impact_end_str(r.end), r.eroded_elements, r.distorted_elements, r.energy_drift_frac);
+    PD_EXPECT(r.distorted_elements > 0 && r.distorted_elements == r.eroded_elements,
+              "all deletions are distortion deletions (%ld of %ld)", r.distorted_elements, r.eroded_elements);
+    PD_EXPECT_NEAR(r.energy_drift_frac, 0, 0.01, "total energy drift / KE0");
+    pd_impact_result_free(&r);
 }
