@@ -10,11 +10,16 @@
 #include "polydep/impact.h"
 #include "polydep/tnm.h"
 
-static double now_s(void)
+static double clock_s(clockid_t id)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(id, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double now_s(void)
+{
+    return clock_s(CLOCK_MONOTONIC);
 }
 
 static int cmp_d(const void *a, const void *b)
@@ -70,40 +75,43 @@ static void *map_worker(void *arg)
 
 int main(int argc, char **argv)
 {
-    double w[5];
+    double w[5], cpu[5];
     pd_impact_result r = {0};
     for (int i = 0; i < 5; i++) {
         pd_impact_input in;
         pd_tnm_params p;
         setup(&in, &p, 8.96, 30, 300);
         pd_error err;
-        double t0 = now_s();
+        double t0 = now_s(), c0 = clock_s(CLOCK_THREAD_CPUTIME_ID);
         if (pd_impact_run(&in, &r, &err)) {
             fprintf(stderr, "bench_impact: %s\n", err.msg);
             return 1;
         }
         w[i] = now_s() - t0;
+        cpu[i] = clock_s(CLOCK_THREAD_CPUTIME_ID) - c0;
         if (i < 4) pd_impact_result_free(&r);
     }
     qsort(w, 5, sizeof w[0], cmp_d);
-    printf("impact standard Cu 30 um PA6 300 m/s: median %.3f s (min %.3f, max %.3f) of 5; %ld elements, %ld steps, "
-           "%.3f us per element-step, eta %.4f\n",
-           w[2], w[0], w[4], r.elements, r.steps, 1e6 * w[2] / ((double)r.elements * (double)r.steps), r.eta);
+    qsort(cpu, 5, sizeof cpu[0], cmp_d);
+    printf("impact standard Cu 30 um PA6 300 m/s: median CPU %.3f s (min %.3f, max %.3f), median wall %.3f s, of 5; "
+           "%ld elements, %ld steps, %.3f us CPU per element-step, eta %.4f\n",
+           cpu[2], cpu[0], cpu[4], w[2], r.elements, r.steps, 1e6 * cpu[2] / ((double)r.elements * (double)r.steps),
+           r.eta);
     pd_impact_result_free(&r);
     if (argc > 1 && strcmp(argv[1], "--map") == 0) {
         int threads = argc > 2 ? atoi(argv[2]) : 2;
         if (threads < 1 || threads > 64) threads = 2;
         map_job j = {0, 243, PTHREAD_MUTEX_INITIALIZER, {0}, 0};
         pthread_t th[64];
-        double t0 = now_s();
+        double t0 = now_s(), c0 = clock_s(CLOCK_PROCESS_CPUTIME_ID);
         for (int i = 0; i < threads; i++) pthread_create(&th[i], NULL, map_worker, &j);
         for (int i = 0; i < threads; i++) pthread_join(th[i], NULL);
-        double wall = now_s() - t0;
+        double wall = now_s() - t0, cpu_all = clock_s(CLOCK_PROCESS_CPUTIME_ID) - c0;
         int deposit = 0;
         for (int k = 0; k < 243; k++) deposit += j.eta[k] > 0.8;
-        printf("impact full map 9 x 9 x 3 (standard) on %d threads: %.1f s wall, %.2f s per case, %d failed, "
-               "%d of 243 with eta > 0.8\n",
-               threads, wall, wall * threads / 243, j.failed, deposit);
+        printf("impact full map 9 x 9 x 3 (standard) on %d threads: %.1f s wall, %.1f s CPU (%.2f s CPU per case), "
+               "%d failed, %d of 243 with eta > 0.8\n",
+               threads, wall, cpu_all, cpu_all / 243, j.failed, deposit);
     }
     return 0;
 }
