@@ -32,6 +32,9 @@ enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *conte
     if (req->retry_after[0]) MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, req->retry_after);
     if (req->www_authenticate)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer realm=\"polydep\"");
+    if (!req->status) /* once per request, when its answer is queued (deterministic for clients) */
+        pd_metrics_request(&req->srv->metrics, pd_metrics_route(req->method, req->url), status,
+                           pd_monotonic_s() - req->start_s);
     req->status = status;
     enum MHD_Result r = MHD_queue_response(req->conn, status, resp);
     MHD_destroy_response(resp);
@@ -197,8 +200,6 @@ void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
     if (!req) return;
     double ms = 1e3 * (pd_monotonic_s() - req->start_s);
     if (req->cleanup) req->cleanup(req);
-    pd_metrics_request(&req->srv->metrics, pd_metrics_route(req->method ? req->method : "", req->url ? req->url : ""),
-                       req->status, 1e-3 * ms);
     /* One structured line per request (logfmt), on stderr for the journal. */
     fprintf(stderr, "level=info msg=request method=%s path=\"%s\" status=%u duration_ms=%.3f source=%s%s\n",
             req->method ? req->method : "-", req->url ? req->url : "-", req->status, ms,

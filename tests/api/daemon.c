@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -47,8 +48,12 @@ int pd_daemon_start(pd_test_daemon *d, int keep_dir, const char *const *extra_ar
     pid_t pid = fork();
     if (pid < 0) return -1;
     if (pid == 0) {
+        /* the daemon must not hold the test runner's output pipe, and dies with the test runner */
         FILE *log = freopen(d->log_path, "a", stderr);
+        FILE *out = freopen("/dev/null", "w", stdout);
         (void)log;
+        (void)out;
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
         execv(bin, (char *const *)argv);
         _exit(127);
     }
