@@ -11,3 +11,6 @@ run() { # run NAME: one benchmark binary, if built
     fi
 }
 run tnm
+# polydepd cached answers vs nginx serving the same bytes (wrk; installs wrk/nginx if missing)
+echo "=== service (tests/bench/service.sh)"
+sh tests/bench/service.sh "$B" || echo "=== service bench failed"
