@@ -10,6 +10,7 @@
 #include "routes.h"
 #include "server.h"
 #include "version.h"
+#include "web.h"
 
 typedef enum MHD_Result (*pd_handler)(pd_request *req);
 
@@ -62,6 +63,10 @@ static const pd_route routes[] = {
     {"GET", "/v1/materials/", pd_api_material, 1},
     {"GET", "/v1/maps/", pd_maps_get, 1},
     {"POST", "/v1/maps", pd_maps_post, 0},
+    {"GET", "/", pd_web_get, 0},
+    {"GET", "/index.html", pd_web_get, 0},
+    {"GET", "/app.js", pd_web_get, 0},
+    {"GET", "/style.css", pd_web_get, 0},
 };
 
 static int path_matches(const pd_route *r, const char *url)
