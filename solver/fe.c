@@ -6,6 +6,7 @@
 #include <string.h>
 
 #define PD_TWO_PI 6.283185307179586
+#define PD_FE_C_EVERY 4
 
 typedef struct fe_elem {
     int n[4];
@@ -14,6 +15,7 @@ typedef struct fe_elem {
     double sig[4];   /* material Cauchy stress rr, zz, tt, rz */
     double q[2];     /* hourglass mode displacement (stiffness part) */
     double ks;       /* hourglass stiffness, fixed at the first evaluation (a constant spring conserves) */
+    double c;        /* P-wave speed, refreshed every PD_FE_C_EVERY steps for the TNM (it costs 13 % of a step) */
     unsigned char alive;
 } fe_elem;
 
@@ -38,7 +40,7 @@ struct pd_fe {
 void pd_fe_controls_defaults(pd_fe_controls *c)
 {
     c->hourglass_viscous = 0.05;
-    c->hourglass_stiffness = 0.0; /* the stiffness form booked spurious negative energy (docs/impact.md) */
+    c->hourglass_stiffness = 0.0; /* off: see docs/impact.md (mesh convergence with deletion) */
     c->bulk_linear = 0.06;
     c->bulk_quadratic = 1.2;
     c->dt_safety = 0.8;
@@ -217,7 +219,10 @@ static pd_status material_stress(pd_fe *fe, size_t e, const double f9[9], double
     sig[1] = s9[4];
     sig[2] = s9[8];
     sig[3] = 0.5 * (s9[1] + s9[3]);
-    *c = pd_tnm_wave_speed_m_s(fe->mat.tnm, &fe->tnm_state[e], f9, fe->mat.density_kg_m3);
+    fe_elem *el = &fe->el[e];
+    if (!(el->c > 0) || (size_t)(fe->steps % PD_FE_C_EVERY) == e % PD_FE_C_EVERY)
+        el->c = pd_tnm_wave_speed_m_s(fe->mat.tnm, &fe->tnm_state[e], f9, fe->mat.density_kg_m3);
+    *c = el->c;
     return PD_OK;
 }
 
@@ -375,15 +380,6 @@ pd_status pd_fe_step(pd_fe *fe, pd_sphere *s, double mu, pd_fe_step_info *info, 
         x[2 * k] += dt * v[2 * k];
         x[2 * k + 1] += dt * v[2 * k + 1];
     }
-    /* energies of the hourglass and viscosity forces of step n: exact discrete work f . (v- + v+)/2 dt_avg */
-    double whg = 0, wbv = 0;
-    for (size_t i = 0; i < 2 * nn; i++) {
-        double vm = 0.5 * (vo[i] + v[i]) * dt_avg;
-        whg += fe->fhg[i] * vm;
-        wbv += fe->fbv[i] * vm;
-    }
-    fe->e_hg -= whg;
-    fe->e_bv -= wbv;
     info->contact_nodes = 0;
     info->sphere_force_n = 0;
     info->max_contact_radius_m = 0;
@@ -410,6 +406,16 @@ pd_status pd_fe_step(pd_fe *fe, pd_sphere *s, double mu, pd_fe_step_info *info, 
         info->sphere_force_n = PD_TWO_PI * (o->sphere_jn + o->sphere_jt) / dt_avg;
         info->max_contact_radius_m = o->max_contact_radius_m;
     }
+    /* energies of the hourglass and viscosity forces of step n, with the velocities after the contact
+     * correction (the velocities the step really produced): exact discrete work f . (v- + v+)/2 dt_avg */
+    double whg = 0, wbv = 0;
+    for (size_t i = 0; i < 2 * nn; i++) {
+        double vm = 0.5 * (vo[i] + v[i]) * dt_avg;
+        whg += fe->fhg[i] * vm;
+        wbv += fe->fbv[i] * vm;
+    }
+    fe->e_hg -= whg;
+    fe->e_bv -= wbv;
     fe->t_s += dt;
     fe->dt_prev = dt;
     fe->steps++;
