@@ -332,8 +332,11 @@ static enum MHD_Result predict_resumed(pd_request *req)
     pd_pool_waiter_finish(req->srv->pool, &ctx->waiter, &o);
     enum MHD_Result r;
     if (how == PD_WAIT_SHUTDOWN) {
+        char detail[160];
         snprintf(req->retry_after, sizeof req->retry_after, "5");
-        r = pd_http_problem(req, 503, NULL, NULL, "the server is shutting down; the job resumes after restart");
+        snprintf(req->location, sizeof req->location, "/v1/jobs/%s", o.job_id);
+        snprintf(detail, sizeof detail, "the server is shutting down; job %s resumes after the restart", o.job_id);
+        r = pd_http_problem(req, 503, NULL, NULL, detail);
     } else if (o.state == PD_JOB_DONE) {
         req->source = "solver";
         r = pd_http_send_json(req, 200, pd_predict_render(req->srv, &ctx->q, ctx->sub, &ctx->key, &o.result,

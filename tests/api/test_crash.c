@@ -1,8 +1,10 @@
 /* test_crash.c — kill -9 during a map precompute, twice, restarting each time: the database passes
  * PRAGMA integrity_check, every point a job reported done (over HTTP and in its row) is in the cache,
  * and the job resumes and finishes (research/service.md 6.4). */
+#include <pthread.h>
 #include <sqlite3.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include "harness.h"
 #include "svc.h"
@@ -114,5 +116,51 @@ PD_TEST(api_crash, kill9_during_map_precompute_then_resume)
     while (f && fgets(line, sizeof line, f)) resumed += strstr(line, "msg=job_resumed") != NULL;
     if (f) fclose(f);
     PD_EXPECT(resumed >= 1, "the log shows the job resumed");
+    pd_daemon_cleanup(&d);
+}
+
+typedef struct {
+    const pd_test_daemon *d;
+    long status;
+    char location[256], retry_after[32];
+} waiting_client;
+
+static void *wait_for_solve(void *p)
+{
+    waiting_client *c = p;
+    pd_http_reply r;
+    c->status = svc_post(c->d, "/v1/predict",
+                         "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Ni\"},\"diameter_um\":48,"
+                         "\"velocity_m_s\":390,\"wait_s\":60}",
+                         0, &r, NULL);
+    snprintf(c->location, sizeof c->location, "%s", r.location);
+    snprintf(c->retry_after, sizeof c->retry_after, "%s", r.retry_after);
+    pd_http_reply_free(&r);
+    return NULL;
+}
+
+/* SIGTERM while a request waits on a running solve: the request gets 503 + Retry-After + the job's
+ * Location, the daemon exits 0, and after the restart the accepted job resumes and finishes. */
+PD_TEST(api_crash, sigterm_answers_waiters_and_the_job_resumes)
+{
+    pd_test_daemon d;
+    const char *extra[] = {"--workers", "1", NULL};
+    PD_EXPECT(svc_start(&d, 0, extra) == 0, "daemon did not start");
+    waiting_client c = {&d, 0, "", ""};
+    pthread_t th;
+    pthread_create(&th, NULL, wait_for_solve, &c);
+    for (int i = 0; i < 200 && svc_metric(&d, "polydep_solves_running") < 1; i++) svc_sleep_ms(10);
+    PD_EXPECT_NEAR(svc_metric(&d, "polydep_solves_running"), 1, 0, "the solve is running");
+    PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "exit status after SIGTERM with a waiting request");
+    pthread_join(th, NULL);
+    PD_EXPECT_INT(c.status, 503, "the waiting request's answer");
+    PD_EXPECT(atoi(c.retry_after) >= 1 && !strncmp(c.location, "/v1/jobs/", 9), "503 headers: Retry-After '%s', "
+              "Location '%s'", c.retry_after, c.location);
+    PD_EXPECT(svc_start(&d, 1, extra) == 0, "restart failed");
+    cJSON *j = svc_poll_job(&d, c.location, 60 * svc_slow());
+    PD_EXPECT(!strcmp(svc_str(j, "state"), "done") && cJSON_GetObjectItemCaseSensitive(j, "result"),
+              "the job after the restart: %s", j ? cJSON_PrintUnformatted(j) : "none");
+    cJSON_Delete(j);
+    PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
     pd_daemon_cleanup(&d);
 }
