@@ -17,7 +17,7 @@ static void usage(FILE *out)
     fprintf(out,
             "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
             "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--queue-limit N]\n"
-            "                [--wait-s S] [--token-file PATH] [--no-precompute]\n"
+            "                [--wait-s S] [--token-file PATH] [--no-precompute] [--per-ip-limit N]\n"
             "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
             "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
             "  --workers N         solver threads (default: number of cores)\n"
@@ -29,7 +29,8 @@ static void usage(FILE *out)
             "  --wait-s S          how long POST /v1/predict waits for a solve by default (10; 0..60)\n"
             "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
             "                      without one those endpoints refuse\n"
-            "  --no-precompute     do not queue the paper's PA6 map on first start\n");
+            "  --no-precompute     do not queue the paper's PA6 map on first start\n"
+            "  --per-ip-limit N    connections per client address (default 0 = no limit; set it on exposed ports)\n");
 }
 
 static int parse_listen(const char *arg, pd_server_config *cfg)
@@ -74,6 +75,7 @@ int main(int argc, char **argv)
                                           {"wait-s", required_argument, NULL, 'W'},
                                           {"token-file", required_argument, NULL, 'T'},
                                           {"no-precompute", no_argument, NULL, 'n'},
+                                          {"per-ip-limit", required_argument, NULL, 'I'},
                                           {"help", no_argument, NULL, 'h'},
                                           {"version", no_argument, NULL, 'V'},
                                           {NULL, 0, NULL, 0}};
@@ -140,6 +142,15 @@ int main(int argc, char **argv)
             }
             break;
         case 'n': cfg.no_precompute = 1; break;
+        case 'I': {
+            int n = 0;
+            if (parse_count(optarg, 0, 65535, &n)) {
+                fprintf(stderr, "polydepd: --per-ip-limit wants 0..65535, got '%s'\n", optarg);
+                return 2;
+            }
+            cfg.per_ip_limit = (unsigned)n;
+            break;
+        }
         case 'h': usage(stdout); return 0;
         case 'V': printf("%s %s (solver %s)\n", PD_NAME, PD_VERSION, PD_SOLVER_MODEL_VERSION); return 0;
         default: usage(stderr); return 2;
