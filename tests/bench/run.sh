@@ -18,3 +18,6 @@ if [ -x "$B/bench_impact" ]; then
 else
     echo "=== bench_impact: not built (make all)"
 fi
+# polydepd cached answers vs nginx serving the same bytes (wrk; installs wrk/nginx if missing)
+echo "=== service (tests/bench/service.sh)"
+sh tests/bench/service.sh "$B" || echo "=== service bench failed"
