@@ -50,15 +50,6 @@ static enum MHD_Result get_version(pd_request *req)
 }
 
 static const pd_route routes[] = {
-<<<<<<< HEAD
-    {"GET", "/healthz", get_healthz},
-    {"GET", "/readyz", get_readyz},
-    {"GET", "/v1/version", get_version},
-    {"GET", "/", pd_web_get},
-    {"GET", "/index.html", pd_web_get},
-    {"GET", "/app.js", pd_web_get},
-    {"GET", "/style.css", pd_web_get},
-=======
     {"GET", "/healthz", get_healthz, 0},
     {"GET", "/readyz", get_readyz, 0},
     {"GET", "/v1/version", get_version, 0},
@@ -72,7 +63,10 @@ static const pd_route routes[] = {
     {"GET", "/v1/materials/", pd_api_material, 1},
     {"GET", "/v1/maps/", pd_maps_get, 1},
     {"POST", "/v1/maps", pd_maps_post, 0},
->>>>>>> service
+    {"GET", "/", pd_web_get, 0},
+    {"GET", "/index.html", pd_web_get, 0},
+    {"GET", "/app.js", pd_web_get, 0},
+    {"GET", "/style.css", pd_web_get, 0},
 };
 
 static int path_matches(const pd_route *r, const char *url)
