@@ -13,6 +13,9 @@
 #include "daemon.h"
 #include "deploy_util.h"
 #include "harness.h"
+
+/* The deployment tests need no solves: no background map on first start. */
+static const char *const quiet_daemon[] = {"--no-precompute", NULL};
 #include "notify.h"
 
 /* The [Service] lines between the hardening markers, or NULL. */
@@ -226,7 +229,7 @@ PD_TEST(deploy, notify_ready_watchdog_stopping)
     setenv("WATCHDOG_USEC", "200000", 1);
     unsetenv("WATCHDOG_PID");
     pd_test_daemon d;
-    int started = pd_daemon_start(&d, 0, NULL);
+    int started = pd_daemon_start(&d, 0, quiet_daemon);
     unsetenv("NOTIFY_SOCKET");
     unsetenv("WATCHDOG_USEC");
     if (started == 0)
@@ -281,7 +284,7 @@ PD_TEST(deploy, watchdog_pings_only_while_healthz_answers)
 
     /* Control: against a live daemon the same pinger pings, from the first period on. */
     pd_test_daemon d;
-    PD_EXPECT(pd_daemon_start(&d, 0, NULL) == 0, "polydepd did not start");
+    PD_EXPECT(pd_daemon_start(&d, 0, quiet_daemon) == 0, "polydepd did not start");
     pd_status probe_rc = pd_watchdog_probe("0.0.0.0", d.port, 2000, &err);
     pd_status start_rc = probe_rc ? probe_rc : pd_watchdog_start(sock, 100000, "127.0.0.1", d.port, &wd, &err);
     t0 = pd_now_ms();

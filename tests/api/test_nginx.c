@@ -14,6 +14,9 @@
 #include "deploy_util.h"
 #include "harness.h"
 
+/* The deployment tests need no solves: no background map on first start. */
+static const char *const quiet_daemon[] = {"--no-precompute", NULL};
+
 typedef struct {
     pid_t pid;
     int port;
@@ -294,7 +297,7 @@ static int front_start(pd_test_ctx *t, pd_front *f)
 {
     char why[400] = "";
     memset(f, 0, sizeof *f);
-    if (pd_daemon_start(&f->a, 0, NULL) || pd_daemon_start(&f->b, 0, NULL)) {
+    if (pd_daemon_start(&f->a, 0, quiet_daemon) || pd_daemon_start(&f->b, 0, quiet_daemon)) {
         pd_test_fail(t, __FILE__, __LINE__, "a daemon did not start (logs in /tmp/pd-test-*)");
         return -1;
     }
