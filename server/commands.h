@@ -6,5 +6,7 @@
 
 int pd_cmd_version(int argc, char **argv);
 int pd_cmd_impact(int argc, char **argv);
+int pd_cmd_map(int argc, char **argv);
+int pd_cmd_merge(int argc, char **argv);
 
 #endif

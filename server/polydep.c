@@ -23,6 +23,8 @@ int pd_cmd_version(int argc, char **argv)
 static const pd_cmd commands[] = {
     {"version", pd_cmd_version, "print the version and the solver model version"},
     {"impact", pd_cmd_impact, "one particle impact on a substrate: eta, rebound, crater (JSON)"},
+    {"map", pd_cmd_map, "solve a grid, or one shard of it (--shard i/N), into a SQLite file"},
+    {"merge", pd_cmd_merge, "merge shard files into one cache database (idempotent)"},
 };
 
 static void usage(FILE *out)

@@ -349,18 +349,43 @@ PD_TEST(deploy, cluster_manifests_agree)
     cJSON *j = out ? cJSON_Parse(out) : NULL;
     const cJSON *errors = cJSON_GetObjectItem(j, "errors"), *cmds = cJSON_GetObjectItem(j, "commands");
     int ok = rc == 0 && cJSON_IsArray(errors) && cJSON_GetArraySize(errors) == 0 && cJSON_IsArray(cmds);
+    if (!ok) {
+        pd_test_fail(t, __FILE__, __LINE__, "check_manifests.py (exit %d): %.600s", rc, out ? out : "");
+        cJSON_Delete(j);
+        free(out);
+        return;
+    }
+    free(out);
+    /* Run what the manifests would run: map with --dry-run (the shard's size), merge against shards that
+     * do not exist here (its arguments must parse: exit 1 "cannot read shard", not 2 "usage"). */
     int maps = 0, merges = 0;
     const cJSON *c;
+    char bin[4096];
+    pd_test_bin("polydep", bin, sizeof bin);
     cJSON_ArrayForEach(c, cmds)
     {
         const char *verb = cJSON_GetStringValue(cJSON_GetArrayItem(c, 0));
-        maps += verb && strcmp(verb, "map") == 0;
-        merges += verb && strcmp(verb, "merge") == 0;
+        size_t len = (size_t)snprintf(cmd, sizeof cmd, "'%s'", bin);
+        const cJSON *arg;
+        cJSON_ArrayForEach(arg, c)
+        {
+            const char *a = cJSON_GetStringValue(arg);
+            if (a && len < sizeof cmd) len += (size_t)snprintf(cmd + len, sizeof cmd - len, " '%s'", a);
+        }
+        int is_map = verb && strcmp(verb, "map") == 0;
+        if (len < sizeof cmd) snprintf(cmd + len, sizeof cmd - len, "%s", is_map ? " --dry-run" : "");
+        rc = pd_run_capture(cmd, &out);
+        long idx = -1, n = 0, mine = 0, total = 0;
+        if (is_map && out && sscanf(out, "shard %ld/%ld: %ld of %ld points", &idx, &n, &mine, &total) == 4 &&
+            rc == 0 && idx == 0 && n > 0 && mine == (total + n - 1) / n)
+            maps++;
+        else if (!is_map && out && rc == 1 && strstr(out, "cannot read shard"))
+            merges++;
+        else
+            pd_test_fail(t, __FILE__, __LINE__, "manifest command %s: exit %d: %.300s", cmd, rc, out ? out : "");
+        free(out);
     }
-    if (!ok) pd_test_fail(t, __FILE__, __LINE__, "check_manifests.py (exit %d): %.600s", rc, out ? out : "");
     cJSON_Delete(j);
-    free(out);
-    if (!ok) return;
     PD_EXPECT(maps == 2 && merges == 2, "expected a map and a merge command from k8s and from Slurm, got %d, %d",
               maps, merges);
 }
