@@ -24,6 +24,7 @@ typedef struct pd_request {
     char location[128];
     char retry_after[16];
     int www_authenticate; /* add WWW-Authenticate: Bearer */
+    const char *cache_control; /* Cache-Control of the answer; NULL: no-store (deploy/nginx.conf caches the rest) */
     /* A handler that suspended the connection sets on_resume; MHD calls back after the resume and
      * on_resume queues the answer. cleanup (may be NULL) runs when the request ends, answered or not. */
     enum MHD_Result (*on_resume)(struct pd_request *req);

@@ -387,6 +387,8 @@ enum MHD_Result pd_maps_get(pd_request *req)
     }
     pd_server_cache_return(req->srv, c);
     req->source = g->missing ? "cache-partial" : "cache";
+    /* A complete map may be cached by a proxy for a minute (deploy/nginx.conf); a partial one grows. */
+    if (!g->missing) req->cache_control = "public, max-age=60";
     if (strcmp(format, "json") == 0) {
         answer = pd_http_send_json(req, 200, grid_json(g));
         goto out;

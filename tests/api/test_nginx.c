@@ -170,7 +170,8 @@ static size_t on_header(char *data, size_t size, size_t nmemb, void *userp)
 }
 
 /* One request through nginx (a new connection each time, as independent clients would). */
-static int request(int port, const char *method, const char *path, const char *body, size_t body_len, reply *r)
+static int request_h(int port, const char *method, const char *path, const char *body, size_t body_len,
+                     const char *header, reply *r)
 {
     char url[512];
     memset(r, 0, sizeof *r);
@@ -179,6 +180,7 @@ static int request(int port, const char *method, const char *path, const char *b
     snprintf(url, sizeof url, "http://127.0.0.1:%d%s", port, path);
     struct curl_slist *hl = curl_slist_append(NULL, "Expect:");
     hl = curl_slist_append(hl, "Content-Type: application/json");
+    if (header) hl = curl_slist_append(hl, header);
     curl_easy_setopt(c, CURLOPT_URL, url);
     curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
     if (body) {
@@ -198,6 +200,11 @@ static int request(int port, const char *method, const char *path, const char *b
     curl_easy_cleanup(c);
     if (!r->body) r->body = calloc(1, 1);
     return rc == CURLE_OK ? 0 : -1;
+}
+
+static int request(int port, const char *method, const char *path, const char *body, size_t body_len, reply *r)
+{
+    return request_h(port, method, path, body, body_len, NULL, r);
 }
 
 /* From nginx's access log: how many requests for path the daemon on port finally served (the last
@@ -293,11 +300,22 @@ static void spread_failover_buffering(pd_test_ctx *t, pd_front *f)
     PD_EXPECT(rc == 0 && none_status == 502, "with no daemon up: expected 502, got %ld", none_status);
 }
 
-static int front_start(pd_test_ctx *t, pd_front *f)
+/* shared_db: B serves A's database file (as polydepd@.service instances do); args for both daemons. */
+static int front_start(pd_test_ctx *t, pd_front *f, int shared_db, const char *const *args)
 {
     char why[400] = "";
     memset(f, 0, sizeof *f);
-    if (pd_daemon_start(&f->a, 0, quiet_daemon) || pd_daemon_start(&f->b, 0, quiet_daemon)) {
+    int rc = pd_daemon_start(&f->a, 0, args);
+    if (!rc && shared_db) {
+        f->b = f->a; /* same folder and database file; the folder is A's to clean up */
+        f->b.pid = 0;
+        f->b.port = 0;
+        rc = pd_daemon_start(&f->b, 1, args);
+        f->b.dir[0] = '\0';
+    } else if (!rc) {
+        rc = pd_daemon_start(&f->b, 0, args);
+    }
+    if (rc) {
         pd_test_fail(t, __FILE__, __LINE__, "a daemon did not start (logs in /tmp/pd-test-*)");
         return -1;
     }
@@ -320,6 +338,105 @@ static void front_stop(pd_front *f)
 PD_TEST(deploy, nginx_spreads_fails_over_and_buffers)
 {
     pd_front f;
-    if (front_start(t, &f) == 0) spread_failover_buffering(t, &f);
+    if (front_start(t, &f, 0, quiet_daemon) == 0) spread_failover_buffering(t, &f);
     front_stop(&f);
+}
+
+/* A map document with a point not computed yet (eta null; the "layout" text also says "null"). */
+static int has_null_cell(const char *body)
+{
+    return strstr(body, "[null") || strstr(body, ",null");
+}
+
+/* Map GETs through nginx, with both daemons on one database (polydepd@.service style) solving on the
+ * coarse mesh: a map still being filled is never cached (the daemon says no-store); a complete one is
+ * fetched from a daemon once and then answered by nginx (X-Cache-Status HIT), also after both daemons
+ * are gone. */
+static void map_cache(pd_test_ctx *t, pd_front *f, const char *auth)
+{
+    reply r;
+    static const char body[] =
+        "{\"substrate\":\"pa6\",\"velocities_m_s\":[300],\"densities_g_cm3\":[8.96,2.7],\"diameters_um\":[20]}";
+    int rc = request_h(f->ng.port, "POST", "/v1/maps", body, sizeof body - 1, auth, &r);
+    char job[160] = "";
+    const char *loc = strstr(r.body, "\"location\":\"");
+    if (loc) sscanf(loc + 12, "%159[^\"]", job);
+    long post_status = r.status;
+    free(r.body);
+    PD_EXPECT(rc == 0 && post_status == 202 && job[0] == '/', "POST /v1/maps through nginx: %ld, job '%s'",
+              post_status, job);
+
+    /* While the job runs the map is partial and every GET goes to a daemon (MISS, not stored); the first
+     * complete answer is fetched once more (MISS) and stored; after it nginx answers (HIT). 60 s at most. */
+    int partial_gets = 0, partial_misses = 0, complete = 0;
+    char first[4096] = "", first_cache[32] = "";
+    for (long long t0 = pd_now_ms(); !complete && pd_now_ms() - t0 < 60000;) {
+        rc = request(f->ng.port, "GET", "/v1/maps/pa6?velocity_m_s=300", NULL, 0, &r);
+        if (rc == 0 && r.status == 200 && has_null_cell(r.body)) {
+            partial_gets++;
+            partial_misses += strcmp(r.cache, "MISS") == 0;
+        } else if (rc == 0 && r.status == 200) {
+            complete = 1;
+            snprintf(first, sizeof first, "%s", r.body);
+            snprintf(first_cache, sizeof first_cache, "%s", r.cache);
+        }
+        free(r.body);
+        if (!complete) pd_sleep_ms(100);
+    }
+    PD_EXPECT(complete, "the map was not complete within 60 s");
+    PD_EXPECT(partial_misses == partial_gets, "a partial map was answered from nginx's cache (%d of %d MISS)",
+              partial_misses, partial_gets);
+    PD_EXPECT(strcmp(first_cache, "MISS") == 0, "first complete map: X-Cache-Status '%s'", first_cache);
+    int job_done = 0; /* the job row follows the last result within moments */
+    for (long long t0 = pd_now_ms(); !job_done && pd_now_ms() - t0 < 10000; pd_sleep_ms(job_done ? 0 : 50)) {
+        rc = request(f->ng.port, "GET", job, NULL, 0, &r);
+        job_done = rc == 0 && strstr(r.body, "\"state\":\"done\"") != NULL;
+        free(r.body);
+    }
+    PD_EXPECT(job_done, "map complete but job %s not done within 10 s", job);
+    for (int i = 0; i < 2; i++) {
+        rc = request(f->ng.port, "GET", "/v1/maps/pa6?velocity_m_s=300", NULL, 0, &r);
+        int ok = rc == 0 && r.status == 200 && strcmp(first, r.body) == 0 && strcmp(r.cache, "HIT") == 0;
+        char cache[32];
+        snprintf(cache, sizeof cache, "%s", r.cache);
+        free(r.body);
+        PD_EXPECT(ok, "GET %d after the complete map: status %ld, X-Cache-Status '%s'", i + 2, r.status, cache);
+    }
+    int on_a, on_b, retried;
+    count_upstreams(f->ng.access_log, "/v1/maps/pa6?velocity_m_s=300", f->a.port, f->b.port, &on_a, &retried);
+    count_upstreams(f->ng.access_log, "/v1/maps/pa6?velocity_m_s=300", f->b.port, f->a.port, &on_b, &retried);
+    pd_test_note(t, "map GETs: %d partial (all MISS), then MISS, HIT, HIT; %d reached a daemon", partial_gets,
+                 on_a + on_b);
+    PD_EXPECT_INT(on_a + on_b, partial_gets + 1, "map GETs that reached a daemon");
+
+    /* Both daemons gone: nginx still answers the cached map, and nothing else. */
+    pd_daemon_stop(&f->a, 1);
+    pd_daemon_stop(&f->b, 1);
+    rc = request(f->ng.port, "GET", "/v1/maps/pa6?velocity_m_s=300", NULL, 0, &r);
+    int cached_ok = rc == 0 && r.status == 200 && strcmp(r.body, first) == 0 && strcmp(r.cache, "HIT") == 0;
+    long st = r.status;
+    free(r.body);
+    PD_EXPECT(cached_ok, "with no daemon up the cached map was not served (status %ld)", st);
+    rc = request(f->ng.port, "GET", "/v1/version", NULL, 0, &r);
+    st = r.status;
+    free(r.body);
+    PD_EXPECT(rc == 0 && st == 502, "with no daemon up /v1/version: expected 502, got %ld", st);
+}
+
+PD_TEST(deploy, nginx_caches_complete_map_gets)
+{
+    char dir[] = "/tmp/pd-test-XXXXXX", token_file[64];
+    PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp");
+    snprintf(token_file, sizeof token_file, "%s/token", dir);
+    const char *token = "test-token-0123456789abcdef";
+    PD_EXPECT(pd_write_file(token_file, token) == 0, "write token");
+    const char *const args[] = {"--no-precompute", "--mesh", "coarse", "--workers", "1", "--token-file", token_file,
+                                NULL};
+    char auth[80];
+    snprintf(auth, sizeof auth, "Authorization: Bearer %s", token);
+    pd_front f;
+    if (front_start(t, &f, 1, args) == 0) map_cache(t, &f, auth);
+    front_stop(&f);
+    unlink(token_file);
+    rmdir(dir);
 }
