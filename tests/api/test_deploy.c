@@ -389,3 +389,22 @@ PD_TEST(deploy, cluster_manifests_agree)
     PD_EXPECT(maps == 2 && merges == 2, "expected a map and a merge command from k8s and from Slurm, got %d, %d",
               maps, merges);
 }
+
+/* deploy/Dockerfile cannot be built here; tests/deploy/check_dockerfile.sh checks its package lists
+ * against this Debian 12: the -dev packages of tests/deps.sh in the build stage, and the runtime stage
+ * providing every shared library the built binaries load. */
+PD_TEST(deploy, dockerfile_packages_cover_the_binaries)
+{
+    char root[4096], bin[4096], cmd[8400];
+    pd_src_path("deploy", root, sizeof root);
+    root[strlen(root) - strlen("deploy")] = '\0';
+    if (!root[0]) snprintf(root, sizeof root, ".");
+    pd_test_bin(".", bin, sizeof bin);
+    snprintf(cmd, sizeof cmd, "sh '%s/tests/deploy/check_dockerfile.sh' '%s' '%s'", root, root, bin);
+    char *out = NULL;
+    int rc = pd_run_capture(cmd, &out);
+    int ok = rc == 0 && out && strncmp(out, "ok: ", 4) == 0;
+    if (ok) pd_test_note(t, "%.*s", (int)strcspn(out, "\n"), out);
+    if (!ok) pd_test_fail(t, __FILE__, __LINE__, "check_dockerfile.sh (exit %d): %.600s", rc, out ? out : "");
+    free(out);
+}
