@@ -156,6 +156,8 @@ static size_t on_header(char *data, size_t size, size_t nmemb, void *userp)
         copy_header_value(data, n, r->location, sizeof r->location);
     else if (n > 12 && strncasecmp(data, "retry-after:", 12) == 0)
         copy_header_value(data, n, r->retry_after, sizeof r->retry_after);
+    else if (n > 15 && strncasecmp(data, "x-cache-status:", 15) == 0)
+        copy_header_value(data, n, r->cache_status, sizeof r->cache_status);
     return n;
 }
 

@@ -20,6 +20,7 @@ typedef struct pd_http_reply {
     char content_type[128];
     char location[256];
     char retry_after[32];
+    char cache_status[32]; /* X-Cache-Status, set by nginx in front (tests/api/test_nginx.c) */
 } pd_http_reply;
 
 /* Start build/polydepd with a fresh database in a new temp folder (or reuse d->dir if already set and

@@ -1,12 +1,10 @@
 /* test_nginx.c — the shipped deploy/nginx.conf, run by Debian's nginx on loopback in front of two real
  * daemons: requests are spread over both, a daemon going down fails no request the other can serve,
  * oversized bodies stop at nginx, and map GETs are answered from nginx's cache. */
-#include <curl/curl.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -136,70 +134,15 @@ static void nginx_stop(pd_nginx *n)
     }
 }
 
-typedef struct {
-    long status;
-    char cache[32]; /* X-Cache-Status */
-    char *body;
-    size_t len;
-} reply;
+typedef pd_http_reply reply;
 
-static size_t on_body(char *data, size_t size, size_t nmemb, void *userp)
-{
-    reply *r = userp;
-    size_t n = size * nmemb;
-    char *g = realloc(r->body, r->len + n + 1);
-    if (!g) return 0;
-    memcpy(g + r->len, data, n);
-    r->body = g;
-    r->len += n;
-    g[r->len] = '\0';
-    return n;
-}
-
-static size_t on_header(char *data, size_t size, size_t nmemb, void *userp)
-{
-    reply *r = userp;
-    size_t n = size * nmemb;
-    if (n > 15 && strncasecmp(data, "X-Cache-Status:", 15) == 0) {
-        size_t i = 15, k = 0;
-        while (i < n && data[i] == ' ') i++;
-        while (i < n && data[i] != '\r' && data[i] != '\n' && k + 1 < sizeof r->cache) r->cache[k++] = data[i++];
-        r->cache[k] = '\0';
-    }
-    return n;
-}
-
-/* One request through nginx (a new connection each time, as independent clients would). */
+/* One request through nginx on port, with one extra header line or none. */
 static int request_h(int port, const char *method, const char *path, const char *body, size_t body_len,
                      const char *header, reply *r)
 {
-    char url[512];
-    memset(r, 0, sizeof *r);
-    CURL *c = curl_easy_init();
-    if (!c) return -1;
-    snprintf(url, sizeof url, "http://127.0.0.1:%d%s", port, path);
-    struct curl_slist *hl = curl_slist_append(NULL, "Expect:");
-    hl = curl_slist_append(hl, "Content-Type: application/json");
-    if (header) hl = curl_slist_append(hl, header);
-    curl_easy_setopt(c, CURLOPT_URL, url);
-    curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
-    if (body) {
-        curl_easy_setopt(c, CURLOPT_POSTFIELDS, body);
-        curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)body_len);
-    }
-    curl_easy_setopt(c, CURLOPT_HTTPHEADER, hl);
-    curl_easy_setopt(c, CURLOPT_WRITEFUNCTION, on_body);
-    curl_easy_setopt(c, CURLOPT_WRITEDATA, r);
-    curl_easy_setopt(c, CURLOPT_HEADERFUNCTION, on_header);
-    curl_easy_setopt(c, CURLOPT_HEADERDATA, r);
-    curl_easy_setopt(c, CURLOPT_TIMEOUT, 60L);
-    curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
-    CURLcode rc = curl_easy_perform(c);
-    if (rc == CURLE_OK) curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &r->status);
-    curl_slist_free_all(hl);
-    curl_easy_cleanup(c);
-    if (!r->body) r->body = calloc(1, 1);
-    return rc == CURLE_OK ? 0 : -1;
+    pd_test_daemon front = {.port = port};
+    const char *const headers[] = {"Content-Type: application/json", header, NULL};
+    return pd_http(&front, method, path, body, body_len, headers, r);
 }
 
 static int request(int port, const char *method, const char *path, const char *body, size_t body_len, reply *r)
@@ -253,7 +196,7 @@ static void spread_failover_buffering(pd_test_ctx *t, pd_front *f)
     for (int i = 0; i < 20; i++) {
         if (request(ng.port, "GET", "/v1/version", NULL, 0, &r) == 0 && r.status == 200 && strstr(r.body, "solver"))
             ok++;
-        free(r.body);
+        pd_http_reply_free(&r);
     }
     int on_a, on_b, retried;
     count_upstreams(ng.access_log, "/v1/version", a.port, b.port, &on_a, &retried);
@@ -273,7 +216,7 @@ static void spread_failover_buffering(pd_test_ctx *t, pd_front *f)
     int rc = request(ng.port, "POST", "/v1/version", body, big, &r);
     free(body);
     long big_status = r.status;
-    free(r.body);
+    pd_http_reply_free(&r);
     PD_EXPECT(rc == 0 && big_status == 413, "100 KiB body: expected 413 from nginx, got %ld", big_status);
 
     /* Daemon A dies (SIGKILL, no goodbye): every request still succeeds, now all on B; the first one that
@@ -282,7 +225,7 @@ static void spread_failover_buffering(pd_test_ctx *t, pd_front *f)
     ok = 0;
     for (int i = 0; i < 20; i++) {
         if (request(ng.port, "GET", "/v1/version", NULL, 0, &r) == 0 && r.status == 200) ok++;
-        free(r.body);
+        pd_http_reply_free(&r);
     }
     int on_b2;
     count_upstreams(ng.access_log, "/v1/version", b.port, a.port, &on_b2, &retried);
@@ -296,7 +239,7 @@ static void spread_failover_buffering(pd_test_ctx *t, pd_front *f)
     pd_daemon_stop(&f->b, 1);
     rc = request(ng.port, "GET", "/v1/version", NULL, 0, &r);
     long none_status = r.status;
-    free(r.body);
+    pd_http_reply_free(&r);
     PD_EXPECT(rc == 0 && none_status == 502, "with no daemon up: expected 502, got %ld", none_status);
 }
 
@@ -362,7 +305,7 @@ static void map_cache(pd_test_ctx *t, pd_front *f, const char *auth)
     const char *loc = strstr(r.body, "\"location\":\"");
     if (loc) sscanf(loc + 12, "%159[^\"]", job);
     long post_status = r.status;
-    free(r.body);
+    pd_http_reply_free(&r);
     PD_EXPECT(rc == 0 && post_status == 202 && job[0] == '/', "POST /v1/maps through nginx: %ld, job '%s'",
               post_status, job);
 
@@ -374,13 +317,13 @@ static void map_cache(pd_test_ctx *t, pd_front *f, const char *auth)
         rc = request(f->ng.port, "GET", "/v1/maps/pa6?velocity_m_s=300", NULL, 0, &r);
         if (rc == 0 && r.status == 200 && has_null_cell(r.body)) {
             partial_gets++;
-            partial_misses += strcmp(r.cache, "MISS") == 0;
+            partial_misses += strcmp(r.cache_status, "MISS") == 0;
         } else if (rc == 0 && r.status == 200) {
             complete = 1;
             snprintf(first, sizeof first, "%s", r.body);
-            snprintf(first_cache, sizeof first_cache, "%s", r.cache);
+            snprintf(first_cache, sizeof first_cache, "%s", r.cache_status);
         }
-        free(r.body);
+        pd_http_reply_free(&r);
         if (!complete) pd_sleep_ms(100);
     }
     PD_EXPECT(complete, "the map was not complete within 60 s");
@@ -391,15 +334,15 @@ static void map_cache(pd_test_ctx *t, pd_front *f, const char *auth)
     for (long long t0 = pd_now_ms(); !job_done && pd_now_ms() - t0 < 10000; pd_sleep_ms(job_done ? 0 : 50)) {
         rc = request(f->ng.port, "GET", job, NULL, 0, &r);
         job_done = rc == 0 && strstr(r.body, "\"state\":\"done\"") != NULL;
-        free(r.body);
+        pd_http_reply_free(&r);
     }
     PD_EXPECT(job_done, "map complete but job %s not done within 10 s", job);
     for (int i = 0; i < 2; i++) {
         rc = request(f->ng.port, "GET", "/v1/maps/pa6?velocity_m_s=300", NULL, 0, &r);
-        int ok = rc == 0 && r.status == 200 && strcmp(first, r.body) == 0 && strcmp(r.cache, "HIT") == 0;
+        int ok = rc == 0 && r.status == 200 && strcmp(first, r.body) == 0 && strcmp(r.cache_status, "HIT") == 0;
         char cache[32];
-        snprintf(cache, sizeof cache, "%s", r.cache);
-        free(r.body);
+        snprintf(cache, sizeof cache, "%s", r.cache_status);
+        pd_http_reply_free(&r);
         PD_EXPECT(ok, "GET %d after the complete map: status %ld, X-Cache-Status '%s'", i + 2, r.status, cache);
     }
     int on_a, on_b, retried;
@@ -413,13 +356,13 @@ static void map_cache(pd_test_ctx *t, pd_front *f, const char *auth)
     pd_daemon_stop(&f->a, 1);
     pd_daemon_stop(&f->b, 1);
     rc = request(f->ng.port, "GET", "/v1/maps/pa6?velocity_m_s=300", NULL, 0, &r);
-    int cached_ok = rc == 0 && r.status == 200 && strcmp(r.body, first) == 0 && strcmp(r.cache, "HIT") == 0;
+    int cached_ok = rc == 0 && r.status == 200 && strcmp(r.body, first) == 0 && strcmp(r.cache_status, "HIT") == 0;
     long st = r.status;
-    free(r.body);
+    pd_http_reply_free(&r);
     PD_EXPECT(cached_ok, "with no daemon up the cached map was not served (status %ld)", st);
     rc = request(f->ng.port, "GET", "/v1/version", NULL, 0, &r);
     st = r.status;
-    free(r.body);
+    pd_http_reply_free(&r);
     PD_EXPECT(rc == 0 && st == 502, "with no daemon up /v1/version: expected 502, got %ld", st);
 }
 
