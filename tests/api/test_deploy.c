@@ -395,7 +395,7 @@ PD_TEST(deploy, cluster_manifests_agree)
  * providing every shared library the built binaries load. */
 PD_TEST(deploy, dockerfile_packages_cover_the_binaries)
 {
-    char root[4096], bin[4096], cmd[8400];
+    char root[1024], bin[1024], cmd[3 * 1024 + 64];
     pd_src_path("deploy", root, sizeof root);
     root[strlen(root) - strlen("deploy")] = '\0';
     if (!root[0]) snprintf(root, sizeof root, ".");
