@@ -42,7 +42,7 @@ spec:
       containers:
         - name: polydepd
           image: polydep:latest
-          args: ["--listen", "0.0.0.0:8080", "--db", "/var/lib/polydep/polydep.db"]
+          args: ["--listen", "0.0.0.0:8080", "--db", "/var/lib/polydep/polydep.db", "--mesh", "standard"]
           ports:
             - {name: http, containerPort: 8080}
           readinessProbe:

@@ -8,7 +8,9 @@
 #   kubectl wait --for=condition=complete --timeout=24h job/polydep-precompute
 #   kubectl apply -f deploy/k8s/merge-job.yaml
 #
-# Keep completions and the N in --shard equal. The grid is the same on every pod.
+# Keep completions and the N in --shard equal, and --mesh equal to the Deployment's. The grid is the same on
+# every pod: here the seed paper's Fig. 5 map (density 2.95-10.95 g/cm3, diameter 10-50 um, 200/300/400 m/s,
+# 243 points), the map polydepd serves at GET /v1/maps/pa6 and would otherwise solve itself on first start.
 apiVersion: batch/v1
 kind: Job
 metadata:
@@ -36,7 +38,7 @@ spec:
             - set -e;
               i="$JOB_COMPLETION_INDEX"; n=8;
               if [ -f "/maps/shard-$i.db" ]; then cp "/maps/shard-$i.db" "/work/shard-$i.db"; fi;
-              /usr/local/bin/polydep map --substrate pa6 --grid "v=200:1000:25;d=10:50:5;p=Cu,Al,Sn"
+              /usr/local/bin/polydep map --substrate pa6 --grid "v=200,300,400;d=10:50:5;rho=2.95:10.95:1"
               --mesh standard --shard "$i/$n" --out "/work/shard-$i.db";
               cp "/work/shard-$i.db" "/maps/shard-$i.db.part";
               mv "/maps/shard-$i.db.part" "/maps/shard-$i.db"

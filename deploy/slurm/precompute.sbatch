@@ -21,14 +21,15 @@ SHARDS=32
 POLYDEP=${POLYDEP:-polydep}                    # the polydep binary (module load, or a path)
 SHARED_DIR=${SHARED_DIR:-$PWD/shards}          # on the cluster file system
 LOCAL_DIR=${SLURM_TMPDIR:-${TMPDIR:-/tmp}}     # node-local: SQLite's WAL wants a local disk
-GRID=${GRID:-"v=200:1000:25;d=10:50:5;p=Cu,Al,Sn"}
+GRID=${GRID:-"v=200,300,400;d=10:50:5;rho=2.95:10.95:1"}   # the seed paper's Fig. 5 map
+MESH=${MESH:-standard}                         # the mesh level the daemons run (polydepd --mesh)
 i=${SLURM_ARRAY_TASK_ID:?run me with sbatch --array}
 
 mkdir -p "$SHARED_DIR"
 out="$LOCAL_DIR/polydep-shard-$i.db"
 # Resume a requeued task from its last published file.
 [ -f "$SHARED_DIR/shard-$i.db" ] && cp "$SHARED_DIR/shard-$i.db" "$out"
-"$POLYDEP" map --substrate pa6 --grid "$GRID" --mesh standard --shard "$i/$SHARDS" --out "$out"
+"$POLYDEP" map --substrate pa6 --grid "$GRID" --mesh "$MESH" --shard "$i/$SHARDS" --out "$out"
 cp "$out" "$SHARED_DIR/shard-$i.db.part"
 mv "$SHARED_DIR/shard-$i.db.part" "$SHARED_DIR/shard-$i.db"
 rm -f "$out"

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "daemon.h"
 #include "deploy_util.h"
 #include "harness.h"
 
@@ -157,4 +158,57 @@ PD_TEST(deploy, map_shards_merge_to_one_run)
     shards_equal_one_run(t, dir);
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (!getenv("PD_TEST_KEEP") && system(cmd) != 0) pd_test_note(t, "cleanup of %s failed", dir);
+}
+
+/* The rows `polydep map` writes are the daemon's own cache: two points of the paper's map solved by the
+ * CLI show up, and only they, in GET /v1/maps/pa6 of a daemon started on that file with the same mesh. */
+static void rows_served(pd_test_ctx *t, pd_test_daemon *d)
+{
+    char bin[4096], cmd[8192];
+    char *out = NULL;
+    pd_test_bin("polydep", bin, sizeof bin);
+    snprintf(cmd, sizeof cmd, "'%s' map --substrate pa6 --grid 'v=300;d=10;rho=2.95,10.95' --mesh coarse --quiet --out '%s'",
+             bin, d->db_path);
+    int rc = run(cmd, &out);
+    PD_EXPECT(rc == 0 && strstr(out, "2 points, 2 solved"), "map: exit %d: %s", rc, out);
+    free(out);
+    static const char *const args[] = {"--mesh", "coarse", "--no-precompute", NULL};
+    PD_EXPECT(pd_daemon_start(d, 1, args) == 0, "polydepd did not start on the map file");
+    pd_http_reply r;
+    PD_EXPECT(pd_http(d, "GET", "/v1/maps/pa6?velocity_m_s=300", NULL, 0, NULL, &r) == 0 && r.status == 200,
+              "GET /v1/maps/pa6: %ld %s", r.status, r.body);
+    /* eta[i_diameter][i_density] over the paper's 9 x 9 grid: row 0 (10 um) has values at densities 0 and 8. */
+    const char *eta = strstr(r.body, "\"eta\":[[");
+    double first = -1, last = -1;
+    int nulls = 0;
+    if (eta) {
+        const char *p = eta + 8;
+        first = strtod(p, NULL);
+        for (int i = 0; i < 8 && p; i++) {
+            p = strchr(p, ',');
+            if (p) p++;
+            if (p && i < 7) nulls += strncmp(p, "null", 4) == 0;
+        }
+        last = p ? strtod(p, NULL) : -1;
+    }
+    int n_null = 0;
+    for (const char *p = r.body; (p = strstr(p, "null")) != NULL; p += 4) n_null++;
+    pd_test_note(t, "map row 10 um: eta(2.95 g/cm3) = %.4f, eta(10.95 g/cm3) = %.4f", first, last);
+    pd_http_reply_free(&r);
+    PD_EXPECT(first > 0 && first < 1 && last > 0 && last < 1, "the two solved cells are not in the map");
+    PD_EXPECT_INT(nulls, 7, "null cells between them in row 0");
+    PD_EXPECT_INT(n_null, 81 - 2 + 1, "null cells in the map (79, plus the word in \"layout\")");
+}
+
+PD_TEST(deploy, map_rows_are_the_daemons_cache)
+{
+    pd_test_daemon d;
+    memset(&d, 0, sizeof d);
+    snprintf(d.dir, sizeof d.dir, "/tmp/pd-test-XXXXXX");
+    PD_EXPECT(mkdtemp(d.dir) != NULL, "mkdtemp");
+    snprintf(d.db_path, sizeof d.db_path, "%s/polydep.db", d.dir);
+    snprintf(d.log_path, sizeof d.log_path, "%s/polydepd.log", d.dir);
+    rows_served(t, &d);
+    pd_daemon_stop(&d, 0);
+    pd_daemon_cleanup(&d);
 }

@@ -106,6 +106,11 @@ if job:
         err("precompute Job: completions (%s) differs from n in --shard" % spec.get("completions"))
     shards = int(n.group(1)) if n else 1
     commands += polydep_commands(script, {"i": "0", "n": str(shards), "JOB_COMPLETION_INDEX": "0"})
+    job_mesh = re.search(r"--mesh (\w+)", script)
+    dep_args = pod(dep)["containers"][0].get("args", []) if dep else []
+    dep_mesh = dep_args[dep_args.index("--mesh") + 1] if "--mesh" in dep_args else "standard"
+    if not job_mesh or job_mesh.group(1) != dep_mesh:
+        err("precompute Job --mesh differs from the Deployment's (%s): the daemons would not find the rows" % dep_mesh)
 
 merge = docs.get(("Job", "polydep-merge"))
 if merge:
@@ -119,8 +124,11 @@ if not arr or not shards or int(arr.group(1)) + 1 != int(shards.group(1)):
     err("precompute.sbatch: --array=0-(SHARDS-1) and SHARDS disagree")
 if "SLURM_ARRAY_TASK_ID" not in sb:
     err("precompute.sbatch: the shard must come from SLURM_ARRAY_TASK_ID")
-if shards and grid:
-    commands += polydep_commands(sb, {"i": "0", "SHARDS": shards.group(1), "GRID": grid.group(1),
+mesh = re.search(r'^MESH=\$\{MESH:-(\w+)\}', sb, re.M)
+if not mesh or mesh.group(1) != "standard" or "--mesh" in open(os.path.join(root, "deploy/polydepd.service")).read():
+    err("precompute.sbatch: MESH must default to the systemd unit's mesh (standard, polydepd's default)")
+if shards and grid and mesh:
+    commands += polydep_commands(sb, {"i": "0", "SHARDS": shards.group(1), "GRID": grid.group(1), "MESH": mesh.group(1),
                                       "out": "/work/shard-0.db", "POLYDEP": "polydep"})
 commands += polydep_commands(open(os.path.join(root, "deploy/slurm/merge.sbatch")).read(),
                              {"db": "/work/polydep.db", "SHARED_DIR": "/maps", "POLYDEP": "polydep"})
