@@ -1,5 +1,6 @@
 // Browser tests of polydep's web page, against a real polydepd (started by run.sh), in Debian's Chromium
-// driven by playwright-core. Usage: node test.mjs BASE_URL SCRATCH_DIR. Ends with "N passed, N failed".
+// driven by playwright-core. Usage: node test.mjs BASE_URL SCRATCH_DIR. Ends with "chromium: N passed, N failed"
+// (run.sh adds it to the Firefox run's and prints the total).
 //
 // Two kinds of test: "real" ones talk to the daemon's own API (the page as a user sees it), and "page"
 // ones replace one API answer with a known document (page.route) to check the drawing and the job
@@ -285,6 +286,15 @@ test('job: a 202 shows progress from polling /v1/jobs/{id}, the page stays usabl
   expect(await page.textContent('#r-eta') === '0.420', 'eta shown');
   expect(/no map at 300 m\/s yet/.test(await page.textContent('#map-status')), 'map 404 detail shown');
   expect(polls >= 4, `polled ${polls} times`);
+  // A later query that fails must not leave this answer on screen as if it were the new one's.
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 422, contentType: 'application/problem+json',
+    body: JSON.stringify({ status: 422, title: 'Unprocessable Content', detail: 'must be in [1, 200], got 500', field: 'diameter_um' }) }));
+  await page.fill('#diameter', '500');
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.state === 'error');
+  expect(await page.isHidden('#verdict') && await page.isHidden('#numbers'), 'the old verdict stays after a failed query');
+  expect(/No result/.test(await page.textContent('#result-empty')), 'no "no result" note');
+  expect(await page.textContent('#diameter-err') === 'must be in [1, 200], got 500', 'field error');
   await page.close();
 });
 
@@ -328,17 +338,51 @@ test('layout: no horizontal scrolling at laptop (1366), tablet landscape (1024) 
 
 const QUERY = { substrate: 'pa6', particle: { material: 'Cu' }, diameter_um: 30, velocity_m_s: 300 };
 
-test('predict (real API): Cu on PA6, 30 um, 300 m/s shows the verdict, the numbers and the map', async () => {
+// Solve a few points of the 300 m/s map through the batch API (the whole grid for the screenshot), and wait
+// until the map has them, so the page's map can be checked cell by cell against the API's.
+async function seedMap() {
+  const dens = SCREENSHOT ? [2.95, 3.95, 4.95, 5.95, 6.95, 7.95, 8.95, 9.95, 10.95] : [7.95, 8.95, 9.95];
+  const diam = SCREENSHOT ? [10, 15, 20, 25, 30, 35, 40, 45, 50] : [25, 30, 35];
+  const queries = [];
+  for (const r of dens) for (const d of diam)
+    queries.push({ substrate: 'pa6', particle: { density_g_cm3: r }, diameter_um: d, velocity_m_s: 300, mode: 'exact' });
+  const b = await api('POST', '/v1/predict/batch', { queries });
+  expect(b.status === 200 && b.json && b.json.results.length === queries.length, `batch: ${b.status} ${b.text.slice(0, 200)}`);
+  const t0 = Date.now();
+  for (;;) {
+    const m = await api('GET', '/v1/maps/pa6?velocity_m_s=300&format=json');
+    expect(m.status === 200, `map: ${m.status} ${m.text.slice(0, 200)}`);
+    const computed = m.json.eta.flat().filter((x) => typeof x === 'number').length;
+    if (computed >= queries.length) return m.json;
+    expect(Date.now() - t0 < SOLVE_TIMEOUT_MS, `map has ${computed} of ${queries.length} seeded points after ${SOLVE_TIMEOUT_MS} ms`);
+    await new Promise((res) => setTimeout(res, 500));
+  }
+}
+
+test('predict (real API): fill the form (Cu, PA6, 30 um, 300 m/s), submit, follow the 202 job; verdict, numbers and map match the API', async () => {
   if (!(await hasRoute('POST', '/v1/predict', Object.assign({ mode: 'cached' }, QUERY))))
     return 'skip: this build has no POST /v1/predict';
+  const map = await seedMap();
   const page = await freshPage({ width: 1366, height: 1000 });
-  await ready(page);
+  const seen = [];
+  page.on('response', (resp) => { const u = new URL(resp.url()); seen.push(`${resp.request().method()} ${u.pathname} ${resp.status()}`); });
+  // wait_s=0 in the URL: the daemon answers 202 at once, so the test goes through the job and its polling.
+  await ready(page, '/?wait_s=0');
+  await page.selectOption('#substrate', 'pa6');
+  await page.check('input[name=particle_by][value=material]');
+  await page.selectOption('#material', 'Cu');
+  await page.fill('#diameter', '30');
+  await page.fill('#velocity', '300');
+  // exact: this very point, solved (auto would interpolate it from the seeded map cell around it)
+  await page.selectOption('#mode', 'exact');
   await page.click('#submit');
   await page.waitForFunction(() => ['done', 'error', 'cancelled'].includes(document.body.dataset.state),
     null, { timeout: SOLVE_TIMEOUT_MS, polling: 250 });
   const formError = await page.textContent('#form-error');
   expect(await page.evaluate(() => document.body.dataset.state) === 'done', `no result: ${formError}`);
-  // The same query again, now answered at once, straight from the API: the page must show its numbers.
+  expect(seen.includes('POST /v1/predict 202'), `no 202 from POST /v1/predict: ${seen.join(', ')}`);
+  expect(seen.some((x) => /^GET \/v1\/jobs\/[0-9a-f]+ 200$/.test(x)), `the job was not polled: ${seen.join(', ')}`);
+  // The same query again, now answered from the cache straight from the API: the page must show its numbers.
   const r = await api('POST', '/v1/predict', Object.assign({ mode: 'auto', wait_s: 60 }, QUERY));
   expect(r.status === 200 && r.json, `API answered ${r.status}: ${r.text.slice(0, 200)}`);
   const want = r.json;
@@ -346,38 +390,60 @@ test('predict (real API): Cu on PA6, 30 um, 300 m/s shows the verdict, the numbe
   expect(await page.textContent('#r-eta') === want.eta.toFixed(3), `page eta ${await page.textContent('#r-eta')} vs API ${want.eta}`);
   const verdict = await page.getAttribute('#verdict', 'data-verdict');
   expect(verdict === want.verdict, `page verdict ${verdict} vs API ${want.verdict}`);
-  expect((want.eta > 0.8) === (verdict === 'deposit'), `verdict ${verdict} for eta ${want.eta} and threshold 0.8`);
+  const threshold = want.eta_threshold ?? 0.8;
+  expect((want.eta > threshold) === (verdict === 'deposit'), `verdict ${verdict} for eta ${want.eta} and threshold ${threshold}`);
   const vtext = await page.textContent('#verdict');
   expect(verdict === 'deposit' ? /Deposits/.test(vtext) : /Rebounds/.test(vtext), `verdict wording: ${vtext}`);
   const bg = await page.$eval('#verdict', (e) => getComputedStyle(e).backgroundColor);
   expect(bg === (verdict === 'deposit' ? 'rgb(220, 245, 227)' : 'rgb(253, 226, 225)'), `verdict colour ${bg}`);
-  if (typeof want.rebound_velocity_m_s === 'number') {
-    expect(await page.textContent('#r-vr') === `${want.rebound_velocity_m_s.toFixed(1)} m/s`, 'rebound velocity shown');
-    // eta = (Vin^2 - Vr^2) / Vin^2 (paper Eq. 4)
-    near(want.eta, 1 - (want.rebound_velocity_m_s / 300) ** 2, 2e-3, 'API eta vs its rebound velocity');
-  }
-  if (typeof want.deposition_probability === 'number')
-    expect(await page.textContent('#r-prob') === `${(100 * want.deposition_probability).toFixed(1)} %`, 'probability shown');
-  if (typeof want.coverage_pct === 'number')
-    expect(await page.textContent('#r-coverage') === `${want.coverage_pct.toFixed(1)} %`, 'coverage shown');
-  expect((await page.textContent('#r-source')).startsWith(want.source), 'source shown');
-  // The map at 300 m/s: drawn from /v1/maps when the daemon has one, else its problem detail is shown.
+  expect(await page.textContent('#r-vr') === `${want.rebound_velocity_m_s.toFixed(1)} m/s`, 'rebound velocity shown');
+  // eta = (Vin^2 - Vr^2) / Vin^2 (paper Eq. 4)
+  near(want.eta, 1 - (want.rebound_velocity_m_s / 300) ** 2, 2e-3, 'API eta vs its rebound velocity');
+  expect(await page.textContent('#r-prob') === `${(100 * want.deposition_probability).toFixed(1)} %`, 'probability shown');
+  expect(await page.textContent('#r-coverage') ===
+    (typeof want.coverage_pct === 'number' ? `${want.coverage_pct.toFixed(1)} %` : '—'), 'coverage shown');
+  expect((await page.textContent('#r-source')).startsWith('solver'), `source: ${await page.textContent('#r-source')}`);
+  expect(await page.isHidden('#progress'), 'progress still shown');
+  // The map at 300 m/s, cell by cell: the API's eta[i_diameter][i_density] is the page's cell (density, diameter).
   await page.waitForFunction(() => document.body.dataset.map === 'drawn' || document.body.dataset.map === 'none',
     null, { timeout: 30000 });
-  const m = await api('GET', '/v1/maps/pa6?velocity_m_s=300&format=json');
-  const mapState = await page.evaluate(() => document.body.dataset.map);
-  if (m.status === 200) {
-    expect(mapState === 'drawn', 'the API has the map but the page did not draw it');
-    const cells = await page.$$eval('#map .cell', (c) => c.length);
-    const computed = await page.$$eval('#map .cell:not(.missing)', (c) => c.length);
-    expect(cells > 0, 'no cells drawn');
-    const nulls = JSON.stringify(m.json).match(/null/g);
-    expect(cells - computed <= (nulls ? nulls.length : 0), `${cells - computed} cells drawn missing, the API had ${nulls ? nulls.length : 0} nulls`);
-    expect(await page.$('#map .query circle'), 'query not marked on the map');
-  } else {
-    expect(mapState === 'none', `map HTTP ${m.status} but page state ${mapState}`);
+  expect(await page.evaluate(() => document.body.dataset.map) === 'drawn', `map not drawn: ${await page.textContent('#map-status')}`);
+  const m = (await api('GET', '/v1/maps/pa6?velocity_m_s=300&format=json')).json;
+  const cells = await page.$$eval('#map .cell', (cs) => cs.map((c) => [+c.dataset.i, +c.dataset.j, c.dataset.eta]));
+  expect(cells.length === m.densities_g_cm3.length * m.diameters_um.length, `${cells.length} cells drawn`);
+  let computed = 0;
+  for (const [i, j, e] of cells) {
+    const apiEta = m.eta[j][i];
+    if (apiEta === null) expect(e === 'missing', `cell ${m.densities_g_cm3[i]} g/cm3, ${m.diameters_um[j]} um: API null, page ${e}`);
+    else { computed++; near(Number(e), apiEta, 1e-9, `cell ${m.densities_g_cm3[i]} g/cm3, ${m.diameters_um[j]} um`); }
   }
-  if (SCREENSHOT) await page.screenshot({ path: SCREENSHOT, fullPage: true });
+  expect(computed >= 9 && computed === m.points - m.missing, `${computed} computed cells, API says ${m.points - m.missing}`);
+  const i895 = m.densities_g_cm3.indexOf(8.95), j30 = m.diameters_um.indexOf(30);
+  await page.hover(`#map .cell[data-i="${i895}"][data-j="${j30}"]`);
+  const tip = await page.textContent('#map .tip');
+  expect(tip.includes(`η = ${m.eta[j30][i895].toFixed(3)}`) && tip.includes('8.95 g/cm³') && tip.includes('30 µm'), `hover: ${tip}`);
+  const marker = await page.$('#map .query[data-inside="1"] circle');
+  expect(marker, 'query not marked inside the map');
+  // A point inside the seeded cells, in auto mode: interpolated, with its error estimate shown.
+  await page.check('input[name=particle_by][value=density]');
+  await page.fill('#density', '8.45');
+  await page.fill('#diameter', '27');
+  await page.selectOption('#mode', 'auto');
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.state === 'done' && document.getElementById('r-source').textContent.startsWith('interpolated'),
+    null, { timeout: 30000 });
+  const ip = await api('POST', '/v1/predict', { substrate: 'pa6', particle: { density_g_cm3: 8.45 }, diameter_um: 27, velocity_m_s: 300 });
+  expect(ip.json.source === 'interpolated', `API source for 8.45/27: ${ip.json.source}`);
+  expect(await page.textContent('#r-eta') === ip.json.eta.toFixed(3), 'interpolated eta shown');
+  expect(await page.textContent('#r-source') === `interpolated ± ${ip.json.interpolation.error_estimate.toFixed(3)}`,
+    `source with error: ${await page.textContent('#r-source')}`);
+  if (SCREENSHOT) {
+    // The picture for the docs: the paper's default query (Cu, 30 um, 300 m/s) over the full map.
+    await page.goto(`${BASE}/?substrate=pa6&material=Cu&diameter_um=30&velocity_m_s=300&mode=auto`);
+    await page.waitForFunction(() => document.body.dataset.map === 'drawn', null, { timeout: 30000 });
+    await page.mouse.move(0, 0);
+    await page.screenshot({ path: SCREENSHOT, fullPage: true });
+  }
   expect(page.problems.length === 0, page.problems.join('; '));
   await page.close();
 });
@@ -400,6 +466,28 @@ test('invalid (real API): a diameter of 5000 um shows the API\'s problem detail 
   // Fixing the value clears the message.
   await page.fill('#diameter', '30');
   expect((await page.textContent('#diameter-err')) === '', 'message stays after editing');
+  await page.close();
+});
+
+test('invalid (real API): a nested field (particle.density_g_cm3) goes next to the density box; a cached miss goes on top', async () => {
+  const bad = { substrate: 'pa6', particle: { density_g_cm3: 50 }, diameter_um: 30, velocity_m_s: 300, mode: 'cached' };
+  if (!(await hasRoute('POST', '/v1/predict', bad))) return 'skip: this build has no POST /v1/predict';
+  const r = await api('POST', '/v1/predict', bad);
+  expect(r.status === 422 && r.json && /density_g_cm3/.test(r.json.field || ''), `API answered ${r.status} ${r.text.slice(0, 200)}`);
+  const page = await freshPage();
+  await ready(page, '/?substrate=pa6&density_g_cm3=50&diameter_um=30&velocity_m_s=300&mode=cached');
+  await page.waitForFunction(() => document.body.dataset.state === 'error', null, { timeout: 15000 });
+  const msg = await page.textContent('#density-err');
+  expect(msg.includes(r.json.detail), `next to the density: "${msg}", the API said "${r.json.detail}"`);
+  // A point that is neither cached nor interpolable, in cached mode: a problem without a field.
+  const miss = { substrate: 'pa6', particle: { material: 'Sn' }, diameter_um: 44, velocity_m_s: 333, mode: 'cached' };
+  const m = await api('POST', '/v1/predict', miss);
+  expect(m.status === 404 && m.json && !m.json.field, `cached miss: ${m.status} ${m.text.slice(0, 200)}`);
+  await ready(page, '/?substrate=pa6&material=Sn&diameter_um=44&velocity_m_s=333&mode=cached');
+  await page.waitForFunction(() => document.body.dataset.state === 'error', null, { timeout: 15000 });
+  const top = await page.textContent('#form-error');
+  expect(await page.isVisible('#form-error') && top.includes(m.json.detail), `on top of the form: "${top}"`);
+  expect((await page.$$eval('.err', (es) => es.filter((e) => e.textContent).length)) === 0, 'a field error for a fieldless problem');
   await page.close();
 });
 
@@ -436,7 +524,7 @@ async function main() {
     }
   }
   await ctx.close();
-  console.log(`${passed} passed, ${failed} failed${skipped ? `, ${skipped} skipped` : ''}`);
+  console.log(`chromium: ${passed} passed, ${failed} failed${skipped ? `, ${skipped} skipped` : ''}`);
   process.exit(failed ? 1 : 0);
 }
-main().catch((e) => { console.log(`browser: ${e.message}`); console.log('0 passed, 1 failed'); process.exit(1); });
+main().catch((e) => { console.log(`FAIL chromium: ${e.message}`); console.log('chromium: 0 passed, 1 failed'); process.exit(1); });
