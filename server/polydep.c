@@ -27,6 +27,7 @@ static const pd_cmd commands[] = {
     {"impact", pd_cmd_impact, "one particle impact on a substrate: eta, rebound, crater (JSON)"},
     {"map", pd_cmd_map, "solve a grid, or one shard of it (--shard i/N), into a SQLite file"},
     {"merge", pd_cmd_merge, "merge shard files into one cache database (idempotent)"},
+    {"stress-strain", pd_cmd_stress_strain, "TNM material point: uniaxial stress-strain curve as CSV"},
 };
 
 static void usage(FILE *out)
