@@ -11,5 +11,6 @@ int pd_cmd_impact(int argc, char **argv);
 int pd_cmd_map(int argc, char **argv);
 int pd_cmd_merge(int argc, char **argv);
 int pd_cmd_stress_strain(int argc, char **argv);
+int pd_cmd_calibrate(int argc, char **argv);
 
 #endif

@@ -28,6 +28,7 @@ static const pd_cmd commands[] = {
     {"map", pd_cmd_map, "solve a grid, or one shard of it (--shard i/N), into a SQLite file"},
     {"merge", pd_cmd_merge, "merge shard files into one cache database (idempotent)"},
     {"stress-strain", pd_cmd_stress_strain, "TNM material point: uniaxial stress-strain curve as CSV"},
+    {"calibrate", pd_cmd_calibrate, "fit TNM parameters to stress-strain curves, write a material set"},
 };
 
 static void usage(FILE *out)
