@@ -185,6 +185,7 @@ int pd_cmd_map(int argc, char **argv)
         pd_cache_key key;
         pd_cache_result res;
         int found = 0;
+        memset(&key, 0, sizeof key);
         pd_grid_point_at(&g, k, &pt);
         pd_status rc = pd_server_key(&srv, sub, pt.density_kg_m3, pt.diameter_m, pt.velocity_m_s, &key, &err);
         if (!rc) rc = pd_cache_get(cache, &key, &res, &found, &err);
