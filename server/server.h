@@ -42,12 +42,12 @@ typedef struct pd_server {
     int port;           /* the port actually bound */
     atomic_int ready;   /* 1 once the database is migrated and the service can answer */
     int schema_version; /* PRAGMA user_version after migration */
-    struct pd_watchdog *watchdog; /* systemd watchdog pinger (notify.h); NULL unless WatchdogSec= is set */
     pd_metrics metrics;
     pd_substrates substrates;
     pd_pool *pool;
     pd_cache_stack caches;
     int caches_init;
+    struct pd_watchdog *watchdog; /* systemd watchdog pinger (notify.h); NULL unless WatchdogSec= is set */
 } pd_server;
 
 void pd_server_config_defaults(pd_server_config *cfg);
