@@ -7,14 +7,15 @@
 #include <stdlib.h>
 #include <string.h>
 #include "commands.h"
+#include "materials.h"
 #include "polydep/impact.h"
-#include "polydep/tnm.h"
 
 static void impact_usage(FILE *out)
 {
     fprintf(out,
             "usage: polydep impact --density G_CM3 --diameter UM --velocity M_S [options]\n"
-            "  --substrate pa6|elastic     substrate (pa6: TNM set; elastic: neo-Hookean, for verification)\n"
+            "  --substrate ID|FILE|elastic material set (pa6, or a material JSON file; elastic: neo-Hookean,\n"
+            "                              for verification) (pa6)\n"
             "  --youngs-gpa E --poisson NU --substrate-density G_CM3   elastic substrate constants\n"
             "  --failure-strain EPS        von Mises log strain for element deletion (1.0; 0: none)\n"
             "  --friction MU               Coulomb coefficient (0.25)\n"
@@ -124,13 +125,9 @@ int pd_cmd_impact(int argc, char **argv)
         impact_usage(stderr);
         return 2;
     }
-    pd_tnm_params tnm;
-    if (strcmp(substrate, "pa6") == 0) {
-        /* the TNM module's provisional PA6 set (tnm.h) with dry PA6 density 1.14 g/cm3 (research/tnm.md 2.4) */
-        pd_tnm_params_pa6_provisional(&tnm);
-        in.tnm = &tnm;
-        in.substrate_density_kg_m3 = isnan(sub_density) ? 1140 : 1000 * sub_density;
-    } else if (strcmp(substrate, "elastic") == 0) {
+    pd_material_set mat;
+    memset(&mat, 0, sizeof mat);
+    if (strcmp(substrate, "elastic") == 0) {
         if (isnan(youngs) || isnan(poisson) || isnan(sub_density)) {
             fprintf(stderr, "polydep impact: --substrate elastic needs --youngs-gpa, --poisson and "
                             "--substrate-density\n");
@@ -141,8 +138,16 @@ int pd_cmd_impact(int argc, char **argv)
         in.elastic_poisson = poisson;
         in.substrate_density_kg_m3 = 1000 * sub_density;
     } else {
-        fprintf(stderr, "polydep impact: unknown substrate '%s' (pa6, elastic)\n", substrate);
-        return 2;
+        /* a material set (server/materials.h): its TNM parameters, density and failure strain */
+        pd_error merr = {{0}};
+        pd_status ms = pd_material_load_any(substrate, &mat, &merr);
+        if (ms) {
+            fprintf(stderr, "polydep impact: substrate '%s': %s\n", substrate, merr.msg);
+            return ms == PD_ENOTFOUND || ms == PD_EINVAL ? 2 : 1;
+        }
+        in.tnm = &mat.tnm;
+        in.substrate_density_kg_m3 = isnan(sub_density) ? mat.density_kg_m3 : 1000 * sub_density;
+        in.failure_strain = mat.failure_strain;
     }
     if (!isnan(failure)) in.failure_strain = failure;
     in.particle_density_kg_m3 = 1000 * density; /* g/cm3 -> kg/m3 */
@@ -154,11 +159,13 @@ int pd_cmd_impact(int argc, char **argv)
     pd_status st = pd_impact_run(&in, &r, &err);
     if (st) {
         fprintf(stderr, "polydep impact: %s (%s)\n", err.msg, pd_status_str(st));
+        pd_material_free(&mat);
         return 1;
     }
     int rc = history ? write_history(history, &r) : 0;
     cJSON *o = cJSON_CreateObject();
-    cJSON_AddStringToObject(o, "substrate", substrate);
+    cJSON_AddStringToObject(o, "substrate", in.tnm ? mat.id : "elastic");
+    if (in.tnm) cJSON_AddStringToObject(o, "substrate_version", mat.version);
     cJSON_AddNumberToObject(o, "density_g_cm3", density);
     cJSON_AddNumberToObject(o, "diameter_um", diameter);
     cJSON_AddNumberToObject(o, "velocity_m_s", velocity);
@@ -166,7 +173,9 @@ int pd_cmd_impact(int argc, char **argv)
     cJSON_AddNumberToObject(o, "friction", in.friction);
     cJSON_AddStringToObject(o, "mesh", pd_mesh_level_str(in.mesh));
     cJSON_AddNumberToObject(o, "eta", r.eta);
-    cJSON_AddStringToObject(o, "verdict", r.eta > 0.8 ? "deposit" : "rebound");
+    double eta_c = in.tnm && mat.eta_threshold > 0 ? mat.eta_threshold : 0.8; /* the paper's deposit criterion */
+    cJSON_AddNumberToObject(o, "eta_threshold", eta_c);
+    cJSON_AddStringToObject(o, "verdict", r.eta > eta_c ? "deposit" : "rebound");
     cJSON_AddNumberToObject(o, "rebound_velocity_m_s", r.rebound_velocity_m_s);
     cJSON_AddStringToObject(o, "end", pd_impact_end_str(r.end));
     cJSON_AddNumberToObject(o, "max_penetration_um", 1e6 * r.max_penetration_m);
@@ -195,5 +204,6 @@ int pd_cmd_impact(int argc, char **argv)
     }
     cJSON_Delete(o);
     pd_impact_result_free(&r);
+    pd_material_free(&mat);
     return rc;
 }

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -47,8 +48,12 @@ int pd_daemon_start(pd_test_daemon *d, int keep_dir, const char *const *extra_ar
     pid_t pid = fork();
     if (pid < 0) return -1;
     if (pid == 0) {
+        /* the daemon must not hold the test runner's output pipe, and dies with the test runner */
         FILE *log = freopen(d->log_path, "a", stderr);
+        FILE *out = freopen("/dev/null", "w", stdout);
         (void)log;
+        (void)out;
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
         execv(bin, (char *const *)argv);
         _exit(127);
     }
@@ -156,6 +161,8 @@ static size_t on_header(char *data, size_t size, size_t nmemb, void *userp)
         copy_header_value(data, n, r->location, sizeof r->location);
     else if (n > 12 && strncasecmp(data, "retry-after:", 12) == 0)
         copy_header_value(data, n, r->retry_after, sizeof r->retry_after);
+    else if (n > 15 && strncasecmp(data, "x-cache-status:", 15) == 0)
+        copy_header_value(data, n, r->cache_status, sizeof r->cache_status);
     return n;
 }
 

@@ -13,6 +13,9 @@
 #include "daemon.h"
 #include "deploy_util.h"
 #include "harness.h"
+
+/* The deployment tests need no solves: no background map on first start. */
+static const char *const quiet_daemon[] = {"--no-precompute", NULL};
 #include "notify.h"
 
 /* The [Service] lines between the hardening markers, or NULL. */
@@ -226,7 +229,7 @@ PD_TEST(deploy, notify_ready_watchdog_stopping)
     setenv("WATCHDOG_USEC", "200000", 1);
     unsetenv("WATCHDOG_PID");
     pd_test_daemon d;
-    int started = pd_daemon_start(&d, 0, NULL);
+    int started = pd_daemon_start(&d, 0, quiet_daemon);
     unsetenv("NOTIFY_SOCKET");
     unsetenv("WATCHDOG_USEC");
     if (started == 0)
@@ -281,7 +284,7 @@ PD_TEST(deploy, watchdog_pings_only_while_healthz_answers)
 
     /* Control: against a live daemon the same pinger pings, from the first period on. */
     pd_test_daemon d;
-    PD_EXPECT(pd_daemon_start(&d, 0, NULL) == 0, "polydepd did not start");
+    PD_EXPECT(pd_daemon_start(&d, 0, quiet_daemon) == 0, "polydepd did not start");
     pd_status probe_rc = pd_watchdog_probe("0.0.0.0", d.port, 2000, &err);
     pd_status start_rc = probe_rc ? probe_rc : pd_watchdog_start(sock, 100000, "127.0.0.1", d.port, &wd, &err);
     t0 = pd_now_ms();
@@ -346,18 +349,62 @@ PD_TEST(deploy, cluster_manifests_agree)
     cJSON *j = out ? cJSON_Parse(out) : NULL;
     const cJSON *errors = cJSON_GetObjectItem(j, "errors"), *cmds = cJSON_GetObjectItem(j, "commands");
     int ok = rc == 0 && cJSON_IsArray(errors) && cJSON_GetArraySize(errors) == 0 && cJSON_IsArray(cmds);
+    if (!ok) {
+        pd_test_fail(t, __FILE__, __LINE__, "check_manifests.py (exit %d): %.600s", rc, out ? out : "");
+        cJSON_Delete(j);
+        free(out);
+        return;
+    }
+    free(out);
+    /* Run what the manifests would run: map with --dry-run (the shard's size), merge against shards that
+     * do not exist here (its arguments must parse: exit 1 "cannot read shard", not 2 "usage"). */
     int maps = 0, merges = 0;
     const cJSON *c;
+    char bin[4096];
+    pd_test_bin("polydep", bin, sizeof bin);
     cJSON_ArrayForEach(c, cmds)
     {
         const char *verb = cJSON_GetStringValue(cJSON_GetArrayItem(c, 0));
-        maps += verb && strcmp(verb, "map") == 0;
-        merges += verb && strcmp(verb, "merge") == 0;
+        size_t len = (size_t)snprintf(cmd, sizeof cmd, "'%s'", bin);
+        const cJSON *arg;
+        cJSON_ArrayForEach(arg, c)
+        {
+            const char *a = cJSON_GetStringValue(arg);
+            if (a && len < sizeof cmd) len += (size_t)snprintf(cmd + len, sizeof cmd - len, " '%s'", a);
+        }
+        int is_map = verb && strcmp(verb, "map") == 0;
+        if (len < sizeof cmd) snprintf(cmd + len, sizeof cmd - len, "%s", is_map ? " --dry-run" : "");
+        rc = pd_run_capture(cmd, &out);
+        long idx = -1, n = 0, mine = 0, total = 0;
+        if (is_map && out && sscanf(out, "shard %ld/%ld: %ld of %ld points", &idx, &n, &mine, &total) == 4 &&
+            rc == 0 && idx == 0 && n > 0 && mine == (total + n - 1) / n)
+            maps++;
+        else if (!is_map && out && rc == 1 && strstr(out, "cannot read shard"))
+            merges++;
+        else
+            pd_test_fail(t, __FILE__, __LINE__, "manifest command %s: exit %d: %.300s", cmd, rc, out ? out : "");
+        free(out);
     }
-    if (!ok) pd_test_fail(t, __FILE__, __LINE__, "check_manifests.py (exit %d): %.600s", rc, out ? out : "");
     cJSON_Delete(j);
-    free(out);
-    if (!ok) return;
     PD_EXPECT(maps == 2 && merges == 2, "expected a map and a merge command from k8s and from Slurm, got %d, %d",
               maps, merges);
+}
+
+/* deploy/Dockerfile cannot be built here; tests/deploy/check_dockerfile.sh checks its package lists
+ * against this Debian 12: the -dev packages of tests/deps.sh in the build stage, and the runtime stage
+ * providing every shared library the built binaries load. */
+PD_TEST(deploy, dockerfile_packages_cover_the_binaries)
+{
+    char root[1024], bin[1024], cmd[3 * 1024 + 64];
+    pd_src_path("deploy", root, sizeof root);
+    root[strlen(root) - strlen("deploy")] = '\0';
+    if (!root[0]) snprintf(root, sizeof root, ".");
+    pd_test_bin(".", bin, sizeof bin);
+    snprintf(cmd, sizeof cmd, "sh '%s/tests/deploy/check_dockerfile.sh' '%s' '%s'", root, root, bin);
+    char *out = NULL;
+    int rc = pd_run_capture(cmd, &out);
+    int ok = rc == 0 && out && strncmp(out, "ok: ", 4) == 0;
+    if (ok) pd_test_note(t, "%.*s", (int)strcspn(out, "\n"), out);
+    if (!ok) pd_test_fail(t, __FILE__, __LINE__, "check_dockerfile.sh (exit %d): %.600s", rc, out ? out : "");
+    free(out);
 }
