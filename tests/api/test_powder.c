@@ -88,6 +88,14 @@ PD_TEST(api_powder, psd_query_job_then_cache_integrates_per_size_etas)
     snprintf(loc, sizeof loc, "%s", r.location);
     PD_EXPECT(!strncmp(loc, "/v1/jobs/", 9), "Location: '%s'", loc);
     cJSON_Delete(j), pd_http_reply_free(&r);
+
+    /* a point query for the D50 node (mass median 30.675 um -> key 30.7 um) shares the powder's flight or
+     * its cached result: no second solve of that key (checked by the solve count below) */
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict", "{" CU ",\"diameter_um\":30.675,\"velocity_m_s\":300,\"wait_s\":60}", 0,
+                           &r, &j),
+                  200, "the D50 node as a point query while the powder's job runs");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+
     j = svc_poll_job(&d, loc, 60 * svc_slow());
     PD_EXPECT(j && !strcmp(svc_str(j, "state"), "done"), "job: %s", j ? cJSON_PrintUnformatted(j) : "none");
     PD_EXPECT(!strcmp(svc_str(j, "kind"), "powder") && svc_num(j, "total") == 3 && svc_num(j, "done") == 3,
@@ -154,6 +162,21 @@ PD_TEST(api_powder, psd_query_job_then_cache_integrates_per_size_etas)
               "batch[1]: %s", r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
     PD_EXPECT_NEAR(svc_metric(&d, "polydep_solves_total"), 3, 0, "no further solves");
+
+    /* the wait runs out before five solves are done: 202 with the job, which then finishes */
+    const char *q5 = "{" CU ",\"psd\":{\"d10_um\":22,\"d50_um\":32,\"d90_um\":41,\"nodes\":5},\"velocity_m_s\":250,"
+                     "\"wait_s\":0.2}";
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict", q5, 0, &r, &j), 202, "five points cannot be solved in 0.2 s");
+    snprintf(loc, sizeof loc, "%s", r.location);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    j = svc_poll_job(&d, loc, 60 * svc_slow());
+    PD_EXPECT(j && !strcmp(svc_str(j, "state"), "done") && svc_num(j, "total") == 5, "five-point job: %s",
+              j ? cJSON_PrintUnformatted(j) : "none");
+    cJSON_Delete(j);
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict", q5, 0, &r, &j), 200, "the five-point query after its job");
+    PD_EXPECT(!strcmp(svc_str(j, "source"), "cache"), "source %s", svc_str(j, "source"));
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    PD_EXPECT_NEAR(svc_metric(&d, "polydep_solves_total"), 8, 0, "3 + 5 solves in all");
     PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
     pd_daemon_cleanup(&d);
 }
