@@ -7,6 +7,7 @@
 #include <gsl/gsl_errno.h>
 #include <string.h>
 #include "cli_args.h"
+#include "cli_solve.h"
 #include "commands.h"
 #include "polydep/coverage.h"
 #include "polydep/nozzle.h"
@@ -29,6 +30,8 @@ static void usage(FILE *out)
             "eta (required):\n"
             "  --eta X                     the same eta at every size\n"
             "  --eta-table FILE            lines 'diameter_um eta', interpolated in ln d\n"
+            "  --solve MESH                the impact solver (PA6 set) at each size and its velocity,\n"
+            "                              mesh coarse|standard|fine; below 50 m/s: eta 0\n"
             "velocity (default: from the process options below, the paper's LPCS settings):\n"
             "  --velocity V                impact velocity at every size, m/s\n"
             "%s"
@@ -141,7 +144,7 @@ int pd_cmd_coverage(int argc, char **argv)
     pd_psd psd;
     pd_psd_fit_info fit_info = {0};
     double rho = 0, eta_all = NAN, v_all = NAN;
-    const char *powder = "Cu", *table_path = NULL;
+    const char *powder = "Cu", *table_path = NULL, *solve_mesh = NULL;
     int nodes_n = 10, use_nozzle = 0;
     double d50_um = NAN, gsd = NAN;
     pd_nozzle_input noz;
@@ -204,6 +207,8 @@ int pd_cmd_coverage(int argc, char **argv)
             bad = pd_cli_number("coverage", opt, val, 0, 1, &eta_all);
         } else if (strcmp(opt, "--eta-table") == 0) {
             table_path = val;
+        } else if (strcmp(opt, "--solve") == 0) {
+            solve_mesh = val;
         } else if (strcmp(opt, "--velocity") == 0) {
             bad = pd_cli_number("coverage", opt, val, 1, 5000, &v_all);
         } else if (strcmp(opt, "--feed-g-min") == 0) {
@@ -246,8 +251,8 @@ int pd_cmd_coverage(int argc, char **argv)
     eta_table table;
     if (table_path) {
         if (read_eta_table(table_path, &table)) return 2;
-    } else if (isnan(eta_all)) {
-        fprintf(stderr, "polydep coverage: give --eta X or --eta-table FILE\n");
+    } else if (isnan(eta_all) && !solve_mesh) {
+        fprintf(stderr, "polydep coverage: give --eta X, --eta-table FILE or --solve MESH\n");
         return 2;
     }
     if (isnan(v_all)) use_nozzle = 1;
@@ -263,7 +268,6 @@ int pd_cmd_coverage(int argc, char **argv)
     }
     for (int i = 0; i < nodes_n; i++) {
         eta[i] = table_path ? eta_at(&table, nodes[i].diameter_m * 1e6, &clamped) : eta_all;
-        p[i] = pd_coverage_probability(&model, eta[i]);
         v[i] = v_all;
         if (use_nozzle) {
             noz.particle_density_kg_m3 = rho;
@@ -275,6 +279,13 @@ int pd_cmd_coverage(int argc, char **argv)
             v[i] = nr.impact_velocity_m_s;
             noz_warn |= nr.warnings;
         }
+        /* eta at this size and velocity from the impact solver, as the API does per node */
+        if (solve_mesh && v[i] < 50) eta[i] = 0;
+        else if (solve_mesh && pd_cli_solve_eta("pa6", solve_mesh, rho, nodes[i].diameter_m, v[i], &eta[i], &e)) {
+            fprintf(stderr, "polydep coverage: %s\n", e.msg);
+            return 1;
+        }
+        p[i] = pd_coverage_probability(&model, eta[i]);
     }
     double mass;
     pd_psd_deposit dep;
