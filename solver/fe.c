@@ -297,7 +297,7 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
              * stiffness and wave speed have no bound. Such an element is deleted (counted as distorted). */
             double J = det2 * f9[8];
             double tr = f9[0] * f9[0] + f9[1] * f9[1] + f9[3] * f9[3] + f9[4] * f9[4] + f9[8] * f9[8];
-            double lam_ch = sqrt(tr * pow(J, -2.0 / 3.0) / 3.0);
+            double cj = cbrt(J), lam_ch = sqrt(tr / (3.0 * cj * cj));
             locked = lam_ch >= PD_FE_LOCK_FRACTION * fe->mat.tnm->lambda_lock;
         }
         if (inverted || failed || locked) {
