@@ -62,7 +62,19 @@ int pd_cmd_merge(int argc, char **argv)
     pd_cache *db = NULL;
     pd_merge_stats st;
     int status = 1;
-    if (pd_substrates_load(&subs, &err) || pd_cache_open(into, &db, &err)) {
+    if (pd_substrates_load(&subs, &err)) {
+        fprintf(stderr, "polydep merge: %s\n", err.msg);
+        goto done;
+    }
+    /* Refuse before the target is created or touched. */
+    for (int i = 0; i < n; i++) {
+        long rows = 0;
+        if (pd_shard_verify(shards[i], PD_SOLVER_MODEL_VERSION, material_version, &subs, &rows, &err)) {
+            fprintf(stderr, "polydep merge: %s (nothing merged)\n", err.msg);
+            goto done;
+        }
+    }
+    if (pd_cache_open(into, &db, &err)) {
         fprintf(stderr, "polydep merge: %s\n", err.msg);
         goto done;
     }

@@ -360,8 +360,9 @@ PD_TEST(deploy, cluster_manifests_agree)
      * do not exist here (its arguments must parse: exit 1 "cannot read shard", not 2 "usage"). */
     int maps = 0, merges = 0;
     const cJSON *c;
-    char bin[4096];
+    char bin[1024], dir[] = "/tmp/pd-test-XXXXXX", into[256] = "";
     pd_test_bin("polydep", bin, sizeof bin);
+    PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp");
     cJSON_ArrayForEach(c, cmds)
     {
         const char *verb = cJSON_GetStringValue(cJSON_GetArrayItem(c, 0));
@@ -369,7 +370,15 @@ PD_TEST(deploy, cluster_manifests_agree)
         const cJSON *arg;
         cJSON_ArrayForEach(arg, c)
         {
+            /* Every file of the manifests (/maps/..., /work/...) moves into a scratch folder here. */
             const char *a = cJSON_GetStringValue(arg);
+            const char *slash = a ? strrchr(a, '/') : NULL;
+            char moved[256];
+            if (a && slash && strstr(a, ".db")) {
+                snprintf(moved, sizeof moved, "%s%s", dir, slash);
+                a = moved;
+                if (!strchr(moved, '*')) snprintf(into, sizeof into, "%s", moved);
+            }
             if (a && len < sizeof cmd) len += (size_t)snprintf(cmd + len, sizeof cmd - len, " '%s'", a);
         }
         int is_map = verb && strcmp(verb, "map") == 0;
@@ -379,15 +388,18 @@ PD_TEST(deploy, cluster_manifests_agree)
         if (is_map && out && sscanf(out, "shard %ld/%ld: %ld of %ld points", &idx, &n, &mine, &total) == 4 &&
             rc == 0 && idx == 0 && n > 0 && mine == (total + n - 1) / n)
             maps++;
-        else if (!is_map && out && rc == 1 && strstr(out, "cannot read shard"))
+        else if (!is_map && out && rc == 1 && strstr(out, "cannot read shard") && access(into, F_OK) != 0)
             merges++;
         else
             pd_test_fail(t, __FILE__, __LINE__, "manifest command %s: exit %d: %.300s", cmd, rc, out ? out : "");
         free(out);
     }
     cJSON_Delete(j);
-    PD_EXPECT(maps == 2 && merges == 2, "expected a map and a merge command from k8s and from Slurm, got %d, %d",
-              maps, merges);
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0) pd_test_note(t, "cleanup of %s failed", dir);
+    PD_EXPECT(maps == 2 && merges == 2,
+              "expected a map and a merge command from k8s and from Slurm (a refused merge creating no file), "
+              "got %d, %d", maps, merges);
 }
 
 /* deploy/Dockerfile cannot be built here; tests/deploy/check_dockerfile.sh checks its package lists

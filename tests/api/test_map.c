@@ -1,10 +1,12 @@
 /* test_map.c — sharded precompute end to end with the real binaries and the real solver (coarse mesh, a
  * 4-point grid): `polydep map` in one run and in 3 shards, `polydep merge` of the shards, and the rows
- * compared bit for bit (every column but the wall time and the insertion time). */
+ * compared bit for bit (every column but the wall time and the insertion time); refused merges create
+ * nothing. */
 #include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include "daemon.h"
 #include "deploy_util.h"
 #include "harness.h"
@@ -143,11 +145,8 @@ static void shards_equal_one_run(pd_test_ctx *t, const char *dir)
                       strstr(out, i == 0 ? "solver model pd-impact-0.0" : "version not-this-one"),
                   "merge of a %s shard: exit %d: %s", i == 0 ? "foreign-solver" : "foreign-material", rc, out);
         free(out);
-        int n = -1;
         snprintf(path, sizeof path, "%s/refused-%d.db", dir, i);
-        char *d = dump_rows(path, &n);
-        free(d);
-        PD_EXPECT_INT(n, 0, "rows written by a refused merge");
+        PD_EXPECT(access(path, F_OK) != 0, "a refused merge created its target %s", path);
     }
 }
 
