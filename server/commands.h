@@ -8,5 +8,7 @@ int pd_cmd_version(int argc, char **argv);
 int pd_cmd_nozzle(int argc, char **argv);
 int pd_cmd_coverage(int argc, char **argv);
 int pd_cmd_impact(int argc, char **argv);
+int pd_cmd_stress_strain(int argc, char **argv);
+int pd_cmd_calibrate(int argc, char **argv);
 
 #endif

@@ -1,0 +1,72 @@
+/* test_impact_cli.c — `polydep impact` end to end: the JSON summary and the CSV history. */
+#include <cjson/cJSON.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include "harness.h"
+
+static char *slurp(FILE *f)
+{
+    size_t cap = 1 << 16, n = 0;
+    char *buf = malloc(cap);
+    if (!buf) return NULL;
+    size_t got;
+    while ((got = fread(buf + n, 1, cap - n - 1, f)) > 0) {
+        n += got;
+        if (n + 1 >= cap) break;
+    }
+    buf[n] = 0;
+    return buf;
+}
+
+PD_TEST(impact_cli, elastic_case_prints_json_and_history)
+{
+    char bin[4096], cmd[8192], csv[] = "/tmp/pd_impact_cli_XXXXXX";
+    int fd = mkstemp(csv);
+    PD_EXPECT(fd >= 0, "temp file");
+    fclose(fdopen(fd, "w"));
+    snprintf(cmd, sizeof cmd,
+             "%s impact --substrate elastic --youngs-gpa 3 --poisson 0.4 --substrate-density 1.3 --density 7.8 "
+             "--diameter 20 --velocity 10 --mesh coarse --failure-strain 0 --friction 0 --history %s",
+             pd_test_bin("polydep", bin, sizeof bin), csv);
+    FILE *p = popen(cmd, "r");
+    PD_EXPECT(p != NULL, "popen");
+    char *out = slurp(p);
+    int status = pclose(p);
+    PD_EXPECT(out != NULL && status == 0, "polydep impact exit status %d", status);
+    cJSON *j = cJSON_Parse(out);
+    free(out);
+    PD_EXPECT(j != NULL, "output is JSON");
+    const cJSON *eta = cJSON_GetObjectItem(j, "eta"), *end = cJSON_GetObjectItem(j, "end");
+    const cJSON *pen = cJSON_GetObjectItem(j, "max_penetration_um");
+    int ok = cJSON_IsNumber(eta) && cJSON_IsString(end) && cJSON_IsNumber(pen);
+    double e = ok ? eta->valuedouble : -1, d = ok ? pen->valuedouble : -1;
+    int separated = ok && strcmp(end->valuestring, "separated") == 0;
+    cJSON_Delete(j);
+    PD_EXPECT(ok, "eta, end and max_penetration_um present");
+    PD_EXPECT(separated, "an elastic impact ends separated");
+    PD_EXPECT(e >= 0 && e < 0.1, "elastic eta %.4f is small", e);
+    PD_EXPECT_REL(d, 0.5934, 0.05, "Hertz indentation in um (coarse mesh)");
+    FILE *h = fopen(csv, "r");
+    PD_EXPECT(h != NULL, "history file");
+    char line[1024];
+    int lines = 0, header = 0;
+    while (fgets(line, sizeof line, h)) {
+        if (lines == 0) header = strncmp(line, "t_s,kinetic_particle_j", 22) == 0;
+        lines++;
+    }
+    fclose(h);
+    remove(csv);
+    PD_EXPECT(header, "CSV header");
+    PD_EXPECT(lines > 20, "history has samples (%d lines)", lines);
+}
+
+PD_TEST(impact_cli, unknown_substrate_is_a_usage_error)
+{
+    char bin[4096], cmd[8192];
+    snprintf(cmd, sizeof cmd, "%s impact --substrate nosuch --density 8.96 --diameter 30 --velocity 300 2>/dev/null",
+             pd_test_bin("polydep", bin, sizeof bin));
+    int status = system(cmd);
+    PD_EXPECT(WIFEXITED(status) && WEXITSTATUS(status) == 2, "exit status 2, got %d", status);
+}
