@@ -117,8 +117,9 @@ function parseMaterials(data) {
 function fillMaterialSelects() {
   const sub = $('substrate'), mat = $('material');
   const keepS = sub.value, keepM = mat.value;
+  // The name up to its first comma fits the box ("PA6 (nylon 6)"); the whole name is the tooltip.
   sub.replaceChildren(...state.materials.substrates.map((s) =>
-    el('option', { value: s.id, text: s.name && s.name !== s.id ? `${s.name}` : s.id })));
+    el('option', { value: s.id, title: s.name || s.id, text: s.name && s.name !== s.id ? s.name.split(',')[0] : s.id })));
   mat.replaceChildren(...state.materials.particles.map((p) => el('option', {
     value: p.id,
     text: `${p.id}${p.name && p.name !== p.id ? ' (' + p.name + ')' : ''}` +
@@ -126,6 +127,11 @@ function fillMaterialSelects() {
   })));
   if ([...sub.options].some((o) => o.value === keepS)) sub.value = keepS;
   if ([...mat.options].some((o) => o.value === keepM)) mat.value = keepM;
+  substrateTitle();
+}
+function substrateTitle() {
+  const sub = $('substrate');
+  sub.title = (state.materials.substrates.find((x) => x.id === sub.value) || {}).name || '';
 }
 async function loadMaterials() {
   try {
@@ -847,6 +853,7 @@ async function main() {
   for (const name of RADIOS)
     for (const r of document.querySelectorAll(`input[name="${name}"]`)) r.addEventListener('change', syncVisibility);
   $('mode').addEventListener('change', syncVisibility);
+  $('substrate').addEventListener('change', substrateTitle);
   // Picking a material shows its density in the density box, a handy starting point for "density".
   $('material').addEventListener('change', () => {
     const d = particleDensity($('material').value);
