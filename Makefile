@@ -27,6 +27,12 @@ ifeq ($(SAN),thread)
 OPT      := -O1 -g
 SANFLAGS := -fsanitize=thread
 endif
+# libFuzzer (tests/fuzz/, make fuzz): Debian's clang-14, ASan + UBSan, coverage on our code.
+ifeq ($(SAN),fuzz)
+CC       := clang-14
+OPT      := -O1 -g -fno-omit-frame-pointer
+SANFLAGS := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+endif
 PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS) $(TESTPKGS) 2>/dev/null)
 PKG_LIBS   := $(shell pkg-config --libs $(PKGS) 2>/dev/null)
 TEST_LIBS  := $(shell pkg-config --libs $(TESTPKGS) 2>/dev/null)
@@ -48,8 +54,10 @@ SERVER_OBJ := $(call obj,$(SERVER_SRC)) $(B)/obj/gen/embedded.o
 TEST_OBJ   := $(call obj,$(TEST_SRC))
 BENCH_BIN  := $(patsubst tests/bench/%.c,$(B)/bench_%,$(BENCH_SRC))
 
-.PHONY: all deps test test-fast verify bench run clean asan format
-all: $(B)/polydepd $(B)/polydep $(B)/run_tests $(BENCH_BIN)
+.PHONY: all deps test test-fast verify bench run clean asan format fuzz fuzz-build tsan torture-build soak
+all: $(B)/polydepd $(B)/polydep $(B)/run_tests $(BENCH_BIN) $(B)/polydepd_torture
+FUZZ_BIN   := $(patsubst tests/fuzz/%.c,build-fuzz/%,$(wildcard tests/fuzz/fuzz_*.c))
+FUZZ_SECONDS ?= 60
 
 $(B)/libpolydep.a: $(SOLVER_OBJ)
 	@mkdir -p $(@D); rm -f $@; ar rcs $@ $^
@@ -63,6 +71,14 @@ $(B)/run_tests: $(TEST_OBJ) $(B)/libpdserver.a $(B)/libpolydep.a
 	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS) $(TEST_LIBS)
 $(B)/bench_%: $(B)/obj/tests/bench/%.o $(B)/libpdserver.a $(B)/libpolydep.a
 	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
+# Fuzz targets: tests/fuzz/fuzz_NAME.c -> $(B)/fuzz_NAME (build with B=build-fuzz SAN=fuzz; see fuzz-build).
+$(B)/fuzz_%: $(B)/obj/tests/fuzz/fuzz_%.o $(B)/libpdserver.a $(B)/libpolydep.a
+	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -fsanitize=fuzzer -o $@ $^ $(LDLIBS)
+# Allocation-failure build of the daemon (tests/alloc/): malloc, calloc, realloc and strdup wrapped at link
+# time so PD_ALLOC_FAIL=N fails the Nth allocation (curl's torture idea); no call site is edited.
+TORTURE_WRAP := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
+$(B)/polydepd_torture: $(B)/obj/server/polydepd.o $(B)/obj/tests/alloc/failmalloc.o $(B)/libpdserver.a $(B)/libpolydep.a
+	@echo "  LINK  $@"; $(CC) $(LDFLAGS) $(TORTURE_WRAP) -o $@ $^ $(LDLIBS)
 
 $(B)/obj/%.o: %.c
 	@mkdir -p $(@D)
@@ -73,6 +89,8 @@ $(B)/obj/server/version.o: $(B)/gen/git_rev.txt
 $(B)/gen/git_rev.txt: FORCE
 	@mkdir -p $(@D); echo '$(GIT_REV)' | cmp -s - $@ || echo '$(GIT_REV)' > $@
 FORCE:
+# Keep the objects of the one-file binaries (bench_*, fuzz_*) between builds.
+.SECONDARY:
 
 # Embedded files: one C array per file plus a lookup table (schema/embed.sh).
 $(B)/gen/embedded.c: schema/embed.sh $(EMBED_IN) Makefile
@@ -85,17 +103,40 @@ deps:
 	@sh tests/deps.sh
 
 asan:
-	@$(MAKE) --no-print-directory B=build-asan SAN=1 build-asan/run_tests build-asan/polydepd build-asan/polydep
+	@$(MAKE) --no-print-directory B=build-asan SAN=1 build-asan/run_tests build-asan/polydepd build-asan/polydep \
+	    build-asan/polydepd_torture
+
+# libFuzzer targets in build-fuzz/; `make fuzz` runs each for FUZZ_SECONDS on its corpus.
+fuzz-build:
+	@$(MAKE) --no-print-directory B=build-fuzz SAN=fuzz $(FUZZ_BIN)
+fuzz: fuzz-build
+	@sh tests/fuzz/run.sh build-fuzz $(FUZZ_SECONDS) tests/fuzz/corpus
+
+# ThreadSanitizer over the worker pool, single-flight and cache tests (build-tsan/).
+TSAN_SUITES ?= race pool cache jobs singleflight
+tsan:
+	@$(MAKE) --no-print-directory B=build-tsan SAN=thread build-tsan/run_tests
+	@TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 build-tsan/run_tests $(TSAN_SUITES)
 
 # The whole suite, normal and sanitizer builds, ending in one `N passed, N failed` line.
-test: all asan
+test: all asan fuzz-build
 	@sh tests/run_all.sh $(B) build-asan
 
-verify: all
+# Heavy tests, the long crash test, and the solver unit tests once under valgrind (must be clean).
+VALGRIND_SUITES ?= tnm coverage psd impact mesh solver
+verify: all tsan
 	@PD_VERIFY=1 $(B)/run_tests verify
+	@PD_VERIFY=1 $(B)/run_tests crash
+	@valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
+	    $(B)/run_tests $(VALGRIND_SUITES)
 
 bench: all
 	@sh tests/bench/run.sh $(B)
+
+# At least 10 minutes of mixed load; memory and open fds sampled, must stay flat (tests/bench/soak.sh).
+SOAK_SECONDS ?= 600
+soak: all
+	@sh tests/bench/soak.sh $(B) $(SOAK_SECONDS)
 
 run: deps all
 	@mkdir -p var
@@ -106,6 +147,6 @@ format:
 	clang-format -i $(wildcard include/polydep/*.h solver/*.[ch] server/*.[ch] tests/*.[ch] tests/*/*.[ch])
 
 clean:
-	rm -rf build build-asan build-tsan
+	rm -rf build build-asan build-tsan build-fuzz
 
 -include $(shell find $(B)/obj -name '*.d' 2>/dev/null)

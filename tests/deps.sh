@@ -3,7 +3,8 @@
 # Quiet and idempotent when everything is already there. Add a package here, not in the Makefile.
 set -eu
 PKGS="gcc make pkg-config git libmicrohttpd-dev libcjson-dev libsqlite3-dev sqlite3 libgsl-dev
-      libcurl4-openssl-dev curl nginx systemd python3-yaml chromium nodejs npm"
+      libcurl4-openssl-dev curl nginx systemd python3-yaml chromium nodejs npm
+      clang-14 libclang-rt-14-dev valgrind"
 missing=""
 for p in $PKGS; do
     # node and npm may come from outside Debian's archive (for example a nodesource nodejs that bundles

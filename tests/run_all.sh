@@ -30,6 +30,10 @@ run "unit, verification and API tests ($B)" "$B/run_tests"
 # ASan/UBSan: the same suite; leak detection on, any report fails the run.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
     PD_TEST_SANITIZER=1 run "same suite under -fsanitize=address,undefined ($A)" "$A/run_tests"
+# libFuzzer targets (make fuzz-build): each a few seconds on its seed corpus, one "test" per target.
+if ls build-fuzz/fuzz_* >/dev/null 2>&1; then
+    run "fuzz targets, ${PD_FUZZ_TEST_SECONDS:-4} s each (build-fuzz)" sh tests/fuzz/run.sh build-fuzz "${PD_FUZZ_TEST_SECONDS:-4}"
+fi
 if [ -f tests/browser/run.sh ]; then
     run "browser tests (headless Chromium)" sh tests/browser/run.sh "$B"
 fi
