@@ -49,9 +49,8 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     cfg.http_threads = 1;
     cfg.conn_timeout_s = 2;
     snprintf(cfg.db_path, sizeof cfg.db_path, "%s/polydep.db", dir);
-#ifdef PD_FUZZ_HAVE_NO_PRECOMPUTE
-    cfg.no_precompute = 1;
-#endif
+    cfg.no_precompute = 1; /* no background solves; no token either, so write endpoints refuse (403) */
+    snprintf(cfg.mesh, sizeof cfg.mesh, "coarse");
     if (pd_server_start(&srv, &cfg, &err) != PD_OK) {
         fprintf(stderr, "fuzz_http_request: cannot start the server: %s\n", err.msg);
         abort();
