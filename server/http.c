@@ -13,6 +13,9 @@
 #include "routes.h"
 #include "server.h"
 
+/* Bytes past the body limit read and discarded before the connection is closed (see pd_http_access). */
+#define PD_HTTP_DISCARD_MAX (1024u * 1024u)
+
 double pd_monotonic_s(void)
 {
     struct timespec ts;
@@ -154,17 +157,31 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
         req->url = url;
         req->start_s = pd_monotonic_s();
         *req_cls = req;
+        /* A declared length past the limit gets its 413 now, before any of the body is read; MHD then
+         * closes the connection instead of reading the rest (issue 8: endless bodies). */
+        const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_LENGTH);
+        if (cl && strtoull(cl, NULL, 10) > srv->cfg.body_limit) {
+            char detail[128];
+            req->body_too_large = 1;
+            snprintf(detail, sizeof detail, "request body exceeds the limit of %u bytes", srv->cfg.body_limit);
+            return pd_http_problem(req, 413, NULL, "body", detail);
+        }
         return MHD_YES;
     }
     if (*upload_data_size) { /* a body piece */
         size_t n = *upload_data_size;
         *upload_data_size = 0;
         if (req->body_too_large || req->body_len + n > srv->cfg.body_limit) {
-            req->body_too_large = 1;
-            free(req->body);
-            req->body = NULL;
-            req->body_len = 0;
-            return MHD_YES;
+            if (!req->body_too_large) {
+                req->body_too_large = 1;
+                free(req->body);
+                req->body = NULL;
+                req->body_len = 0;
+            }
+            /* body_len now counts discarded bytes: a body without a length (chunked) that goes on past
+             * the limit by more than PD_HTTP_DISCARD_MAX is cut off by closing the connection. */
+            req->body_len += n;
+            return req->body_len > PD_HTTP_DISCARD_MAX ? MHD_NO : MHD_YES;
         }
         char *grown = realloc(req->body, req->body_len + n + 1);
         if (!grown) return MHD_NO;
