@@ -29,7 +29,11 @@ static void usage(FILE *out)
             "  --wait-s S          how long POST /v1/predict waits for a solve by default (10; 0..60)\n"
             "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
             "                      without one those endpoints refuse\n"
-            "  --no-precompute     do not queue the paper's PA6 map on first start\n");
+            "  --no-precompute     do not queue the paper's PA6 map on first start\n"
+            "  --conn-limit N      simultaneous connections (default 2048)\n"
+            "  --per-ip-limit N    simultaneous connections per client address (default 0 = no limit;\n"
+            "                      set it on exposed ports; nginx and loopback load tests come from one address)\n"
+            "  --conn-timeout-s S  close a connection idle this long (default 30; 1..3600)\n");
 }
 
 static int parse_listen(const char *arg, pd_server_config *cfg)
@@ -74,6 +78,9 @@ int main(int argc, char **argv)
                                           {"wait-s", required_argument, NULL, 'W'},
                                           {"token-file", required_argument, NULL, 'T'},
                                           {"no-precompute", no_argument, NULL, 'n'},
+                                          {"conn-limit", required_argument, NULL, 'C'},
+                                          {"per-ip-limit", required_argument, NULL, 'I'},
+                                          {"conn-timeout-s", required_argument, NULL, 'O'},
                                           {"help", no_argument, NULL, 'h'},
                                           {"version", no_argument, NULL, 'V'},
                                           {NULL, 0, NULL, 0}};
@@ -140,6 +147,18 @@ int main(int argc, char **argv)
             }
             break;
         case 'n': cfg.no_precompute = 1; break;
+        case 'C':
+        case 'I':
+        case 'O': { /* connection limits (issue 8): --conn-limit, --per-ip-limit, --conn-timeout-s */
+            int v = 0, lo = c == 'I' ? 0 : 1, hi = c == 'O' ? 3600 : 1000000;
+            if (parse_count(optarg, lo, hi, &v)) {
+                fprintf(stderr, "polydepd: --%s wants %d..%d, got '%s'\n",
+                        c == 'C' ? "conn-limit" : c == 'I' ? "per-ip-limit" : "conn-timeout-s", lo, hi, optarg);
+                return 2;
+            }
+            *(c == 'C' ? &cfg.conn_limit : c == 'I' ? &cfg.per_ip_limit : &cfg.conn_timeout_s) = (unsigned)v;
+            break;
+        }
         case 'h': usage(stdout); return 0;
         case 'V': printf("%s %s (solver %s)\n", PD_NAME, PD_VERSION, PD_SOLVER_MODEL_VERSION); return 0;
         default: usage(stderr); return 2;
