@@ -1,0 +1,225 @@
+/* test_hostile.c — slow and hostile clients over raw sockets (issue 8): slowloris partial requests, huge
+ * headers, endless bodies (declared and chunked) and many connections from one address are cut off by the
+ * configured limits (--per-ip-limit, --conn-timeout-s, the 64 KiB connection memory and body limits),
+ * while a client from another address (127.0.0.2: all of 127/8 is loopback) is served throughout.
+ * research/service.md 1.3 and 10 (#1, #2). */
+#include <arpa/inet.h>
+#include <errno.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+#include "harness.h"
+#include "svc.h"
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* A TCP connection from src (an address in 127/8) to the daemon; -1 on failure. */
+static int tcp_from(const char *src, int port)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    if (fd < 0) return -1;
+    struct sockaddr_in a;
+    memset(&a, 0, sizeof a);
+    a.sin_family = AF_INET;
+    inet_pton(AF_INET, src, &a.sin_addr);
+    if (bind(fd, (struct sockaddr *)&a, sizeof a) != 0) {
+        close(fd);
+        return -1;
+    }
+    a.sin_port = htons((uint16_t)port);
+    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    if (connect(fd, (struct sockaddr *)&a, sizeof a) != 0) {
+        close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+static int send_all(int fd, const char *p, size_t n)
+{
+    while (n) {
+        ssize_t w = send(fd, p, n, MSG_NOSIGNAL);
+        if (w <= 0) return -1;
+        p += w;
+        n -= (size_t)w;
+    }
+    return 0;
+}
+
+/* Read until the peer closes or timeout_s passes; keeps the first cap-1 bytes in buf (NUL-terminated).
+ * Returns 1 if the peer closed (EOF or reset), 0 on timeout. */
+static int read_to_close(int fd, double timeout_s, char *buf, size_t cap)
+{
+    size_t got = 0;
+    double end = now_s() + timeout_s;
+    buf[0] = '\0';
+    for (;;) {
+        int left_ms = (int)(1e3 * (end - now_s()));
+        if (left_ms <= 0) return 0;
+        struct pollfd pf = {fd, POLLIN, 0};
+        if (poll(&pf, 1, left_ms) <= 0) continue;
+        char tmp[8192];
+        ssize_t r = recv(fd, tmp, sizeof tmp, 0);
+        if (r <= 0) return 1;
+        size_t keep = got + 1 < cap ? (cap - 1 - got < (size_t)r ? cap - 1 - got : (size_t)r) : 0;
+        memcpy(buf + got, tmp, keep);
+        got += keep;
+        buf[got] = '\0';
+    }
+}
+
+/* One GET /healthz from src with Connection: close; the status, or -1. *secs gets the wall time. */
+static int healthz_from(const char *src, int port, double *secs)
+{
+    double t0 = now_s();
+    int fd = tcp_from(src, port);
+    if (fd < 0) return -1;
+    static const char req[] = "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+    char buf[256];
+    int status = -1;
+    if (send_all(fd, req, sizeof req - 1) == 0 && read_to_close(fd, 5, buf, sizeof buf) &&
+        sscanf(buf, "HTTP/1.%*d %d", &status) != 1)
+        status = -1;
+    close(fd);
+    if (secs) *secs = now_s() - t0;
+    return status;
+}
+
+PD_TEST(hostile, slow_huge_endless_and_crowding_clients_are_cut_off_others_served)
+{
+    pd_test_daemon d;
+    const char *extra[] = {"--per-ip-limit", "8", "--conn-timeout-s", "2", NULL};
+    PD_EXPECT(svc_start(&d, 0, extra) == 0, "polydepd did not start (log in %s)", d.log_path);
+    char buf[4096];
+    double secs = 0, worst = 0;
+
+    /* 1. Slowloris: three idle partial requests and three that trickle a header a byte at a time. */
+    int idle[3], trickle[3];
+    static const char partial[] = "GET /healthz HTTP/1.1\r\nHost: x\r\nX-Slow: ";
+    for (int i = 0; i < 3; i++) {
+        idle[i] = tcp_from("127.0.0.1", d.port);
+        trickle[i] = tcp_from("127.0.0.1", d.port);
+        PD_EXPECT(idle[i] >= 0 && trickle[i] >= 0, "slowloris connect %d failed", i);
+        PD_EXPECT(send_all(idle[i], partial, sizeof partial - 1) == 0, "idle partial send");
+        PD_EXPECT(send_all(trickle[i], partial, sizeof partial - 1) == 0, "trickle partial send");
+    }
+    /* 2. Crowding one address: two more fill the per-IP limit of 8; the ninth is refused at once. */
+    int fill1 = tcp_from("127.0.0.1", d.port), fill2 = tcp_from("127.0.0.1", d.port);
+    PD_EXPECT(fill1 >= 0 && fill2 >= 0, "filler connects failed");
+    svc_sleep_ms(100);
+    int ninth = tcp_from("127.0.0.1", d.port);
+    if (ninth >= 0) {
+        static const char req[] = "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n";
+        send_all(ninth, req, sizeof req - 1);
+        double t0 = now_s();
+        int closed = read_to_close(ninth, 3, buf, sizeof buf);
+        PD_EXPECT(closed && buf[0] == '\0' && now_s() - t0 < 1.0,
+                  "9th connection from 127.0.0.1 over --per-ip-limit 8 was not refused (got '%.40s')", buf);
+        close(ninth);
+    }
+    /* ... while a client from another address is served promptly, during 3 s of trickling. */
+    double t_end = now_s() + 3.0;
+    int served = 0;
+    while (now_s() < t_end) {
+        for (int i = 0; i < 3; i++) send_all(trickle[i], "a", 1);
+        int st = healthz_from("127.0.0.2", d.port, &secs);
+        PD_EXPECT_INT(st, 200, "GET /healthz from 127.0.0.2 during the slowloris");
+        if (secs > worst) worst = secs;
+        served++;
+        svc_sleep_ms(250);
+    }
+    PD_EXPECT(worst < 1.0 * svc_slow(), "the other client waited %.3f s for /healthz", worst);
+    pd_test_note(t, "slowloris: %d requests from 127.0.0.2 served, slowest %.1f ms", served, 1e3 * worst);
+
+    /* 3. The idle partial requests (and the idle fillers) were closed by the 2 s inactivity timeout. */
+    for (int i = 0; i < 3; i++) {
+        PD_EXPECT(read_to_close(idle[i], 3, buf, sizeof buf) == 1, "idle partial request %d still open after 5 s", i);
+        close(idle[i]);
+    }
+    PD_EXPECT(read_to_close(fill1, 1, buf, sizeof buf) == 1, "idle filler still open");
+    close(fill1);
+    close(fill2);
+    /* Trickling under the inactivity timeout is not cut by MHD 0.9.75 (no header deadline; docs/security.md):
+     * it only occupies its slots within the per-IP limit. Record what happened. */
+    int trickle_open = 0;
+    for (int i = 0; i < 3; i++) {
+        trickle_open += read_to_close(trickle[i], 0.05, buf, sizeof buf) == 0;
+        close(trickle[i]);
+    }
+    pd_test_note(t, "trickling slowloris connections still open after 3 s: %d of 3 (bounded by --per-ip-limit)",
+                 trickle_open);
+
+    /* 4. A huge header and a flood of headers: 431 from the 64 KiB connection memory limit. */
+    size_t big = 100 * 1024;
+    char *req = malloc(big + 256);
+    PD_EXPECT(req != NULL, "out of memory");
+    int n = snprintf(req, 256, "GET /healthz HTTP/1.1\r\nHost: x\r\nX-Big: ");
+    memset(req + n, 'a', big);
+    memcpy(req + n + big, "\r\n\r\n", 4);
+    int fd = tcp_from("127.0.0.1", d.port);
+    PD_EXPECT(fd >= 0, "connect");
+    send_all(fd, req, (size_t)n + big + 4); /* may fail half way: the server closes early */
+    read_to_close(fd, 3, buf, sizeof buf);
+    close(fd);
+    int status = 0;
+    sscanf(buf, "HTTP/1.%*d %d", &status);
+    PD_EXPECT_INT(status, 431, "a 100 KiB header");
+    size_t len = (size_t)snprintf(req, 64, "GET /healthz HTTP/1.1\r\nHost: x\r\n");
+    while (len + 16 < big) len += (size_t)snprintf(req + len, 16, "X-%zu: y\r\n", len);
+    memcpy(req + len, "\r\n", 2);
+    fd = tcp_from("127.0.0.1", d.port);
+    send_all(fd, req, len + 2);
+    read_to_close(fd, 3, buf, sizeof buf);
+    close(fd);
+    status = 0;
+    sscanf(buf, "HTTP/1.%*d %d", &status);
+    PD_EXPECT_INT(status, 431, "thousands of small headers");
+
+    /* 5. Endless bodies: a declared terabyte gets 413 before the body is read, and the connection is
+     * closed; an endless chunked body is cut off after at most the body limit plus 1 MiB. */
+    memset(req, 'x', big);
+    static const char *const heads[2] = {
+        "POST /v1/predict HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 1000000000000\r\n\r\n",
+        "POST /v1/predict HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"};
+    for (int k = 0; k < 2; k++) {
+        fd = tcp_from("127.0.0.1", d.port);
+        PD_EXPECT(fd >= 0 && send_all(fd, heads[k], strlen(heads[k])) == 0, "endless body %d: connect/send", k);
+        size_t sent = 0, cap = 64u << 20;
+        double t0 = now_s();
+        while (sent < cap && now_s() - t0 < 10) {
+            char chunk_head[16];
+            int h = snprintf(chunk_head, sizeof chunk_head, "%zx\r\n", big);
+            if (k == 1 && send_all(fd, chunk_head, (size_t)h)) break;
+            if (send_all(fd, req, big)) break;
+            if (k == 1 && send_all(fd, "\r\n", 2)) break;
+            sent += big;
+        }
+        read_to_close(fd, 2, buf, sizeof buf);
+        close(fd);
+        PD_EXPECT(sent < cap, "endless body %s: the server read %zu MiB without closing", k ? "(chunked)" : "(declared)",
+                  sent >> 20);
+        if (k == 0) {
+            status = 0;
+            sscanf(buf, "HTTP/1.%*d %d", &status);
+            PD_EXPECT_INT(status, 413, "declared terabyte body");
+        }
+        pd_test_note(t, "endless %s body: cut off after %zu KiB sent", k ? "chunked" : "declared", sent >> 10);
+    }
+    free(req);
+
+    /* 6. Still alive, and serving the address that misbehaved. */
+    PD_EXPECT_INT(healthz_from("127.0.0.1", d.port, NULL), 200, "GET /healthz from 127.0.0.1 afterwards");
+    PD_EXPECT(pd_daemon_alive(&d), "polydepd died");
+    PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "exit status after SIGTERM");
+    pd_daemon_cleanup(&d);
+}
