@@ -277,12 +277,15 @@ static int resolve(const pd_server *srv, const pd_query *q, const char *prefix, 
     return 0;
 }
 
-/* Exact hit, or interpolation when the mode allows. 1 with *r and *source filled. */
+/* Exact hit, or interpolation when the mode allows. 1 with *r and *source filled; -1 when the database
+ * failed (out of memory, I/O): an error, not a miss, so a cached point is never reported absent or re-solved. */
 static int lookup(pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache_key *k, pd_cache_result *r,
                   const char **source, pd_interp *ip, pd_error *err)
 {
     int found = 0;
-    if (pd_cache_get(c, k, r, &found, err) == PD_OK && found) {
+    err->msg[0] = '\0';
+    if (pd_cache_get(c, k, r, &found, err) != PD_OK) return -1;
+    if (found) {
         atomic_fetch_add(&srv->metrics.cache_hits, 1);
         *source = "cache";
         return 1;
@@ -292,6 +295,7 @@ static int lookup(pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache
         *source = "interpolated";
         return 1;
     }
+    if (err->msg[0]) return -1; /* interpolate() stopped on a database error */
     atomic_fetch_add(&srv->metrics.cache_misses, 1);
     return 0;
 }
@@ -377,6 +381,7 @@ enum MHD_Result pd_predict_post(pd_request *req)
     const char *source = NULL;
     int hit = lookup(srv, c, &ctx->q, &ctx->key, &r, &source, &ip, &err);
     pd_server_cache_return(srv, c);
+    if (hit < 0) return pd_http_problem(req, 500, NULL, NULL, err.msg);
     if (hit) {
         req->source = source;
         cJSON *doc = pd_predict_render(srv, &ctx->q, ctx->sub, &ctx->key, &r, source,
@@ -469,7 +474,10 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         pd_cache_result r;
         pd_interp ip;
         const char *source;
-        if (lookup(srv, c, &q, &k, &r, &source, &ip, &err)) {
+        int hit = lookup(srv, c, &q, &k, &r, &source, &ip, &err);
+        if (hit < 0) {
+            items[i] = item_problem(500, NULL, err.msg);
+        } else if (hit) {
             items[i] = pd_predict_render(srv, &q, sub, &k, &r, source, strcmp(source, "interpolated") == 0 ? &ip : NULL);
             cJSON_AddNumberToObject(items[i], "status", 200);
             pd_cache_result_free(&r);

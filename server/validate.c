@@ -43,7 +43,12 @@ cJSON *pd_validate_parse(const char *body, size_t len, pd_problem *p)
     }
     const char *end = NULL;
     /* length + 1 so the terminating NUL lies inside the buffer (research/service.md 3.2). */
+    errno = 0;
     cJSON *root = cJSON_ParseWithLengthOpts(body, len + 1, &end, 1);
+    if (!root && errno == ENOMEM) { /* cJSON reports a failed allocation as a parse error: not the client's */
+        fail(p, 500, NULL, "body", "out of memory while parsing the request body; retry later");
+        return NULL;
+    }
     if (!root) {
         size_t at = end && end >= body && end <= body + len ? (size_t)(end - body) : 0;
         fail(p, 400, NULL, "body", "the request body is not valid JSON (error near byte %zu)", at);

@@ -53,7 +53,7 @@ typedef struct pd_map_request {
 } pd_map_request;
 
 /* Parse body (len bytes, body[len] == '\0') as JSON. NULL with *p filled when it is not exactly one JSON
- * value. The caller deletes the result. */
+ * value (400), or when memory ran out while parsing (500). The caller deletes the result. */
 cJSON *pd_validate_parse(const char *body, size_t len, pd_problem *p);
 
 /* One prediction query object; prefix is prepended to field names ("queries[3]." or ""). 0 or -1. */

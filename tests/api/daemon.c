@@ -30,7 +30,9 @@ int pd_daemon_start(pd_test_daemon *d, int keep_dir, const char *const *extra_ar
     }
     snprintf(port_file, sizeof port_file, "%s/port", d->dir);
     unlink(port_file);
-    pd_test_bin("polydepd", bin, sizeof bin);
+    /* PD_TEST_DAEMON_BIN names another binary next to run_tests (polydepd_torture for test_alloc_torture). */
+    const char *name = getenv("PD_TEST_DAEMON_BIN");
+    pd_test_bin(name && *name ? name : "polydepd", bin, sizeof bin);
 
     const char *argv[64];
     int n = 0;

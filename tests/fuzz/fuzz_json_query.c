@@ -19,7 +19,7 @@
 
 static void check_problem(const pd_problem *p)
 {
-    CHECK(p->status == 400 || p->status == 422);
+    CHECK(p->status == 400 || p->status == 422 || p->status == 500); /* 500: out of memory */
     CHECK(memchr(p->field, '\0', sizeof p->field) != NULL);
     CHECK(memchr(p->detail, '\0', sizeof p->detail) != NULL);
     CHECK(p->detail[0] != '\0');
