@@ -8,6 +8,7 @@
 #include "particles.h"
 #include "predict.h"
 #include "server.h"
+#include "jsonutil.h"
 
 /* ---- jobs ---- */
 
@@ -55,10 +56,10 @@ static cJSON *job_doc(pd_server *srv, pd_cache *c, pd_job_row *row)
     cJSON_AddStringToObject(j, "location", loc);
     if (row->error[0]) cJSON_AddStringToObject(j, "error", row->error);
     cJSON *spec = cJSON_Parse(row->spec);
-    if (spec) cJSON_AddItemToObject(j, "spec", spec);
+    if (spec) pd_json_add(j, "spec", spec);
     if (row->kind == PD_JOB_POINT && row->state == PD_JOB_DONE) {
         cJSON *r = point_result(srv, c, row);
-        if (r) cJSON_AddItemToObject(j, "result", r);
+        if (r) pd_json_add(j, "result", r);
     }
     return j;
 }
@@ -150,7 +151,7 @@ static cJSON *substrate_doc(const pd_substrate *s)
     cJSON_AddNumberToObject(j, "failure_strain", s->failure_strain);
     cJSON_AddNumberToObject(j, "eta_threshold", s->eta_threshold);
     cJSON *set = s->json ? cJSON_Parse(s->json) : NULL;
-    cJSON_AddItemToObject(j, "parameter_set", set ? set : cJSON_CreateNull());
+    pd_json_add(j, "parameter_set", set ? set : cJSON_CreateNull());
     return j;
 }
 
@@ -171,10 +172,10 @@ enum MHD_Result pd_api_materials(pd_request *req)
     const pd_substrates *subs = &req->srv->substrates;
     cJSON *j = cJSON_CreateObject(), *sa = cJSON_AddArrayToObject(j, "substrates"),
           *pa = cJSON_AddArrayToObject(j, "particles");
-    for (size_t i = 0; i < subs->n; i++) cJSON_AddItemToArray(sa, substrate_doc(&subs->v[i]));
+    for (size_t i = 0; i < subs->n; i++) pd_json_add(sa, NULL, substrate_doc(&subs->v[i]));
     size_t n;
     const pd_particle *all = pd_particle_all(&n);
-    for (size_t i = 0; i < n; i++) cJSON_AddItemToArray(pa, particle_doc(&all[i]));
+    for (size_t i = 0; i < n; i++) pd_json_add(pa, NULL, particle_doc(&all[i]));
     return pd_http_send_json(req, 200, j);
 }
 

@@ -6,6 +6,7 @@
 #include <sys/random.h>
 #include <cjson/cJSON.h>
 #include "jobs.h"
+#include "jsonutil.h"
 
 static const char *const state_names[] = {"queued", "running", "done", "failed", "canceled"};
 
@@ -276,7 +277,7 @@ out:
 static cJSON *long_array(const long *v, size_t n)
 {
     cJSON *a = cJSON_CreateArray();
-    for (size_t i = 0; a && i < n; i++) cJSON_AddItemToArray(a, cJSON_CreateNumber((double)v[i]));
+    for (size_t i = 0; a && i < n; i++) pd_json_add(a, NULL, cJSON_CreateNumber((double)v[i]));
     return a;
 }
 
@@ -292,9 +293,9 @@ char *pd_job_map_spec(const pd_cache_key *like, const long *velocity_m_s, size_t
     cJSON_AddStringToObject(key, "material_version", like->material_version);
     cJSON_AddStringToObject(key, "solver_version", like->solver_version);
     cJSON_AddStringToObject(key, "mesh", like->mesh);
-    cJSON_AddItemToObject(spec, "velocities_m_s", long_array(velocity_m_s, nv));
-    cJSON_AddItemToObject(spec, "densities_kg_m3", long_array(density_kg_m3, nr));
-    cJSON_AddItemToObject(spec, "diameters_nm", long_array(diameter_nm, nd));
+    pd_json_add(spec, "velocities_m_s", long_array(velocity_m_s, nv));
+    pd_json_add(spec, "densities_kg_m3", long_array(density_kg_m3, nr));
+    pd_json_add(spec, "diameters_nm", long_array(diameter_nm, nd));
     char *text = cJSON_PrintUnformatted(spec);
     cJSON_Delete(spec);
     return text;

@@ -10,6 +10,7 @@
 #include "maps.h"
 #include "polydep/version.h"
 #include "server.h"
+#include "jsonutil.h"
 
 #define MAX_AXIS PD_MAP_AXIS_MAX
 
@@ -194,14 +195,14 @@ static cJSON *grid_json(const grid *g)
     cJSON_AddNumberToObject(j, "velocity_m_s", (double)g->velocity_m_s);
     cJSON_AddNumberToObject(j, "eta_threshold", g->sub->eta_threshold);
     cJSON *rs = cJSON_AddArrayToObject(j, "densities_g_cm3"), *ds = cJSON_AddArrayToObject(j, "diameters_um");
-    for (size_t i = 0; i < g->nr; i++) cJSON_AddItemToArray(rs, cJSON_CreateNumber(1e-3 * (double)g->r[i]));
-    for (size_t i = 0; i < g->nd; i++) cJSON_AddItemToArray(ds, cJSON_CreateNumber(1e-3 * (double)g->d[i]));
+    for (size_t i = 0; i < g->nr; i++) pd_json_add(rs, NULL, cJSON_CreateNumber(1e-3 * (double)g->r[i]));
+    for (size_t i = 0; i < g->nd; i++) pd_json_add(ds, NULL, cJSON_CreateNumber(1e-3 * (double)g->d[i]));
     cJSON *eta = cJSON_AddArrayToObject(j, "eta"); /* eta[diameter][density] */
     for (size_t jd = 0; jd < g->nd; jd++) {
         cJSON *row = cJSON_CreateArray();
         for (size_t ir = 0; ir < g->nr; ir++)
-            cJSON_AddItemToArray(row, isnan(g->eta[ir][jd]) ? cJSON_CreateNull() : cJSON_CreateNumber(g->eta[ir][jd]));
-        cJSON_AddItemToArray(eta, row);
+            pd_json_add(row, NULL, isnan(g->eta[ir][jd]) ? cJSON_CreateNull() : cJSON_CreateNumber(g->eta[ir][jd]));
+        pd_json_add(eta, NULL, row);
     }
     cJSON_AddStringToObject(j, "layout", "eta[i_diameter][i_density]; null = not computed yet");
     cJSON_AddNumberToObject(j, "points", (double)(g->nr * g->nd));

@@ -15,6 +15,7 @@
 #include "predict.h"
 #include "server.h"
 #include "solve.h"
+#include "jsonutil.h"
 
 /* The largest cell interpolated across (the default map's spacing is 1 g/cm3, 5 um, 100 m/s). */
 #define INTERP_MAX_DENSITY_KG_M3 2500
@@ -100,7 +101,7 @@ static int interpolate(pd_cache *c, const pd_cache_key *k, pd_cache_result *out,
 
 static void warn(cJSON *warnings, const char *text)
 {
-    cJSON_AddItemToArray(warnings, cJSON_CreateString(text));
+    pd_json_add(warnings, NULL, cJSON_CreateString(text));
 }
 
 cJSON *pd_predict_query_json(const pd_query *q)
@@ -208,7 +209,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
                 snprintf(text, sizeof text, "coverage: %s", pd_coverage_warning_str(1u << b));
                 warn(warnings, text);
             }
-    cJSON_AddItemToObject(j, "warnings", warnings);
+    pd_json_add(j, "warnings", warnings);
 
     cJSON *det = cJSON_AddObjectToObject(j, "details");
     cJSON_AddStringToObject(det, "end", r->end_reason);
@@ -220,7 +221,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
         cJSON_AddNumberToObject(det, "energy_drift_frac", r->energy_drift_frac);
         cJSON_AddNumberToObject(det, "artificial_over_internal", r->artificial_over_internal);
         cJSON *energy = cJSON_Parse(r->energy_json ? r->energy_json : "{}");
-        cJSON_AddItemToObject(det, "energy_j", energy ? energy : cJSON_CreateObject());
+        pd_json_add(det, "energy_j", energy ? energy : cJSON_CreateObject());
         cJSON_AddNumberToObject(det, "wall_time_s", r->wall_time_s);
         cJSON_AddNumberToObject(det, "steps", (double)r->steps);
     }
@@ -432,7 +433,7 @@ static cJSON *item_problem(unsigned status, const char *field, const char *detai
     cJSON_AddNumberToObject(p, "status", status);
     if (field && *field) cJSON_AddStringToObject(p, "field", field);
     cJSON_AddStringToObject(p, "detail", detail);
-    cJSON_AddItemToObject(j, "problem", p);
+    pd_json_add(j, "problem", p);
     return j;
 }
 
@@ -510,7 +511,7 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         cJSON_free(qjson[s]);
     }
     cJSON *doc = cJSON_CreateObject(), *results = cJSON_AddArrayToObject(doc, "results");
-    for (i = 0; i < n; i++) cJSON_AddItemToArray(results, items[i] ? items[i] : item_problem(500, NULL, "out of memory"));
+    for (i = 0; i < n; i++) pd_json_add(results, NULL, items[i] ? items[i] : item_problem(500, NULL, "out of memory"));
     free(items), free(subs), free(sub_index), free(qjson);
     req->source = "batch";
     return pd_http_send_json(req, 200, doc);
