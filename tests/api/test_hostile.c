@@ -95,11 +95,13 @@ static int healthz_from(const char *src, int port, double *secs)
     return status;
 }
 
-PD_TEST(hostile, slow_huge_endless_and_crowding_clients_are_cut_off_others_served)
+static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
 {
     pd_test_daemon d;
     const char *extra[] = {"--per-ip-limit", "8", "--conn-timeout-s", "2", NULL};
-    PD_EXPECT(svc_start(&d, 0, extra) == 0, "polydepd did not start (log in %s)", d.log_path);
+    int started = svc_start(dp, 0, extra);
+    d = *dp;
+    PD_EXPECT(started == 0, "polydepd did not start (log in %s)", d.log_path);
     char buf[4096];
     double secs = 0, worst = 0;
 
@@ -113,20 +115,30 @@ PD_TEST(hostile, slow_huge_endless_and_crowding_clients_are_cut_off_others_serve
         PD_EXPECT(send_all(idle[i], partial, sizeof partial - 1) == 0, "idle partial send");
         PD_EXPECT(send_all(trickle[i], partial, sizeof partial - 1) == 0, "trickle partial send");
     }
-    /* 2. Crowding one address: two more fill the per-IP limit of 8; the ninth is refused at once. */
-    int fill1 = tcp_from("127.0.0.1", d.port), fill2 = tcp_from("127.0.0.1", d.port);
-    PD_EXPECT(fill1 >= 0 && fill2 >= 0, "filler connects failed");
-    svc_sleep_ms(100);
-    int ninth = tcp_from("127.0.0.1", d.port);
-    if (ninth >= 0) {
-        static const char req[] = "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n";
-        send_all(ninth, req, sizeof req - 1);
+    /* 2. Crowding one address: more connections from 127.0.0.1, each proven accepted by one keep-alive
+     * request, until one is refused (closed unanswered); with the six above at most eight may be accepted.
+     * (The start-up health check's connection may still count for a moment, so the refusal can come early.) */
+    int fill[4], n_fill = 0, refused = 0;
+    static const char keep[] = "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n";
+    while (n_fill < 4 && !refused) {
+        int f = tcp_from("127.0.0.1", d.port);
+        PD_EXPECT(f >= 0, "filler connect failed");
         double t0 = now_s();
-        int closed = read_to_close(ninth, 3, buf, sizeof buf);
-        PD_EXPECT(closed && buf[0] == '\0' && now_s() - t0 < 1.0,
-                  "9th connection from 127.0.0.1 over --per-ip-limit 8 was not refused (got '%.40s')", buf);
-        close(ninth);
+        struct pollfd pf = {f, POLLIN, 0};
+        ssize_t got = 0;
+        if (send_all(f, keep, sizeof keep - 1) == 0 && poll(&pf, 1, (int)(3000 * svc_slow())) == 1)
+            got = recv(f, buf, sizeof buf - 1, 0);
+        if (got > 0) {
+            fill[n_fill++] = f;
+            continue;
+        }
+        refused = 1;
+        PD_EXPECT(now_s() - t0 < 1.0 * svc_slow(), "the refused connection took %.2f s to close", now_s() - t0);
+        close(f);
     }
+    PD_EXPECT(refused, "%d more connections from 127.0.0.1 accepted beyond the six slow ones, --per-ip-limit 8",
+              n_fill);
+    PD_EXPECT(6 + n_fill <= 8, "%d connections from 127.0.0.1 accepted, --per-ip-limit 8", 6 + n_fill);
     /* ... while a client from another address is served promptly, during 3 s of trickling. */
     double t_end = now_s() + 3.0;
     int served = 0;
@@ -146,9 +158,10 @@ PD_TEST(hostile, slow_huge_endless_and_crowding_clients_are_cut_off_others_serve
         PD_EXPECT(read_to_close(idle[i], 3, buf, sizeof buf) == 1, "idle partial request %d still open after 5 s", i);
         close(idle[i]);
     }
-    PD_EXPECT(read_to_close(fill1, 1, buf, sizeof buf) == 1, "idle filler still open");
-    close(fill1);
-    close(fill2);
+    for (int i = 0; i < n_fill; i++) {
+        PD_EXPECT(read_to_close(fill[i], 1, buf, sizeof buf) == 1, "idle keep-alive filler %d still open", i);
+        close(fill[i]);
+    }
     /* Trickling under the inactivity timeout is not cut by MHD 0.9.75 (no header deadline; docs/security.md):
      * it only occupies its slots within the per-IP limit. Record what happened. */
     int trickle_open = 0;
@@ -219,7 +232,18 @@ PD_TEST(hostile, slow_huge_endless_and_crowding_clients_are_cut_off_others_serve
 
     /* 6. Still alive, and serving the address that misbehaved. */
     PD_EXPECT_INT(healthz_from("127.0.0.1", d.port, NULL), 200, "GET /healthz from 127.0.0.1 afterwards");
-    PD_EXPECT(pd_daemon_alive(&d), "polydepd died");
-    PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "exit status after SIGTERM");
-    pd_daemon_cleanup(&d);
+    PD_EXPECT(pd_daemon_alive(dp), "polydepd died");
+    PD_EXPECT_INT(pd_daemon_stop(dp, 0), 0, "exit status after SIGTERM");
+    pd_daemon_cleanup(dp);
+}
+
+PD_TEST(hostile, slow_huge_endless_and_crowding_clients_are_cut_off_others_served)
+{
+    pd_test_daemon d;
+    memset(&d, 0, sizeof d);
+    hostile(t, &d);
+    if (d.pid > 0) { /* a failed expectation left it running */
+        pd_daemon_stop(&d, 1);
+        pd_test_note(t, "log kept in %s", d.log_path);
+    }
 }
