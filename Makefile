@@ -112,11 +112,13 @@ fuzz-build:
 fuzz: fuzz-build
 	@sh tests/fuzz/run.sh build-fuzz $(FUZZ_SECONDS) tests/fuzz/corpus
 
-# ThreadSanitizer over the worker pool, single-flight and cache tests (build-tsan/).
-TSAN_SUITES ?= race pool cache jobs singleflight
+# ThreadSanitizer (build-tsan/): the pool, single-flight and cache unit tests in-process, and the predict API
+# tests against build-tsan/polydepd (MHD suspend/resume, workers, timer); a race report ends the daemon
+# (halt_on_error) and so fails its test.
+TSAN_SUITES ?= race pool cache jobs singleflight api_predict
 tsan:
-	@$(MAKE) --no-print-directory B=build-tsan SAN=thread build-tsan/run_tests
-	@TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 build-tsan/run_tests $(TSAN_SUITES)
+	@$(MAKE) --no-print-directory B=build-tsan SAN=thread build-tsan/run_tests build-tsan/polydepd
+	@TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 PD_TEST_SANITIZER=1 build-tsan/run_tests $(TSAN_SUITES)
 
 # The whole suite, normal and sanitizer builds, ending in one `N passed, N failed` line.
 test: all asan fuzz-build

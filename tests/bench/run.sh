@@ -11,3 +11,6 @@ run() { # run NAME: one benchmark binary, if built
     fi
 }
 run tnm
+# Load (issue 8): wrk, 1000 connections, mixed hits/interpolations/misses; needs wrk (installed on demand).
+echo "=== load (tests/bench/load.sh)"
+sh "$(dirname "$0")/load.sh" "$B"
