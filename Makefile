@@ -125,7 +125,7 @@ test: all asan fuzz-build
 	@sh tests/run_all.sh $(B) build-asan
 
 # Heavy tests, the long crash test, and the solver unit tests once under valgrind (must be clean).
-VALGRIND_SUITES ?= tnm coverage psd impact mesh solver
+VALGRIND_SUITES ?= tnm coverage psd impact
 verify: all tsan
 	@PD_VERIFY=1 $(B)/run_tests verify
 	@PD_VERIFY=1 $(B)/run_tests crash

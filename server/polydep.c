@@ -22,7 +22,11 @@ int pd_cmd_version(int argc, char **argv)
 
 static const pd_cmd commands[] = {
     {"version", pd_cmd_version, "print the version and the solver model version"},
+    {"nozzle", pd_cmd_nozzle, "impact velocity per particle size from the spray settings (JSON)"},
+    {"coverage", pd_cmd_coverage, "deposition probability, PSD fractions and area coverage (JSON)"},
     {"impact", pd_cmd_impact, "one particle impact on a substrate: eta, rebound, crater (JSON)"},
+    {"stress-strain", pd_cmd_stress_strain, "TNM material point: uniaxial stress-strain curve as CSV"},
+    {"calibrate", pd_cmd_calibrate, "fit TNM parameters to stress-strain curves, write a material set"},
 };
 
 static void usage(FILE *out)

@@ -17,7 +17,7 @@ static void usage(FILE *out)
     fprintf(out,
             "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
             "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--queue-limit N]\n"
-            "                [--wait-s S] [--token-file PATH] [--no-precompute]\n"
+            "                [--wait-s S] [--token-file PATH] [--no-precompute] [--per-ip-limit N]\n"
             "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
             "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
             "  --workers N         solver threads (default: number of cores)\n"

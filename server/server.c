@@ -10,8 +10,8 @@
 #include <unistd.h>
 #include "db.h"
 #include "http.h"
-#include "notify.h"
 #include "maps.h"
+#include "notify.h"
 #include "polydep/version.h"
 #include "server.h"
 #include "solve.h"

@@ -6,6 +6,8 @@ PKGS="gcc make pkg-config git libmicrohttpd-dev libcjson-dev libsqlite3-dev sqli
       libcurl4-openssl-dev curl nginx systemd python3-yaml chromium nodejs npm
       clang-14 libclang-rt-14-dev valgrind"
 missing=""
+# Firefox for the web page's second browser run (tests/browser/firefox.mjs).
+PKGS="$PKGS firefox-esr"
 for p in $PKGS; do
     # node and npm may come from outside Debian's archive (for example a nodesource nodejs that bundles
     # npm, where installing Debian's npm would conflict): a working command counts as installed.

@@ -11,6 +11,16 @@ run() { # run NAME: one benchmark binary, if built
     fi
 }
 run tnm
+# impact solver: standard case median of 5 on one core, then the paper's full map on 2 threads
+if [ -x "$B/bench_impact" ]; then
+    echo "=== bench_impact"
+    "$B/bench_impact" --map 2
+else
+    echo "=== bench_impact: not built (make all)"
+fi
+# polydepd cached answers vs nginx serving the same bytes (wrk; installs wrk/nginx if missing)
+echo "=== service (tests/bench/service.sh)"
+sh tests/bench/service.sh "$B" || echo "=== service bench failed"
 # Load (issue 8): wrk, 1000 connections, mixed hits/interpolations/misses; needs wrk (installed on demand).
 echo "=== load (tests/bench/load.sh)"
 sh "$(dirname "$0")/load.sh" "$B"

@@ -478,6 +478,30 @@ PD_TEST(tnm, axi_equals_full)
     PD_EXPECT_REL(sa.dissipated_j_m3, s.dissipated_j_m3, 1e-8, "same dissipation");
 }
 
+/* ---- the same with small strains, where the negligible-flow fast paths take the steps ---- */
+PD_TEST(tnm, axi_equals_full_fast_paths)
+{
+    pd_tnm_params p;
+    pd_tnm_params_pa6_provisional(&p);
+    pd_tnm_state s, sa;
+    pd_tnm_state_init(&p, &s);
+    pd_tnm_state_init(&p, &sa);
+    double smax = 0;
+    for (int i = 1; i <= 4000; i++) {
+        double ph = 2 * M_PI * (i % 1000) / 1000.0, amp = i <= 2000 ? 0.005 : 0.05;
+        double ez = -0.2 * amp * (1 - cos(ph)), g = 0.15 * amp * sin(ph), er = -0.36 * ez;
+        double f[9] = {exp(er), g, 0, 0, exp(ez), 0, 0, 0, exp(er)}, sig[9], sig_a[9];
+        PD_EXPECT(pd_tnm_update(&p, f, 1e-7, &s, sig) == PD_OK, "full update");
+        PD_EXPECT(pd_tnm_update_axi(&p, f, 1e-7, &sa, sig_a) == PD_OK, "axi update");
+        PD_EXPECT(max_abs_diff(sig, sig_a, 9) < 1e-2, "axi sigma = full sigma (diff %g Pa)", max_abs_diff(sig, sig_a, 9));
+        PD_EXPECT(max_abs_diff(s.fv_a, sa.fv_a, 9) < 1e-11, "axi Fv_A = full Fv_A");
+        if (fabs(sig[4]) > smax) smax = fabs(sig[4]);
+    }
+    PD_EXPECT(smax > 1e7, "the path reaches flow (max |sigma_zz| %g)", smax);
+    PD_EXPECT(s.dissipated_j_m3 > 0, "and dissipates");
+    PD_EXPECT_REL(sa.dissipated_j_m3, s.dissipated_j_m3, 1e-9, "same dissipation");
+}
+
 /* ---- T15: implicit update stable and within 1 % of converged at increments up to 0.05 ---- */
 PD_TEST(tnm, large_step_stability)
 {
@@ -590,7 +614,8 @@ PD_TEST(tnm, wave_speed)
     pd_tnm_params p;
     pd_tnm_params_pa6_provisional(&p);
     double c0 = pd_tnm_wave_speed_m_s(&p, NULL, NULL, 1140);
-    PD_EXPECT_REL(c0, sqrt((5.9e9 + 4.0 / 3.0 * 1.08e9) / 1140), 1e-9, "c_L at rest");
+    double g0 = p.mu_a_pa + p.mu_bi_pa + p.mu_c_pa;
+    PD_EXPECT_REL(c0, sqrt((5.9e9 + 4.0 / 3.0 * g0) / 1140), 1e-9, "c_L at rest");
     PD_EXPECT(c0 > 2400 && c0 < 2700, "PA6 provisional c_L %g near 2600 m/s", c0);
     pd_tnm_state s;
     pd_tnm_state_init(&p, &s);
@@ -598,4 +623,42 @@ PD_TEST(tnm, wave_speed)
     PD_EXPECT_REL(pd_tnm_wave_speed_m_s(&p, &s, f, 1140), c0, 1e-9, "c_L at F = I");
     double fl[9] = {1.6, 0, 0, 0, 1 / (1.6 * 1.6), 0, 0, 0, 1.6};
     PD_EXPECT(pd_tnm_wave_speed_m_s(&p, &s, fl, 1140) > c0, "stretched chains stiffen");
+}
+
+/* ---- temperature factors (tnm.md sec. 1.7): off by default; when on, f_theta scales the moduli and
+ * g_theta = (theta/theta0)^n the flow rates ---- */
+PD_TEST(tnm, temperature_factors_switch)
+{
+    pd_tnm_params p, q;
+    pd_tnm_params_uhmwpe(&p);
+    PD_EXPECT_INT(p.temperature_factors, 0, "off by default");
+    q = p;
+    q.temperature_factors = 1;
+    q.theta0_k = 296;
+    q.temperature_k = 346;
+    q.theta_hat_k = -100; /* f = 1 + 50 / -100 = 0.5 */
+    q.n_temp = 0;
+    PD_EXPECT_REL(pd_tnm_shear_modulus_pa(&q), 0.5 * pd_tnm_shear_modulus_pa(&p), 1e-12, "G0 halves");
+    /* off again: the same temperature data change nothing */
+    pd_tnm_params r = q;
+    r.temperature_factors = 0;
+    PD_EXPECT_REL(pd_tnm_shear_modulus_pa(&r), pd_tnm_shear_modulus_pa(&p), 1e-12, "switch off ignores theta");
+    /* g_theta: single network in steady flow; (theta/theta0)^n = 10 is worth one decade of rate */
+    pd_tnm_params s1 = p;
+    s1.mu_c_pa = 0;
+    s1.mu_bi_pa = s1.mu_bf_pa = 0;
+    s1.a_pressure = 0;
+    pd_tnm_params s2 = s1;
+    s2.temperature_factors = 1;
+    s2.theta0_k = 300;
+    s2.temperature_k = 600;
+    s2.theta_hat_k = 0; /* no modulus change */
+    s2.n_temp = log(10.0) / log(2.0);
+    double at = -0.6, g1, g2;
+    pd_tnm_point pt;
+    pd_tnm_point_init(&s1, &pt);
+    PD_EXPECT(ramp(&s1, &pt, -0.6, 1.0, 1e-4, &at, &g1, 1) == 0, "ramp");
+    pd_tnm_point_init(&s2, &pt);
+    PD_EXPECT(ramp(&s2, &pt, -0.6, 1.0, 1e-4, &at, &g2, 1) == 0, "ramp hot");
+    PD_EXPECT_REL(g1 / g2, pow(10.0, 1.0 / s1.m_a), 2e-4, "a tenfold flow rate lowers the flow stress by 10^(1/m)");
 }
