@@ -111,6 +111,8 @@ static int read_data(const data_opts *d, pd_calib_point *pts, size_t *n)
                 e1 = log1p(e1);
                 e2 = log1p(e2);
             }
+            /* strtod takes "nan", "inf" and 1e999: a non-finite value would go into the fit (found by fuzzing) */
+            if (!isfinite(rate) || !isfinite(e1) || !isfinite(e2) || !isfinite(s)) goto bad;
             if (*n == MAX_POINTS) {
                 fprintf(stderr, "polydep calibrate: more than %d data points\n", MAX_POINTS);
                 fclose(fp);

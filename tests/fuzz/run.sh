@@ -24,7 +24,7 @@ for bin in "$B"/fuzz_*; do
     mkdir -p "$SCRATCH/$name" "$art"
     # the HTTP target's in-process server logs every request on stderr: mute it (reports still appear)
     extra=""
-    [ "$name" = http_request ] && extra="-close_fd_mask=2"
+    case "$name" in http_request | calib_csv) extra="-close_fd_mask=2" ;; esac
     ok=1
     echo "run  fuzz.$name"
     if [ -d "$REG/$name" ] && [ -n "$(ls "$REG/$name" 2>/dev/null)" ]; then
