@@ -124,11 +124,12 @@ tsan:
 test: all asan fuzz-build
 	@sh tests/run_all.sh $(B) build-asan
 
-# Heavy tests, the long crash test, and the solver unit tests once under valgrind (must be clean).
+# Heavy tests, the long crash test, every N of the allocation torture, TSan, and the solver unit tests once
+# under valgrind (must be clean).
 VALGRIND_SUITES ?= tnm coverage psd impact
 verify: all tsan
 	@PD_VERIFY=1 $(B)/run_tests verify
-	@PD_VERIFY=1 $(B)/run_tests crash
+	@PD_VERIFY=1 $(B)/run_tests crash alloc
 	@valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
 	    $(B)/run_tests $(VALGRIND_SUITES)
 

@@ -9,8 +9,8 @@
  *   - every job a client was given (202) has its row, and the map job's row never counts fewer points
  *     than it reported over HTTP, nor more than are stored.
  * After the last round a final start must resume every unfinished job and finish them all (every point
- * job done, the map complete). make test: about 20 s of rounds per build; make verify (PD_VERIFY=1):
- * about 120 s. PD_CRASH_SEED fixes the random sequence (the seed used is printed). */
+ * job done, the map complete). make test: about 20 s of rounds (12 s and fewer new points under the
+ * sanitizer build); make verify (PD_VERIFY=1): about 120 s. PD_CRASH_SEED fixes the random sequence (the seed used is printed). */
 #include <float.h>
 #include <math.h>
 #include <sqlite3.h>
@@ -40,6 +40,7 @@ typedef struct crash_state {
     char map_loc[256], map_id[40];
     long map_reported; /* highest done count the map job reported over HTTP */
     int new_points;    /* distinct new points sent so far */
+    int max_new;       /* at most this many (each is a solve the final start must finish) */
     unsigned seed;
 } crash_state;
 
@@ -96,7 +97,7 @@ static void drive(const pd_test_daemon *d, crash_state *s, double until)
                 snprintf(s->map_id, sizeof s->map_id, "%s", svc_str(j, "job_id"));
                 add_job(s, s->map_id);
             }
-        } else if (action == 0 && s->new_points + 2 <= MAX_NEW_POINTS) { /* a batch: two new, one old point */
+        } else if (action == 0 && s->new_points + 2 <= s->max_new) { /* a batch: two new, one old point */
             char a[512], b[512];
             new_point(s->new_points, a, sizeof a, "exact", 0);
             new_point(s->new_points + 1, b, sizeof b, "exact", 0);
@@ -112,7 +113,7 @@ static void drive(const pd_test_daemon *d, crash_state *s, double until)
                 }
             }
         } else if (action == 1) { /* one prediction that waits for its solve */
-            int i = s->new_points < MAX_NEW_POINTS ? s->new_points++ : rand_r(&s->seed) % MAX_NEW_POINTS;
+            int i = s->new_points < s->max_new ? s->new_points++ : rand_r(&s->seed) % s->max_new;
             new_point(i, q, sizeof q, "exact", 1.0);
             long st = svc_post(d, "/v1/predict", q, 0, &r, &j);
             if (st == 200) add_result(s, j);
@@ -263,7 +264,10 @@ static void run(pd_test_ctx *t, double budget_s)
         pd_test_fail(t, __FILE__, __LINE__, "out of memory");
         return;
     }
-    crash_rounds(t, &d, s, budget_s);
+    /* the sanitizer build solves about three times slower: fewer rounds and new points there */
+    int slow = svc_slow() > 1;
+    s->max_new = slow ? 12 : MAX_NEW_POINTS;
+    crash_rounds(t, &d, s, slow ? 0.6 * budget_s : budget_s);
     if (d.pid > 0) pd_daemon_stop(&d, 1); /* a failed expectation left it running */
     if (!pd_test_failed(t)) pd_daemon_cleanup(&d);
     else pd_test_note(t, "database and log kept in %s", d.dir);
