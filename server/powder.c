@@ -295,7 +295,8 @@ static size_t plan_lookup(pd_server *srv, pd_cache *c, plan *pl)
         pd_interp ip;
         const char *source = NULL;
         pd_error err;
-        if (pd_predict_lookup(srv, c, &pl->pq.q, &pl->key[i], &r, &source, &ip, &err)) {
+        /* a database error (-1) counts as missing: the point is solved again rather than reported absent */
+        if (pd_predict_lookup(srv, c, &pl->pq.q, &pl->key[i], &r, &source, &ip, &err) > 0) {
             pl->have[i] = 1;
             pl->eta[i] = r.eta;
             pl->eta_err[i] = strcmp(source, "interpolated") == 0 ? ip.error_estimate : 0;

@@ -16,6 +16,7 @@
 #include "predict.h"
 #include "server.h"
 #include "solve.h"
+#include "jsonutil.h"
 
 /* The largest cell interpolated across (the default map's spacing is 1 g/cm3, 5 um, 100 m/s). */
 #define INTERP_MAX_DENSITY_KG_M3 2500
@@ -101,7 +102,7 @@ static int interpolate(pd_cache *c, const pd_cache_key *k, pd_cache_result *out,
 
 static void warn(cJSON *warnings, const char *text)
 {
-    cJSON_AddItemToArray(warnings, cJSON_CreateString(text));
+    pd_json_add(warnings, NULL, cJSON_CreateString(text));
 }
 
 cJSON *pd_predict_query_json(const pd_query *q)
@@ -209,7 +210,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
                 snprintf(text, sizeof text, "coverage: %s", pd_coverage_warning_str(1u << b));
                 warn(warnings, text);
             }
-    cJSON_AddItemToObject(j, "warnings", warnings);
+    pd_json_add(j, "warnings", warnings);
 
     cJSON *det = cJSON_AddObjectToObject(j, "details");
     cJSON_AddStringToObject(det, "end", r->end_reason);
@@ -221,7 +222,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
         cJSON_AddNumberToObject(det, "energy_drift_frac", r->energy_drift_frac);
         cJSON_AddNumberToObject(det, "artificial_over_internal", r->artificial_over_internal);
         cJSON *energy = cJSON_Parse(r->energy_json ? r->energy_json : "{}");
-        cJSON_AddItemToObject(det, "energy_j", energy ? energy : cJSON_CreateObject());
+        pd_json_add(det, "energy_j", energy ? energy : cJSON_CreateObject());
         cJSON_AddNumberToObject(det, "wall_time_s", r->wall_time_s);
         cJSON_AddNumberToObject(det, "steps", (double)r->steps);
     }
@@ -278,11 +279,15 @@ static int resolve(const pd_server *srv, const pd_query *q, const char *prefix, 
     return 0;
 }
 
+/* Exact hit, or interpolation when the mode allows. 1 with *r and *source filled; -1 when the database
+ * failed (out of memory, I/O): an error, not a miss, so a cached point is never reported absent or re-solved. */
 int pd_predict_lookup(pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache_key *k, pd_cache_result *r,
                       const char **source, pd_interp *ip, pd_error *err)
 {
     int found = 0;
-    if (pd_cache_get(c, k, r, &found, err) == PD_OK && found) {
+    err->msg[0] = '\0';
+    if (pd_cache_get(c, k, r, &found, err) != PD_OK) return -1;
+    if (found) {
         atomic_fetch_add(&srv->metrics.cache_hits, 1);
         *source = "cache";
         return 1;
@@ -292,6 +297,7 @@ int pd_predict_lookup(pd_server *srv, pd_cache *c, const pd_query *q, const pd_c
         *source = "interpolated";
         return 1;
     }
+    if (err->msg[0]) return -1; /* interpolate() stopped on a database error */
     atomic_fetch_add(&srv->metrics.cache_misses, 1);
     return 0;
 }
@@ -387,6 +393,7 @@ enum MHD_Result pd_predict_post(pd_request *req)
     const char *source = NULL;
     int hit = pd_predict_lookup(srv, c, &ctx->q, &ctx->key, &r, &source, &ip, &err);
     pd_server_cache_return(srv, c);
+    if (hit < 0) return pd_http_problem(req, 500, NULL, NULL, err.msg);
     if (hit) {
         req->source = source;
         cJSON *doc = pd_predict_render(srv, &ctx->q, ctx->sub, &ctx->key, &r, source,
@@ -437,7 +444,7 @@ cJSON *pd_predict_item_problem(unsigned status, const char *field, const char *d
     cJSON_AddNumberToObject(p, "status", status);
     if (field && *field) cJSON_AddStringToObject(p, "field", field);
     cJSON_AddStringToObject(p, "detail", detail);
-    cJSON_AddItemToObject(j, "problem", p);
+    pd_json_add(j, "problem", p);
     return j;
 }
 
@@ -487,7 +494,10 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         pd_cache_result r;
         pd_interp ip;
         const char *source;
-        if (pd_predict_lookup(srv, c, &q, &k, &r, &source, &ip, &err)) {
+        int hit = pd_predict_lookup(srv, c, &q, &k, &r, &source, &ip, &err);
+        if (hit < 0) {
+            items[i] = pd_predict_item_problem(500, NULL, err.msg);
+        } else if (hit) {
             items[i] = pd_predict_render(srv, &q, sub, &k, &r, source, strcmp(source, "interpolated") == 0 ? &ip : NULL);
             cJSON_AddNumberToObject(items[i], "status", 200);
             pd_cache_result_free(&r);
@@ -520,7 +530,8 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         cJSON_free(qjson[s]);
     }
     cJSON *doc = cJSON_CreateObject(), *results = cJSON_AddArrayToObject(doc, "results");
-    for (i = 0; i < n; i++) cJSON_AddItemToArray(results, items[i] ? items[i] : pd_predict_item_problem(500, NULL, "out of memory"));
+    for (i = 0; i < n; i++)
+        pd_json_add(results, NULL, items[i] ? items[i] : pd_predict_item_problem(500, NULL, "out of memory"));
     free(items), free(subs), free(sub_index), free(qjson);
     req->source = "batch";
     return pd_http_send_json(req, 200, doc);

@@ -29,7 +29,7 @@ cJSON *pd_predict_render(const struct pd_server *srv, const pd_query *q, const p
 cJSON *pd_predict_query_json(const pd_query *q);
 
 /* Exact hit, or interpolation when q's mode allows (counted in the metrics). 1 with *r (free it) and *source
- * filled, ip filled when *source is "interpolated". */
+ * filled, ip filled when *source is "interpolated"; 0 on a miss; -1 on a database error (err says which). */
 int pd_predict_lookup(struct pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache_key *k,
                       pd_cache_result *r, const char **source, pd_interp *ip, pd_error *err);
 

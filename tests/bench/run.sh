@@ -21,3 +21,6 @@ fi
 # polydepd cached answers vs nginx serving the same bytes (wrk; installs wrk/nginx if missing)
 echo "=== service (tests/bench/service.sh)"
 sh tests/bench/service.sh "$B" || echo "=== service bench failed"
+# Load (issue 8): wrk, 1000 connections, mixed hits/interpolations/misses; needs wrk (installed on demand).
+echo "=== load (tests/bench/load.sh)"
+sh "$(dirname "$0")/load.sh" "$B"
