@@ -195,10 +195,42 @@ enum MHD_Result pd_api_material(pd_request *req)
 
 /* ---- metrics, OpenAPI ---- */
 
+/* The memos' counters (memo.h), appended to the metrics text; NULL when out of memory (text freed). */
+static char *add_memo_metrics(pd_server *srv, char *text, size_t *len)
+{
+    pd_memo_stats ms[2];
+    pd_memo_get_stats(srv->map_memo, &ms[0]);
+    pd_memo_get_stats(srv->nozzle_memo, &ms[1]);
+    static const char *const name[2] = {"maps", "nozzle"};
+    char extra[1536];
+    int n = snprintf(extra, sizeof extra, "%s",
+                     "# HELP polydep_memo_hits_total Answers served from an in-memory memo (maps: rendered "
+                     "GET /v1/maps bodies; nozzle: nozzle solutions).\n# TYPE polydep_memo_hits_total counter\n"
+                     "# HELP polydep_memo_misses_total Memo lookups that found nothing current.\n"
+                     "# TYPE polydep_memo_misses_total counter\n"
+                     "# HELP polydep_memo_bytes Bytes held by a memo.\n# TYPE polydep_memo_bytes gauge\n");
+    for (int i = 0; i < 2 && n > 0 && (size_t)n < sizeof extra; i++)
+        n += snprintf(extra + n, sizeof extra - (size_t)n,
+                      "polydep_memo_hits_total{memo=\"%s\"} %llu\npolydep_memo_misses_total{memo=\"%s\"} %llu\n"
+                      "polydep_memo_bytes{memo=\"%s\"} %zu\n",
+                      name[i], (unsigned long long)ms[i].hits, name[i], (unsigned long long)ms[i].misses, name[i],
+                      ms[i].bytes);
+    if (n < 0 || (size_t)n >= sizeof extra) return text;
+    char *all = realloc(text, *len + (size_t)n + 1);
+    if (!all) {
+        free(text);
+        return NULL;
+    }
+    memcpy(all + *len, extra, (size_t)n + 1);
+    *len += (size_t)n;
+    return all;
+}
+
 enum MHD_Result pd_api_metrics(pd_request *req)
 {
     size_t len = 0;
     char *text = pd_metrics_render(&req->srv->metrics, &len);
+    if (text) text = add_memo_metrics(req->srv, text, &len);
     if (!text) return pd_http_problem(req, 500, NULL, NULL, "out of memory");
     enum MHD_Result r = pd_http_send(req, 200, "text/plain; version=0.0.4; charset=utf-8", text, len);
     free(text);

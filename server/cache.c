@@ -20,6 +20,7 @@ enum {
     ST_RHO_HI,
     ST_D_LO,
     ST_D_HI,
+    ST_DATA_VERSION,
     ST_COUNT
 };
 
@@ -50,11 +51,15 @@ static const char *const sql[ST_COUNT] = {
     [ST_RHO_HI] = "SELECT MIN(density_kg_m3) FROM results WHERE " KEY_WHERE " AND density_kg_m3>=?5",
     [ST_D_LO] = "SELECT MAX(diameter_nm) FROM results WHERE " KEY_WHERE " AND diameter_nm<=?5",
     [ST_D_HI] = "SELECT MIN(diameter_nm) FROM results WHERE " KEY_WHERE " AND diameter_nm>=?5",
+    [ST_DATA_VERSION] = "PRAGMA data_version",
 };
 
 struct pd_cache {
     sqlite3 *db;
     sqlite3_stmt *st[ST_COUNT];
+    int seen;                    /* pd_cache_changed has run once */
+    long long data_version;      /* PRAGMA data_version at its last call: others' commits */
+    sqlite3_int64 total_changes; /* sqlite3_total_changes64 at its last call: this connection's writes */
 };
 
 pd_status pd_cache_open(const char *path, pd_cache **out, pd_error *err)
@@ -88,6 +93,22 @@ void pd_cache_close(pd_cache *c)
 sqlite3 *pd_cache_db(pd_cache *c)
 {
     return c->db;
+}
+
+pd_status pd_cache_changed(pd_cache *c, int *changed, pd_error *err)
+{
+    sqlite3_stmt *st = c->st[ST_DATA_VERSION];
+    *changed = 1;
+    int s = sqlite3_step(st);
+    long long v = s == SQLITE_ROW ? sqlite3_column_int64(st, 0) : 0;
+    sqlite3_reset(st);
+    if (s != SQLITE_ROW) return pd_fail(err, PD_EIO, "cannot read the data version: %s", sqlite3_errmsg(c->db));
+    sqlite3_int64 n = sqlite3_total_changes64(c->db);
+    *changed = !c->seen || v != c->data_version || n != c->total_changes;
+    c->seen = 1;
+    c->data_version = v;
+    c->total_changes = n;
+    return PD_OK;
 }
 
 static pd_status copy_id(char *dst, size_t n, const char *src, const char *what, pd_error *err)

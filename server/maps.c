@@ -1,6 +1,8 @@
 /* maps.c — eta maps (maps.h). A map's grid is the one its newest map job asked for (the jobs table), or
  * the paper's 9 x 9 grid when no job covered that velocity; each cell is looked up in the cache and
- * cells not (yet) computed are marked missing: null in JSON, "missing" in CSV, grey and crossed in SVG. */
+ * cells not (yet) computed are marked missing: null in JSON, "missing" in CSV, grey and crossed in SVG.
+ * Rendered bodies are memoised on the server (memo.h) under the data generation read before the cells, so
+ * a repeat GET costs one connection borrow and a PRAGMA data_version; any commit makes the next GET render. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -340,6 +342,15 @@ static void grid_svg(const grid *g, sbuf *b)
            PX0 + PW + 28, PX0 + PW + 50, PY0 + PH - th * PH, PY0 + PH - th * PH, PX0, SVG_H - 12, th);
 }
 
+/* Send a rendered map. A complete map may be cached by a proxy for a minute (deploy/nginx.conf); a partial
+ * one grows. */
+static enum MHD_Result map_send(pd_request *req, int partial, const char *ctype, const char *body, size_t len)
+{
+    req->source = partial ? "cache-partial" : "cache";
+    if (!partial) req->cache_control = "public, max-age=60";
+    return pd_http_send(req, 200, ctype, body, len);
+}
+
 enum MHD_Result pd_maps_get(pd_request *req)
 {
     static const char *const allowed[] = {"velocity_m_s", "format", NULL};
@@ -379,27 +390,56 @@ enum MHD_Result pd_maps_get(pd_request *req)
         goto out;
     }
     g->velocity_m_s = g->like.velocity_m_s;
+    const char *ctype = strcmp(format, "json") == 0  ? "application/json"
+                        : strcmp(format, "csv") == 0 ? "text/csv; charset=utf-8"
+                                                     : "image/svg+xml";
+    /* The memo key: what the bytes depend on besides the data (substrate, versions, mesh and velocity in the
+     * cache key; the format). The grid (newest map job) and the cells are data: the generation covers them. */
+    char mkey[PD_CACHE_KEY_MAX + 8];
+    int mkey_len = pd_cache_key_str(&g->like, mkey, PD_CACHE_KEY_MAX);
+    mkey_len += snprintf(mkey + mkey_len, sizeof mkey - (size_t)mkey_len, "|%s", format);
     pd_cache *c = pd_server_cache(req->srv, &err);
-    if (!c || grid_fill(c, g, &err)) {
-        if (c) pd_server_cache_return(req->srv, c);
+    if (!c) {
         answer = pd_http_problem(req, 500, NULL, NULL, err.msg);
         goto out;
     }
+    /* The generation is read before the cells: a body rendered from older cells carries an older stamp. */
+    uint64_t gen = 0;
+    int memo_ok = pd_server_data_generation(req->srv, c, &gen, &err) == PD_OK;
+    char *hit = NULL;
+    size_t hit_len = 0;
+    if (memo_ok && pd_memo_get(req->srv->map_memo, mkey, (size_t)mkey_len, gen, (void **)&hit, &hit_len)) {
+        pd_server_cache_return(req->srv, c);
+        answer = map_send(req, hit[0] == '1', ctype, hit + 1, hit_len - 1);
+        free(hit);
+        goto out;
+    }
+    pd_status rc = grid_fill(c, g, &err);
     pd_server_cache_return(req->srv, c);
-    req->source = g->missing ? "cache-partial" : "cache";
-    /* A complete map may be cached by a proxy for a minute (deploy/nginx.conf); a partial one grows. */
-    if (!g->missing) req->cache_control = "public, max-age=60";
-    if (strcmp(format, "json") == 0) {
-        answer = pd_http_send_json(req, 200, grid_json(g));
+    if (rc) {
+        answer = pd_http_problem(req, 500, NULL, NULL, err.msg);
         goto out;
     }
     sbuf b = {0};
-    if (strcmp(format, "csv") == 0) grid_csv(g, &b);
-    else grid_svg(g, &b);
-    if (b.oom || !b.s) answer = pd_http_problem(req, 500, NULL, NULL, "out of memory");
-    else
-        answer = pd_http_send(req, 200, strcmp(format, "csv") == 0 ? "text/csv; charset=utf-8" : "image/svg+xml",
-                              b.s, b.len);
+    sb_put(&b, "%c", g->missing ? '1' : '0'); /* the memo's value: the partial flag, then the body */
+    if (strcmp(format, "json") == 0) {
+        cJSON *j = grid_json(g);
+        char *text = j ? cJSON_PrintUnformatted(j) : NULL;
+        cJSON_Delete(j);
+        if (text) sb_put(&b, "%s", text);
+        else b.oom = 1;
+        cJSON_free(text);
+    } else if (strcmp(format, "csv") == 0) {
+        grid_csv(g, &b);
+    } else {
+        grid_svg(g, &b);
+    }
+    if (b.oom || !b.s) {
+        answer = pd_http_problem(req, 500, NULL, NULL, "out of memory");
+    } else {
+        if (memo_ok) pd_memo_put(req->srv->map_memo, mkey, (size_t)mkey_len, gen, b.s, b.len);
+        answer = map_send(req, g->missing > 0, ctype, b.s + 1, b.len - 1);
+    }
     free(b.s);
 out:
     free(g);

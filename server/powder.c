@@ -2,7 +2,8 @@
  *
  * A query is planned into points, exactly the calls of docs/coverage.md section 5:
  *   psd        -> log-normal fit (pd_psd_from_*) -> n equal-mass nodes (pd_psd_nodes);
- *   process    -> pd_nozzle_solve per node (and once at the D50) -> impact velocity per node;
+ *   process    -> pd_nozzle_solve per node (and once at the D50) -> impact velocity per node
+ *                 (memoised on the server by the solver's whole input: srv->nozzle_memo);
  *   each node  -> a cache key (rho, d_i, v_i), looked up / interpolated per mode (pd_predict_lookup);
  *   eta_i      -> P_i = pd_coverage_probability -> pd_psd_integrate (fractions) and pd_coverage_predict.
  * All points there: 200 at once. Otherwise the missing keys go to the pool as one interactive job
@@ -221,6 +222,34 @@ static void nozzle_input(const plan *pl, double d_m, pd_nozzle_input *in)
     in->particle_diameter_m = d_m;
 }
 
+/* pd_nozzle_solve through the server's memo: the solver is pure, so its whole input is the key. The key is
+ * built field by field into a zeroed struct (no padding or bytes past a name's NUL differ between equal
+ * inputs); a failed solve is not memoised. */
+typedef struct nozzle_memo_key {
+    int gas;
+    char nozzle[32];
+    double p0_pa, t0_k, ambient_pa, throat_d_m, exit_d_m, divergent_len_m, p0_min_pa, p0_max_pa, t0_max_k;
+    double standoff_m, particle_density_kg_m3, particle_diameter_m, injection_velocity_m_s;
+} nozzle_memo_key;
+
+static pd_status nozzle_solve(pd_server *srv, const pd_nozzle_input *in, pd_nozzle_result *out, pd_error *err)
+{
+    nozzle_memo_key k;
+    memset(&k, 0, sizeof k);
+    k.gas = (int)in->gas;
+    snprintf(k.nozzle, sizeof k.nozzle, "%s", in->geometry.name);
+    k.p0_pa = in->p0_pa, k.t0_k = in->t0_k, k.ambient_pa = in->ambient_pa;
+    k.throat_d_m = in->geometry.throat_d_m, k.exit_d_m = in->geometry.exit_d_m;
+    k.divergent_len_m = in->geometry.divergent_len_m;
+    k.p0_min_pa = in->geometry.p0_min_pa, k.p0_max_pa = in->geometry.p0_max_pa, k.t0_max_k = in->geometry.t0_max_k;
+    k.standoff_m = in->standoff_m, k.particle_density_kg_m3 = in->particle_density_kg_m3;
+    k.particle_diameter_m = in->particle_diameter_m, k.injection_velocity_m_s = in->injection_velocity_m_s;
+    if (pd_memo_get_into(srv->nozzle_memo, &k, sizeof k, 0, out, sizeof *out)) return PD_OK;
+    pd_status rc = pd_nozzle_solve(in, out, err);
+    if (rc == PD_OK) pd_memo_put(srv->nozzle_memo, &k, sizeof k, 0, out, sizeof *out);
+    return rc;
+}
+
 static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *prefix, plan *pl, pd_problem *p)
 {
     memset(pl, 0, sizeof *pl);
@@ -253,7 +282,7 @@ static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *pref
     if (pq->q.has_process) { /* docs/coverage.md section 5: one nozzle solve per node, and one at the D50 */
         pd_nozzle_input in;
         nozzle_input(pl, pl->d50_m, &in);
-        if (pd_nozzle_solve(&in, &pl->noz_d50, &err)) return plan_fail(p, prefix, "process.pressure_mpa", err.msg);
+        if (nozzle_solve(srv, &in, &pl->noz_d50, &err)) return plan_fail(p, prefix, "process.pressure_mpa", err.msg);
         pl->v_d50_m_s = pl->noz_d50.impact_velocity_m_s;
         pl->noz_warn |= pl->noz_d50.warnings;
     }
@@ -264,7 +293,7 @@ static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *pref
             pd_nozzle_input in;
             pd_nozzle_result nr;
             nozzle_input(pl, d, &in);
-            if (pd_nozzle_solve(&in, &nr, &err)) return plan_fail(p, prefix, "process", err.msg);
+            if (nozzle_solve(srv, &in, &nr, &err)) return plan_fail(p, prefix, "process", err.msg);
             pl->v_m_s[i] = nr.impact_velocity_m_s;
             pl->noz_warn |= nr.warnings;
         }

@@ -56,6 +56,15 @@ void pd_server_cache_return(pd_server *srv, pd_cache *c)
     pd_cache_close(c); /* more connections than the stack holds: close the extra one */
 }
 
+pd_status pd_server_data_generation(pd_server *srv, pd_cache *c, uint64_t *gen, pd_error *err)
+{
+    int changed = 1;
+    pd_status rc = pd_cache_changed(c, &changed, err);
+    if (changed) atomic_fetch_add(&srv->data_generation, 1);
+    *gen = atomic_load(&srv->data_generation);
+    return rc;
+}
+
 pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double density_kg_m3, double diameter_m,
                         double velocity_m_s, pd_cache_key *k, pd_error *err)
 {
@@ -108,6 +117,7 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
     sqlite3 *db = NULL;
     pd_status rc;
     memset(srv, 0, sizeof *srv);
+    atomic_init(&srv->data_generation, 1);
     srv->cfg = *cfg;
     pd_metrics_init(&srv->metrics);
     pthread_mutex_init(&srv->caches.mu, NULL);
@@ -118,6 +128,9 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
     pd_db_close(db);
     if (rc) return rc;
     if ((rc = pd_substrates_load(&srv->substrates, err))) return rc;
+    if ((rc = pd_memo_create(256, 8u << 20, &srv->map_memo, err)) ||
+        (rc = pd_memo_create(4096, 2u << 20, &srv->nozzle_memo, err)))
+        return rc;
 
     pd_pool_config pc = {cfg->db_path, cfg->workers, cfg->queue_limit, pd_solve_point, srv, &srv->metrics};
     if ((rc = pd_pool_start(&pc, &srv->pool, err))) return rc;
@@ -178,5 +191,8 @@ void pd_server_stop(pd_server *srv)
         pthread_mutex_destroy(&srv->caches.mu);
         srv->caches_init = 0;
     }
+    pd_memo_free(srv->map_memo);
+    pd_memo_free(srv->nozzle_memo);
+    srv->map_memo = srv->nozzle_memo = NULL;
     pd_substrates_free(&srv->substrates);
 }

@@ -4,6 +4,7 @@
 #include <pthread.h>
 #include <stdatomic.h>
 #include "cache.h"
+#include "memo.h"
 #include "metrics.h"
 #include "polydep/status.h"
 #include "pool.h"
@@ -48,6 +49,12 @@ typedef struct pd_server {
     pd_cache_stack caches;
     int caches_init;
     struct pd_watchdog *watchdog; /* systemd watchdog pinger (notify.h); NULL unless WatchdogSec= is set */
+    /* Memos (memo.h). map_memo: rendered GET /v1/maps bodies, stamped with data_generation, which moves
+     * whenever a borrowed connection sees the database changed (pd_server_data_generation). nozzle_memo:
+     * pd_nozzle_solve results by their whole input (a pure function: stamp 0). */
+    pd_memo *map_memo;
+    pd_memo *nozzle_memo;
+    atomic_uint_fast64_t data_generation;
 } pd_server;
 
 void pd_server_config_defaults(pd_server_config *cfg);
@@ -62,6 +69,11 @@ void pd_server_stop(pd_server *srv);
 /* Borrow a cache connection for this thread (opened on first use); give it back when done. */
 pd_cache *pd_server_cache(pd_server *srv, pd_error *err);
 void pd_server_cache_return(pd_server *srv, pd_cache *c);
+
+/* The generation of the data as seen through c: moved on first when c sees the database changed since it
+ * last looked (pd_cache_changed), so a value made from reads after this call and stamped with it is stale
+ * once any later call returns another. Fails (and *gen is useless) when the check cannot run. */
+pd_status pd_server_data_generation(pd_server *srv, pd_cache *c, uint64_t *gen, pd_error *err);
 
 /* The key of a query for this server (its mesh, the substrate's version, the solver's version). */
 pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double density_kg_m3, double diameter_m,
