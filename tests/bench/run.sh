@@ -21,3 +21,6 @@ fi
 # polydepd cached answers vs nginx serving the same bytes (wrk; installs wrk/nginx if missing)
 echo "=== service (tests/bench/service.sh)"
 sh tests/bench/service.sh "$B" || echo "=== service bench failed"
+# a cached powder + process query (nozzle memo, docs/service.md "Memos")
+echo "=== powder query (tests/bench/powder_query.sh)"
+sh tests/bench/powder_query.sh "$B" || echo "=== powder query bench failed"
