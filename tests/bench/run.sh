@@ -24,3 +24,6 @@ sh tests/bench/service.sh "$B" || echo "=== service bench failed"
 # Load (issue 8): wrk, 1000 connections, mixed hits/interpolations/misses; needs wrk (installed on demand).
 echo "=== load (tests/bench/load.sh)"
 sh "$(dirname "$0")/load.sh" "$B"
+# a cached powder + process query (nozzle memo, docs/service.md "Memos")
+echo "=== powder query (tests/bench/powder_query.sh)"
+sh tests/bench/powder_query.sh "$B" || echo "=== powder query bench failed"
