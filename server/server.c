@@ -1,6 +1,8 @@
 /* server.c — polydepd's life cycle: migrate and seed the database, resume unfinished jobs, start the
- * solver pool and libmicrohttpd; stop in the order of research/service.md 1.5 (quiesce, answer the
- * suspended requests, stop the workers, stop MHD, close SQLite). */
+ * solver pool and libmicrohttpd; stop in the order of research/service.md 1.5 (answer the suspended
+ * requests, stop the workers, stop MHD, close SQLite). No MHD_quiesce_daemon: with the epoll thread pool of
+ * libmicrohttpd 0.9.75 it can abort the process ("Failed to remove listen FD from epoll set") when a worker
+ * has already taken the listen socket out of its epoll set; readiness goes to 503 instead. */
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <stdio.h>
@@ -172,7 +174,6 @@ void pd_server_stop(pd_server *srv)
     pd_watchdog_stop(srv->watchdog);
     srv->watchdog = NULL;
     if (srv->httpd) {
-        MHD_socket ls = MHD_quiesce_daemon(srv->httpd);
         /* answer the suspended requests (503), give MHD a moment to send them */
         pd_pool_shutdown(srv->pool);
         for (int i = 0; i < 200 && srv->pool && pd_pool_waiters(srv->pool) > 0; i++) {
@@ -180,7 +181,6 @@ void pd_server_stop(pd_server *srv)
             nanosleep(&ts, NULL);
         }
         MHD_stop_daemon(srv->httpd);
-        if (ls != MHD_INVALID_SOCKET) close(ls);
     }
     srv->httpd = NULL;
     pd_pool_free(srv->pool);

@@ -3,9 +3,11 @@
 # Quiet and idempotent when everything is already there. Add a package here, not in the Makefile.
 set -eu
 PKGS="gcc make pkg-config git libmicrohttpd-dev libcjson-dev libsqlite3-dev sqlite3 libgsl-dev
-      libcurl4-openssl-dev curl nginx systemd python3-yaml chromium nodejs npm
-      clang-14 libclang-rt-14-dev valgrind"
+      libcurl4-openssl-dev curl nginx systemd python3-yaml chromium nodejs npm"
 missing=""
+# Test-only tools, kept off the first list (the Dockerfile's build stage mirrors that one): libFuzzer and the
+# sanitizer runtimes for the fuzz targets, valgrind for make verify.
+PKGS="$PKGS clang-14 libclang-rt-14-dev valgrind"
 # Firefox for the web page's second browser run (tests/browser/firefox.mjs).
 PKGS="$PKGS firefox-esr"
 for p in $PKGS; do

@@ -18,7 +18,9 @@ run_pkgs=$(stage debian:12-slim)
 [ -n "$build_pkgs" ] || { echo "no build stage FROM debian:12 with an apt-get install list"; exit 1; }
 [ -n "$run_pkgs" ] || { echo "no runtime stage FROM debian:12-slim with an apt-get install list"; exit 1; }
 
-for p in $(sed -n '/^PKGS="/,/"/p' "$root/tests/deps.sh" | tr -s ' "=' '\n' | grep -- '-dev$'); do
+# The first PKGS="..." list of tests/deps.sh only: test-only tools are appended on later lines.
+first_list=$(awk '/^PKGS="/ { on = 1 } on { print; q += gsub(/"/, "\""); if (q >= 2) exit }' "$root/tests/deps.sh")
+for p in $(echo "$first_list" | tr -s ' "=' '\n' | grep -- '-dev$'); do
     echo "$build_pkgs" | grep -qx "$p" || { echo "build stage lacks $p (tests/deps.sh has it)"; status=1; }
 done
 
