@@ -324,27 +324,30 @@ char *pd_job_map_spec(const pd_cache_key *like, const long *velocity_m_s, size_t
     return text;
 }
 
-pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long velocity_m_s, char **spec,
-                                 pd_error *err)
+pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long velocity_m_s, const char *process,
+                                 char **spec, pd_error *err)
 {
     sqlite3 *db = pd_cache_db(c);
     sqlite3_stmt *st;
     *spec = NULL;
+#define LATEST_MAP_SQL(match)                                                                                 \
+    "SELECT spec FROM jobs WHERE kind = 'map' AND state != 'canceled' "                                          \
+    "AND json_extract(spec, '$.key.substrate') = ?1 AND json_extract(spec, '$.key.material_version') = ?2 "     \
+    "AND json_extract(spec, '$.key.solver_version') = ?3 AND json_extract(spec, '$.key.mesh') = ?4 "  match    \
+    " ORDER BY created_at DESC, rowid DESC LIMIT 1"
     pd_status rc = prepare(db,
-                           "SELECT spec FROM jobs WHERE kind = 'map' AND state != 'canceled' "
-                           "AND json_extract(spec, '$.key.substrate') = ?1 "
-                           "AND json_extract(spec, '$.key.material_version') = ?2 "
-                           "AND json_extract(spec, '$.key.solver_version') = ?3 "
-                           "AND json_extract(spec, '$.key.mesh') = ?4 "
-                           "AND EXISTS (SELECT 1 FROM json_each(spec, '$.velocities_m_s') WHERE value = ?5) "
-                           "ORDER BY created_at DESC, rowid DESC LIMIT 1",
+                           process ? LATEST_MAP_SQL("AND json_extract(spec, '$.process') = ?6")
+                                   : LATEST_MAP_SQL("AND json_extract(spec, '$.process') IS NULL AND EXISTS "
+                                                    "(SELECT 1 FROM json_each(spec, '$.velocities_m_s') WHERE value = ?5)"),
                            &st, err);
+#undef LATEST_MAP_SQL
     if (rc) return rc;
     sqlite3_bind_text(st, 1, like->substrate, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 2, like->material_version, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 3, like->solver_version, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 4, like->mesh, -1, SQLITE_STATIC);
-    sqlite3_bind_int64(st, 5, velocity_m_s);
+    if (process) sqlite3_bind_text(st, 6, process, -1, SQLITE_STATIC);
+    else sqlite3_bind_int64(st, 5, velocity_m_s);
     int s = sqlite3_step(st);
     if (s == SQLITE_ROW) {
         const char *t = (const char *)sqlite3_column_text(st, 0);

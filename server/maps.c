@@ -11,6 +11,7 @@
 #include "auth.h"
 #include "maps.h"
 #include "polydep/version.h"
+#include "predict.h"
 #include "server.h"
 #include "jsonutil.h"
 
@@ -43,15 +44,90 @@ static size_t canonical_axis(const double *x, size_t n, double to_units, long st
     return m;
 }
 
-pd_status pd_maps_submit(pd_server *srv, pd_cache *c, const pd_map_request *m, char job_id[PD_JOB_ID_LEN + 1],
-                         size_t *total, pd_error *err)
+/* One cell's impact velocity for process settings: the nozzle model at (density, diameter) through the
+ * server's nozzle memo (powder.c). PD_EINVAL when the model fails or the velocity is beyond the solver. */
+static pd_status cell_velocity(pd_server *srv, const pd_powder_query *proc, long rho_kg_m3, long d_nm, double *v_m_s,
+                               unsigned *warnings, pd_error *err)
+{
+    pd_nozzle_result nr;
+    if (pd_powder_nozzle(srv, proc, (double)rho_kg_m3, 1e-9 * (double)d_nm, &nr, err))
+        return pd_fail(err, PD_EINVAL, "%s", err->msg);
+    *v_m_s = nr.impact_velocity_m_s;
+    *warnings |= nr.warnings;
+    if (*v_m_s > PD_VELOCITY_MAX_M_S)
+        return pd_fail(err, PD_EINVAL, "the computed impact velocity at %.2f g/cm3, %.1f um is %.0f m/s, above the "
+                       "solver's %.0f m/s", 1e-3 * (double)rho_kg_m3, 1e-3 * (double)d_nm, *v_m_s, PD_VELOCITY_MAX_M_S);
+    return PD_OK;
+}
+
+static cJSON *long_json(const long *x, size_t n)
+{
+    cJSON *a = cJSON_CreateArray();
+    for (size_t i = 0; a && i < n; i++) pd_json_add(a, NULL, cJSON_CreateNumber((double)x[i]));
+    return a;
+}
+
+/* A process map job: one point per cell at the cell's own velocity; the spec keeps the process tag (so a
+ * GET with the same settings finds the grid) and the points (pd_job_spec_keys). */
+static pd_status submit_process(pd_server *srv, pd_cache *c, const pd_substrate *sub, const pd_powder_query *proc,
+                                const long *r, size_t nr, const long *d, size_t nd, char job_id[PD_JOB_ID_LEN + 1],
+                                size_t *total, pd_error *err)
+{
+    pd_cache_key like;
+    pd_status rc = pd_server_key(srv, sub, 1e3, 1e-6, 1, &like, err);
+    if (rc) return rc;
+    char tag[256];
+    pd_powder_process_tag(proc, tag, sizeof tag);
+    pd_cache_key *keys = malloc(nr * nd * sizeof *keys);
+    cJSON *spec = cJSON_CreateObject(), *key = cJSON_AddObjectToObject(spec, "key");
+    cJSON *pts = cJSON_AddArrayToObject(spec, "points");
+    if (!keys || !key || !pts) {
+        free(keys);
+        cJSON_Delete(spec);
+        return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
+    }
+    cJSON_AddStringToObject(key, "substrate", like.substrate);
+    cJSON_AddStringToObject(key, "material_version", like.material_version);
+    cJSON_AddStringToObject(key, "solver_version", like.solver_version);
+    cJSON_AddStringToObject(key, "mesh", like.mesh);
+    cJSON_AddStringToObject(spec, "process", tag);
+    pd_json_add(spec, "densities_kg_m3", long_json(r, nr));
+    pd_json_add(spec, "diameters_nm", long_json(d, nd));
+    size_t k = 0;
+    unsigned warnings = 0;
+    for (size_t i = 0; rc == PD_OK && i < nr; i++)
+        for (size_t j = 0; rc == PD_OK && j < nd; j++) {
+            double v = 0;
+            if ((rc = cell_velocity(srv, proc, r[i], d[j], &v, &warnings, err))) break;
+            if (v < PD_VELOCITY_MIN_M_S) continue; /* no impact worth solving: eta 0 (docs/service.md) */
+            if ((rc = pd_server_key(srv, sub, (double)r[i], 1e-9 * (double)d[j], v, &keys[k], err))) break;
+            long pt[3] = {keys[k].velocity_m_s, r[i], d[j]};
+            pd_json_add(pts, NULL, long_json(pt, 3));
+            k++;
+        }
+    if (rc == PD_OK && k == 0)
+        rc = pd_fail(err, PD_EINVAL, "with these settings no cell reaches %.0f m/s: there is nothing to compute",
+                     PD_VELOCITY_MIN_M_S);
+    char *text = rc == PD_OK ? cJSON_PrintUnformatted(spec) : NULL;
+    cJSON_Delete(spec);
+    if (rc == PD_OK && !text) rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
+    if (rc == PD_OK) rc = pd_pool_submit_map(srv->pool, c, keys, k, text, job_id, err);
+    *total = k;
+    free(keys);
+    cJSON_free(text);
+    return rc;
+}
+
+pd_status pd_maps_submit(pd_server *srv, pd_cache *c, const pd_map_request *m, const pd_powder_query *proc,
+                         char job_id[PD_JOB_ID_LEN + 1], size_t *total, pd_error *err)
 {
     const pd_substrate *sub = pd_substrates_find(&srv->substrates, m->substrate);
     if (!sub) return pd_fail(err, PD_ENOTFOUND, "unknown substrate '%s'", m->substrate);
     long v[MAX_AXIS], r[MAX_AXIS], d[MAX_AXIS];
-    size_t nv = canonical_axis(m->velocity_m_s, m->n_velocity, 1, PD_CACHE_VELOCITY_STEP_M_S, v);
     size_t nr = canonical_axis(m->density_g_cm3, m->n_density, 1e3, PD_CACHE_DENSITY_STEP_KG_M3, r);
     size_t nd = canonical_axis(m->diameter_um, m->n_diameter, 1e3, PD_CACHE_DIAMETER_STEP_NM, d);
+    if (proc) return submit_process(srv, c, sub, proc, r, nr, d, nd, job_id, total, err);
+    size_t nv = canonical_axis(m->velocity_m_s, m->n_velocity, 1, PD_CACHE_VELOCITY_STEP_M_S, v);
     pd_cache_key like;
     pd_status rc = pd_server_key(srv, sub, 1e3, 1e-6, 1, &like, err);
     if (rc) return rc;
@@ -90,6 +166,9 @@ enum MHD_Result pd_maps_post(pd_request *req)
     cJSON *root = pd_validate_parse(req->body, req->body_len, &p);
     if (!root) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     int bad = pd_validate_map_request(root, &m, &p);
+    pd_powder_query proc;
+    if (!bad && m.has_process)
+        bad = pd_powder_process_validate(cJSON_GetObjectItemCaseSensitive(root, "process"), "", &proc, &p);
     cJSON_Delete(root);
     if (bad) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     if (!pd_substrates_find(&req->srv->substrates, m.substrate)) {
@@ -101,8 +180,9 @@ enum MHD_Result pd_maps_post(pd_request *req)
     if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
     char id[PD_JOB_ID_LEN + 1];
     size_t total = 0;
-    pd_status rc = pd_maps_submit(req->srv, c, &m, id, &total, &err);
+    pd_status rc = pd_maps_submit(req->srv, c, &m, m.has_process ? &proc : NULL, id, &total, &err);
     pd_server_cache_return(req->srv, c);
+    if (rc == PD_EINVAL) return pd_http_problem(req, 422, NULL, "process", err.msg);
     if (rc == PD_ECANCELED) {
         snprintf(req->retry_after, sizeof req->retry_after, "5");
         return pd_http_problem(req, 503, NULL, NULL, err.msg);
@@ -124,6 +204,13 @@ typedef struct grid {
     const pd_substrate *sub;
     pd_cache_key like;
     long velocity_m_s;
+    /* process maps: the settings, their tag, each cell's velocity from the nozzle model, its warnings */
+    int has_process;
+    pd_powder_query proc;
+    char tag[256];
+    double v[MAX_AXIS][MAX_AXIS]; /* [density][diameter], m/s */
+    unsigned noz_warn;
+    size_t interpolated;
     size_t nr, nd;
     long r[MAX_AXIS], d[MAX_AXIS]; /* kg/m3, nm */
     double eta[MAX_AXIS][MAX_AXIS]; /* [density][diameter]; NAN = missing */
@@ -133,7 +220,7 @@ typedef struct grid {
 static pd_status grid_axes(pd_cache *c, grid *g, pd_error *err)
 {
     char *spec = NULL;
-    pd_status rc = pd_job_latest_map_spec(c, &g->like, g->velocity_m_s, &spec, err);
+    pd_status rc = pd_job_latest_map_spec(c, &g->like, g->velocity_m_s, g->has_process ? g->tag : NULL, &spec, err);
     if (rc) return rc;
     cJSON *s = spec ? cJSON_Parse(spec) : NULL;
     free(spec);
@@ -167,10 +254,46 @@ static pd_status grid_axes(pd_cache *c, grid *g, pd_error *err)
     return PD_OK;
 }
 
-static pd_status grid_fill(pd_cache *c, grid *g, pd_error *err)
+/* A process map's cells: each at its own velocity (the nozzle model), looked up like a point query in
+ * mode auto (exact hit, else the point API's interpolation); below PD_VELOCITY_MIN_M_S eta is 0, as in a
+ * powder query. PD_EINVAL when the nozzle model fails (err says why). */
+static pd_status grid_fill_process(pd_server *srv, pd_cache *c, grid *g, pd_error *err)
+{
+    pd_query q;
+    memset(&q, 0, sizeof q);
+    q.mode = PD_MODE_AUTO;
+    pd_status rc = PD_OK;
+    for (size_t i = 0; rc == PD_OK && i < g->nr; i++)
+        for (size_t j = 0; rc == PD_OK && j < g->nd; j++) {
+            if ((rc = cell_velocity(srv, &g->proc, g->r[i], g->d[j], &g->v[i][j], &g->noz_warn, err))) break;
+            if (g->v[i][j] < PD_VELOCITY_MIN_M_S) {
+                g->eta[i][j] = 0;
+                continue;
+            }
+            pd_cache_key k;
+            if ((rc = pd_server_key(srv, g->sub, (double)g->r[i], 1e-9 * (double)g->d[j], g->v[i][j], &k, err)))
+                break;
+            pd_cache_result r;
+            pd_interp ip;
+            const char *source = NULL;
+            int hit = pd_predict_lookup(srv, c, &q, &k, &r, &source, &ip, err);
+            if (hit < 0) return pd_fail(err, PD_EIO, "%s", err->msg);
+            g->eta[i][j] = hit ? r.eta : NAN;
+            if (hit) {
+                g->interpolated += strcmp(source, "interpolated") == 0;
+                pd_cache_result_free(&r);
+            } else {
+                g->missing++;
+            }
+        }
+    return rc;
+}
+
+static pd_status grid_fill(pd_server *srv, pd_cache *c, grid *g, pd_error *err)
 {
     pd_status rc = grid_axes(c, g, err);
     g->missing = 0;
+    if (rc == PD_OK && g->has_process) return grid_fill_process(srv, c, g, err);
     for (size_t i = 0; rc == PD_OK && i < g->nr; i++)
         for (size_t j = 0; rc == PD_OK && j < g->nd; j++) {
             pd_cache_key k = g->like;
@@ -194,7 +317,7 @@ static cJSON *grid_json(const grid *g)
     cJSON_AddStringToObject(j, "material_set_version", g->like.material_version);
     cJSON_AddStringToObject(j, "solver_version", g->like.solver_version);
     cJSON_AddStringToObject(j, "mesh", g->like.mesh);
-    cJSON_AddNumberToObject(j, "velocity_m_s", (double)g->velocity_m_s);
+    if (!g->has_process) cJSON_AddNumberToObject(j, "velocity_m_s", (double)g->velocity_m_s);
     cJSON_AddNumberToObject(j, "eta_threshold", g->sub->eta_threshold);
     cJSON *rs = cJSON_AddArrayToObject(j, "densities_g_cm3"), *ds = cJSON_AddArrayToObject(j, "diameters_um");
     for (size_t i = 0; i < g->nr; i++) pd_json_add(rs, NULL, cJSON_CreateNumber(1e-3 * (double)g->r[i]));
@@ -209,6 +332,27 @@ static cJSON *grid_json(const grid *g)
     cJSON_AddStringToObject(j, "layout", "eta[i_diameter][i_density]; null = not computed yet");
     cJSON_AddNumberToObject(j, "points", (double)(g->nr * g->nd));
     cJSON_AddNumberToObject(j, "missing", (double)g->missing);
+    if (g->has_process) {
+        cJSON *vs = cJSON_AddArrayToObject(j, "velocity_m_s"); /* velocity_m_s[diameter][density] */
+        for (size_t jd = 0; jd < g->nd; jd++) {
+            cJSON *row = cJSON_CreateArray();
+            for (size_t ir = 0; ir < g->nr; ir++) pd_json_add(row, NULL, cJSON_CreateNumber(g->v[ir][jd]));
+            pd_json_add(vs, NULL, row);
+        }
+        cJSON_AddStringToObject(j, "velocity_layout",
+                                "velocity_m_s[i_diameter][i_density]: impact velocity from the nozzle model; eta is "
+                                "taken at it rounded to the cache's velocity step (0 below the solver's range)");
+        cJSON_AddNumberToObject(j, "interpolated", (double)g->interpolated);
+        cJSON *pr = cJSON_AddObjectToObject(j, "process");
+        if (pr) pd_powder_process_settings_json(pr, &g->proc);
+        cJSON *w = cJSON_AddArrayToObject(j, "warnings");
+        for (int b = 0; w && b < PD_NOZ_WARN_COUNT; b++)
+            if (g->noz_warn & (1u << b)) {
+                char text[256];
+                snprintf(text, sizeof text, "nozzle: %s", pd_nozzle_warning_str(1u << b));
+                pd_json_add(w, NULL, cJSON_CreateString(text));
+            }
+    }
     return j;
 }
 
@@ -246,10 +390,13 @@ static void grid_csv(const grid *g, sbuf *b)
     for (size_t i = 0; i < g->nr; i++)
         for (size_t j = 0; j < g->nd; j++) {
             double e = g->eta[i][j];
+            char v[32];
+            if (g->has_process) snprintf(v, sizeof v, "%.3f", g->v[i][j]);
+            else snprintf(v, sizeof v, "%ld", g->velocity_m_s);
             if (isnan(e))
-                sb_put(b, "%.2f,%.1f,%ld,,missing\n", 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], g->velocity_m_s);
+                sb_put(b, "%.2f,%.1f,%s,,missing\n", 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], v);
             else
-                sb_put(b, "%.2f,%.1f,%ld,%.6f,%s\n", 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], g->velocity_m_s, e,
+                sb_put(b, "%.2f,%.1f,%s,%.6f,%s\n", 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], v, e,
                        e > g->sub->eta_threshold ? "deposit" : "rebound");
         }
 }
@@ -274,11 +421,17 @@ static void color(double t, int rgb[3])
 static void grid_svg(const grid *g, sbuf *b)
 {
     double cw = (double)PW / (double)g->nr, ch = (double)PH / (double)g->nd;
+    char at[200];
+    if (g->has_process)
+        snprintf(at, sizeof at, "with %s at %g MPa, %g C, %s, %g mm stand-off", g->proc.gas, g->proc.pressure_mpa,
+                 g->proc.temperature_c, g->proc.nozzle, g->proc.standoff_mm);
+    else
+        snprintf(at, sizeof at, "at %ld m/s", g->velocity_m_s);
     sb_put(b,
            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" viewBox=\"0 0 %d %d\" "
            "font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n"
-           "<text x=\"%d\" y=\"28\" font-size=\"15\">eta on %s at %ld m/s (solver %s, %s mesh)</text>\n",
-           SVG_W, SVG_H, SVG_W, SVG_H, PX0, g->sub->id, g->velocity_m_s, g->like.solver_version, g->like.mesh);
+           "<text x=\"%d\" y=\"28\" font-size=\"15\">eta on %s %s (solver %s, %s mesh)</text>\n",
+           SVG_W, SVG_H, SVG_W, SVG_H, PX0, g->sub->id, at, g->like.solver_version, g->like.mesh);
     for (size_t i = 0; i < g->nr; i++)
         for (size_t j = 0; j < g->nd; j++) {
             double x = PX0 + cw * (double)i, y = PY0 + PH - ch * (double)(j + 1), e = g->eta[i][j];
@@ -352,16 +505,52 @@ static enum MHD_Result map_send(pd_request *req, int partial, const char *ctype,
     return pd_http_send(req, 200, ctype, body, len);
 }
 
+static const char *const process_args[] = {"gas", "pressure_mpa", "temperature_c", "nozzle", "standoff_mm", NULL};
+
+/* The process query parameters as a "process" object, validated like POST's; 1 when any is given, 0 when
+ * none, -1 with *p naming the parameter (without the "process." prefix). */
+static int process_from_args(pd_request *req, pd_powder_query *pq, pd_problem *p)
+{
+    cJSON *o = cJSON_CreateObject();
+    if (!o) return pd_validate_fail(p, 500, "", "", "out of memory");
+    int any = 0;
+    for (int i = 0; process_args[i]; i++) {
+        const char *text = pd_http_arg(req, process_args[i]);
+        if (!text) continue;
+        any = 1;
+        double x = 0;
+        if (strcmp(process_args[i], "gas") == 0 || strcmp(process_args[i], "nozzle") == 0) {
+            pd_json_add(o, process_args[i], cJSON_CreateString(text));
+        } else if (pd_validate_number_arg(process_args[i], text, -HUGE_VAL, HUGE_VAL, &x, p)) {
+            cJSON_Delete(o);
+            return -1;
+        } else {
+            pd_json_add(o, process_args[i], cJSON_CreateNumber(x));
+        }
+    }
+    int rc = any ? pd_powder_process_validate(o, "", pq, p) : 0;
+    cJSON_Delete(o);
+    if (rc) {
+        size_t pre = strlen("process.");
+        if (strncmp(p->field, "process.", pre) == 0) memmove(p->field, p->field + pre, strlen(p->field + pre) + 1);
+        return -1;
+    }
+    return any;
+}
+
 enum MHD_Result pd_maps_get(pd_request *req)
 {
-    static const char *const allowed[] = {"velocity_m_s", "format", NULL};
+    static const char *const allowed[] = {"velocity_m_s", "format",        "gas",         "pressure_mpa",
+                                          "temperature_c", "nozzle", "standoff_mm", NULL};
     const char *bad = NULL;
     pd_problem p;
     pd_error err = {{0}};
     const char *id = req->url + strlen("/v1/maps/");
     if (pd_http_args_check(req, allowed, &bad)) {
-        char detail[160];
-        snprintf(detail, sizeof detail, "unknown or repeated query parameter '%.60s'; allowed: velocity_m_s, format",
+        char detail[320];
+        snprintf(detail, sizeof detail,
+                 "unknown or repeated query parameter '%.60s'; allowed: velocity_m_s or the process parameters gas, "
+                 "pressure_mpa, temperature_c, nozzle, standoff_mm; format",
                  bad);
         return pd_http_problem(req, 400, NULL, bad, detail);
     }
@@ -377,8 +566,21 @@ enum MHD_Result pd_maps_get(pd_request *req)
         answer = pd_http_problem(req, 404, NULL, "substrate", detail);
         goto out;
     }
-    if (pd_validate_number_arg("velocity_m_s", pd_http_arg(req, "velocity_m_s"), PD_VELOCITY_MIN_M_S,
-                               PD_VELOCITY_MAX_M_S, &v, &p)) {
+    int proc = process_from_args(req, &g->proc, &p);
+    if (proc < 0) {
+        answer = pd_http_problem(req, p.status, NULL, p.field, p.detail);
+        goto out;
+    }
+    g->has_process = proc;
+    if (proc && pd_http_arg(req, "velocity_m_s")) {
+        answer = pd_http_problem(req, 422, NULL, "velocity_m_s",
+                                 "give either velocity_m_s or the process parameters (gas, pressure_mpa, "
+                                 "temperature_c, nozzle, standoff_mm), not both");
+        goto out;
+    }
+    if (proc) v = 1; /* the key's velocity is per cell; like carries the substrate, versions and mesh */
+    else if (pd_validate_number_arg("velocity_m_s", pd_http_arg(req, "velocity_m_s"), PD_VELOCITY_MIN_M_S,
+                                    PD_VELOCITY_MAX_M_S, &v, &p)) {
         answer = pd_http_problem(req, p.status, NULL, p.field, p.detail);
         goto out;
     }
@@ -396,9 +598,10 @@ enum MHD_Result pd_maps_get(pd_request *req)
                                                      : "image/svg+xml";
     /* The memo key: what the bytes depend on besides the data (substrate, versions, mesh and velocity in the
      * cache key; the format). The grid (newest map job) and the cells are data: the generation covers them. */
-    char mkey[PD_CACHE_KEY_MAX + 8];
+    char mkey[PD_CACHE_KEY_MAX + sizeof g->tag + 16];
+    if (proc) pd_powder_process_tag(&g->proc, g->tag, sizeof g->tag);
     int mkey_len = pd_cache_key_str(&g->like, mkey, PD_CACHE_KEY_MAX);
-    mkey_len += snprintf(mkey + mkey_len, sizeof mkey - (size_t)mkey_len, "|%s", format);
+    mkey_len += snprintf(mkey + mkey_len, sizeof mkey - (size_t)mkey_len, "|%s|%s", proc ? g->tag : "-", format);
     pd_cache *c = pd_server_cache(req->srv, &err);
     if (!c) {
         answer = pd_http_problem(req, 500, NULL, NULL, err.msg);
@@ -415,8 +618,12 @@ enum MHD_Result pd_maps_get(pd_request *req)
         free(hit);
         goto out;
     }
-    pd_status rc = grid_fill(c, g, &err);
+    pd_status rc = grid_fill(req->srv, c, g, &err);
     pd_server_cache_return(req->srv, c);
+    if (rc == PD_EINVAL) {
+        answer = pd_http_problem(req, 422, NULL, "process", err.msg);
+        goto out;
+    }
     if (rc) {
         answer = pd_http_problem(req, 500, NULL, NULL, err.msg);
         goto out;

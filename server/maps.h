@@ -5,6 +5,7 @@
 #include "cache.h"
 #include "http.h"
 #include "jobs.h"
+#include "powder.h"
 #include "validate.h"
 
 struct pd_server;
@@ -15,8 +16,11 @@ enum MHD_Result pd_maps_post(pd_request *req); /* POST /v1/maps (bearer token) *
 /* The paper's grid for substrate: density 2.95-10.95 g/cm3 (9), diameter 10-50 um (9), 200/300/400 m/s. */
 void pd_maps_paper_grid(const char *substrate, pd_map_request *m);
 
-/* Queue a map job for m (validated). c: the caller's connection. */
-pd_status pd_maps_submit(struct pd_server *srv, pd_cache *c, const pd_map_request *m, char job_id[PD_JOB_ID_LEN + 1],
-                         size_t *total, pd_error *err);
+/* Queue a map job for m (validated). c: the caller's connection. proc: NULL for m's velocities, or the
+ * validated process settings (m->has_process) that give each cell its impact velocity (the nozzle model);
+ * cells the particle does not reach at PD_VELOCITY_MIN_M_S are not queued. PD_EINVAL when the nozzle model
+ * fails or a cell's velocity is above the solver's range (err says which). */
+pd_status pd_maps_submit(struct pd_server *srv, pd_cache *c, const pd_map_request *m, const pd_powder_query *proc,
+                         char job_id[PD_JOB_ID_LEN + 1], size_t *total, pd_error *err);
 
 #endif

@@ -209,17 +209,22 @@ static int plan_fail(pd_problem *p, const char *prefix, const char *field, const
     return pd_validate_fail(p, 422, prefix, field, "%s", msg);
 }
 
-static void nozzle_input(const plan *pl, double d_m, pd_nozzle_input *in)
+static void process_input(const pd_powder_query *pq, double rho_kg_m3, double d_m, pd_nozzle_input *in)
 {
     pd_error err;
     pd_nozzle_input_default(in);
-    pd_nozzle_gas_from_name(pl->pq.gas, &in->gas, &err);
-    pd_nozzle_preset(pl->pq.nozzle, &in->geometry, &err);
-    in->p0_pa = 1e6 * pl->pq.pressure_mpa;
-    in->t0_k = pl->pq.temperature_c + 273.15;
-    in->standoff_m = 1e-3 * pl->pq.standoff_mm;
-    in->particle_density_kg_m3 = pl->rho_kg_m3;
+    pd_nozzle_gas_from_name(pq->gas, &in->gas, &err);
+    pd_nozzle_preset(pq->nozzle, &in->geometry, &err);
+    in->p0_pa = 1e6 * pq->pressure_mpa;
+    in->t0_k = pq->temperature_c + 273.15;
+    in->standoff_m = 1e-3 * pq->standoff_mm;
+    in->particle_density_kg_m3 = rho_kg_m3;
     in->particle_diameter_m = d_m;
+}
+
+static void nozzle_input(const plan *pl, double d_m, pd_nozzle_input *in)
+{
+    process_input(&pl->pq, pl->rho_kg_m3, d_m, in);
 }
 
 /* pd_nozzle_solve through the server's memo: the solver is pure, so its whole input is the key. The key is
@@ -248,6 +253,36 @@ static pd_status nozzle_solve(pd_server *srv, const pd_nozzle_input *in, pd_nozz
     pd_status rc = pd_nozzle_solve(in, out, err);
     if (rc == PD_OK) pd_memo_put(srv->nozzle_memo, &k, sizeof k, 0, out, sizeof *out);
     return rc;
+}
+
+pd_status pd_powder_nozzle(pd_server *srv, const pd_powder_query *pq, double rho_kg_m3, double d_m,
+                           pd_nozzle_result *out, pd_error *err)
+{
+    pd_nozzle_input in;
+    process_input(pq, rho_kg_m3, d_m, &in);
+    return nozzle_solve(srv, &in, out, err);
+}
+
+int pd_powder_process_validate(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
+{
+    return validate_process(v, prefix ? prefix : "", pq, p);
+}
+
+int pd_powder_process_tag(const pd_powder_query *pq, char *buf, size_t n)
+{
+    return snprintf(buf, n, "gas=%s;pressure_mpa=%.17g;temperature_c=%.17g;nozzle=%s;standoff_mm=%.17g", pq->gas,
+                    pq->pressure_mpa, pq->temperature_c, pq->nozzle, pq->standoff_mm);
+}
+
+void pd_powder_process_settings_json(cJSON *pr, const pd_powder_query *pq)
+{
+    cJSON_AddStringToObject(pr, "gas", pq->gas);
+    cJSON_AddNumberToObject(pr, "pressure_mpa", pq->pressure_mpa);
+    cJSON_AddStringToObject(pr, "pressure_basis", "absolute stagnation pressure at the nozzle inlet");
+    cJSON_AddNumberToObject(pr, "temperature_c", pq->temperature_c);
+    cJSON_AddStringToObject(pr, "nozzle", pq->nozzle);
+    cJSON_AddStringToObject(pr, "nozzle_note", "GENERIC preset, not a vendor's drawing (include/polydep/nozzle.h)");
+    cJSON_AddNumberToObject(pr, "standoff_mm", pq->standoff_mm);
 }
 
 static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *prefix, plan *pl, pd_problem *p)
@@ -530,13 +565,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
 
     if (pq->q.has_process) {
         cJSON *pr = cJSON_AddObjectToObject(j, "process");
-        cJSON_AddStringToObject(pr, "gas", pq->gas);
-        cJSON_AddNumberToObject(pr, "pressure_mpa", pq->pressure_mpa);
-        cJSON_AddStringToObject(pr, "pressure_basis", "absolute stagnation pressure at the nozzle inlet");
-        cJSON_AddNumberToObject(pr, "temperature_c", pq->temperature_c);
-        cJSON_AddStringToObject(pr, "nozzle", pq->nozzle);
-        cJSON_AddStringToObject(pr, "nozzle_note", "GENERIC preset, not a vendor's drawing (include/polydep/nozzle.h)");
-        cJSON_AddNumberToObject(pr, "standoff_mm", pq->standoff_mm);
+        pd_powder_process_settings_json(pr, pq);
         cJSON_AddNumberToObject(pr, "mass_flow_g_s", 1e3 * pl->noz_d50.mass_flow_kg_s);
         cJSON_AddNumberToObject(pr, "exit_mach", pl->noz_d50.exit_mach);
         cJSON_AddNumberToObject(pr, "jet_velocity_m_s", pl->noz_d50.jet_velocity_m_s);

@@ -11,6 +11,7 @@
 #include "cache.h"
 #include "http.h"
 #include "validate.h"
+#include "polydep/nozzle.h"
 
 struct pd_server;
 
@@ -42,6 +43,16 @@ typedef struct pd_powder_query {
 /* Check the psd, process and spray members of obj (the base query q already validated by
  * pd_validate_query); prefix as there. 0, or -1 with *p naming the field ("psd.d90_um"). Pure. */
 int pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, pd_powder_query *pq, pd_problem *p);
+
+/* The "process" object alone (maps.c): 0, or -1 with *p naming "PREFIXprocess.FIELD". */
+int pd_powder_process_validate(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p);
+/* The nozzle model for pq's process at one (density, diameter), through the server's nozzle memo. */
+pd_status pd_powder_nozzle(struct pd_server *srv, const pd_powder_query *pq, double rho_kg_m3, double d_m,
+                           pd_nozzle_result *out, pd_error *err);
+/* A canonical text of pq's process settings (memo keys, job specs); snprintf's return. */
+int pd_powder_process_tag(const pd_powder_query *pq, char *buf, size_t n);
+/* The settings members of a "process" block (gas, pressure, temperature, nozzle, stand-off) into pr. */
+void pd_powder_process_settings_json(cJSON *pr, const pd_powder_query *pq);
 
 /* POST /v1/predict for a query with psd/process/spray (obj: the request body, q: its base query). */
 enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query *q);

@@ -103,7 +103,7 @@ static pd_status seed(pd_server *srv, pd_cache *c, pd_error *err)
         char id[PD_JOB_ID_LEN + 1];
         size_t total = 0;
         pd_maps_paper_grid("pa6", &m);
-        pd_status rc = pd_maps_submit(srv, c, &m, id, &total, err);
+        pd_status rc = pd_maps_submit(srv, c, &m, NULL, id, &total, err);
         if (rc) return rc;
         fprintf(stderr, "level=info msg=precompute_queued job=%s substrate=pa6 points=%zu priority=background\n", id,
                 total);

@@ -284,14 +284,25 @@ static int axis(const cJSON *root, const char *field, double lo, double hi, doub
 
 int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p)
 {
-    static const char *const known[] = {"substrate", "velocities_m_s", "densities_g_cm3", "diameters_um", NULL};
+    static const char *const known[] = {"substrate", "velocities_m_s", "process", "psd", "densities_g_cm3",
+                                        "diameters_um", NULL};
     memset(m, 0, sizeof *m);
     if (!cJSON_IsObject(root)) return fail(p, 422, NULL, "body", "expected a JSON object, got %s", type_name(root));
     if (check_members(root, "", known, p)) return -1;
     const cJSON *v = cJSON_GetObjectItemCaseSensitive(root, "substrate");
     if (!v) return fail(p, 422, NULL, "substrate", "required (for example \"pa6\")");
     if (string_id(v, "", "substrate", m->substrate, sizeof m->substrate, p)) return -1;
-    if (axis(root, "velocities_m_s", PD_VELOCITY_MIN_M_S, PD_VELOCITY_MAX_M_S, m->velocity_m_s, &m->n_velocity, p) ||
+    if (cJSON_GetObjectItemCaseSensitive(root, "psd"))
+        return fail(p, 422, NULL, "psd",
+                    "a map is over single particle sizes (its diameter axis): a size distribution has no place in "
+                    "it; ask POST /v1/predict with psd for one powder");
+    m->has_process = cJSON_GetObjectItemCaseSensitive(root, "process") != NULL;
+    if (m->has_process && cJSON_GetObjectItemCaseSensitive(root, "velocities_m_s"))
+        return fail(p, 422, NULL, "process",
+                    "give either velocities_m_s or process (spray settings that give each cell its velocity), not both");
+    if (m->has_process) m->n_velocity = 1; /* one velocity per cell, from the nozzle model (maps.c) */
+    if ((!m->has_process && axis(root, "velocities_m_s", PD_VELOCITY_MIN_M_S, PD_VELOCITY_MAX_M_S, m->velocity_m_s,
+                                 &m->n_velocity, p)) ||
         axis(root, "densities_g_cm3", PD_DENSITY_MIN_G_CM3, PD_DENSITY_MAX_G_CM3, m->density_g_cm3, &m->n_density,
              p) ||
         axis(root, "diameters_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, m->diameter_um, &m->n_diameter, p))

@@ -53,6 +53,9 @@ typedef struct pd_map_request {
     double velocity_m_s[PD_MAP_AXIS_MAX];
     double density_g_cm3[PD_MAP_AXIS_MAX];
     double diameter_um[PD_MAP_AXIS_MAX];
+    /* "process" given in place of velocities_m_s (then n_velocity is 1): maps.c validates it with
+     * pd_powder_process_validate, as the settings need the nozzle presets */
+    unsigned char has_process;
 } pd_map_request;
 
 /* Parse body (len bytes, body[len] == '\0') as JSON. NULL with *p filled when it is not exactly one JSON
