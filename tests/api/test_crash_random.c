@@ -224,9 +224,13 @@ static void crash_rounds(pd_test_ctx *t, pd_test_daemon *d, crash_state *s, doub
         PD_EXPECT(c.results_missing == 0 && c.results_changed == 0 && c.jobs_missing == 0,
                   "round %d: %d acknowledged results missing, %d changed, %d acknowledged jobs missing (%s)", rounds,
                   c.results_missing, c.results_changed, c.jobs_missing, c.first_problem);
-        PD_EXPECT(c.map_row_done >= s->map_reported && c.map_stored >= c.map_row_done,
-                  "round %d: map job reported %ld done over HTTP, its row says %ld, %ld stored", rounds,
-                  s->map_reported, c.map_row_done, c.map_stored);
+        /* What a client was told is done must be stored; the job row's progress counter is written just after
+         * the in-memory count (server/pool.c: result committed, count bumped, row updated), so a kill in between
+         * can leave the row one behind what GET /v1/jobs said. Harmless: the row is a counter, the results
+         * are in the cache, and the resumed job recounts (checked by the final start below). */
+        PD_EXPECT(c.map_stored >= s->map_reported && c.map_stored >= c.map_row_done,
+                  "round %d: map job reported %ld done over HTTP, %ld stored (its row says %ld)", rounds,
+                  s->map_reported, c.map_stored, c.map_row_done);
     }
     pd_test_note(t, "%d kill -9 rounds: %d results and %d jobs acknowledged, all present; map reported %ld/%d",
                  rounds, s->n_results, s->n_jobs, s->map_reported, MAP_POINTS);
