@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "commands.h"
+#include "jsonutil.h"
 #include "materials.h"
 #include "polydep/impact.h"
 
@@ -58,22 +59,6 @@ static int write_history(const char *path, const pd_impact_result *r)
         return 1;
     }
     return 0;
-}
-
-static cJSON *energy_json(const pd_impact_energy *e)
-{
-    cJSON *o = cJSON_CreateObject();
-    cJSON_AddNumberToObject(o, "t_s", e->t_s);
-    cJSON_AddNumberToObject(o, "kinetic_particle_j", e->kinetic_particle_j);
-    cJSON_AddNumberToObject(o, "kinetic_substrate_j", e->kinetic_substrate_j);
-    cJSON_AddNumberToObject(o, "strain_j", e->strain_j);
-    cJSON_AddNumberToObject(o, "plastic_j", e->plastic_j);
-    cJSON_AddNumberToObject(o, "artificial_j", e->artificial_j);
-    cJSON_AddNumberToObject(o, "viscous_j", e->viscous_j);
-    cJSON_AddNumberToObject(o, "friction_j", e->friction_j);
-    cJSON_AddNumberToObject(o, "contact_j", e->contact_j);
-    cJSON_AddNumberToObject(o, "total_j", e->total_j);
-    return o;
 }
 
 int pd_cmd_impact(int argc, char **argv)
@@ -192,7 +177,7 @@ int pd_cmd_impact(int argc, char **argv)
     cJSON_AddNumberToObject(o, "wall_time_s", r.wall_time_s);
     cJSON_AddNumberToObject(o, "energy_drift_frac", r.energy_drift_frac);
     cJSON_AddNumberToObject(o, "artificial_over_internal", r.artificial_over_internal);
-    cJSON_AddItemToObject(o, "energy_final", energy_json(&r.energy_final));
+    pd_json_add(o, "energy_final", pd_json_impact_energy(&r.energy_final));
     if (history) cJSON_AddStringToObject(o, "history_csv", history);
     char *s = cJSON_PrintUnformatted(o);
     if (s) {

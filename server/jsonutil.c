@@ -8,3 +8,20 @@ int pd_json_add(cJSON *container, const char *name, cJSON *item)
     if (!ok) cJSON_Delete(item);
     return ok ? 0 : -1;
 }
+
+cJSON *pd_json_impact_energy(const pd_impact_energy *e)
+{
+    cJSON *o = cJSON_CreateObject();
+    if (!o) return NULL;
+    cJSON_AddNumberToObject(o, "t_s", e->t_s);
+    cJSON_AddNumberToObject(o, "kinetic_particle_j", e->kinetic_particle_j);
+    cJSON_AddNumberToObject(o, "kinetic_substrate_j", e->kinetic_substrate_j);
+    cJSON_AddNumberToObject(o, "strain_j", e->strain_j);
+    cJSON_AddNumberToObject(o, "plastic_j", e->plastic_j);
+    cJSON_AddNumberToObject(o, "artificial_j", e->artificial_j);
+    cJSON_AddNumberToObject(o, "viscous_j", e->viscous_j);
+    cJSON_AddNumberToObject(o, "friction_j", e->friction_j);
+    cJSON_AddNumberToObject(o, "contact_j", e->contact_j);
+    cJSON_AddNumberToObject(o, "total_j", e->total_j);
+    return o;
+}

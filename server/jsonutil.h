@@ -5,9 +5,14 @@
 #ifndef PD_JSONUTIL_H
 #define PD_JSONUTIL_H
 #include <cjson/cJSON.h>
+#include "polydep/impact.h"
 
 /* Add item to container (an object member when name is non-NULL, else an array element), or delete it.
  * 0 when added, -1 when not (item is gone either way). */
 int pd_json_add(cJSON *container, const char *name, cJSON *item);
+
+/* The energies of an impact (J, whole 360 degree model) as one object, the same field names everywhere:
+ * the CLI summary, the cache's energy_json column and the API's details. NULL when out of memory. */
+cJSON *pd_json_impact_energy(const pd_impact_energy *e);
 
 #endif

@@ -5,23 +5,15 @@
 #include <stdlib.h>
 #include <string.h>
 #include "polydep/impact.h"
+#include "jsonutil.h"
 #include "server.h"
 #include "solve.h"
 
+/* The final energies as JSON text for the cache row (jsonutil.h). */
 static char *energy_json(const pd_impact_energy *e)
 {
-    cJSON *j = cJSON_CreateObject();
-    cJSON_AddNumberToObject(j, "t_s", e->t_s);
-    cJSON_AddNumberToObject(j, "kinetic_particle_j", e->kinetic_particle_j);
-    cJSON_AddNumberToObject(j, "kinetic_substrate_j", e->kinetic_substrate_j);
-    cJSON_AddNumberToObject(j, "strain_j", e->strain_j);
-    cJSON_AddNumberToObject(j, "plastic_j", e->plastic_j);
-    cJSON_AddNumberToObject(j, "artificial_j", e->artificial_j);
-    cJSON_AddNumberToObject(j, "viscous_j", e->viscous_j);
-    cJSON_AddNumberToObject(j, "friction_j", e->friction_j);
-    cJSON_AddNumberToObject(j, "contact_j", e->contact_j);
-    cJSON_AddNumberToObject(j, "total_j", e->total_j);
-    char *text = cJSON_PrintUnformatted(j);
+    cJSON *j = pd_json_impact_energy(e);
+    char *text = j ? cJSON_PrintUnformatted(j) : NULL;
     cJSON_Delete(j);
     return text;
 }

@@ -19,9 +19,8 @@ static void sleep_ms(int ms)
     nanosleep(&ts, NULL);
 }
 
-int pd_daemon_start(pd_test_daemon *d, int keep_dir, const char *const *extra_args)
+int pd_daemon_scratch(pd_test_daemon *d, int keep_dir)
 {
-    char bin[4096], port_file[600];
     if (!keep_dir || !d->dir[0]) {
         memset(d, 0, sizeof *d);
         snprintf(d->dir, sizeof d->dir, "/tmp/pd-test-XXXXXX");
@@ -29,6 +28,13 @@ int pd_daemon_start(pd_test_daemon *d, int keep_dir, const char *const *extra_ar
         snprintf(d->db_path, sizeof d->db_path, "%s/polydep.db", d->dir);
         snprintf(d->log_path, sizeof d->log_path, "%s/polydepd.log", d->dir);
     }
+    return 0;
+}
+
+int pd_daemon_start(pd_test_daemon *d, int keep_dir, const char *const *extra_args)
+{
+    char bin[4096], port_file[600];
+    if (pd_daemon_scratch(d, keep_dir)) return -1;
     snprintf(port_file, sizeof port_file, "%s/port", d->dir);
     unlink(port_file);
     /* PD_TEST_DAEMON_BIN names another binary next to run_tests (polydepd_torture for test_alloc_torture). */

@@ -26,6 +26,8 @@ typedef struct pd_http_reply {
 /* Start build/polydepd with a fresh database in a new temp folder (or reuse d->dir if already set and
  * keep_dir is non-zero), extra arguments NULL-terminated. Waits until /healthz answers. 0 on success. */
 int pd_daemon_start(pd_test_daemon *d, int keep_dir, const char *const *extra_args);
+/* A fresh scratch folder with the database and log paths in d (kept when keep_dir and d->dir is set). */
+int pd_daemon_scratch(pd_test_daemon *d, int keep_dir);
 /* SIGTERM and wait (SIGKILL with kill9). Returns the exit status, or -1 if it did not stop. */
 int pd_daemon_stop(pd_test_daemon *d, int kill9);
 /* Remove the scratch folder. */

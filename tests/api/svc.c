@@ -22,13 +22,7 @@ int svc_start(pd_test_daemon *d, int keep_dir, const char *const *extra)
     char tok[600];
     const char *args[32];
     int n = 0;
-    if (!keep_dir || !d->dir[0]) {
-        memset(d, 0, sizeof *d);
-        snprintf(d->dir, sizeof d->dir, "/tmp/pd-test-XXXXXX");
-        if (!mkdtemp(d->dir)) return -1;
-        snprintf(d->db_path, sizeof d->db_path, "%s/polydep.db", d->dir);
-        snprintf(d->log_path, sizeof d->log_path, "%s/polydepd.log", d->dir);
-    }
+    if (pd_daemon_scratch(d, keep_dir)) return -1;
     snprintf(tok, sizeof tok, "%s/token", d->dir);
     FILE *f = fopen(tok, "w");
     if (!f) return -1;
