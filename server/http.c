@@ -33,6 +33,7 @@ enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *conte
     MHD_add_response_header(resp, "Cache-Control", req->cache_control ? req->cache_control : "no-store");
     if (req->location[0]) MHD_add_response_header(resp, MHD_HTTP_HEADER_LOCATION, req->location);
     if (req->retry_after[0]) MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, req->retry_after);
+    if (req->allow[0]) MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, req->allow);
     if (req->www_authenticate)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer realm=\"polydep\"");
     if (!req->status) /* once per request, when its answer is queued (deterministic for clients) */
@@ -58,7 +59,7 @@ enum MHD_Result pd_http_send_json(pd_request *req, unsigned status, cJSON *json)
     return r;
 }
 
-static const char *status_title(unsigned status)
+const char *pd_http_status_title(unsigned status)
 {
     switch (status) {
     case 400: return "Bad Request";
@@ -68,10 +69,12 @@ static const char *status_title(unsigned status)
     case 405: return "Method Not Allowed";
     case 409: return "Conflict";
     case 413: return "Content Too Large";
+    case 414: return "URI Too Long";
     case 415: return "Unsupported Media Type";
     case 422: return "Unprocessable Content";
     case 429: return "Too Many Requests";
     case 500: return "Internal Server Error";
+    case 501: return "Not Implemented";
     case 503: return "Service Unavailable";
     default: return "Error";
     }
@@ -83,7 +86,7 @@ enum MHD_Result pd_http_problem(pd_request *req, unsigned status, const char *ti
     cJSON *p = cJSON_CreateObject();
     if (p) {
         cJSON_AddStringToObject(p, "type", "about:blank");
-        cJSON_AddStringToObject(p, "title", title ? title : status_title(status));
+        cJSON_AddStringToObject(p, "title", title ? title : pd_http_status_title(status));
         cJSON_AddNumberToObject(p, "status", status);
         if (detail) cJSON_AddStringToObject(p, "detail", detail);
         if (field) cJSON_AddStringToObject(p, "field", field);
@@ -91,7 +94,12 @@ enum MHD_Result pd_http_problem(pd_request *req, unsigned status, const char *ti
     }
     char *text = p ? cJSON_PrintUnformatted(p) : NULL;
     cJSON_Delete(p);
-    if (!text) return pd_http_send(req, status, "application/problem+json", "{}", 2);
+    if (!text) { /* out of memory: a minimal document that still is one */
+        char min[160];
+        int n = snprintf(min, sizeof min, "{\"type\":\"about:blank\",\"title\":\"%s\",\"status\":%u}",
+                         pd_http_status_title(status), status);
+        return pd_http_send(req, status, "application/problem+json", min, (size_t)n);
+    }
     enum MHD_Result r = pd_http_send(req, status, "application/problem+json", text, strlen(text));
     cJSON_free(text);
     return r;
@@ -144,6 +152,12 @@ int pd_http_args_check(pd_request *req, const char *const *allowed, const char *
     return w.bad ? -1 : 0;
 }
 
+/* The body limit of a route: a batch carries up to PD_BATCH_MAX queries, everything else one document. */
+static unsigned body_limit_for(const pd_server *srv, const char *url)
+{
+    return strcmp(url, "/v1/predict/batch") == 0 ? srv->cfg.batch_body_limit : srv->cfg.body_limit;
+}
+
 enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url,
                                const char *method, const char *version, const char *upload_data,
                                size_t *upload_data_size, void **req_cls)
@@ -163,10 +177,11 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
         /* A declared length past the limit gets its 413 now, before any of the body is read; MHD then
          * closes the connection instead of reading the rest (issue 8: endless bodies). */
         const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_LENGTH);
-        if (cl && strtoull(cl, NULL, 10) > srv->cfg.body_limit) {
-            char detail[128];
+        if (cl && strtoull(cl, NULL, 10) > body_limit_for(srv, url)) {
+            char detail[192];
             req->body_too_large = 1;
-            snprintf(detail, sizeof detail, "request body exceeds the limit of %u bytes", srv->cfg.body_limit);
+            snprintf(detail, sizeof detail, "request body exceeds the limit of %u bytes on %.96s",
+                     body_limit_for(srv, url), url);
             return pd_http_problem(req, 413, NULL, "body", detail);
         }
         return MHD_YES;
@@ -174,7 +189,7 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
     if (*upload_data_size) { /* a body piece */
         size_t n = *upload_data_size;
         *upload_data_size = 0;
-        if (req->body_too_large || req->body_len + n > srv->cfg.body_limit) {
+        if (req->body_too_large || req->body_len + n > body_limit_for(srv, req->url)) {
             if (!req->body_too_large) {
                 req->body_too_large = 1;
                 free(req->body);
@@ -201,8 +216,9 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
     }
     if (req->status) return MHD_YES; /* already answered */
     if (req->body_too_large) {
-        char detail[128];
-        snprintf(detail, sizeof detail, "request body exceeds the limit of %u bytes", srv->cfg.body_limit);
+        char detail[192];
+        snprintf(detail, sizeof detail, "request body exceeds the limit of %u bytes on %.96s",
+                 body_limit_for(srv, req->url), req->url);
         return pd_http_problem(req, 413, NULL, "body", detail);
     }
     return pd_routes_dispatch(req);

@@ -23,6 +23,7 @@ typedef struct pd_request {
     /* Extra response headers, added by pd_http_send when set. */
     char location[128];
     char retry_after[16];
+    char allow[64];       /* Allow of a 405 (RFC 9110 sec. 10.2.1) */
     int www_authenticate; /* add WWW-Authenticate: Bearer */
     const char *cache_control; /* Cache-Control of the answer; NULL: no-store (deploy/nginx.conf caches the rest) */
     /* A handler that suspended the connection sets on_resume; MHD calls back after the resume and
@@ -39,10 +40,14 @@ enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *conte
 /* Queue a JSON response; takes ownership of json (deleted). */
 enum MHD_Result pd_http_send_json(pd_request *req, unsigned status, cJSON *json);
 
-/* Queue an application/problem+json response (RFC 9457). field names the offending input ("diameter_um",
+/* Queue an application/problem+json response (RFC 9457) of type about:blank, whose title is the status
+ * phrase (pd_http_status_title) when title is NULL. field names the offending input ("diameter_um",
  * "body"), or NULL. detail says what was expected and what came. */
 enum MHD_Result pd_http_problem(pd_request *req, unsigned status, const char *title, const char *field,
                                 const char *detail);
+
+/* The RFC 9110 reason phrase of an HTTP status ("Unprocessable Content"); "Error" for one we never send. */
+const char *pd_http_status_title(unsigned status);
 
 /* The MHD callbacks, for pd_server_start. */
 enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url,

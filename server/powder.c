@@ -719,7 +719,7 @@ static enum MHD_Result answer_or_wait(pd_request *req, pd_cache *c)
     if (rc == PD_OK && found && row.state == PD_JOB_CANCELED)
         answer = pd_http_problem(req, 409, NULL, NULL, "the job was canceled (DELETE /v1/jobs/{id})");
     else if (rc == PD_OK && found && (row.state == PD_JOB_FAILED || row.state == PD_JOB_DONE))
-        answer = pd_http_problem(req, 500, "Solver Failed", NULL,
+        answer = pd_http_problem(req, 500, NULL, NULL,
                                  row.error[0] ? row.error : "a point of the powder could not be solved");
     else
         answer = pending(req, ctx);
@@ -771,7 +771,7 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
         snprintf(detail, sizeof detail,
                  "%zu of the powder's %zu points are not in the cache and cannot be interpolated; use mode \"auto\" "
                  "or \"exact\" to solve them", missing, ctx->pl.n);
-        return pd_http_problem(req, 404, "Not Cached", NULL, detail);
+        return pd_http_problem(req, 404, NULL, NULL, detail);
     }
     pd_cache_key keys[PD_POWDER_NODES_MAX];
     size_t nk = plan_keys(&ctx->pl, keys);
@@ -823,7 +823,8 @@ cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const
         cJSON_free(spec);
         if (rc) {
             item = pd_predict_item_problem(full || rc == PD_ECANCELED ? 503 : 500, NULL,
-                                           full ? "the solver queue is full; retry later" : err.msg);
+                                           full ? "the solver queue is full; send this query again later" : err.msg);
+            if (full) cJSON_AddNumberToObject(item, "retry_after_s", pd_predict_retry_after_s(srv));
         } else {
             item = pd_predict_accepted_doc(job_id, "queued", 0);
             cJSON_AddNumberToObject(item, "status", 202);

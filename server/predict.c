@@ -350,7 +350,7 @@ static enum MHD_Result predict_resumed(pd_request *req)
     } else if (o.state == PD_JOB_FAILED) {
         char detail[320];
         snprintf(detail, sizeof detail, "the solver failed: %s", o.error);
-        r = pd_http_problem(req, 500, "Solver Failed", NULL, detail);
+        r = pd_http_problem(req, 500, NULL, NULL, detail);
     } else if (o.state == PD_JOB_CANCELED) {
         r = pd_http_problem(req, 409, NULL, NULL, "the job was canceled (DELETE /v1/jobs/{id})");
     } else {
@@ -403,7 +403,7 @@ enum MHD_Result pd_predict_post(pd_request *req)
     }
     if (ctx->q.mode == PD_MODE_CACHED) {
         req->source = "miss";
-        return pd_http_problem(req, 404, "Not Cached", NULL,
+        return pd_http_problem(req, 404, NULL, NULL,
                                "this point is not in the cache and cannot be interpolated; use mode \"auto\" or "
                                "\"exact\" to solve it");
     }
@@ -441,6 +441,7 @@ cJSON *pd_predict_item_problem(unsigned status, const char *field, const char *d
     cJSON *j = cJSON_CreateObject(), *p = cJSON_CreateObject();
     cJSON_AddNumberToObject(j, "status", status);
     cJSON_AddStringToObject(p, "type", "about:blank");
+    cJSON_AddStringToObject(p, "title", pd_http_status_title(status));
     cJSON_AddNumberToObject(p, "status", status);
     if (field && *field) cJSON_AddStringToObject(p, "field", field);
     cJSON_AddStringToObject(p, "detail", detail);
@@ -523,7 +524,10 @@ enum MHD_Result pd_predict_batch(pd_request *req)
             items[at] = pd_predict_accepted_doc(subs[s].job_id, "queued", 0);
             cJSON_AddNumberToObject(items[at], "status", 202);
             break;
-        case PD_SUBMIT_FULL: items[at] = pd_predict_item_problem(503, NULL, "the solver queue is full; retry later"); break;
+        case PD_SUBMIT_FULL:
+            items[at] = pd_predict_item_problem(503, NULL, "the solver queue is full; send this query again later");
+            cJSON_AddNumberToObject(items[at], "retry_after_s", pd_predict_retry_after_s(srv));
+            break;
         case PD_SUBMIT_STOPPING: items[at] = pd_predict_item_problem(503, NULL, "the server is shutting down"); break;
         default: items[at] = pd_predict_item_problem(500, NULL, err.msg); break;
         }

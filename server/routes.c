@@ -79,7 +79,7 @@ static int path_matches(const pd_route *r, const char *url)
 enum MHD_Result pd_routes_dispatch(pd_request *req)
 {
     int path_known = 0;
-    char allow[64] = "";
+    char *allow = req->allow;
     for (size_t i = 0; i < sizeof routes / sizeof routes[0]; i++) {
         if (!path_matches(&routes[i], req->url)) continue;
         path_known = 1;
@@ -87,7 +87,8 @@ enum MHD_Result pd_routes_dispatch(pd_request *req)
             (strcmp(req->method, "HEAD") == 0 && strcmp(routes[i].method, "GET") == 0))
             return routes[i].fn(req);
         size_t n = strlen(allow);
-        snprintf(allow + n, sizeof allow - n, "%s%s", n ? ", " : "", routes[i].method);
+        snprintf(allow + n, sizeof req->allow - n, "%s%s%s", n ? ", " : "", routes[i].method,
+                 strcmp(routes[i].method, "GET") == 0 ? ", HEAD" : "");
     }
     if (path_known) {
         char detail[128];

@@ -13,6 +13,7 @@
 #include "db.h"
 #include "http.h"
 #include "maps.h"
+#include "validate.h"
 #include "notify.h"
 #include "polydep/version.h"
 #include "server.h"
@@ -28,6 +29,7 @@ void pd_server_config_defaults(pd_server_config *cfg)
     cfg->workers = cores > 0 ? (int)cores : 2;
     cfg->http_threads = 2;
     cfg->body_limit = 64 * 1024;
+    cfg->batch_body_limit = PD_BATCH_MAX * 1024; /* 1000 queries of up to 1 KiB: psd, process and spray */
     cfg->conn_limit = 2048;
     cfg->per_ip_limit = 0; /* loopback clients (tests, nginx) open many; set for exposed ports */
     cfg->conn_timeout_s = 30;

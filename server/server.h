@@ -20,6 +20,7 @@ typedef struct pd_server_config {
     int http_threads;      /* libmicrohttpd thread-pool size (epoll) */
     int workers;           /* solver worker threads, default = cores */
     unsigned body_limit;   /* request body limit in bytes (64 KiB) */
+    unsigned batch_body_limit; /* POST /v1/predict/batch: PD_BATCH_MAX queries of 1 KiB (1000 KiB) */
     unsigned conn_limit;   /* simultaneous connections */
     unsigned per_ip_limit; /* simultaneous connections per client address */
     unsigned conn_timeout_s;

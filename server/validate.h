@@ -28,7 +28,7 @@ typedef enum pd_mode { PD_MODE_AUTO, PD_MODE_CACHED, PD_MODE_EXACT } pd_mode;
 #define PD_VELOCITY_MIN_M_S 50.0
 #define PD_VELOCITY_MAX_M_S 1500.0
 #define PD_WAIT_MAX_S 60.0
-#define PD_POWDER_MASS_MAX_G_M2 10000.0
+#define PD_POWDER_MASS_MAX_G_M2 1e6 /* above the default dose, 33 333 g/m2 (powder.h) */
 #define PD_BATCH_MAX 1000
 #define PD_MAP_AXIS_MAX 64
 #define PD_MAP_POINTS_MAX 4096

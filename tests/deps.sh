@@ -30,3 +30,8 @@ if [ -f tests/browser/package-lock.json ] && [ ! -f tests/browser/node_modules/p
     echo "deps: npm ci in tests/browser"
     (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
 fi
+# The contract test's npm packages (@redocly/cli, ajv), from their committed lock file.
+if [ -f tests/contract/package-lock.json ] && [ ! -f tests/contract/node_modules/ajv/package.json ]; then
+    echo "deps: npm ci in tests/contract"
+    (cd tests/contract && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+fi

@@ -7,7 +7,8 @@ A=${2:-build-asan}
 TOTAL_P=0
 TOTAL_F=0
 LOG=$(mktemp)
-trap 'rm -f "$LOG"' EXIT
+REC=$(mktemp) # every HTTP response the API tests receive, for the contract check below
+trap 'rm -f "$LOG" "$REC"' EXIT
 
 run() { # run LABEL CMD...: run one runner, add its closing line to the totals
     label=$1
@@ -26,7 +27,9 @@ run() { # run LABEL CMD...: run one runner, add its closing line to the totals
     TOTAL_F=$((TOTAL_F + f))
 }
 
-run "unit, verification and API tests ($B)" "$B/run_tests"
+PD_TEST_RECORD=$REC run "unit, verification and API tests ($B)" "$B/run_tests"
+# The OpenAPI document: redocly lint clean, and every response recorded above valid against it (ajv).
+run "contract: schema/openapi.json against the responses" sh tests/contract/run.sh "$REC"
 # ASan/UBSan: the same suite; leak detection on, any report fails the run.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
     PD_TEST_SANITIZER=1 run "same suite under -fsanitize=address,undefined ($A)" "$A/run_tests"

@@ -1,6 +1,8 @@
 /* daemon.c — start/stop a real polydepd for the API tests and speak HTTP to it with libcurl. */
+#include <cjson/cJSON.h>
 #include <curl/curl.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -169,9 +171,40 @@ static size_t on_header(char *data, size_t size, size_t nmemb, void *userp)
         copy_header_value(data, n, r->location, sizeof r->location);
     else if (n > 12 && strncasecmp(data, "retry-after:", 12) == 0)
         copy_header_value(data, n, r->retry_after, sizeof r->retry_after);
+    else if (n > 6 && strncasecmp(data, "allow:", 6) == 0)
+        copy_header_value(data, n, r->allow, sizeof r->allow);
     else if (n > 15 && strncasecmp(data, "x-cache-status:", 15) == 0)
         copy_header_value(data, n, r->cache_status, sizeof r->cache_status);
     return n;
+}
+
+/* With PD_TEST_RECORD=FILE every reply is appended to FILE as one JSON line {method, path, status,
+ * content_type, allow, body} for the contract check (tests/contract/conform.mjs validates each against
+ * schema/openapi.json). One write(2) per line on an O_APPEND descriptor, so concurrent tests do not interleave. */
+static void record_reply(const char *method, const char *path, const pd_http_reply *r)
+{
+    const char *file = getenv("PD_TEST_RECORD");
+    if (!file || !*file || !r->body) return;
+    cJSON *j = cJSON_CreateObject();
+    if (!j) return;
+    cJSON_AddStringToObject(j, "method", method);
+    cJSON_AddStringToObject(j, "path", path);
+    cJSON_AddNumberToObject(j, "status", (double)r->status);
+    cJSON_AddStringToObject(j, "content_type", r->content_type);
+    cJSON_AddStringToObject(j, "allow", r->allow);
+    cJSON_AddStringToObject(j, "body", strlen(r->body) == r->len ? r->body : "");
+    char *line = cJSON_PrintUnformatted(j);
+    cJSON_Delete(j);
+    if (!line) return;
+    int fd = open(file, O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+        size_t n = strlen(line);
+        line[n] = '\n'; /* overwrite the NUL: one write of line + newline */
+        ssize_t w = write(fd, line, n + 1);
+        (void)w;
+        close(fd);
+    }
+    cJSON_free(line);
 }
 
 int pd_http(const pd_test_daemon *d, const char *method, const char *path, const char *body,
@@ -205,6 +238,7 @@ int pd_http(const pd_test_daemon *d, const char *method, const char *path, const
     curl_slist_free_all(hl);
     curl_easy_cleanup(c);
     if (!out->body) out->body = calloc(1, 1);
+    if (rc == CURLE_OK) record_reply(method, path, out);
     return rc == CURLE_OK ? 0 : -1;
 }
 
