@@ -141,10 +141,12 @@ SOAK_SECONDS ?= 600
 soak: all
 	@sh tests/bench/soak.sh $(B) $(SOAK_SECONDS)
 
+# `make run PORT=9090` serves on another port (loopback only; put nginx in front to expose it).
+PORT ?= 8080
 run: deps all
 	@mkdir -p var
 	$(B)/polydepd --migrate-only --db var/polydep.db
-	$(B)/polydepd --listen 127.0.0.1:8080 --db var/polydep.db
+	$(B)/polydepd --listen 127.0.0.1:$(PORT) --db var/polydep.db
 
 format:
 	clang-format -i $(wildcard include/polydep/*.h solver/*.[ch] server/*.[ch] tests/*.[ch] tests/*/*.[ch])

@@ -1,6 +1,6 @@
 /* cache.c — the SQLite eta cache (cache.h). Statements are prepared once per connection and reset after
  * every use so no read transaction stays open; writes run in BEGIN IMMEDIATE so a busy writer waits for
- * the busy timeout instead of failing on a lock upgrade (research/service.md 4.1). Every statement binds
+ * the busy timeout instead of failing on a lock upgrade (sqlite.org/lang_transaction.html). Every statement binds
  * its values; no SQL is built from input. */
 #include <math.h>
 #include <stdio.h>

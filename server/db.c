@@ -1,4 +1,4 @@
-/* db.c — SQLite connection set-up and migrations by PRAGMA user_version (research/service.md 4.5).
+/* db.c — SQLite connection set-up and migrations by PRAGMA user_version (sqlite.org/pragma.html).
  *
  * Migrations are the files schema/migrations/NNN_name.sql compiled into the binary (schema/embed.sh).
  * They are applied in ascending NNN; each runs in one BEGIN IMMEDIATE transaction that also sets

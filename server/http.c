@@ -1,7 +1,7 @@
 /* http.c — libmicrohttpd glue: body collection with a limit, responses, problem documents, logging.
  *
  * MHD calls the access handler once after the headers, once per body piece and once at the end
- * (research/service.md 1.2). We collect the body ourselves (JSON, not form data, so no PostProcessor),
+ * (the libmicrohttpd manual, MHD_AccessHandlerCallback). We collect the body ourselves (JSON, not form data, so no PostProcessor),
  * stop copying past the limit and answer 413 at the end, and dispatch to routes.c only when the whole
  * request is in. Handlers never block: a solve goes to the worker pool. */
 #include <stdio.h>

@@ -1,5 +1,5 @@
 /* metrics.h — counters and histograms for Prometheus /metrics (text format 0.0.4), kept by hand:
- * atomics for counters and gauges, fixed buckets for histograms (research/service.md 5.4). */
+ * atomics for counters and gauges, fixed buckets for histograms (Prometheus text exposition format 0.0.4). */
 #ifndef PD_METRICS_H
 #define PD_METRICS_H
 #include <stdatomic.h>

@@ -3,7 +3,7 @@
  * Under `Type=notify` systemd passes NOTIFY_SOCKET, the address of an AF_UNIX datagram socket (a path, or
  * "@name" for the abstract namespace); the daemon sends "READY=1" once it serves, "WATCHDOG=1" at least
  * every WATCHDOG_USEC microseconds when `WatchdogSec=` is set, and "STOPPING=1" when it begins to stop
- * (research/service.md section 8.1). Outside systemd NOTIFY_SOCKET is unset and every call is a no-op.
+ * (sd_notify(3), systemd.service(5)). Outside systemd NOTIFY_SOCKET is unset and every call is a no-op.
  *
  * The watchdog is a thread that pings only after the daemon's own HTTP side answered GET /healthz over
  * loopback, so a wedged thread pool stops the pings and systemd restarts the service. */

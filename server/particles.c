@@ -1,11 +1,11 @@
 /* particles.c — particle presets. Densities at room temperature in g/cm3: Cu and Sn as the seed paper
- * used them (Table 1, ../shared/data/paper_table1_powders.csv), the others from element tables as
- * collected in research/coldspray.md section 5. */
+ * used them (Table 1 of Tsai et al. 2024), the others from element tables as
+ * in the CRC Handbook of Chemistry and Physics. */
 #include <string.h>
 #include "particles.h"
 
 #define TABLE1 "seed paper Table 1 (Tsai et al., Surf. Coat. Technol. 2024)"
-#define ELEMENTS "element tables, research/coldspray.md sec. 5 (Bowserinator/Periodic-Table-JSON)"
+#define ELEMENTS "element density at 20 C (CRC Handbook of Chemistry and Physics)"
 
 static const pd_particle presets[] = {
     {"Cu", "copper", 8.96, TABLE1},

@@ -191,8 +191,8 @@ int main(int argc, char **argv)
         }
         snprintf(cfg.token, sizeof cfg.token, "%s", env_token);
     }
-    /* GSL's default handler aborts the process; turn it off before any thread starts (research/service.md
-     * 5.5) — the solver checks every return code. */
+    /* GSL's default handler aborts the process; turn it off before any thread starts (GSL manual,
+     * "Error Handling") — the solver checks every return code. */
     gsl_set_error_handler_off();
 
     /* Block the stop signals in every thread; main waits for them with sigwait. */

@@ -240,7 +240,7 @@ static void waiter_unlink(pd_pool *p, pd_waiter *w)
     w->prev = w->next = NULL;
 }
 
-/* Resume a batch of connections; called without the lock (research/service.md 1.4: resume is safe from
+/* Resume a batch of connections; called without the lock (libmicrohttpd manual: resume is safe from
  * any thread; holding our lock across it would invert lock order with MHD's own). */
 static void resume_all(struct MHD_Connection **conns, size_t n)
 {

@@ -1,7 +1,7 @@
 /* pool.h — the solver worker pool: bounded queues, single-flight, jobs in memory, waiting requests.
  *
- * A "flight" is one solve of one cache key. Identical in-flight keys share one flight (Go's singleflight,
- * research/service.md 5.2). Flights wait in two queues: interactive (prediction misses, bounded: a full
+ * A "flight" is one solve of one cache key. Identical in-flight keys share one flight (Go's
+ * golang.org/x/sync/singleflight). Flights wait in two queues: interactive (prediction misses, bounded: a full
  * queue is refused, the caller answers 503) and background (map precomputation, bounded only by the map
  * size limit); a worker always takes an interactive flight first, and an interactive query for a key
  * that waits in the background queue moves it to the front. Each flight counts towards the jobs linked

@@ -1,5 +1,5 @@
 /* server.c — polydepd's life cycle: migrate and seed the database, resume unfinished jobs, start the
- * solver pool and libmicrohttpd; stop in the order of research/service.md 1.5 (answer the suspended
+ * solver pool and libmicrohttpd; stop in this order (answer the suspended
  * requests, stop the workers, stop MHD, close SQLite). No MHD_quiesce_daemon: with the epoll thread pool of
  * libmicrohttpd 0.9.75 it can abort the process ("Failed to remove listen FD from epoll set") when a worker
  * has already taken the listen socket out of its epoll set; readiness goes to 503 instead. */

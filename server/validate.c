@@ -59,7 +59,7 @@ cJSON *pd_validate_parse(const char *body, size_t len, pd_problem *p)
         return NULL;
     }
     const char *end = NULL;
-    /* length + 1 so the terminating NUL lies inside the buffer (research/service.md 3.2). */
+    /* length + 1 so the terminating NUL lies inside the buffer (cJSON_ParseWithLengthOpts reads up to the NUL). */
     errno = 0;
     cJSON *root = cJSON_ParseWithLengthOpts(body, len + 1, &end, 1);
     if (!root && errno == ENOMEM) { /* cJSON reports a failed allocation as a parse error: not the client's */

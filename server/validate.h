@@ -1,7 +1,6 @@
 /* validate.h — strict input: JSON request bodies to typed queries, or a problem naming the field.
  *
- * cJSON is lenient (duplicate keys, case-insensitive lookups, 1e999 as infinity; research/service.md
- * 3.2), so the checks are ours: the body must be one JSON object, every member known, of the right type,
+ * cJSON is lenient (duplicate keys, case-insensitive lookups, 1e999 as infinity), so the checks are ours: the body must be one JSON object, every member known, of the right type,
  * finite, in its physical range, and not repeated. Pure functions: no I/O, no server state, so the fuzz
  * targets can call them directly. */
 #ifndef PD_VALIDATE_H

@@ -1,4 +1,5 @@
-/* contact.c — kinematic rigid-sphere contact with Coulomb friction (contact.h; research/fe.md 2.2, 2.3). */
+/* contact.c — kinematic rigid-sphere contact with Coulomb friction (contact.h; docs/impact.md;
+ * Belytschko, Liu & Moran, Nonlinear Finite Elements, 2000, ch. 10). */
 #include "polydep/contact.h"
 #include <math.h>
 #include <stdlib.h>
@@ -58,7 +59,7 @@ void pd_contact_enforce(pd_sphere *s, pd_contact_nodes *nd, double mu, double dt
         if (penetration(s, x, &nr, &nz) > 0) o->idx[o->count++] = (int)k;
     }
     if (!o->count) return;
-    /* One scalar unknown, the sphere's correction dz (fe.md 2.2):
+    /* One scalar unknown, the sphere's correction dz (docs/impact.md):
      * dz = -sum m p n_z / (M + sum m n_z^2); node moves dx = p + n_z dz along n; drop nodes with dx <= 0. */
     double dz = 0;
     size_t n_act = o->count;
@@ -108,7 +109,7 @@ void pd_contact_enforce(pd_sphere *s, pd_contact_nodes *nd, double mu, double dt
     }
     o->sphere_jn = fixed ? 0 : jn_sphere;
     if (!(mu > 0)) return;
-    /* Coulomb friction: impulse to stop tangential slip, capped at mu * normal impulse (fe.md 2.3) */
+    /* Coulomb friction: impulse to stop tangential slip, capped at mu * normal impulse (docs/impact.md) */
     double jt_sphere = 0;
     for (size_t i = 0; i < n_act; i++) {
         int k = o->idx[i];

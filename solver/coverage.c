@@ -3,9 +3,9 @@
  * Method (docs/coverage.md). A particle deposits with probability P(eta) = Phi((eta - eta_c)/w): the
  * single-impact eta of the FE model is a mean, and the real impacts scatter about it (velocity spread,
  * size inside a slice, angle, roughness), taken as normal with standard deviation w in eta. The
- * covered fraction C of the surface grows as depositing particles land on bare polymer (Poisson,
- * research/coldspray.md section 4 and DESIGN.md section 2) and shrinks as rebounding particles knock
- * deposited ones off (the erosion of the first layer that the seed paper names as the second obstacle,
+ * covered fraction C of the surface grows as depositing particles land on bare polymer (the Poisson/Avrami
+ * coverage of shot-peening practice, SAE J2277; docs/coverage.md sec. 1) and shrinks as rebounding
+ * particles knock deposited ones off (the erosion of the first layer that the seed paper names as the second obstacle,
  * its section 1), with an eroded area proportional to the rebounding kinetic energy (1/G_e per J):
  *   dC/dm = a (1 - C) - b C   ->   C = a/(a+b) (1 - exp(-(a+b) m)).
  * Both right-hand terms are monotone: C rises with dose m and with every P_i, and falls when the same
@@ -128,7 +128,7 @@ static void rates(const pd_coverage_model *m, const pd_coverage_input *in, const
         sa += pi * in->nodes[i].area_fraction;
         sb += (1 - pi) * in->nodes[i].mass_fraction * 0.5 * v * v;
     }
-    /* DESIGN.md section 2: Lambda = (3/2) M_A / (rho d); docs/coverage.md: erosion by KE / G_e */
+    /* docs/coverage.md sec. 1: Lambda = (3/2) M_A / (rho d); docs/coverage.md: erosion by KE / G_e */
     *a = area_per_kg * sa;
     *b = m->erosion_energy_j_m2 > 0 ? sb / m->erosion_energy_j_m2 : 0.0;
 }
@@ -226,7 +226,7 @@ pd_status pd_coverage_eta_for(const pd_coverage_model *m, const pd_coverage_inpu
     return PD_OK;
 }
 
-/* Table 4 of the seed paper (../shared/data/paper_table4_coverage.csv) with the paper's eta
+/* Table 4 of the seed paper (Tsai et al., Surf. Coat. Technol. 2024) with the paper's eta
  * statements: 300 m/s "0.8" (Sn) and "0.85" (Cu); 200 m/s "eta < 0.7" (paper section 4, text under
  * Table 4) with coverage "<2 %" / "<1 %". The 400 m/s rows ("> 0.8", 100 %) give no eta to fit. */
 size_t pd_coverage_paper_cases(pd_coverage_case *cases, size_t max)

@@ -1,5 +1,6 @@
 /* fe.c — explicit axisymmetric one-point quads with hourglass control, bulk viscosity, erosion and energy
- * accounting (fe.h; research/fe.md sections 1, 3, 4). Per radian inside; x 2 pi for full-ring output. */
+ * accounting (fe.h; docs/impact.md; Belytschko, Liu & Moran 2000; Flanagan & Belytschko, IJNME 17 (1981) 679).
+ * Per radian inside; x 2 pi for full-ring output. */
 #include "polydep/fe.h"
 #include <math.h>
 #include <stdlib.h>
@@ -125,7 +126,7 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
             r[i] = mesh->r_m[k];
             z[i] = mesh->z_m[k];
         }
-        /* fe.md 1.1: b_rI = (z_{I+1} - z_{I-1})/2, b_zI = (r_{I-1} - r_{I+1})/2, A */
+        /* docs/impact.md: b_rI = (z_{I+1} - z_{I-1})/2, b_zI = (r_{I-1} - r_{I+1})/2, A */
         double A = 0.5 * ((r[2] - r[0]) * (z[3] - z[1]) + (r[1] - r[3]) * (z[2] - z[0]));
         double rc = 0.25 * (r[0] + r[1] + r[2] + r[3]);
         if (!(A > 0) || !(rc > 0)) {
@@ -140,7 +141,7 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
         el->r0 = rc;
         el->vol0 = rc * A;
         el->alive = 1;
-        /* fe.md 1.2 (a): equal split of the element mass rho r A / 4 per radian */
+        /* docs/impact.md: equal split of the element mass rho r A / 4 per radian */
         for (int i = 0; i < 4; i++) fe->m[el->n[i]] += 0.25 * mat->density_kg_m3 * el->vol0;
     }
     if (mat->law == PD_FE_TNM) {
@@ -169,7 +170,7 @@ void pd_fe_nodes_view(pd_fe *fe, pd_fe_nodes *nd)
     nd->bc = fe->bc;
 }
 
-/* fe.md 3: von Mises of the Hencky strain 1/2 ln(B), B = F F^T with the hoop stretch. */
+/* docs/impact.md: von Mises of the Hencky strain 1/2 ln(B), B = F F^T with the hoop stretch. */
 static double mises_log_strain(double brr, double bzz, double brz, double btt)
 {
     double mean = 0.5 * (brr + bzz), dif = 0.5 * (brr - bzz);
@@ -192,7 +193,7 @@ static void erode(pd_fe *fe, fe_elem *el, int distorted)
     fe->eroded++;
     if (distorted) fe->distorted++;
     fe->eroded_vol += el->vol0;
-    /* fe.md 3: nodes of the deleted element face the void now: contact candidates; their mass is kept */
+    /* docs/impact.md: nodes of the deleted element face the void now: contact candidates; their mass is kept */
     for (int i = 0; i < 4; i++) fe->cand[el->n[i]] = 1;
 }
 
@@ -251,7 +252,7 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
             vr[i] = v[2 * k];
             vz[i] = v[2 * k + 1];
         }
-        /* deformation gradient at the centroid, fe.md 1.3: F = sum x_I (x) dN_I/dX, F_tt = r / R */
+        /* deformation gradient at the centroid, docs/impact.md: F = sum x_I (x) dN_I/dX, F_tt = r / R */
         double f9[9] = {0};
         double rc = 0.25 * (r[0] + r[1] + r[2] + r[3]);
         for (int i = 0; i < 4; i++) {
@@ -263,7 +264,7 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
         f9[8] = rc / el->r0;
         double A = 0.5 * ((r[2] - r[0]) * (z[3] - z[1]) + (r[1] - r[3]) * (z[2] - z[0]));
         double det2 = f9[0] * f9[4] - f9[1] * f9[3];
-        /* rate of deformation on the mid-step geometry (fe.md 1.1) */
+        /* rate of deformation on the mid-step geometry (docs/impact.md) */
         double rm[4], zm[4];
         for (int i = 0; i < 4; i++) {
             rm[i] = r[i] - 0.5 * dt * vr[i];
@@ -301,7 +302,7 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
             locked = lam_ch >= PD_FE_LOCK_FRACTION * fe->mat.tnm->lambda_lock;
         }
         if (inverted || failed || locked) {
-            /* fe.md 3: delete; the work of the old stress over this last step stays in ALLIE */
+            /* docs/impact.md: delete; the work of the old stress over this last step stays in ALLIE */
             if (!inverted)
                 e_mat += dt * vol_m * 0.5 *
                          (el->sig[0] * drr + el->sig[1] * dzz + el->sig[2] * dtt + el->sig[3] * drz2);
@@ -311,7 +312,7 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
         double sig[4], c;
         pd_status rc_m = material_stress(fe, e, f9, dt, sig, &c);
         if (rc_m) return pd_fail(err, rc_m, "fe: material update failed in element %zu at t = %g s", e, fe->t_s);
-        /* fe.md 4: ALLIE increment, trapezoidal stress power on the mid-step volume */
+        /* docs/impact.md: ALLIE increment, trapezoidal stress power on the mid-step volume */
         e_mat += dt * vol_m * 0.5 *
                  ((el->sig[0] + sig[0]) * drr + (el->sig[1] + sig[1]) * dzz + (el->sig[2] + sig[2]) * dtt +
                   (el->sig[3] + sig[3]) * drz2);
@@ -325,11 +326,11 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
         }
         double d02 = hypot(r[2] - r[0], z[2] - z[0]), d13 = hypot(r[3] - r[1], z[3] - z[1]);
         double le = A / fmax(d02, d13);
-        /* bulk viscosity, fe.md 1.6: sigma_bv = rho L eps_v (b1 c + b2^2 L |min(0, eps_v)|) */
+        /* bulk viscosity, docs/impact.md: sigma_bv = rho L eps_v (b1 c + b2^2 L |min(0, eps_v)|) */
         double ev = drr + dzz + dtt, evc = fmin(0.0, ev);
         double rho = rho0 / (det2 * f9[8]);
         double sbv = rho * le * ev * (ctl->bulk_linear * c - ctl->bulk_quadratic * ctl->bulk_quadratic * le * evc);
-        /* hourglass, fe.md 1.4: gamma_I = (h_I - (h.r) b_rI/A - (h.z) b_zI/A)/4 */
+        /* hourglass, docs/impact.md: gamma_I = (h_I - (h.r) b_rI/A - (h.z) b_zI/A)/4 */
         double hr = r[0] - r[1] + r[2] - r[3], hz = z[0] - z[1] + z[2] - z[3];
         double g[4], qr = 0, qz = 0;
         for (int i = 0; i < 4; i++) {
@@ -343,7 +344,7 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
         if (!(el->ks > 0)) el->ks = ctl->hourglass_stiffness * rho0 * c * c * rc * bb / A;
         double ks = el->ks;
         double Qr = cv * qr + ks * el->q[0], Qz = cv * qz + ks * el->q[1];
-        /* stable step, fe.md 1.7: L_e / c reduced by the bulk-viscosity damping */
+        /* stable step, docs/impact.md: L_e / c reduced by the bulk-viscosity damping */
         double xi = ctl->bulk_linear - ctl->bulk_quadratic * ctl->bulk_quadratic * (le / c) * evc;
         double dte = le / c * (sqrt(1 + xi * xi) - xi);
         /* an element whose own step fell below PD_FE_DT_FLOOR of the initial smallest one is collapsing (for
@@ -353,7 +354,7 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
             erode(fe, el, 1);
             continue;
         }
-        /* nodal forces, volume weighted (fe.md 1.2): f_rI = r (s_rr b_r + s_rz b_z) + s_tt A/4 */
+        /* nodal forces, volume weighted (docs/impact.md): f_rI = r (s_rr b_r + s_rz b_z) + s_tt A/4 */
         for (int i = 0; i < 4; i++) {
             int k = el->n[i];
             double fr = rc * (sig[0] * br[i] + sig[3] * bz[i]) + sig[2] * 0.25 * A;
@@ -388,7 +389,7 @@ pd_status pd_fe_step(pd_fe *fe, pd_sphere *s, double mu, pd_fe_step_info *info, 
     double dt_avg = fe->steps == 0 ? 0.5 * dt : 0.5 * (fe->dt_prev + dt);
     double *x = fe->x, *v = fe->v, *vo = fe->v_old, *f = fe->f;
     memcpy(vo, v, 2 * nn * sizeof *v);
-    /* fe.md 1.8: v^{n+1/2} = v^{n-1/2} + dt_avg a^n, x^{n+1} = x^n + dt v^{n+1/2} */
+    /* docs/impact.md: v^{n+1/2} = v^{n-1/2} + dt_avg a^n, x^{n+1} = x^n + dt v^{n+1/2} */
     for (size_t k = 0; k < nn; k++) {
         double im = 1.0 / fe->m[k];
         unsigned char b = fe->bc[k];

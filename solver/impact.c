@@ -1,5 +1,5 @@
 /* impact.c — one rigid sphere on a polymer block (impact.h): mesh, explicit FE loop, termination, eta.
- * Method: research/fe.md sections 1-4 and 8; eta is the seed paper's Eq. 4. */
+ * Method: docs/impact.md; eta is the seed paper's Eq. 4. */
 #include "polydep/impact.h"
 #include <math.h>
 #include <stdlib.h>
@@ -134,7 +134,7 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
     out->elements = (long)mesh.n_elems;
     out->h_contact_m = mesh.h_contact_m;
 
-    /* fe.md 0: per radian, the sphere carries M / (2 pi); it starts just touching the surface */
+    /* docs/impact.md: per radian, the sphere carries M / (2 pi); it starts just touching the surface */
     const double M = 4.0 / 3.0 * PD_PI * R * R * R * in->particle_density_kg_m3;
     pd_sphere sph = {R, R, -V, M / (2 * PD_PI)};
     const double ke0 = 0.5 * M * V * V, t_dv = in->particle_diameter_m / V;

@@ -1,15 +1,16 @@
 /* nozzle.c — gas flow through a conical de Laval nozzle and particle acceleration to impact
  * (include/polydep/nozzle.h).
  *
- * Method. The gas is a perfect gas in steady quasi-1-D isentropic flow (research/coldspray.md 2.1):
+ * Method. The gas is a perfect gas in steady quasi-1-D isentropic flow (Anderson, Modern Compressible
+ * Flow, 3rd ed., ch. 5):
  * the local area ratio A(x)/A* of the cone fixes the supersonic Mach number, and T, p, rho, u follow
  * from the stagnation state. Past the exit the jet is taken as fully expanded to ambient pressure
  * (velocity u_j from the stagnation state), constant over a potential core of length
  * D_e (4.2 + 1.1 M_j^2) and decaying as 1/x beyond it (round-jet similarity). In front of the
  * substrate a stagnation layer one exit diameter thick carries the gas through a normal shock (if the
- * jet is still supersonic there) and brings it linearly to rest at the wall (coldspray.md 2.3: the
+ * jet is still supersonic there) and brings it linearly to rest at the wall (docs/coverage.md: the
  * shock layer slows mainly fine and light particles). The particle is a sphere at the inlet
- * temperature, driven only by drag, C_D from Henderson (1976, coldspray.md 2.2):
+ * temperature, driven only by drag, C_D from Henderson (1976, docs/coverage.md):
  *   m dv/dt = (pi d^2 / 8) rho C_D |u - v| (u - v),   written in x: dv/dx = 3 rho C_D |u-v|(u-v) / (4 rho_p d v)
  * integrated with gsl_odeiv2 (RKF45, adaptive) segment by segment, from the throat to the wall; in
  * the stagnation layer in time instead of x, because a fine particle may never reach the wall. */
@@ -25,7 +26,7 @@ static const struct {
     const char *name, *alias;
     double gamma, r;
 } gases[] = {
-    /* research/coldspray.md section 2.1 */
+    /* Anderson, Modern Compressible Flow, 3rd ed., ch. 5 */
     {"air", "air", 1.40, 287.05},
     {"nitrogen", "n2", 1.40, 296.8},
     {"helium", "he", 1.667, 2077.1},
@@ -54,7 +55,7 @@ void pd_nozzle_gas_constants(pd_gas gas, double *gamma, double *r_j_kg_k)
     if (r_j_kg_k) *r_j_kg_k = gases[i].r;
 }
 
-/* Dynamic viscosity, Pa s (research/coldspray.md section 2.1). */
+/* Dynamic viscosity, Pa s (Sutherland's law, White, Viscous Fluid Flow, 3rd ed., sec. 1.3). */
 static double viscosity(pd_gas gas, double t_k)
 {
     if (t_k < 20) t_k = 20;
@@ -65,8 +66,8 @@ static double viscosity(pd_gas gas, double t_k)
     }
 }
 
-/* GENERIC presets. Low pressure: research/coldspray.md 2.2 nozzle A (2.5 -> 3.0 mm, 100 mm), near
- * ideal expansion at 0.6 MPa. High pressure: coldspray.md 2.4, HPCS throats ~2-3 mm and exit/throat
+/* GENERIC presets. Low pressure: docs/coverage.md sec. 6 nozzle A (2.5 -> 3.0 mm, 100 mm), near
+ * ideal expansion at 0.6 MPa. High pressure: docs/coverage.md, HPCS throats ~2-3 mm and exit/throat
  * area ratios ~5-9 [L]; 2.0 -> 4.5 mm (ratio 5.1) is near ideal expansion for N2 at 3 MPa. */
 static const pd_nozzle_geometry presets[] = {
     {"generic-low-pressure", 2.5e-3, 3.0e-3, 0.100, 0.4e6, 1.0e6, 273.15 + 600},
@@ -124,7 +125,7 @@ const char *pd_nozzle_warning_str(unsigned flag)
 
 double pd_nozzle_area_ratio(double mach, double gamma)
 {
-    /* research/coldspray.md 2.1: A/A* */
+    /* Anderson, Modern Compressible Flow, 3rd ed., ch. 5, Eq. 5.20: A/A* */
     double e = (gamma + 1) / (2 * (gamma - 1));
     return pow(2 / (gamma + 1) * (1 + 0.5 * (gamma - 1) * mach * mach), e) / mach;
 }
@@ -182,12 +183,12 @@ double pd_nozzle_expanded_velocity(pd_gas gas, double p0_pa, double t0_k, double
 {
     double g, r;
     pd_nozzle_gas_constants(gas, &g, &r);
-    /* research/coldspray.md 2.1: fully expanded exit state */
+    /* Anderson, Modern Compressible Flow, 3rd ed., ch. 5: fully expanded exit state */
     double x = 1 - pow(ambient_pa / p0_pa, (g - 1) / g);
     return x > 0 ? sqrt(2 * g / (g - 1) * r * t0_k * x) : 0.0;
 }
 
-/* Henderson (1976), research/coldspray.md 2.2: M < 1 branch. */
+/* Henderson, AIAA J. 14(6) (1976) 707: M < 1 branch. */
 static double henderson_sub(double re, double m, double g, double tw)
 {
     double s = fmax(m, 1e-12) * sqrt(g / 2);
@@ -244,7 +245,7 @@ static int nozzle_state(const flow *f, double x, gas_state *s)
     double ratio = (dd / f->dt) * (dd / f->dt);
     double m;
     if (pd_nozzle_mach_from_area_ratio(ratio, f->g, 1, &m, NULL)) return -1;
-    /* research/coldspray.md 2.1: isentropic T, p, rho, u */
+    /* Anderson, Modern Compressible Flow, 3rd ed., ch. 5, Eqs. 3.28-3.31: isentropic T, p, rho, u */
     s->t = f->t0 / (1 + 0.5 * (f->g - 1) * m * m);
     double p = f->p0 * pow(s->t / f->t0, f->g / (f->g - 1));
     s->rho = p / (f->r * s->t);
@@ -460,7 +461,7 @@ pd_status pd_nozzle_solve(const pd_nozzle_input *in, pd_nozzle_result *out, pd_e
                        "%.3g MPa ambient (need %.3g MPa absolute)",
                        in->p0_pa * 1e-6, in->ambient_pa * 1e-6, crit * in->ambient_pa * 1e-6);
 
-    /* research/coldspray.md 2.1: choked mass flow */
+    /* Anderson, Modern Compressible Flow, 3rd ed., ch. 5, Eq. 5.21: choked mass flow */
     double a_star = M_PI * 0.25 * f.dt * f.dt;
     out->mass_flow_kg_s = a_star * f.p0 * sqrt(g / (f.r * f.t0)) *
                           pow(2 / (g + 1), (g + 1) / (2 * (g - 1)));
@@ -472,13 +473,13 @@ pd_status pd_nozzle_solve(const pd_nozzle_input *in, pd_nozzle_result *out, pd_e
     out->exit_pressure_pa = ex.rho * f.r * ex.t;
     out->exit_mach = ex.u / sqrt(g * f.r * ex.t);
 
-    /* fully expanded jet (research/coldspray.md 2.1, M_e for p = p_amb) */
+    /* fully expanded jet (Anderson, Modern Compressible Flow, 3rd ed., ch. 5, M_e for p = p_amb) */
     f.uj = pd_nozzle_expanded_velocity(in->gas, f.p0, f.t0, in->ambient_pa);
     f.tj = f.t0 - f.uj * f.uj / (2 * f.cp);
     f.rhoj = in->ambient_pa / (f.r * f.tj);
     out->jet_velocity_m_s = f.uj;
     out->jet_mach = f.uj / sqrt(g * f.r * f.tj);
-    /* potential core D_e (4.2 + 1.1 M_j^2) [L, coldspray.md 2.3 asks for a stand-off correction] */
+    /* potential core D_e (4.2 + 1.1 M_j^2) [L, docs/coverage.md asks for a stand-off correction] */
     out->core_length_m = f.de * (4.2 + 1.1 * out->jet_mach * out->jet_mach);
     f.core_end = f.ld + out->core_length_m;
     f.wall = f.ld + in->standoff_m;

@@ -2,7 +2,7 @@
  *
  * Method. A log-normal by mass has ln d ~ N(mu, sigma^2). Its quantiles lie on the line
  * ln d_q = mu + sigma z_q with z_q = Phi^-1(q), so D10/D50/D90 are fitted by linear least squares in
- * (z, ln d) (research/coldspray.md section 5, "linearised CDF fit"). Weighting a log-normal by d^k
+ * (z, ln d) (a linearised CDF fit; docs/coverage.md). Weighting a log-normal by d^k
  * shifts it by k sigma^2 in ln d: number = mass / d^3 (shift -3 sigma^2), projected area = mass / d
  * (shift -sigma^2). Nodes are n equal-mass slices; every fraction of a slice is an exact normal-CDF
  * difference, so only P inside a slice is approximated (by P at the slice's mass median). */
@@ -44,7 +44,7 @@ pd_status pd_psd_fit_quantiles(const double *fraction, const double *diameter_m,
         return pd_fail(err, PD_ENUMERIC, "psd: log-normal fit failed");
     if (c1 < 0) c1 = 0; /* all diameters equal up to rounding */
     out->sigma_ln = c1;
-    /* research/coldspray.md section 5: number median = mass median * exp(-3 sigma^2) */
+    /* Hatch & Choate, J. Franklin Inst. 207 (1929) 369: number median = mass median * exp(-3 sigma^2) */
     out->mu_ln_m = basis == PD_PSD_BY_NUMBER ? c0 + 3 * c1 * c1 : c0;
     if (info) {
         double ss = 0, mx = 0;
@@ -84,7 +84,7 @@ pd_status pd_psd_from_median_gsd(double d50_m, double gsd, pd_psd *out, pd_error
     return PD_OK;
 }
 
-/* The seed paper's Table 1 (../shared/data/paper_table1_powders.csv), sizes in um, density g/cm3. */
+/* The seed paper's Table 1 (Tsai et al., Surf. Coat. Technol. 2024), sizes in um, density g/cm3. */
 static const struct {
     const char *name;
     double d10_um, d50_um, d90_um, density_g_cm3;
@@ -156,7 +156,7 @@ pd_status pd_psd_nodes(const pd_psd *psd, size_t n, pd_psd_node *nodes, pd_error
         nd->diameter_m = exp(psd->mu_ln_m + s * zmid);
         nd->d_lo_m = isinf(zlo) ? 0.0 : exp(psd->mu_ln_m + s * zlo);
         nd->d_hi_m = isinf(zhi) ? INFINITY : exp(psd->mu_ln_m + s * zhi);
-        /* research/coldspray.md section 5 (Hatch-Choate): area ~ mass/d, number ~ mass/d^3 */
+        /* Hatch & Choate (1929): area ~ mass/d, number ~ mass/d^3 */
         nd->area_fraction = cdf_shift(zhi, s) - cdf_shift(zlo, s);
         nd->number_fraction = cdf_shift(zhi, 3 * s) - cdf_shift(zlo, 3 * s);
     }

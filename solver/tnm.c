@@ -1,6 +1,6 @@
 /* tnm.c — Bergström's Three Network Model at one material point (include/polydep/tnm.h).
  *
- * Method (research/tnm.md sec. 1 for the model, sec. 3.2 for the update):
+ * Method (docs/tnm.md secs. 1-2; Bergstrom, Mechanics of Solid Polymers, 2015, sec. 8.7):
  *   networks A and B: F = Fe Fv; trial Fe_tr = F (Fv_n)^-1, b_tr = Fe_tr Fe_tr^T = sum beta_i n_i n_i;
  *   principal elastic log strains eps_tr,i = ln(beta_i)/2 split into ln(J)/3 + e_tr,i (deviatoric);
  *   backward Euler in log space, e = e_tr - dgamma N(e), dgamma = dt gamma_dot0 (tau(e)/s)^m with
@@ -17,7 +17,7 @@
 #include <string.h>
 #include "polydep/tnm.h"
 
-/* Bergström's inverse Langevin approximation, switch point and coefficients (tnm.md sec. 3.6, S1). */
+/* Bergström's inverse Langevin approximation, switch point and coefficients (docs/tnm.md, S1). */
 #define IL_SWITCH 0.839
 #define IL_C1 1.31435
 #define IL_C2 1.59
@@ -37,7 +37,7 @@ static void params_common(pd_tnm_params *p)
     p->theta0_k = 296.0;
 }
 
-/* Bergström & Bischoff 2010 Table 1, via S2 quick.py (tnm.md sec. 2.1). */
+/* Bergström & Bischoff 2010 Table 1, via S2 quick.py (docs/tnm.md). */
 void pd_tnm_params_uhmwpe(pd_tnm_params *p)
 {
     params_common(p);
@@ -56,7 +56,7 @@ void pd_tnm_params_uhmwpe(pd_tnm_params *p)
     p->q = 0.23;
 }
 
-/* Bergström's book example, Chap08_TNM_compressible_uniaxial.py (tnm.md sec. 2.2), q absent = 0. */
+/* Bergström's book example, Chap08_TNM_compressible_uniaxial.py (docs/tnm.md), q absent = 0. */
 void pd_tnm_params_book_example(pd_tnm_params *p)
 {
     params_common(p);
@@ -140,7 +140,7 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
 }
 
 /* ------------------------------------------------------------------------------------------------ */
-/* Inverse Langevin (tnm.md sec. 3.6, Bergström's approximation from S1 Chap05.py).                  */
+/* Inverse Langevin (docs/tnm.md, Bergström's approximation from S1 Chap05.py).                  */
 
 static double clamp_y(double y) { return y < 0 ? 0 : (y > Y_MAX ? Y_MAX : y); }
 

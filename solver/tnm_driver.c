@@ -10,7 +10,7 @@ void pd_tnm_point_init(const pd_tnm_params *p, pd_tnm_point *pt)
     memset(pt, 0, sizeof *pt);
     pd_tnm_state_init(p, &pt->state);
     double k = pd_tnm_bulk_modulus_pa(p), g = pd_tnm_shear_modulus_pa(p);
-    /* small-strain Poisson ratio (tnm.md sec. 1.9) as the first lateral guess */
+    /* small-strain Poisson ratio (docs/tnm.md) as the first lateral guess */
     pt->lat_ratio = -(3.0 * k - 2.0 * g) / (2.0 * (3.0 * k + g));
 }
 

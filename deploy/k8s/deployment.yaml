@@ -3,7 +3,7 @@
 # Each replica serves from its own SQLite copy of the merged map database: an init container copies
 # polydep.db from the read-only "polydep-maps" volume (filled by precompute-job.yaml + merge-job.yaml)
 # into the pod's emptyDir. SQLite's WAL needs a local disk, so the database itself is never on the network
-# volume (research/service.md 8.4). Points a replica solves on demand stay in its copy until it restarts;
+# volume (docs/deploy.md). Points a replica solves on demand stay in its copy until it restarts;
 # a shared PostgreSQL cache is the step after this one (docs/deploy.md, "Scaling").
 # Image: deploy/Dockerfile (user 10001, binaries in /usr/local/bin).
 apiVersion: apps/v1

@@ -1,4 +1,4 @@
-/* contact.h — analytic rigid sphere against the nodes of an axisymmetric mesh (research/fe.md 2.2, 2.3).
+/* contact.h — analytic rigid sphere against the nodes of an axisymmetric mesh (docs/impact.md).
  *
  * Enforcement: kinematic predictor/corrector (Abaqus contact-pair "hard" contact). After the explicit
  * predictor, every candidate node inside the sphere is moved back onto its surface along the normal and the

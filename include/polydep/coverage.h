@@ -7,7 +7,7 @@
  *   a       = 3/(2 rho d32) * sum_i P_i area_fraction_i    projected area of depositing particles per kg
  *   b       = sum_i (1 - P_i) mass_fraction_i V_i^2 / (2 G_e)   area eroded per kg by rebounding particles
  *   C(M_A)  = a/(a+b) * (1 - exp(-(a+b) M_A)),   M_A = passes * feed / (traverse * spot width)
- * With erosion off (G_e = 0 here, meaning infinite) this is DESIGN.md's C = 1 - exp(-Lambda P),
+ * With erosion off (G_e = 0 here, meaning infinite) this is the Poisson/Avrami C = 1 - exp(-Lambda P),
  * Lambda = (3/2) M_A / (rho d). w and G_e are calibrated to the seed paper's Table 4.
  * Units SI. Re-entrant, no global state. */
 #ifndef PD_COVERAGE_H

@@ -1,4 +1,4 @@
-/* fe.h — explicit axisymmetric finite elements: CAX4R-like one-point quads (research/fe.md 1).
+/* fe.h — explicit axisymmetric finite elements: CAX4R-like one-point quads (docs/impact.md).
  *
  * Uniform-strain (Flanagan-Belytschko) gradient with the hoop row, true-volume (2 pi r) weighting stored per
  * radian, lumped mass rho r A / 4 per node, deformation gradient at the centroid with F_tt = r / R, stress from

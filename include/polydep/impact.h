@@ -1,4 +1,4 @@
-/* impact.h — one rigid sphere hitting a polymer block: axisymmetric explicit FE (research/fe.md),
+/* impact.h — one rigid sphere hitting a polymer block: axisymmetric explicit FE (docs/impact.md),
  * TNM substrate (tnm.h), eta = (Vin^2 - Vr^2) / Vin^2 (the seed paper's Eq. 4).
  *
  * CONTRACT (the server and the CLI are written against it; the owner of solver/impact.c may add fields
@@ -42,7 +42,7 @@ typedef struct pd_impact_input {
 } pd_impact_input;
 
 /* Energies of the whole (360 degree) model, in J, at time t_s. Like Abaqus ALLKE, ALLSE, ALLPD, ALLAE,
- * ALLVD, ALLFD, ETOTAL (research/fe.md section 4). Deleted elements keep their share. */
+ * ALLVD, ALLFD, ETOTAL (docs/impact.md). Deleted elements keep their share. */
 typedef struct pd_impact_energy {
     double t_s;
     double kinetic_particle_j;

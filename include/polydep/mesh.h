@@ -1,4 +1,4 @@
-/* mesh.h — structured meshes of 4-node axisymmetric quads in the (r, z) half-plane (research/fe.md 7).
+/* mesh.h — structured meshes of 4-node axisymmetric quads in the (r, z) half-plane (docs/impact.md).
  *
  * The impact substrate occupies r in [0, W], z in [-D, 0] (z = 0 is the free top surface the sphere hits):
  * uniform elements of size h in a fine zone under the contact, geometrically graded outside it. The axis

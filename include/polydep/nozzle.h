@@ -1,7 +1,7 @@
 /* nozzle.h — from spray settings to particle impact velocity: quasi-1-D isentropic flow of a perfect gas
  * through a conical de Laval nozzle, a particle accelerated by drag (Henderson 1976) and integrated
  * with GSL's ODE solvers (gsl_odeiv2), then a free jet and a stagnation layer over the stand-off.
- * research/coldspray.md sections 2.1-2.3; docs/coverage.md section "Nozzle".
+ * docs/coverage.md; docs/coverage.md section "Nozzle".
  *
  * The presets are GENERIC: "generic-low-pressure" (2.5 -> 3.0 mm, 100 mm divergent, air 0.4-1.0 MPa,
  * like the paper's Rus Sonic class of machine) and "generic-high-pressure" (2.0 -> 4.5 mm, 150 mm,
@@ -16,7 +16,7 @@ typedef enum pd_gas { PD_GAS_AIR = 0, PD_GAS_NITROGEN, PD_GAS_HELIUM } pd_gas;
 /* "air", "nitrogen" (or "n2"), "helium" (or "he"). */
 pd_status pd_nozzle_gas_from_name(const char *name, pd_gas *gas, pd_error *err);
 const char *pd_nozzle_gas_name(pd_gas gas);
-/* Ratio of specific heats and specific gas constant (research/coldspray.md section 2.1). */
+/* Ratio of specific heats and specific gas constant (docs/coverage.md). */
 void pd_nozzle_gas_constants(pd_gas gas, double *gamma, double *r_j_kg_k);
 
 typedef struct pd_nozzle_geometry {

@@ -2,7 +2,7 @@
  * split into quadrature nodes, and the deposited fractions once the caller knows P at each node.
  *
  * The distribution is kept by MASS (= volume, what laser diffraction reports): ln d ~ N(mu, sigma^2)
- * for the mass-weighted diameter (research/coldspray.md section 5). The number- and area-weighted
+ * for the mass-weighted diameter (docs/coverage.md). The number- and area-weighted
  * distributions are the same log-normal shifted by -3 sigma^2 and -sigma^2 in ln d (Hatch-Choate).
  *
  * How a caller (the server) uses it — two steps, no callbacks:

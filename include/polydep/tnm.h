@@ -10,14 +10,14 @@
  *     reference volume) to s->dissipated_j_m3;
  *   - pd_tnm_update_axi is the same operation for the block form above, cheaper;
  *   - a state is created by pd_tnm_state_init and then only changed by the update functions.
- * Equations: research/tnm.md section 1; the implicit update: section 3. */
+ * Equations: docs/tnm.md; the implicit update: section 3. */
 #ifndef PD_TNM_H
 #define PD_TNM_H
 #include "polydep/status.h"
 
 typedef struct pd_tnm_params pd_tnm_params; /* defined below by the TNM module */
 
-/* Where the bulk term kappa (J - 1) I goes (research/tnm.md sec. 1.4). All networks share J.
+/* Where the bulk term kappa (J - 1) I goes (docs/tnm.md). All networks share J.
  *   PER_NETWORK: kappa in A, B and C (Bergstrom's book code, S1): total bulk modulus 3 kappa. Default.
  *   PAPER:       kappa in A and B, kappa / (1 + q) in C (the 2010 paper as coded by S2): (2 + 1/(1+q)) kappa.
  *   TOTAL:       kappa is the total bulk modulus; each network carries kappa / 3, so a network's own
@@ -28,7 +28,7 @@ typedef enum pd_tnm_kappa_mode {
     PD_TNM_KAPPA_TOTAL = 2
 } pd_tnm_kappa_mode;
 
-/* All TNM parameters, SI units (research/tnm.md sec. 2.1 for the meanings). */
+/* All TNM parameters, SI units (docs/tnm.md for the meanings). */
 struct pd_tnm_params {
     double mu_a_pa;          /* initial shear modulus of network A */
     double lambda_lock;      /* locking chain stretch lambda_L (> 1), all networks */
@@ -45,7 +45,7 @@ struct pd_tnm_params {
     double q;                /* relative I2 contribution in network C (-) */
     double gamma_dot0_per_s; /* reference flow rate (1/s; the book errata) */
     pd_tnm_kappa_mode kappa_mode;
-    /* Temperature factors (research/tnm.md sec. 1.7, tag [L]): off unless temperature_factors != 0.
+    /* Temperature factors (docs/tnm.md, tag [L]): off unless temperature_factors != 0.
      * Then mu_N *= max(0.01, 1 + (theta - theta0)/theta_hat) (theta_hat = 0: factor 1) and the flow
      * rates *= (theta/theta0)^n_temp. The material point is at temperature_k. */
     int temperature_factors;
@@ -75,7 +75,7 @@ pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, 
 pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
                             double sigma_pa[9]);
 
-/* Parameter sets. UHMWPE: Bergstrom & Bischoff 2010 Table 1 (research/tnm.md sec. 2.1). Book example:
+/* Parameter sets. UHMWPE: Bergstrom & Bischoff 2010 Table 1 (docs/tnm.md). Book example:
  * sec. 2.2 (not a real material). PA6 provisional: the shipped schema/materials/pa6.json to 6 digits
  * (fitted by `polydep calibrate` to PROVISIONAL targets, not measured curves; docs/tnm.md). */
 void pd_tnm_params_uhmwpe(pd_tnm_params *p);
@@ -94,7 +94,7 @@ double pd_tnm_bulk_modulus_pa(const pd_tnm_params *p);
  * A and B, C, volumetric), consistent with the stress. */
 double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9]);
 
-/* The inverse Langevin approximation used throughout (Bergstrom's, research/tnm.md sec. 3.6, max
+/* The inverse Langevin approximation used throughout (Bergstrom's, docs/tnm.md, max
  * relative error 0.085 %), for 0 <= y < 1 (clamped at 1 - 1e-9). */
 double pd_tnm_inv_langevin(double y);
 

@@ -1,6 +1,6 @@
 /* failmalloc.c — allocation-failure injection for the torture build of polydepd (build/polydepd_torture).
  *
- * curl's torture mode (research/service.md 6.2): count the allocations a request makes, then repeat the
+ * curl's torture mode (docs/security.md): count the allocations a request makes, then repeat the
  * request once per allocation, failing each in turn. The daemon is linked with
  * -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup, so every call from our own
  * code lands here without a call site being edited; cJSON (cJSON_InitHooks) and SQLite

@@ -1,4 +1,4 @@
-/* test_alloc_torture.c — allocation failure on the request path (curl's torture idea, research/service.md
+/* test_alloc_torture.c — allocation failure on the request path (curl's torture idea, docs/security.md
  * 6.2): for each kind of request, count the allocations it makes in the daemon, then repeat it once per
  * allocation N with the Nth failing. Every time the daemon must answer with the request's normal status or
  * 500/503 (or, when the failure hits before a request exists, close the connection), and stay alive; at

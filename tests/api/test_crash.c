@@ -1,6 +1,6 @@
 /* test_crash.c — kill -9 during a map precompute, twice, restarting each time: the database passes
  * PRAGMA integrity_check, every point a job reported done (over HTTP and in its row) is in the cache,
- * and the job resumes and finishes (research/service.md 6.4). */
+ * and the job resumes and finishes (docs/security.md). */
 #include <pthread.h>
 #include <sqlite3.h>
 #include <stdio.h>

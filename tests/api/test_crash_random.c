@@ -1,5 +1,5 @@
 /* test_crash_random.c — kill -9 at random moments during map precomputation and batch solving, many
- * times (research/service.md 6.4, issue 8). Each round starts polydepd on the same database, drives it
+ * times (docs/security.md, issue 8). Each round starts polydepd on the same database, drives it
  * for a random 0.2-2 s (a map job, batches of new points, single predictions that wait for their solve,
  * job polls), records everything the daemon acknowledged, and kills it with SIGKILL. Then, with the
  * daemon dead:

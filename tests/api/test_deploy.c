@@ -122,7 +122,7 @@ PD_TEST(deploy, systemd_units_verify_and_are_hardened)
     PD_EXPECT(has_line(unit, "ExecStart=/usr/local/bin/polydepd --listen 127.0.0.1:8080 --db "
                              "/var/lib/polydep/polydep.db"),
               "polydepd.service ExecStart changed; keep the Dockerfile and docs/deploy.md in step");
-    /* ~@process would forbid clone(), i.e. pthread_create (research/service.md 8.1). */
+    /* ~@process would forbid clone(), i.e. pthread_create (systemd.exec(5), SystemCallFilter=). */
     for (const char *l = unit; (l = strstr(l, "\nSystemCallFilter=")) != NULL; l++) {
         const char *eol = strchr(l + 1, '\n'), *hit = strstr(l, "@process");
         PD_EXPECT(!hit || (eol && hit > eol), "a SystemCallFilter= line names @process");

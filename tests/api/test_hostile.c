@@ -2,7 +2,7 @@
  * headers, endless bodies (declared and chunked) and many connections from one address are cut off by the
  * configured limits (--per-ip-limit, --conn-timeout-s, the 64 KiB connection memory and body limits),
  * while a client from another address (127.0.0.2: all of 127/8 is loopback) is served throughout.
- * research/service.md 1.3 and 10 (#1, #2). */
+ * docs/security.md. */
 #include <arpa/inet.h>
 #include <errno.h>
 #include <netinet/in.h>

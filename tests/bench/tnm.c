@@ -1,4 +1,4 @@
-/* bench tnm — nanoseconds per TNM update at impact-like increments (research/tnm.md sec. 3.1: dt 1e-10 s,
+/* bench tnm — nanoseconds per TNM update at impact-like increments (docs/tnm.md sec. 2: dt 1e-10 s,
  * true strain rate ~1e7 /s, i.e. ~1e-3 strain per step), PA6 provisional and UHMWPE parameter sets,
  * for the axisymmetric path and the full 3x3 path (the same kinematics rotated out of the block form).
  * pa6 is pd_tnm_params_pa6_provisional(), equal to the shipped set. Times are thread CPU time.

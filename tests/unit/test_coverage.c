@@ -1,6 +1,6 @@
 /* test_coverage.c — deposition probability and area coverage (include/polydep/coverage.h): P is 0.5 at
  * the threshold and rises with eta; coverage rises with dose and P and falls when the same mass comes
- * in larger or denser particles; the erosion-free limit is DESIGN.md's 1 - exp(-Lambda P); Table 4 of
+ * in larger or denser particles; the erosion-free limit is the Poisson/Avrami coverage 1 - exp(-Lambda P); Table 4 of
  * the seed paper is reproduced; the compiled-in constants are what the fit gives. */
 #include <math.h>
 #include <string.h>
@@ -117,7 +117,7 @@ PD_TEST(coverage, monotone_in_dose_probability_size_density)
               large.coverage, small.coverage);
 }
 
-/* Table 4 of the seed paper, copied here from ../shared/data/paper_table4_coverage.csv and Table 1. */
+/* Table 4 of the seed paper, copied here from the paper (Tsai et al., Surf. Coat. Technol. 2024) with its Table 1. */
 static const struct {
     const char *powder;
     double d10, d50, d90, rho, v, eta, cov;
@@ -221,7 +221,7 @@ PD_TEST(coverage, eta_for_inverts_predict_and_warns)
               "warning text");
 }
 
-/* Table 5 of the seed paper (../shared/data/paper_table5_literature.csv) is COMPARED, not fitted: for
+/* Table 5 of the seed paper (Tsai et al. 2024) is COMPARED, not fitted: for
  * each row the velocity comes from the nozzle model (generic low-pressure nozzle, air, 25 C, 30 mm)
  * at the stated pressure, or from the stated velocity; the powder is its D50 with sigma_g = 1.5
  * (assumed; only D50 is given); the dose is the paper's default. The note gives the eta our coverage

@@ -1,4 +1,4 @@
-/* test_impact_fe.c — element, contact and elastic verification of the impact solver (research/fe.md 5.6):
+/* test_impact_fe.c — element, contact and elastic verification of the impact solver (docs/impact.md):
  * patch tests, an elastic rod on a rigid wall, Hertz impact of a rigid sphere. */
 #include <math.h>
 #include <stdlib.h>
@@ -183,7 +183,7 @@ PD_TEST(impact_fe, elastic_rod_rebounds_from_rigid_wall)
     PD_EXPECT_NEAR(fabs(en.total_j - ke0) / ke0, 0, 0.01, "total energy drift / KE0");
 }
 
-/* fe.md 5.1: rigid steel sphere R = 10 um at 10 m/s on E = 3 GPa, nu = 0.4 */
+/* docs/impact.md: rigid steel sphere R = 10 um at 10 m/s on E = 3 GPa, nu = 0.4 */
 PD_TEST(impact_fe, hertz_rigid_sphere_10_m_s)
 {
     const double R = 10e-6, rho_p = 7800, V = 10, E = 3e9, nu = 0.4;

@@ -1,4 +1,4 @@
-/* test_impact_verify.c — heavy verification of the impact solver (make verify; research/fe.md 5.6, 7):
+/* test_impact_verify.c — heavy verification of the impact solver (make verify; docs/impact.md):
  * mesh convergence, domain size, the seed paper's Table 4 cases and Fig. 5 trends on the TNM PA6 set.
  * Measured figures are printed as notes; the paper's statements are compared, not tuned to. */
 #include <math.h>

@@ -49,7 +49,8 @@ PD_TEST(nozzle, isentropic_exit_state)
 
 PD_TEST(nozzle, fully_expanded_air_speeds)
 {
-    /* research/coldspray.md 2.1 and issue 6: air from 20 C, 0.5 / 0.6 / 0.7 MPa -> 464 / 484 / 500 m/s */
+    /* isentropic expansion (Anderson, Modern Compressible Flow, ch. 5), issue 6: air from 20 C,
+     * 0.5 / 0.6 / 0.7 MPa -> 464 / 484 / 500 m/s */
     const double p[3] = {0.5e6, 0.6e6, 0.7e6}, u[3] = {464, 484, 500};
     for (int i = 0; i < 3; i++) {
         double got = pd_nozzle_expanded_velocity(PD_GAS_AIR, p[i], 293.15, 101325);
@@ -66,7 +67,7 @@ PD_TEST(nozzle, fully_expanded_air_speeds)
     PD_EXPECT(pd_nozzle_solve(&in, &r, &e) == PD_OK, "%s", e.msg);
     PD_EXPECT_NEAR(r.jet_velocity_m_s, 484, 2.0, "solver jet speed at 0.6 MPa");
     PD_EXPECT_NEAR(r.mass_flow_kg_s * 1e3, 6.95, 0.05, "choked mass flow, g/s");
-    /* helium and nitrogen at 3 MPa, 300 C: 2102 and 859 m/s (research/coldspray.md 2.1 [C]) */
+    /* helium and nitrogen at 3 MPa, 300 C: 2102 and 859 m/s (isentropic limit, Anderson, ch. 5) */
     PD_EXPECT_NEAR(pd_nozzle_expanded_velocity(PD_GAS_HELIUM, 3e6, 573.15, 101325), 2102, 10, "He");
     PD_EXPECT_NEAR(pd_nozzle_expanded_velocity(PD_GAS_NITROGEN, 3e6, 573.15, 101325), 859, 5, "N2");
 }

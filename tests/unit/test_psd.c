@@ -33,7 +33,7 @@ PD_TEST(psd, fit_recovers_known_lognormal)
     PD_EXPECT_NEAR(p.mu_ln_m, mu + 3 * 0.36, 1e-9, "Hatch-Choate mass median");
     PD_EXPECT_REL(pd_psd_number_median_m(&p), 25e-6, 1e-9, "number median back");
 
-    /* D10/D90 only define sigma = ln(D90/D10) / (2 * 1.28155) (research/coldspray.md section 5) */
+    /* D10/D90 only define sigma = ln(D90/D10) / (2 * 1.28155) (log-normal quantiles, z(0.9) = 1.28155) */
     PD_EXPECT(pd_psd_from_d10_d50_d90(15e-6, 28e-6, 45e-6, &p, &info, &e) == PD_OK, "%s", e.msg);
     PD_EXPECT_NEAR(p.sigma_ln, log(3.0) / (2 * 1.2815516), 1e-6, "sigma of 15/28/45 um");
     PD_EXPECT_NEAR(exp(p.mu_ln_m) * 1e6, cbrt(15.0 * 28.0 * 45.0), 1e-9,

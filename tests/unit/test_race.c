@@ -1,5 +1,5 @@
 /* test_race.c — concurrency of the worker pool, its single-flight table and the SQLite cache, written to
- * be run under ThreadSanitizer (make tsan) as well as in the normal suites (research/service.md 6.2:
+ * be run under ThreadSanitizer (make tsan) as well as in the normal suites (docs/security.md:
  * "Use TSan for the worker pool and single-flight map").
  *
  * A fake solve stands in for the impact solver: it counts calls, notices two solves of one key at the same

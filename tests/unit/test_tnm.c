@@ -1,4 +1,4 @@
-/* test_tnm.c — the Three Network Model at a material point against the checks of research/tnm.md sec. 5
+/* test_tnm.c — the Three Network Model at a material point against the checks of docs/tnm.md sec. 3
  * (T1..T17): closed forms, invariants and the independent reference numbers tabulated there. */
 #include <math.h>
 #include <string.h>
@@ -88,7 +88,7 @@ static double max_abs_diff(const double *a, const double *b, int n)
 }
 
 /* Closed-form hyperelastic sum (no flow): eight-chain A, B (mu_Bi), C with the q term, bulk terms,
- * written independently of solver/tnm.c from tnm.md sec. 1.2-1.4 (per-network kappa). */
+ * written independently of solver/tnm.c from docs/tnm.md (per-network kappa). */
 static void hyperelastic_sum(const pd_tnm_params *p, const double f[9], double sig[9])
 {
     double J = det3(f), ft[9], b[9], bb[9];
@@ -197,7 +197,7 @@ PD_TEST(tnm, det_fv_is_one)
     pd_test_note(t, "max |det Fv - 1| over 20000 steps x 4: %.2e", worst);
 }
 
-/* ---- T6: UHMWPE compression rate sweep to -1.0 (tnm.md sec. 5 T6), within 1 % at every point ---- */
+/* ---- T6: UHMWPE compression rate sweep to -1.0 (docs/tnm.md), within 1 % at every point ---- */
 PD_TEST(tnm, uhmwpe_rate_sweep)
 {
     static const double rates[7] = {1e-3, 1e-2, 1e-1, 1e1, 1e3, 1e5, 1e7};
@@ -547,7 +547,7 @@ PD_TEST(tnm, rate_sensitivity_per_decade)
         pd_tnm_point_init(&p, &pt);
         PD_EXPECT(ramp(&p, &pt, -0.6, rate, 1e-4, &at, &g, 1) == 0, "ramp");
         if (d > 0) PD_EXPECT_REL(g / prev, pow(10.0, 1.0 / p.m_a), 2e-4, "flow stress ratio per decade");
-        /* steady flow: sigma = sqrt(3/2) tau_hat (sqrt(3/2) rate / gamma_dot0)^(1/m) (tnm.md sec. 1.9) */
+        /* steady flow: sigma = sqrt(3/2) tau_hat (sqrt(3/2) rate / gamma_dot0)^(1/m) (docs/tnm.md) */
         PD_EXPECT_REL(-g * MPA, sqrt(1.5) * p.tau_hat_a_pa * pow(sqrt(1.5) * rate, 1.0 / p.m_a), 2e-3,
                       "saturated flow stress");
         prev = g;
@@ -625,7 +625,7 @@ PD_TEST(tnm, wave_speed)
     PD_EXPECT(pd_tnm_wave_speed_m_s(&p, &s, fl, 1140) > c0, "stretched chains stiffen");
 }
 
-/* ---- temperature factors (tnm.md sec. 1.7): off by default; when on, f_theta scales the moduli and
+/* ---- temperature factors (docs/tnm.md): off by default; when on, f_theta scales the moduli and
  * g_theta = (theta/theta0)^n the flow rates ---- */
 PD_TEST(tnm, temperature_factors_switch)
 {
