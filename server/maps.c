@@ -345,7 +345,10 @@ static cJSON *grid_json(const grid *g)
         cJSON_AddNumberToObject(j, "interpolated", (double)g->interpolated);
         cJSON *pr = cJSON_AddObjectToObject(j, "process");
         if (pr) pd_powder_process_settings_json(pr, &g->proc);
-        cJSON *w = cJSON_AddArrayToObject(j, "warnings");
+    }
+    cJSON *w = cJSON_AddArrayToObject(j, "warnings");
+    if (w && g->sub->trust_warning[0]) pd_json_add(w, NULL, cJSON_CreateString(g->sub->trust_warning));
+    if (g->has_process) {
         for (int b = 0; w && b < PD_NOZ_WARN_COUNT; b++)
             if (g->noz_warn & (1u << b)) {
                 char text[256];

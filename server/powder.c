@@ -460,6 +460,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     const pd_powder_query *pq = &pl->pq;
     pd_error err;
     cJSON *j = cJSON_CreateObject(), *warnings = cJSON_CreateArray();
+    if (sub->trust_warning[0]) warn(warnings, sub->trust_warning);
     pd_coverage_model cm;
     pd_coverage_model_default(&cm);
     cm.eta_threshold = sub->eta_threshold;

@@ -129,6 +129,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     double rho = pd_cache_key_density_kg_m3(k), d = pd_cache_key_diameter_m(k);
     double v = (double)k->velocity_m_s;
     cJSON *warnings = cJSON_CreateArray();
+    if (sub->trust_warning[0]) warn(warnings, sub->trust_warning);
 
     /* Deposition probability and coverage: include/polydep/coverage.h (branch coating), the paper's
      * Table 4 calibration, one particle size. */

@@ -1,5 +1,6 @@
 /* substrates.c — load the substrate sets (substrates.h): every set compiled into the binary
  * (schema/materials/ID.json), parsed strictly by server/materials.c. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "materials.h"
@@ -37,6 +38,13 @@ pd_status pd_substrates_load(pd_substrates *s, pd_error *err)
         p->tnm = &m->tnm;
         p->json = m->json;
         p->set = m;
+        p->provisional = strstr(m->version, "provisional") != NULL;
+        if (p->provisional)
+            snprintf(p->trust_warning, sizeof p->trust_warning,
+                     "PROVISIONAL material data: the %.31s set (version %.40s) was fitted to provisional targets, "
+                     "not to measured stress-strain curves of the polymer; treat eta, the verdict and the coverage "
+                     "as indicative until it is calibrated on test data (docs/tnm.md sec. 4)",
+                     m->id, m->version);
     }
     return PD_OK;
 }

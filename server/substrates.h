@@ -17,6 +17,10 @@ typedef struct pd_substrate {
     double eta_threshold;     /* deposit when eta > this (0.8 for PA6) */
     const pd_tnm_params *tnm;
     const char *json;         /* the set as JSON, for GET /v1/materials/{id} */
+    /* A set whose version says "provisional" was fitted to data that are not measurements: every answer
+     * computed with it carries trust_warning (empty otherwise). */
+    int provisional;
+    char trust_warning[320];
     void *set;                /* the owning pd_material_set */
 } pd_substrate;
 

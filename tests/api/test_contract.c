@@ -263,3 +263,46 @@ PD_TEST(api_contract, problems_follow_rfc_9110_and_9457)
     PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
     pd_daemon_cleanup(&d);
 }
+
+static int has_provisional_warning(const cJSON *doc)
+{
+    const cJSON *w = cJSON_GetObjectItemCaseSensitive(doc, "warnings");
+    for (const cJSON *s = w ? w->child : NULL; s; s = s->next)
+        if (cJSON_IsString(s) && strncmp(s->valuestring, "PROVISIONAL material data", 25) == 0) return 1;
+    return 0;
+}
+
+/* The shipped PA6 set is provisional (its version says so): every answer computed with it says so, a single
+ * size, a powder, a batch item, a map. */
+PD_TEST(api_contract, answers_from_a_provisional_set_say_so)
+{
+    pd_test_daemon d;
+    pd_http_reply r;
+    cJSON *j = NULL;
+    PD_EXPECT(svc_start(&d, 0, NULL) == 0, "daemon did not start");
+    PD_EXPECT_INT(svc_get(&d, "/v1/materials/pa6", &r, &j), 200, "GET /v1/materials/pa6");
+    PD_EXPECT(strstr(svc_str(j, "version"), "provisional") != NULL, "the shipped pa6 set is provisional: %.200s",
+              r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    const char *one = "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,"
+                      "\"velocity_m_s\":300,\"mode\":\"exact\",\"wait_s\":60}";
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict", one, 0, &r, &j), 200, "a solve");
+    PD_EXPECT(has_provisional_warning(j), "a single-size answer warns: %.600s", r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    const char *powder = "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"psd\":{\"d50_um\":30,"
+                         "\"gsd\":1.01,\"nodes\":1},\"velocity_m_s\":300,\"mode\":\"cached\"}";
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict", powder, 0, &r, &j), 200, "a powder from the cache");
+    PD_EXPECT(has_provisional_warning(j), "a powder answer warns: %.600s", r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    char batch[512];
+    snprintf(batch, sizeof batch, "{\"queries\":[%s]}", one);
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict/batch", batch, 0, &r, &j), 200, "a batch");
+    PD_EXPECT(has_provisional_warning(cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(j, "results"), 0)),
+              "a batch item warns: %.600s", r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    PD_EXPECT_INT(svc_get(&d, "/v1/maps/pa6?velocity_m_s=300", &r, &j), 200, "a map");
+    PD_EXPECT(has_provisional_warning(j), "a map warns: %.600s", r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
+    pd_daemon_cleanup(&d);
+}
