@@ -196,6 +196,19 @@ enum MHD_Result pd_api_material(pd_request *req)
 
 /* ---- metrics, OpenAPI ---- */
 
+/* text (*len bytes, malloc'd) with extra (n bytes) appended; NULL when out of memory (text freed). */
+static char *append_text(char *text, size_t *len, const char *extra, size_t n)
+{
+    char *all = realloc(text, *len + n + 1);
+    if (!all) {
+        free(text);
+        return NULL;
+    }
+    memcpy(all + *len, extra, n + 1);
+    *len += n;
+    return all;
+}
+
 /* The memos' counters (memo.h), appended to the metrics text; NULL when out of memory (text freed). */
 static char *add_memo_metrics(pd_server *srv, char *text, size_t *len)
 {
@@ -216,15 +229,28 @@ static char *add_memo_metrics(pd_server *srv, char *text, size_t *len)
                       "polydep_memo_bytes{memo=\"%s\"} %zu\n",
                       name[i], (unsigned long long)ms[i].hits, name[i], (unsigned long long)ms[i].misses, name[i],
                       ms[i].bytes);
-    if (n < 0 || (size_t)n >= sizeof extra) return text;
-    char *all = realloc(text, *len + (size_t)n + 1);
-    if (!all) {
-        free(text);
-        return NULL;
-    }
-    memcpy(all + *len, extra, (size_t)n + 1);
-    *len += (size_t)n;
-    return all;
+    return n < 0 || (size_t)n >= sizeof extra ? text : append_text(text, len, extra, (size_t)n);
+}
+
+/* Jobs waiting and running, by kind, from the jobs table; NULL when out of memory (text freed). A database
+ * error leaves the gauges out (the scrape still answers). */
+static char *add_job_metrics(pd_server *srv, char *text, size_t *len)
+{
+    pd_error err = {{0}};
+    long q[2], r[2];
+    pd_cache *c = pd_server_cache(srv, &err);
+    if (!c) return text;
+    pd_status rc = pd_job_counts(c, q, r, &err);
+    pd_server_cache_return(srv, c);
+    if (rc) return text;
+    char extra[640];
+    int n = snprintf(extra, sizeof extra,
+                     "# HELP polydep_jobs Jobs not yet finished, by kind (point: one solve; map: a grid or a "
+                     "powder query's points) and state.\n# TYPE polydep_jobs gauge\n"
+                     "polydep_jobs{kind=\"point\",state=\"queued\"} %ld\npolydep_jobs{kind=\"point\",state=\"running\"} %ld\n"
+                     "polydep_jobs{kind=\"map\",state=\"queued\"} %ld\npolydep_jobs{kind=\"map\",state=\"running\"} %ld\n",
+                     q[0], r[0], q[1], r[1]);
+    return n < 0 || (size_t)n >= sizeof extra ? text : append_text(text, len, extra, (size_t)n);
 }
 
 enum MHD_Result pd_api_metrics(pd_request *req)
@@ -232,6 +258,7 @@ enum MHD_Result pd_api_metrics(pd_request *req)
     size_t len = 0;
     char *text = pd_metrics_render(&req->srv->metrics, &len);
     if (text) text = add_memo_metrics(req->srv, text, &len);
+    if (text) text = add_job_metrics(req->srv, text, &len);
     if (!text) return pd_http_problem(req, 500, NULL, NULL, "out of memory");
     enum MHD_Result r = pd_http_send(req, 200, "text/plain; version=0.0.4; charset=utf-8", text, len);
     free(text);

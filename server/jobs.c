@@ -191,6 +191,26 @@ pd_status pd_job_unfinished(pd_cache *c, pd_job_row **rows, size_t *n, pd_error 
     return rc;
 }
 
+pd_status pd_job_counts(pd_cache *c, long queued[2], long running[2], pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st;
+    queued[0] = queued[1] = running[0] = running[1] = 0;
+    pd_status rc = prepare(db,
+                           "SELECT kind = 'map', state = 'running', count(*) FROM jobs "
+                           "WHERE state IN ('queued', 'running') GROUP BY 1, 2",
+                           &st, err);
+    if (rc) return rc;
+    int s;
+    while ((s = sqlite3_step(st)) == SQLITE_ROW) {
+        int map = sqlite3_column_int(st, 0) != 0, run = sqlite3_column_int(st, 1) != 0;
+        (run ? running : queued)[map] = (long)sqlite3_column_int64(st, 2);
+    }
+    if (s != SQLITE_DONE) rc = pd_fail(err, PD_EIO, "job count failed: %s", sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    return rc;
+}
+
 void pd_job_row_free(pd_job_row *row)
 {
     if (!row) return;

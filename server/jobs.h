@@ -54,6 +54,10 @@ char *pd_job_map_spec(const pd_cache_key *like, const long *velocity_m_s, size_t
 pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long velocity_m_s, const char *process,
                                  char **spec, pd_error *err);
 
+/* Jobs still to finish, for /metrics: queued[kind] and running[kind], kind PD_JOB_POINT or PD_JOB_MAP (a
+ * powder query's job is stored as a map row). */
+pd_status pd_job_counts(pd_cache *c, long queued[2], long running[2], pd_error *err);
+
 const char *pd_job_state_str(pd_job_state s);
 const char *pd_job_kind_str(pd_job_kind k);
 

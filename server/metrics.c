@@ -1,10 +1,16 @@
 /* metrics.c — Prometheus text exposition of pd_metrics (metrics.h). Route labels come from a fixed table
  * so a scanner probing random paths cannot grow the label set. */
+#include <dirent.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <time.h>
+#include <unistd.h>
 #include "metrics.h"
+#include "polydep/version.h"
+#include "version.h"
 
 static const double latency_bounds[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
                                         0.1,    0.25,  0.5,    1,     2.5,  5,     10};
@@ -13,13 +19,21 @@ static const char *const route_names[PD_METRICS_ROUTES] = {
     "other", "/healthz", "/readyz", "/metrics", "/openapi.json", "/v1/version", "/v1/predict",
     "/v1/predict/batch", "/v1/jobs/{id}", "/v1/maps", "/v1/maps/{substrate}", "/v1/materials",
     "/v1/materials/{id}"};
-static const unsigned codes[8] = {200, 202, 400, 404, 413, 422, 503, 0}; /* 0: any other */
+/* Every status the server answers with (schema/openapi.json); 0: any other. */
+static const unsigned codes[PD_METRICS_CODES] = {200, 202, 400, 401, 403, 404, 405, 409,
+                                                  413, 415, 422, 431, 500, 503, 0,   0};
+#define N_CODES 14
 
 void pd_metrics_init(pd_metrics *m)
 {
     memset(m, 0, sizeof *m);
-    m->latency.bounds = latency_bounds;
-    m->latency.n = (int)(sizeof latency_bounds / sizeof latency_bounds[0]);
+    for (int r = 0; r < PD_METRICS_ROUTES; r++) {
+        m->latency[r].bounds = latency_bounds;
+        m->latency[r].n = (int)(sizeof latency_bounds / sizeof latency_bounds[0]);
+    }
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    m->start_time_unix_s = (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
     m->solve_time.bounds = solve_bounds;
     m->solve_time.n = (int)(sizeof solve_bounds / sizeof solve_bounds[0]);
 }
@@ -46,11 +60,11 @@ void pd_metrics_observe(pd_histogram *h, double seconds)
 void pd_metrics_request(pd_metrics *m, int route, unsigned status, double seconds)
 {
     if (route < 0 || route >= PD_METRICS_ROUTES) route = 0;
-    int c = 7;
-    for (int i = 0; i < 7; i++)
+    int c = N_CODES;
+    for (int i = 0; i < N_CODES; i++)
         if (codes[i] == status) c = i;
     atomic_fetch_add(&m->requests_by_code[route][c], 1);
-    pd_metrics_observe(&m->latency, seconds);
+    pd_metrics_observe(&m->latency[route], seconds);
 }
 
 typedef struct {
@@ -87,17 +101,78 @@ static void put(out_t *o, const char *fmt, ...)
     }
 }
 
-static void histogram(out_t *o, const char *name, const char *help, pd_histogram *h)
+/* One histogram's samples; label is "" or `route="/v1/predict",` (a trailing comma, before le). */
+static void histogram_samples(out_t *o, const char *name, const char *label, pd_histogram *h)
 {
     unsigned long long cum = 0;
-    put(o, "# HELP %s %s\n# TYPE %s histogram\n", name, help, name);
+    size_t ll = strlen(label);
     for (int b = 0; b < h->n; b++) {
         cum += atomic_load(&h->counts[b]);
-        put(o, "%s_bucket{le=\"%g\"} %llu\n", name, h->bounds[b], cum);
+        put(o, "%s_bucket{%sle=\"%g\"} %llu\n", name, label, h->bounds[b], cum);
     }
     cum += atomic_load(&h->counts[h->n]);
-    put(o, "%s_bucket{le=\"+Inf\"} %llu\n%s_sum %.6f\n%s_count %llu\n", name, cum, name,
-        1e-6 * (double)atomic_load(&h->sum_us), name, cum);
+    put(o, "%s_bucket{%sle=\"+Inf\"} %llu\n", name, label, cum);
+    /* _sum and _count carry the same labels without le (and without the trailing comma) */
+    put(o, "%s_sum%s%.*s%s %.6f\n%s_count%s%.*s%s %llu\n", name, ll ? "{" : "", ll ? (int)ll - 1 : 0, label,
+        ll ? "}" : "", 1e-6 * (double)atomic_load(&h->sum_us), name, ll ? "{" : "", ll ? (int)ll - 1 : 0, label,
+        ll ? "}" : "", cum);
+}
+
+static void histogram(out_t *o, const char *name, const char *help, pd_histogram *h)
+{
+    put(o, "# HELP %s %s\n# TYPE %s histogram\n", name, help, name);
+    histogram_samples(o, name, "", h);
+}
+
+/* process_* as the Prometheus client libraries export them (Linux /proc). A value that cannot be read is
+ * left out rather than reported as 0. */
+static void process_metrics(out_t *o, double start_time_unix_s)
+{
+    long page = sysconf(_SC_PAGESIZE), tick = sysconf(_SC_CLK_TCK);
+    FILE *f = fopen("/proc/self/statm", "r");
+    unsigned long vm_pages = 0, rss_pages = 0;
+    if (f) {
+        if (fscanf(f, "%lu %lu", &vm_pages, &rss_pages) == 2 && page > 0) {
+            put(o, "# HELP process_resident_memory_bytes Resident memory size in bytes.\n"
+                   "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes %lu\n",
+                rss_pages * (unsigned long)page);
+            put(o, "# HELP process_virtual_memory_bytes Virtual memory size in bytes.\n"
+                   "# TYPE process_virtual_memory_bytes gauge\nprocess_virtual_memory_bytes %lu\n",
+                vm_pages * (unsigned long)page);
+        }
+        fclose(f);
+    }
+    f = fopen("/proc/self/stat", "r");
+    if (f) {
+        char buf[1024];
+        size_t n = fread(buf, 1, sizeof buf - 1, f);
+        buf[n] = '\0';
+        fclose(f);
+        /* fields after the command name (which may hold spaces, so from the last ')'): state is field 3,
+         * utime and stime fields 14 and 15 */
+        const char *p = strrchr(buf, ')');
+        unsigned long ut = 0, stt = 0;
+        if (p && tick > 0 &&
+            sscanf(p + 1, " %*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &stt) == 2)
+            put(o, "# HELP process_cpu_seconds_total Total user and system CPU time spent in seconds.\n"
+                   "# TYPE process_cpu_seconds_total counter\nprocess_cpu_seconds_total %.2f\n",
+                (double)(ut + stt) / (double)tick);
+    }
+    DIR *d = opendir("/proc/self/fd");
+    if (d) {
+        long fds = 0;
+        for (struct dirent *e = readdir(d); e; e = readdir(d))
+            if (e->d_name[0] != '.') fds++;
+        closedir(d);
+        put(o, "# HELP process_open_fds Number of open file descriptors.\n# TYPE process_open_fds gauge\n"
+               "process_open_fds %ld\n", fds - 1); /* less the one opendir holds */
+    }
+    struct rlimit rl;
+    if (getrlimit(RLIMIT_NOFILE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
+        put(o, "# HELP process_max_fds Maximum number of open file descriptors.\n# TYPE process_max_fds gauge\n"
+               "process_max_fds %llu\n", (unsigned long long)rl.rlim_cur);
+    put(o, "# HELP process_start_time_seconds Start time of the process since unix epoch in seconds.\n"
+           "# TYPE process_start_time_seconds gauge\nprocess_start_time_seconds %.3f\n", start_time_unix_s);
 }
 
 static void counter(out_t *o, const char *name, const char *help, unsigned long long v)
@@ -118,7 +193,7 @@ char *pd_metrics_render(pd_metrics *m, size_t *len)
             "# TYPE polydep_http_requests_total counter\n");
     for (int r = 0; r < PD_METRICS_ROUTES; r++) {
         if (!route_names[r]) continue;
-        for (int c = 0; c < 8; c++) {
+        for (int c = 0; c <= N_CODES; c++) {
             unsigned long long v = atomic_load(&m->requests_by_code[r][c]);
             if (!v) continue;
             char code[16];
@@ -127,8 +202,14 @@ char *pd_metrics_render(pd_metrics *m, size_t *len)
             put(&o, "polydep_http_requests_total{route=\"%s\",code=\"%s\"} %llu\n", route_names[r], code, v);
         }
     }
-    histogram(&o, "polydep_http_request_duration_seconds", "Time from first byte to response queued.",
-              &m->latency);
+    put(&o, "# HELP polydep_http_request_duration_seconds Time from first byte to response queued, by route.\n"
+            "# TYPE polydep_http_request_duration_seconds histogram\n");
+    for (int r = 0; r < PD_METRICS_ROUTES; r++) {
+        if (!route_names[r]) continue;
+        char label[64];
+        snprintf(label, sizeof label, "route=\"%s\",", route_names[r]);
+        histogram_samples(&o, "polydep_http_request_duration_seconds", label, &m->latency[r]);
+    }
     counter(&o, "polydep_cache_hits_total", "Predictions answered from an exact cache entry.",
             atomic_load(&m->cache_hits));
     counter(&o, "polydep_cache_interpolated_total", "Predictions answered by interpolation in a cached map.",
@@ -150,6 +231,11 @@ char *pd_metrics_render(pd_metrics *m, size_t *len)
             "polydep_queue_depth{priority=\"interactive\"} %d\npolydep_queue_depth{priority=\"background\"} %d\n",
         atomic_load(&m->queue_interactive), atomic_load(&m->queue_background));
     histogram(&o, "polydep_solve_duration_seconds", "Wall time of one impact solve.", &m->solve_time);
+    put(&o, "# HELP polydep_build_info The build: release, git revision, solver model version (value 1).\n"
+            "# TYPE polydep_build_info gauge\n"
+            "polydep_build_info{version=\"%s\",git_revision=\"%s\",solver_model_version=\"%s\"} 1\n",
+        PD_VERSION, pd_git_revision(), PD_SOLVER_MODEL_VERSION);
+    process_metrics(&o, m->start_time_unix_s);
     if (o.oom) {
         free(o.buf);
         return NULL;

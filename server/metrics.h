@@ -6,6 +6,7 @@
 #include <stddef.h>
 
 #define PD_METRICS_ROUTES 16
+#define PD_METRICS_CODES 16 /* the status codes the server sends (metrics.c), and one for any other */
 #define PD_METRICS_LAT_BUCKETS 14
 #define PD_METRICS_SOLVE_BUCKETS 12
 
@@ -17,9 +18,10 @@ typedef struct pd_histogram {
 } pd_histogram;
 
 typedef struct pd_metrics {
-    /* requests_total{route, code}: route index (pd_metrics_route) x a few status codes (metrics.c) */
-    atomic_ullong requests_by_code[PD_METRICS_ROUTES][8];
-    pd_histogram latency;
+    /* requests_total{route, code}: route index (pd_metrics_route) x every status code the server sends */
+    atomic_ullong requests_by_code[PD_METRICS_ROUTES][PD_METRICS_CODES];
+    pd_histogram latency[PD_METRICS_ROUTES]; /* request duration by route */
+    double start_time_unix_s;                /* process_start_time_seconds */
     pd_histogram solve_time;
     atomic_ullong cache_hits, cache_misses, cache_interpolated;
     atomic_ullong solves_total, solves_failed, solves_canceled, singleflight_joins, rejected_full;

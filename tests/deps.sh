@@ -10,6 +10,8 @@ missing=""
 PKGS="$PKGS clang-14 libclang-rt-14-dev valgrind"
 # Firefox for the web page's second browser run (tests/browser/firefox.mjs).
 PKGS="$PKGS firefox-esr"
+# promtool (Debian's prometheus package) checks the /metrics text (api_contract.metrics_*).
+PKGS="$PKGS prometheus"
 for p in $PKGS; do
     # node and npm may come from outside Debian's archive (for example a nodesource nodejs that bundles
     # npm, where installing Debian's npm would conflict): a working command counts as installed.

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "deploy_util.h"
 #include "harness.h"
 #include "svc.h"
 
@@ -303,6 +304,70 @@ PD_TEST(api_contract, answers_from_a_provisional_set_say_so)
     PD_EXPECT_INT(svc_get(&d, "/v1/maps/pa6?velocity_m_s=300", &r, &j), 200, "a map");
     PD_EXPECT(has_provisional_warning(j), "a map warns: %.600s", r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
+    PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
+    pd_daemon_cleanup(&d);
+}
+
+/* /metrics: each status code the server sends is its own label value (401, 403, 405, 409, 415 were "other"),
+ * the latency histogram has a route label, process_* and build info are there, jobs are gauged, and
+ * Prometheus's own checker (promtool check metrics) finds nothing to complain about. */
+PD_TEST(api_contract, metrics_label_every_status_and_pass_promtool)
+{
+    pd_test_daemon d;
+    pd_http_reply r;
+    cJSON *j = NULL;
+    PD_EXPECT(svc_start(&d, 0, NULL) == 0, "daemon did not start");
+    /* 401 (no token), 415 (form body), 405 (PUT), 409 (cancel a finished job), 404 */
+    PD_EXPECT_INT(svc_post(&d, "/v1/maps", "{}", 0, &r, &j), 401, "POST /v1/maps without a token");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    const char *const form[] = {"Content-Type: application/x-www-form-urlencoded", NULL};
+    PD_EXPECT_INT(pd_http(&d, "POST", "/v1/predict", "a=b", 3, form, &r), 0, "form POST");
+    PD_EXPECT_INT(r.status, 415, "form body");
+    pd_http_reply_free(&r);
+    PD_EXPECT_INT(pd_http(&d, "PUT", "/v1/predict", "{}", 2, NULL, &r), 0, "PUT");
+    pd_http_reply_free(&r);
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict", "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},"
+                  "\"diameter_um\":30,\"velocity_m_s\":300,\"wait_s\":0}", 0, &r, &j), 202, "a queued solve");
+    char loc[256];
+    snprintf(loc, sizeof loc, "%s", r.location);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    cJSON *job = svc_poll_job(&d, loc, 60 * svc_slow());
+    PD_EXPECT(job && !strcmp(svc_str(job, "state"), "done"), "the job finishes");
+    cJSON_Delete(job);
+    PD_EXPECT_INT(svc_delete(&d, loc, 0, &r, &j), 409, "cancel a finished job");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+
+    PD_EXPECT_INT(svc_get(&d, "/metrics", &r, NULL), 200, "GET /metrics");
+    const char *want[] = {
+        "polydep_http_requests_total{route=\"/v1/maps\",code=\"401\"} 1\n",
+        "polydep_http_requests_total{route=\"/v1/predict\",code=\"415\"} 1\n",
+        "polydep_http_requests_total{route=\"/v1/predict\",code=\"405\"} 1\n",
+        "polydep_http_requests_total{route=\"/v1/jobs/{id}\",code=\"409\"} 1\n",
+        "polydep_http_request_duration_seconds_count{route=\"/v1/predict\"} 3\n",
+        "polydep_http_request_duration_seconds_bucket{route=\"/v1/maps\",le=\"+Inf\"} 1\n",
+        "\nprocess_resident_memory_bytes ", "\nprocess_cpu_seconds_total ", "\nprocess_open_fds ",
+        "\nprocess_max_fds ", "\nprocess_start_time_seconds ",
+        "\npolydep_build_info{version=\"", "\npolydep_jobs{kind=\"point\",state=\"queued\"} 0\n",
+        "\npolydep_jobs{kind=\"map\",state=\"running\"} 0\n"};
+    for (size_t i = 0; i < sizeof want / sizeof want[0]; i++)
+        PD_EXPECT(strstr(r.body, want[i]) != NULL, "/metrics has %s", want[i]);
+    PD_EXPECT(strstr(r.body, "code=\"other\"") == NULL, "no status is lumped into \"other\"");
+    char path[600], cmd[1400];
+    snprintf(path, sizeof path, "%s/metrics.txt", d.dir);
+    FILE *f = fopen(path, "w");
+    PD_EXPECT(f != NULL, "write %s", path);
+    fwrite(r.body, 1, r.len, f);
+    fclose(f);
+    pd_http_reply_free(&r);
+    PD_EXPECT(system("command -v promtool >/dev/null 2>&1") == 0,
+              "promtool not found: 'make deps' installs Debian's prometheus package");
+    snprintf(cmd, sizeof cmd, "promtool check metrics < '%s' > '%s.out' 2>&1", path, path);
+    int rc = system(cmd);
+    char out_path[700];
+    snprintf(out_path, sizeof out_path, "%s.out", path);
+    char *out = pd_read_file(out_path);
+    PD_EXPECT(rc == 0 && (!out || !out[0]), "promtool check metrics: exit %d, %.600s", rc, out ? out : "");
+    free(out);
     PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
     pd_daemon_cleanup(&d);
 }

@@ -51,7 +51,7 @@ PD_TEST(api_docs, openapi_materials_and_metrics)
     PD_EXPECT(strstr(r.content_type, "text/plain") && strstr(r.content_type, "version=0.0.4"), "type %s",
               r.content_type);
     PD_EXPECT(strstr(r.body, "# TYPE polydep_http_request_duration_seconds histogram\n") &&
-                  strstr(r.body, "polydep_http_request_duration_seconds_bucket{le=\"+Inf\"} ") &&
+                  strstr(r.body, "polydep_http_request_duration_seconds_bucket{route=\"/v1/materials/{id}\",le=\"+Inf\"} 3\n") &&
                   strstr(r.body, "polydep_http_requests_total{route=\"/v1/materials/{id}\",code=\"200\"} 3\n") &&
                   strstr(r.body, "polydep_queue_depth{priority=\"background\"} 0\n"),
               "metrics text: %.600s", r.body);
