@@ -623,10 +623,10 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
                                               : "given velocity_m_s, the same for every size");
 
     /* everything outside a validated range says so */
-    if (pl->fit.warnings) warn_bits(warnings, "psd", pl->fit.warnings, 2, psd_warning_str);
-    if (pq->size == PD_POWDER_GSD && pq->gsd > 3) warn(warnings, "psd: geometric standard deviation above 3: a very wide powder");
+    if (pl->fit.warnings) warn_bits(warnings, "powder", pl->fit.warnings, 2, psd_warning_str);
+    if (pq->size == PD_POWDER_GSD && pq->gsd > 3) warn(warnings, "powder: geometric standard deviation above 3: a very wide powder");
     if (pl->paper_rho_kg_m3 > 0 && fabs(pl->paper_rho_kg_m3 - pl->rho_kg_m3) > 0.01 * pl->paper_rho_kg_m3)
-        warn(warnings, "psd.powder is a Table 1 powder of another metal than particle: its sizes are used with the "
+        warn(warnings, "the paper's powder chosen is of another metal than the particle: its sizes are used with the "
                        "particle's density");
     warn_bits(warnings, "nozzle", pl->noz_warn, PD_NOZ_WARN_COUNT, pd_nozzle_warning_str);
     if (have_cov) warn_bits(warnings, "coverage", cr.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
@@ -637,11 +637,11 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     if (v_lo < 200 || v_hi > 400)
         warn(warnings, "some impact velocities lie outside 200-400 m/s, the range the paper's maps cover: extrapolation");
     if (interp && fabs(eta50 - sub->eta_threshold) < err_max)
-        warn(warnings, "eta is within the interpolation error of the threshold: the verdict is uncertain; use mode "
-                       "\"exact\"");
+        warn(warnings, "eta is within the interpolation error of the threshold: the verdict is uncertain; choose mode "
+                       "exact to solve it");
     if (pl->n > 1 && pl->n < 9)
-        warn(warnings, "number_fraction_deposited is dominated by the finest slice; use psd.nodes 9 or more when it "
-                       "matters");
+        warn(warnings, "the share of particles (by count) that deposit is dominated by the finest size slice; ask for 9 "
+                       "or more size slices when it matters");
     cJSON_AddItemToObject(j, "warnings", warnings);
 
     cJSON *det = cJSON_AddObjectToObject(j, "details");

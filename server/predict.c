@@ -195,7 +195,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
         cJSON_AddNumberToObject(box, "diameter_hi_um", 1e-3 * (double)ip->box.diameter_hi);
         if (fabs(eta - sub->eta_threshold) < ip->error_estimate)
             warn(warnings, "eta is within the interpolation error of the threshold: the verdict is uncertain; "
-                           "use mode \"exact\"");
+                           "choose mode exact to solve it");
     }
     if (1e-3 * rho < MAP_DENSITY_LO || 1e-3 * rho > MAP_DENSITY_HI)
         warn(warnings, "density outside 2.95-10.95 g/cm3, the range the paper's maps cover: extrapolation");

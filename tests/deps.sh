@@ -28,7 +28,8 @@ if [ -n "$missing" ]; then
     $SUDO apt-get install -y -qq --no-install-recommends $missing >/dev/null
 fi
 # The browser test's npm package (playwright-core, no browser download), from its committed lock file.
-if [ -f tests/browser/package-lock.json ] && [ ! -f tests/browser/node_modules/playwright-core/package.json ]; then
+if [ -f tests/browser/package-lock.json ] && { [ ! -f tests/browser/node_modules/playwright-core/package.json ] ||
+    [ ! -f tests/browser/node_modules/axe-core/axe.min.js ]; }; then
     echo "deps: npm ci in tests/browser"
     (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
 fi

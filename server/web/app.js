@@ -313,7 +313,7 @@ async function submit(pushUrl) {
   state.job = null;
   document.body.dataset.state = 'running';
   $('result-empty').hidden = true;
-  $('result').classList.add('stale'); // the last answer stays readable, dimmed, until the new one lands
+  $('answer').classList.add('stale'); // the last answer stays readable, marked, until the new one lands
   $('map-card').classList.add('stale');
   $('progress-bar').removeAttribute('value');
   setBusy(true, 'Asking the server…');
@@ -370,12 +370,12 @@ function failRun(problem, status) {
 }
 // Clears the panel so an earlier answer is never taken for this query's.
 function noResult(message) {
-  for (const id of ['verdict', 'numbers', 'warnings', 'details', 'map', 'map-links', 'map-keys']) $(id).hidden = true;
+  for (const id of ['verdict', 'numbers', 'powder', 'warnings', 'details', 'map', 'map-links', 'map-keys']) $(id).hidden = true;
   $('map-readout').textContent = '';
   $('map-status').textContent = 'No map without a result.';
   $('result-empty').textContent = message;
   $('result-empty').hidden = false;
-  $('result').classList.remove('stale');
+  $('answer').classList.remove('stale');
   $('map-card').classList.remove('stale');
 }
 function jobUrl(b) {
@@ -437,7 +437,7 @@ async function cancelJob() {
 
 function renderResult(r, q) {
   state.lastResult = r;
-  $('result').classList.remove('stale');
+  $('answer').classList.remove('stale');
   $('map-card').classList.remove('stale');
   const eta = pick(r, 'eta');
   const threshold = pick(r, 'threshold', 'eta_threshold', 'model.eta_threshold', 'model.threshold') ??
@@ -469,9 +469,10 @@ function renderResult(r, q) {
   $('r-source').replaceChildren(String(src), ...(isNum(errEst) ? [el('small', { text: ` ± ${errEst.toFixed(3)}` })] : []));
   $('numbers').hidden = false;
 
+  renderPowder(r);
   const warns = asList(pick(r, 'warnings') || []);
   $('warnings').replaceChildren(...warns.map((w) => el('li', {
-    text: typeof w === 'string' ? w : [w.field, w.message || w.detail || w.code].filter(Boolean).join(': '),
+    text: plainWords(typeof w === 'string' ? w : [w.field, w.message || w.detail || w.code].filter(Boolean).join(': ')),
   })));
   $('warnings').hidden = !warns.length;
 
@@ -488,6 +489,35 @@ function renderResult(r, q) {
   const rect = $('result').getBoundingClientRect();
   if (rect.top < 0 || rect.top > window.innerHeight * 0.6) $('result').scrollIntoView({ block: 'start' });
   loadMap(q, r, vin);
+}
+// A powder's answer on the main card: what share of the mass and of the particles deposits, which sizes do,
+// and per size slice its velocity, eta, probability and verdict.
+function renderPowder(r) {
+  const d = pick(r, 'distribution');
+  $('powder').hidden = !d || typeof d !== 'object';
+  if ($('powder').hidden) return;
+  const pct = (x) => (isNum(x) ? `${(100 * x).toFixed(1)} %` : '—');
+  $('r-mass-dep').textContent = pct(d.mass_fraction_deposited);
+  $('r-number-dep').textContent = pct(d.number_fraction_deposited);
+  $('r-sizes-dep').textContent = isNum(d.deposit_d_min_um) && isNum(d.deposit_d_max_um)
+    ? `${d.deposit_d_min_um.toFixed(1)}–${d.deposit_d_max_um.toFixed(1)} µm` : 'none';
+  const rows = asList(d.sizes || []).map((s) => el('tr', {},
+    el('td', { text: isNum(s.diameter_um) ? `${s.diameter_um.toFixed(1)} µm` : '—' }),
+    el('td', { text: isNum(s.velocity_m_s) ? `${s.velocity_m_s.toFixed(0)} m/s` : '—' }),
+    el('td', { text: fmt(s.eta, 3) }),
+    el('td', { text: pct(s.deposition_probability) }),
+    el('td', { text: s.verdict === 'deposit' ? 'deposits' : s.verdict === 'rebound' ? 'rebounds' : String(s.verdict || '—') })));
+  $('sizes').tBodies[0].replaceChildren(...rows);
+}
+// The API's member names, in the words of the form, for warnings read by a process engineer.
+const PLAIN = [[/\bpsd\.nodes\b/g, 'the number of size slices'], [/\bpsd\.powder\b/g, 'the paper\'s powder'],
+  [/\bpsd\b/g, 'powder'], [/\bnumber_fraction_deposited\b/g, 'the share of particles that deposit'],
+  [/\bmass_fraction_deposited\b/g, 'the share of mass that deposits'], [/\bpowder_mass_g_m2\b/g, 'powder dose'],
+  [/\bvelocity_m_s\b/g, 'impact velocity'], [/\bdiameter_um\b/g, 'diameter'], [/\bmode "?exact"?/g, 'mode exact']];
+function plainWords(text) {
+  let t = String(text);
+  for (const [re, words] of PLAIN) t = t.replace(re, words);
+  return t.charAt(0).toUpperCase() + t.slice(1);
 }
 function impactVelocity(r, q) {
   const v = pick(r, 'velocity_m_s', 'inputs.velocity_m_s', 'canonical.velocity_m_s', 'process.velocity_m_s',
@@ -540,16 +570,27 @@ function kvTable(title, v, depth = 0) {
 
 /* ---------- the eta map ---------- */
 
+// The map that belongs to the query: for spray settings the settings' map (each cell at the impact
+// velocity the nozzle gives it), else the map at the impact velocity.
+function mapQuery(q, vin) {
+  if (q.velocity_by === 'process') {
+    const p = new URLSearchParams({ gas: q.gas, pressure_mpa: q.pressure, temperature_c: q.temperature,
+      nozzle: q.nozzle, standoff_mm: q.standoff });
+    return { args: p.toString(), title: `for ${q.gas} at ${q.pressure} MPa, ${q.temperature} °C, ${q.standoff} mm` };
+  }
+  const v = Math.round(vin);
+  return { args: `velocity_m_s=${v}`, title: `at ${v} m/s` };
+}
 async function loadMap(q, r, vin) {
   const status = $('map-status');
   const sub = q.substrate;
-  if (!isNum(vin)) { status.textContent = 'No impact velocity to draw a map for.'; return; }
-  const v = Math.round(vin);
-  $('map-sub').textContent = `at ${v} m/s on ${sub.toUpperCase()}`;
+  if (q.velocity_by !== 'process' && !isNum(vin)) { status.textContent = 'No impact velocity to draw a map for.'; return; }
+  const mq = mapQuery(q, vin);
+  $('map-sub').textContent = `${mq.title} on ${sub.toUpperCase()}`;
   status.textContent = 'Loading the map…';
   const run = state.run;
   try {
-    const { resp, body } = await fetchJson(`/v1/maps/${encodeURIComponent(sub)}?velocity_m_s=${v}&format=json`);
+    const { resp, body } = await fetchJson(`/v1/maps/${encodeURIComponent(sub)}?${mq.args}&format=json`);
     if (run !== state.run) return;
     if (!resp.ok) {
       $('map').hidden = true;
@@ -570,7 +611,7 @@ async function loadMap(q, r, vin) {
     const threshold = pick(body, 'eta_threshold', 'threshold') ?? pick(r, 'threshold', 'eta_threshold') ??
       substrateThreshold(sub);
     const drawn = drawMap(grid, { density, diameter, eta: pick(r, 'eta') }, threshold);
-    const base = `/v1/maps/${encodeURIComponent(sub)}?velocity_m_s=${v}&format=`;
+    const base = `/v1/maps/${encodeURIComponent(sub)}?${mq.args}&format=`;
     $('map-json').href = `${base}json`; $('map-csv').href = `${base}csv`; $('map-svg-link').href = `${base}svg`;
     $('map-links').hidden = false;
     const missing = grid.eta.flat().filter((x) => !isNum(x)).length;

@@ -16,7 +16,7 @@ command -v node >/dev/null 2>&1 || fail "node not found; 'make deps' installs no
 [ -x "$CHROMIUM" ] || fail "$CHROMIUM not found; 'make deps' installs Debian's chromium"
 [ -x "$B/polydepd" ] || fail "$B/polydepd not built; run 'make'"
 # playwright-core from the committed lock file; offline-tolerant: an existing node_modules is used as is.
-if [ ! -f "$HERE/node_modules/playwright-core/package.json" ]; then
+if [ ! -f "$HERE/node_modules/playwright-core/package.json" ] || [ ! -f "$HERE/node_modules/axe-core/axe.min.js" ]; then
     (cd "$HERE" && npm ci --no-audit --no-fund --loglevel=error >/dev/null) ||
         fail "npm ci failed and tests/browser/node_modules has no playwright-core"
 fi

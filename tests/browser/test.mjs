@@ -503,6 +503,101 @@ test('invalid (page): an empty velocity is flagged next to its field without a r
   await page.close();
 });
 
+/* ---------------- accessibility, spray settings, powders ---------------- */
+
+const AXE = fs.readFileSync(new URL('./node_modules/axe-core/axe.min.js', import.meta.url), 'utf8');
+// axe-core's WCAG 2 A/AA rules on the page as it is now; the serious and critical violations.
+async function axeSerious(page) {
+  await page.evaluate(AXE); // through the DevTools protocol: the page's CSP does not apply
+  const res = await page.evaluate(() => window.axe.run(document, { runOnly: ['wcag2a', 'wcag2aa'] }));
+  return res.violations.filter((v) => v.impact === 'serious' || v.impact === 'critical')
+    .map((v) => `${v.id}: ${v.nodes.slice(0, 3).map((n) => n.failureSummary.split('\n')[1] || n.target).join(' | ')}`);
+}
+function inView(box, vp) { return box && box.y >= 0 && box.x >= 0 && box.y + box.height <= vp.height && box.x + box.width <= vp.width; }
+
+test('a11y: at 1366x768 a running solve keeps progress and Cancel in view, and axe finds nothing serious (contrast >= 4.5:1)', async () => {
+  const vp = { width: 1366, height: 768 };
+  const page = await freshPage(vp);
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeResult(0.86)) }));
+  await page.route('**/v1/maps/**', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeMap()) }));
+  await ready(page);
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.map === 'drawn');
+  let bad = await axeSerious(page);
+  expect(bad.length === 0, `axe on the page with a result: ${bad.join('; ')}`);
+  // now a query that becomes a job, submitted from the bottom of the form as a user scrolls to Predict
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 202, contentType: 'application/json',
+    headers: { Location: '/v1/jobs/j9' }, body: JSON.stringify({ job_id: 'j9', state: 'queued', progress: 0 }) }));
+  await page.route('**/v1/jobs/j9', (route) => route.fulfill({ status: 200, contentType: 'application/json',
+    body: JSON.stringify({ job_id: 'j9', state: 'running', progress: 0.3 }) }));
+  await page.locator('#submit').scrollIntoViewIfNeeded();
+  await page.click('#submit');
+  await page.waitForFunction(() => document.getElementById('progress-bar').value >= 0.3);
+  expect(inView(await page.locator('#progress').boundingBox(), vp), 'the progress panel is in view');
+  expect(inView(await page.locator('#cancel').boundingBox(), vp), 'Cancel is in view');
+  bad = await axeSerious(page);
+  expect(bad.length === 0, `axe while the job runs (old answer shown, progress over it): ${bad.join('; ')}`);
+  const nozzle = await page.evaluate(() => { const s = document.getElementById('nozzle'); return [s.scrollWidth, s.clientWidth]; });
+  await page.check('input[name=velocity_by][value=process]');
+  const fits = await page.evaluate(() => {
+    const s = document.getElementById('nozzle');
+    const c = document.createElement('canvas').getContext('2d');
+    c.font = getComputedStyle(s).font;
+    return c.measureText(s.options[s.selectedIndex].text).width + 40 <= s.clientWidth;
+  });
+  expect(fits, `the nozzle's name fits its box (${nozzle})`);
+  await page.click('#cancel');
+  await page.close();
+});
+
+test('spray settings (real API): the answer is at the nozzle velocity and the map is the settings\' map', async () => {
+  if (!(await hasRoute('POST', '/v1/predict', {}))) return 'skip: no /v1/predict';
+  const page = await freshPage();
+  const mapUrls = [];
+  page.on('request', (req) => { if (/\/v1\/maps\//.test(req.url())) mapUrls.push(req.url()); });
+  await ready(page, '/?wait_s=60');
+  await page.check('input[name=velocity_by][value=process]');
+  await page.selectOption('#gas', 'nitrogen');
+  await page.selectOption('#mode', 'exact');
+  await page.click('#submit');
+  await page.waitForFunction(() => ['done', 'error'].includes(document.body.dataset.state), null, { timeout: SOLVE_TIMEOUT_MS });
+  expect(await page.evaluate(() => document.body.dataset.state) === 'done', `no result: ${await page.textContent('#form-error')}`);
+  const api = await (await fetch(BASE + '/v1/predict', { method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ substrate: 'pa6', particle: { material: 'Cu' }, diameter_um: 30, mode: 'cached',
+      process: { gas: 'nitrogen', pressure_mpa: 0.7, temperature_c: 25, nozzle: 'generic-low-pressure', standoff_mm: 30 } }) })).json();
+  expect((await page.textContent('#r-vin')) === `${api.velocity_m_s.toFixed(1)} m/s`, `impact velocity ${await page.textContent('#r-vin')} vs the API's ${api.velocity_m_s}`);
+  await page.waitForFunction(() => ['drawn', 'none'].includes(document.body.dataset.map), null, { timeout: 15000 });
+  const last = mapUrls[mapUrls.length - 1] || '';
+  expect(/gas=nitrogen/.test(last) && /pressure_mpa=0\.7/.test(last) && !/velocity_m_s=/.test(last), `map asked: ${last}`);
+  expect(await page.evaluate(() => document.body.dataset.map) === 'drawn', `map: ${await page.textContent('#map-status')}`);
+  expect(/nitrogen/.test(await page.textContent('#map-sub')), 'the map title names the settings');
+  expect(page.problems.length === 0, page.problems.join('; '));
+  await page.close();
+});
+
+test('powder (real API): D10/D50/D90 gives the fractions and the sizes that deposit on the main card, warnings in words', async () => {
+  if (!(await hasRoute('POST', '/v1/predict', {}))) return 'skip: no /v1/predict';
+  const page = await freshPage();
+  await ready(page, '/?wait_s=60');
+  await page.check('input[name=size_by][value=psd]');
+  await page.click('#submit');
+  await page.waitForFunction(() => ['done', 'error'].includes(document.body.dataset.state), null, { timeout: SOLVE_TIMEOUT_MS });
+  expect(await page.evaluate(() => document.body.dataset.state) === 'done', `no result: ${await page.textContent('#form-error')}`);
+  expect(await page.isVisible('#powder'), 'the powder block is on the main card');
+  const api = await (await fetch(BASE + '/v1/predict', { method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ substrate: 'pa6', particle: { material: 'Cu' }, psd: { d10_um: 22, d50_um: 32, d90_um: 41 },
+      velocity_m_s: 300, mode: 'cached' }) })).json();
+  const d = api.distribution;
+  expect(await page.textContent('#r-mass-dep') === `${(100 * d.mass_fraction_deposited).toFixed(1)} %`, 'mass fraction');
+  expect(await page.textContent('#r-number-dep') === `${(100 * d.number_fraction_deposited).toFixed(1)} %`, 'number fraction');
+  expect(await page.locator('#sizes tbody tr').count() === d.sizes.length, 'one row per size slice');
+  const warns = await page.locator('#warnings li').allTextContents();
+  expect(warns.some((w) => /^PROVISIONAL material data/.test(w)), `the provisional warning is shown: ${warns.join(' | ')}`);
+  expect(!warns.some((w) => /psd\.|_fraction_|_um\b|_m_s\b/.test(w)), `warnings name API members: ${warns.join(' | ')}`);
+  expect(page.problems.length === 0, page.problems.join('; '));
+  await page.close();
+});
+
 /* ---------------- runner ---------------- */
 
 async function main() {
