@@ -175,10 +175,12 @@ enum MHD_Result pd_api_materials(pd_request *req)
     const pd_substrates *subs = &req->srv->substrates;
     cJSON *j = cJSON_CreateObject(), *sa = cJSON_AddArrayToObject(j, "substrates"),
           *pa = cJSON_AddArrayToObject(j, "particles");
-    for (size_t i = 0; i < subs->n; i++) pd_json_add(sa, NULL, substrate_doc(&subs->v[i]));
+    for (size_t i = 0; i < subs->n; i++)
+        pd_json_add(sa, NULL, substrate_doc(&subs->v[i]));
     size_t n;
     const pd_particle *all = pd_particle_all(&n);
-    for (size_t i = 0; i < n; i++) pd_json_add(pa, NULL, particle_doc(&all[i]));
+    for (size_t i = 0; i < n; i++)
+        pd_json_add(pa, NULL, particle_doc(&all[i]));
     return pd_http_send_json(req, 200, j);
 }
 
@@ -244,12 +246,13 @@ static char *add_job_metrics(pd_server *srv, char *text, size_t *len)
     pd_server_cache_return(srv, c);
     if (rc) return text;
     char extra[640];
-    int n = snprintf(extra, sizeof extra,
-                     "# HELP polydep_jobs Jobs not yet finished, by kind (point: one solve; map: a grid or a "
-                     "powder query's points) and state.\n# TYPE polydep_jobs gauge\n"
-                     "polydep_jobs{kind=\"point\",state=\"queued\"} %ld\npolydep_jobs{kind=\"point\",state=\"running\"} %ld\n"
-                     "polydep_jobs{kind=\"map\",state=\"queued\"} %ld\npolydep_jobs{kind=\"map\",state=\"running\"} %ld\n",
-                     q[0], r[0], q[1], r[1]);
+    int n = snprintf(
+        extra, sizeof extra,
+        "# HELP polydep_jobs Jobs not yet finished, by kind (point: one solve; map: a grid or a "
+        "powder query's points) and state.\n# TYPE polydep_jobs gauge\n"
+        "polydep_jobs{kind=\"point\",state=\"queued\"} %ld\npolydep_jobs{kind=\"point\",state=\"running\"} %ld\n"
+        "polydep_jobs{kind=\"map\",state=\"queued\"} %ld\npolydep_jobs{kind=\"map\",state=\"running\"} %ld\n",
+        q[0], r[0], q[1], r[1]);
     return n < 0 || (size_t)n >= sizeof extra ? text : append_text(text, len, extra, (size_t)n);
 }
 

@@ -1,8 +1,8 @@
 /* http.c — libmicrohttpd glue: body collection with a limit, responses, problem documents, logging.
  *
  * MHD calls the access handler once after the headers, once per body piece and once at the end
- * (the libmicrohttpd manual, MHD_AccessHandlerCallback). We collect the body ourselves (JSON, not form data, so no PostProcessor),
- * stop copying past the limit and answer 413 at the end, and dispatch to routes.c only when the whole
+ * (the libmicrohttpd manual, MHD_AccessHandlerCallback). We collect the body ourselves (JSON, not form data, so no
+ * PostProcessor), stop copying past the limit and answer 413 at the end, and dispatch to routes.c only when the whole
  * request is in. Handlers never block: a solve goes to the worker pool. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -23,11 +23,9 @@ double pd_monotonic_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *content_type,
-                             const char *body, size_t len)
+enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *content_type, const char *body, size_t len)
 {
-    struct MHD_Response *resp =
-        MHD_create_response_from_buffer(len, (void *)body, MHD_RESPMEM_MUST_COPY);
+    struct MHD_Response *resp = MHD_create_response_from_buffer(len, (void *)body, MHD_RESPMEM_MUST_COPY);
     if (!resp) return MHD_NO;
     MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, content_type);
     MHD_add_response_header(resp, "Cache-Control", req->cache_control ? req->cache_control : "no-store");
@@ -62,21 +60,36 @@ enum MHD_Result pd_http_send_json(pd_request *req, unsigned status, cJSON *json)
 const char *pd_http_status_title(unsigned status)
 {
     switch (status) {
-    case 400: return "Bad Request";
-    case 401: return "Unauthorized";
-    case 403: return "Forbidden";
-    case 404: return "Not Found";
-    case 405: return "Method Not Allowed";
-    case 409: return "Conflict";
-    case 413: return "Content Too Large";
-    case 414: return "URI Too Long";
-    case 415: return "Unsupported Media Type";
-    case 422: return "Unprocessable Content";
-    case 429: return "Too Many Requests";
-    case 500: return "Internal Server Error";
-    case 501: return "Not Implemented";
-    case 503: return "Service Unavailable";
-    default: return "Error";
+    case 400:
+        return "Bad Request";
+    case 401:
+        return "Unauthorized";
+    case 403:
+        return "Forbidden";
+    case 404:
+        return "Not Found";
+    case 405:
+        return "Method Not Allowed";
+    case 409:
+        return "Conflict";
+    case 413:
+        return "Content Too Large";
+    case 414:
+        return "URI Too Long";
+    case 415:
+        return "Unsupported Media Type";
+    case 422:
+        return "Unprocessable Content";
+    case 429:
+        return "Too Many Requests";
+    case 500:
+        return "Internal Server Error";
+    case 501:
+        return "Not Implemented";
+    case 503:
+        return "Service Unavailable";
+    default:
+        return "Error";
     }
 }
 
@@ -109,7 +122,8 @@ int pd_http_is_json(pd_request *req)
 {
     const char *ct = MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
     if (!ct) return 0;
-    while (*ct == ' ') ct++;
+    while (*ct == ' ')
+        ct++;
     size_t n = strlen("application/json");
     return strncasecmp(ct, "application/json", n) == 0 && (ct[n] == '\0' || ct[n] == ';' || ct[n] == ' ');
 }
@@ -158,9 +172,8 @@ static unsigned body_limit_for(const pd_server *srv, const char *url)
     return strcmp(url, "/v1/predict/batch") == 0 ? srv->cfg.batch_body_limit : srv->cfg.body_limit;
 }
 
-enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url,
-                               const char *method, const char *version, const char *upload_data,
-                               size_t *upload_data_size, void **req_cls)
+enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url, const char *method,
+                               const char *version, const char *upload_data, size_t *upload_data_size, void **req_cls)
 {
     pd_server *srv = cls;
     pd_request *req = *req_cls;
@@ -224,8 +237,7 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
     return pd_routes_dispatch(req);
 }
 
-void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
-                       enum MHD_RequestTerminationCode toe)
+void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls, enum MHD_RequestTerminationCode toe)
 {
     pd_request *req = *req_cls;
     (void)cls;

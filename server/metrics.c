@@ -12,16 +12,24 @@
 #include "polydep/version.h"
 #include "version.h"
 
-static const double latency_bounds[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
-                                        0.1,    0.25,  0.5,    1,     2.5,  5,     10};
+static const double latency_bounds[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10};
 static const double solve_bounds[] = {0.1, 0.25, 0.5, 1, 2.5, 5, 10, 25, 50, 100, 250, 500};
-static const char *const route_names[PD_METRICS_ROUTES] = {
-    "other", "/healthz", "/readyz", "/metrics", "/openapi.json", "/v1/version", "/v1/predict",
-    "/v1/predict/batch", "/v1/jobs/{id}", "/v1/maps", "/v1/maps/{substrate}", "/v1/materials",
-    "/v1/materials/{id}"};
+static const char *const route_names[PD_METRICS_ROUTES] = {"other",
+                                                           "/healthz",
+                                                           "/readyz",
+                                                           "/metrics",
+                                                           "/openapi.json",
+                                                           "/v1/version",
+                                                           "/v1/predict",
+                                                           "/v1/predict/batch",
+                                                           "/v1/jobs/{id}",
+                                                           "/v1/maps",
+                                                           "/v1/maps/{substrate}",
+                                                           "/v1/materials",
+                                                           "/v1/materials/{id}"};
 /* Every status the server answers with (schema/openapi.json); 0: any other. */
 static const unsigned codes[PD_METRICS_CODES] = {200, 202, 400, 401, 403, 404, 405, 409,
-                                                  413, 415, 422, 431, 500, 503, 0,   0};
+                                                 413, 415, 422, 431, 500, 503, 0,   0};
 #define N_CODES 14
 
 void pd_metrics_init(pd_metrics *m)
@@ -52,7 +60,8 @@ int pd_metrics_route(const char *method, const char *path)
 void pd_metrics_observe(pd_histogram *h, double seconds)
 {
     int b = 0;
-    while (b < h->n && seconds > h->bounds[b]) b++;
+    while (b < h->n && seconds > h->bounds[b])
+        b++;
     atomic_fetch_add(&h->counts[b], 1);
     atomic_fetch_add(&h->sum_us, (unsigned long long)(seconds * 1e6));
 }
@@ -133,11 +142,13 @@ static void process_metrics(out_t *o, double start_time_unix_s)
     unsigned long vm_pages = 0, rss_pages = 0;
     if (f) {
         if (fscanf(f, "%lu %lu", &vm_pages, &rss_pages) == 2 && page > 0) {
-            put(o, "# HELP process_resident_memory_bytes Resident memory size in bytes.\n"
-                   "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes %lu\n",
+            put(o,
+                "# HELP process_resident_memory_bytes Resident memory size in bytes.\n"
+                "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes %lu\n",
                 rss_pages * (unsigned long)page);
-            put(o, "# HELP process_virtual_memory_bytes Virtual memory size in bytes.\n"
-                   "# TYPE process_virtual_memory_bytes gauge\nprocess_virtual_memory_bytes %lu\n",
+            put(o,
+                "# HELP process_virtual_memory_bytes Virtual memory size in bytes.\n"
+                "# TYPE process_virtual_memory_bytes gauge\nprocess_virtual_memory_bytes %lu\n",
                 vm_pages * (unsigned long)page);
         }
         fclose(f);
@@ -152,10 +163,10 @@ static void process_metrics(out_t *o, double start_time_unix_s)
          * utime and stime fields 14 and 15 */
         const char *p = strrchr(buf, ')');
         unsigned long ut = 0, stt = 0;
-        if (p && tick > 0 &&
-            sscanf(p + 1, " %*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &stt) == 2)
-            put(o, "# HELP process_cpu_seconds_total Total user and system CPU time spent in seconds.\n"
-                   "# TYPE process_cpu_seconds_total counter\nprocess_cpu_seconds_total %.2f\n",
+        if (p && tick > 0 && sscanf(p + 1, " %*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &stt) == 2)
+            put(o,
+                "# HELP process_cpu_seconds_total Total user and system CPU time spent in seconds.\n"
+                "# TYPE process_cpu_seconds_total counter\nprocess_cpu_seconds_total %.2f\n",
                 (double)(ut + stt) / (double)tick);
     }
     DIR *d = opendir("/proc/self/fd");
@@ -164,15 +175,21 @@ static void process_metrics(out_t *o, double start_time_unix_s)
         for (struct dirent *e = readdir(d); e; e = readdir(d))
             if (e->d_name[0] != '.') fds++;
         closedir(d);
-        put(o, "# HELP process_open_fds Number of open file descriptors.\n# TYPE process_open_fds gauge\n"
-               "process_open_fds %ld\n", fds - 1); /* less the one opendir holds */
+        put(o,
+            "# HELP process_open_fds Number of open file descriptors.\n# TYPE process_open_fds gauge\n"
+            "process_open_fds %ld\n",
+            fds - 1); /* less the one opendir holds */
     }
     struct rlimit rl;
     if (getrlimit(RLIMIT_NOFILE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
-        put(o, "# HELP process_max_fds Maximum number of open file descriptors.\n# TYPE process_max_fds gauge\n"
-               "process_max_fds %llu\n", (unsigned long long)rl.rlim_cur);
-    put(o, "# HELP process_start_time_seconds Start time of the process since unix epoch in seconds.\n"
-           "# TYPE process_start_time_seconds gauge\nprocess_start_time_seconds %.3f\n", start_time_unix_s);
+        put(o,
+            "# HELP process_max_fds Maximum number of open file descriptors.\n# TYPE process_max_fds gauge\n"
+            "process_max_fds %llu\n",
+            (unsigned long long)rl.rlim_cur);
+    put(o,
+        "# HELP process_start_time_seconds Start time of the process since unix epoch in seconds.\n"
+        "# TYPE process_start_time_seconds gauge\nprocess_start_time_seconds %.3f\n",
+        start_time_unix_s);
 }
 
 static void counter(out_t *o, const char *name, const char *help, unsigned long long v)
@@ -197,8 +214,10 @@ char *pd_metrics_render(pd_metrics *m, size_t *len)
             unsigned long long v = atomic_load(&m->requests_by_code[r][c]);
             if (!v) continue;
             char code[16];
-            if (codes[c]) snprintf(code, sizeof code, "%u", codes[c]);
-            else snprintf(code, sizeof code, "other");
+            if (codes[c])
+                snprintf(code, sizeof code, "%u", codes[c]);
+            else
+                snprintf(code, sizeof code, "other");
             put(&o, "polydep_http_requests_total{route=\"%s\",code=\"%s\"} %llu\n", route_names[r], code, v);
         }
     }
@@ -216,8 +235,7 @@ char *pd_metrics_render(pd_metrics *m, size_t *len)
             atomic_load(&m->cache_interpolated));
     counter(&o, "polydep_cache_misses_total", "Predictions that needed the solver (or were refused in cached mode).",
             atomic_load(&m->cache_misses));
-    counter(&o, "polydep_solves_total", "Impact solves finished (successfully or not).",
-            atomic_load(&m->solves_total));
+    counter(&o, "polydep_solves_total", "Impact solves finished (successfully or not).", atomic_load(&m->solves_total));
     counter(&o, "polydep_solves_failed_total", "Impact solves that failed.", atomic_load(&m->solves_failed));
     counter(&o, "polydep_solves_canceled_total", "Impact solves canceled before finishing.",
             atomic_load(&m->solves_canceled));
@@ -226,14 +244,16 @@ char *pd_metrics_render(pd_metrics *m, size_t *len)
     counter(&o, "polydep_queue_rejected_total", "Misses refused with 503 because the queue was full.",
             atomic_load(&m->rejected_full));
     gauge(&o, "polydep_solves_running", "Impact solves running now.", atomic_load(&m->solves_running));
-    put(&o, "# HELP polydep_queue_depth Solves waiting for a worker, by priority.\n"
-            "# TYPE polydep_queue_depth gauge\n"
-            "polydep_queue_depth{priority=\"interactive\"} %d\npolydep_queue_depth{priority=\"background\"} %d\n",
+    put(&o,
+        "# HELP polydep_queue_depth Solves waiting for a worker, by priority.\n"
+        "# TYPE polydep_queue_depth gauge\n"
+        "polydep_queue_depth{priority=\"interactive\"} %d\npolydep_queue_depth{priority=\"background\"} %d\n",
         atomic_load(&m->queue_interactive), atomic_load(&m->queue_background));
     histogram(&o, "polydep_solve_duration_seconds", "Wall time of one impact solve.", &m->solve_time);
-    put(&o, "# HELP polydep_build_info The build: release, git revision, solver model version (value 1).\n"
-            "# TYPE polydep_build_info gauge\n"
-            "polydep_build_info{version=\"%s\",git_revision=\"%s\",solver_model_version=\"%s\"} 1\n",
+    put(&o,
+        "# HELP polydep_build_info The build: release, git revision, solver model version (value 1).\n"
+        "# TYPE polydep_build_info gauge\n"
+        "polydep_build_info{version=\"%s\",git_revision=\"%s\",solver_model_version=\"%s\"} 1\n",
         PD_VERSION, pd_git_revision(), PD_SOLVER_MODEL_VERSION);
     process_metrics(&o, m->start_time_unix_s);
     if (o.oom) {

@@ -18,8 +18,8 @@ static char *energy_json(const pd_impact_energy *e)
     return text;
 }
 
-pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double),
-                         void *progress_ctx, pd_cache_result *out, pd_error *err)
+pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double), void *progress_ctx,
+                         pd_cache_result *out, pd_error *err)
 {
     const pd_server *srv = solver_ctx;
     const pd_substrate *sub = pd_substrates_find(&srv->substrates, k->substrate);

@@ -1,8 +1,8 @@
 /* validate.h — strict input: JSON request bodies to typed queries, or a problem naming the field.
  *
- * cJSON is lenient (duplicate keys, case-insensitive lookups, 1e999 as infinity), so the checks are ours: the body must be one JSON object, every member known, of the right type,
- * finite, in its physical range, and not repeated. Pure functions: no I/O, no server state, so the fuzz
- * targets can call them directly. */
+ * cJSON is lenient (duplicate keys, case-insensitive lookups, 1e999 as infinity), so the checks are ours: the body must
+ * be one JSON object, every member known, of the right type, finite, in its physical range, and not repeated. Pure
+ * functions: no I/O, no server state, so the fuzz targets can call them directly. */
 #ifndef PD_VALIDATE_H
 #define PD_VALIDATE_H
 #include <stddef.h>
@@ -34,8 +34,8 @@ typedef enum pd_mode { PD_MODE_AUTO, PD_MODE_CACHED, PD_MODE_EXACT } pd_mode;
 
 typedef struct pd_query {
     char substrate[32];
-    char particle[16];       /* preset id ("Cu"), or "" when the density was given */
-    double density_g_cm3;    /* the preset's, or the given one */
+    char particle[16];    /* preset id ("Cu"), or "" when the density was given */
+    double density_g_cm3; /* the preset's, or the given one */
     double diameter_um;
     double velocity_m_s;
     pd_mode mode;

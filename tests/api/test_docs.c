@@ -14,8 +14,8 @@ PD_TEST(api_docs, openapi_materials_and_metrics)
     PD_EXPECT_INT(svc_get(&d, "/openapi.json", &r, &j), 200, "GET /openapi.json");
     PD_EXPECT(!strcmp(svc_str(j, "openapi"), "3.1.0"), "openapi version: %.100s", r.body);
     const cJSON *paths = cJSON_GetObjectItemCaseSensitive(j, "paths");
-    const char *want[] = {"/v1/predict", "/v1/predict/batch", "/v1/jobs/{id}", "/v1/maps/{substrate}", "/v1/maps",
-                          "/v1/materials", "/metrics"};
+    const char *want[] = {"/v1/predict", "/v1/predict/batch", "/v1/jobs/{id}", "/v1/maps/{substrate}",
+                          "/v1/maps",    "/v1/materials",     "/metrics"};
     for (int i = 0; i < 7; i++)
         PD_EXPECT(cJSON_GetObjectItemCaseSensitive(paths, want[i]) != NULL, "OpenAPI documents %s", want[i]);
     cJSON_Delete(j), pd_http_reply_free(&r);
@@ -44,17 +44,20 @@ PD_TEST(api_docs, openapi_materials_and_metrics)
     PD_EXPECT_NEAR(svc_num(j, "density_g_cm3"), 7.31, 0, "Sn density");
     cJSON_Delete(j), pd_http_reply_free(&r);
     PD_EXPECT_INT(svc_get(&d, "/v1/materials/pa6", &r, &j), 200, "GET /v1/materials/pa6");
-    PD_EXPECT(cJSON_IsObject(cJSON_GetObjectItemCaseSensitive(j, "parameter_set")), "pa6 parameter set: %.200s", r.body);
+    PD_EXPECT(cJSON_IsObject(cJSON_GetObjectItemCaseSensitive(j, "parameter_set")), "pa6 parameter set: %.200s",
+              r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
 
     PD_EXPECT_INT(svc_get(&d, "/metrics", &r, NULL), 200, "GET /metrics");
     PD_EXPECT(strstr(r.content_type, "text/plain") && strstr(r.content_type, "version=0.0.4"), "type %s",
               r.content_type);
-    PD_EXPECT(strstr(r.body, "# TYPE polydep_http_request_duration_seconds histogram\n") &&
-                  strstr(r.body, "polydep_http_request_duration_seconds_bucket{route=\"/v1/materials/{id}\",le=\"+Inf\"} 3\n") &&
-                  strstr(r.body, "polydep_http_requests_total{route=\"/v1/materials/{id}\",code=\"200\"} 3\n") &&
-                  strstr(r.body, "polydep_queue_depth{priority=\"background\"} 0\n"),
-              "metrics text: %.600s", r.body);
+    PD_EXPECT(
+        strstr(r.body, "# TYPE polydep_http_request_duration_seconds histogram\n") &&
+            strstr(r.body,
+                   "polydep_http_request_duration_seconds_bucket{route=\"/v1/materials/{id}\",le=\"+Inf\"} 3\n") &&
+            strstr(r.body, "polydep_http_requests_total{route=\"/v1/materials/{id}\",code=\"200\"} 3\n") &&
+            strstr(r.body, "polydep_queue_depth{priority=\"background\"} 0\n"),
+        "metrics text: %.600s", r.body);
     pd_http_reply_free(&r);
     PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
     pd_daemon_cleanup(&d);
