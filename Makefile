@@ -1,24 +1,35 @@
 # polydep — one entry point: deps, all, test, verify, bench, run, clean.
 #
-# Sources are found by wildcard, so a new module is a new file pair and nothing else:
-#   solver/*.c          -> $(B)/libpolydep.a   (physics; no HTTP, no JSON, no SQL)
-#   server/*.c          -> $(B)/libpdserver.a  (everything but the two mains)
+# Sources are found by wildcard, so a new module is a new file pair and nothing else. The folders are the
+# layers (docs/architecture.md); each is compiled with only the include paths it may use, so an include
+# across a forbidden arrow fails the build:
+#   solver/*.c          -> $(B)/libpolydep.a   (physics; -Iinclude only: no HTTP, no JSON, no SQL)
+#   core/*.c            -> $(B)/libpdcore.a    (what daemon and CLI share; -Iinclude -Icore)
+#   server/*.c          -> $(B)/libpdserver.a  (the daemon; -Iinclude -Icore -Iserver; libmicrohttpd)
+#   cli/*.c             -> $(B)/libpdcli.a     (the CLI's commands; -Iinclude -Icore -Icli)
 #   server/polydepd.c   -> $(B)/polydepd       (the HTTP daemon)
-#   server/polydep.c    -> $(B)/polydep        (the command-line tool)
+#   cli/polydep.c       -> $(B)/polydep        (the command-line tool; links no libmicrohttpd)
 #   tests/unit/*.c tests/api/*.c + tests/harness.c -> $(B)/run_tests
 #   tests/bench/*.c     -> $(B)/bench_*         (one binary each)
 # Files under schema/ and server/web/ are compiled into the binaries by schema/embed.sh.
 # `make B=build-asan SAN=1` builds the same tree with AddressSanitizer + UBSan.
 
 B        ?= build
-PKGS     := libmicrohttpd libcjson sqlite3 gsl
+CORE_PKGS := libcjson sqlite3 gsl
+PKGS     := libmicrohttpd $(CORE_PKGS)
 TESTPKGS := libcurl
 GIT_REV  := $(shell git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
 
 CC       ?= cc
 OPT      ?= -O2 -g
 WARN     := -std=c11 -Wall -Wextra -Wpedantic -Werror
-CPPFLAGS := -Iinclude -Iserver -Itests -I$(B)/gen -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE
+CPPFLAGS := -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE
+# The include paths of each layer (see the top of this file); tests and benchmarks see every layer.
+INC_solver := -Iinclude
+INC_core   := $(INC_solver) -Icore
+INC_server := $(INC_core) -Iserver
+INC_cli    := $(INC_core) -Icli
+INC_tests  := $(INC_core) -Iserver -Icli -Itests
 ifeq ($(SAN),1)
 OPT      := -O1 -g -fno-omit-frame-pointer
 SANFLAGS := -fsanitize=address,undefined -fno-sanitize-recover=undefined
@@ -35,14 +46,17 @@ SANFLAGS := -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=un
 endif
 PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS) $(TESTPKGS) 2>/dev/null)
 PKG_LIBS   := $(shell pkg-config --libs $(PKGS) 2>/dev/null)
+CORE_LIBS  := $(shell pkg-config --libs $(CORE_PKGS) 2>/dev/null) -lpthread -lm
 TEST_LIBS  := $(shell pkg-config --libs $(TESTPKGS) 2>/dev/null)
 CFLAGS   += $(WARN) $(OPT) $(SANFLAGS) $(PKG_CFLAGS) -MMD -MP
 LDFLAGS  += $(SANFLAGS)
 LDLIBS   := $(PKG_LIBS) -lpthread -lm
 
 SOLVER_SRC := $(wildcard solver/*.c)
-MAINS      := server/polydepd.c server/polydep.c
+MAINS      := server/polydepd.c cli/polydep.c
+CORE_SRC   := $(wildcard core/*.c)
 SERVER_SRC := $(filter-out $(MAINS),$(wildcard server/*.c))
+CLI_SRC    := $(filter-out $(MAINS),$(wildcard cli/*.c))
 TEST_SRC   := tests/harness.c $(wildcard tests/unit/*.c) $(wildcard tests/api/*.c)
 BENCH_SRC  := $(wildcard tests/bench/*.c)
 EMBED_IN   := $(sort $(wildcard schema/migrations/*.sql) $(wildcard schema/materials/*.json) \
@@ -50,7 +64,9 @@ EMBED_IN   := $(sort $(wildcard schema/migrations/*.sql) $(wildcard schema/mater
 
 obj = $(patsubst %.c,$(B)/obj/%.o,$(1))
 SOLVER_OBJ := $(call obj,$(SOLVER_SRC))
-SERVER_OBJ := $(call obj,$(SERVER_SRC)) $(B)/obj/gen/embedded.o
+CORE_OBJ   := $(call obj,$(CORE_SRC)) $(B)/obj/gen/embedded.o
+SERVER_OBJ := $(call obj,$(SERVER_SRC))
+CLI_OBJ    := $(call obj,$(CLI_SRC))
 TEST_OBJ   := $(call obj,$(TEST_SRC))
 BENCH_BIN  := $(patsubst tests/bench/%.c,$(B)/bench_%,$(BENCH_SRC))
 
@@ -61,31 +77,52 @@ FUZZ_SECONDS ?= 60
 
 $(B)/libpolydep.a: $(SOLVER_OBJ)
 	@mkdir -p $(@D); rm -f $@; ar rcs $@ $^
+$(B)/libpdcore.a: $(CORE_OBJ)
+	@mkdir -p $(@D); rm -f $@; ar rcs $@ $^
 $(B)/libpdserver.a: $(SERVER_OBJ)
 	@mkdir -p $(@D); rm -f $@; ar rcs $@ $^
-$(B)/polydepd: $(B)/obj/server/polydepd.o $(B)/libpdserver.a $(B)/libpolydep.a
+$(B)/libpdcli.a: $(CLI_OBJ)
+	@mkdir -p $(@D); rm -f $@; ar rcs $@ $^
+# Archives in the order of the arrows: a layer before the layers it uses.
+SERVER_LIBS := $(B)/libpdserver.a $(B)/libpdcore.a $(B)/libpolydep.a
+CLI_LIBS    := $(B)/libpdcli.a $(B)/libpdcore.a $(B)/libpolydep.a
+ALL_LIBS    := $(B)/libpdserver.a $(B)/libpdcli.a $(B)/libpdcore.a $(B)/libpolydep.a
+$(B)/polydepd: $(B)/obj/server/polydepd.o $(SERVER_LIBS)
 	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
-$(B)/polydep: $(B)/obj/server/polydep.o $(B)/libpdserver.a $(B)/libpolydep.a
-	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
-$(B)/run_tests: $(TEST_OBJ) $(B)/libpdserver.a $(B)/libpolydep.a
+$(B)/polydep: $(B)/obj/cli/polydep.o $(CLI_LIBS)
+	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(CORE_LIBS)
+$(B)/run_tests: $(TEST_OBJ) $(ALL_LIBS)
 	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS) $(TEST_LIBS)
-$(B)/bench_%: $(B)/obj/tests/bench/%.o $(B)/libpdserver.a $(B)/libpolydep.a
+$(B)/bench_%: $(B)/obj/tests/bench/%.o $(ALL_LIBS)
 	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -o $@ $^ $(LDLIBS)
 # Fuzz targets: tests/fuzz/fuzz_NAME.c -> $(B)/fuzz_NAME (build with B=build-fuzz SAN=fuzz; see fuzz-build).
-$(B)/fuzz_%: $(B)/obj/tests/fuzz/fuzz_%.o $(B)/libpdserver.a $(B)/libpolydep.a
+$(B)/fuzz_%: $(B)/obj/tests/fuzz/fuzz_%.o $(ALL_LIBS)
 	@echo "  LINK  $@"; $(CC) $(LDFLAGS) -fsanitize=fuzzer -o $@ $^ $(LDLIBS)
 # Allocation-failure build of the daemon (tests/alloc/): malloc, calloc, realloc and strdup wrapped at link
 # time so PD_ALLOC_FAIL=N fails the Nth allocation (curl's torture idea); no call site is edited.
 TORTURE_WRAP := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
-$(B)/polydepd_torture: $(B)/obj/server/polydepd.o $(B)/obj/tests/alloc/failmalloc.o $(B)/libpdserver.a $(B)/libpolydep.a
+$(B)/polydepd_torture: $(B)/obj/server/polydepd.o $(B)/obj/tests/alloc/failmalloc.o $(SERVER_LIBS)
 	@echo "  LINK  $@"; $(CC) $(LDFLAGS) $(TORTURE_WRAP) -o $@ $^ $(LDLIBS)
 
-$(B)/obj/%.o: %.c
+# One rule per layer, each with its own include paths.
+$(B)/obj/solver/%.o: solver/%.c
 	@mkdir -p $(@D)
-	@echo "  CC    $<"; $(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+	@echo "  CC    $<"; $(CC) $(INC_solver) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+$(B)/obj/core/%.o: core/%.c
+	@mkdir -p $(@D)
+	@echo "  CC    $<"; $(CC) $(INC_core) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+$(B)/obj/server/%.o: server/%.c
+	@mkdir -p $(@D)
+	@echo "  CC    $<"; $(CC) $(INC_server) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+$(B)/obj/cli/%.o: cli/%.c
+	@mkdir -p $(@D)
+	@echo "  CC    $<"; $(CC) $(INC_cli) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+$(B)/obj/tests/%.o: tests/%.c
+	@mkdir -p $(@D)
+	@echo "  CC    $<"; $(CC) $(INC_tests) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
 # The version object carries the git revision; rebuild it whenever the revision changes.
-$(B)/obj/server/version.o: CPPFLAGS += -DPD_GIT_REV='"$(GIT_REV)"'
-$(B)/obj/server/version.o: $(B)/gen/git_rev.txt
+$(B)/obj/core/version.o: CPPFLAGS += -DPD_GIT_REV='"$(GIT_REV)"'
+$(B)/obj/core/version.o: $(B)/gen/git_rev.txt
 $(B)/gen/git_rev.txt: FORCE
 	@mkdir -p $(@D); echo '$(GIT_REV)' | cmp -s - $@ || echo '$(GIT_REV)' > $@
 FORCE:
@@ -97,7 +134,7 @@ $(B)/gen/embedded.c: schema/embed.sh $(EMBED_IN) Makefile
 	@mkdir -p $(@D); sh schema/embed.sh $(EMBED_IN) > $@.tmp && mv $@.tmp $@
 $(B)/obj/gen/embedded.o: $(B)/gen/embedded.c
 	@mkdir -p $(@D)
-	@echo "  CC    $<"; $(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+	@echo "  CC    $<"; $(CC) $(INC_core) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
 
 deps:
 	@sh tests/deps.sh
@@ -147,7 +184,8 @@ run: deps all
 	$(B)/polydepd --listen 127.0.0.1:8080 --db var/polydep.db
 
 format:
-	clang-format -i $(wildcard include/polydep/*.h solver/*.[ch] server/*.[ch] tests/*.[ch] tests/*/*.[ch])
+	clang-format -i $(wildcard include/polydep/*.h solver/*.[ch] core/*.[ch] server/*.[ch] cli/*.[ch] \
+	    tests/*.[ch] tests/*/*.[ch])
 
 clean:
 	rm -rf build build-asan build-tsan build-fuzz

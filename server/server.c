@@ -70,8 +70,7 @@ pd_status pd_server_data_generation(pd_server *srv, pd_cache *c, uint64_t *gen, 
 pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double density_kg_m3, double diameter_m,
                         double velocity_m_s, pd_cache_key *k, pd_error *err)
 {
-    return pd_cache_key_make(sub->id, sub->version, PD_SOLVER_MODEL_VERSION, srv->cfg.mesh,
-                             density_kg_m3, diameter_m, velocity_m_s, k, err);
+    return pd_solve_key(sub, srv->cfg.mesh, density_kg_m3, diameter_m, velocity_m_s, k, err);
 }
 
 /* On the first start (no 'seeded' row in meta): record the material sets and queue the paper's PA6 map
@@ -134,7 +133,7 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
         (rc = pd_memo_create(4096, 2u << 20, &srv->nozzle_memo, err)))
         return rc;
 
-    pd_pool_config pc = {cfg->db_path, cfg->workers, cfg->queue_limit, pd_solve_point, srv, &srv->metrics};
+    pd_pool_config pc = {cfg->db_path, cfg->workers, cfg->queue_limit, pd_solve_point, &srv->substrates, &srv->metrics};
     if ((rc = pd_pool_start(&pc, &srv->pool, err))) return rc;
     pd_cache *c = pd_server_cache(srv, err);
     if (!c) return PD_EIO;

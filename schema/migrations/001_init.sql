@@ -1,5 +1,5 @@
 -- 001_init: bookkeeping. Each file in schema/migrations/ is applied once, in order, inside one
--- transaction, and PRAGMA user_version is set to its number (server/db.c).
+-- transaction, and PRAGMA user_version is set to its number (core/db.c).
 CREATE TABLE IF NOT EXISTS meta (
     key   TEXT PRIMARY KEY,
     value TEXT NOT NULL

@@ -1,6 +1,6 @@
 -- 003_jobs: accepted work that must survive a restart. kind 'point' (one solve behind a 202) or 'map'
 -- (a grid precompute); spec is the job's canonical input as JSON; done/failed count finished points.
--- On start, jobs still 'queued' or 'running' are queued again (server/jobs.c).
+-- On start, jobs still 'queued' or 'running' are queued again (core/jobs.c).
 CREATE TABLE jobs (
     id         TEXT    PRIMARY KEY,
     kind       TEXT    NOT NULL CHECK (kind IN ('point', 'map')),

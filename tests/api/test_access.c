@@ -110,16 +110,16 @@ PD_TEST(access, a_short_token_is_refused_at_start)
     pd_daemon_cleanup(&d);
 }
 
-/* Every formatted string in server/ and solver/ that looks like SQL. Allowed: the migration counter in
+/* Every formatted string in solver/, core/, server/ and cli/ that looks like SQL. Allowed: the migration counter in
  * db.c ("PRAGMA user_version=%d", an integer from the binary; PRAGMA takes no parameters). */
 PD_TEST(access, sql_is_never_formatted_from_values)
 {
-    static const char *const dirs[] = {"server", "solver"};
+    static const char *const dirs[] = {"solver", "core", "server", "cli"};
     static const char *const sql_words[] = {"SELECT", "INSERT", "UPDATE", "DELETE", "CREATE", "PRAGMA", "BEGIN",
                                             "REPLACE", "DROP", "ALTER", "WHERE"};
     int files = 0, bad = 0;
     char first[1024] = "";
-    for (size_t k = 0; k < 2; k++) {
+    for (size_t k = 0; k < sizeof dirs / sizeof dirs[0]; k++) {
         DIR *dir = opendir(dirs[k]);
         PD_EXPECT(dir != NULL, "cannot list %s/ (run from the repository root)", dirs[k]);
         struct dirent *e;

@@ -1,4 +1,4 @@
-/* test_memo.c — polydepd's in-memory memos through the real API (server/memo.h): a repeated map GET is
+/* test_memo.c — polydepd's in-memory memos through the real API (core/memo.h): a repeated map GET is
  * served from the memo (polydep_memo_hits_total moves) with the very bytes of the rendered answer in
  * JSON, CSV and SVG; a new map job's grid, cells solved while it runs, and a row written by another
  * process straight into the SQLite file all show on the next GET (never a stale body); a repeated

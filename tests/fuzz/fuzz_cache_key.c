@@ -1,4 +1,4 @@
-/* fuzz_cache_key.c — libFuzzer target: a query to its canonical cache key (server/cache.c).
+/* fuzz_cache_key.c — libFuzzer target: a query to its canonical cache key (core/cache.c).
  *
  * Two input shapes. A body starting with '{' is validated as POST /v1/predict would (validate.c) and the
  * accepted query converted to SI and keyed; any other input supplies three raw doubles (density kg/m3,

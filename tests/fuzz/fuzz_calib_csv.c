@@ -1,5 +1,5 @@
 /* fuzz_calib_csv.c — libFuzzer target: the calibration CSV reader of `polydep calibrate`
- * (server/cmd_calibrate.c, read_data, a static function: the file is included here so the reader is
+ * (cli/cmd_calibrate.c, read_data, a static function: the file is included here so the reader is
  * fuzzed as shipped, without a change to its interface).
  *
  * The input becomes one data file (written to a scratch file, as the reader opens a path), read with each
@@ -8,7 +8,7 @@
  * then consumes). stderr is muted by the runner (-close_fd_mask=2). */
 #include <stdint.h>
 #include <unistd.h>
-#include "../../server/cmd_calibrate.c"
+#include "../../cli/cmd_calibrate.c"
 
 #define CHECK(c)                                                                                   \
     do {                                                                                           \

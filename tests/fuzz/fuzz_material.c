@@ -1,4 +1,4 @@
-/* fuzz_material.c — libFuzzer target: the material-file loader (server/materials.c, pd_material_parse).
+/* fuzz_material.c — libFuzzer target: the material-file loader (core/materials.c, pd_material_parse).
  *
  * The input is passed exactly as read from a file (no terminating NUL inside the length, so ASan sees
  * any read past the end). An accepted set must be usable: finite, positive density, identifiers

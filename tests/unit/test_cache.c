@@ -1,4 +1,4 @@
-/* test_cache.c — the cache module (server/cache.h) that the daemon, `polydep map --shard` and
+/* test_cache.c — the cache module (core/cache.h) that the daemon, `polydep map --shard` and
  * `polydep merge` share: canonical keys, UPSERT, listing order, brackets for interpolation. */
 #include <math.h>
 #include <stdio.h>

@@ -1,4 +1,4 @@
-/* test_memo.c — the server's bounded memo (server/memo.h): a hit needs the same key and stamp, values
+/* test_memo.c — the server's bounded memo (core/memo.h): a hit needs the same key and stamp, values
  * round-trip byte for byte, the slot count and the byte budget are never exceeded, and four threads
  * storing and reading at once only ever read back what was stored for that key. Also pd_cache_changed,
  * the check the map memo's generation rests on: another connection's commit and this connection's own

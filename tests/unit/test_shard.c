@@ -1,4 +1,4 @@
-/* test_shard.c — merging shard databases (server/shard.c) with rows written through the cache module:
+/* test_shard.c — merging shard databases (core/shard.c) with rows written through the cache module:
  * N shards give the rows of one database, merging twice changes nothing, shards of another solver or
  * material version are refused without writing anything, a differing stored result is kept. The end-to-end
  * test with the real solver is deploy.map_shards_merge_to_one_run (tests/api/test_map.c). */

@@ -1,4 +1,4 @@
-/* commands.h — the polydep CLI's subcommands, one file each (server/cmd_NAME.c).
+/* commands.h — the polydep CLI's subcommands, one file each (cli/cmd_NAME.c).
  * Each takes argc/argv with argv[0] the command's name and returns the process exit status
  * (0 ok, 1 failure, 2 usage error). Add the prototype here and one line to the table in polydep.c. */
 #ifndef PD_COMMANDS_H

@@ -1,8 +1,9 @@
 /* cmd_map.c — `polydep map`: solve the points of a map's grid, or every Nth of them (--shard i/N), into a
  * SQLite cache file, with a progress bar on stderr (docs/deploy.md section 4). The keys are the daemon's
- * (pd_server_key: the substrate's material version, this solver's version, the mesh level), so a merged
+ * (pd_solve_key: the substrate's material version, this solver's version, the mesh level), so a merged
  * file is a cache polydepd serves from directly. Points already in --out are skipped: a preempted or
- * retried shard resumes. Solving is the server's own (solve.h); rows go through the cache (cache.h). */
+ * retried shard resumes. Keys and solving are the daemon's own (solve.h); rows go through the cache
+ * (cache.h). */
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,8 +15,8 @@
 #include "grid.h"
 #include "particles.h"
 #include "polydep/impact.h"
-#include "server.h"
 #include "solve.h"
+#include "substrates.h"
 
 typedef struct {
     long done, total, skipped, failed;
@@ -149,21 +150,20 @@ int pd_cmd_map(int argc, char **argv)
     }
     int status = 1;
     pd_cache *cache = NULL;
-    pd_server srv;
-    memset(&srv, 0, sizeof srv);
-    pd_server_config_defaults(&srv.cfg);
-    snprintf(srv.cfg.mesh, sizeof srv.cfg.mesh, "%s", pd_mesh_level_str(level));
+    pd_substrates subs;
+    memset(&subs, 0, sizeof subs);
+    const char *mesh_name = pd_mesh_level_str(level);
     if (pd_grid_resolve(&g, preset_density_kg_m3, &err)) {
         fprintf(stderr, "polydep map: %s\n", err.msg);
         status = 2;
         goto done;
     }
     long total = pd_grid_count(&g), mine = pd_grid_shard_size(&g, index, count);
-    if (pd_substrates_load(&srv.substrates, &err)) {
+    if (pd_substrates_load(&subs, &err)) {
         fprintf(stderr, "polydep map: %s\n", err.msg);
         goto done;
     }
-    const pd_substrate *sub = pd_substrates_find(&srv.substrates, substrate);
+    const pd_substrate *sub = pd_substrates_find(&subs, substrate);
     if (!sub) {
         fprintf(stderr, "polydep map: unknown substrate '%s'\n", substrate);
         status = 2;
@@ -171,7 +171,7 @@ int pd_cmd_map(int argc, char **argv)
     }
     if (dry) {
         printf("shard %ld/%ld: %ld of %ld points, substrate %s (material set %s), mesh %s\n", index, count, mine, total,
-               sub->id, sub->version, srv.cfg.mesh);
+               sub->id, sub->version, mesh_name);
         status = 0;
         goto done;
     }
@@ -187,13 +187,13 @@ int pd_cmd_map(int argc, char **argv)
         int found = 0;
         memset(&key, 0, sizeof key);
         pd_grid_point_at(&g, k, &pt);
-        pd_status rc = pd_server_key(&srv, sub, pt.density_kg_m3, pt.diameter_m, pt.velocity_m_s, &key, &err);
+        pd_status rc = pd_solve_key(sub, mesh_name, pt.density_kg_m3, pt.diameter_m, pt.velocity_m_s, &key, &err);
         if (!rc) rc = pd_cache_get(cache, &key, &res, &found, &err);
         if (!rc && found) {
             pd_cache_result_free(&res);
             bar.skipped++;
         } else if (!rc) {
-            rc = pd_solve_point(&srv, &key, on_progress, &bar, &res, &err);
+            rc = pd_solve_point(&subs, &key, on_progress, &bar, &res, &err);
             if (!rc) rc = pd_cache_put(cache, &key, &res, &err);
             if (!rc) pd_cache_result_free(&res);
         }
@@ -212,7 +212,7 @@ int pd_cmd_map(int argc, char **argv)
     status = bar.failed || bar.done != mine ? 1 : 0;
 done:
     pd_cache_close(cache);
-    pd_substrates_free(&srv.substrates);
+    pd_substrates_free(&subs);
     pd_grid_free(&g);
     return status;
 }

@@ -1,4 +1,4 @@
-/* materials.c — material parameter sets as JSON data (server/materials.h). The solver never sees JSON:
+/* materials.c — material parameter sets as JSON data (core/materials.h). The solver never sees JSON:
  * this file converts units once, at the edge, into pd_tnm_params (SI). */
 #include <cjson/cJSON.h>
 #include <errno.h>

@@ -1,5 +1,5 @@
 /* cmd_calibrate.c — `polydep calibrate`: fit TNM parameters to stress-strain curves (CSV) at several
- * rates (solver/calibrate.c) and write a material file with its provenance (server/materials.h). */
+ * rates (solver/calibrate.c) and write a material file with its provenance (core/materials.h). */
 #include <cjson/cJSON.h>
 #include <errno.h>
 #include <gsl/gsl_errno.h>

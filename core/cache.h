@@ -57,7 +57,7 @@ sqlite3 *pd_cache_db(pd_cache *c);
 
 /* *changed = 1 when the database may differ from what this connection saw at its previous call (always on
  * the first): another connection committed (PRAGMA data_version) or this one wrote rows
- * (sqlite3_total_changes64). Cheap (no table is read): for memos of rendered answers (server/memo.h). */
+ * (sqlite3_total_changes64). Cheap (no table is read): for memos of rendered answers (core/memo.h). */
 pd_status pd_cache_changed(pd_cache *c, int *changed, pd_error *err);
 
 /* Round SI inputs to the key's resolutions. Fails (PD_EINVAL) on non-finite or non-positive inputs or

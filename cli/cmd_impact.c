@@ -123,7 +123,7 @@ int pd_cmd_impact(int argc, char **argv)
         in.elastic_poisson = poisson;
         in.substrate_density_kg_m3 = 1000 * sub_density;
     } else {
-        /* a material set (server/materials.h): its TNM parameters, density and failure strain */
+        /* a material set (core/materials.h): its TNM parameters, density and failure strain */
         pd_error merr = {{0}};
         pd_status ms = pd_material_load_any(substrate, &mat, &merr);
         if (ms) {

@@ -28,7 +28,7 @@ typedef struct pd_material_set {
 
 pd_status pd_material_parse(const char *json, size_t len, pd_material_set *out, pd_error *err);
 
-/* From the embedded schema/materials/ID.json (server/embedded.h); PD_ENOTFOUND if there is none. */
+/* From the embedded schema/materials/ID.json (core/embedded.h); PD_ENOTFOUND if there is none. */
 pd_status pd_material_load_embedded(const char *id, pd_material_set *out, pd_error *err);
 
 pd_status pd_material_load_file(const char *path, pd_material_set *out, pd_error *err);

@@ -1,5 +1,5 @@
 /* substrates.c — load the substrate sets (substrates.h): every set compiled into the binary
- * (schema/materials/ID.json), parsed strictly by server/materials.c. */
+ * (schema/materials/ID.json), parsed strictly by core/materials.c. */
 #include <stdlib.h>
 #include <string.h>
 #include "materials.h"

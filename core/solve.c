@@ -5,9 +5,16 @@
 #include <stdlib.h>
 #include <string.h>
 #include "polydep/impact.h"
+#include "polydep/version.h"
 #include "jsonutil.h"
-#include "server.h"
 #include "solve.h"
+
+pd_status pd_solve_key(const pd_substrate *sub, const char *mesh, double density_kg_m3, double diameter_m,
+                        double velocity_m_s, pd_cache_key *k, pd_error *err)
+{
+    return pd_cache_key_make(sub->id, sub->version, PD_SOLVER_MODEL_VERSION, mesh, density_kg_m3, diameter_m,
+                             velocity_m_s, k, err);
+}
 
 /* The final energies as JSON text for the cache row (jsonutil.h). */
 static char *energy_json(const pd_impact_energy *e)
@@ -21,8 +28,8 @@ static char *energy_json(const pd_impact_energy *e)
 pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double),
                          void *progress_ctx, pd_cache_result *out, pd_error *err)
 {
-    const pd_server *srv = solver_ctx;
-    const pd_substrate *sub = pd_substrates_find(&srv->substrates, k->substrate);
+    const pd_substrates *subs = solver_ctx;
+    const pd_substrate *sub = pd_substrates_find(subs, k->substrate);
     if (!sub || strcmp(sub->version, k->material_version) != 0)
         return pd_fail(err, PD_ENOTFOUND, "substrate %s version %s is not loaded", k->substrate, k->material_version);
     pd_impact_input in;
