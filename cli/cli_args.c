@@ -5,22 +5,19 @@
 #include <stdlib.h>
 #include <string.h>
 
-int pd_cli_number(const char *cmd, const char *opt, const char *val, double lo, double hi,
-                  double *out)
+int pd_cli_number(const char *cmd, const char *opt, const char *val, double lo, double hi, double *out)
 {
     char *end = NULL;
     double v = val ? strtod(val, &end) : NAN;
     if (!val || end == val || *end || !isfinite(v) || v < lo || v > hi) {
-        fprintf(stderr, "polydep %s: %s needs a number in %g..%g, got '%s'\n", cmd, opt, lo, hi,
-                val ? val : "");
+        fprintf(stderr, "polydep %s: %s needs a number in %g..%g, got '%s'\n", cmd, opt, lo, hi, val ? val : "");
         return -1;
     }
     *out = v;
     return 0;
 }
 
-int pd_cli_number_list(const char *cmd, const char *opt, const char *val, double lo, double hi,
-                       double *out, int max)
+int pd_cli_number_list(const char *cmd, const char *opt, const char *val, double lo, double hi, double *out, int max)
 {
     char buf[512];
     if (!val || strlen(val) >= sizeof buf) {
@@ -87,24 +84,40 @@ int pd_cli_process_option(const char *cmd, const char *opt, const char *val, pd_
         double lo, hi, scale, offset;
         int what;
     } nums[] = {
-        {"--pressure-mpa", 0.01, 20, 1e6, 0, 0},  {"--temperature-c", -100, 1300, 1, 273.15, 1},
-        {"--standoff-mm", 0, 500, 1e-3, 0, 2},    {"--ambient-kpa", 1, 1000, 1e3, 0, 3},
-        {"--injection-m-s", 0.1, 499, 1, 0, 4},   {"--throat-mm", 0.01, 100, 1e-3, 0, 5},
-        {"--exit-mm", 0.01, 200, 1e-3, 0, 6},     {"--divergent-mm", 1, 2000, 1e-3, 0, 7},
+        {"--pressure-mpa", 0.01, 20, 1e6, 0, 0}, {"--temperature-c", -100, 1300, 1, 273.15, 1},
+        {"--standoff-mm", 0, 500, 1e-3, 0, 2},   {"--ambient-kpa", 1, 1000, 1e3, 0, 3},
+        {"--injection-m-s", 0.1, 499, 1, 0, 4},  {"--throat-mm", 0.01, 100, 1e-3, 0, 5},
+        {"--exit-mm", 0.01, 200, 1e-3, 0, 6},    {"--divergent-mm", 1, 2000, 1e-3, 0, 7},
     };
     for (size_t i = 0; i < sizeof nums / sizeof nums[0]; i++) {
         if (strcmp(opt, nums[i].opt) != 0) continue;
         if (pd_cli_number(cmd, opt, val, nums[i].lo, nums[i].hi, &x)) return -1;
         x = x * nums[i].scale + nums[i].offset;
         switch (nums[i].what) {
-        case 0: in->p0_pa = x; break;
-        case 1: in->t0_k = x; break;
-        case 2: in->standoff_m = x; break;
-        case 3: in->ambient_pa = x; break;
-        case 4: in->injection_velocity_m_s = x; break;
-        case 5: custom_geometry(in), in->geometry.throat_d_m = x; break;
-        case 6: custom_geometry(in), in->geometry.exit_d_m = x; break;
-        default: custom_geometry(in), in->geometry.divergent_len_m = x; break;
+        case 0:
+            in->p0_pa = x;
+            break;
+        case 1:
+            in->t0_k = x;
+            break;
+        case 2:
+            in->standoff_m = x;
+            break;
+        case 3:
+            in->ambient_pa = x;
+            break;
+        case 4:
+            in->injection_velocity_m_s = x;
+            break;
+        case 5:
+            custom_geometry(in), in->geometry.throat_d_m = x;
+            break;
+        case 6:
+            custom_geometry(in), in->geometry.exit_d_m = x;
+            break;
+        default:
+            custom_geometry(in), in->geometry.divergent_len_m = x;
+            break;
         }
         return 1;
     }

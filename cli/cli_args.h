@@ -6,12 +6,10 @@
 #include "polydep/nozzle.h"
 
 /* Parse val as a finite number in [lo, hi]; on failure print "polydep CMD: --opt ..." and return -1. */
-int pd_cli_number(const char *cmd, const char *opt, const char *val, double lo, double hi,
-                  double *out);
+int pd_cli_number(const char *cmd, const char *opt, const char *val, double lo, double hi, double *out);
 
 /* Parse a comma-separated list of up to max numbers in [lo, hi]; returns the count or -1. */
-int pd_cli_number_list(const char *cmd, const char *opt, const char *val, double lo, double hi,
-                       double *out, int max);
+int pd_cli_number_list(const char *cmd, const char *opt, const char *val, double lo, double hi, double *out, int max);
 
 /* If opt is a process option (--gas, --pressure-mpa, --temperature-c, --nozzle, --standoff-mm,
  * --ambient-kpa, --throat-mm, --exit-mm, --divergent-mm, --injection-m-s), apply val to in and

@@ -18,28 +18,27 @@
 
 static void usage(FILE *o)
 {
-    fprintf(o,
-            "usage: polydep calibrate --start ID|FILE.json --data FILE.csv [--data FILE.csv ...]\n"
-            "                         --fit NAME[,NAME...] --out FILE.json [options]\n"
-            "  Fits the named TNM parameters (mu_a lambda_lock kappa tau_hat_a a m_a mu_bi mu_bf beta tau_hat_b\n"
-            "  m_b mu_c q) of the start set to uniaxial stress-strain data with GSL nonlinear least squares,\n"
-            "  honouring bounds (mu_bf <= mu_bi, tau_hat_a <= tau_hat_b), and writes the fitted set with its\n"
-            "  provenance. Data CSV: a header line, then rows 'strain_rate_per_s,true_strain,true_stress_MPa'\n"
-            "  (more columns are ignored; '#' lines are comments); true_strain may be 'peak(A-B)': the largest\n"
-            "  stress between true strains A and B. Tension > 0, compression < 0 unless --compression.\n"
-            "options:\n"
-            "  --compression        the data give compression as positive strain and stress\n"
-            "  --engineering        the data are engineering strain and stress; converted to true values\n"
-            "                       assuming constant volume: true strain ln(1+e), true stress s(1+e)\n"
-            "  --bound NAME=LO:HI   bounds in SI units (default start/20..start*20; m 1..100;\n"
-            "                       lambda_lock 1.05..20; a, q 0..2)\n"
-            "  --kappa-total PA     set kappa so that the total bulk modulus is PA (not fitted)\n"
-            "  --modulus PA         also fit the small-strain Young's modulus to PA (--modulus-weight W, 1)\n"
-            "  --density KG_M3      density of the written set (default: the start set's)\n"
-            "  --id ID --name TEXT --version V    identity of the written set (default: the start set's)\n"
-            "  --summary TEXT       provenance summary (what the data are)\n"
-            "  --note KEY=TEXT      an extra provenance entry (repeatable)\n"
-            "  --step DE            simulation strain step (1e-3)   --max-iter N (200)\n");
+    fprintf(o, "usage: polydep calibrate --start ID|FILE.json --data FILE.csv [--data FILE.csv ...]\n"
+               "                         --fit NAME[,NAME...] --out FILE.json [options]\n"
+               "  Fits the named TNM parameters (mu_a lambda_lock kappa tau_hat_a a m_a mu_bi mu_bf beta tau_hat_b\n"
+               "  m_b mu_c q) of the start set to uniaxial stress-strain data with GSL nonlinear least squares,\n"
+               "  honouring bounds (mu_bf <= mu_bi, tau_hat_a <= tau_hat_b), and writes the fitted set with its\n"
+               "  provenance. Data CSV: a header line, then rows 'strain_rate_per_s,true_strain,true_stress_MPa'\n"
+               "  (more columns are ignored; '#' lines are comments); true_strain may be 'peak(A-B)': the largest\n"
+               "  stress between true strains A and B. Tension > 0, compression < 0 unless --compression.\n"
+               "options:\n"
+               "  --compression        the data give compression as positive strain and stress\n"
+               "  --engineering        the data are engineering strain and stress; converted to true values\n"
+               "                       assuming constant volume: true strain ln(1+e), true stress s(1+e)\n"
+               "  --bound NAME=LO:HI   bounds in SI units (default start/20..start*20; m 1..100;\n"
+               "                       lambda_lock 1.05..20; a, q 0..2)\n"
+               "  --kappa-total PA     set kappa so that the total bulk modulus is PA (not fitted)\n"
+               "  --modulus PA         also fit the small-strain Young's modulus to PA (--modulus-weight W, 1)\n"
+               "  --density KG_M3      density of the written set (default: the start set's)\n"
+               "  --id ID --name TEXT --version V    identity of the written set (default: the start set's)\n"
+               "  --summary TEXT       provenance summary (what the data are)\n"
+               "  --note KEY=TEXT      an extra provenance entry (repeatable)\n"
+               "  --step DE            simulation strain step (1e-3)   --max-iter N (200)\n");
 }
 
 typedef struct {
@@ -55,9 +54,12 @@ static int parse_peak(const char *s, double *a, double *b)
     char *end;
     *a = strtod(s + 5, &end);
     if (end == s + 5) return -1;
-    if (*end == '-') end++;
-    else if (end[0] == '.' && end[1] == '.') end += 2;
-    else return -1;
+    if (*end == '-')
+        end++;
+    else if (end[0] == '.' && end[1] == '.')
+        end += 2;
+    else
+        return -1;
     char *e2;
     *b = strtod(end, &e2);
     if (e2 == end || *e2 != ')') return -1;
@@ -79,7 +81,8 @@ static int read_data(const data_opts *d, pd_calib_point *pts, size_t *n)
         while (fgets(line, sizeof line, fp)) {
             row++;
             char *p = line;
-            while (*p == ' ' || *p == '\t') p++;
+            while (*p == ' ' || *p == '\t')
+                p++;
             if (*p == '#' || *p == '\n' || *p == '\r' || !*p) continue;
             if (!header) {
                 header = 1;
@@ -139,7 +142,8 @@ static int read_data(const data_opts *d, pd_calib_point *pts, size_t *n)
 static char *join_args(int argc, char **argv)
 {
     size_t len = strlen("polydep") + 1;
-    for (int i = 0; i < argc; i++) len += 4 * strlen(argv[i]) + 3;
+    for (int i = 0; i < argc; i++)
+        len += 4 * strlen(argv[i]) + 3;
     char *s = malloc(len + 1), *w = s;
     if (!s) return NULL;
     w += sprintf(w, "polydep");
@@ -161,13 +165,15 @@ static char *join_args(int argc, char **argv)
     return s;
 }
 
-static cJSON *num_or_null(double v) { return isfinite(v) ? cJSON_CreateNumber(v) : cJSON_CreateNull(); }
+static cJSON *num_or_null(double v)
+{
+    return isfinite(v) ? cJSON_CreateNumber(v) : cJSON_CreateNull();
+}
 
 int pd_cmd_calibrate(int argc, char **argv)
 {
     gsl_set_error_handler_off();
-    const char *start_s = NULL, *out = NULL, *fit_s = NULL, *id = NULL, *name = NULL, *version = NULL,
-               *summary = NULL;
+    const char *start_s = NULL, *out = NULL, *fit_s = NULL, *id = NULL, *name = NULL, *version = NULL, *summary = NULL;
     const char *notes[MAX_NOTES];
     int n_notes = 0;
     data_opts d = {0};
@@ -197,22 +203,38 @@ int pd_cmd_calibrate(int argc, char **argv)
         }
         const char *v = argv[++i];
         char *end = NULL;
-        if (!strcmp(a, "--start")) start_s = v;
-        else if (!strcmp(a, "--out")) out = v;
-        else if (!strcmp(a, "--fit")) fit_s = v;
-        else if (!strcmp(a, "--id")) id = v;
-        else if (!strcmp(a, "--name")) name = v;
-        else if (!strcmp(a, "--version")) version = v;
-        else if (!strcmp(a, "--summary")) summary = v;
-        else if (!strcmp(a, "--note") && n_notes < MAX_NOTES && strchr(v, '=')) notes[n_notes++] = v;
-        else if (!strcmp(a, "--data") && d.n_files < MAX_FILES) d.files[d.n_files++] = v;
-        else if (!strcmp(a, "--bound") && n_bounds < PD_CAL_N_PARAMS) bounds[n_bounds++].spec = v;
-        else if (!strcmp(a, "--kappa-total")) kappa_total = strtod(v, &end);
-        else if (!strcmp(a, "--modulus")) opt.modulus_target_pa = strtod(v, &end);
-        else if (!strcmp(a, "--modulus-weight")) opt.modulus_weight = strtod(v, &end);
-        else if (!strcmp(a, "--density")) density = strtod(v, &end);
-        else if (!strcmp(a, "--step")) opt.max_dstrain = strtod(v, &end);
-        else if (!strcmp(a, "--max-iter")) opt.max_iter = (int)strtol(v, &end, 10);
+        if (!strcmp(a, "--start"))
+            start_s = v;
+        else if (!strcmp(a, "--out"))
+            out = v;
+        else if (!strcmp(a, "--fit"))
+            fit_s = v;
+        else if (!strcmp(a, "--id"))
+            id = v;
+        else if (!strcmp(a, "--name"))
+            name = v;
+        else if (!strcmp(a, "--version"))
+            version = v;
+        else if (!strcmp(a, "--summary"))
+            summary = v;
+        else if (!strcmp(a, "--note") && n_notes < MAX_NOTES && strchr(v, '='))
+            notes[n_notes++] = v;
+        else if (!strcmp(a, "--data") && d.n_files < MAX_FILES)
+            d.files[d.n_files++] = v;
+        else if (!strcmp(a, "--bound") && n_bounds < PD_CAL_N_PARAMS)
+            bounds[n_bounds++].spec = v;
+        else if (!strcmp(a, "--kappa-total"))
+            kappa_total = strtod(v, &end);
+        else if (!strcmp(a, "--modulus"))
+            opt.modulus_target_pa = strtod(v, &end);
+        else if (!strcmp(a, "--modulus-weight"))
+            opt.modulus_weight = strtod(v, &end);
+        else if (!strcmp(a, "--density"))
+            density = strtod(v, &end);
+        else if (!strcmp(a, "--step"))
+            opt.max_dstrain = strtod(v, &end);
+        else if (!strcmp(a, "--max-iter"))
+            opt.max_iter = (int)strtol(v, &end, 10);
         else {
             fprintf(stderr, "polydep calibrate: unknown option '%s' (or too many of it)\n", a);
             usage(stderr);
@@ -298,8 +320,9 @@ int pd_cmd_calibrate(int argc, char **argv)
            res.converged ? "" : " (stopped before convergence)", res.cost_start, res.cost_end);
     printf("%-12s %-6s %-10s %-12s %-12s\n", "rate_per_s", "points", "R2", "worst_err_%", "worst_err_MPa");
     for (int c = 0; c < res.n_curves; c++)
-        printf("%-12g %-6d %-10.4f %-12.2f %-12.2f%s\n", res.curve[c].rate_per_s, res.curve[c].n_points, res.curve[c].r2,
-               100 * res.curve[c].worst_rel, res.curve[c].worst_abs_pa / 1e6, res.curve[c].sign < 0 ? "  (compression)" : "");
+        printf("%-12g %-6d %-10.4f %-12.2f %-12.2f%s\n", res.curve[c].rate_per_s, res.curve[c].n_points,
+               res.curve[c].r2, 100 * res.curve[c].worst_rel, res.curve[c].worst_abs_pa / 1e6,
+               res.curve[c].sign < 0 ? "  (compression)" : "");
     printf("all points: R2 %.4f, worst error %.2f %%; small-strain E %.4g GPa, K %.4g GPa\n", res.r2_all,
            100 * res.worst_rel_all, res.modulus_pa / 1e9, pd_tnm_bulk_modulus_pa(&res.fitted) / 1e9);
     printf("%-12s %-14s %-14s\n", "parameter", "start", "fitted");
@@ -310,8 +333,10 @@ int pd_cmd_calibrate(int argc, char **argv)
     printf("%-12s %-14s %-14s\n", "rate_per_s", "true_strain", "data_MPa model_MPa");
     for (size_t i = 0; i < n; i++) {
         char e[48];
-        if (pts[i].strain_lo == pts[i].strain_hi) snprintf(e, sizeof e, "%g", pts[i].strain_lo);
-        else snprintf(e, sizeof e, "peak(%g..%g)", pts[i].strain_lo, pts[i].strain_hi);
+        if (pts[i].strain_lo == pts[i].strain_hi)
+            snprintf(e, sizeof e, "%g", pts[i].strain_lo);
+        else
+            snprintf(e, sizeof e, "peak(%g..%g)", pts[i].strain_lo, pts[i].strain_hi);
         printf("%-12g %-14s %-9.2f %-9.2f\n", pts[i].rate_per_s, e, pts[i].stress_pa / 1e6, model[i] / 1e6);
     }
     /* provenance */
@@ -320,7 +345,8 @@ int pd_cmd_calibrate(int argc, char **argv)
     cJSON_AddStringToObject(prov, "summary", summary ? summary : "fitted by polydep calibrate");
     cJSON_AddStringToObject(prov, "command", cmdline);
     cJSON *files = cJSON_AddArrayToObject(prov, "data");
-    for (int f = 0; f < d.n_files; f++) cJSON_AddItemToArray(files, cJSON_CreateString(d.files[f]));
+    for (int f = 0; f < d.n_files; f++)
+        cJSON_AddItemToArray(files, cJSON_CreateString(d.files[f]));
     {
         char sb[256];
         snprintf(sb, sizeof sb, "%s version %s: every parameter not fitted%s", m.id, m.version,

@@ -62,10 +62,12 @@ static int read_eta_table(const char *path, eta_table *t)
         char *s = line + strspn(line, " \t");
         if (*s == '#' || *s == '\n' || *s == '\0') continue;
         double d, e;
-        if (sscanf(s, "%lf %lf", &d, &e) != 2 || !(d > 0) || !(e >= 0 && e <= 1) ||
-            t->n >= ETA_TABLE_MAX || (t->n > 0 && d <= t->d_um[t->n - 1])) {
-            fprintf(stderr, "polydep coverage: %s:%d: need 'diameter_um eta' with increasing "
-                    "diameters, 0 <= eta <= 1, at most %d rows\n", path, ln, ETA_TABLE_MAX);
+        if (sscanf(s, "%lf %lf", &d, &e) != 2 || !(d > 0) || !(e >= 0 && e <= 1) || t->n >= ETA_TABLE_MAX ||
+            (t->n > 0 && d <= t->d_um[t->n - 1])) {
+            fprintf(stderr,
+                    "polydep coverage: %s:%d: need 'diameter_um eta' with increasing "
+                    "diameters, 0 <= eta <= 1, at most %d rows\n",
+                    path, ln, ETA_TABLE_MAX);
             fclose(f);
             return -1;
         }
@@ -93,7 +95,8 @@ static double eta_at(const eta_table *t, double d_um, int *clamped)
         return t->eta[t->n - 1];
     }
     int i = 1;
-    while (t->d_um[i] < d_um) i++;
+    while (t->d_um[i] < d_um)
+        i++;
     double w = log(d_um / t->d_um[i - 1]) / log(t->d_um[i] / t->d_um[i - 1]);
     return t->eta[i - 1] + w * (t->eta[i] - t->eta[i - 1]);
 }
@@ -184,8 +187,7 @@ int pd_cmd_coverage(int argc, char **argv)
             }
         } else if (strcmp(opt, "--psd") == 0) {
             if (pd_cli_number_list("coverage", opt, val, 0.01, 2000, q, 3) != 3) return 2;
-            if (pd_psd_from_d10_d50_d90(q[0] * 1e-6, q[1] * 1e-6, q[2] * 1e-6, &psd, &fit_info,
-                                        &e)) {
+            if (pd_psd_from_d10_d50_d90(q[0] * 1e-6, q[1] * 1e-6, q[2] * 1e-6, &psd, &fit_info, &e)) {
                 fprintf(stderr, "polydep coverage: %s\n", e.msg);
                 return 2;
             }
@@ -280,7 +282,8 @@ int pd_cmd_coverage(int argc, char **argv)
             noz_warn |= nr.warnings;
         }
         /* eta at this size and velocity from the impact solver, as the API does per node */
-        if (solve_mesh && v[i] < 50) eta[i] = 0;
+        if (solve_mesh && v[i] < 50)
+            eta[i] = 0;
         else if (solve_mesh && pd_cli_solve_eta("pa6", solve_mesh, rho, nodes[i].diameter_m, v[i], &eta[i], &e)) {
             fprintf(stderr, "polydep coverage: %s\n", e.msg);
             return 1;
@@ -290,8 +293,7 @@ int pd_cmd_coverage(int argc, char **argv)
     double mass;
     pd_psd_deposit dep;
     pd_coverage_result cov;
-    if (pd_spray_mass_per_area(&spray, &mass, &e) ||
-        pd_psd_integrate(nodes, (size_t)nodes_n, p, &dep, &e)) {
+    if (pd_spray_mass_per_area(&spray, &mass, &e) || pd_psd_integrate(nodes, (size_t)nodes_n, p, &dep, &e)) {
         fprintf(stderr, "polydep coverage: %s\n", e.msg);
         return 2;
     }

@@ -13,17 +13,16 @@
 
 static void impact_usage(FILE *out)
 {
-    fprintf(out,
-            "usage: polydep impact --density G_CM3 --diameter UM --velocity M_S [options]\n"
-            "  --substrate ID|FILE|elastic material set (pa6, or a material JSON file; elastic: neo-Hookean,\n"
-            "                              for verification) (pa6)\n"
-            "  --youngs-gpa E --poisson NU --substrate-density G_CM3   elastic substrate constants\n"
-            "  --failure-strain EPS        von Mises log strain for element deletion (1.0; 0: none)\n"
-            "  --friction MU               Coulomb coefficient (0.25)\n"
-            "  --mesh coarse|standard|fine fidelity level (standard)\n"
-            "  --width-radii W --depth-radii D   substrate size in particle radii (5, 5)\n"
-            "  --time-limit T              simulated time limit in diameters / velocity (8)\n"
-            "  --history FILE.csv          write the energy history (J, full ring) as CSV\n");
+    fprintf(out, "usage: polydep impact --density G_CM3 --diameter UM --velocity M_S [options]\n"
+                 "  --substrate ID|FILE|elastic material set (pa6, or a material JSON file; elastic: neo-Hookean,\n"
+                 "                              for verification) (pa6)\n"
+                 "  --youngs-gpa E --poisson NU --substrate-density G_CM3   elastic substrate constants\n"
+                 "  --failure-strain EPS        von Mises log strain for element deletion (1.0; 0: none)\n"
+                 "  --friction MU               Coulomb coefficient (0.25)\n"
+                 "  --mesh coarse|standard|fine fidelity level (standard)\n"
+                 "  --width-radii W --depth-radii D   substrate size in particle radii (5, 5)\n"
+                 "  --time-limit T              simulated time limit in diameters / velocity (8)\n"
+                 "  --history FILE.csv          write the energy history (J, full ring) as CSV\n");
 }
 
 static int parse_num(const char *opt, const char *s, double *out)
@@ -80,19 +79,32 @@ int pd_cmd_impact(int argc, char **argv)
             return 2;
         }
         i++;
-        if (strcmp(o, "--substrate") == 0) substrate = val;
-        else if (strcmp(o, "--density") == 0) rc = parse_num(o, val, &density);
-        else if (strcmp(o, "--diameter") == 0) rc = parse_num(o, val, &diameter);
-        else if (strcmp(o, "--velocity") == 0) rc = parse_num(o, val, &velocity);
-        else if (strcmp(o, "--failure-strain") == 0) rc = parse_num(o, val, &failure);
-        else if (strcmp(o, "--friction") == 0) rc = parse_num(o, val, &in.friction);
-        else if (strcmp(o, "--width-radii") == 0) rc = parse_num(o, val, &in.width_radii);
-        else if (strcmp(o, "--depth-radii") == 0) rc = parse_num(o, val, &in.depth_radii);
-        else if (strcmp(o, "--time-limit") == 0) rc = parse_num(o, val, &in.time_limit_d_over_v);
-        else if (strcmp(o, "--youngs-gpa") == 0) rc = parse_num(o, val, &youngs);
-        else if (strcmp(o, "--poisson") == 0) rc = parse_num(o, val, &poisson);
-        else if (strcmp(o, "--substrate-density") == 0) rc = parse_num(o, val, &sub_density);
-        else if (strcmp(o, "--history") == 0) history = val;
+        if (strcmp(o, "--substrate") == 0)
+            substrate = val;
+        else if (strcmp(o, "--density") == 0)
+            rc = parse_num(o, val, &density);
+        else if (strcmp(o, "--diameter") == 0)
+            rc = parse_num(o, val, &diameter);
+        else if (strcmp(o, "--velocity") == 0)
+            rc = parse_num(o, val, &velocity);
+        else if (strcmp(o, "--failure-strain") == 0)
+            rc = parse_num(o, val, &failure);
+        else if (strcmp(o, "--friction") == 0)
+            rc = parse_num(o, val, &in.friction);
+        else if (strcmp(o, "--width-radii") == 0)
+            rc = parse_num(o, val, &in.width_radii);
+        else if (strcmp(o, "--depth-radii") == 0)
+            rc = parse_num(o, val, &in.depth_radii);
+        else if (strcmp(o, "--time-limit") == 0)
+            rc = parse_num(o, val, &in.time_limit_d_over_v);
+        else if (strcmp(o, "--youngs-gpa") == 0)
+            rc = parse_num(o, val, &youngs);
+        else if (strcmp(o, "--poisson") == 0)
+            rc = parse_num(o, val, &poisson);
+        else if (strcmp(o, "--substrate-density") == 0)
+            rc = parse_num(o, val, &sub_density);
+        else if (strcmp(o, "--history") == 0)
+            history = val;
         else if (strcmp(o, "--mesh") == 0) {
             if (pd_mesh_level_parse(val, &in.mesh)) {
                 fprintf(stderr, "polydep impact: --mesh must be coarse, standard or fine, got '%s'\n", val);

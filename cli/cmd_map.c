@@ -65,14 +65,14 @@ static void bar_draw(progress_bar *b, double fraction, int point_finished)
     if (b->tty) {
         char bar[31];
         int fill = (int)(30.0 * pct / 100.0);
-        for (int i = 0; i < 30; i++) bar[i] = i < fill ? '#' : '.';
+        for (int i = 0; i < 30; i++)
+            bar[i] = i < fill ? '#' : '.';
         bar[30] = '\0';
-        fprintf(b->out, "\r[%s] %ld/%ld points %5.1f%%  elapsed %s  left ~%s   ", bar, b->done, b->total, pct,
-                elapsed, left);
+        fprintf(b->out, "\r[%s] %ld/%ld points %5.1f%%  elapsed %s  left ~%s   ", bar, b->done, b->total, pct, elapsed,
+                left);
         if (b->done == b->total && point_finished) fputc('\n', b->out);
     } else {
-        fprintf(b->out, "map: %ld/%ld points (%.1f%%), elapsed %s, left ~%s\n", b->done, b->total, pct, elapsed,
-                left);
+        fprintf(b->out, "map: %ld/%ld points (%.1f%%), elapsed %s, left ~%s\n", b->done, b->total, pct, elapsed, left);
     }
     fflush(b->out);
 }
@@ -91,44 +91,61 @@ static double preset_density_kg_m3(const char *id)
 
 static void usage(FILE *out)
 {
-    fprintf(out,
-            "usage: polydep map --substrate ID --grid SPEC --out FILE.db [--mesh LEVEL] [--shard i/N]\n"
-            "                   [--dry-run] [--quiet]\n"
-            "  --grid SPEC   axes separated by ';': v= velocities (m/s), d= diameters (um), and p= particle\n"
-            "                presets (Cu,Al,...) or rho= densities (g/cm3); each a list a,b,c or a range\n"
-            "                start:stop:step (stop included). Example: 'v=200:1000:25;d=10:50:5;p=Cu,Sn'\n"
-            "  --shard i/N   solve only the points k with k %% N == i (default 0/1: all)\n"
-            "  --mesh LEVEL  coarse, standard (default) or fine; use the daemon's level\n"
-            "  --out FILE    SQLite cache file (created; points already in it are skipped)\n"
-            "  --dry-run     print how many points this shard has and exit\n"
-            "  --quiet       no progress bar\n");
+    fprintf(out, "usage: polydep map --substrate ID --grid SPEC --out FILE.db [--mesh LEVEL] [--shard i/N]\n"
+                 "                   [--dry-run] [--quiet]\n"
+                 "  --grid SPEC   axes separated by ';': v= velocities (m/s), d= diameters (um), and p= particle\n"
+                 "                presets (Cu,Al,...) or rho= densities (g/cm3); each a list a,b,c or a range\n"
+                 "                start:stop:step (stop included). Example: 'v=200:1000:25;d=10:50:5;p=Cu,Sn'\n"
+                 "  --shard i/N   solve only the points k with k %% N == i (default 0/1: all)\n"
+                 "  --mesh LEVEL  coarse, standard (default) or fine; use the daemon's level\n"
+                 "  --out FILE    SQLite cache file (created; points already in it are skipped)\n"
+                 "  --dry-run     print how many points this shard has and exit\n"
+                 "  --quiet       no progress bar\n");
 }
 
 int pd_cmd_map(int argc, char **argv)
 {
     static const struct option opts[] = {{"substrate", required_argument, NULL, 's'},
-                                          {"grid", required_argument, NULL, 'g'},
-                                          {"mesh", required_argument, NULL, 'm'},
-                                          {"shard", required_argument, NULL, 'n'},
-                                          {"out", required_argument, NULL, 'o'},
-                                          {"dry-run", no_argument, NULL, 'd'},
-                                          {"quiet", no_argument, NULL, 'q'},
-                                          {"help", no_argument, NULL, 'h'},
-                                          {NULL, 0, NULL, 0}};
+                                         {"grid", required_argument, NULL, 'g'},
+                                         {"mesh", required_argument, NULL, 'm'},
+                                         {"shard", required_argument, NULL, 'n'},
+                                         {"out", required_argument, NULL, 'o'},
+                                         {"dry-run", no_argument, NULL, 'd'},
+                                         {"quiet", no_argument, NULL, 'q'},
+                                         {"help", no_argument, NULL, 'h'},
+                                         {NULL, 0, NULL, 0}};
     const char *substrate = NULL, *spec = NULL, *mesh = "standard", *shard = "0/1", *out = NULL;
     int dry = 0, quiet = 0, c;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
-        case 's': substrate = optarg; break;
-        case 'g': spec = optarg; break;
-        case 'm': mesh = optarg; break;
-        case 'n': shard = optarg; break;
-        case 'o': out = optarg; break;
-        case 'd': dry = 1; break;
-        case 'q': quiet = 1; break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        case 's':
+            substrate = optarg;
+            break;
+        case 'g':
+            spec = optarg;
+            break;
+        case 'm':
+            mesh = optarg;
+            break;
+        case 'n':
+            shard = optarg;
+            break;
+        case 'o':
+            out = optarg;
+            break;
+        case 'd':
+            dry = 1;
+            break;
+        case 'q':
+            quiet = 1;
+            break;
+        case 'h':
+            usage(stdout);
+            return 0;
+        default:
+            usage(stderr);
+            return 2;
         }
     }
     if (!substrate || !spec || (!out && !dry) || optind < argc) {

@@ -37,9 +37,15 @@ int pd_cmd_merge(int argc, char **argv)
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
-        case 'i': into = optarg; break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        case 'i':
+            into = optarg;
+            break;
+        case 'h':
+            usage(stdout);
+            return 0;
+        default:
+            usage(stderr);
+            return 2;
         }
     }
     if (!into || optind >= argc) {
@@ -82,8 +88,8 @@ int pd_cmd_merge(int argc, char **argv)
         fprintf(stderr, "polydep merge: %s (nothing merged)\n", err.msg);
         goto done;
     }
-    fprintf(stderr, "polydep merge: %d shard(s), %ld rows: %ld added, %ld already present, %ld conflicting -> %s\n",
-            n, st.rows, st.added, st.kept, st.conflicts, into);
+    fprintf(stderr, "polydep merge: %d shard(s), %ld rows: %ld added, %ld already present, %ld conflicting -> %s\n", n,
+            st.rows, st.added, st.kept, st.conflicts, into);
     status = st.conflicts ? 1 : 0;
 done:
     pd_cache_close(db);

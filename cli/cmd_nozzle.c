@@ -42,8 +42,7 @@ int pd_cmd_nozzle(int argc, char **argv)
         if (r < 0) return 2;
         if (r > 0) continue;
         if (strcmp(opt, "--diameter") == 0) {
-            if ((nd = pd_cli_number_list("nozzle", opt, val, 0.1, 1000, d_um, MAX_SIZES)) < 0)
-                return 2;
+            if ((nd = pd_cli_number_list("nozzle", opt, val, 0.1, 1000, d_um, MAX_SIZES)) < 0) return 2;
         } else if (strcmp(opt, "--density") == 0) {
             double rho;
             if (pd_cli_number("nozzle", opt, val, 0.1, 30, &rho)) return 2;

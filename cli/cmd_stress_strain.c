@@ -11,17 +11,16 @@
 
 static void usage(FILE *o)
 {
-    fprintf(o,
-            "usage: polydep stress-strain --material ID|FILE.json (--rate R --strain E | --path FILE)\n"
-            "                             [--unload] [--hold S] [--recover S] [--step DE] [--out FILE]\n"
-            "  One TNM material point at room temperature, isothermal. Uniaxial stress along z (zero lateral\n"
-            "  stress): ramp at constant true strain rate R (1/s) to true strain E (compression < 0), then\n"
-            "  --hold S: hold the strain S seconds (relaxation), --unload: unload at the same rate to zero\n"
-            "  stress, --recover S: then hold at zero stress S seconds. --step: largest strain step (2e-4).\n"
-            "  --path FILE: a CSV strain path instead, header 'time_s,strain_zz' (uniaxial stress, lateral\n"
-            "  strain solved) or 'time_s,strain_rr,strain_zz,strain_tt' (all principal true strains given).\n"
-            "  Output CSV (stdout or --out): time_s, true_strain, true_stress_mpa, lateral_strain,\n"
-            "  lateral_stress_mpa, mu_b_mpa, dissipated_mj_m3, fv_a_zz, fv_b_zz.\n");
+    fprintf(o, "usage: polydep stress-strain --material ID|FILE.json (--rate R --strain E | --path FILE)\n"
+               "                             [--unload] [--hold S] [--recover S] [--step DE] [--out FILE]\n"
+               "  One TNM material point at room temperature, isothermal. Uniaxial stress along z (zero lateral\n"
+               "  stress): ramp at constant true strain rate R (1/s) to true strain E (compression < 0), then\n"
+               "  --hold S: hold the strain S seconds (relaxation), --unload: unload at the same rate to zero\n"
+               "  stress, --recover S: then hold at zero stress S seconds. --step: largest strain step (2e-4).\n"
+               "  --path FILE: a CSV strain path instead, header 'time_s,strain_zz' (uniaxial stress, lateral\n"
+               "  strain solved) or 'time_s,strain_rr,strain_zz,strain_tt' (all principal true strains given).\n"
+               "  Output CSV (stdout or --out): time_s, true_strain, true_stress_mpa, lateral_strain,\n"
+               "  lateral_stress_mpa, mu_b_mpa, dissipated_mj_m3, fv_a_zz, fv_b_zz.\n");
 }
 
 static int sample_csv(void *ctx, const pd_tnm_sample *s)
@@ -59,14 +58,19 @@ static long read_path(const char *path, double **t, double **eps, int *uniaxial)
     *t = *eps = NULL;
     while (fgets(line, sizeof line, fp)) {
         char *p = line;
-        while (*p == ' ' || *p == '\t') p++;
+        while (*p == ' ' || *p == '\t')
+            p++;
         if (*p == '#' || *p == '\n' || *p == '\r' || *p == 0) continue;
         if (!ncol) {
-            if (!strncmp(p, "time_s,strain_zz", 16) && (p[16] == '\n' || p[16] == '\r' || p[16] == 0)) ncol = 2;
-            else if (!strncmp(p, "time_s,strain_rr,strain_zz,strain_tt", 36)) ncol = 4;
+            if (!strncmp(p, "time_s,strain_zz", 16) && (p[16] == '\n' || p[16] == '\r' || p[16] == 0))
+                ncol = 2;
+            else if (!strncmp(p, "time_s,strain_rr,strain_zz,strain_tt", 36))
+                ncol = 4;
             else {
-                fprintf(stderr, "polydep stress-strain: %s: the header must be 'time_s,strain_zz' or "
-                                "'time_s,strain_rr,strain_zz,strain_tt'\n", path);
+                fprintf(stderr,
+                        "polydep stress-strain: %s: the header must be 'time_s,strain_zz' or "
+                        "'time_s,strain_rr,strain_zz,strain_tt'\n",
+                        path);
                 goto fail;
             }
             continue;
@@ -180,8 +184,8 @@ int pd_cmd_stress_strain(int argc, char **argv)
         pd_material_free(&m);
         return 1;
     }
-    fprintf(o, "# polydep stress-strain, material %s version %s; true strain and true stress, compression < 0\n",
-            m.id, m.version);
+    fprintf(o, "# polydep stress-strain, material %s version %s; true strain and true stress, compression < 0\n", m.id,
+            m.version);
     fprintf(o, "time_s,true_strain,true_stress_mpa,lateral_strain,lateral_stress_mpa,mu_b_mpa,dissipated_mj_m3,"
                "fv_a_zz,fv_b_zz\n");
     pd_status rc;

@@ -25,8 +25,8 @@ enum {
 };
 
 #define KEY_WHERE "substrate=?1 AND material_version=?2 AND solver_version=?3 AND mesh=?4"
-#define RESULT_COLS                                                                                     \
-    "eta, rebound_velocity_m_s, end_reason, max_penetration_m, crater_radius_m, eroded_volume_m3, "   \
+#define RESULT_COLS                                                                                                    \
+    "eta, rebound_velocity_m_s, end_reason, max_penetration_m, crater_radius_m, eroded_volume_m3, "                    \
     "contact_time_s, energy_drift_frac, artificial_over_internal, wall_time_s, steps, energy_json"
 
 static const char *const sql[ST_COUNT] = {
@@ -85,7 +85,8 @@ fail:
 void pd_cache_close(pd_cache *c)
 {
     if (!c) return;
-    for (int i = 0; i < ST_COUNT; i++) sqlite3_finalize(c->st[i]);
+    for (int i = 0; i < ST_COUNT; i++)
+        sqlite3_finalize(c->st[i]);
     pd_db_close(c->db);
     free(c);
 }
@@ -131,8 +132,8 @@ pd_status pd_cache_key_make(const char *substrate, const char *material_version,
     pd_status rc;
     memset(out, 0, sizeof *out);
     if ((rc = copy_id(out->substrate, sizeof out->substrate, substrate, "substrate", err)) ||
-        (rc = copy_id(out->material_version, sizeof out->material_version, material_version, "material version",
-                      err)) ||
+        (rc =
+             copy_id(out->material_version, sizeof out->material_version, material_version, "material version", err)) ||
         (rc = copy_id(out->solver_version, sizeof out->solver_version, solver_version, "solver version", err)) ||
         (rc = copy_id(out->mesh, sizeof out->mesh, mesh, "mesh", err)))
         return rc;
@@ -149,8 +150,8 @@ pd_status pd_cache_key_make(const char *substrate, const char *material_version,
 
 int pd_cache_key_str(const pd_cache_key *k, char *buf, size_t n)
 {
-    int w = snprintf(buf, n, "%s@%s|%s|%s|v=%ld|rho=%ld|d=%ld", k->substrate, k->material_version,
-                     k->solver_version, k->mesh, k->velocity_m_s, k->density_kg_m3, k->diameter_nm);
+    int w = snprintf(buf, n, "%s@%s|%s|%s|v=%ld|rho=%ld|d=%ld", k->substrate, k->material_version, k->solver_version,
+                     k->mesh, k->velocity_m_s, k->density_kg_m3, k->diameter_nm);
     return w < 0 ? 0 : (w >= (int)n ? (int)n - 1 : w);
 }
 

@@ -18,7 +18,7 @@
 #define PD_CACHE_DENSITY_STEP_KG_M3 10 /* 0.01 g/cm3 */
 #define PD_CACHE_DIAMETER_STEP_NM 100  /* 0.1 um */
 #define PD_CACHE_VELOCITY_STEP_M_S 1
-#define PD_CACHE_KEY_MAX 192           /* enough for pd_cache_key_str */
+#define PD_CACHE_KEY_MAX 192 /* enough for pd_cache_key_str */
 
 typedef struct pd_cache pd_cache;
 

@@ -16,8 +16,7 @@ pd_status pd_db_open(const char *path, sqlite3 **out, pd_error *err)
     sqlite3 *db = NULL;
     char *msg = NULL;
     *out = NULL;
-    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
-                             NULL);
+    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, NULL);
     if (rc != SQLITE_OK) {
         pd_fail(err, PD_EIO, "cannot open database %s: %s", path, db ? sqlite3_errmsg(db) : "out of memory");
         sqlite3_close(db);
@@ -26,9 +25,8 @@ pd_status pd_db_open(const char *path, sqlite3 **out, pd_error *err)
     sqlite3_busy_timeout(db, 5000);
     /* WAL lets readers run beside the one writer; synchronous=FULL (Debian's default) keeps every
      * committed result across power loss. */
-    rc = sqlite3_exec(db,
-                      "PRAGMA journal_mode=WAL; PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON;",
-                      NULL, NULL, &msg);
+    rc =
+        sqlite3_exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON;", NULL, NULL, &msg);
     if (rc != SQLITE_OK) {
         pd_fail(err, PD_EIO, "cannot configure database %s: %s", path, msg ? msg : sqlite3_errmsg(db));
         sqlite3_free(msg);
@@ -83,8 +81,7 @@ pd_status pd_db_migrate(sqlite3 *db, int *version_out, pd_error *err)
     if (rc) return rc;
     int target = pd_db_schema_version();
     if (current > target)
-        return pd_fail(err, PD_EINVAL,
-                       "database schema version %d is newer than this binary's %d; upgrade polydep",
+        return pd_fail(err, PD_EINVAL, "database schema version %d is newer than this binary's %d; upgrade polydep",
                        current, target);
     for (int v = current + 1; v <= target; v++) {
         const pd_embedded_file *mig = NULL;

@@ -21,8 +21,8 @@ static int parse_num(const char *s, size_t n, double *out)
 }
 
 /* Values of a numeric axis: "a,b,c" or "start:stop:step", each times scale (unit to SI), all > 0. */
-static pd_status parse_numbers(const char *name, const char *s, size_t n, double scale, double **out,
-                               size_t *count, pd_error *err)
+static pd_status parse_numbers(const char *name, const char *s, size_t n, double scale, double **out, size_t *count,
+                               pd_error *err)
 {
     double *v = NULL;
     size_t k = 0;
@@ -41,10 +41,12 @@ static pd_status parse_numbers(const char *name, const char *s, size_t n, double
         size_t m = (size_t)floor(span + 1e-9) + 1;
         v = malloc(m * sizeof *v);
         if (!v) return pd_fail(err, PD_ENOMEM, "grid: out of memory");
-        for (k = 0; k < m; k++) v[k] = (a + (double)k * step) * scale; /* no accumulated rounding */
+        for (k = 0; k < m; k++)
+            v[k] = (a + (double)k * step) * scale; /* no accumulated rounding */
     } else {
         size_t cap = 1;
-        for (size_t i = 0; i < n; i++) cap += s[i] == ',';
+        for (size_t i = 0; i < n; i++)
+            cap += s[i] == ',';
         if (cap > PD_GRID_AXIS_MAX)
             return pd_fail(err, PD_EINVAL, "grid axis %s: more than %d values", name, PD_GRID_AXIS_MAX);
         v = malloc(cap * sizeof *v);
@@ -74,7 +76,8 @@ static pd_status parse_numbers(const char *name, const char *s, size_t n, double
 static pd_status parse_ids(const char *s, size_t n, pd_grid *g, pd_error *err)
 {
     size_t cap = 1;
-    for (size_t i = 0; i < n; i++) cap += s[i] == ',';
+    for (size_t i = 0; i < n; i++)
+        cap += s[i] == ',';
     if (cap > PD_GRID_AXIS_MAX) return pd_fail(err, PD_EINVAL, "grid axis p: too many particles");
     g->particle_id = calloc(cap, sizeof *g->particle_id);
     g->density_kg_m3 = calloc(cap, sizeof *g->density_kg_m3);
@@ -118,8 +121,8 @@ pd_status pd_grid_parse(const char *spec, pd_grid *g, pd_error *err)
             if (!rc) g->particle_id = calloc(g->n_particle, sizeof *g->particle_id);
             if (!rc && !g->particle_id) rc = pd_fail(err, PD_ENOMEM, "grid: out of memory");
         } else
-            rc = pd_fail(err, PD_EINVAL, "grid: unknown or repeated axis '%.*s' (v, d, and one of p, rho)",
-                         (int)klen, p);
+            rc = pd_fail(err, PD_EINVAL, "grid: unknown or repeated axis '%.*s' (v, d, and one of p, rho)", (int)klen,
+                         p);
 #undef IS
         p = semi ? semi + 1 : p + len;
     }
@@ -159,8 +162,7 @@ long pd_grid_count(const pd_grid *g)
 void pd_grid_point_at(const pd_grid *g, long k, pd_grid_point *out)
 {
     size_t u = (size_t)k;
-    size_t iv = u % g->n_velocity, id = (u / g->n_velocity) % g->n_diameter,
-           ip = u / (g->n_velocity * g->n_diameter);
+    size_t iv = u % g->n_velocity, id = (u / g->n_velocity) % g->n_diameter, ip = u / (g->n_velocity * g->n_diameter);
     out->index = k;
     out->velocity_m_s = g->velocity_m_s[iv];
     out->diameter_m = g->diameter_m[id];

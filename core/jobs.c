@@ -36,7 +36,8 @@ pd_status pd_job_new_id(char id[PD_JOB_ID_LEN + 1], pd_error *err)
         if (n <= 0) return pd_fail(err, PD_EIO, "no random bytes for a job id");
         got += (size_t)n;
     }
-    for (size_t i = 0; i < sizeof raw; i++) snprintf(id + 2 * i, 3, "%02x", raw[i]);
+    for (size_t i = 0; i < sizeof raw; i++)
+        snprintf(id + 2 * i, 3, "%02x", raw[i]);
     id[PD_JOB_ID_LEN] = '\0';
     return PD_OK;
 }
@@ -83,8 +84,8 @@ pd_status pd_job_insert(pd_cache *c, const pd_job_row *row, pd_error *err)
     return step_done(db, st, "job insert", err);
 }
 
-pd_status pd_job_progress(pd_cache *c, const char *id, long done, long failed, pd_job_state state,
-                          const char *error, pd_error *err)
+pd_status pd_job_progress(pd_cache *c, const char *id, long done, long failed, pd_job_state state, const char *error,
+                          pd_error *err)
 {
     sqlite3 *db = pd_cache_db(c);
     sqlite3_stmt *st;
@@ -99,8 +100,10 @@ pd_status pd_job_progress(pd_cache *c, const char *id, long done, long failed, p
     sqlite3_bind_int64(st, 2, done);
     sqlite3_bind_int64(st, 3, failed);
     sqlite3_bind_text(st, 4, pd_job_state_str(state), -1, SQLITE_STATIC);
-    if (error && *error) sqlite3_bind_text(st, 5, error, -1, SQLITE_STATIC);
-    else sqlite3_bind_null(st, 5);
+    if (error && *error)
+        sqlite3_bind_text(st, 5, error, -1, SQLITE_STATIC);
+    else
+        sqlite3_bind_null(st, 5);
     return step_done(db, st, "job update", err);
 }
 
@@ -300,7 +303,8 @@ out:
 static cJSON *long_array(const long *v, size_t n)
 {
     cJSON *a = cJSON_CreateArray();
-    for (size_t i = 0; a && i < n; i++) pd_json_add(a, NULL, cJSON_CreateNumber((double)v[i]));
+    for (size_t i = 0; a && i < n; i++)
+        pd_json_add(a, NULL, cJSON_CreateNumber((double)v[i]));
     return a;
 }
 
@@ -330,24 +334,27 @@ pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long vel
     sqlite3 *db = pd_cache_db(c);
     sqlite3_stmt *st;
     *spec = NULL;
-#define LATEST_MAP_SQL(match)                                                                                 \
-    "SELECT spec FROM jobs WHERE kind = 'map' AND state != 'canceled' "                                          \
-    "AND json_extract(spec, '$.key.substrate') = ?1 AND json_extract(spec, '$.key.material_version') = ?2 "     \
-    "AND json_extract(spec, '$.key.solver_version') = ?3 AND json_extract(spec, '$.key.mesh') = ?4 "  match    \
+#define LATEST_MAP_SQL(match)                                                                                          \
+    "SELECT spec FROM jobs WHERE kind = 'map' AND state != 'canceled' "                                                \
+    "AND json_extract(spec, '$.key.substrate') = ?1 AND json_extract(spec, '$.key.material_version') = ?2 "            \
+    "AND json_extract(spec, '$.key.solver_version') = ?3 AND json_extract(spec, '$.key.mesh') = ?4 " match             \
     " ORDER BY created_at DESC, rowid DESC LIMIT 1"
-    pd_status rc = prepare(db,
-                           process ? LATEST_MAP_SQL("AND json_extract(spec, '$.process') = ?6")
-                                   : LATEST_MAP_SQL("AND json_extract(spec, '$.process') IS NULL AND EXISTS "
-                                                    "(SELECT 1 FROM json_each(spec, '$.velocities_m_s') WHERE value = ?5)"),
-                           &st, err);
+    pd_status rc =
+        prepare(db,
+                process ? LATEST_MAP_SQL("AND json_extract(spec, '$.process') = ?6")
+                        : LATEST_MAP_SQL("AND json_extract(spec, '$.process') IS NULL AND EXISTS "
+                                         "(SELECT 1 FROM json_each(spec, '$.velocities_m_s') WHERE value = ?5)"),
+                &st, err);
 #undef LATEST_MAP_SQL
     if (rc) return rc;
     sqlite3_bind_text(st, 1, like->substrate, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 2, like->material_version, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 3, like->solver_version, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 4, like->mesh, -1, SQLITE_STATIC);
-    if (process) sqlite3_bind_text(st, 6, process, -1, SQLITE_STATIC);
-    else sqlite3_bind_int64(st, 5, velocity_m_s);
+    if (process)
+        sqlite3_bind_text(st, 6, process, -1, SQLITE_STATIC);
+    else
+        sqlite3_bind_int64(st, 5, velocity_m_s);
     int s = sqlite3_step(st);
     if (s == SQLITE_ROW) {
         const char *t = (const char *)sqlite3_column_text(st, 0);

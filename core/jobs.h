@@ -15,9 +15,9 @@ typedef enum pd_job_state { PD_JOB_QUEUED, PD_JOB_RUNNING, PD_JOB_DONE, PD_JOB_F
 typedef struct pd_job_row {
     char id[PD_JOB_ID_LEN + 1];
     pd_job_kind kind;
-    int priority;         /* 0 interactive, 1 background */
+    int priority; /* 0 interactive, 1 background */
     pd_job_state state;
-    char *spec;           /* JSON, malloc'd */
+    char *spec; /* JSON, malloc'd */
     long total, done, failed;
     char error[256];
     char created_at[32], updated_at[32];
@@ -30,8 +30,8 @@ int pd_job_id_valid(const char *id);
 pd_status pd_job_insert(pd_cache *c, const pd_job_row *row, pd_error *err);
 /* Raise done/failed to at least the given counts and set the state unless the row is already final
  * (done, failed, canceled) — so out-of-order writers never move a job backwards. */
-pd_status pd_job_progress(pd_cache *c, const char *id, long done, long failed, pd_job_state state,
-                          const char *error, pd_error *err);
+pd_status pd_job_progress(pd_cache *c, const char *id, long done, long failed, pd_job_state state, const char *error,
+                          pd_error *err);
 /* Mark canceled unless final. */
 pd_status pd_job_cancel(pd_cache *c, const char *id, pd_error *err);
 /* *found = 1 and *row filled (free with pd_job_row_free). */

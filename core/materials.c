@@ -48,10 +48,14 @@ static const tnm_field tnm_fields[] = {
 static const char *unit_si(unit_kind k)
 {
     switch (k) {
-    case U_STRESS: return "Pa";
-    case U_RATE: return "1/s";
-    case U_TEMP: return "K";
-    default: return "-";
+    case U_STRESS:
+        return "Pa";
+    case U_RATE:
+        return "1/s";
+    case U_TEMP:
+        return "K";
+    default:
+        return "-";
     }
 }
 
@@ -65,14 +69,17 @@ static double unit_factor(unit_kind k, const char *u)
         if (!strcmp(u, "MPa")) return 1e6;
         if (!strcmp(u, "GPa")) return 1e9;
         return 0;
-    case U_RATE: return !strcmp(u, "1/s") ? 1.0 : 0;
-    case U_TEMP: return !strcmp(u, "K") ? 1.0 : 0;
-    default: return (!strcmp(u, "-") || !strcmp(u, "1")) ? 1.0 : 0;
+    case U_RATE:
+        return !strcmp(u, "1/s") ? 1.0 : 0;
+    case U_TEMP:
+        return !strcmp(u, "K") ? 1.0 : 0;
+    default:
+        return (!strcmp(u, "-") || !strcmp(u, "1")) ? 1.0 : 0;
     }
 }
 
-static pd_status get_number(const cJSON *o, const char *field, const char *where, double lo, double hi,
-                            int lo_strict, double *out, pd_error *err)
+static pd_status get_number(const cJSON *o, const char *field, const char *where, double lo, double hi, int lo_strict,
+                            double *out, pd_error *err)
 {
     const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, field);
     if (!v) return pd_fail(err, PD_EINVAL, "material: missing field %s%s", where, field);
@@ -115,7 +122,8 @@ static pd_status parse_tnm(const cJSON *t, pd_tnm_params *p, pd_error *err)
     p->kappa_mode = PD_TNM_KAPPA_PER_NETWORK;
     for (const cJSON *c = t->child; c; c = c->next) {
         int known = !strcmp(c->string, "kappa_mode") || !strcmp(c->string, "temperature_factors");
-        for (size_t i = 0; i < N_TNM_FIELDS && !known; i++) known = !strcmp(c->string, tnm_fields[i].name);
+        for (size_t i = 0; i < N_TNM_FIELDS && !known; i++)
+            known = !strcmp(c->string, tnm_fields[i].name);
         if (!known) return pd_fail(err, PD_EINVAL, "material: unknown field tnm.%s", c->string);
     }
     for (size_t i = 0; i < N_TNM_FIELDS; i++) {
@@ -126,8 +134,8 @@ static pd_status parse_tnm(const cJSON *t, pd_tnm_params *p, pd_error *err)
             continue;
         }
         if (!cJSON_IsObject(v))
-            return pd_fail(err, PD_EINVAL, "material: tnm.%s must be {\"value\": number, \"unit\": \"%s\"}",
-                           fd->name, unit_si(fd->kind));
+            return pd_fail(err, PD_EINVAL, "material: tnm.%s must be {\"value\": number, \"unit\": \"%s\"}", fd->name,
+                           unit_si(fd->kind));
         for (const cJSON *c = v->child; c; c = c->next)
             if (strcmp(c->string, "value") && strcmp(c->string, "unit"))
                 return pd_fail(err, PD_EINVAL, "material: unknown field tnm.%s.%s", fd->name, c->string);
@@ -137,9 +145,8 @@ static pd_status parse_tnm(const cJSON *t, pd_tnm_params *p, pd_error *err)
                            unit_si(fd->kind));
         double k = unit_factor(fd->kind, u->valuestring);
         if (k == 0)
-            return pd_fail(err, PD_EINVAL, "material: tnm.%s.unit \"%s\" is not accepted (use \"%s\"%s)",
-                           fd->name, u->valuestring, unit_si(fd->kind),
-                           fd->kind == U_STRESS ? ", kPa, MPa or GPa" : "");
+            return pd_fail(err, PD_EINVAL, "material: tnm.%s.unit \"%s\" is not accepted (use \"%s\"%s)", fd->name,
+                           u->valuestring, unit_si(fd->kind), fd->kind == U_STRESS ? ", kPa, MPa or GPa" : "");
         char where[48];
         snprintf(where, sizeof where, "tnm.%s.", fd->name);
         double x;
@@ -150,9 +157,12 @@ static pd_status parse_tnm(const cJSON *t, pd_tnm_params *p, pd_error *err)
     const cJSON *km = cJSON_GetObjectItemCaseSensitive(t, "kappa_mode");
     if (km) {
         if (!cJSON_IsString(km)) return pd_fail(err, PD_EINVAL, "material: tnm.kappa_mode must be a string");
-        if (!strcmp(km->valuestring, "per_network")) p->kappa_mode = PD_TNM_KAPPA_PER_NETWORK;
-        else if (!strcmp(km->valuestring, "paper")) p->kappa_mode = PD_TNM_KAPPA_PAPER;
-        else if (!strcmp(km->valuestring, "total")) p->kappa_mode = PD_TNM_KAPPA_TOTAL;
+        if (!strcmp(km->valuestring, "per_network"))
+            p->kappa_mode = PD_TNM_KAPPA_PER_NETWORK;
+        else if (!strcmp(km->valuestring, "paper"))
+            p->kappa_mode = PD_TNM_KAPPA_PAPER;
+        else if (!strcmp(km->valuestring, "total"))
+            p->kappa_mode = PD_TNM_KAPPA_TOTAL;
         else
             return pd_fail(err, PD_EINVAL,
                            "material: tnm.kappa_mode must be \"per_network\", \"paper\" or \"total\", got \"%s\"",
@@ -160,7 +170,8 @@ static pd_status parse_tnm(const cJSON *t, pd_tnm_params *p, pd_error *err)
     }
     const cJSON *tf = cJSON_GetObjectItemCaseSensitive(t, "temperature_factors");
     if (tf) {
-        if (!cJSON_IsBool(tf)) return pd_fail(err, PD_EINVAL, "material: tnm.temperature_factors must be true or false");
+        if (!cJSON_IsBool(tf))
+            return pd_fail(err, PD_EINVAL, "material: tnm.temperature_factors must be true or false");
         p->temperature_factors = cJSON_IsTrue(tf);
     }
     pd_error e2;
@@ -168,8 +179,8 @@ static pd_status parse_tnm(const cJSON *t, pd_tnm_params *p, pd_error *err)
     return PD_OK;
 }
 
-static const char *const top_fields[] = {"id", "name", "version", "model", "density_kg_m3", "failure_strain",
-                                         "eta_threshold", "tnm", "provenance"};
+static const char *const top_fields[] = {
+    "id", "name", "version", "model", "density_kg_m3", "failure_strain", "eta_threshold", "tnm", "provenance"};
 
 pd_status pd_material_parse(const char *json, size_t len, pd_material_set *out, pd_error *err)
 {
@@ -219,7 +230,8 @@ pd_status pd_material_parse(const char *json, size_t len, pd_material_set *out, 
         goto done;
     }
     if (!cJSON_IsString(cJSON_GetObjectItemCaseSensitive(pv, "summary"))) {
-        rc = pd_fail(err, PD_EINVAL, "material: provenance.summary must be a string saying where the numbers come from");
+        rc =
+            pd_fail(err, PD_EINVAL, "material: provenance.summary must be a string saying where the numbers come from");
         goto done;
     }
     out->json = malloc(len + 1);
@@ -259,8 +271,7 @@ pd_status pd_material_load_file(const char *path, pd_material_set *out, pd_error
     FILE *fp = fopen(path, "rb");
     if (!fp) {
         int e = errno;
-        return pd_fail(err, e == ENOENT ? PD_ENOTFOUND : PD_EIO, "cannot open material file %s: %s", path,
-                       strerror(e));
+        return pd_fail(err, e == ENOENT ? PD_ENOTFOUND : PD_EIO, "cannot open material file %s: %s", path, strerror(e));
     }
     char *buf = malloc(MAX_FILE_BYTES + 1);
     if (!buf) {
@@ -271,8 +282,10 @@ pd_status pd_material_load_file(const char *path, pd_material_set *out, pd_error
     int bad = ferror(fp);
     fclose(fp);
     pd_status rc;
-    if (bad) rc = pd_fail(err, PD_EIO, "cannot read material file %s", path);
-    else if (n > MAX_FILE_BYTES) rc = pd_fail(err, PD_EINVAL, "material file %s is larger than 1 MiB", path);
+    if (bad)
+        rc = pd_fail(err, PD_EIO, "cannot read material file %s", path);
+    else if (n > MAX_FILE_BYTES)
+        rc = pd_fail(err, PD_EINVAL, "material file %s is larger than 1 MiB", path);
     else {
         rc = pd_material_parse(buf, n, out, err);
         if (rc && err) {
@@ -310,8 +323,7 @@ size_t pd_material_list_embedded(char ids[][32], size_t max)
     size_t n = 0;
     for (const pd_embedded_file *f = pd_embedded_files; f->path; f++) {
         size_t l = strlen(f->path);
-        if (strncmp(f->path, pre, sizeof pre - 1) || l < sizeof pre + 5 || strcmp(f->path + l - 5, ".json"))
-            continue;
+        if (strncmp(f->path, pre, sizeof pre - 1) || l < sizeof pre + 5 || strcmp(f->path + l - 5, ".json")) continue;
         size_t il = l - (sizeof pre - 1) - 5;
         if (n < max && il < 32) {
             memcpy(ids[n], f->path + sizeof pre - 1, il);
@@ -352,8 +364,7 @@ char *pd_material_format(const pd_material_set *m, const char *provenance_json, 
         const tnm_field *fd = &tnm_fields[i];
         if (fd->kind == U_TEMP && !m->tnm.temperature_factors) continue;
         if (!strcmp(fd->name, "n") && !m->tnm.temperature_factors) continue;
-        if (add_param(t, fd->name, *(const double *)((const char *)&m->tnm + fd->off), unit_si(fd->kind)))
-            goto nomem;
+        if (add_param(t, fd->name, *(const double *)((const char *)&m->tnm + fd->off), unit_si(fd->kind))) goto nomem;
     }
     static const char *const km[] = {"per_network", "paper", "total"};
     cJSON_AddStringToObject(t, "kappa_mode", km[m->tnm.kappa_mode]);

@@ -29,7 +29,8 @@ static uint64_t hash_bytes(const void *p, size_t n)
 {
     const unsigned char *b = p;
     uint64_t h = 1469598103934665603ull;
-    for (size_t i = 0; i < n; i++) h = (h ^ b[i]) * 1099511628211ull;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ b[i]) * 1099511628211ull;
     return h;
 }
 
@@ -66,7 +67,8 @@ static void drop(pd_memo *m, entry *e)
 void pd_memo_free(pd_memo *m)
 {
     if (!m) return;
-    for (size_t i = 0; i < m->n_slots; i++) drop(m, &m->slot[i]);
+    for (size_t i = 0; i < m->n_slots; i++)
+        drop(m, &m->slot[i]);
     pthread_mutex_destroy(&m->mu);
     free(m->slot);
     free(m);

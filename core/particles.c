@@ -8,15 +8,9 @@
 #define ELEMENTS "element tables, research/coldspray.md sec. 5 (Bowserinator/Periodic-Table-JSON)"
 
 static const pd_particle presets[] = {
-    {"Cu", "copper", 8.96, TABLE1},
-    {"Sn", "tin", 7.31, TABLE1},
-    {"Al", "aluminium", 2.70, ELEMENTS},
-    {"Zn", "zinc", 7.134, ELEMENTS},
-    {"Ni", "nickel", 8.912, ELEMENTS},
-    {"Ti", "titanium", 4.54, ELEMENTS},
-    {"Ag", "silver", 10.501, ELEMENTS},
-    {"Fe", "iron", 7.874, ELEMENTS},
-    {"W", "tungsten", 19.25, ELEMENTS},
+    {"Cu", "copper", 8.96, TABLE1},       {"Sn", "tin", 7.31, TABLE1},       {"Al", "aluminium", 2.70, ELEMENTS},
+    {"Zn", "zinc", 7.134, ELEMENTS},      {"Ni", "nickel", 8.912, ELEMENTS}, {"Ti", "titanium", 4.54, ELEMENTS},
+    {"Ag", "silver", 10.501, ELEMENTS},   {"Fe", "iron", 7.874, ELEMENTS},   {"W", "tungsten", 19.25, ELEMENTS},
     {"Mg", "magnesium", 1.738, ELEMENTS},
 };
 

@@ -46,7 +46,8 @@ static pd_status list_combos(pd_cache *c, const char *path, combo **out, size_t 
         combo *k = &(*out)[*n];
         memset(k, 0, sizeof *k);
         const char *cols[4];
-        for (int i = 0; i < 4; i++) cols[i] = (const char *)sqlite3_column_text(st, i);
+        for (int i = 0; i < 4; i++)
+            cols[i] = (const char *)sqlite3_column_text(st, i);
         snprintf(k->like.substrate, sizeof k->like.substrate, "%s", cols[0] ? cols[0] : "");
         snprintf(k->like.material_version, sizeof k->like.material_version, "%s", cols[1] ? cols[1] : "");
         snprintf(k->like.solver_version, sizeof k->like.solver_version, "%s", cols[2] ? cols[2] : "");
@@ -71,8 +72,8 @@ static pd_status check_combos(const char *path, const combo *k, size_t n, const 
     for (size_t i = 0; i < n; i++) {
         if (strcmp(k[i].like.solver_version, solver_version) != 0)
             return pd_fail(err, PD_EINVAL,
-                           "%s: %ld rows from solver model %s, this binary is %s; merge them with that version",
-                           path, k[i].rows, k[i].like.solver_version, solver_version);
+                           "%s: %ld rows from solver model %s, this binary is %s; merge them with that version", path,
+                           k[i].rows, k[i].like.solver_version, solver_version);
         const char *want = mv(mv_ctx, k[i].like.substrate);
         if (!want)
             return pd_fail(err, PD_EINVAL, "%s: substrate '%s' is not a material set of this binary", path,

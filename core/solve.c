@@ -10,7 +10,7 @@
 #include "solve.h"
 
 pd_status pd_solve_key(const pd_substrate *sub, const char *mesh, double density_kg_m3, double diameter_m,
-                        double velocity_m_s, pd_cache_key *k, pd_error *err)
+                       double velocity_m_s, pd_cache_key *k, pd_error *err)
 {
     return pd_cache_key_make(sub->id, sub->version, PD_SOLVER_MODEL_VERSION, mesh, density_kg_m3, diameter_m,
                              velocity_m_s, k, err);
@@ -25,8 +25,8 @@ static char *energy_json(const pd_impact_energy *e)
     return text;
 }
 
-pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double),
-                         void *progress_ctx, pd_cache_result *out, pd_error *err)
+pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double), void *progress_ctx,
+                         pd_cache_result *out, pd_error *err)
 {
     const pd_substrates *subs = solver_ctx;
     const pd_substrate *sub = pd_substrates_find(subs, k->substrate);

@@ -9,12 +9,12 @@
  * (PD_SOLVER_MODEL_VERSION) and the mesh level (coarse, standard, fine), so a key made by `polydep map`
  * is the daemon's key for the same point. */
 pd_status pd_solve_key(const pd_substrate *sub, const char *mesh, double density_kg_m3, double diameter_m,
-                        double velocity_m_s, pd_cache_key *k, pd_error *err);
+                       double velocity_m_s, pd_cache_key *k, pd_error *err);
 
 /* A pd_solve_fn (the daemon's pool); solver_ctx is the const pd_substrates * the key's substrate is found
  * in. Uses the key's canonical (rounded) inputs, so the stored result belongs exactly to its key. */
-pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double),
-                         void *progress_ctx, pd_cache_result *out, pd_error *err);
+pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double), void *progress_ctx,
+                         pd_cache_result *out, pd_error *err);
 
 /* The Coulomb friction coefficient the solves use (reported in every prediction's model). */
 double pd_solve_friction(void);

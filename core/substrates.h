@@ -9,15 +9,15 @@
 #include "polydep/tnm.h"
 
 typedef struct pd_substrate {
-    const char *id;           /* "pa6" */
+    const char *id; /* "pa6" */
     const char *name;
-    const char *version;      /* material set version, part of the cache key */
+    const char *version; /* material set version, part of the cache key */
     double density_kg_m3;
-    double failure_strain;    /* von Mises log strain for element deletion */
-    double eta_threshold;     /* deposit when eta > this (0.8 for PA6) */
+    double failure_strain; /* von Mises log strain for element deletion */
+    double eta_threshold;  /* deposit when eta > this (0.8 for PA6) */
     const pd_tnm_params *tnm;
-    const char *json;         /* the set as JSON, for GET /v1/materials/{id} */
-    void *set;                /* the owning pd_material_set */
+    const char *json; /* the set as JSON, for GET /v1/materials/{id} */
+    void *set;        /* the owning pd_material_set */
 } pd_substrate;
 
 typedef struct pd_substrates {

@@ -175,10 +175,12 @@ enum MHD_Result pd_api_materials(pd_request *req)
     const pd_substrates *subs = &req->srv->substrates;
     cJSON *j = cJSON_CreateObject(), *sa = cJSON_AddArrayToObject(j, "substrates"),
           *pa = cJSON_AddArrayToObject(j, "particles");
-    for (size_t i = 0; i < subs->n; i++) pd_json_add(sa, NULL, substrate_doc(&subs->v[i]));
+    for (size_t i = 0; i < subs->n; i++)
+        pd_json_add(sa, NULL, substrate_doc(&subs->v[i]));
     size_t n;
     const pd_particle *all = pd_particle_all(&n);
-    for (size_t i = 0; i < n; i++) pd_json_add(pa, NULL, particle_doc(&all[i]));
+    for (size_t i = 0; i < n; i++)
+        pd_json_add(pa, NULL, particle_doc(&all[i]));
     return pd_http_send_json(req, 200, j);
 }
 

@@ -23,11 +23,9 @@ double pd_monotonic_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *content_type,
-                             const char *body, size_t len)
+enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *content_type, const char *body, size_t len)
 {
-    struct MHD_Response *resp =
-        MHD_create_response_from_buffer(len, (void *)body, MHD_RESPMEM_MUST_COPY);
+    struct MHD_Response *resp = MHD_create_response_from_buffer(len, (void *)body, MHD_RESPMEM_MUST_COPY);
     if (!resp) return MHD_NO;
     MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, content_type);
     MHD_add_response_header(resp, "Cache-Control", req->cache_control ? req->cache_control : "no-store");
@@ -61,19 +59,32 @@ enum MHD_Result pd_http_send_json(pd_request *req, unsigned status, cJSON *json)
 static const char *status_title(unsigned status)
 {
     switch (status) {
-    case 400: return "Bad Request";
-    case 401: return "Unauthorized";
-    case 403: return "Forbidden";
-    case 404: return "Not Found";
-    case 405: return "Method Not Allowed";
-    case 409: return "Conflict";
-    case 413: return "Content Too Large";
-    case 415: return "Unsupported Media Type";
-    case 422: return "Unprocessable Content";
-    case 429: return "Too Many Requests";
-    case 500: return "Internal Server Error";
-    case 503: return "Service Unavailable";
-    default: return "Error";
+    case 400:
+        return "Bad Request";
+    case 401:
+        return "Unauthorized";
+    case 403:
+        return "Forbidden";
+    case 404:
+        return "Not Found";
+    case 405:
+        return "Method Not Allowed";
+    case 409:
+        return "Conflict";
+    case 413:
+        return "Content Too Large";
+    case 415:
+        return "Unsupported Media Type";
+    case 422:
+        return "Unprocessable Content";
+    case 429:
+        return "Too Many Requests";
+    case 500:
+        return "Internal Server Error";
+    case 503:
+        return "Service Unavailable";
+    default:
+        return "Error";
     }
 }
 
@@ -101,7 +112,8 @@ int pd_http_is_json(pd_request *req)
 {
     const char *ct = MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
     if (!ct) return 0;
-    while (*ct == ' ') ct++;
+    while (*ct == ' ')
+        ct++;
     size_t n = strlen("application/json");
     return strncasecmp(ct, "application/json", n) == 0 && (ct[n] == '\0' || ct[n] == ';' || ct[n] == ' ');
 }
@@ -144,9 +156,8 @@ int pd_http_args_check(pd_request *req, const char *const *allowed, const char *
     return w.bad ? -1 : 0;
 }
 
-enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url,
-                               const char *method, const char *version, const char *upload_data,
-                               size_t *upload_data_size, void **req_cls)
+enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url, const char *method,
+                               const char *version, const char *upload_data, size_t *upload_data_size, void **req_cls)
 {
     pd_server *srv = cls;
     pd_request *req = *req_cls;
@@ -208,8 +219,7 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
     return pd_routes_dispatch(req);
 }
 
-void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
-                       enum MHD_RequestTerminationCode toe)
+void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls, enum MHD_RequestTerminationCode toe)
 {
     pd_request *req = *req_cls;
     (void)cls;

@@ -23,7 +23,7 @@ typedef struct pd_request {
     /* Extra response headers, added by pd_http_send when set. */
     char location[128];
     char retry_after[16];
-    int www_authenticate; /* add WWW-Authenticate: Bearer */
+    int www_authenticate;      /* add WWW-Authenticate: Bearer */
     const char *cache_control; /* Cache-Control of the answer; NULL: no-store (deploy/nginx.conf caches the rest) */
     /* A handler that suspended the connection sets on_resume; MHD calls back after the resume and
      * on_resume queues the answer. cleanup (may be NULL) runs when the request ends, answered or not. */
@@ -33,8 +33,7 @@ typedef struct pd_request {
 } pd_request;
 
 /* Queue a response with this body (copied), content type and status. Returns an MHD result. */
-enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *content_type,
-                             const char *body, size_t len);
+enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *content_type, const char *body, size_t len);
 
 /* Queue a JSON response; takes ownership of json (deleted). */
 enum MHD_Result pd_http_send_json(pd_request *req, unsigned status, cJSON *json);
@@ -45,11 +44,9 @@ enum MHD_Result pd_http_problem(pd_request *req, unsigned status, const char *ti
                                 const char *detail);
 
 /* The MHD callbacks, for pd_server_start. */
-enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url,
-                               const char *method, const char *version, const char *upload_data,
-                               size_t *upload_data_size, void **req_cls);
-void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
-                       enum MHD_RequestTerminationCode toe);
+enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url, const char *method,
+                               const char *version, const char *upload_data, size_t *upload_data_size, void **req_cls);
+void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls, enum MHD_RequestTerminationCode toe);
 
 /* 1 when the request's Content-Type is application/json (parameters such as charset allowed). */
 int pd_http_is_json(pd_request *req);

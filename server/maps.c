@@ -38,7 +38,8 @@ static size_t canonical_axis(const double *x, size_t n, double to_units, long st
     for (size_t i = 0; i < n; i++) {
         long v = (long)llround(x[i] * to_units / (double)step) * step;
         int dup = 0;
-        for (size_t j = 0; j < m; j++) dup |= out[j] == v;
+        for (size_t j = 0; j < m; j++)
+            dup |= out[j] == v;
         if (!dup) out[m++] = v;
     }
     return m;
@@ -55,15 +56,18 @@ static pd_status cell_velocity(pd_server *srv, const pd_powder_query *proc, long
     *v_m_s = nr.impact_velocity_m_s;
     *warnings |= nr.warnings;
     if (*v_m_s > PD_VELOCITY_MAX_M_S)
-        return pd_fail(err, PD_EINVAL, "the computed impact velocity at %.2f g/cm3, %.1f um is %.0f m/s, above the "
-                       "solver's %.0f m/s", 1e-3 * (double)rho_kg_m3, 1e-3 * (double)d_nm, *v_m_s, PD_VELOCITY_MAX_M_S);
+        return pd_fail(err, PD_EINVAL,
+                       "the computed impact velocity at %.2f g/cm3, %.1f um is %.0f m/s, above the "
+                       "solver's %.0f m/s",
+                       1e-3 * (double)rho_kg_m3, 1e-3 * (double)d_nm, *v_m_s, PD_VELOCITY_MAX_M_S);
     return PD_OK;
 }
 
 static cJSON *long_json(const long *x, size_t n)
 {
     cJSON *a = cJSON_CreateArray();
-    for (size_t i = 0; a && i < n; i++) pd_json_add(a, NULL, cJSON_CreateNumber((double)x[i]));
+    for (size_t i = 0; a && i < n; i++)
+        pd_json_add(a, NULL, cJSON_CreateNumber((double)x[i]));
     return a;
 }
 
@@ -212,7 +216,7 @@ typedef struct grid {
     unsigned noz_warn;
     size_t interpolated;
     size_t nr, nd;
-    long r[MAX_AXIS], d[MAX_AXIS]; /* kg/m3, nm */
+    long r[MAX_AXIS], d[MAX_AXIS];  /* kg/m3, nm */
     double eta[MAX_AXIS][MAX_AXIS]; /* [density][diameter]; NAN = missing */
     size_t missing;
 } grid;
@@ -228,8 +232,10 @@ static pd_status grid_axes(pd_cache *c, grid *g, pd_error *err)
     const cJSON *ds = cJSON_GetObjectItemCaseSensitive(s, "diameters_nm");
     g->nr = g->nd = 0;
     if (cJSON_IsArray(rs) && cJSON_IsArray(ds)) {
-        for (const cJSON *v = rs->child; v && g->nr < MAX_AXIS; v = v->next) g->r[g->nr++] = (long)v->valuedouble;
-        for (const cJSON *v = ds->child; v && g->nd < MAX_AXIS; v = v->next) g->d[g->nd++] = (long)v->valuedouble;
+        for (const cJSON *v = rs->child; v && g->nr < MAX_AXIS; v = v->next)
+            g->r[g->nr++] = (long)v->valuedouble;
+        for (const cJSON *v = ds->child; v && g->nd < MAX_AXIS; v = v->next)
+            g->d[g->nd++] = (long)v->valuedouble;
     }
     cJSON_Delete(s);
     if (!g->nr || !g->nd) {
@@ -271,8 +277,7 @@ static pd_status grid_fill_process(pd_server *srv, pd_cache *c, grid *g, pd_erro
                 continue;
             }
             pd_cache_key k;
-            if ((rc = pd_server_key(srv, g->sub, (double)g->r[i], 1e-9 * (double)g->d[j], g->v[i][j], &k, err)))
-                break;
+            if ((rc = pd_server_key(srv, g->sub, (double)g->r[i], 1e-9 * (double)g->d[j], g->v[i][j], &k, err))) break;
             pd_cache_result r;
             pd_interp ip;
             const char *source = NULL;
@@ -304,8 +309,10 @@ static pd_status grid_fill(pd_server *srv, pd_cache *c, grid *g, pd_error *err)
             int found = 0;
             rc = pd_cache_get(c, &k, &r, &found, err);
             g->eta[i][j] = found ? r.eta : NAN;
-            if (found) pd_cache_result_free(&r);
-            else g->missing++;
+            if (found)
+                pd_cache_result_free(&r);
+            else
+                g->missing++;
         }
     return rc;
 }
@@ -320,8 +327,10 @@ static cJSON *grid_json(const grid *g)
     if (!g->has_process) cJSON_AddNumberToObject(j, "velocity_m_s", (double)g->velocity_m_s);
     cJSON_AddNumberToObject(j, "eta_threshold", g->sub->eta_threshold);
     cJSON *rs = cJSON_AddArrayToObject(j, "densities_g_cm3"), *ds = cJSON_AddArrayToObject(j, "diameters_um");
-    for (size_t i = 0; i < g->nr; i++) pd_json_add(rs, NULL, cJSON_CreateNumber(1e-3 * (double)g->r[i]));
-    for (size_t i = 0; i < g->nd; i++) pd_json_add(ds, NULL, cJSON_CreateNumber(1e-3 * (double)g->d[i]));
+    for (size_t i = 0; i < g->nr; i++)
+        pd_json_add(rs, NULL, cJSON_CreateNumber(1e-3 * (double)g->r[i]));
+    for (size_t i = 0; i < g->nd; i++)
+        pd_json_add(ds, NULL, cJSON_CreateNumber(1e-3 * (double)g->d[i]));
     cJSON *eta = cJSON_AddArrayToObject(j, "eta"); /* eta[diameter][density] */
     for (size_t jd = 0; jd < g->nd; jd++) {
         cJSON *row = cJSON_CreateArray();
@@ -336,7 +345,8 @@ static cJSON *grid_json(const grid *g)
         cJSON *vs = cJSON_AddArrayToObject(j, "velocity_m_s"); /* velocity_m_s[diameter][density] */
         for (size_t jd = 0; jd < g->nd; jd++) {
             cJSON *row = cJSON_CreateArray();
-            for (size_t ir = 0; ir < g->nr; ir++) pd_json_add(row, NULL, cJSON_CreateNumber(g->v[ir][jd]));
+            for (size_t ir = 0; ir < g->nr; ir++)
+                pd_json_add(row, NULL, cJSON_CreateNumber(g->v[ir][jd]));
             pd_json_add(vs, NULL, row);
         }
         cJSON_AddStringToObject(j, "velocity_layout",
@@ -371,15 +381,18 @@ static void sb_put(sbuf *b, const char *fmt, ...)
         va_start(ap, fmt);
         int n = vsnprintf(b->s ? b->s + b->len : NULL, b->s ? b->cap - b->len : 0, fmt, ap);
         va_end(ap);
-        if (n < 0) b->oom = 1;
+        if (n < 0)
+            b->oom = 1;
         else if (b->s && (size_t)n < b->cap - b->len) {
             b->len += (size_t)n;
             return;
         } else {
             size_t cap = 2 * b->cap + (size_t)n + 256;
             char *g = realloc(b->s, cap);
-            if (!g) b->oom = 1;
-            else b->s = g, b->cap = cap;
+            if (!g)
+                b->oom = 1;
+            else
+                b->s = g, b->cap = cap;
         }
     }
 }
@@ -391,8 +404,10 @@ static void grid_csv(const grid *g, sbuf *b)
         for (size_t j = 0; j < g->nd; j++) {
             double e = g->eta[i][j];
             char v[32];
-            if (g->has_process) snprintf(v, sizeof v, "%.3f", g->v[i][j]);
-            else snprintf(v, sizeof v, "%ld", g->velocity_m_s);
+            if (g->has_process)
+                snprintf(v, sizeof v, "%.3f", g->v[i][j]);
+            else
+                snprintf(v, sizeof v, "%ld", g->velocity_m_s);
             if (isnan(e))
                 sb_put(b, "%.2f,%.1f,%s,,missing\n", 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], v);
             else
@@ -408,15 +423,16 @@ static void color(double t, int rgb[3])
     t = fmin(1, fmax(0, t)) * 4;
     int i = (int)fmin(3, floor(t));
     double f = t - i;
-    for (int c = 0; c < 3; c++) rgb[c] = (int)lround(stops[i][c] + f * (stops[i + 1][c] - stops[i][c]));
+    for (int c = 0; c < 3; c++)
+        rgb[c] = (int)lround(stops[i][c] + f * (stops[i + 1][c] - stops[i][c]));
 }
 
 #define SVG_W 640
 #define SVG_H 540
-#define PX0 80  /* plot left */
-#define PY0 50  /* plot top */
-#define PW 440  /* plot width */
-#define PH 400  /* plot height */
+#define PX0 80 /* plot left */
+#define PY0 50 /* plot top */
+#define PW 440 /* plot width */
+#define PH 400 /* plot height */
 
 static void grid_svg(const grid *g, sbuf *b)
 {
@@ -469,7 +485,8 @@ static void grid_svg(const grid *g, sbuf *b)
                 py[n] = PY0 + PH - ch * ((double)j + 0.5 + cy[a] + t * (cy[bb] - cy[a]));
                 n++;
             }
-            for (int s = 0; s + 1 < n; s += 2) sb_put(b, "M%.1f %.1fL%.1f %.1f", px[s], py[s], px[s + 1], py[s + 1]);
+            for (int s = 0; s + 1 < n; s += 2)
+                sb_put(b, "M%.1f %.1fL%.1f %.1f", px[s], py[s], px[s + 1], py[s + 1]);
         }
     sb_put(b, "\"/>\n");
     for (size_t i = 0; i < g->nr; i++)
@@ -540,7 +557,7 @@ static int process_from_args(pd_request *req, pd_powder_query *pq, pd_problem *p
 
 enum MHD_Result pd_maps_get(pd_request *req)
 {
-    static const char *const allowed[] = {"velocity_m_s", "format",        "gas",         "pressure_mpa",
+    static const char *const allowed[] = {"velocity_m_s",  "format", "gas",         "pressure_mpa",
                                           "temperature_c", "nozzle", "standoff_mm", NULL};
     const char *bad = NULL;
     pd_problem p;
@@ -578,7 +595,8 @@ enum MHD_Result pd_maps_get(pd_request *req)
                                  "temperature_c, nozzle, standoff_mm), not both");
         goto out;
     }
-    if (proc) v = 1; /* the key's velocity is per cell; like carries the substrate, versions and mesh */
+    if (proc)
+        v = 1; /* the key's velocity is per cell; like carries the substrate, versions and mesh */
     else if (pd_validate_number_arg("velocity_m_s", pd_http_arg(req, "velocity_m_s"), PD_VELOCITY_MIN_M_S,
                                     PD_VELOCITY_MAX_M_S, &v, &p)) {
         answer = pd_http_problem(req, p.status, NULL, p.field, p.detail);
@@ -634,8 +652,10 @@ enum MHD_Result pd_maps_get(pd_request *req)
         cJSON *j = grid_json(g);
         char *text = j ? cJSON_PrintUnformatted(j) : NULL;
         cJSON_Delete(j);
-        if (text) sb_put(&b, "%s", text);
-        else b.oom = 1;
+        if (text)
+            sb_put(&b, "%s", text);
+        else
+            b.oom = 1;
         cJSON_free(text);
     } else if (strcmp(format, "csv") == 0) {
         grid_csv(g, &b);

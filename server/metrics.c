@@ -6,13 +6,21 @@
 #include <string.h>
 #include "metrics.h"
 
-static const double latency_bounds[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
-                                        0.1,    0.25,  0.5,    1,     2.5,  5,     10};
+static const double latency_bounds[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10};
 static const double solve_bounds[] = {0.1, 0.25, 0.5, 1, 2.5, 5, 10, 25, 50, 100, 250, 500};
-static const char *const route_names[PD_METRICS_ROUTES] = {
-    "other", "/healthz", "/readyz", "/metrics", "/openapi.json", "/v1/version", "/v1/predict",
-    "/v1/predict/batch", "/v1/jobs/{id}", "/v1/maps", "/v1/maps/{substrate}", "/v1/materials",
-    "/v1/materials/{id}"};
+static const char *const route_names[PD_METRICS_ROUTES] = {"other",
+                                                           "/healthz",
+                                                           "/readyz",
+                                                           "/metrics",
+                                                           "/openapi.json",
+                                                           "/v1/version",
+                                                           "/v1/predict",
+                                                           "/v1/predict/batch",
+                                                           "/v1/jobs/{id}",
+                                                           "/v1/maps",
+                                                           "/v1/maps/{substrate}",
+                                                           "/v1/materials",
+                                                           "/v1/materials/{id}"};
 static const unsigned codes[8] = {200, 202, 400, 404, 413, 422, 503, 0}; /* 0: any other */
 
 void pd_metrics_init(pd_metrics *m)
@@ -38,7 +46,8 @@ int pd_metrics_route(const char *method, const char *path)
 void pd_metrics_observe(pd_histogram *h, double seconds)
 {
     int b = 0;
-    while (b < h->n && seconds > h->bounds[b]) b++;
+    while (b < h->n && seconds > h->bounds[b])
+        b++;
     atomic_fetch_add(&h->counts[b], 1);
     atomic_fetch_add(&h->sum_us, (unsigned long long)(seconds * 1e6));
 }
@@ -122,21 +131,21 @@ char *pd_metrics_render(pd_metrics *m, size_t *len)
             unsigned long long v = atomic_load(&m->requests_by_code[r][c]);
             if (!v) continue;
             char code[16];
-            if (codes[c]) snprintf(code, sizeof code, "%u", codes[c]);
-            else snprintf(code, sizeof code, "other");
+            if (codes[c])
+                snprintf(code, sizeof code, "%u", codes[c]);
+            else
+                snprintf(code, sizeof code, "other");
             put(&o, "polydep_http_requests_total{route=\"%s\",code=\"%s\"} %llu\n", route_names[r], code, v);
         }
     }
-    histogram(&o, "polydep_http_request_duration_seconds", "Time from first byte to response queued.",
-              &m->latency);
+    histogram(&o, "polydep_http_request_duration_seconds", "Time from first byte to response queued.", &m->latency);
     counter(&o, "polydep_cache_hits_total", "Predictions answered from an exact cache entry.",
             atomic_load(&m->cache_hits));
     counter(&o, "polydep_cache_interpolated_total", "Predictions answered by interpolation in a cached map.",
             atomic_load(&m->cache_interpolated));
     counter(&o, "polydep_cache_misses_total", "Predictions that needed the solver (or were refused in cached mode).",
             atomic_load(&m->cache_misses));
-    counter(&o, "polydep_solves_total", "Impact solves finished (successfully or not).",
-            atomic_load(&m->solves_total));
+    counter(&o, "polydep_solves_total", "Impact solves finished (successfully or not).", atomic_load(&m->solves_total));
     counter(&o, "polydep_solves_failed_total", "Impact solves that failed.", atomic_load(&m->solves_failed));
     counter(&o, "polydep_solves_canceled_total", "Impact solves canceled before finishing.",
             atomic_load(&m->solves_canceled));
@@ -145,9 +154,10 @@ char *pd_metrics_render(pd_metrics *m, size_t *len)
     counter(&o, "polydep_queue_rejected_total", "Misses refused with 503 because the queue was full.",
             atomic_load(&m->rejected_full));
     gauge(&o, "polydep_solves_running", "Impact solves running now.", atomic_load(&m->solves_running));
-    put(&o, "# HELP polydep_queue_depth Solves waiting for a worker, by priority.\n"
-            "# TYPE polydep_queue_depth gauge\n"
-            "polydep_queue_depth{priority=\"interactive\"} %d\npolydep_queue_depth{priority=\"background\"} %d\n",
+    put(&o,
+        "# HELP polydep_queue_depth Solves waiting for a worker, by priority.\n"
+        "# TYPE polydep_queue_depth gauge\n"
+        "polydep_queue_depth{priority=\"interactive\"} %d\npolydep_queue_depth{priority=\"background\"} %d\n",
         atomic_load(&m->queue_interactive), atomic_load(&m->queue_background));
     histogram(&o, "polydep_solve_duration_seconds", "Wall time of one impact solve.", &m->solve_time);
     if (o.oom) {

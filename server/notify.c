@@ -24,8 +24,7 @@ pd_status pd_notify_to(const char *socket_addr, const char *state, pd_error *err
     memset(&sa, 0, sizeof sa);
     sa.sun_family = AF_UNIX;
     if (n < 2 || n >= sizeof sa.sun_path || (socket_addr[0] != '/' && socket_addr[0] != '@'))
-        return pd_fail(err, PD_EINVAL, "NOTIFY_SOCKET '%.100s' is neither an absolute path nor @abstract",
-                       socket_addr);
+        return pd_fail(err, PD_EINVAL, "NOTIFY_SOCKET '%.100s' is neither an absolute path nor @abstract", socket_addr);
     memcpy(sa.sun_path, socket_addr, n);
     if (sa.sun_path[0] == '@') sa.sun_path[0] = '\0'; /* abstract namespace: no trailing NUL counted */
     socklen_t len = (socklen_t)(offsetof(struct sockaddr_un, sun_path) + n + (socket_addr[0] == '/'));
@@ -87,8 +86,8 @@ pd_status pd_watchdog_probe(const char *addr, int port, int timeout_ms, pd_error
     if (connect(fd, (const struct sockaddr *)&sa, sizeof sa) < 0) {
         int so = 0;
         socklen_t sl = sizeof so;
-        if (errno != EINPROGRESS || wait_fd(fd, POLLOUT, deadline) ||
-            getsockopt(fd, SOL_SOCKET, SO_ERROR, &so, &sl) || so)
+        if (errno != EINPROGRESS || wait_fd(fd, POLLOUT, deadline) || getsockopt(fd, SOL_SOCKET, SO_ERROR, &so, &sl) ||
+            so)
             goto out;
     }
     what = "send";
@@ -113,8 +112,9 @@ pd_status pd_watchdog_probe(const char *addr, int port, int timeout_ms, pd_error
     if (strncmp(line, "HTTP/1.", 7) == 0 && strncmp(line + 8, " 200", 4) == 0) rc = PD_OK;
 out:
     close(fd);
-    if (rc) return pd_fail(err, rc, "watchdog: GET /healthz on %s:%d did not %s within %d ms", addr, port,
-                           what, timeout_ms);
+    if (rc)
+        return pd_fail(err, rc, "watchdog: GET /healthz on %s:%d did not %s within %d ms", addr, port, what,
+                       timeout_ms);
     return PD_OK;
 }
 
@@ -168,8 +168,7 @@ pd_status pd_watchdog_start(const char *socket_addr, long long interval_us, cons
     *out = NULL;
     if (interval_us < 2000)
         return pd_fail(err, PD_EINVAL, "watchdog interval %lld us is too short (at least 2000)", interval_us);
-    if (strlen(socket_addr) >= sizeof((pd_watchdog *)0)->socket_addr ||
-        strlen(addr) >= sizeof((pd_watchdog *)0)->addr)
+    if (strlen(socket_addr) >= sizeof((pd_watchdog *)0)->socket_addr || strlen(addr) >= sizeof((pd_watchdog *)0)->addr)
         return pd_fail(err, PD_EINVAL, "watchdog: socket or listen address too long");
     pd_watchdog *wd = calloc(1, sizeof *wd);
     if (!wd) return pd_fail(err, PD_ENOMEM, "watchdog: out of memory");
@@ -202,8 +201,7 @@ pd_status pd_watchdog_start(const char *socket_addr, long long interval_us, cons
 pd_status pd_watchdog_start_from_env(const char *addr, int port, pd_watchdog **out, pd_error *err)
 {
     *out = NULL;
-    const char *sock = getenv("NOTIFY_SOCKET"), *usec = getenv("WATCHDOG_USEC"),
-               *pid = getenv("WATCHDOG_PID");
+    const char *sock = getenv("NOTIFY_SOCKET"), *usec = getenv("WATCHDOG_USEC"), *pid = getenv("WATCHDOG_PID");
     if (!sock || !*sock || !usec || !*usec) return PD_OK;
     char *end = NULL;
     if (pid && *pid) {

@@ -14,26 +14,25 @@
 
 static void usage(FILE *out)
 {
-    fprintf(out,
-            "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
-            "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--queue-limit N]\n"
-            "                [--wait-s S] [--token-file PATH] [--no-precompute] [--per-ip-limit N]\n"
-            "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
-            "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
-            "  --workers N         solver threads (default: number of cores)\n"
-            "  --http-threads N    libmicrohttpd thread pool size (default 2)\n"
-            "  --port-file PATH    write the bound port there once listening (for tests)\n"
-            "  --migrate-only      create/migrate the database and exit\n"
-            "  --mesh LEVEL        solver mesh: coarse, standard (default) or fine; part of every cache key\n"
-            "  --queue-limit N     interactive solves waiting at most, beyond that 503 (default 256)\n"
-            "  --wait-s S          how long POST /v1/predict waits for a solve by default (10; 0..60)\n"
-            "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
-            "                      without one those endpoints refuse\n"
-            "  --no-precompute     do not queue the paper's PA6 map on first start\n"
-            "  --conn-limit N      simultaneous connections (default 2048)\n"
-            "  --per-ip-limit N    simultaneous connections per client address (default 0 = no limit;\n"
-            "                      set it on exposed ports; nginx and loopback load tests come from one address)\n"
-            "  --conn-timeout-s S  close a connection idle this long (default 30; 1..3600)\n");
+    fprintf(out, "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
+                 "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--queue-limit N]\n"
+                 "                [--wait-s S] [--token-file PATH] [--no-precompute] [--per-ip-limit N]\n"
+                 "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
+                 "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
+                 "  --workers N         solver threads (default: number of cores)\n"
+                 "  --http-threads N    libmicrohttpd thread pool size (default 2)\n"
+                 "  --port-file PATH    write the bound port there once listening (for tests)\n"
+                 "  --migrate-only      create/migrate the database and exit\n"
+                 "  --mesh LEVEL        solver mesh: coarse, standard (default) or fine; part of every cache key\n"
+                 "  --queue-limit N     interactive solves waiting at most, beyond that 503 (default 256)\n"
+                 "  --wait-s S          how long POST /v1/predict waits for a solve by default (10; 0..60)\n"
+                 "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
+                 "                      without one those endpoints refuse\n"
+                 "  --no-precompute     do not queue the paper's PA6 map on first start\n"
+                 "  --conn-limit N      simultaneous connections (default 2048)\n"
+                 "  --per-ip-limit N    simultaneous connections per client address (default 0 = no limit;\n"
+                 "                      set it on exposed ports; nginx and loopback load tests come from one address)\n"
+                 "  --conn-timeout-s S  close a connection idle this long (default 30; 1..3600)\n");
 }
 
 static int parse_listen(const char *arg, pd_server_config *cfg)
@@ -68,22 +67,22 @@ int main(int argc, char **argv)
     pd_server_config_defaults(&cfg);
 
     static const struct option opts[] = {{"listen", required_argument, NULL, 'l'},
-                                          {"db", required_argument, NULL, 'd'},
-                                          {"workers", required_argument, NULL, 'w'},
-                                          {"http-threads", required_argument, NULL, 't'},
-                                          {"port-file", required_argument, NULL, 'p'},
-                                          {"migrate-only", no_argument, NULL, 'm'},
-                                          {"mesh", required_argument, NULL, 'M'},
-                                          {"queue-limit", required_argument, NULL, 'q'},
-                                          {"wait-s", required_argument, NULL, 'W'},
-                                          {"token-file", required_argument, NULL, 'T'},
-                                          {"no-precompute", no_argument, NULL, 'n'},
-                                          {"conn-limit", required_argument, NULL, 'C'},
-                                          {"per-ip-limit", required_argument, NULL, 'I'},
-                                          {"conn-timeout-s", required_argument, NULL, 'O'},
-                                          {"help", no_argument, NULL, 'h'},
-                                          {"version", no_argument, NULL, 'V'},
-                                          {NULL, 0, NULL, 0}};
+                                         {"db", required_argument, NULL, 'd'},
+                                         {"workers", required_argument, NULL, 'w'},
+                                         {"http-threads", required_argument, NULL, 't'},
+                                         {"port-file", required_argument, NULL, 'p'},
+                                         {"migrate-only", no_argument, NULL, 'm'},
+                                         {"mesh", required_argument, NULL, 'M'},
+                                         {"queue-limit", required_argument, NULL, 'q'},
+                                         {"wait-s", required_argument, NULL, 'W'},
+                                         {"token-file", required_argument, NULL, 'T'},
+                                         {"no-precompute", no_argument, NULL, 'n'},
+                                         {"conn-limit", required_argument, NULL, 'C'},
+                                         {"per-ip-limit", required_argument, NULL, 'I'},
+                                         {"conn-timeout-s", required_argument, NULL, 'O'},
+                                         {"help", no_argument, NULL, 'h'},
+                                         {"version", no_argument, NULL, 'V'},
+                                         {NULL, 0, NULL, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
@@ -112,8 +111,12 @@ int main(int argc, char **argv)
                 return 2;
             }
             break;
-        case 'p': port_file = optarg; break;
-        case 'm': migrate_only = 1; break;
+        case 'p':
+            port_file = optarg;
+            break;
+        case 'm':
+            migrate_only = 1;
+            break;
         case 'M':
             if (strcmp(optarg, "coarse") && strcmp(optarg, "standard") && strcmp(optarg, "fine")) {
                 fprintf(stderr, "polydepd: --mesh wants coarse, standard or fine, got '%s'\n", optarg);
@@ -146,22 +149,33 @@ int main(int argc, char **argv)
                 return 2;
             }
             break;
-        case 'n': cfg.no_precompute = 1; break;
+        case 'n':
+            cfg.no_precompute = 1;
+            break;
         case 'C':
         case 'I':
         case 'O': { /* connection limits (issue 8): --conn-limit, --per-ip-limit, --conn-timeout-s */
             int v = 0, lo = c == 'I' ? 0 : 1, hi = c == 'O' ? 3600 : 1000000;
             if (parse_count(optarg, lo, hi, &v)) {
                 fprintf(stderr, "polydepd: --%s wants %d..%d, got '%s'\n",
-                        c == 'C' ? "conn-limit" : c == 'I' ? "per-ip-limit" : "conn-timeout-s", lo, hi, optarg);
+                        c == 'C'   ? "conn-limit"
+                        : c == 'I' ? "per-ip-limit"
+                                   : "conn-timeout-s",
+                        lo, hi, optarg);
                 return 2;
             }
             *(c == 'C' ? &cfg.conn_limit : c == 'I' ? &cfg.per_ip_limit : &cfg.conn_timeout_s) = (unsigned)v;
             break;
         }
-        case 'h': usage(stdout); return 0;
-        case 'V': printf("%s %s (solver %s)\n", PD_NAME, PD_VERSION, PD_SOLVER_MODEL_VERSION); return 0;
-        default: usage(stderr); return 2;
+        case 'h':
+            usage(stdout);
+            return 0;
+        case 'V':
+            printf("%s %s (solver %s)\n", PD_NAME, PD_VERSION, PD_SOLVER_MODEL_VERSION);
+            return 0;
+        default:
+            usage(stderr);
+            return 2;
         }
     }
     if (optind < argc) {

@@ -42,9 +42,9 @@ struct pd_job {
 };
 
 struct pd_flight {
-    pd_flight *hnext;        /* table chain */
+    pd_flight *hnext; /* table chain */
     pd_flight *qprev, *qnext;
-    int queue;               /* Q_* while queued */
+    int queue; /* Q_* while queued */
     char key_str[PD_CACHE_KEY_MAX];
     pd_cache_key key;
     pd_job_state state;
@@ -99,7 +99,8 @@ static double now_s(void)
 static unsigned hash(const char *s)
 {
     unsigned h = 2166136261u; /* FNV-1a */
-    for (; *s; s++) h = (h ^ (unsigned char)*s) * 16777619u;
+    for (; *s; s++)
+        h = (h ^ (unsigned char)*s) * 16777619u;
     return h % TABLE_SIZE;
 }
 
@@ -162,8 +163,10 @@ static void enqueue(pd_pool *p, pd_flight *f, int which)
     f->queue = which;
     f->qnext = NULL;
     f->qprev = q->tail;
-    if (q->tail) q->tail->qnext = f;
-    else q->head = f;
+    if (q->tail)
+        q->tail->qnext = f;
+    else
+        q->head = f;
     q->tail = f;
     q->n++;
     gauges(p);
@@ -173,10 +176,14 @@ static void dequeue(pd_pool *p, pd_flight *f)
 {
     if (f->queue == Q_NONE) return;
     queue *q = &p->q[f->queue];
-    if (f->qprev) f->qprev->qnext = f->qnext;
-    else q->head = f->qnext;
-    if (f->qnext) f->qnext->qprev = f->qprev;
-    else q->tail = f->qprev;
+    if (f->qprev)
+        f->qprev->qnext = f->qnext;
+    else
+        q->head = f->qnext;
+    if (f->qnext)
+        f->qnext->qprev = f->qprev;
+    else
+        q->tail = f->qprev;
     q->n--;
     f->queue = Q_NONE;
     f->qprev = f->qnext = NULL;
@@ -208,8 +215,10 @@ static pd_job *job_new(pd_pool *p, const char *id, pd_job_kind kind, long total,
 static void job_release_link(pd_pool *p, pd_job *j)
 {
     if (--j->links > 0) return;
-    if (j->prev) j->prev->next = j->next;
-    else p->jobs = j->next;
+    if (j->prev)
+        j->prev->next = j->next;
+    else
+        p->jobs = j->next;
     if (j->next) j->next->prev = j->prev;
     free(j);
 }
@@ -234,8 +243,10 @@ static int flight_has_job(const pd_flight *f, const pd_job *j)
 
 static void waiter_unlink(pd_pool *p, pd_waiter *w)
 {
-    if (w->prev) w->prev->next = w->next;
-    else p->waiters = w->next;
+    if (w->prev)
+        w->prev->next = w->next;
+    else
+        p->waiters = w->next;
     if (w->next) w->next->prev = w->prev;
     w->prev = w->next = NULL;
 }
@@ -244,12 +255,12 @@ static void waiter_unlink(pd_pool *p, pd_waiter *w)
  * any thread; holding our lock across it would invert lock order with MHD's own). */
 static void resume_all(struct MHD_Connection **conns, size_t n)
 {
-    for (size_t i = 0; i < n; i++) MHD_resume_connection(conns[i]);
+    for (size_t i = 0; i < n; i++)
+        MHD_resume_connection(conns[i]);
 }
 
 /* Collect up to max pending waiters of f (all when f is NULL), setting their state. */
-static size_t take_waiters(pd_pool *p, const pd_flight *f, pd_wait_state st, struct MHD_Connection **conns,
-                           size_t max)
+static size_t take_waiters(pd_pool *p, const pd_flight *f, pd_wait_state st, struct MHD_Connection **conns, size_t max)
 {
     size_t n = 0;
     for (pd_waiter *w = p->waiters, *nx; w && n < max; w = nx) {
@@ -279,8 +290,7 @@ static pd_job_state job_state_after(const pd_job *j)
 }
 
 /* Mark f finished with rc; count it in its jobs; return the snapshots to write (malloc'd, *n). */
-static snapshot *flight_finish(pd_pool *p, pd_flight *f, pd_status rc, pd_cache_result *res, const char *msg,
-                               size_t *n)
+static snapshot *flight_finish(pd_pool *p, pd_flight *f, pd_status rc, pd_cache_result *res, const char *msg, size_t *n)
 {
     *n = 0;
     table_remove(p, f);
@@ -299,13 +309,16 @@ static snapshot *flight_finish(pd_pool *p, pd_flight *f, pd_status rc, pd_cache_
         snprintf(f->error, sizeof f->error, "%s", rc == PD_ECANCELED ? "canceled" : msg);
     }
     size_t cnt = 0;
-    for (job_link *l = f->jobs; l; l = l->next) cnt++;
+    for (job_link *l = f->jobs; l; l = l->next)
+        cnt++;
     snapshot *s = cnt ? calloc(cnt, sizeof *s) : NULL;
     for (job_link *l = f->jobs; l; l = l->next) {
         pd_job *j = l->job;
         if (j->state == PD_JOB_CANCELED) continue;
-        if (f->state == PD_JOB_DONE) j->done++;
-        else j->failed++;
+        if (f->state == PD_JOB_DONE)
+            j->done++;
+        else
+            j->failed++;
         if (f->state == PD_JOB_FAILED && !j->error[0]) snprintf(j->error, sizeof j->error, "%s", f->error);
         j->state = job_state_after(j);
         if (s) {
@@ -373,8 +386,10 @@ static void *worker_main(void *arg)
                 atomic_fetch_sub(&m->solves_running, 1);
                 atomic_fetch_add(&m->solves_total, 1);
                 pd_metrics_observe(&m->solve_time, dt);
-                if (rc == PD_ECANCELED) atomic_fetch_add(&m->solves_canceled, 1);
-                else if (rc) atomic_fetch_add(&m->solves_failed, 1);
+                if (rc == PD_ECANCELED)
+                    atomic_fetch_add(&m->solves_canceled, 1);
+                else if (rc)
+                    atomic_fetch_add(&m->solves_failed, 1);
             }
             if (rc == PD_OK) rc = pd_cache_put(w->cache, &f->key, &res, &err);
             fprintf(stderr, "level=%s msg=solve key=\"%s\" status=%s wall_s=%.3f%s%s%s\n", rc ? "warn" : "info",
@@ -391,8 +406,7 @@ static void *worker_main(void *arg)
 
         for (size_t i = 0; i < n_snap; i++) {
             pd_error e2;
-            if (pd_job_progress(w->cache, snap[i].id, snap[i].done, snap[i].failed, snap[i].state, snap[i].error,
-                                &e2))
+            if (pd_job_progress(w->cache, snap[i].id, snap[i].done, snap[i].failed, snap[i].state, snap[i].error, &e2))
                 fprintf(stderr, "level=error msg=job_write job=%s error=\"%s\"\n", snap[i].id, e2.msg);
             else if (snap[i].state == PD_JOB_DONE || snap[i].state == PD_JOB_FAILED || snap[i].done % 10 == 0)
                 fprintf(stderr, "level=info msg=job_progress job=%s state=%s done=%ld failed=%ld\n", snap[i].id,
@@ -524,7 +538,8 @@ void pd_pool_free(pd_pool *p)
     if (!p) return;
     pd_pool_shutdown(p);
     for (int q = Q_INTERACTIVE; q <= Q_BACKGROUND; q++)
-        while (p->q[q].head) dequeue(p, p->q[q].head);
+        while (p->q[q].head)
+            dequeue(p, p->q[q].head);
     for (int i = 0; i < TABLE_SIZE; i++)
         while (p->table[i]) {
             pd_flight *f = p->table[i];
@@ -536,7 +551,8 @@ void pd_pool_free(pd_pool *p)
         p->jobs = j->next;
         free(j);
     }
-    for (int i = 0; p->workers && i < p->cfg.workers; i++) pd_cache_close(p->workers[i].cache);
+    for (int i = 0; p->workers && i < p->cfg.workers; i++)
+        pd_cache_close(p->workers[i].cache);
     free(p->workers);
     pd_cache_close(p->db);
     pthread_cond_destroy(&p->work_cv);
@@ -785,7 +801,8 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
         rc = pd_job_insert(p->db, &row, err);
         if (rc == PD_OK && (size_t)n_cached < n) {
             pd_job *j = job_new(p, job_id, PD_JOB_MAP, (long)n, n_cached);
-            if (!j) rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
+            if (!j)
+                rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
             else {
                 j->links = 1;
                 rc = map_link(p, j, keys, cached, n, background ? Q_BACKGROUND : Q_INTERACTIVE, err);
@@ -834,8 +851,7 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
         unsigned char *cached = NULL;
         long n_cached = 0;
         pd_error e2;
-        if (pd_job_spec_keys(rows[i].spec, &keys, &nk, &e2) || nk == 0 ||
-            plan(c, keys, nk, &cached, &n_cached, &e2)) {
+        if (pd_job_spec_keys(rows[i].spec, &keys, &nk, &e2) || nk == 0 || plan(c, keys, nk, &cached, &n_cached, &e2)) {
             fprintf(stderr, "level=error msg=job_resume job=%s error=\"%s\"\n", rows[i].id, e2.msg);
             pd_job_progress(c, rows[i].id, rows[i].done, rows[i].failed, PD_JOB_FAILED, "cannot resume", &e2);
         } else if ((size_t)n_cached == nk) {
@@ -843,14 +859,17 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
         } else {
             pthread_mutex_lock(&p->mu);
             pd_job *j = job_new(p, rows[i].id, rows[i].kind, (long)nk, n_cached);
-            if (!j) rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
+            if (!j)
+                rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
             else if (rows[i].kind == PD_JOB_POINT) {
                 char ks[PD_CACHE_KEY_MAX];
                 pd_cache_key_str(&keys[0], ks, sizeof ks);
                 pd_flight *f = flight_find(p, ks);
                 if (!f && (f = flight_new(p, &keys[0]))) enqueue(p, f, Q_INTERACTIVE);
-                if (!f || link_job(f, j)) rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
-                else if (!f->point_job[0]) snprintf(f->point_job, sizeof f->point_job, "%s", j->id);
+                if (!f || link_job(f, j))
+                    rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
+                else if (!f->point_job[0])
+                    snprintf(f->point_job, sizeof f->point_job, "%s", j->id);
                 pthread_cond_broadcast(&p->work_cv);
             } else {
                 j->links = 1;
@@ -865,7 +884,8 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
         free(keys);
         free(cached);
     }
-    for (size_t i = 0; i < n; i++) pd_job_row_free(&rows[i]);
+    for (size_t i = 0; i < n; i++)
+        pd_job_row_free(&rows[i]);
     free(rows);
     return rc;
 }

@@ -48,8 +48,8 @@ typedef struct pd_waiter {
 
 /* What a finished (or timed-out) wait saw. */
 typedef struct pd_flight_outcome {
-    pd_job_state state;      /* done, failed, canceled, or queued/running when the wait timed out */
-    pd_cache_result result;  /* when done; free with pd_cache_result_free */
+    pd_job_state state;     /* done, failed, canceled, or queued/running when the wait timed out */
+    pd_cache_result result; /* when done; free with pd_cache_result_free */
     char job_id[PD_JOB_ID_LEN + 1];
     char error[256];
     double progress;

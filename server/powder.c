@@ -68,16 +68,15 @@ static int validate_psd(const cJSON *v, const char *prefix, pd_powder_query *pq,
         if (pd_validate_id(powder, pre, "powder", pq->powder, sizeof pq->powder, p)) return -1;
         pd_error err;
         if (pd_psd_paper_powder(pq->powder, NULL, NULL, NULL, &err))
-            return pd_validate_fail(p, 422, pre, "powder", "unknown powder '%s'; the paper's Table 1 has \"Sn\" and \"Cu\"",
-                                    pq->powder);
+            return pd_validate_fail(p, 422, pre, "powder",
+                                    "unknown powder '%s'; the paper's Table 1 has \"Sn\" and \"Cu\"", pq->powder);
         pq->size = PD_POWDER_PAPER;
         return 0;
     }
     if (!d50) return pd_validate_fail(p, 422, pre, "d50_um", "required: the mass median diameter in micrometres");
     if (pd_validate_number(d50, pre, "d50_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &pq->d50_um, p)) return -1;
     if (gsd) {
-        if (d10 || d90)
-            return pd_validate_fail(p, 422, pre, "gsd", "give d10_um and d90_um, or gsd, not both");
+        if (d10 || d90) return pd_validate_fail(p, 422, pre, "gsd", "give d10_um and d90_um, or gsd, not both");
         if (pd_validate_number(gsd, pre, "gsd", 1.0, GSD_MAX, 0, &pq->gsd, p)) return -1;
         pq->size = PD_POWDER_GSD;
         return 0;
@@ -147,7 +146,8 @@ static int validate_spray(const cJSON *v, const char *prefix, pd_powder_query *p
         return pd_validate_fail(p, 422, prefix, "spray", "expected an object, got %s", pd_validate_type_name(v));
     if (pd_validate_members(v, pre, known, p)) return -1;
     const cJSON *m;
-    if ((m = member(v, "feed_g_min")) && pd_validate_number(m, pre, "feed_g_min", 0, FEED_MAX_G_MIN, 1, &pq->feed_g_min, p))
+    if ((m = member(v, "feed_g_min")) &&
+        pd_validate_number(m, pre, "feed_g_min", 0, FEED_MAX_G_MIN, 1, &pq->feed_g_min, p))
         return -1;
     if ((m = member(v, "traverse_mm_s")) &&
         pd_validate_number(m, pre, "traverse_mm_s", 0, TRAVERSE_MAX_MM_S, 1, &pq->traverse_mm_s, p))
@@ -300,12 +300,18 @@ static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *pref
     pd_error err = {{0}};
     pd_status rc = PD_OK;
     switch (pq->size) {
-    case PD_POWDER_ONE_SIZE: rc = pd_psd_from_median_gsd(1e-6 * pq->q.diameter_um, 1.0, &pl->psd, &err); break;
-    case PD_POWDER_GSD: rc = pd_psd_from_median_gsd(1e-6 * pq->d50_um, pq->gsd, &pl->psd, &err); break;
+    case PD_POWDER_ONE_SIZE:
+        rc = pd_psd_from_median_gsd(1e-6 * pq->q.diameter_um, 1.0, &pl->psd, &err);
+        break;
+    case PD_POWDER_GSD:
+        rc = pd_psd_from_median_gsd(1e-6 * pq->d50_um, pq->gsd, &pl->psd, &err);
+        break;
     case PD_POWDER_QUANTILES:
         rc = pd_psd_from_d10_d50_d90(1e-6 * pq->d10_um, 1e-6 * pq->d50_um, 1e-6 * pq->d90_um, &pl->psd, &pl->fit, &err);
         break;
-    case PD_POWDER_PAPER: rc = pd_psd_paper_powder(pq->powder, &pl->psd, &pl->paper_rho_kg_m3, &pl->fit, &err); break;
+    case PD_POWDER_PAPER:
+        rc = pd_psd_paper_powder(pq->powder, &pl->psd, &pl->paper_rho_kg_m3, &pl->fit, &err);
+        break;
     }
     if (rc) return plan_fail(p, prefix, pq->size == PD_POWDER_ONE_SIZE ? "diameter_um" : "psd", err.msg);
     pl->n = pq->size == PD_POWDER_ONE_SIZE ? 1 : (size_t)pq->nodes;
@@ -448,7 +454,8 @@ static double eta_at(const plan *pl, double d_m)
     if (pl->n == 1 || d_m <= pl->nodes[0].diameter_m) return pl->eta[0];
     for (size_t i = 1; i < pl->n; i++)
         if (d_m <= pl->nodes[i].diameter_m) {
-            double t = log(d_m / pl->nodes[i - 1].diameter_m) / log(pl->nodes[i].diameter_m / pl->nodes[i - 1].diameter_m);
+            double t =
+                log(d_m / pl->nodes[i - 1].diameter_m) / log(pl->nodes[i].diameter_m / pl->nodes[i - 1].diameter_m);
             return (1 - t) * pl->eta[i - 1] + t * pl->eta[i];
         }
     return pl->eta[pl->n - 1];
@@ -464,7 +471,8 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     pd_coverage_model_default(&cm);
     cm.eta_threshold = sub->eta_threshold;
     double p[PD_POWDER_NODES_MAX];
-    for (size_t i = 0; i < pl->n; i++) p[i] = pd_coverage_probability(&cm, pl->eta[i]);
+    for (size_t i = 0; i < pl->n; i++)
+        p[i] = pd_coverage_probability(&cm, pl->eta[i]);
     pd_psd_deposit dep;
     memset(&dep, 0, sizeof dep);
     pd_psd_integrate(pl->nodes, pl->n, p, &dep, &err);
@@ -477,8 +485,10 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     sp.spot_width_m = 1e-3 * pq->spot_width_mm;
     sp.passes = pq->passes;
     double m_a = 0;
-    if (pq->q.powder_mass_g_m2 > 0) m_a = 1e-3 * pq->q.powder_mass_g_m2;
-    else if (pd_spray_mass_per_area(&sp, &m_a, &err)) m_a = 0;
+    if (pq->q.powder_mass_g_m2 > 0)
+        m_a = 1e-3 * pq->q.powder_mass_g_m2;
+    else if (pd_spray_mass_per_area(&sp, &m_a, &err))
+        m_a = 0;
     double d32 = pq->size == PD_POWDER_ONE_SIZE ? pl->nodes[0].diameter_m : pd_psd_sauter_m(&pl->psd);
     pd_coverage_input ci = {pl->rho_kg_m3, d32, pl->nodes, pl->n, p, pl->v_m_s, m_a};
     pd_coverage_result cr;
@@ -489,8 +499,10 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     cJSON_AddStringToObject(j, "verdict", eta50 > sub->eta_threshold ? "deposit" : "rebound");
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
     cJSON_AddNumberToObject(j, "deposition_probability", pd_coverage_probability(&cm, eta50));
-    if (have_cov) cJSON_AddNumberToObject(j, "coverage_pct", 100 * cr.coverage);
-    else cJSON_AddNullToObject(j, "coverage_pct");
+    if (have_cov)
+        cJSON_AddNumberToObject(j, "coverage_pct", 100 * cr.coverage);
+    else
+        cJSON_AddNullToObject(j, "coverage_pct");
     cJSON_AddNumberToObject(j, "rebound_velocity_m_s", v50 * sqrt(fmax(0, 1 - eta50)));
     cJSON_AddNumberToObject(j, "velocity_m_s", v50);
     int solved = 0, interp = 0, cached = 0;
@@ -530,8 +542,10 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
         const pd_psd_node *nd = &pl->nodes[i];
         cJSON_AddNumberToObject(s, "diameter_um", 1e6 * nd->diameter_m);
         cJSON_AddNumberToObject(s, "d_lo_um", 1e6 * nd->d_lo_m);
-        if (isfinite(nd->d_hi_m)) cJSON_AddNumberToObject(s, "d_hi_um", 1e6 * nd->d_hi_m);
-        else cJSON_AddNullToObject(s, "d_hi_um");
+        if (isfinite(nd->d_hi_m))
+            cJSON_AddNumberToObject(s, "d_hi_um", 1e6 * nd->d_hi_m);
+        else
+            cJSON_AddNullToObject(s, "d_hi_um");
         cJSON_AddNumberToObject(s, "mass_fraction", nd->mass_fraction);
         cJSON_AddNumberToObject(s, "number_fraction", nd->number_fraction);
         cJSON_AddNumberToObject(s, "area_fraction", nd->area_fraction);
@@ -557,8 +571,10 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
         }
         if (!pl->solvable[i]) {
             char t[200];
-            snprintf(t, sizeof t, "the %.3g um size slice impacts at %.0f m/s, below the solver's 50 m/s: taken as "
-                                  "not depositing (eta 0)", 1e6 * nd->diameter_m, pl->v_m_s[i]);
+            snprintf(t, sizeof t,
+                     "the %.3g um size slice impacts at %.0f m/s, below the solver's 50 m/s: taken as "
+                     "not depositing (eta 0)",
+                     1e6 * nd->diameter_m, pl->v_m_s[i]);
             warn(warnings, t);
         }
     }
@@ -623,7 +639,8 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
 
     /* everything outside a validated range says so */
     if (pl->fit.warnings) warn_bits(warnings, "psd", pl->fit.warnings, 2, psd_warning_str);
-    if (pq->size == PD_POWDER_GSD && pq->gsd > 3) warn(warnings, "psd: geometric standard deviation above 3: a very wide powder");
+    if (pq->size == PD_POWDER_GSD && pq->gsd > 3)
+        warn(warnings, "psd: geometric standard deviation above 3: a very wide powder");
     if (pl->paper_rho_kg_m3 > 0 && fabs(pl->paper_rho_kg_m3 - pl->rho_kg_m3) > 0.01 * pl->paper_rho_kg_m3)
         warn(warnings, "psd.powder is a Table 1 powder of another metal than particle: its sizes are used with the "
                        "particle's density");
@@ -634,7 +651,8 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     if (1e6 * d_lo < 10 || 1e6 * d_hi > 50)
         warn(warnings, "some sizes lie outside 10-50 um, the range the paper's maps cover: extrapolation");
     if (v_lo < 200 || v_hi > 400)
-        warn(warnings, "some impact velocities lie outside 200-400 m/s, the range the paper's maps cover: extrapolation");
+        warn(warnings,
+             "some impact velocities lie outside 200-400 m/s, the range the paper's maps cover: extrapolation");
     if (interp && fabs(eta50 - sub->eta_threshold) < err_max)
         warn(warnings, "eta is within the interpolation error of the threshold: the verdict is uncertain; use mode "
                        "\"exact\"");
@@ -770,7 +788,8 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
         char detail[200];
         snprintf(detail, sizeof detail,
                  "%zu of the powder's %zu points are not in the cache and cannot be interpolated; use mode \"auto\" "
-                 "or \"exact\" to solve them", missing, ctx->pl.n);
+                 "or \"exact\" to solve them",
+                 missing, ctx->pl.n);
         return pd_http_problem(req, 404, "Not Cached", NULL, detail);
     }
     pd_cache_key keys[PD_POWDER_NODES_MAX];
@@ -811,7 +830,8 @@ cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const
         item = plan_render(srv, pl);
         cJSON_AddNumberToObject(item, "status", 200);
     } else if (pq.q.mode == PD_MODE_CACHED) {
-        item = pd_predict_item_problem(404, NULL, "points of the powder are not in the cache and cannot be interpolated");
+        item =
+            pd_predict_item_problem(404, NULL, "points of the powder are not in the cache and cannot be interpolated");
     } else {
         pd_cache_key keys[PD_POWDER_NODES_MAX];
         size_t nk = plan_keys(pl, keys);
@@ -852,7 +872,8 @@ cJSON *pd_powder_job_result(pd_server *srv, pd_cache *c, const char *spec_json)
     plan *pl = calloc(1, sizeof *pl);
     if (pl && obj && pd_validate_query(obj, "", &q, &p) == 0 && pd_powder_validate(obj, "", &q, &pq, &p) == 0 &&
         plan_make(srv, &pq, "", pl, &p) == 0) {
-        for (size_t i = 0; i < pl->n; i++) pl->was_missing[i] = 1; /* the job solved what was missing */
+        for (size_t i = 0; i < pl->n; i++)
+            pl->was_missing[i] = 1; /* the job solved what was missing */
         if (plan_lookup(srv, c, pl) == 0) out = plan_render(srv, pl);
     }
     free(pl);

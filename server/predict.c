@@ -110,8 +110,10 @@ cJSON *pd_predict_query_json(const pd_query *q)
     cJSON *j = cJSON_CreateObject();
     cJSON_AddStringToObject(j, "substrate", q->substrate);
     cJSON *p = cJSON_AddObjectToObject(j, "particle");
-    if (q->particle[0]) cJSON_AddStringToObject(p, "material", q->particle);
-    else cJSON_AddNumberToObject(p, "density_g_cm3", q->density_g_cm3);
+    if (q->particle[0])
+        cJSON_AddStringToObject(p, "material", q->particle);
+    else
+        cJSON_AddNumberToObject(p, "density_g_cm3", q->density_g_cm3);
     cJSON_AddNumberToObject(j, "diameter_um", q->diameter_um);
     cJSON_AddNumberToObject(j, "velocity_m_s", q->velocity_m_s);
     cJSON_AddStringToObject(j, "mode", pd_mode_str(q->mode));
@@ -154,8 +156,10 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     cJSON_AddStringToObject(j, "verdict", eta > sub->eta_threshold ? "deposit" : "rebound");
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
     cJSON_AddNumberToObject(j, "deposition_probability", p_dep);
-    if (have_cov) cJSON_AddNumberToObject(j, "coverage_pct", 100 * cov.coverage);
-    else cJSON_AddNullToObject(j, "coverage_pct");
+    if (have_cov)
+        cJSON_AddNumberToObject(j, "coverage_pct", 100 * cov.coverage);
+    else
+        cJSON_AddNullToObject(j, "coverage_pct");
     cJSON_AddNumberToObject(j, "rebound_velocity_m_s", r->rebound_velocity_m_s);
     cJSON_AddStringToObject(j, "source", source);
 
@@ -233,7 +237,8 @@ int pd_predict_retry_after_s(const pd_server *srv)
 {
     const pd_metrics *m = &srv->metrics;
     unsigned long long n = 0;
-    for (int b = 0; b <= m->solve_time.n; b++) n += atomic_load(&m->solve_time.counts[b]);
+    for (int b = 0; b <= m->solve_time.n; b++)
+        n += atomic_load(&m->solve_time.counts[b]);
     double mean_s = n ? 1e-6 * (double)atomic_load(&m->solve_time.sum_us) / (double)n : 5.0;
     double depth = (double)atomic_load(&m->queue_interactive) + 1;
     double s = ceil(depth * mean_s / (srv->cfg.workers > 0 ? srv->cfg.workers : 1));
@@ -345,8 +350,8 @@ static enum MHD_Result predict_resumed(pd_request *req)
         r = pd_http_problem(req, 503, NULL, NULL, detail);
     } else if (o.state == PD_JOB_DONE) {
         req->source = "solver";
-        r = pd_http_send_json(req, 200, pd_predict_render(req->srv, &ctx->q, ctx->sub, &ctx->key, &o.result,
-                                                          "solver", NULL));
+        r = pd_http_send_json(req, 200,
+                              pd_predict_render(req->srv, &ctx->q, ctx->sub, &ctx->key, &o.result, "solver", NULL));
     } else if (o.state == PD_JOB_FAILED) {
         char detail[320];
         snprintf(detail, sizeof detail, "the solver failed: %s", o.error);
@@ -384,7 +389,8 @@ enum MHD_Result pd_predict_post(pd_request *req)
     req->ctx = ctx;
     req->cleanup = predict_cleanup;
     ctx->q = q;
-    if (resolve(srv, &ctx->q, "", &ctx->sub, &ctx->key, &p)) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
+    if (resolve(srv, &ctx->q, "", &ctx->sub, &ctx->key, &p))
+        return pd_http_problem(req, p.status, NULL, p.field, p.detail);
 
     pd_cache *c = pd_server_cache(srv, &err);
     if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
@@ -425,12 +431,16 @@ enum MHD_Result pd_predict_post(pd_request *req)
     case PD_SUBMIT_JOINED:
         if (wait_s > 0) return MHD_YES; /* suspended; predict_resumed answers */
         return pd_predict_send_accepted(req, s.job_id, "queued", 0);
-    case PD_SUBMIT_FULL: req->on_resume = NULL; return pd_predict_send_full(req);
+    case PD_SUBMIT_FULL:
+        req->on_resume = NULL;
+        return pd_predict_send_full(req);
     case PD_SUBMIT_STOPPING:
         req->on_resume = NULL;
         snprintf(req->retry_after, sizeof req->retry_after, "5");
         return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
-    default: req->on_resume = NULL; return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    default:
+        req->on_resume = NULL;
+        return pd_http_problem(req, 500, NULL, NULL, err.msg);
     }
 }
 
@@ -498,7 +508,8 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         if (hit < 0) {
             items[i] = pd_predict_item_problem(500, NULL, err.msg);
         } else if (hit) {
-            items[i] = pd_predict_render(srv, &q, sub, &k, &r, source, strcmp(source, "interpolated") == 0 ? &ip : NULL);
+            items[i] =
+                pd_predict_render(srv, &q, sub, &k, &r, source, strcmp(source, "interpolated") == 0 ? &ip : NULL);
             cJSON_AddNumberToObject(items[i], "status", 200);
             pd_cache_result_free(&r);
         } else if (q.mode == PD_MODE_CACHED) {
@@ -523,9 +534,15 @@ enum MHD_Result pd_predict_batch(pd_request *req)
             items[at] = pd_predict_accepted_doc(subs[s].job_id, "queued", 0);
             cJSON_AddNumberToObject(items[at], "status", 202);
             break;
-        case PD_SUBMIT_FULL: items[at] = pd_predict_item_problem(503, NULL, "the solver queue is full; retry later"); break;
-        case PD_SUBMIT_STOPPING: items[at] = pd_predict_item_problem(503, NULL, "the server is shutting down"); break;
-        default: items[at] = pd_predict_item_problem(500, NULL, err.msg); break;
+        case PD_SUBMIT_FULL:
+            items[at] = pd_predict_item_problem(503, NULL, "the solver queue is full; retry later");
+            break;
+        case PD_SUBMIT_STOPPING:
+            items[at] = pd_predict_item_problem(503, NULL, "the server is shutting down");
+            break;
+        default:
+            items[at] = pd_predict_item_problem(500, NULL, err.msg);
+            break;
         }
         cJSON_free(qjson[s]);
     }

@@ -22,16 +22,16 @@ enum MHD_Result pd_predict_batch(pd_request *req);
 
 /* The prediction document for query q answered by r (source "cache", "interpolated", "solver");
  * ip is non-NULL for "interpolated". */
-cJSON *pd_predict_render(const struct pd_server *srv, const pd_query *q, const pd_substrate *sub,
-                         const pd_cache_key *k, const pd_cache_result *r, const char *source, const pd_interp *ip);
+cJSON *pd_predict_render(const struct pd_server *srv, const pd_query *q, const pd_substrate *sub, const pd_cache_key *k,
+                         const pd_cache_result *r, const char *source, const pd_interp *ip);
 
 /* The query as JSON (what the jobs table keeps to render a point job's result later). */
 cJSON *pd_predict_query_json(const pd_query *q);
 
 /* Exact hit, or interpolation when q's mode allows (counted in the metrics). 1 with *r (free it) and *source
  * filled, ip filled when *source is "interpolated"; 0 on a miss; -1 on a database error (err says which). */
-int pd_predict_lookup(struct pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache_key *k,
-                      pd_cache_result *r, const char **source, pd_interp *ip, pd_error *err);
+int pd_predict_lookup(struct pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache_key *k, pd_cache_result *r,
+                      const char **source, pd_interp *ip, pd_error *err);
 
 /* The 202 document {job_id, state, progress, location}, and the answer with Location and Retry-After. */
 cJSON *pd_predict_accepted_doc(const char *job_id, const char *state, double progress);

@@ -145,8 +145,8 @@ static int particle(const cJSON *v, const char *prefix, pd_query *q, pd_problem 
     if (!mat && !rho) return fail(p, 422, prefix, "particle", "give material (\"Cu\") or density_g_cm3");
     if (rho) {
         q->particle[0] = '\0';
-        return number_in(rho, pre, "density_g_cm3", PD_DENSITY_MIN_G_CM3, PD_DENSITY_MAX_G_CM3, 0,
-                         &q->density_g_cm3, p);
+        return number_in(rho, pre, "density_g_cm3", PD_DENSITY_MIN_G_CM3, PD_DENSITY_MAX_G_CM3, 0, &q->density_g_cm3,
+                         p);
     }
     if (string_id(mat, pre, "material", q->particle, sizeof q->particle, p)) return -1;
     const pd_particle *pp = pd_particle_find(q->particle);
@@ -187,8 +187,8 @@ const char *pd_validate_type_name(const cJSON *v)
 
 int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_problem *p)
 {
-    static const char *const known[] = {"substrate", "particle", "diameter_um", "velocity_m_s", "mode", "wait_s",
-                                        "powder_mass_g_m2", "psd", "process", "spray", NULL};
+    static const char *const known[] = {"substrate",        "particle", "diameter_um", "velocity_m_s", "mode", "wait_s",
+                                        "powder_mass_g_m2", "psd",      "process",     "spray",        NULL};
     memset(q, 0, sizeof *q);
     q->wait_s = -1;
     if (!prefix) prefix = "";
@@ -223,10 +223,14 @@ int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_prob
         return fail(p, 422, prefix, "spray", "give either spray or powder_mass_g_m2 (the dose), not both");
     if ((v = cJSON_GetObjectItemCaseSensitive(obj, "mode"))) {
         if (!cJSON_IsString(v)) return fail(p, 422, prefix, "mode", "expected a string, got %s", type_name(v));
-        if (strcmp(v->valuestring, "auto") == 0) q->mode = PD_MODE_AUTO;
-        else if (strcmp(v->valuestring, "cached") == 0) q->mode = PD_MODE_CACHED;
-        else if (strcmp(v->valuestring, "exact") == 0) q->mode = PD_MODE_EXACT;
-        else return fail(p, 422, prefix, "mode", "expected \"auto\", \"cached\" or \"exact\"");
+        if (strcmp(v->valuestring, "auto") == 0)
+            q->mode = PD_MODE_AUTO;
+        else if (strcmp(v->valuestring, "cached") == 0)
+            q->mode = PD_MODE_CACHED;
+        else if (strcmp(v->valuestring, "exact") == 0)
+            q->mode = PD_MODE_EXACT;
+        else
+            return fail(p, 422, prefix, "mode", "expected \"auto\", \"cached\" or \"exact\"");
     }
     if ((v = cJSON_GetObjectItemCaseSensitive(obj, "wait_s")) &&
         number_in(v, prefix, "wait_s", 0, PD_WAIT_MAX_S, 0, &q->wait_s, p))
@@ -284,8 +288,8 @@ static int axis(const cJSON *root, const char *field, double lo, double hi, doub
 
 int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p)
 {
-    static const char *const known[] = {"substrate", "velocities_m_s", "process", "psd", "densities_g_cm3",
-                                        "diameters_um", NULL};
+    static const char *const known[] = {"substrate",       "velocities_m_s", "process", "psd",
+                                        "densities_g_cm3", "diameters_um",   NULL};
     memset(m, 0, sizeof *m);
     if (!cJSON_IsObject(root)) return fail(p, 422, NULL, "body", "expected a JSON object, got %s", type_name(root));
     if (check_members(root, "", known, p)) return -1;
@@ -298,13 +302,13 @@ int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p)
                     "it; ask POST /v1/predict with psd for one powder");
     m->has_process = cJSON_GetObjectItemCaseSensitive(root, "process") != NULL;
     if (m->has_process && cJSON_GetObjectItemCaseSensitive(root, "velocities_m_s"))
-        return fail(p, 422, NULL, "process",
-                    "give either velocities_m_s or process (spray settings that give each cell its velocity), not both");
+        return fail(
+            p, 422, NULL, "process",
+            "give either velocities_m_s or process (spray settings that give each cell its velocity), not both");
     if (m->has_process) m->n_velocity = 1; /* one velocity per cell, from the nozzle model (maps.c) */
-    if ((!m->has_process && axis(root, "velocities_m_s", PD_VELOCITY_MIN_M_S, PD_VELOCITY_MAX_M_S, m->velocity_m_s,
-                                 &m->n_velocity, p)) ||
-        axis(root, "densities_g_cm3", PD_DENSITY_MIN_G_CM3, PD_DENSITY_MAX_G_CM3, m->density_g_cm3, &m->n_density,
-             p) ||
+    if ((!m->has_process &&
+         axis(root, "velocities_m_s", PD_VELOCITY_MIN_M_S, PD_VELOCITY_MAX_M_S, m->velocity_m_s, &m->n_velocity, p)) ||
+        axis(root, "densities_g_cm3", PD_DENSITY_MIN_G_CM3, PD_DENSITY_MAX_G_CM3, m->density_g_cm3, &m->n_density, p) ||
         axis(root, "diameters_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, m->diameter_um, &m->n_diameter, p))
         return -1;
     size_t total = m->n_velocity * m->n_density * m->n_diameter;

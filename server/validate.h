@@ -35,8 +35,8 @@ typedef enum pd_mode { PD_MODE_AUTO, PD_MODE_CACHED, PD_MODE_EXACT } pd_mode;
 
 typedef struct pd_query {
     char substrate[32];
-    char particle[16];       /* preset id ("Cu"), or "" when the density was given */
-    double density_g_cm3;    /* the preset's, or the given one */
+    char particle[16];    /* preset id ("Cu"), or "" when the density was given */
+    double density_g_cm3; /* the preset's, or the given one */
     double diameter_um;
     double velocity_m_s;
     pd_mode mode;

@@ -46,8 +46,8 @@ enum MHD_Result pd_web_get(pd_request *req)
     const char *inm = MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_IF_NONE_MATCH);
     int not_modified = inm && strcmp(inm, etag) == 0;
     /* The embedded bytes live as long as the process: no copy. */
-    struct MHD_Response *resp = MHD_create_response_from_buffer(not_modified ? 0 : f->size, (void *)f->data,
-                                                                MHD_RESPMEM_PERSISTENT);
+    struct MHD_Response *resp =
+        MHD_create_response_from_buffer(not_modified ? 0 : f->size, (void *)f->data, MHD_RESPMEM_PERSISTENT);
     if (!resp) return MHD_NO;
     MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, a->type);
     MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);

@@ -29,7 +29,10 @@ static const struct {
     {"q", offsetof(pd_tnm_params, q)},
 };
 
-const char *pd_calib_param_name(pd_calib_param k) { return k < PD_CAL_N_PARAMS ? params[k].name : "?"; }
+const char *pd_calib_param_name(pd_calib_param k)
+{
+    return k < PD_CAL_N_PARAMS ? params[k].name : "?";
+}
 
 pd_status pd_calib_param_from_name(const char *name, pd_calib_param *k, pd_error *err)
 {
@@ -49,7 +52,10 @@ double pd_calib_param_get(const pd_tnm_params *p, pd_calib_param k)
     return *(const double *)((const char *)p + params[k].off);
 }
 
-void pd_calib_param_set(pd_tnm_params *p, pd_calib_param k, double v) { *(double *)((char *)p + params[k].off) = v; }
+void pd_calib_param_set(pd_tnm_params *p, pd_calib_param k, double v)
+{
+    *(double *)((char *)p + params[k].off) = v;
+}
 
 /* ---- model curves ---- */
 
@@ -87,7 +93,10 @@ static double peak(const samples *c, double lo, double hi)
     return best;
 }
 
-static int sign_of(const pd_calib_point *q) { return q->strain_lo + q->strain_hi < 0 ? -1 : 1; }
+static int sign_of(const pd_calib_point *q)
+{
+    return q->strain_lo + q->strain_hi < 0 ? -1 : 1;
+}
 
 pd_status pd_calib_predict(const pd_tnm_params *p, const pd_calib_point *pts, size_t n, double max_dstrain,
                            double *model_pa, pd_error *err)
@@ -148,17 +157,29 @@ typedef struct fit_ctx {
     double *model;
 } fit_ctx;
 
-static double logistic(double z) { return 1.0 / (1.0 + exp(-z)); }
+static double logistic(double z)
+{
+    return 1.0 / (1.0 + exp(-z));
+}
 
 static void default_bounds(const pd_tnm_params *st, int k, double *lo, double *hi)
 {
     double v = pd_calib_param_get(st, (pd_calib_param)k);
     switch (k) {
     case PD_CAL_M_A:
-    case PD_CAL_M_B: *lo = 1.0; *hi = 100.0; break;
-    case PD_CAL_LAMBDA_LOCK: *lo = 1.05; *hi = 20.0; break;
+    case PD_CAL_M_B:
+        *lo = 1.0;
+        *hi = 100.0;
+        break;
+    case PD_CAL_LAMBDA_LOCK:
+        *lo = 1.05;
+        *hi = 20.0;
+        break;
     case PD_CAL_A:
-    case PD_CAL_Q: *lo = 0.0; *hi = 2.0; break;
+    case PD_CAL_Q:
+        *lo = 0.0;
+        *hi = 2.0;
+        break;
     default:
         *lo = v > 0 ? v / 20.0 : 1e3;
         *hi = v > 0 ? v * 20.0 : 1e10;
@@ -189,8 +210,10 @@ static double map_from(double v, double lo, double hi)
 {
     double s;
     if (hi <= lo) return 0.0;
-    if (lo > 0) s = (log(v) - log(lo)) / (log(hi) - log(lo));
-    else s = (v - lo) / (hi - lo);
+    if (lo > 0)
+        s = (log(v) - log(lo)) / (log(hi) - log(lo));
+    else
+        s = (v - lo) / (hi - lo);
     s = fmin(fmax(s, 1e-6), 1 - 1e-6);
     return log(s / (1 - s));
 }
@@ -255,7 +278,8 @@ static int jac(const gsl_vector *x, void *data, gsl_matrix *J)
         gsl_vector_memcpy(xh, x);
         gsl_vector_set(xh, j, gsl_vector_get(x, j) + JAC_H);
         resid(xh, data, f1);
-        for (size_t i = 0; i < nres; i++) gsl_matrix_set(J, i, j, (gsl_vector_get(f1, i) - gsl_vector_get(f0, i)) / JAC_H);
+        for (size_t i = 0; i < nres; i++)
+            gsl_matrix_set(J, i, j, (gsl_vector_get(f1, i) - gsl_vector_get(f0, i)) / JAC_H);
     }
     gsl_vector_free(f0);
     gsl_vector_free(f1);
@@ -268,7 +292,8 @@ static void stats(const pd_calib_point *pts, size_t n, const double *model, pd_c
     res->n_curves = 0;
     double mean = 0, sst = 0, ssr = 0;
     res->worst_rel_all = 0;
-    for (size_t i = 0; i < n; i++) mean += pts[i].stress_pa / n;
+    for (size_t i = 0; i < n; i++)
+        mean += pts[i].stress_pa / n;
     for (size_t i = 0; i < n; i++) {
         sst += (pts[i].stress_pa - mean) * (pts[i].stress_pa - mean);
         ssr += (model[i] - pts[i].stress_pa) * (model[i] - pts[i].stress_pa);
@@ -303,8 +328,8 @@ static void stats(const pd_calib_point *pts, size_t n, const double *model, pd_c
     }
 }
 
-pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, size_t n,
-                       const pd_calib_options *opt, pd_calib_result *res, double *model_pa, pd_error *err)
+pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, size_t n, const pd_calib_options *opt,
+                       pd_calib_result *res, double *model_pa, pd_error *err)
 {
     memset(res, 0, sizeof *res);
     pd_status rc = pd_tnm_params_check(start, err);
@@ -316,9 +341,10 @@ pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, si
             !isfinite(q->stress_pa) || q->stress_pa == 0 || q->strain_lo * q->strain_hi < 0 ||
             (q->strain_lo == 0 && q->strain_hi == 0) || fabs(q->strain_lo) > 3 || fabs(q->strain_hi) > 3 ||
             !(q->weight >= 0))
-            return pd_fail(err, PD_EINVAL,
-                           "calibrate: data point %zu is invalid (rate > 0, strain non-zero within -3..3, stress non-zero)",
-                           i + 1);
+            return pd_fail(
+                err, PD_EINVAL,
+                "calibrate: data point %zu is invalid (rate > 0, strain non-zero within -3..3, stress non-zero)",
+                i + 1);
         if (q->stress_pa * (q->strain_lo + q->strain_hi) < 0)
             return pd_fail(err, PD_EINVAL, "calibrate: data point %zu has stress and strain of opposite sign", i + 1);
     }
@@ -326,7 +352,8 @@ pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, si
     for (int k = 0; k < PD_CAL_N_PARAMS; k++) {
         if (!opt->fit[k]) continue;
         c.idx[c.np++] = k;
-        if (opt->lo[k] == 0 && opt->hi[k] == 0) default_bounds(start, k, &c.lo[k], &c.hi[k]);
+        if (opt->lo[k] == 0 && opt->hi[k] == 0)
+            default_bounds(start, k, &c.lo[k], &c.hi[k]);
         else {
             c.lo[k] = opt->lo[k];
             c.hi[k] = opt->hi[k];
@@ -368,8 +395,8 @@ pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, si
     double chi;
     gsl_blas_ddot(gsl_multifit_nlinear_residual(w), gsl_multifit_nlinear_residual(w), &chi);
     res->cost_start = 0.5 * chi;
-    int info = 0, st = gsl_multifit_nlinear_driver(opt->max_iter > 0 ? opt->max_iter : 200, 1e-10, 1e-10, 0.0,
-                                                   NULL, NULL, &info, w);
+    int info = 0, st = gsl_multifit_nlinear_driver(opt->max_iter > 0 ? opt->max_iter : 200, 1e-10, 1e-10, 0.0, NULL,
+                                                   NULL, &info, w);
     if (st != GSL_SUCCESS && st != GSL_EMAXITER && st != GSL_ENOPROG) {
         rc = pd_fail(err, PD_ENUMERIC, "calibrate: the fit failed (%s)", gsl_strerror(st));
         goto out;

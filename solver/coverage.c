@@ -43,14 +43,11 @@ pd_status pd_spray_mass_per_area(const pd_spray *s, double *kg_m2, pd_error *err
 {
     if (!s || !kg_m2) return pd_fail(err, PD_EINVAL, "spray: NULL argument");
     if (!(s->feed_rate_kg_s >= 0 && s->feed_rate_kg_s < 1))
-        return pd_fail(err, PD_EINVAL, "spray: feed rate must be in 0..1000 g/s, got %g kg/s",
-                       s->feed_rate_kg_s);
+        return pd_fail(err, PD_EINVAL, "spray: feed rate must be in 0..1000 g/s, got %g kg/s", s->feed_rate_kg_s);
     if (!(s->traverse_m_s > 0 && s->traverse_m_s < 100))
-        return pd_fail(err, PD_EINVAL, "spray: traverse speed must be in (0, 100) m/s, got %g m/s",
-                       s->traverse_m_s);
+        return pd_fail(err, PD_EINVAL, "spray: traverse speed must be in (0, 100) m/s, got %g m/s", s->traverse_m_s);
     if (!(s->spot_width_m > 0 && s->spot_width_m < 1))
-        return pd_fail(err, PD_EINVAL, "spray: spot width must be in (0, 1) m, got %g m",
-                       s->spot_width_m);
+        return pd_fail(err, PD_EINVAL, "spray: spot width must be in (0, 1) m, got %g m", s->spot_width_m);
     if (s->passes < 1 || s->passes > 10000)
         return pd_fail(err, PD_EINVAL, "spray: passes must be 1..10000, got %d", s->passes);
     /* a point on the track centre line receives feed / (traverse * width) per pass (top-hat spot) */
@@ -78,14 +75,11 @@ const char *pd_coverage_warning_str(unsigned flag)
 static pd_status check_model(const pd_coverage_model *m, pd_error *err)
 {
     if (!(m->eta_threshold > 0 && m->eta_threshold < 1))
-        return pd_fail(err, PD_EINVAL, "coverage: eta threshold must be in (0,1), got %g",
-                       m->eta_threshold);
+        return pd_fail(err, PD_EINVAL, "coverage: eta threshold must be in (0,1), got %g", m->eta_threshold);
     if (!(m->eta_width > 0 && m->eta_width < 1))
-        return pd_fail(err, PD_EINVAL, "coverage: eta width must be in (0,1), got %g",
-                       m->eta_width);
+        return pd_fail(err, PD_EINVAL, "coverage: eta width must be in (0,1), got %g", m->eta_width);
     if (!(m->erosion_energy_j_m2 >= 0 && isfinite(m->erosion_energy_j_m2)))
-        return pd_fail(err, PD_EINVAL, "coverage: erosion energy must be >= 0 J/m2, got %g",
-                       m->erosion_energy_j_m2);
+        return pd_fail(err, PD_EINVAL, "coverage: erosion energy must be >= 0 J/m2, got %g", m->erosion_energy_j_m2);
     return PD_OK;
 }
 
@@ -94,31 +88,29 @@ static pd_status check_input(const pd_coverage_input *in, int need_p, pd_error *
     if (!in || !in->nodes || !in->velocity_m_s || (need_p && !in->p_deposit))
         return pd_fail(err, PD_EINVAL, "coverage: NULL argument");
     if (in->n_nodes < 1 || in->n_nodes > PD_PSD_MAX_NODES)
-        return pd_fail(err, PD_EINVAL, "coverage: node count must be 1..%d, got %zu",
-                       PD_PSD_MAX_NODES, in->n_nodes);
+        return pd_fail(err, PD_EINVAL, "coverage: node count must be 1..%d, got %zu", PD_PSD_MAX_NODES, in->n_nodes);
     if (!(in->density_kg_m3 > 0 && in->density_kg_m3 < 1e5))
-        return pd_fail(err, PD_EINVAL, "coverage: density must be positive, got %g kg/m3",
-                       in->density_kg_m3);
+        return pd_fail(err, PD_EINVAL, "coverage: density must be positive, got %g kg/m3", in->density_kg_m3);
     if (!(in->sauter_diameter_m > 0 && in->sauter_diameter_m < 1e-2))
         return pd_fail(err, PD_EINVAL, "coverage: Sauter diameter must be in (0, 10 mm), got %g m",
                        in->sauter_diameter_m);
     if (!(in->mass_per_area_kg_m2 >= 0 && isfinite(in->mass_per_area_kg_m2)))
-        return pd_fail(err, PD_EINVAL, "coverage: dose must be >= 0 kg/m2, got %g",
-                       in->mass_per_area_kg_m2);
+        return pd_fail(err, PD_EINVAL, "coverage: dose must be >= 0 kg/m2, got %g", in->mass_per_area_kg_m2);
     for (size_t i = 0; i < in->n_nodes; i++) {
         if (need_p && !(in->p_deposit[i] >= 0 && in->p_deposit[i] <= 1))
-            return pd_fail(err, PD_EINVAL, "coverage: P at node %zu must be in [0,1], got %g", i,
-                           in->p_deposit[i]);
+            return pd_fail(err, PD_EINVAL, "coverage: P at node %zu must be in [0,1], got %g", i, in->p_deposit[i]);
         if (!(in->velocity_m_s[i] >= 0 && in->velocity_m_s[i] < 1e4))
-            return pd_fail(err, PD_EINVAL, "coverage: velocity at node %zu must be in 0..10000 m/s, "
-                           "got %g", i, in->velocity_m_s[i]);
+            return pd_fail(err, PD_EINVAL,
+                           "coverage: velocity at node %zu must be in 0..10000 m/s, "
+                           "got %g",
+                           i, in->velocity_m_s[i]);
     }
     return PD_OK;
 }
 
 /* The two rate coefficients with P either per node (p != NULL) or the same p_all everywhere. */
-static void rates(const pd_coverage_model *m, const pd_coverage_input *in, const double *p,
-                  double p_all, double *a, double *b)
+static void rates(const pd_coverage_model *m, const pd_coverage_input *in, const double *p, double p_all, double *a,
+                  double *b)
 {
     double area_per_kg = 1.5 / (in->density_kg_m3 * in->sauter_diameter_m);
     double sa = 0, sb = 0;
@@ -140,8 +132,8 @@ static double coverage_of(double a, double b, double mass)
     return a / k * -expm1(-k * mass);
 }
 
-pd_status pd_coverage_predict(const pd_coverage_model *m, const pd_coverage_input *in,
-                              pd_coverage_result *out, pd_error *err)
+pd_status pd_coverage_predict(const pd_coverage_model *m, const pd_coverage_input *in, pd_coverage_result *out,
+                              pd_error *err)
 {
     pd_status rc;
     if (!m || !out) return pd_fail(err, PD_EINVAL, "coverage: NULL argument");
@@ -151,19 +143,15 @@ pd_status pd_coverage_predict(const pd_coverage_model *m, const pd_coverage_inpu
     memset(out, 0, sizeof *out);
     out->coverage = coverage_of(a, b, in->mass_per_area_kg_m2);
     out->saturation_coverage = a + b > 0 ? a / (a + b) : 0.0;
-    out->projected_area_ratio = 1.5 * in->mass_per_area_kg_m2 / (in->density_kg_m3 *
-                                                                 in->sauter_diameter_m);
+    out->projected_area_ratio = 1.5 * in->mass_per_area_kg_m2 / (in->density_kg_m3 * in->sauter_diameter_m);
     out->deposit_area_m2_kg = a;
     out->erosion_area_m2_kg = b;
     out->saturation_mass_kg_m2 = a + b > 0 ? log(100.0) / (a + b) : INFINITY;
     for (size_t i = 0; i < in->n_nodes; i++)
-        if (in->velocity_m_s[i] < 199.5 || in->velocity_m_s[i] > 400.5)
-            out->warnings |= PD_COV_WARN_VELOCITY;
+        if (in->velocity_m_s[i] < 199.5 || in->velocity_m_s[i] > 400.5) out->warnings |= PD_COV_WARN_VELOCITY;
     if (in->density_kg_m3 < 6500 || in->density_kg_m3 > 10000) out->warnings |= PD_COV_WARN_DENSITY;
-    if (in->sauter_diameter_m < 3e-6 || in->sauter_diameter_m > 35e-6)
-        out->warnings |= PD_COV_WARN_SIZE;
-    if (a > 0 && in->mass_per_area_kg_m2 < out->saturation_mass_kg_m2)
-        out->warnings |= PD_COV_WARN_DOSE;
+    if (in->sauter_diameter_m < 3e-6 || in->sauter_diameter_m > 35e-6) out->warnings |= PD_COV_WARN_SIZE;
+    if (a > 0 && in->mass_per_area_kg_m2 < out->saturation_mass_kg_m2) out->warnings |= PD_COV_WARN_DOSE;
     if (m->eta_threshold != PD_COVERAGE_ETA_THRESHOLD || m->eta_width != PD_COVERAGE_ETA_WIDTH ||
         m->erosion_energy_j_m2 != PD_COVERAGE_EROSION_J_M2)
         out->warnings |= PD_COV_WARN_MODEL;
@@ -184,15 +172,14 @@ static double eta_for_residual(double p, void *vctx)
     return coverage_of(a, b, c->in->mass_per_area_kg_m2) - c->target;
 }
 
-pd_status pd_coverage_eta_for(const pd_coverage_model *m, const pd_coverage_input *in,
-                              double target_coverage, double *eta, pd_error *err)
+pd_status pd_coverage_eta_for(const pd_coverage_model *m, const pd_coverage_input *in, double target_coverage,
+                              double *eta, pd_error *err)
 {
     pd_status rc;
     if (!m || !eta) return pd_fail(err, PD_EINVAL, "coverage: NULL argument");
     if ((rc = check_model(m, err)) || (rc = check_input(in, 0, err))) return rc;
     if (!(target_coverage > 0 && target_coverage < 1))
-        return pd_fail(err, PD_EINVAL, "coverage: target coverage must be in (0,1), got %g",
-                       target_coverage);
+        return pd_fail(err, PD_EINVAL, "coverage: target coverage must be in (0,1), got %g", target_coverage);
     eta_for_ctx ctx = {m, in, target_coverage};
     /* search P in [p_lo, p_hi]; P outside it maps to eta beyond +-8 w of eta_c */
     double p_lo = 1e-15, p_hi = 1 - 1e-15;
@@ -220,8 +207,7 @@ pd_status pd_coverage_eta_for(const pd_coverage_model *m, const pd_coverage_inpu
         if (hi - lo < 1e-6 * scale + 1e-300) break;
     }
     gsl_root_fsolver_free(s);
-    if (status) return pd_fail(err, PD_ENUMERIC, "coverage: root finding failed (%s)",
-                               gsl_strerror(status));
+    if (status) return pd_fail(err, PD_ENUMERIC, "coverage: root finding failed (%s)", gsl_strerror(status));
     *eta = m->eta_threshold + m->eta_width * gsl_cdf_ugaussian_Pinv(p);
     return PD_OK;
 }
@@ -265,8 +251,8 @@ typedef struct {
 } fit_ctx;
 
 /* Model coverage of one case with the given model (eta the same at every node). */
-static pd_status case_coverage(const pd_coverage_model *m, const pd_coverage_case *c, double mass,
-                               double *cov, pd_error *err)
+static pd_status case_coverage(const pd_coverage_model *m, const pd_coverage_case *c, double mass, double *cov,
+                               pd_error *err)
 {
     pd_psd_node nodes[FIT_NODES];
     double p[FIT_NODES], v[FIT_NODES];
@@ -277,8 +263,7 @@ static pd_status case_coverage(const pd_coverage_model *m, const pd_coverage_cas
         p[i] = pe;
         v[i] = c->velocity_m_s;
     }
-    pd_coverage_input in = {c->density_kg_m3, pd_psd_sauter_m(&c->psd), nodes, FIT_NODES, p, v,
-                            mass};
+    pd_coverage_input in = {c->density_kg_m3, pd_psd_sauter_m(&c->psd), nodes, FIT_NODES, p, v, mass};
     double a, b;
     if ((rc = check_input(&in, 1, err))) return rc;
     rates(m, &in, p, 0, &a, &b);
@@ -305,13 +290,11 @@ static int fit_f(const gsl_vector *x, void *vctx, gsl_vector *f)
 }
 
 pd_status pd_coverage_calibrate(const pd_coverage_case *cases, size_t n, double mass_per_area_kg_m2,
-                                const pd_coverage_model *start, pd_coverage_fit *fit,
-                                pd_error *err)
+                                const pd_coverage_model *start, pd_coverage_fit *fit, pd_error *err)
 {
     pd_status rc;
     if (!cases || !start || !fit) return pd_fail(err, PD_EINVAL, "coverage: NULL argument");
-    if (n < 2 || n > 16)
-        return pd_fail(err, PD_EINVAL, "coverage: calibration needs 2..16 cases, got %zu", n);
+    if (n < 2 || n > 16) return pd_fail(err, PD_EINVAL, "coverage: calibration needs 2..16 cases, got %zu", n);
     if ((rc = check_model(start, err))) return rc;
     if (start->erosion_energy_j_m2 <= 0)
         return pd_fail(err, PD_EINVAL, "coverage: calibration needs a positive erosion start");
@@ -322,8 +305,7 @@ pd_status pd_coverage_calibrate(const pd_coverage_case *cases, size_t n, double 
     fdf.p = 2;
     fdf.params = &ctx;
     gsl_multifit_nlinear_parameters params = gsl_multifit_nlinear_default_parameters();
-    gsl_multifit_nlinear_workspace *w =
-        gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &params, n, 2);
+    gsl_multifit_nlinear_workspace *w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &params, n, 2);
     gsl_vector *x = gsl_vector_alloc(2);
     if (!w || !x) {
         if (w) gsl_multifit_nlinear_free(w);
@@ -334,8 +316,7 @@ pd_status pd_coverage_calibrate(const pd_coverage_case *cases, size_t n, double 
     gsl_vector_set(x, 1, log(start->erosion_energy_j_m2));
     int info = 0;
     int status = gsl_multifit_nlinear_init(x, &fdf, w);
-    if (status == GSL_SUCCESS)
-        status = gsl_multifit_nlinear_driver(200, 1e-12, 1e-12, 1e-14, NULL, NULL, &info, w);
+    if (status == GSL_SUCCESS) status = gsl_multifit_nlinear_driver(200, 1e-12, 1e-12, 1e-14, NULL, NULL, &info, w);
     if (status == GSL_SUCCESS) {
         const gsl_vector *sol = gsl_multifit_nlinear_position(w);
         fit->model.eta_threshold = start->eta_threshold;
@@ -346,14 +327,11 @@ pd_status pd_coverage_calibrate(const pd_coverage_case *cases, size_t n, double 
     gsl_multifit_nlinear_free(w);
     gsl_vector_free(x);
     if (status != GSL_SUCCESS)
-        return pd_fail(err, PD_ENUMERIC, "coverage: calibration did not converge (%s)",
-                       gsl_strerror(status));
+        return pd_fail(err, PD_ENUMERIC, "coverage: calibration did not converge (%s)", gsl_strerror(status));
     fit->n = n;
     double ss = 0;
     for (size_t i = 0; i < n; i++) {
-        if ((rc = case_coverage(&fit->model, &cases[i], mass_per_area_kg_m2, &fit->coverage[i],
-                                err)))
-            return rc;
+        if ((rc = case_coverage(&fit->model, &cases[i], mass_per_area_kg_m2, &fit->coverage[i], err))) return rc;
         fit->residual[i] = case_residual(fit->coverage[i], &cases[i]);
         ss += fit->residual[i] * fit->residual[i];
     }

@@ -130,8 +130,8 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
         double rc = 0.25 * (r[0] + r[1] + r[2] + r[3]);
         if (!(A > 0) || !(rc > 0)) {
             pd_fe_destroy(fe);
-            return pd_fail(err, PD_EINVAL, "fe: element %zu has area %g m^2 or centroid radius %g m (not CCW?)",
-                           e, A, rc);
+            return pd_fail(err, PD_EINVAL, "fe: element %zu has area %g m^2 or centroid radius %g m (not CCW?)", e, A,
+                           rc);
         }
         for (int i = 0; i < 4; i++) {
             el->dn0[i] = 0.5 * (z[(i + 1) & 3] - z[(i + 3) & 3]) / A;
@@ -141,12 +141,14 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
         el->vol0 = rc * A;
         el->alive = 1;
         /* fe.md 1.2 (a): equal split of the element mass rho r A / 4 per radian */
-        for (int i = 0; i < 4; i++) fe->m[el->n[i]] += 0.25 * mat->density_kg_m3 * el->vol0;
+        for (int i = 0; i < 4; i++)
+            fe->m[el->n[i]] += 0.25 * mat->density_kg_m3 * el->vol0;
     }
     if (mat->law == PD_FE_TNM) {
         fe->tnm_state = calloc(ne, sizeof *fe->tnm_state);
         if (!fe->tnm_state) goto nomem;
-        for (size_t e = 0; e < ne; e++) pd_tnm_state_init(mat->tnm, &fe->tnm_state[e]);
+        for (size_t e = 0; e < ne; e++)
+            pd_tnm_state_init(mat->tnm, &fe->tnm_state[e]);
     }
     pd_status rc = pd_fe_evaluate(fe, 0.0, err);
     if (rc) {
@@ -193,7 +195,8 @@ static void erode(pd_fe *fe, fe_elem *el, int distorted)
     if (distorted) fe->distorted++;
     fe->eroded_vol += el->vol0;
     /* fe.md 3: nodes of the deleted element face the void now: contact candidates; their mass is kept */
-    for (int i = 0; i < 4; i++) fe->cand[el->n[i]] = 1;
+    for (int i = 0; i < 4; i++)
+        fe->cand[el->n[i]] = 1;
 }
 
 /* Material Cauchy stress (rr, zz, tt, rz) from F and the current P-wave speed. */
@@ -303,8 +306,8 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
         if (inverted || failed || locked) {
             /* fe.md 3: delete; the work of the old stress over this last step stays in ALLIE */
             if (!inverted)
-                e_mat += dt * vol_m * 0.5 *
-                         (el->sig[0] * drr + el->sig[1] * dzz + el->sig[2] * dtt + el->sig[3] * drz2);
+                e_mat +=
+                    dt * vol_m * 0.5 * (el->sig[0] * drr + el->sig[1] * dzz + el->sig[2] * dtt + el->sig[3] * drz2);
             erode(fe, el, inverted || locked);
             continue;
         }
@@ -472,7 +475,8 @@ void pd_fe_energy(const pd_fe *fe, const pd_sphere *s, pd_impact_energy *e)
         ke += 0.5 * fe->m[k] * (fe->v[2 * k] * fe->v[2 * k] + fe->v[2 * k + 1] * fe->v[2 * k + 1]);
     double pd = 0;
     if (fe->tnm_state)
-        for (size_t el = 0; el < fe->ne; el++) pd += fe->el[el].vol0 * fe->tnm_state[el].dissipated_j_m3;
+        for (size_t el = 0; el < fe->ne; el++)
+            pd += fe->el[el].vol0 * fe->tnm_state[el].dissipated_j_m3;
     e->t_s = fe->t_s;
     e->kinetic_substrate_j = PD_TWO_PI * ke;
     e->kinetic_particle_j = (s && s->mass_kg > 0) ? PD_TWO_PI * 0.5 * s->mass_kg * s->v_m_s * s->v_m_s : 0;

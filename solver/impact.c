@@ -24,9 +24,12 @@ void pd_impact_input_defaults(pd_impact_input *in)
 const char *pd_impact_end_str(pd_impact_end e)
 {
     switch (e) {
-    case PD_END_SEPARATED: return "separated";
-    case PD_END_EMBEDDED: return "embedded";
-    case PD_END_TIME_LIMIT: return "time_limit";
+    case PD_END_SEPARATED:
+        return "separated";
+    case PD_END_EMBEDDED:
+        return "embedded";
+    case PD_END_TIME_LIMIT:
+        return "time_limit";
     }
     return "unknown";
 }
@@ -34,9 +37,12 @@ const char *pd_impact_end_str(pd_impact_end e)
 const char *pd_mesh_level_str(pd_mesh_level m)
 {
     switch (m) {
-    case PD_MESH_COARSE: return "coarse";
-    case PD_MESH_STANDARD: return "standard";
-    case PD_MESH_FINE: return "fine";
+    case PD_MESH_COARSE:
+        return "coarse";
+    case PD_MESH_STANDARD:
+        return "standard";
+    case PD_MESH_FINE:
+        return "fine";
     }
     return "unknown";
 }
@@ -185,7 +191,8 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
             if (!(d < 0.5)) {
                 rc = pd_fail(err, PD_ENUMERIC,
                              "impact: the total energy left the initial kinetic energy by %.3g of it at t = %.3g s "
-                             "(numerical instability)", d, t);
+                             "(numerical instability)",
+                             d, t);
                 goto done;
             }
             if (hist) {

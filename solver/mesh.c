@@ -17,7 +17,8 @@ static int grade_1d(double length, double h, double fine, double g, double *pos)
     if (nf > PD_MESH_MAX_1D) return 0;
     double hf = fine / nf;
     pos[n++] = 0.0;
-    for (int i = 1; i <= nf; i++) pos[n++] = hf * i;
+    for (int i = 1; i <= nf; i++)
+        pos[n++] = hf * i;
     double rest = length - fine;
     if (rest <= 1e-12 * length) return n;
     /* graded sizes hf*g, hf*g^2, ... until they cover the rest, then scaled down to fit exactly */
@@ -90,10 +91,17 @@ pd_status pd_mesh_spec_for_level(pd_mesh_level level, double radius, double widt
                        width_radii, depth_radii);
     double per_radius;
     switch (level) {
-    case PD_MESH_COARSE: per_radius = 8; break;
-    case PD_MESH_STANDARD: per_radius = 12; break;
-    case PD_MESH_FINE: per_radius = 24; break;
-    default: return pd_fail(err, PD_EINVAL, "mesh: unknown fidelity level %d", (int)level);
+    case PD_MESH_COARSE:
+        per_radius = 8;
+        break;
+    case PD_MESH_STANDARD:
+        per_radius = 12;
+        break;
+    case PD_MESH_FINE:
+        per_radius = 24;
+        break;
+    default:
+        return pd_fail(err, PD_EINVAL, "mesh: unknown fidelity level %d", (int)level);
     }
     spec->width_m = width_radii * radius;
     spec->depth_m = depth_radii * radius;
@@ -121,12 +129,12 @@ pd_status pd_mesh_graded(const pd_mesh_spec *s, pd_mesh *m, pd_error *err)
     int nr = grade_1d(s->width_m, s->h_fine_m, s->fine_width_m, g, rs);
     int nz = grade_1d(s->depth_m, s->h_fine_m, s->fine_depth_m, g, zd);
     if (nr < 2 || nz < 2) {
-        rc = pd_fail(err, PD_EINVAL, "mesh: more than %d elements along one side; use a coarser level",
-                     PD_MESH_MAX_1D);
+        rc = pd_fail(err, PD_EINVAL, "mesh: more than %d elements along one side; use a coarser level", PD_MESH_MAX_1D);
         goto out;
     }
     /* depth positions measured down from the surface; z ascending from -D to 0 */
-    for (int j = 0; j < nz; j++) zs[j] = -zd[nz - 1 - j];
+    for (int j = 0; j < nz; j++)
+        zs[j] = -zd[nz - 1 - j];
     zs[nz - 1] = 0.0;
     rc = tensor_mesh(rs, nr, zs, nz, m, err);
     if (rc) goto out;
@@ -146,21 +154,20 @@ out:
     return rc;
 }
 
-pd_status pd_mesh_rect(int nr, int nz, double r0, double width, double z0, double height, pd_mesh *m,
-                       pd_error *err)
+pd_status pd_mesh_rect(int nr, int nz, double r0, double width, double z0, double height, pd_mesh *m, pd_error *err)
 {
-    if (nr < 1 || nz < 1 || nr > PD_MESH_MAX_1D || nz > PD_MESH_MAX_1D || !(width > 0) || !(height > 0) ||
-        r0 < 0)
-        return pd_fail(err, PD_EINVAL, "mesh: bad rectangle %d x %d, %g x %g m at r0 %g", nr, nz, width, height,
-                       r0);
+    if (nr < 1 || nz < 1 || nr > PD_MESH_MAX_1D || nz > PD_MESH_MAX_1D || !(width > 0) || !(height > 0) || r0 < 0)
+        return pd_fail(err, PD_EINVAL, "mesh: bad rectangle %d x %d, %g x %g m at r0 %g", nr, nz, width, height, r0);
     double *rs = malloc((size_t)(nr + 1) * sizeof *rs), *zs = malloc((size_t)(nz + 1) * sizeof *zs);
     if (!rs || !zs) {
         free(rs);
         free(zs);
         return pd_fail(err, PD_ENOMEM, "mesh: out of memory");
     }
-    for (int i = 0; i <= nr; i++) rs[i] = r0 + width * i / nr;
-    for (int j = 0; j <= nz; j++) zs[j] = z0 + height * j / nz;
+    for (int i = 0; i <= nr; i++)
+        rs[i] = r0 + width * i / nr;
+    for (int j = 0; j <= nz; j++)
+        zs[j] = z0 + height * j / nz;
     pd_status rc = tensor_mesh(rs, nr + 1, zs, nz + 1, m, err);
     free(rs);
     free(zs);

@@ -38,8 +38,7 @@ pd_status pd_nozzle_gas_from_name(const char *name, pd_gas *gas, pd_error *err)
             *gas = (pd_gas)i;
             return PD_OK;
         }
-    return pd_fail(err, PD_EINVAL, "nozzle: unknown gas '%s' (air, nitrogen, helium)",
-                   name ? name : "(null)");
+    return pd_fail(err, PD_EINVAL, "nozzle: unknown gas '%s' (air, nitrogen, helium)", name ? name : "(null)");
 }
 
 const char *pd_nozzle_gas_name(pd_gas gas)
@@ -59,9 +58,12 @@ static double viscosity(pd_gas gas, double t_k)
 {
     if (t_k < 20) t_k = 20;
     switch (gas) {
-    case PD_GAS_HELIUM: return 1.87e-5 * pow(t_k / 273.0, 0.668);
-    case PD_GAS_NITROGEN: return 1.663e-5 * pow(t_k / 273.15, 1.5) * (273.15 + 107.0) / (t_k + 107.0);
-    default: return 1.716e-5 * pow(t_k / 273.15, 1.5) * (273.15 + 110.4) / (t_k + 110.4);
+    case PD_GAS_HELIUM:
+        return 1.87e-5 * pow(t_k / 273.0, 0.668);
+    case PD_GAS_NITROGEN:
+        return 1.663e-5 * pow(t_k / 273.15, 1.5) * (273.15 + 107.0) / (t_k + 107.0);
+    default:
+        return 1.716e-5 * pow(t_k / 273.15, 1.5) * (273.15 + 110.4) / (t_k + 110.4);
     }
 }
 
@@ -80,8 +82,7 @@ pd_status pd_nozzle_preset(const char *name, pd_nozzle_geometry *g, pd_error *er
             *g = presets[i];
             return PD_OK;
         }
-    return pd_fail(err, PD_ENOTFOUND,
-                   "nozzle: unknown preset '%s' (generic-low-pressure, generic-high-pressure)",
+    return pd_fail(err, PD_ENOTFOUND, "nozzle: unknown preset '%s' (generic-low-pressure, generic-high-pressure)",
                    name ? name : "(null)");
 }
 
@@ -139,12 +140,10 @@ static double area_residual(double m, void *p)
     return pd_nozzle_area_ratio(m, c->gamma) - c->ratio;
 }
 
-pd_status pd_nozzle_mach_from_area_ratio(double ratio, double gamma, int supersonic, double *mach,
-                                         pd_error *err)
+pd_status pd_nozzle_mach_from_area_ratio(double ratio, double gamma, int supersonic, double *mach, pd_error *err)
 {
     if (!(ratio >= 1 && isfinite(ratio)) || !(gamma > 1 && gamma < 2))
-        return pd_fail(err, PD_EINVAL, "nozzle: area ratio must be >= 1 (got %g), gamma in (1,2)",
-                       ratio);
+        return pd_fail(err, PD_EINVAL, "nozzle: area ratio must be >= 1 (got %g), gamma in (1,2)", ratio);
     if (ratio == 1) {
         *mach = 1;
         return PD_OK;
@@ -154,7 +153,8 @@ pd_status pd_nozzle_mach_from_area_ratio(double ratio, double gamma, int superso
     if (supersonic) {
         lo = 1;
         hi = 2;
-        while (pd_nozzle_area_ratio(hi, gamma) < ratio && hi < 1e3) hi *= 2;
+        while (pd_nozzle_area_ratio(hi, gamma) < ratio && hi < 1e3)
+            hi *= 2;
     } else {
         lo = 1e-12;
         hi = 1;
@@ -195,8 +195,7 @@ static double henderson_sub(double re, double m, double g, double tw)
     double t1 = 24 / (re + s * (4.33 + (3.65 - 1.53 * tw) / (1 + 0.353 * tw) * exp(-0.247 * re / s)));
     double m2 = m * m, m8 = m2 * m2 * m2 * m2;
     double t2 = exp(-0.5 * m / sr) *
-                ((4.5 + 0.38 * (0.03 * re + 0.48 * sr)) / (1 + 0.03 * re + 0.48 * sr) + 0.1 * m2 +
-                 0.2 * m8);
+                ((4.5 + 0.38 * (0.03 * re + 0.48 * sr)) / (1 + 0.03 * re + 0.48 * sr) + 0.1 * m2 + 0.2 * m8);
     double t3 = (1 - exp(-m / re)) * 0.6 * s;
     return t1 + t2 + t3;
 }
@@ -206,8 +205,7 @@ static double henderson_sup(double re, double m, double g, double tw)
 {
     double s = m * sqrt(g / 2);
     double q = 1.86 * sqrt(m / re);
-    return (0.9 + 0.34 / (m * m) + q * (2 + 2 / (s * s) + 1.058 / s * sqrt(tw) - 1 / (s * s * s * s))) /
-           (1 + q);
+    return (0.9 + 0.34 / (m * m) + q * (2 + 2 / (s * s) + 1.058 / s * sqrt(tw) - 1 / (s * s * s * s))) / (1 + q);
 }
 
 double pd_nozzle_drag_coefficient(double re, double mach, double tp_over_t, double gamma)
@@ -224,12 +222,12 @@ double pd_nozzle_drag_coefficient(double re, double mach, double tp_over_t, doub
 typedef struct {
     pd_gas gas;
     double g, r, cp, t0, p0;
-    double dt, de, ld;         /* throat, exit diameters, divergent length */
-    double uj, tj, rhoj;       /* fully expanded jet */
-    double core_end;           /* x where the potential core ends */
-    double layer_start, wall;  /* x of the stagnation layer and of the substrate */
-    double u2, rho2;           /* gas entering the stagnation layer (after a shock, if any) */
-    double rho_p, d_p;         /* particle */
+    double dt, de, ld;        /* throat, exit diameters, divergent length */
+    double uj, tj, rhoj;      /* fully expanded jet */
+    double core_end;          /* x where the potential core ends */
+    double layer_start, wall; /* x of the stagnation layer and of the substrate */
+    double u2, rho2;          /* gas entering the stagnation layer (after a shock, if any) */
+    double rho_p, d_p;        /* particle */
     int failed;
 } flow;
 
@@ -330,8 +328,7 @@ static int layer_rhs_time(double t, const double y[], double dydt[], void *p)
 /* The stagnation layer in time, state (x, v): a fine particle that follows the decelerating gas
  * approaches the wall ever more slowly (Stokes number below about 1/4 in a stagnation flow) and is
  * reported as not impacting (*stalled = 1, *v = 0) when it has not arrived after 200 transit times. */
-static pd_status integrate_layer(flow *f, double x0, double x1, double *v, int *stalled,
-                                 pd_error *err)
+static pd_status integrate_layer(flow *f, double x0, double x1, double *v, int *stalled, pd_error *err)
 {
     *stalled = 0;
     if (x1 <= x0) return PD_OK;
@@ -351,8 +348,10 @@ static pd_status integrate_layer(flow *f, double x0, double x1, double *v, int *
         double px = y[0], pv = y[1];
         int status = gsl_odeiv2_evolve_apply(ev, ct, st, &sys, &t, t_end, &h, y);
         if (status != GSL_SUCCESS || !isfinite(y[1]) || steps > 1000000) {
-            rc = pd_fail(err, PD_ENUMERIC, "nozzle: particle integration failed in the "
-                         "stagnation layer (%s)", gsl_strerror(status));
+            rc = pd_fail(err, PD_ENUMERIC,
+                         "nozzle: particle integration failed in the "
+                         "stagnation layer (%s)",
+                         gsl_strerror(status));
             goto done;
         }
         if (y[0] >= x1) { /* crossed the wall during this step: interpolate linearly */
@@ -380,8 +379,7 @@ static pd_status integrate(flow *f, int region, double x0, double x1, double *v,
     ode_ctx c = {f, region};
     gsl_odeiv2_system sys = {particle_rhs, NULL, 1, &c};
     double h0 = fmin((x1 - x0) * 1e-3, 1e-5);
-    gsl_odeiv2_driver *d =
-        gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rkf45, h0, 1e-10, 1e-8);
+    gsl_odeiv2_driver *d = gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rkf45, h0, 1e-10, 1e-8);
     if (!d) return pd_fail(err, PD_ENOMEM, "nozzle: out of memory");
     gsl_odeiv2_driver_set_nmax(d, 200000);
     double x = x0, y[1] = {*v};
@@ -403,23 +401,20 @@ static pd_status check_input(const pd_nozzle_input *in, pd_error *err)
     const pd_nozzle_geometry *g = &in->geometry;
     if ((unsigned)in->gas > PD_GAS_HELIUM) return pd_fail(err, PD_EINVAL, "nozzle: unknown gas");
     if (!(in->p0_pa > 0 && in->p0_pa <= 20e6))
-        return pd_fail(err, PD_EINVAL, "nozzle: inlet pressure must be in (0, 20] MPa, got %g MPa",
-                       in->p0_pa * 1e-6);
+        return pd_fail(err, PD_EINVAL, "nozzle: inlet pressure must be in (0, 20] MPa, got %g MPa", in->p0_pa * 1e-6);
     if (!(in->t0_k >= 150 && in->t0_k <= 1600))
         return pd_fail(err, PD_EINVAL, "nozzle: inlet temperature must be in -123..1327 C, got %g C",
                        in->t0_k - 273.15);
     if (!(in->ambient_pa > 1e3 && in->ambient_pa < 1e6))
-        return pd_fail(err, PD_EINVAL, "nozzle: ambient pressure must be in 1..1000 kPa, got %g Pa",
-                       in->ambient_pa);
-    if (!(g->throat_d_m > 1e-5 && g->throat_d_m < 0.1 && g->exit_d_m >= g->throat_d_m &&
-          g->exit_d_m < 0.2 && g->divergent_len_m > 1e-3 && g->divergent_len_m < 2))
+        return pd_fail(err, PD_EINVAL, "nozzle: ambient pressure must be in 1..1000 kPa, got %g Pa", in->ambient_pa);
+    if (!(g->throat_d_m > 1e-5 && g->throat_d_m < 0.1 && g->exit_d_m >= g->throat_d_m && g->exit_d_m < 0.2 &&
+          g->divergent_len_m > 1e-3 && g->divergent_len_m < 2))
         return pd_fail(err, PD_EINVAL,
                        "nozzle: geometry needs 0.01 mm < throat <= exit < 200 mm and a divergent "
                        "length of 1 mm..2 m (got %g, %g, %g mm)",
                        g->throat_d_m * 1e3, g->exit_d_m * 1e3, g->divergent_len_m * 1e3);
     if (!(in->standoff_m >= 0 && in->standoff_m <= 0.5))
-        return pd_fail(err, PD_EINVAL, "nozzle: stand-off must be in 0..500 mm, got %g mm",
-                       in->standoff_m * 1e3);
+        return pd_fail(err, PD_EINVAL, "nozzle: stand-off must be in 0..500 mm, got %g mm", in->standoff_m * 1e3);
     if (!(in->particle_density_kg_m3 >= 100 && in->particle_density_kg_m3 <= 30000))
         return pd_fail(err, PD_EINVAL, "nozzle: particle density must be in 0.1..30 g/cm3, got %g",
                        in->particle_density_kg_m3 * 1e-3);
@@ -462,11 +457,9 @@ pd_status pd_nozzle_solve(const pd_nozzle_input *in, pd_nozzle_result *out, pd_e
 
     /* research/coldspray.md 2.1: choked mass flow */
     double a_star = M_PI * 0.25 * f.dt * f.dt;
-    out->mass_flow_kg_s = a_star * f.p0 * sqrt(g / (f.r * f.t0)) *
-                          pow(2 / (g + 1), (g + 1) / (2 * (g - 1)));
+    out->mass_flow_kg_s = a_star * f.p0 * sqrt(g / (f.r * f.t0)) * pow(2 / (g + 1), (g + 1) / (2 * (g - 1)));
     gas_state ex;
-    if (nozzle_state(&f, f.ld, &ex))
-        return pd_fail(err, PD_ENUMERIC, "nozzle: exit Mach number not found");
+    if (nozzle_state(&f, f.ld, &ex)) return pd_fail(err, PD_ENUMERIC, "nozzle: exit Mach number not found");
     out->exit_velocity_m_s = ex.u;
     out->exit_temperature_k = ex.t;
     out->exit_pressure_pa = ex.rho * f.r * ex.t;
@@ -514,12 +507,13 @@ pd_status pd_nozzle_solve(const pd_nozzle_input *in, pd_nozzle_result *out, pd_e
     }
     double pe = out->exit_pressure_pa, me = out->exit_mach;
     double p_after_shock = pe * (1 + 2 * g / (g + 1) * (me * me - 1));
-    if (in->ambient_pa > p_after_shock) out->warnings |= PD_NOZ_WARN_SHOCK_INSIDE;
-    else if (pe < 0.5 * in->ambient_pa) out->warnings |= PD_NOZ_WARN_OVEREXPANDED;
+    if (in->ambient_pa > p_after_shock)
+        out->warnings |= PD_NOZ_WARN_SHOCK_INSIDE;
+    else if (pe < 0.5 * in->ambient_pa)
+        out->warnings |= PD_NOZ_WARN_OVEREXPANDED;
     if (pe > 2 * in->ambient_pa) out->warnings |= PD_NOZ_WARN_UNDEREXPANDED;
     if (f.d_p < 10e-6 || f.rho_p < 3000) out->warnings |= PD_NOZ_WARN_FINE_OR_LIGHT;
-    if (f.d_p < 5e-6 || f.d_p > 100e-6 || f.rho_p < 1000 || f.rho_p > 20000)
-        out->warnings |= PD_NOZ_WARN_PARTICLE;
+    if (f.d_p < 5e-6 || f.d_p > 100e-6 || f.rho_p < 1000 || f.rho_p > 20000) out->warnings |= PD_NOZ_WARN_PARTICLE;
     if (in->standoff_m < 0.010 || in->standoff_m > 0.060) out->warnings |= PD_NOZ_WARN_STANDOFF;
     return PD_OK;
 }

@@ -14,9 +14,8 @@
 
 #define PSD_MAX_FIT_POINTS 32
 
-pd_status pd_psd_fit_quantiles(const double *fraction, const double *diameter_m, size_t n,
-                               pd_psd_basis basis, pd_psd *out, pd_psd_fit_info *info,
-                               pd_error *err)
+pd_status pd_psd_fit_quantiles(const double *fraction, const double *diameter_m, size_t n, pd_psd_basis basis,
+                               pd_psd *out, pd_psd_fit_info *info, pd_error *err)
 {
     double z[PSD_MAX_FIT_POINTS], y[PSD_MAX_FIT_POINTS];
     if (!fraction || !diameter_m || !out) return pd_fail(err, PD_EINVAL, "psd: NULL argument");
@@ -24,23 +23,19 @@ pd_status pd_psd_fit_quantiles(const double *fraction, const double *diameter_m,
         return pd_fail(err, PD_EINVAL, "psd: need 2..%d quantiles, got %zu", PSD_MAX_FIT_POINTS, n);
     for (size_t i = 0; i < n; i++) {
         if (!(fraction[i] > 0 && fraction[i] < 1))
-            return pd_fail(err, PD_EINVAL, "psd: quantile fraction must be in (0,1), got %g",
-                           fraction[i]);
+            return pd_fail(err, PD_EINVAL, "psd: quantile fraction must be in (0,1), got %g", fraction[i]);
         if (!(diameter_m[i] > 0 && isfinite(diameter_m[i])))
-            return pd_fail(err, PD_EINVAL, "psd: diameters must be positive, got %g m",
-                           diameter_m[i]);
+            return pd_fail(err, PD_EINVAL, "psd: diameters must be positive, got %g m", diameter_m[i]);
         if (i > 0 && !(fraction[i] > fraction[i - 1] && diameter_m[i] >= diameter_m[i - 1]))
             return pd_fail(err, PD_EINVAL,
                            "psd: quantiles must increase (D10 <= D50 <= D90), got %g um at %g "
                            "after %g um at %g",
-                           diameter_m[i] * 1e6, fraction[i], diameter_m[i - 1] * 1e6,
-                           fraction[i - 1]);
+                           diameter_m[i] * 1e6, fraction[i], diameter_m[i - 1] * 1e6, fraction[i - 1]);
         z[i] = gsl_cdf_ugaussian_Pinv(fraction[i]);
         y[i] = log(diameter_m[i]);
     }
     double c0, c1, cov00, cov01, cov11, sumsq;
-    if (gsl_fit_linear(z, 1, y, 1, n, &c0, &c1, &cov00, &cov01, &cov11, &sumsq) != 0 ||
-        !isfinite(c0) || !isfinite(c1))
+    if (gsl_fit_linear(z, 1, y, 1, n, &c0, &c1, &cov00, &cov01, &cov11, &sumsq) != 0 || !isfinite(c0) || !isfinite(c1))
         return pd_fail(err, PD_ENUMERIC, "psd: log-normal fit failed");
     if (c1 < 0) c1 = 0; /* all diameters equal up to rounding */
     out->sigma_ln = c1;
@@ -63,8 +58,8 @@ pd_status pd_psd_fit_quantiles(const double *fraction, const double *diameter_m,
     return PD_OK;
 }
 
-pd_status pd_psd_from_d10_d50_d90(double d10_m, double d50_m, double d90_m, pd_psd *out,
-                                  pd_psd_fit_info *info, pd_error *err)
+pd_status pd_psd_from_d10_d50_d90(double d10_m, double d50_m, double d90_m, pd_psd *out, pd_psd_fit_info *info,
+                                  pd_error *err)
 {
     const double q[3] = {0.1, 0.5, 0.9};
     const double d[3] = {d10_m, d50_m, d90_m};
@@ -74,11 +69,9 @@ pd_status pd_psd_from_d10_d50_d90(double d10_m, double d50_m, double d90_m, pd_p
 pd_status pd_psd_from_median_gsd(double d50_m, double gsd, pd_psd *out, pd_error *err)
 {
     if (!out) return pd_fail(err, PD_EINVAL, "psd: NULL argument");
-    if (!(d50_m > 0 && isfinite(d50_m)))
-        return pd_fail(err, PD_EINVAL, "psd: d50 must be positive, got %g m", d50_m);
+    if (!(d50_m > 0 && isfinite(d50_m))) return pd_fail(err, PD_EINVAL, "psd: d50 must be positive, got %g m", d50_m);
     if (!(gsd >= 1 && gsd < 20))
-        return pd_fail(err, PD_EINVAL, "psd: geometric standard deviation must be in [1,20), got %g",
-                       gsd);
+        return pd_fail(err, PD_EINVAL, "psd: geometric standard deviation must be in [1,20), got %g", gsd);
     out->mu_ln_m = log(d50_m);
     out->sigma_ln = log(gsd);
     return PD_OK;
@@ -93,21 +86,18 @@ static const struct {
     {"Cu", 22, 32, 41, 8.96},
 };
 
-pd_status pd_psd_paper_powder(const char *name, pd_psd *psd, double *density_kg_m3,
-                              pd_psd_fit_info *info, pd_error *err)
+pd_status pd_psd_paper_powder(const char *name, pd_psd *psd, double *density_kg_m3, pd_psd_fit_info *info,
+                              pd_error *err)
 {
     for (size_t i = 0; i < sizeof paper_powders / sizeof paper_powders[0]; i++) {
         if (name && strcmp(name, paper_powders[i].name) == 0) {
             if (density_kg_m3) *density_kg_m3 = paper_powders[i].density_g_cm3 * 1000.0;
             pd_psd tmp;
-            return pd_psd_from_d10_d50_d90(paper_powders[i].d10_um * 1e-6,
-                                           paper_powders[i].d50_um * 1e-6,
-                                           paper_powders[i].d90_um * 1e-6, psd ? psd : &tmp, info,
-                                           err);
+            return pd_psd_from_d10_d50_d90(paper_powders[i].d10_um * 1e-6, paper_powders[i].d50_um * 1e-6,
+                                           paper_powders[i].d90_um * 1e-6, psd ? psd : &tmp, info, err);
         }
     }
-    return pd_fail(err, PD_ENOTFOUND, "psd: no paper powder '%s' (known: Sn, Cu)",
-                   name ? name : "(null)");
+    return pd_fail(err, PD_ENOTFOUND, "psd: no paper powder '%s' (known: Sn, Cu)", name ? name : "(null)");
 }
 
 double pd_psd_quantile_m(const pd_psd *psd, double q)
@@ -137,8 +127,7 @@ pd_status pd_psd_nodes(const pd_psd *psd, size_t n, pd_psd_node *nodes, pd_error
 {
     if (!psd || !nodes) return pd_fail(err, PD_EINVAL, "psd: NULL argument");
     if (n < 1 || n > PD_PSD_MAX_NODES)
-        return pd_fail(err, PD_EINVAL, "psd: node count must be 1..%d, got %zu", PD_PSD_MAX_NODES,
-                       n);
+        return pd_fail(err, PD_EINVAL, "psd: node count must be 1..%d, got %zu", PD_PSD_MAX_NODES, n);
     if (!(psd->sigma_ln >= 0 && isfinite(psd->sigma_ln) && isfinite(psd->mu_ln_m)))
         return pd_fail(err, PD_EINVAL, "psd: invalid distribution (sigma %g)", psd->sigma_ln);
     const double s = psd->sigma_ln;
@@ -163,19 +152,20 @@ pd_status pd_psd_nodes(const pd_psd *psd, size_t n, pd_psd_node *nodes, pd_error
     return PD_OK;
 }
 
-pd_status pd_psd_integrate(const pd_psd_node *nodes, size_t n, const double *p_deposit,
-                           pd_psd_deposit *out, pd_error *err)
+pd_status pd_psd_integrate(const pd_psd_node *nodes, size_t n, const double *p_deposit, pd_psd_deposit *out,
+                           pd_error *err)
 {
     if (!nodes || !p_deposit || !out) return pd_fail(err, PD_EINVAL, "psd: NULL argument");
     if (n < 1 || n > PD_PSD_MAX_NODES)
-        return pd_fail(err, PD_EINVAL, "psd: node count must be 1..%d, got %zu", PD_PSD_MAX_NODES,
-                       n);
+        return pd_fail(err, PD_EINVAL, "psd: node count must be 1..%d, got %zu", PD_PSD_MAX_NODES, n);
     memset(out, 0, sizeof *out);
     for (size_t i = 0; i < n; i++) {
         double p = p_deposit[i];
         if (!(p >= 0 && p <= 1))
-            return pd_fail(err, PD_EINVAL, "psd: deposition probability at node %zu must be in "
-                           "[0,1], got %g", i, p);
+            return pd_fail(err, PD_EINVAL,
+                           "psd: deposition probability at node %zu must be in "
+                           "[0,1], got %g",
+                           i, p);
         out->mass_fraction += p * nodes[i].mass_fraction;
         out->area_fraction += p * nodes[i].area_fraction;
         out->number_fraction += p * nodes[i].number_fraction;

@@ -17,14 +17,22 @@ pd_status pd_fail(pd_error *err, pd_status rc, const char *fmt, ...)
 const char *pd_status_str(pd_status rc)
 {
     switch (rc) {
-    case PD_OK: return "ok";
-    case PD_EINVAL: return "invalid argument";
-    case PD_ENOMEM: return "out of memory";
-    case PD_ENUMERIC: return "numerical failure";
-    case PD_EIO: return "i/o error";
-    case PD_ECANCELED: return "canceled";
-    case PD_ENOTFOUND: return "not found";
-    case PD_EINTERNAL: return "internal error";
+    case PD_OK:
+        return "ok";
+    case PD_EINVAL:
+        return "invalid argument";
+    case PD_ENOMEM:
+        return "out of memory";
+    case PD_ENUMERIC:
+        return "numerical failure";
+    case PD_EIO:
+        return "i/o error";
+    case PD_ECANCELED:
+        return "canceled";
+    case PD_ENOTFOUND:
+        return "not found";
+    case PD_EINTERNAL:
+        return "internal error";
     }
     return "unknown status";
 }

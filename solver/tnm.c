@@ -96,7 +96,10 @@ void pd_tnm_params_pa6_provisional(pd_tnm_params *p)
     p->q = 0.0;
 }
 
-static int bad(double x) { return !isfinite(x); }
+static int bad(double x)
+{
+    return !isfinite(x);
+}
 
 pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
 {
@@ -106,13 +109,20 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
         double lo;
         int strict; /* 1: v > lo, 0: v >= lo */
     } f[] = {
-        {"mu_a_pa", p->mu_a_pa, 0, 0},           {"lambda_lock", p->lambda_lock, 1, 1},
-        {"kappa_pa", p->kappa_pa, 0, 1},         {"tau_hat_a_pa", p->tau_hat_a_pa, 0, 1},
-        {"a_pressure", p->a_pressure, 0, 0},     {"m_a", p->m_a, 0, 1},
-        {"mu_bi_pa", p->mu_bi_pa, 0, 0},         {"mu_bf_pa", p->mu_bf_pa, 0, 0},
-        {"beta", p->beta, 0, 0},                 {"tau_hat_b_pa", p->tau_hat_b_pa, 0, 1},
-        {"m_b", p->m_b, 0, 1},                   {"mu_c_pa", p->mu_c_pa, 0, 0},
-        {"q", p->q, 0, 0},                       {"gamma_dot0_per_s", p->gamma_dot0_per_s, 0, 1},
+        {"mu_a_pa", p->mu_a_pa, 0, 0},
+        {"lambda_lock", p->lambda_lock, 1, 1},
+        {"kappa_pa", p->kappa_pa, 0, 1},
+        {"tau_hat_a_pa", p->tau_hat_a_pa, 0, 1},
+        {"a_pressure", p->a_pressure, 0, 0},
+        {"m_a", p->m_a, 0, 1},
+        {"mu_bi_pa", p->mu_bi_pa, 0, 0},
+        {"mu_bf_pa", p->mu_bf_pa, 0, 0},
+        {"beta", p->beta, 0, 0},
+        {"tau_hat_b_pa", p->tau_hat_b_pa, 0, 1},
+        {"m_b", p->m_b, 0, 1},
+        {"mu_c_pa", p->mu_c_pa, 0, 0},
+        {"q", p->q, 0, 0},
+        {"gamma_dot0_per_s", p->gamma_dot0_per_s, 0, 1},
     };
     for (size_t i = 0; i < sizeof f / sizeof f[0]; i++) {
         if (bad(f[i].v)) return pd_fail(err, PD_EINVAL, "TNM parameter %s is not finite", f[i].name);
@@ -121,8 +131,8 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
                            f[i].strict ? ">" : ">=", f[i].lo, f[i].v);
     }
     if (p->mu_bf_pa > p->mu_bi_pa)
-        return pd_fail(err, PD_EINVAL, "TNM parameter mu_bf_pa (%g) must not exceed mu_bi_pa (%g)",
-                       p->mu_bf_pa, p->mu_bi_pa);
+        return pd_fail(err, PD_EINVAL, "TNM parameter mu_bf_pa (%g) must not exceed mu_bi_pa (%g)", p->mu_bf_pa,
+                       p->mu_bi_pa);
     if (p->mu_a_pa + p->mu_bi_pa + p->mu_c_pa <= 0)
         return pd_fail(err, PD_EINVAL, "TNM parameters: mu_a_pa + mu_bi_pa + mu_c_pa must be > 0");
     if (p->kappa_mode != PD_TNM_KAPPA_PER_NETWORK && p->kappa_mode != PD_TNM_KAPPA_PAPER &&
@@ -142,7 +152,10 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
 /* ------------------------------------------------------------------------------------------------ */
 /* Inverse Langevin (tnm.md sec. 3.6, Bergström's approximation from S1 Chap05.py).                  */
 
-static double clamp_y(double y) { return y < 0 ? 0 : (y > Y_MAX ? Y_MAX : y); }
+static double clamp_y(double y)
+{
+    return y < 0 ? 0 : (y > Y_MAX ? Y_MAX : y);
+}
 
 double pd_tnm_inv_langevin(double y)
 {
@@ -186,8 +199,7 @@ static double w8_hat(double lam, double lam_l, double linv0)
 
 static double det3(const double a[9])
 {
-    return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) +
-           a[2] * (a[3] * a[7] - a[4] * a[6]);
+    return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) + a[2] * (a[3] * a[7] - a[4] * a[6]);
 }
 
 static void inv3(const double a[9], double det, double r[9])
@@ -228,7 +240,8 @@ static void eig_sym3(const double a_in[9], double w[3], double v[9])
 {
     double a[9];
     memcpy(a, a_in, sizeof a);
-    for (int i = 0; i < 9; i++) v[i] = (i % 4 == 0) ? 1.0 : 0.0;
+    for (int i = 0; i < 9; i++)
+        v[i] = (i % 4 == 0) ? 1.0 : 0.0;
     for (int sweep = 0; sweep < 30; sweep++) {
         double off = a[1] * a[1] + a[2] * a[2] + a[5] * a[5];
         double dia = a[0] * a[0] + a[4] * a[4] + a[8] * a[8];
@@ -345,8 +358,8 @@ static void step_init(const pd_tnm_params *p, double dt_s, step_const *c)
     c->ln_rate = rate > 0 ? log(rate) : -INFINITY;
 }
 
-static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, double kap, double tau_hat,
-                      double m, double J, net_par *np)
+static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, double kap, double tau_hat, double m,
+                      double J, net_par *np)
 {
     np->mu = mu * c->f_theta;
     np->kap = kap;
@@ -375,8 +388,7 @@ static double expx(double x)
 
 /* B: isochoric principal stretches squared, B_i = exp(2 e_i) with e the deviatoric principal log
  * strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j (optional). */
-static void dev_stress_pre(const net_par *np, double J, const double B[3], double S[3], double *dS,
-                           const double *pre)
+static void dev_stress_pre(const net_par *np, double J, const double B[3], double S[3], double *dS, const double *pre)
 {
     double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0, lam = sqrt(m3);
     double dli, li;
@@ -388,13 +400,14 @@ static void dev_stress_pre(const net_par *np, double J, const double B[3], doubl
     }
     double cj = np->mu / (J * np->linv0);
     double c = cj * li / lam;
-    for (int i = 0; i < 3; i++) S[i] = c * (B[i] - m3);
+    for (int i = 0; i < 3; i++)
+        S[i] = c * (B[i] - m3);
     if (!dS) return;
     double dc = cj * (dli / (np->lam_l * lam) - li / (lam * lam));
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
-            dS[3 * i + j] = dc * B[j] / (3.0 * lam) * (B[i] - m3) + c * ((i == j ? 2.0 * B[i] : 0.0) -
-                                                                          (2.0 / 3.0) * B[j]);
+            dS[3 * i + j] =
+                dc * B[j] / (3.0 * lam) * (B[i] - m3) + c * ((i == j ? 2.0 * B[i] : 0.0) - (2.0 / 3.0) * B[j]);
 }
 
 static void dev_stress(const net_par *np, double J, const double B[3], double S[3], double *dS)
@@ -402,7 +415,10 @@ static void dev_stress(const net_par *np, double J, const double B[3], double S[
     dev_stress_pre(np, J, B, S, dS, NULL);
 }
 
-static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+static double norm3(const double v[3])
+{
+    return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
 
 /* Solve the 3x3 system m x = r by Cramer's rule. */
 static int solve3(const double m[9], const double r[3], double x[3])
@@ -411,7 +427,8 @@ static int solve3(const double m[9], const double r[3], double x[3])
     if (!(fabs(d) > 0) || !isfinite(d)) return -1;
     double inv[9];
     inv3(m, d, inv);
-    for (int i = 0; i < 3; i++) x[i] = inv[3 * i] * r[0] + inv[3 * i + 1] * r[1] + inv[3 * i + 2] * r[2];
+    for (int i = 0; i < 3; i++)
+        x[i] = inv[3 * i] * r[0] + inv[3 * i + 1] * r[1] + inv[3 * i + 2] * r[2];
     return 0;
 }
 
@@ -426,14 +443,15 @@ static void move(double e[3], double B[3], const double de[3])
 
 static void lin_stress(double S[3], const double dS[9], const double de[3])
 {
-    for (int i = 0; i < 3; i++) S[i] += dS[3 * i] * de[0] + dS[3 * i + 1] * de[1] + dS[3 * i + 2] * de[2];
+    for (int i = 0; i < 3; i++)
+        S[i] += dS[3 * i] * de[0] + dS[3 * i + 1] * de[1] + dS[3 * i + 2] * de[2];
 }
 
 /* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
  * trial stretches squared. Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), B = exp(2 e),
  * S (deviatoric stress at e), tau, dgamma. Returns 0, or -1 if Newton failed. */
-static int net_return(const net_par *np, double J, const double btr[3], const double *pre, double e[3],
-                      double B[3], double S[3], double *tau_out, double *dg_out)
+static int net_return(const net_par *np, double J, const double btr[3], const double *pre, double e[3], double B[3],
+                      double S[3], double *tau_out, double *dg_out)
 {
     double dS[9];
     e[0] = e[1] = e[2] = 0.0;
@@ -449,7 +467,8 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
     /* stiffness along N, linearised at the trial state */
     double k = 0;
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) k += N[i] * dS[3 * i + j] * N[j];
+        for (int j = 0; j < 3; j++)
+            k += N[i] * dS[3 * i + j] * N[j];
     if (!(k > 0)) k = 2.0 * np->mu;
     /* scalar stage: tau(dg) = tau (1 - k dg / tau) =: tau u, solve m ln u - ln(1 - u) = C for
      * u in (0, 1), C = ln(tau / k) - ln dg_tr, by Newton on w = logit(u) (phi(w) concave, increasing) */
@@ -460,7 +479,8 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         double x = exp(-C);
         x *= 1.0 - np->m * x;
         dg = x * tau / k;
-        for (int i = 0; i < 3; i++) de[i] = -dg * N[i];
+        for (int i = 0; i < 3; i++)
+            de[i] = -dg * N[i];
         move(e, B, de);
         lin_stress(S, dS, de);
         *tau_out = norm3(S);
@@ -478,7 +498,8 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         if (fabs(dw) < 1e-5) break;
     }
     dg = tau / (k * (1.0 + exp(w)));
-    for (int i = 0; i < 3; i++) de[i] = -dg * N[i];
+    for (int i = 0; i < 3; i++)
+        de[i] = -dg * N[i];
     move(e, B, de);
     /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y */
     double y = log(dg);
@@ -486,16 +507,19 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         dev_stress(np, J, B, S, dS);
         tau = norm3(S);
         if (!(tau > 1e-300)) tau = 1e-300;
-        for (int i = 0; i < 3; i++) N[i] = S[i] / tau;
+        for (int i = 0; i < 3; i++)
+            N[i] = S[i] / tau;
         double dtau[3], jm[9], r[3];
-        for (int j = 0; j < 3; j++) dtau[j] = N[0] * dS[j] + N[1] * dS[3 + j] + N[2] * dS[6 + j];
+        for (int j = 0; j < 3; j++)
+            dtau[j] = N[0] * dS[j] + N[1] * dS[3 + j] + N[2] * dS[6 + j];
         double r2 = np->ln_a + np->m * (log(tau) - ln_s) - y;
         double it_ = 1.0 / tau, mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
         /* J = I + dg dN/de + dg N (m/tau) dtau/de = I + (dg/tau) [dS + (m - 1) N dtau] */
         for (int i = 0; i < 3; i++) {
             r[i] = -(e[i] + dg * N[i]) - dg * N[i] * r2;
             double mn = m1 * N[i];
-            for (int j = 0; j < 3; j++) jm[3 * i + j] = g1 * (dS[3 * i + j] + mn * dtau[j]);
+            for (int j = 0; j < 3; j++)
+                jm[3 * i + j] = g1 * (dS[3 * i + j] + mn * dtau[j]);
             jm[4 * i] += 1.0;
         }
         if (solve3(jm, r, de)) return -1;
@@ -525,22 +549,24 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
 /* From the eigenvalues beta_i of the trial b^e: the isochoric B_tr = J_e^(-2/3) beta, J_e = J (det Fv = 1). */
 static void iso_b(const double beta[3], double jm23, double btr[3])
 {
-    for (int i = 0; i < 3; i++) btr[i] = beta[i] * jm23;
+    for (int i = 0; i < 3; i++)
+        btr[i] = beta[i] * jm23;
 }
 
 /* exp-map factors exp(d_i), d = e - e_tr made exactly trace-free so det Fv is preserved. */
 static void flow_factors(const double d[3], double x[3])
 {
     double m = (d[0] + d[1] + d[2]) / 3.0;
-    for (int i = 0; i < 3; i++) x[i] = expx(d[i] - m);
+    for (int i = 0; i < 3; i++)
+        x[i] = expx(d[i] - m);
 }
 
 /* Network C stress (sec. 1.3) from b = F F^T, full 3x3. */
-static void stress_c(const pd_tnm_params *p, const step_const *c, double J, const double b[9],
-                     double sig[9])
+static void stress_c(const pd_tnm_params *p, const step_const *c, double J, const double b[9], double sig[9])
 {
     double jm23 = pow(J, -2.0 / 3.0), bs[9], bb[9];
-    for (int i = 0; i < 9; i++) bs[i] = jm23 * b[i];
+    for (int i = 0; i < 9; i++)
+        bs[i] = jm23 * b[i];
     mul3(bs, bs, bb);
     double i1 = bs[0] + bs[4] + bs[8], trbb = bb[0] + bb[4] + bb[8];
     double i2 = 0.5 * (i1 * i1 - trbb), lam = sqrt(i1 / 3.0);
@@ -550,8 +576,7 @@ static void stress_c(const pd_tnm_params *p, const step_const *c, double J, cons
     double vol = c->kap_c * (J - 1.0);
     for (int i = 0; i < 9; i++) {
         double del = (i % 4 == 0) ? 1.0 : 0.0;
-        sig[i] = c8 * (bs[i] - i1 / 3.0 * del) + cq * (i1 * bs[i] - bb[i] - (2.0 / 3.0) * i2 * del) +
-                 vol * del;
+        sig[i] = c8 * (bs[i] - i1 / 3.0 * del) + cq * (i1 * bs[i] - bb[i] - (2.0 / 3.0) * i2 * del) + vol * del;
     }
 }
 
@@ -568,7 +593,8 @@ static double softening_release(const pd_tnm_params *p, const step_const *c, dou
 void pd_tnm_state_init(const pd_tnm_params *p, pd_tnm_state *s)
 {
     memset(s, 0, sizeof *s);
-    for (int i = 0; i < 9; i += 4) s->fv_a[i] = s->fv_b[i] = s->f_prev[i] = 1.0;
+    for (int i = 0; i < 9; i += 4)
+        s->fv_a[i] = s->fv_b[i] = s->f_prev[i] = 1.0;
     s->mu_b_pa = p->mu_bi_pa;
     s->dissipated_j_m3 = 0.0;
 }
@@ -598,7 +624,8 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
 {
     if (np->ln_a == -INFINITY) return 0;
     double jm23 = np->jm23, bs[9];
-    for (int i = 0; i < 9; i++) bs[i] = jm23 * be[i];
+    for (int i = 0; i < 9; i++)
+        bs[i] = jm23 * be[i];
     double i1 = bs[0] + bs[4] + bs[8], m3 = i1 / 3.0, lam = sqrt(m3);
     double dev[9];
     memcpy(dev, bs, sizeof dev);
@@ -606,7 +633,8 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
     dev[4] -= m3;
     dev[8] -= m3;
     double nd2 = 0;
-    for (int i = 0; i < 9; i++) nd2 += dev[i] * dev[i];
+    for (int i = 0; i < 9; i++)
+        nd2 += dev[i] * dev[i];
     double nd = sqrt(nd2);
     double c = np->mu / (J * np->linv0) * pd_tnm_inv_langevin(lam / np->lam_l) / lam;
     double tau = c * nd;
@@ -615,7 +643,8 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
     double k_up = 6.0 * c * i1;
     if (!(ln_dg + log(k_up / tau) < -16.1)) return 0; /* x < 1e-7 */
     double dg = exp(ln_dg), in = 1.0 / nd, n[9], nb[9], n2[9];
-    for (int i = 0; i < 9; i++) n[i] = dev[i] * in;
+    for (int i = 0; i < 9; i++)
+        n[i] = dev[i] * in;
     mul3(n, bs, nb);
     mul3(n, n, n2);
     double vol = np->kap * (J - 1.0), tr = nb[0] + nb[4] + nb[8];
@@ -624,12 +653,15 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
         sig[i] = c * (dev[i] - 2.0 * dg * (nb[i] - tr / 3.0 * del)) + vol * del;
     }
     /* the deviatoric stress after the flow, for the dissipation J dgamma tau */
-    *tau_out = tau * (1.0 - 2.0 * dg * (nb[0] * n[0] + nb[1] * n[1] + nb[2] * n[2] + nb[3] * n[3] + nb[4] * n[4] +
-                                         nb[5] * n[5] + nb[6] * n[6] + nb[7] * n[7] + nb[8] * n[8]) / nd);
+    *tau_out = tau * (1.0 - 2.0 * dg *
+                                (nb[0] * n[0] + nb[1] * n[1] + nb[2] * n[2] + nb[3] * n[3] + nb[4] * n[4] +
+                                 nb[5] * n[5] + nb[6] * n[6] + nb[7] * n[7] + nb[8] * n[8]) /
+                                nd);
     *dg_out = dg;
     *lam_out = lam;
     double minv[9], fen[9], feni[9];
-    for (int i = 0; i < 9; i++) minv[i] = ((i % 4 == 0) ? 1.0 : 0.0) - dg * n[i] + 0.5 * dg * dg * n2[i];
+    for (int i = 0; i < 9; i++)
+        minv[i] = ((i % 4 == 0) ? 1.0 : 0.0) - dg * n[i] + 0.5 * dg * dg * n2[i];
     mul3(minv, fe, fen);
     inv3(fen, det3(fen), feni);
     mul3(feni, f, fv);
@@ -637,8 +669,8 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
 }
 
 /* One network, full 3x3: trial, eigen-decomposition, return, stress and Fv update. */
-static int net_update3(const net_par *np, const double f[9], double J, double fv[9], double sig[9],
-                       double *tau, double *dg, double *w8_trial)
+static int net_update3(const net_par *np, const double f[9], double J, double fv[9], double sig[9], double *tau,
+                       double *dg, double *w8_trial)
 {
     double fvi[9], fe[9], be[9], beta[3], v[9], btr[3], e[3], B[3], S[3], x[3];
     inv3(fv, det3(fv), fvi);
@@ -684,8 +716,7 @@ static pd_status check_f(const double f[9], double dt_s, double J)
     return PD_OK;
 }
 
-static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
-                       double sigma_pa[9])
+static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9])
 {
     double J = det3(f);
     if (check_f(f, dt_s, J)) return PD_ENUMERIC;
@@ -702,7 +733,8 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
     if (net_update3(&nb, f, J, n.fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
     aat3(f, b);
     stress_c(p, &c, J, b, sc);
-    for (int i = 0; i < 9; i++) sigma_pa[i] = sa[i] + sb[i] + sc[i];
+    for (int i = 0; i < 9; i++)
+        sigma_pa[i] = sa[i] + sb[i] + sc[i];
     /* T9: D = J (dg_A tau_A + dg_B tau_B) + psi_hat_B (mu_B,n - mu_B,n+1) >= 0 */
     n.dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, s->mu_b_pa - n.mu_b_pa);
     for (int i = 0; i < 9; i++)
@@ -713,8 +745,8 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
 
 /* ---- axisymmetric block form: (r, z) block [0 1; 3 4] and hoop 8 ---- */
 
-static int net_update_axi(const net_par *np, const double f[9], double J, double fv[9], double sig[9],
-                          double *tau, double *dg, double *w8_trial)
+static int net_update_axi(const net_par *np, const double f[9], double J, double fv[9], double sig[9], double *tau,
+                          double *dg, double *w8_trial)
 {
     /* Fe = F Fv^-1 on the block and the hoop component */
     double d2 = fv[0] * fv[4] - fv[1] * fv[3];
@@ -755,7 +787,8 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
             double h = 0.5 * g * g;
             double m00 = 1.0 - g * n00 + h * (n00 * n00 + n01 * n01), m01 = -g * n01 + h * n01 * (n00 + n11);
             double m11 = 1.0 - g * n11 + h * (n01 * n01 + n11 * n11), m22 = 1.0 - g * n22 + h * n22 * n22;
-            double a0 = m00 * e0 + m01 * e3, a1 = m00 * e1 + m01 * e4, a3 = m01 * e0 + m11 * e3, a4 = m01 * e1 + m11 * e4;
+            double a0 = m00 * e0 + m01 * e3, a1 = m00 * e1 + m01 * e4, a3 = m01 * e0 + m11 * e3,
+                   a4 = m01 * e1 + m11 * e4;
             double da = a0 * a4 - a1 * a3;
             double k0 = a4 / da, k1 = -a1 / da, k3 = -a3 / da, k4 = a0 / da;
             fv[0] = k0 * f[0] + k1 * f[3];
@@ -794,8 +827,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     return 0;
 }
 
-static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
-                          double sigma_pa[9])
+static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9])
 {
     double J = (f[0] * f[4] - f[1] * f[3]) * f[8];
     if (check_f(f, dt_s, J)) return PD_ENUMERIC;
@@ -832,8 +864,7 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
 }
 
 /* Elastic energy of network N from its Fv (per unit reference volume; volumetric part added by caller). */
-static double net_energy(const pd_tnm_params *p, double mu, const double f[9], const double fv[9],
-                         double linv0)
+static double net_energy(const pd_tnm_params *p, double mu, const double f[9], const double fv[9], double linv0)
 {
     double fvi[9], fe[9], be[9];
     inv3(fv, det3(fv), fvi);
@@ -853,7 +884,8 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
     double wb = net_energy(p, s->mu_b_pa * c.f_theta, f, s->fv_b, c.linv0);
     aat3(f, b);
     double jm23 = pow(J, -2.0 / 3.0);
-    for (int i = 0; i < 9; i++) b[i] *= jm23;
+    for (int i = 0; i < 9; i++)
+        b[i] *= jm23;
     mul3(b, b, bb);
     double i1 = b[0] + b[4] + b[8], i2 = 0.5 * (i1 * i1 - (bb[0] + bb[4] + bb[8]));
     double muc = p->mu_c_pa * c.f_theta / (1.0 + p->q);
@@ -883,8 +915,7 @@ static double net_i1(const double f[9], const double fv[9])
     return pow(det3(fe), -2.0 / 3.0) * (be[0] + be[4] + be[8]);
 }
 
-double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9],
-                             double density_kg_m3)
+double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9], double density_kg_m3)
 {
     double K = pd_tnm_bulk_modulus_pa(p), g;
     double ft, gt;
@@ -912,7 +943,8 @@ double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, cons
 static int n_sub(const double dc[9])
 {
     double n2 = 0;
-    for (int i = 0; i < 9; i++) n2 += dc[i] * dc[i];
+    for (int i = 0; i < 9; i++)
+        n2 += dc[i] * dc[i];
     double de = 0.5 * sqrt(n2);
     if (!(de > SUB_GREEN_MAX)) return 1;
     double n = ceil(de / SUB_GREEN_MAX);
@@ -934,11 +966,12 @@ static void sym_fn3(const double a[9], double (*fn)(double), double r[9])
 {
     double lam[3], v[9];
     eig_sym3(a, lam, v);
-    for (int m = 0; m < 3; m++) lam[m] = fn(lam[m]);
+    for (int m = 0; m < 3; m++)
+        lam[m] = fn(lam[m]);
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
-            r[3 * i + j] =
-                lam[0] * v[3 * i] * v[3 * j] + lam[1] * v[3 * i + 1] * v[3 * j + 1] + lam[2] * v[3 * i + 2] * v[3 * j + 2];
+            r[3 * i + j] = lam[0] * v[3 * i] * v[3 * j] + lam[1] * v[3 * i + 1] * v[3 * j + 1] +
+                           lam[2] * v[3 * i + 2] * v[3 * j + 2];
 }
 
 static void sym_fn2(double a, double b, double d, double (*fn)(double), double *ra, double *rb, double *rd)
@@ -952,7 +985,10 @@ static void sym_fn2(double a, double b, double d, double (*fn)(double), double *
     *rb = (l1 - l2) * cs * sn;
 }
 
-static double half_exp(double x) { return exp(0.5 * x); }
+static double half_exp(double x)
+{
+    return exp(0.5 * x);
+}
 
 /* n sub-steps from the state's f_prev to f, full 3x3. */
 static pd_status substeps3(const pd_tnm_params *p, const double f[9], double dt_s, const double c0[9],
@@ -964,7 +1000,8 @@ static pd_status substeps3(const pd_tnm_params *p, const double f[9], double dt_
         sym_fn3(c1, log, l1);
         for (int k = 1; k < n; k++) {
             double lk[9], u[9], sig[9];
-            for (int i = 0; i < 9; i++) lk[i] = l0[i] + (double)k / n * (l1[i] - l0[i]);
+            for (int i = 0; i < 9; i++)
+                lk[i] = l0[i] + (double)k / n * (l1[i] - l0[i]);
             sym_fn3(lk, half_exp, u);
             if (step3(p, u, dt_s / n, w, sig)) return PD_ENUMERIC;
         }
@@ -998,12 +1035,13 @@ static pd_status update_common(const pd_tnm_params *p, const double f[9], double
                                double sigma_pa[9], int axi, const double c0[9], const double c1[9])
 {
     double dc[9];
-    for (int i = 0; i < 9; i++) dc[i] = c1[i] - c0[i];
+    for (int i = 0; i < 9; i++)
+        dc[i] = c1[i] - c0[i];
     int n = isfinite(dc[0] + dc[1] + dc[2] + dc[4] + dc[5] + dc[8]) ? n_sub(dc) : 1;
     for (;;) {
         pd_tnm_state w = *s;
-        pd_status rc = axi ? substeps_axi(p, f, dt_s, c0, c1, n, &w, sigma_pa)
-                           : substeps3(p, f, dt_s, c0, c1, n, &w, sigma_pa);
+        pd_status rc =
+            axi ? substeps_axi(p, f, dt_s, c0, c1, n, &w, sigma_pa) : substeps3(p, f, dt_s, c0, c1, n, &w, sigma_pa);
         if (rc == PD_OK) {
             memcpy(w.f_prev, f, sizeof w.f_prev);
             *s = w;
@@ -1017,8 +1055,7 @@ static pd_status update_common(const pd_tnm_params *p, const double f[9], double
 /* The update depends on F only through C (isotropy, zero plastic spin), so an intermediate sub-step
  * may use U = exp(L/2) with L = ln C interpolated linearly (constant log-strain rate on coaxial paths):
  * objective for any rotation between the steps. */
-pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
-                        double sigma_pa[9])
+pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9])
 {
     if (check_f(f, dt_s, det3(f))) return PD_ENUMERIC;
     double c0[9], c1[9];
@@ -1027,8 +1064,7 @@ pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, 
     return update_common(p, f, dt_s, s, sigma_pa, 0, c0, c1);
 }
 
-pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
-                            double sigma_pa[9])
+pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9])
 {
     if (check_f(f, dt_s, (f[0] * f[4] - f[1] * f[3]) * f[8])) return PD_ENUMERIC;
     const double *g = s->f_prev;

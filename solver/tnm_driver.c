@@ -25,8 +25,8 @@ static pd_status lateral(const pd_tnm_params *p, const pd_tnm_point *pt, double 
     return pd_tnm_update_axi(p, f, dt_s, st, sig);
 }
 
-pd_status pd_tnm_uniaxial_step(const pd_tnm_params *p, pd_tnm_point *pt, double ax_log_strain,
-                               double dt_s, pd_error *err)
+pd_status pd_tnm_uniaxial_step(const pd_tnm_params *p, pd_tnm_point *pt, double ax_log_strain, double dt_s,
+                               pd_error *err)
 {
     double k = pd_tnm_bulk_modulus_pa(p), g = pd_tnm_shear_modulus_pa(p);
     double tol = 1e-10 * k;
@@ -54,8 +54,8 @@ pd_status pd_tnm_uniaxial_step(const pd_tnm_params *p, pd_tnm_point *pt, double 
         }
         if (it == 60)
             return pd_fail(err, PD_ENUMERIC,
-                           "uniaxial driver: lateral stress did not vanish at axial strain %g (%g Pa)",
-                           ax_log_strain, g1);
+                           "uniaxial driver: lateral stress did not vanish at axial strain %g (%g Pa)", ax_log_strain,
+                           g1);
         x0 = x1;
         st0 = st1;
         memcpy(s0, s1, sizeof s0);
@@ -69,8 +69,8 @@ pd_status pd_tnm_uniaxial_step(const pd_tnm_params *p, pd_tnm_point *pt, double 
     return PD_OK;
 }
 
-pd_status pd_tnm_uniaxial_stress_step(const pd_tnm_params *p, pd_tnm_point *pt, double sigma_zz_pa,
-                                      double dt_s, pd_error *err)
+pd_status pd_tnm_uniaxial_stress_step(const pd_tnm_params *p, pd_tnm_point *pt, double sigma_zz_pa, double dt_s,
+                                      pd_error *err)
 {
     double k = pd_tnm_bulk_modulus_pa(p), g = pd_tnm_shear_modulus_pa(p);
     double e0 = 9.0 * k * g / (3.0 * k + g), tol = 1e-10 * k;
@@ -97,8 +97,8 @@ pd_status pd_tnm_uniaxial_stress_step(const pd_tnm_params *p, pd_tnm_point *pt, 
         r0 = r1;
         x1 = x2;
     }
-    return pd_fail(err, PD_ENUMERIC, "uniaxial driver: axial stress %g Pa not reached (residual %g Pa)",
-                   sigma_zz_pa, r1);
+    return pd_fail(err, PD_ENUMERIC, "uniaxial driver: axial stress %g Pa not reached (residual %g Pa)", sigma_zz_pa,
+                   r1);
 }
 
 /* ---- programs and paths ---- */
@@ -154,18 +154,16 @@ static pd_status hold(const pd_tnm_params *p, pd_tnm_point *pt, double duration,
     return PD_OK;
 }
 
-pd_status pd_tnm_run_uniaxial(const pd_tnm_params *p, const pd_tnm_program *prog, pd_tnm_sample_fn fn,
-                              void *ctx, pd_error *err)
+pd_status pd_tnm_run_uniaxial(const pd_tnm_params *p, const pd_tnm_program *prog, pd_tnm_sample_fn fn, void *ctx,
+                              pd_error *err)
 {
     pd_status rc = pd_tnm_params_check(p, err);
     if (rc) return rc;
     double rate = prog->rate_per_s, de = prog->max_dstrain > 0 ? prog->max_dstrain : 2e-4;
     int per_dec = prog->hold_steps_per_decade > 0 ? prog->hold_steps_per_decade : 100;
-    if (!(rate > 0) || !isfinite(rate))
-        return pd_fail(err, PD_EINVAL, "strain rate must be > 0 /s, got %g", rate);
+    if (!(rate > 0) || !isfinite(rate)) return pd_fail(err, PD_EINVAL, "strain rate must be > 0 /s, got %g", rate);
     if (!isfinite(prog->strain_to) || prog->strain_to == 0 || fabs(prog->strain_to) > 3)
-        return pd_fail(err, PD_EINVAL, "target true strain must be non-zero and within -3..3, got %g",
-                       prog->strain_to);
+        return pd_fail(err, PD_EINVAL, "target true strain must be non-zero and within -3..3, got %g", prog->strain_to);
     if (!(prog->hold_s >= 0) || !(prog->recover_s >= 0) || !isfinite(prog->hold_s + prog->recover_s))
         return pd_fail(err, PD_EINVAL, "hold and recovery times must be >= 0 s");
     if (!(de <= 0.05)) return pd_fail(err, PD_EINVAL, "strain step must be <= 0.05, got %g", de);
@@ -209,8 +207,8 @@ pd_status pd_tnm_run_path(const pd_tnm_params *p, const double *t, const double 
         if (!isfinite(t[i]) || !isfinite(eps[3 * i]) || !isfinite(eps[3 * i + 1]) || !isfinite(eps[3 * i + 2]))
             return pd_fail(err, PD_EINVAL, "strain path point %zu is not finite", i + 1);
         if (i > 0 && !(t[i] > t[i - 1]))
-            return pd_fail(err, PD_EINVAL, "strain path times must increase (point %zu: %g s after %g s)", i + 1,
-                           t[i], t[i - 1]);
+            return pd_fail(err, PD_EINVAL, "strain path times must increase (point %zu: %g s after %g s)", i + 1, t[i],
+                           t[i - 1]);
         if (fabs(eps[3 * i]) > 3 || fabs(eps[3 * i + 1]) > 3 || fabs(eps[3 * i + 2]) > 3)
             return pd_fail(err, PD_EINVAL, "strain path point %zu: true strains must be within -3..3", i + 1);
     }

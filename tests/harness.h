@@ -25,47 +25,45 @@ void pd_test_note(pd_test_ctx *t, const char *fmt, ...) __attribute__((format(pr
 /* Path of a built binary ("polydepd"), next to run_tests. */
 const char *pd_test_bin(const char *name, char *buf, unsigned long size);
 
-#define PD_TEST_DEFINE_(suite, name, heavy)                                                        \
-    static void pd_t_##suite##_##name(pd_test_ctx *t);                                             \
-    __attribute__((constructor)) static void pd_reg_##suite##_##name(void)                        \
-    {                                                                                              \
-        pd_test_register(#suite, #name, pd_t_##suite##_##name, heavy);                             \
-    }                                                                                              \
+#define PD_TEST_DEFINE_(suite, name, heavy)                                                                            \
+    static void pd_t_##suite##_##name(pd_test_ctx *t);                                                                 \
+    __attribute__((constructor)) static void pd_reg_##suite##_##name(void)                                             \
+    {                                                                                                                  \
+        pd_test_register(#suite, #name, pd_t_##suite##_##name, heavy);                                                 \
+    }                                                                                                                  \
     static void pd_t_##suite##_##name(pd_test_ctx *t)
 
 #define PD_TEST(suite, name) PD_TEST_DEFINE_(suite, name, 0)
 #define PD_VERIFY_TEST(suite, name) PD_TEST_DEFINE_(suite, name, 1)
 
-#define PD_EXPECT(cond, ...)                                                                       \
-    do {                                                                                           \
-        if (!(cond)) {                                                                             \
-            pd_test_fail(t, __FILE__, __LINE__, __VA_ARGS__);                                      \
-            return;                                                                                \
-        }                                                                                          \
+#define PD_EXPECT(cond, ...)                                                                                           \
+    do {                                                                                                               \
+        if (!(cond)) {                                                                                                 \
+            pd_test_fail(t, __FILE__, __LINE__, __VA_ARGS__);                                                          \
+            return;                                                                                                    \
+        }                                                                                                              \
     } while (0)
 
 /* |got - want| <= tol, with both numbers in the message. */
-#define PD_EXPECT_NEAR(got, want, tol, what)                                                       \
-    do {                                                                                           \
-        double pd_g_ = (got), pd_w_ = (want), pd_tol_ = (tol);                                     \
-        if (!(fabs(pd_g_ - pd_w_) <= pd_tol_)) {                                                   \
-            pd_test_fail(t, __FILE__, __LINE__, "%s: expected %.9g +- %.3g, got %.9g", what, pd_w_, \
-                         pd_tol_, pd_g_);                                                          \
-            return;                                                                                \
-        }                                                                                          \
+#define PD_EXPECT_NEAR(got, want, tol, what)                                                                           \
+    do {                                                                                                               \
+        double pd_g_ = (got), pd_w_ = (want), pd_tol_ = (tol);                                                         \
+        if (!(fabs(pd_g_ - pd_w_) <= pd_tol_)) {                                                                       \
+            pd_test_fail(t, __FILE__, __LINE__, "%s: expected %.9g +- %.3g, got %.9g", what, pd_w_, pd_tol_, pd_g_);   \
+            return;                                                                                                    \
+        }                                                                                                              \
     } while (0)
 
 /* Relative: |got - want| <= rel * |want|. */
-#define PD_EXPECT_REL(got, want, rel, what)                                                        \
-    PD_EXPECT_NEAR(got, want, fabs((double)(want)) * (rel), what)
+#define PD_EXPECT_REL(got, want, rel, what) PD_EXPECT_NEAR(got, want, fabs((double)(want)) * (rel), what)
 
-#define PD_EXPECT_INT(got, want, what)                                                             \
-    do {                                                                                           \
-        long pd_g_ = (long)(got), pd_w_ = (long)(want);                                            \
-        if (pd_g_ != pd_w_) {                                                                      \
-            pd_test_fail(t, __FILE__, __LINE__, "%s: expected %ld, got %ld", what, pd_w_, pd_g_);   \
-            return;                                                                                \
-        }                                                                                          \
+#define PD_EXPECT_INT(got, want, what)                                                                                 \
+    do {                                                                                                               \
+        long pd_g_ = (long)(got), pd_w_ = (long)(want);                                                                \
+        if (pd_g_ != pd_w_) {                                                                                          \
+            pd_test_fail(t, __FILE__, __LINE__, "%s: expected %ld, got %ld", what, pd_w_, pd_g_);                      \
+            return;                                                                                                    \
+        }                                                                                                              \
     } while (0)
 
 #endif

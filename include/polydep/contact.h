@@ -14,18 +14,18 @@
 
 typedef struct pd_sphere {
     double radius_m;
-    double z_m;       /* centre on the axis */
-    double v_m_s;     /* velocity along z */
-    double mass_kg;   /* per radian: full mass / (2 pi); <= 0 means fixed (a rigid wall) */
+    double z_m;     /* centre on the axis */
+    double v_m_s;   /* velocity along z */
+    double mass_kg; /* per radian: full mass / (2 pi); <= 0 means fixed (a rigid wall) */
 } pd_sphere;
 
 typedef struct pd_contact_nodes {
     size_t n;
-    double *x;                       /* 2n: r, z (the predicted positions, corrected in place) */
-    double *v;                       /* 2n: velocities at the half step (corrected in place) */
-    const double *m;                 /* n lumped masses per radian */
-    const unsigned char *candidate;  /* n: 1 if the node may touch the sphere */
-    const unsigned char *bc;         /* n: PD_MESH_FIX_R / PD_MESH_FIX_Z bits */
+    double *x;                      /* 2n: r, z (the predicted positions, corrected in place) */
+    double *v;                      /* 2n: velocities at the half step (corrected in place) */
+    const double *m;                /* n lumped masses per radian */
+    const unsigned char *candidate; /* n: 1 if the node may touch the sphere */
+    const unsigned char *bc;        /* n: PD_MESH_FIX_R / PD_MESH_FIX_Z bits */
 } pd_contact_nodes;
 
 /* The corrections of one step as impulses (kg m/s per radian): node k = idx[i] received normal impulse

@@ -52,7 +52,7 @@ typedef struct pd_fe_nodes {
 typedef struct pd_fe_step_info {
     double t_s, dt_s;
     size_t contact_nodes;
-    double sphere_force_n;        /* full-ring contact force on the sphere along +z this step */
+    double sphere_force_n; /* full-ring contact force on the sphere along +z this step */
     double max_contact_radius_m;
 } pd_fe_step_info;
 

@@ -13,16 +13,16 @@
 typedef enum pd_mesh_level { PD_MESH_COARSE, PD_MESH_STANDARD, PD_MESH_FINE } pd_mesh_level;
 
 typedef enum pd_impact_end {
-    PD_END_SEPARATED,  /* the particle left the surface and moves away */
-    PD_END_EMBEDDED,   /* the particle came to rest in the substrate */
-    PD_END_TIME_LIMIT  /* time_limit_d_over_v reached first */
+    PD_END_SEPARATED, /* the particle left the surface and moves away */
+    PD_END_EMBEDDED,  /* the particle came to rest in the substrate */
+    PD_END_TIME_LIMIT /* time_limit_d_over_v reached first */
 } pd_impact_end;
 
 typedef struct pd_impact_input {
     double particle_density_kg_m3;
     double particle_diameter_m;
-    double velocity_m_s;             /* impact velocity, normal to the surface */
-    const pd_tnm_params *tnm;        /* substrate TNM set; NULL: linear-elastic substrate (verification) */
+    double velocity_m_s;      /* impact velocity, normal to the surface */
+    const pd_tnm_params *tnm; /* substrate TNM set; NULL: linear-elastic substrate (verification) */
     double substrate_density_kg_m3;
     double elastic_youngs_pa;        /* used only when tnm == NULL */
     double elastic_poisson;          /* used only when tnm == NULL */
@@ -31,10 +31,10 @@ typedef struct pd_impact_input {
     double width_radii, depth_radii; /* substrate size in particle radii (5, 5) */
     double time_limit_d_over_v;      /* simulated time limit in units of diameter / velocity */
     pd_mesh_level mesh;
-    double mesh_h_radii;             /* > 0: element size under the contact in radii, overrides mesh's */
-    double mesh_fine_radii;          /* > 0: extent of the uniform fine zone in radii (1.5) */
+    double mesh_h_radii;                      /* > 0: element size under the contact in radii, overrides mesh's */
+    double mesh_fine_radii;                   /* > 0: extent of the uniform fine zone in radii (1.5) */
     const struct pd_fe_controls *fe_controls; /* NULL: the defaults of fe.h (hourglass, bulk viscosity, dt) */
-    int keep_history;                /* 1: fill pd_impact_result.history */
+    int keep_history;                         /* 1: fill pd_impact_result.history */
     /* Called now and then with the fraction of the time limit done; non-zero return cancels the run
      * (pd_impact_run returns PD_ECANCELED). May be NULL. */
     int (*progress)(void *ctx, double fraction);
@@ -52,13 +52,13 @@ typedef struct pd_impact_energy {
     double artificial_j; /* hourglass control */
     double viscous_j;    /* bulk viscosity */
     double friction_j;
-    double contact_j;    /* work of the contact enforcement not counted above (penalty storage) */
-    double total_j;      /* kinetic + internal + viscous + friction + contact; constant ideally */
+    double contact_j; /* work of the contact enforcement not counted above (penalty storage) */
+    double total_j;   /* kinetic + internal + viscous + friction + contact; constant ideally */
 } pd_impact_energy;
 
 typedef struct pd_impact_result {
-    double eta;                   /* (Vin^2 - Vr^2) / Vin^2 */
-    double rebound_velocity_m_s;  /* magnitude of the particle's velocity away from the surface, 0 if embedded */
+    double eta;                  /* (Vin^2 - Vr^2) / Vin^2 */
+    double rebound_velocity_m_s; /* magnitude of the particle's velocity away from the surface, 0 if embedded */
     pd_impact_end end;
     double max_penetration_m;
     double crater_radius_m;
@@ -73,10 +73,10 @@ typedef struct pd_impact_result {
     pd_impact_energy *history;       /* keep_history: n_history samples, else NULL */
     size_t n_history;
     /* added by the solver owner */
-    double max_contact_force_n;      /* full-ring contact force on the sphere, maximum of a short running mean */
-    long distorted_elements;         /* of eroded_elements: deleted because they inverted, not by the strain */
-    double h_contact_m;              /* element size under the contact (the fidelity level) */
-    double dt_min_s;                 /* smallest stable step taken */
+    double max_contact_force_n; /* full-ring contact force on the sphere, maximum of a short running mean */
+    long distorted_elements;    /* of eroded_elements: deleted because they inverted, not by the strain */
+    double h_contact_m;         /* element size under the contact (the fidelity level) */
+    double dt_min_s;            /* smallest stable step taken */
 } pd_impact_result;
 
 /* The paper's defaults: friction 0.25, failure strain 1.0, 5R x 5R, standard mesh. */
@@ -86,8 +86,8 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
 
 void pd_impact_result_free(pd_impact_result *r);
 
-const char *pd_impact_end_str(pd_impact_end e);      /* "separated", "embedded", "time_limit" */
-const char *pd_mesh_level_str(pd_mesh_level m);      /* "coarse", "standard", "fine" */
+const char *pd_impact_end_str(pd_impact_end e); /* "separated", "embedded", "time_limit" */
+const char *pd_mesh_level_str(pd_mesh_level m); /* "coarse", "standard", "fine" */
 pd_status pd_mesh_level_parse(const char *s, pd_mesh_level *out);
 
 #endif

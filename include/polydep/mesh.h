@@ -32,8 +32,8 @@ typedef struct pd_mesh_spec {
 
 /* The fidelity levels: element size under the contact h = R/8 (coarse), R/16 (standard), R/32 (fine), a
  * fine zone 1.5 R wide and 1.5 R deep, growth 1.15 outside it (coarse 1.25). */
-pd_status pd_mesh_spec_for_level(pd_mesh_level level, double particle_radius_m, double width_radii,
-                                 double depth_radii, pd_mesh_spec *spec, pd_error *err);
+pd_status pd_mesh_spec_for_level(pd_mesh_level level, double particle_radius_m, double width_radii, double depth_radii,
+                                 pd_mesh_spec *spec, pd_error *err);
 
 pd_status pd_mesh_graded(const pd_mesh_spec *spec, pd_mesh *mesh, pd_error *err);
 

@@ -26,8 +26,8 @@ typedef enum pd_psd_basis {
 } pd_psd_basis;
 
 typedef struct pd_psd {
-    double mu_ln_m;   /* mean of ln(d / 1 m) of the MASS-weighted distribution */
-    double sigma_ln;  /* standard deviation of ln d (same for every weighting); 0: one size */
+    double mu_ln_m;  /* mean of ln(d / 1 m) of the MASS-weighted distribution */
+    double sigma_ln; /* standard deviation of ln d (same for every weighting); 0: one size */
 } pd_psd;
 
 /* Warning flags of a fit (bit set). */
@@ -36,28 +36,27 @@ typedef struct pd_psd {
 
 typedef struct pd_psd_fit_info {
     int n_points;
-    double rms_ln_misfit;   /* rms of ln(d_given / d_fitted) over the quantiles */
-    double max_rel_misfit;  /* max |d_given / d_fitted - 1| */
-    unsigned warnings;      /* PD_PSD_WARN_* */
+    double rms_ln_misfit;  /* rms of ln(d_given / d_fitted) over the quantiles */
+    double max_rel_misfit; /* max |d_given / d_fitted - 1| */
+    unsigned warnings;     /* PD_PSD_WARN_* */
 } pd_psd_fit_info;
 
 /* Least-squares fit (GSL) of ln d_q = mu + sigma z_q, z_q the standard-normal quantile of fraction[i]
  * (0 < fraction < 1, increasing diameters). n >= 2; with n == 2 the fit is exact. info may be NULL. */
-pd_status pd_psd_fit_quantiles(const double *fraction, const double *diameter_m, size_t n,
-                               pd_psd_basis basis, pd_psd *out, pd_psd_fit_info *info,
-                               pd_error *err);
+pd_status pd_psd_fit_quantiles(const double *fraction, const double *diameter_m, size_t n, pd_psd_basis basis,
+                               pd_psd *out, pd_psd_fit_info *info, pd_error *err);
 
 /* The usual D10/D50/D90 triple, by mass. */
-pd_status pd_psd_from_d10_d50_d90(double d10_m, double d50_m, double d90_m, pd_psd *out,
-                                  pd_psd_fit_info *info, pd_error *err);
+pd_status pd_psd_from_d10_d50_d90(double d10_m, double d50_m, double d90_m, pd_psd *out, pd_psd_fit_info *info,
+                                  pd_error *err);
 
 /* D50 (by mass) and geometric standard deviation sigma_g = d84/d50 >= 1 (1: one size). */
 pd_status pd_psd_from_median_gsd(double d50_m, double gsd, pd_psd *out, pd_error *err);
 
 /* The paper's Table 1 powders ("Sn", "Cu"): PSD fitted to D10/D50/D90 and density in kg/m3.
  * psd, density_kg_m3 and info may be NULL. */
-pd_status pd_psd_paper_powder(const char *name, pd_psd *psd, double *density_kg_m3,
-                              pd_psd_fit_info *info, pd_error *err);
+pd_status pd_psd_paper_powder(const char *name, pd_psd *psd, double *density_kg_m3, pd_psd_fit_info *info,
+                              pd_error *err);
 
 /* Mass-weighted quantile, e.g. q = 0.5 for the mass median. */
 double pd_psd_quantile_m(const pd_psd *psd, double q);
@@ -88,7 +87,7 @@ typedef struct pd_psd_deposit {
 } pd_psd_deposit;
 
 /* Weight p_deposit[i] (deposition probability at nodes[i], 0..1) by the node fractions. */
-pd_status pd_psd_integrate(const pd_psd_node *nodes, size_t n, const double *p_deposit,
-                           pd_psd_deposit *out, pd_error *err);
+pd_status pd_psd_integrate(const pd_psd_node *nodes, size_t n, const double *p_deposit, pd_psd_deposit *out,
+                           pd_error *err);
 
 #endif

@@ -36,9 +36,9 @@ void *__wrap_realloc(void *p, size_t n);
 char *__wrap_strdup(const char *s);
 char *__wrap_strndup(const char *s, size_t n);
 
-static atomic_long fail_at;  /* countdown; the allocation that takes it from 1 to 0 fails; <= 0: off */
-static atomic_long counted;  /* allocations since arming */
-static atomic_int fired;     /* the armed failure happened */
+static atomic_long fail_at; /* countdown; the allocation that takes it from 1 to 0 fails; <= 0: off */
+static atomic_long counted; /* allocations since arming */
+static atomic_int fired;    /* the armed failure happened */
 static char ctl_path[512], out_path[520];
 
 /* 1 when this allocation must fail. */
@@ -147,9 +147,11 @@ static void put_num(char *buf, size_t *len, long v)
         buf[(*len)++] = '-';
         v = -v;
     }
-    do tmp[n++] = (char)('0' + v % 10);
+    do
+        tmp[n++] = (char)('0' + v % 10);
     while ((v /= 10) && n < 23);
-    while (n) buf[(*len)++] = tmp[--n];
+    while (n)
+        buf[(*len)++] = tmp[--n];
 }
 
 static void write_out(const char *text, size_t len)
@@ -171,7 +173,8 @@ static void on_arm(int sig)
     if (fd >= 0) {
         ssize_t r = read(fd, buf, sizeof buf - 1);
         close(fd);
-        for (ssize_t i = 0; i < r && buf[i] >= '0' && buf[i] <= '9'; i++) n = 10 * n + (buf[i] - '0');
+        for (ssize_t i = 0; i < r && buf[i] >= '0' && buf[i] <= '9'; i++)
+            n = 10 * n + (buf[i] - '0');
     }
     atomic_store(&fail_at, 0);
     atomic_store(&counted, 0);
@@ -210,7 +213,7 @@ __attribute__((constructor)) static void failmalloc_init(void)
     const char *ctl = getenv("PD_ALLOC_CTL");
     cJSON_Hooks hooks = {hook_malloc, free};
     cJSON_InitHooks(&hooks);
-    static const sqlite3_mem_methods mem = {sq_malloc, sq_free,     sq_realloc, sq_size,
+    static const sqlite3_mem_methods mem = {sq_malloc,  sq_free, sq_realloc,  sq_size,
                                             sq_roundup, sq_init, sq_shutdown, NULL};
     sqlite3_config(SQLITE_CONFIG_MALLOC, &mem);
     if (!ctl || strlen(ctl) >= sizeof ctl_path) return;

@@ -50,7 +50,8 @@ int pd_daemon_start(pd_test_daemon *d, int keep_dir, const char *const *extra_ar
     argv[n++] = d->db_path;
     argv[n++] = "--port-file";
     argv[n++] = port_file;
-    for (int i = 0; extra_args && extra_args[i] && n < 62; i++) argv[n++] = extra_args[i];
+    for (int i = 0; extra_args && extra_args[i] && n < 62; i++)
+        argv[n++] = extra_args[i];
     argv[n] = NULL;
 
     pid_t pid = fork();
@@ -151,9 +152,11 @@ static void copy_header_value(const char *line, size_t n, char *dst, size_t dst_
     const char *v = memchr(line, ':', n);
     if (!v) return;
     v++;
-    while (v < line + n && (*v == ' ' || *v == '\t')) v++;
+    while (v < line + n && (*v == ' ' || *v == '\t'))
+        v++;
     size_t len = (size_t)(line + n - v);
-    while (len && (v[len - 1] == '\r' || v[len - 1] == '\n')) len--;
+    while (len && (v[len - 1] == '\r' || v[len - 1] == '\n'))
+        len--;
     if (len >= dst_size) len = dst_size - 1;
     memcpy(dst, v, len);
     dst[len] = '\0';
@@ -174,15 +177,16 @@ static size_t on_header(char *data, size_t size, size_t nmemb, void *userp)
     return n;
 }
 
-int pd_http(const pd_test_daemon *d, const char *method, const char *path, const char *body,
-            size_t body_len, const char *const *headers, pd_http_reply *out)
+int pd_http(const pd_test_daemon *d, const char *method, const char *path, const char *body, size_t body_len,
+            const char *const *headers, pd_http_reply *out)
 {
     char url[1024];
     memset(out, 0, sizeof *out);
     CURL *c = curl_easy_init();
     if (!c) return -1;
     struct curl_slist *hl = NULL;
-    for (int i = 0; headers && headers[i]; i++) hl = curl_slist_append(hl, headers[i]);
+    for (int i = 0; headers && headers[i]; i++)
+        hl = curl_slist_append(hl, headers[i]);
     if (body && !headers) hl = curl_slist_append(hl, "Content-Type: application/json");
     hl = curl_slist_append(hl, "Expect:");
     snprintf(url, sizeof url, "http://127.0.0.1:%d%s", d->port, path);

@@ -8,14 +8,14 @@
 typedef struct pd_test_daemon {
     pid_t pid;
     int port;
-    char dir[256];     /* scratch folder holding the database and the log */
+    char dir[256]; /* scratch folder holding the database and the log */
     char db_path[512];
     char log_path[512];
 } pd_test_daemon;
 
 typedef struct pd_http_reply {
     long status;
-    char *body;           /* NUL-terminated, malloc'd */
+    char *body; /* NUL-terminated, malloc'd */
     size_t len;
     char content_type[128];
     char location[256];
@@ -37,8 +37,8 @@ int pd_daemon_alive(pd_test_daemon *d);
 
 /* Send one request; body may be NULL. headers is a NULL-terminated list of "Name: value" or NULL.
  * Returns 0 when a response came (any status), -1 on a transport error. Free with pd_http_reply_free. */
-int pd_http(const pd_test_daemon *d, const char *method, const char *path, const char *body,
-            size_t body_len, const char *const *headers, pd_http_reply *out);
+int pd_http(const pd_test_daemon *d, const char *method, const char *path, const char *body, size_t body_len,
+            const char *const *headers, pd_http_reply *out);
 void pd_http_reply_free(pd_http_reply *r);
 
 #endif

@@ -63,7 +63,8 @@ char *pd_replace_all(char *s, const char *from, const char *to, int *count)
 {
     size_t lf = strlen(from), lt = strlen(to);
     int n = 0;
-    for (const char *p = s; (p = strstr(p, from)) != NULL; p += lf) n++;
+    for (const char *p = s; (p = strstr(p, from)) != NULL; p += lf)
+        n++;
     if (count) *count = n;
     char *out = malloc(strlen(s) + (size_t)n * (lt > lf ? lt - lf : 0) + 1);
     if (!out) {
@@ -97,7 +98,8 @@ int pd_run_capture(const char *cmd, char **out)
     char chunk[1024];
     while ((n = fread(chunk, 1, sizeof chunk, p)) > 0) {
         if (s && len + n + 1 > cap) {
-            while (len + n + 1 > cap) cap *= 2;
+            while (len + n + 1 > cap)
+                cap *= 2;
             char *g = realloc(s, cap);
             if (!g) free(s);
             s = g;

@@ -22,8 +22,8 @@ double svc_metric(const pd_test_daemon *d, const char *name_and_labels);
 /* Poll GET path until the job's state is final or timeout_s passes; the last document (caller deletes). */
 cJSON *svc_poll_job(const pd_test_daemon *d, const char *path, double timeout_s);
 
-double svc_num(const cJSON *obj, const char *name);       /* NAN when absent */
-const char *svc_str(const cJSON *obj, const char *name);  /* "" when absent */
+double svc_num(const cJSON *obj, const char *name);      /* NAN when absent */
+const char *svc_str(const cJSON *obj, const char *name); /* "" when absent */
 void svc_sleep_ms(int ms);
 /* A wall-clock budget factor: 3 under the sanitizer build (PD_TEST_SANITIZER), else 1. */
 double svc_slow(void);

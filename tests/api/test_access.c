@@ -30,7 +30,8 @@ PD_TEST(access, auth_equal_compares_whole_tokens)
 
 static long post_map(const pd_test_daemon *d, const char *auth, pd_http_reply *r)
 {
-    const char *grid = "{\"substrate\":\"pa6\",\"velocities_m_s\":[333],\"densities_g_cm3\":[7.77],\"diameters_um\":[33]}";
+    const char *grid =
+        "{\"substrate\":\"pa6\",\"velocities_m_s\":[333],\"densities_g_cm3\":[7.77],\"diameters_um\":[33]}";
     const char *h[] = {"Content-Type: application/json", auth, NULL};
     if (pd_http(d, "POST", "/v1/maps", grid, strlen(grid), auth ? h : NULL, r)) return -1;
     return r->status;
@@ -80,7 +81,8 @@ PD_TEST(access, token_from_the_environment_guards_maps_and_map_job_cancel)
     PD_EXPECT(r.status == 200 || r.status == 409, "DELETE of a point job by its id, no token: %ld", r.status);
     pd_http_reply_free(&r);
     /* an unknown id of the right shape is simply not there */
-    PD_EXPECT(pd_http(&d, "DELETE", "/v1/jobs/0123456789abcdef0123456789abcdef", NULL, 0, NULL, &r) == 0, "no response");
+    PD_EXPECT(pd_http(&d, "DELETE", "/v1/jobs/0123456789abcdef0123456789abcdef", NULL, 0, NULL, &r) == 0,
+              "no response");
     PD_EXPECT_INT(r.status, 404, "DELETE of an unknown job");
     pd_http_reply_free(&r);
     PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
@@ -115,8 +117,8 @@ PD_TEST(access, a_short_token_is_refused_at_start)
 PD_TEST(access, sql_is_never_formatted_from_values)
 {
     static const char *const dirs[] = {"solver", "core", "server", "cli"};
-    static const char *const sql_words[] = {"SELECT", "INSERT", "UPDATE", "DELETE", "CREATE", "PRAGMA", "BEGIN",
-                                            "REPLACE", "DROP", "ALTER", "WHERE"};
+    static const char *const sql_words[] = {"SELECT", "INSERT",  "UPDATE", "DELETE", "CREATE", "PRAGMA",
+                                            "BEGIN",  "REPLACE", "DROP",   "ALTER",  "WHERE"};
     int files = 0, bad = 0;
     char first[1024] = "";
     for (size_t k = 0; k < sizeof dirs / sizeof dirs[0]; k++) {
@@ -133,7 +135,8 @@ PD_TEST(access, sql_is_never_formatted_from_values)
             files++;
             for (int ln = 1; fgets(line, sizeof line, f); ln++) {
                 int fmt = strstr(line, "printf(") != NULL || strstr(line, "mprintf") != NULL;
-                if (strstr(line, "sqlite3_mprintf") || strstr(line, "sqlite3_vmprintf") || strstr(line, "sqlite3_snprintf"))
+                if (strstr(line, "sqlite3_mprintf") || strstr(line, "sqlite3_vmprintf") ||
+                    strstr(line, "sqlite3_snprintf"))
                     fmt = 2;
                 if (!fmt) continue;
                 int sql = fmt == 2;

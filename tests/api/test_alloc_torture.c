@@ -76,8 +76,8 @@ static long request(const pd_test_daemon *d, const kind *k, pd_http_reply *r)
 }
 
 #define MAP "{\"substrate\":\"pa6\",\"velocities_m_s\":[300],\"densities_g_cm3\":[6,8],\"diameters_um\":[20,30]}"
-#define Q(rho, d, mode)                                                                                          \
-    "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":" #rho "},\"diameter_um\":" #d                    \
+#define Q(rho, d, mode)                                                                                                \
+    "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":" #rho "},\"diameter_um\":" #d                             \
     ",\"velocity_m_s\":300,\"mode\":\"" mode "\"}"
 
 static void torture(pd_test_ctx *t, pd_test_daemon *dp, char *dir)
@@ -149,8 +149,10 @@ static void torture(pd_test_ctx *t, pd_test_daemon *dp, char *dir)
             PD_EXPECT(ctl_report(&c, &count, &fired) == 0, "no report after N=%ld (%s)", n, k->name);
             PD_EXPECT(pd_daemon_alive(dp), "polydepd died when allocation %ld of '%s' failed", n, k->name);
             total_runs++;
-            if (st < 0) closed++; /* connection closed: the failure hit before a request could be answered */
-            else if (st == 500 || st == 503) errors++;
+            if (st < 0)
+                closed++; /* connection closed: the failure hit before a request could be answered */
+            else if (st == 500 || st == 503)
+                errors++;
             else if (st != k->status) {
                 if (wrong < 4)
                     snprintf(wrong_msg[wrong], sizeof wrong_msg[0], "'%s' with allocation %ld failing: status %ld",
@@ -163,10 +165,12 @@ static void torture(pd_test_ctx *t, pd_test_daemon *dp, char *dir)
         PD_EXPECT_INT(request(dp, k, &r), k->status, "the same request afterwards, nothing failing");
         pd_http_reply_free(&r);
     }
-    pd_test_note(t, "%zu request kinds, %ld runs with one allocation failing: %ld answered 500/503, %ld closed, "
+    pd_test_note(t,
+                 "%zu request kinds, %ld runs with one allocation failing: %ld answered 500/503, %ld closed, "
                  "the rest their normal status",
                  sizeof kinds / sizeof kinds[0], total_runs, errors, closed);
-    for (long i = 0; i < wrong && i < 4; i++) pd_test_note(t, "wrong status: %s", wrong_msg[i]);
+    for (long i = 0; i < wrong && i < 4; i++)
+        pd_test_note(t, "wrong status: %s", wrong_msg[i]);
     PD_EXPECT(wrong == 0, "%ld runs answered neither their normal status nor 500/503", wrong);
     PD_EXPECT_INT(pd_daemon_stop(dp, 0), 0, "exit status after SIGTERM (non-zero under ASan: a leak; see the log)");
     pd_daemon_cleanup(dp);

@@ -30,33 +30,49 @@ static const bad_case cases[] = {
     {"POST", P, JSON, "{" OKQ ",\"colour\":\"red\"}", 422, "colour"},
     {"POST", P, JSON, "{" OKQ ",\"diameter_um\":31}", 422, "diameter_um"},
     {"POST", P, JSON, "{\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":300}", 422, "substrate"},
-    {"POST", P, JSON, "{\"substrate\":\"abs\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":300}", 422,
+    {"POST", P, JSON,
+     "{\"substrate\":\"abs\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":300}", 422,
      "substrate"},
-    {"POST", P, JSON, "{\"substrate\":7,\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":300}", 422,
-     "substrate"},
+    {"POST", P, JSON, "{\"substrate\":7,\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":300}",
+     422, "substrate"},
     {"POST", P, JSON, "{\"substrate\":\"pa6\",\"diameter_um\":30,\"velocity_m_s\":300}", 422, "particle"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":\"Cu\",\"diameter_um\":30,\"velocity_m_s\":300}", 422, "particle"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Unobtainium\"},\"diameter_um\":30,\"velocity_m_s\":300}",
-     422, "particle.material"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\",\"density_g_cm3\":8},\"diameter_um\":30,"
-     "\"velocity_m_s\":300}", 422, "particle"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{},\"diameter_um\":30,\"velocity_m_s\":300}", 422, "particle"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":-8},\"diameter_um\":30,\"velocity_m_s\":300}", 422,
+    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":\"Cu\",\"diameter_um\":30,\"velocity_m_s\":300}", 422,
+     "particle"},
+    {"POST", P, JSON,
+     "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Unobtainium\"},\"diameter_um\":30,\"velocity_m_s\":300}", 422,
+     "particle.material"},
+    {"POST", P, JSON,
+     "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\",\"density_g_cm3\":8},\"diameter_um\":30,"
+     "\"velocity_m_s\":300}",
+     422, "particle"},
+    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{},\"diameter_um\":30,\"velocity_m_s\":300}", 422,
+     "particle"},
+    {"POST", P, JSON,
+     "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":-8},\"diameter_um\":30,\"velocity_m_s\":300}", 422,
      "particle.density_g_cm3"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":\"8\"},\"diameter_um\":30,\"velocity_m_s\":300}",
-     422, "particle.density_g_cm3"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":8,\"rho\":1},\"diameter_um\":30,"
-     "\"velocity_m_s\":300}", 422, "particle.rho"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"velocity_m_s\":300}", 422, "diameter_um"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":0,\"velocity_m_s\":300}", 422,
+    {"POST", P, JSON,
+     "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":\"8\"},\"diameter_um\":30,\"velocity_m_s\":300}", 422,
+     "particle.density_g_cm3"},
+    {"POST", P, JSON,
+     "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":8,\"rho\":1},\"diameter_um\":30,"
+     "\"velocity_m_s\":300}",
+     422, "particle.rho"},
+    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"velocity_m_s\":300}", 422,
      "diameter_um"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":1e999,\"velocity_m_s\":300}",
-     422, "diameter_um"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":null,\"velocity_m_s\":300}",
-     422, "diameter_um"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":\"fast\"}",
-     422, "velocity_m_s"},
-    {"POST", P, JSON, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":5000}", 422,
+    {"POST", P, JSON,
+     "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":0,\"velocity_m_s\":300}", 422,
+     "diameter_um"},
+    {"POST", P, JSON,
+     "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":1e999,\"velocity_m_s\":300}", 422,
+     "diameter_um"},
+    {"POST", P, JSON,
+     "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":null,\"velocity_m_s\":300}", 422,
+     "diameter_um"},
+    {"POST", P, JSON,
+     "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":\"fast\"}", 422,
+     "velocity_m_s"},
+    {"POST", P, JSON,
+     "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":5000}", 422,
      "velocity_m_s"},
     {"POST", P, JSON, "{" OKQ ",\"mode\":\"fastest\"}", 422, "mode"},
     {"POST", P, JSON, "{" OKQ ",\"mode\":1}", 422, "mode"},
@@ -119,10 +135,14 @@ static int run_case(pd_test_ctx *t, const pd_test_daemon *d, const bad_case *c, 
     }
     cJSON *j = cJSON_Parse(r.body);
     const char *why = NULL;
-    if (r.status != c->status) why = "status";
-    else if (!strstr(r.content_type, "application/problem+json")) why = "content type";
-    else if (!j || svc_num(j, "status") != (double)c->status || !svc_str(j, "title")[0]) why = "problem document";
-    else if (c->field && strcmp(svc_str(j, "field"), c->field)) why = "field";
+    if (r.status != c->status)
+        why = "status";
+    else if (!strstr(r.content_type, "application/problem+json"))
+        why = "content type";
+    else if (!j || svc_num(j, "status") != (double)c->status || !svc_str(j, "title")[0])
+        why = "problem document";
+    else if (c->field && strcmp(svc_str(j, "field"), c->field))
+        why = "field";
     if (why)
         pd_test_fail(t, __FILE__, __LINE__, "case %d (%s %s %.60s): %s wrong: want %ld field %s, got %ld %s", i,
                      c->method, c->path, c->body ? c->body : "", why, c->status, c->field ? c->field : "-", r.status,

@@ -31,8 +31,7 @@ PD_TEST(api, health_version_and_errors)
     j = cJSON_Parse(r.body);
     PD_EXPECT(j != NULL, "version body is not JSON: %s", r.body);
     const cJSON *name = cJSON_GetObjectItem(j, "name"), *ver = cJSON_GetObjectItem(j, "version"),
-                *rev = cJSON_GetObjectItem(j, "git_revision"),
-                *model = cJSON_GetObjectItem(j, "solver_model_version");
+                *rev = cJSON_GetObjectItem(j, "git_revision"), *model = cJSON_GetObjectItem(j, "solver_model_version");
     PD_EXPECT(cJSON_IsString(name) && strcmp(name->valuestring, PD_NAME) == 0, "name: %s", r.body);
     PD_EXPECT(cJSON_IsString(ver) && strcmp(ver->valuestring, PD_VERSION) == 0, "version: %s", r.body);
     PD_EXPECT(cJSON_IsString(rev) && rev->valuestring[0], "git_revision: %s", r.body);
@@ -45,8 +44,8 @@ PD_TEST(api, health_version_and_errors)
     PD_EXPECT_INT(r.status, 404, "unknown path status");
     PD_EXPECT(strstr(r.content_type, "application/problem+json") != NULL, "404 type: %s", r.content_type);
     j = cJSON_Parse(r.body);
-    PD_EXPECT(j && cJSON_GetObjectItem(j, "status") &&
-                  cJSON_GetObjectItem(j, "status")->valuedouble == 404 && cJSON_GetObjectItem(j, "title"),
+    PD_EXPECT(j && cJSON_GetObjectItem(j, "status") && cJSON_GetObjectItem(j, "status")->valuedouble == 404 &&
+                  cJSON_GetObjectItem(j, "title"),
               "404 problem document: %s", r.body);
     cJSON_Delete(j);
     pd_http_reply_free(&r);

@@ -113,7 +113,8 @@ PD_TEST(api_crash, kill9_during_map_precompute_then_resume)
     FILE *f = fopen(d.log_path, "r");
     char line[1024];
     int resumed = 0;
-    while (f && fgets(line, sizeof line, f)) resumed += strstr(line, "msg=job_resumed") != NULL;
+    while (f && fgets(line, sizeof line, f))
+        resumed += strstr(line, "msg=job_resumed") != NULL;
     if (f) fclose(f);
     PD_EXPECT(resumed >= 1, "the log shows the job resumed");
     pd_daemon_cleanup(&d);
@@ -149,13 +150,16 @@ PD_TEST(api_crash, sigterm_answers_waiters_and_the_job_resumes)
     waiting_client c = {&d, 0, "", ""};
     pthread_t th;
     pthread_create(&th, NULL, wait_for_solve, &c);
-    for (int i = 0; i < 200 && svc_metric(&d, "polydep_solves_running") < 1; i++) svc_sleep_ms(10);
+    for (int i = 0; i < 200 && svc_metric(&d, "polydep_solves_running") < 1; i++)
+        svc_sleep_ms(10);
     PD_EXPECT_NEAR(svc_metric(&d, "polydep_solves_running"), 1, 0, "the solve is running");
     PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "exit status after SIGTERM with a waiting request");
     pthread_join(th, NULL);
     PD_EXPECT_INT(c.status, 503, "the waiting request's answer");
-    PD_EXPECT(atoi(c.retry_after) >= 1 && !strncmp(c.location, "/v1/jobs/", 9), "503 headers: Retry-After '%s', "
-              "Location '%s'", c.retry_after, c.location);
+    PD_EXPECT(atoi(c.retry_after) >= 1 && !strncmp(c.location, "/v1/jobs/", 9),
+              "503 headers: Retry-After '%s', "
+              "Location '%s'",
+              c.retry_after, c.location);
     PD_EXPECT(svc_start(&d, 1, extra) == 0, "restart failed");
     cJSON *j = svc_poll_job(&d, c.location, 60 * svc_slow());
     PD_EXPECT(!strcmp(svc_str(j, "state"), "done") && cJSON_GetObjectItemCaseSensitive(j, "result"),

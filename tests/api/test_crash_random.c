@@ -10,7 +10,8 @@
  *     than it reported over HTTP, nor more than are stored.
  * After the last round a final start must resume every unfinished job and finish them all (every point
  * job done, the map complete). make test: about 20 s of rounds (12 s and fewer new points under the
- * sanitizer build); make verify (PD_VERIFY=1): about 120 s. PD_CRASH_SEED fixes the random sequence (the seed used is printed). */
+ * sanitizer build); make verify (PD_VERIFY=1): about 120 s. PD_CRASH_SEED fixes the random sequence (the seed used is
+ * printed). */
 #include <float.h>
 #include <math.h>
 #include <sqlite3.h>
@@ -21,8 +22,9 @@
 #include "harness.h"
 #include "svc.h"
 
-#define MAP_GRID "{\"substrate\":\"pa6\",\"velocities_m_s\":[220,380],\"densities_g_cm3\":[3.5,6.5,9.5]," \
-                 "\"diameters_um\":[12,42]}"
+#define MAP_GRID                                                                                                       \
+    "{\"substrate\":\"pa6\",\"velocities_m_s\":[220,380],\"densities_g_cm3\":[3.5,6.5,9.5],"                           \
+    "\"diameters_um\":[12,42]}"
 #define MAP_POINTS 12
 #define MAX_ACKS 512
 #define MAX_NEW_POINTS 28
@@ -108,16 +110,20 @@ static void drive(const pd_test_daemon *d, crash_state *s, double until)
                 const cJSON *items = cJSON_GetObjectItemCaseSensitive(j, "results"), *it;
                 cJSON_ArrayForEach(it, items)
                 {
-                    if (svc_num(it, "status") == 202) add_job(s, svc_str(it, "job_id"));
-                    else if (svc_num(it, "status") == 200) add_result(s, it);
+                    if (svc_num(it, "status") == 202)
+                        add_job(s, svc_str(it, "job_id"));
+                    else if (svc_num(it, "status") == 200)
+                        add_result(s, it);
                 }
             }
         } else if (action == 1) { /* one prediction that waits for its solve */
             int i = s->new_points < s->max_new ? s->new_points++ : rand_r(&s->seed) % s->max_new;
             new_point(i, q, sizeof q, "exact", 1.0);
             long st = svc_post(d, "/v1/predict", q, 0, &r, &j);
-            if (st == 200) add_result(s, j);
-            else if (st == 202) add_job(s, svc_str(j, "job_id"));
+            if (st == 200)
+                add_result(s, j);
+            else if (st == 202)
+                add_job(s, svc_str(j, "job_id"));
         } else if (s->map_loc[0]) { /* poll the map job */
             if (svc_get(d, s->map_loc, &r, &j) == 200 && svc_num(j, "done") > s->map_reported)
                 s->map_reported = (long)svc_num(j, "done");
@@ -170,7 +176,8 @@ static void check_db(const char *path, const crash_state *s, db_check *c)
         sqlite3_bind_int64(st, 6, rho);
         sqlite3_bind_int64(st, 7, dnm);
         if (sqlite3_step(st) != SQLITE_ROW) {
-            if (!c->first_problem[0]) snprintf(c->first_problem, sizeof c->first_problem, "missing %s", s->results[i].key);
+            if (!c->first_problem[0])
+                snprintf(c->first_problem, sizeof c->first_problem, "missing %s", s->results[i].key);
             c->results_missing++;
         } else if (fabs(sqlite3_column_double(st, 0) - s->results[i].eta) > 4 * DBL_EPSILON * fabs(s->results[i].eta)) {
             if (!c->first_problem[0])
@@ -232,8 +239,8 @@ static void crash_rounds(pd_test_ctx *t, pd_test_daemon *d, crash_state *s, doub
                   "round %d: map job reported %ld done over HTTP, %ld stored (its row says %ld)", rounds,
                   s->map_reported, c.map_stored, c.map_row_done);
     }
-    pd_test_note(t, "%d kill -9 rounds: %d results and %d jobs acknowledged, all present; map reported %ld/%d",
-                 rounds, s->n_results, s->n_jobs, s->map_reported, MAP_POINTS);
+    pd_test_note(t, "%d kill -9 rounds: %d results and %d jobs acknowledged, all present; map reported %ld/%d", rounds,
+                 s->n_results, s->n_jobs, s->map_reported, MAP_POINTS);
 
     /* The final start resumes what is unfinished and finishes it. */
     PD_EXPECT(svc_start(d, 1, extra) == 0, "final start failed");
@@ -273,8 +280,10 @@ static void run(pd_test_ctx *t, double budget_s)
     s->max_new = slow ? 12 : MAX_NEW_POINTS;
     crash_rounds(t, &d, s, slow ? 0.6 * budget_s : budget_s);
     if (d.pid > 0) pd_daemon_stop(&d, 1); /* a failed expectation left it running */
-    if (!pd_test_failed(t)) pd_daemon_cleanup(&d);
-    else pd_test_note(t, "database and log kept in %s", d.dir);
+    if (!pd_test_failed(t))
+        pd_daemon_cleanup(&d);
+    else
+        pd_test_note(t, "database and log kept in %s", d.dir);
     free(s);
 }
 

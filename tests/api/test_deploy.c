@@ -89,8 +89,8 @@ PD_TEST(deploy, systemd_units_verify_and_are_hardened)
     char cmd[1200];
     snprintf(cmd, sizeof cmd, "systemd-analyze verify --man=no '%s'", probe);
     int rc = pd_run_capture(cmd, &out);
-    PD_EXPECT(rc == 0 && out && !out[0],
-              "systemd-analyze cannot run here (exit %d: %s) - the unit check was NOT done", rc, out ? out : "");
+    PD_EXPECT(rc == 0 && out && !out[0], "systemd-analyze cannot run here (exit %d: %s) - the unit check was NOT done",
+              rc, out ? out : "");
     free(out);
 
     char *unit = pd_read_file(pd_src_path("deploy/polydepd.service", p1, sizeof p1));
@@ -107,15 +107,22 @@ PD_TEST(deploy, systemd_units_verify_and_are_hardened)
     free(out);
     /* Control: the same check catches a misspelt directive, so the silence above means something. */
     rc = verify_unit(unit, dir, "broken.service", "[Service]\nProtectSystm=strict\n", &out);
-    PD_EXPECT(out && strstr(out, "ProtectSystm"), "a unit with a misspelt key verified silently: %s",
-              out ? out : "");
+    PD_EXPECT(out && strstr(out, "ProtectSystm"), "a unit with a misspelt key verified silently: %s", out ? out : "");
     free(out);
 
     /* What the issue asks for, line by line. */
     static const char *const required[] = {
-        "Type=notify", "WatchdogSec=30s", "Restart=on-failure", "DynamicUser=yes", "StateDirectory=polydep",
-        "ProtectSystem=strict", "NoNewPrivileges=yes", "ProtectHome=yes", "PrivateTmp=yes",
-        "CapabilityBoundingSet=", "SystemCallFilter=@system-service",
+        "Type=notify",
+        "WatchdogSec=30s",
+        "Restart=on-failure",
+        "DynamicUser=yes",
+        "StateDirectory=polydep",
+        "ProtectSystem=strict",
+        "NoNewPrivileges=yes",
+        "ProtectHome=yes",
+        "PrivateTmp=yes",
+        "CapabilityBoundingSet=",
+        "SystemCallFilter=@system-service",
     };
     for (size_t i = 0; i < sizeof required / sizeof required[0]; i++)
         PD_EXPECT(has_line(unit, required[i]), "polydepd.service lacks '%s'", required[i]);
@@ -143,8 +150,7 @@ PD_TEST(deploy, systemd_units_verify_and_are_hardened)
 
     /* systemd's own exposure score (0 safe .. 10 unsafe) must stay under 2.0. */
     char sec[5000];
-    snprintf(sec, sizeof sec, "cd '%s' && systemd-analyze security --offline=yes --threshold=20 polydepd.service",
-             dir);
+    snprintf(sec, sizeof sec, "cd '%s' && systemd-analyze security --offline=yes --threshold=20 polydepd.service", dir);
     rc = pd_run_capture(sec, &out);
     const char *score = out ? strstr(out, "Overall exposure level") : NULL;
     PD_EXPECT(rc == 0 && score, "systemd-analyze security: exit %d: %.400s", rc, score ? score : "");
@@ -385,8 +391,8 @@ PD_TEST(deploy, cluster_manifests_agree)
         if (len < sizeof cmd) snprintf(cmd + len, sizeof cmd - len, "%s", is_map ? " --dry-run" : "");
         rc = pd_run_capture(cmd, &out);
         long idx = -1, n = 0, mine = 0, total = 0;
-        if (is_map && out && sscanf(out, "shard %ld/%ld: %ld of %ld points", &idx, &n, &mine, &total) == 4 &&
-            rc == 0 && idx == 0 && n > 0 && mine == (total + n - 1) / n)
+        if (is_map && out && sscanf(out, "shard %ld/%ld: %ld of %ld points", &idx, &n, &mine, &total) == 4 && rc == 0 &&
+            idx == 0 && n > 0 && mine == (total + n - 1) / n)
             maps++;
         else if (!is_map && out && rc == 1 && strstr(out, "cannot read shard") && access(into, F_OK) != 0)
             merges++;
@@ -399,7 +405,8 @@ PD_TEST(deploy, cluster_manifests_agree)
     if (system(cmd) != 0) pd_test_note(t, "cleanup of %s failed", dir);
     PD_EXPECT(maps == 2 && merges == 2,
               "expected a map and a merge command from k8s and from Slurm (a refused merge creating no file), "
-              "got %d, %d", maps, merges);
+              "got %d, %d",
+              maps, merges);
 }
 
 /* deploy/Dockerfile cannot be built here; tests/deploy/check_dockerfile.sh checks its package lists

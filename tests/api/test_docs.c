@@ -14,8 +14,8 @@ PD_TEST(api_docs, openapi_materials_and_metrics)
     PD_EXPECT_INT(svc_get(&d, "/openapi.json", &r, &j), 200, "GET /openapi.json");
     PD_EXPECT(!strcmp(svc_str(j, "openapi"), "3.1.0"), "openapi version: %.100s", r.body);
     const cJSON *paths = cJSON_GetObjectItemCaseSensitive(j, "paths");
-    const char *want[] = {"/v1/predict", "/v1/predict/batch", "/v1/jobs/{id}", "/v1/maps/{substrate}", "/v1/maps",
-                          "/v1/materials", "/metrics"};
+    const char *want[] = {"/v1/predict", "/v1/predict/batch", "/v1/jobs/{id}", "/v1/maps/{substrate}",
+                          "/v1/maps",    "/v1/materials",     "/metrics"};
     for (int i = 0; i < 7; i++)
         PD_EXPECT(cJSON_GetObjectItemCaseSensitive(paths, want[i]) != NULL, "OpenAPI documents %s", want[i]);
     cJSON_Delete(j), pd_http_reply_free(&r);
@@ -44,7 +44,8 @@ PD_TEST(api_docs, openapi_materials_and_metrics)
     PD_EXPECT_NEAR(svc_num(j, "density_g_cm3"), 7.31, 0, "Sn density");
     cJSON_Delete(j), pd_http_reply_free(&r);
     PD_EXPECT_INT(svc_get(&d, "/v1/materials/pa6", &r, &j), 200, "GET /v1/materials/pa6");
-    PD_EXPECT(cJSON_IsObject(cJSON_GetObjectItemCaseSensitive(j, "parameter_set")), "pa6 parameter set: %.200s", r.body);
+    PD_EXPECT(cJSON_IsObject(cJSON_GetObjectItemCaseSensitive(j, "parameter_set")), "pa6 parameter set: %.200s",
+              r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
 
     PD_EXPECT_INT(svc_get(&d, "/metrics", &r, NULL), 200, "GET /metrics");

@@ -143,7 +143,8 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
     double t_end = now_s() + 3.0;
     int served = 0;
     while (now_s() < t_end) {
-        for (int i = 0; i < 3; i++) send_all(trickle[i], "a", 1);
+        for (int i = 0; i < 3; i++)
+            send_all(trickle[i], "a", 1);
         int st = healthz_from("127.0.0.2", d.port, &secs);
         PD_EXPECT_INT(st, 200, "GET /healthz from 127.0.0.2 during the slowloris");
         if (secs > worst) worst = secs;
@@ -188,7 +189,8 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
     sscanf(buf, "HTTP/1.%*d %d", &status);
     PD_EXPECT_INT(status, 431, "a 100 KiB header");
     size_t len = (size_t)snprintf(req, 64, "GET /healthz HTTP/1.1\r\nHost: x\r\n");
-    while (len + 16 < big) len += (size_t)snprintf(req + len, 16, "X-%zu: y\r\n", len);
+    while (len + 16 < big)
+        len += (size_t)snprintf(req + len, 16, "X-%zu: y\r\n", len);
     memcpy(req + len, "\r\n", 2);
     fd = tcp_from("127.0.0.1", d.port);
     send_all(fd, req, len + 2);
@@ -202,7 +204,8 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
      * closed; an endless chunked body is cut off after at most the body limit plus 1 MiB. */
     memset(req, 'x', big);
     static const char *const heads[2] = {
-        "POST /v1/predict HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 1000000000000\r\n\r\n",
+        "POST /v1/predict HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: "
+        "1000000000000\r\n\r\n",
         "POST /v1/predict HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"};
     for (int k = 0; k < 2; k++) {
         fd = tcp_from("127.0.0.1", d.port);
@@ -219,8 +222,8 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
         }
         read_to_close(fd, 2, buf, sizeof buf);
         close(fd);
-        PD_EXPECT(sent < cap, "endless body %s: the server read %zu MiB without closing", k ? "(chunked)" : "(declared)",
-                  sent >> 20);
+        PD_EXPECT(sent < cap, "endless body %s: the server read %zu MiB without closing",
+                  k ? "(chunked)" : "(declared)", sent >> 20);
         if (k == 0) {
             status = 0;
             sscanf(buf, "HTTP/1.%*d %d", &status);

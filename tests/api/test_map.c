@@ -80,8 +80,9 @@ static void shards_equal_one_run(pd_test_ctx *t, const char *dir)
     static const int sizes[3] = {2, 1, 1};
     t0 = pd_now_ms();
     for (int i = 0; i < 3; i++) {
-        snprintf(cmd, sizeof cmd, "'%s' map --substrate pa6 --grid '%s' --mesh coarse --shard %d/3 --out '%s/shard-%d.db'",
-                 bin, GRID, i, dir, i);
+        snprintf(cmd, sizeof cmd,
+                 "'%s' map --substrate pa6 --grid '%s' --mesh coarse --shard %d/3 --out '%s/shard-%d.db'", bin, GRID, i,
+                 dir, i);
         rc = run(cmd, &out);
         char want[64];
         snprintf(want, sizeof want, "shard %d/3: %d points, %d solved", i, sizes[i], sizes[i]);
@@ -92,8 +93,9 @@ static void shards_equal_one_run(pd_test_ctx *t, const char *dir)
                  1e-3 * (double)(pd_now_ms() - t0));
 
     /* A shard run again resumes: nothing left to solve. */
-    snprintf(cmd, sizeof cmd, "'%s' map --substrate pa6 --grid '%s' --mesh coarse --shard 0/3 --out '%s/shard-0.db' --quiet",
-             bin, GRID, dir);
+    snprintf(cmd, sizeof cmd,
+             "'%s' map --substrate pa6 --grid '%s' --mesh coarse --shard 0/3 --out '%s/shard-0.db' --quiet", bin, GRID,
+             dir);
     rc = run(cmd, &out);
     PD_EXPECT(rc == 0 && strstr(out, "2 points, 0 solved, 2 already"), "rerun of shard 0: %s", out);
     free(out);
@@ -166,8 +168,9 @@ static void rows_served(pd_test_ctx *t, pd_test_daemon *d)
     char bin[4096], cmd[8192];
     char *out = NULL;
     pd_test_bin("polydep", bin, sizeof bin);
-    snprintf(cmd, sizeof cmd, "'%s' map --substrate pa6 --grid 'v=300;d=10;rho=2.95,10.95' --mesh coarse --quiet --out '%s'",
-             bin, d->db_path);
+    snprintf(cmd, sizeof cmd,
+             "'%s' map --substrate pa6 --grid 'v=300;d=10;rho=2.95,10.95' --mesh coarse --quiet --out '%s'", bin,
+             d->db_path);
     int rc = run(cmd, &out);
     PD_EXPECT(rc == 0 && strstr(out, "2 points, 2 solved"), "map: exit %d: %s", rc, out);
     free(out);
@@ -191,7 +194,8 @@ static void rows_served(pd_test_ctx *t, pd_test_daemon *d)
         last = p ? strtod(p, NULL) : -1;
     }
     int n_null = 0;
-    for (const char *p = r.body; (p = strstr(p, "null")) != NULL; p += 4) n_null++;
+    for (const char *p = r.body; (p = strstr(p, "null")) != NULL; p += 4)
+        n_null++;
     pd_test_note(t, "map row 10 um: eta(2.95 g/cm3) = %.4f, eta(10.95 g/cm3) = %.4f", first, last);
     pd_http_reply_free(&r);
     PD_EXPECT(first > 0 && first < 1 && last > 0 && last < 1, "the two solved cells are not in the map");

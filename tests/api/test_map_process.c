@@ -13,8 +13,9 @@
 #include "svc.h"
 
 #define PROC_Q "gas=air&pressure_mpa=0.7&temperature_c=25&nozzle=generic-low-pressure&standoff_mm=30"
-#define PROC_J "{\"gas\":\"air\",\"pressure_mpa\":0.7,\"temperature_c\":25,\"nozzle\":\"generic-low-pressure\"," \
-               "\"standoff_mm\":30}"
+#define PROC_J                                                                                                         \
+    "{\"gas\":\"air\",\"pressure_mpa\":0.7,\"temperature_c\":25,\"nozzle\":\"generic-low-pressure\","                  \
+    "\"standoff_mm\":30}"
 
 static void expect_problem(pd_test_ctx *t, const pd_test_daemon *d, const char *method, const char *path,
                            const char *body, long status, const char *field)
@@ -23,8 +24,8 @@ static void expect_problem(pd_test_ctx *t, const pd_test_daemon *d, const char *
     cJSON *j = NULL;
     long st = strcmp(method, "GET") == 0 ? svc_get(d, path, &r, &j) : svc_post(d, path, body, 1, &r, &j);
     PD_EXPECT_INT(st, status, body ? body : path);
-    PD_EXPECT(!strcmp(svc_str(j, "field"), field), "%s: field '%s', want '%s'", body ? body : path,
-              svc_str(j, "field"), field);
+    PD_EXPECT(!strcmp(svc_str(j, "field"), field), "%s: field '%s', want '%s'", body ? body : path, svc_str(j, "field"),
+              field);
     cJSON_Delete(j), pd_http_reply_free(&r);
 }
 

@@ -56,8 +56,7 @@ PD_TEST(api_memo, map_get_is_memoised_byte_for_byte_and_never_stale)
         snprintf(path, sizeof path, "/v1/maps/pa6?velocity_m_s=300&format=%s", fmt[f]);
         PD_EXPECT_INT(svc_get(&d, path, &r, NULL), 200, path);
         PD_EXPECT_INT(svc_get(&d, path, &r2, NULL), 200, path);
-        PD_EXPECT(!strncmp(r.content_type, type[f], strlen(type[f])) &&
-                      !strcmp(r.content_type, r2.content_type),
+        PD_EXPECT(!strncmp(r.content_type, type[f], strlen(type[f])) && !strcmp(r.content_type, r2.content_type),
                   "%s: content types '%s', '%s'", fmt[f], r.content_type, r2.content_type);
         PD_EXPECT(r.len > 100 && r.len == r2.len && memcmp(r.body, r2.body, r.len) == 0,
                   "%s: the memo's body (%zu bytes) is the rendered one (%zu bytes)", fmt[f], r2.len, r.len);

@@ -51,8 +51,8 @@ static int nginx_start(pd_nginx *n, int port_a, int port_b, char *why, size_t wh
     snprintf(n->access_log, sizeof n->access_log, "%s/access.log", n->dir);
     char to[9][160];
     const char *from[9] = {"pid /run/nginx.pid;", "/var/log/nginx/error.log", "/var/log/nginx/polydep.access.log",
-                           "/var/lib/nginx/body", "/var/lib/nginx/proxy", "/var/cache/nginx/polydep",
-                           "listen 80;", "server 127.0.0.1:8081 ", "server 127.0.0.1:8082 "};
+                           "/var/lib/nginx/body", "/var/lib/nginx/proxy",     "/var/cache/nginx/polydep",
+                           "listen 80;",          "server 127.0.0.1:8081 ",   "server 127.0.0.1:8082 "};
     snprintf(to[0], sizeof to[0], "pid %s/nginx.pid;", n->dir);
     snprintf(to[1], sizeof to[1], "%s/error.log", n->dir);
     snprintf(to[2], sizeof to[2], "%s", n->access_log);
@@ -120,7 +120,8 @@ static void nginx_stop(pd_nginx *n)
     if (n->pid > 0) {
         int st;
         kill(n->pid, SIGTERM);
-        for (int i = 0; i < 200 && waitpid(n->pid, &st, WNOHANG) != n->pid; i++) pd_sleep_ms(50);
+        for (int i = 0; i < 200 && waitpid(n->pid, &st, WNOHANG) != n->pid; i++)
+            pd_sleep_ms(50);
         if (kill(n->pid, 0) == 0) {
             kill(n->pid, SIGKILL);
             waitpid(n->pid, &st, 0);
@@ -306,8 +307,8 @@ static void map_cache(pd_test_ctx *t, pd_front *f, const char *auth)
     if (loc) sscanf(loc + 12, "%159[^\"]", job);
     long post_status = r.status;
     pd_http_reply_free(&r);
-    PD_EXPECT(rc == 0 && post_status == 202 && job[0] == '/', "POST /v1/maps through nginx: %ld, job '%s'",
-              post_status, job);
+    PD_EXPECT(rc == 0 && post_status == 202 && job[0] == '/', "POST /v1/maps through nginx: %ld, job '%s'", post_status,
+              job);
 
     /* While the job runs the map is partial and every GET goes to a daemon (MISS, not stored); the first
      * complete answer is fetched once more (MISS) and stored; after it nginx answers (HIT). 60 s at most. */
@@ -373,8 +374,8 @@ PD_TEST(deploy, nginx_caches_complete_map_gets)
     snprintf(token_file, sizeof token_file, "%s/token", dir);
     const char *token = "test-token-0123456789abcdef";
     PD_EXPECT(pd_write_file(token_file, token) == 0, "write token");
-    const char *const args[] = {"--no-precompute", "--mesh", "coarse", "--workers", "1", "--token-file", token_file,
-                                NULL};
+    const char *const args[] = {"--no-precompute", "--mesh",   "coarse", "--workers", "1",
+                                "--token-file",    token_file, NULL};
     char auth[80];
     snprintf(auth, sizeof auth, "Authorization: Bearer %s", token);
     pd_front f;

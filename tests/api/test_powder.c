@@ -55,8 +55,8 @@ static const char *check_integration(const cJSON *doc, const pd_psd *psd, size_t
     if (fabs(svc_num(dist, "mass_fraction_deposited") - dep.mass_fraction) > 1e-12) return "mass fraction";
     if (fabs(svc_num(dist, "number_fraction_deposited") - dep.number_fraction) > 1e-12) return "number fraction";
     if (fabs(svc_num(dist, "area_fraction_deposited") - dep.area_fraction) > 1e-12) return "area fraction";
-    pd_coverage_input ci = {rho, n == 1 ? nodes[0].diameter_m : pd_psd_sauter_m(psd), nodes, n, p, v,
-                            mass_per_area_kg_m2};
+    pd_coverage_input ci = {
+        rho, n == 1 ? nodes[0].diameter_m : pd_psd_sauter_m(psd), nodes, n, p, v, mass_per_area_kg_m2};
     pd_coverage_result cr;
     if (pd_coverage_predict(&cm, &ci, &cr, &err)) return err.msg;
     if (fabs(svc_num(doc, "coverage_pct") - 100 * cr.coverage) > 1e-9) {
@@ -91,9 +91,9 @@ PD_TEST(api_powder, psd_query_job_then_cache_integrates_per_size_etas)
 
     /* a point query for the D50 node (mass median 30.675 um -> key 30.7 um) shares the powder's flight or
      * its cached result: no second solve of that key (checked by the solve count below) */
-    PD_EXPECT_INT(svc_post(&d, "/v1/predict", "{" CU ",\"diameter_um\":30.675,\"velocity_m_s\":300,\"wait_s\":60}", 0,
-                           &r, &j),
-                  200, "the D50 node as a point query while the powder's job runs");
+    PD_EXPECT_INT(
+        svc_post(&d, "/v1/predict", "{" CU ",\"diameter_um\":30.675,\"velocity_m_s\":300,\"wait_s\":60}", 0, &r, &j),
+        200, "the D50 node as a point query while the powder's job runs");
     cJSON_Delete(j), pd_http_reply_free(&r);
 
     j = svc_poll_job(&d, loc, 60 * svc_slow());
@@ -112,7 +112,8 @@ PD_TEST(api_powder, psd_query_job_then_cache_integrates_per_size_etas)
     PD_EXPECT(!strcmp(svc_str(j, "source"), "cache"), "source %s", svc_str(j, "source"));
     PD_EXPECT_NEAR(svc_num(j, "coverage_pct"), svc_num(job_result, "coverage_pct"), 0, "coverage as in the job");
     PD_EXPECT_NEAR(svc_num(get(j, "distribution"), "mass_fraction_deposited"),
-                   svc_num(get(job_result, "distribution"), "mass_fraction_deposited"), 0, "mass fraction as in the job");
+                   svc_num(get(job_result, "distribution"), "mass_fraction_deposited"), 0,
+                   "mass fraction as in the job");
     cJSON_Delete(job_result);
 
     /* the numbers are the psd/coverage modules' integration of the per-size etas returned */
@@ -150,7 +151,8 @@ PD_TEST(api_powder, psd_query_job_then_cache_integrates_per_size_etas)
     /* batch: the cached powder at once, a bad one naming its field */
     char batch[1024];
     snprintf(batch, sizeof batch,
-             "{\"queries\":[%s},{" CU ",\"psd\":{\"d10_um\":22,\"d50_um\":32,\"d90_um\":30},\"velocity_m_s\":300}]}", q);
+             "{\"queries\":[%s},{" CU ",\"psd\":{\"d10_um\":22,\"d50_um\":32,\"d90_um\":30},\"velocity_m_s\":300}]}",
+             q);
     PD_EXPECT_INT(svc_post(&d, "/v1/predict/batch", batch, 0, &r, &j), 200, "batch");
     const cJSON *res = get(j, "results");
     PD_EXPECT(svc_num(cJSON_GetArrayItem(res, 0), "status") == 200 &&
@@ -201,9 +203,10 @@ PD_TEST(api_powder, process_velocities_are_the_nozzle_module_s)
     pd_http_reply r;
     cJSON *j = NULL;
     PD_EXPECT(svc_start(&d, 0, NULL) == 0, "daemon did not start");
-    const char *body = "{" CU ",\"psd\":{\"d50_um\":30,\"gsd\":1.3,\"nodes\":3},\"process\":{\"gas\":\"air\","
-                       "\"pressure_mpa\":0.7,\"temperature_c\":25,\"nozzle\":\"generic-low-pressure\",\"standoff_mm\":30},"
-                       "\"wait_s\":60}";
+    const char *body =
+        "{" CU ",\"psd\":{\"d50_um\":30,\"gsd\":1.3,\"nodes\":3},\"process\":{\"gas\":\"air\","
+        "\"pressure_mpa\":0.7,\"temperature_c\":25,\"nozzle\":\"generic-low-pressure\",\"standoff_mm\":30},"
+        "\"wait_s\":60}";
     PD_EXPECT_INT(svc_post(&d, "/v1/predict", body, 0, &r, &j), 200, "PSD + process, solved within the wait");
     PD_EXPECT(!strcmp(svc_str(j, "source"), "solver"), "source %s", svc_str(j, "source"));
     pd_nozzle_result nr;
@@ -273,8 +276,8 @@ PD_TEST(api_powder, spray_dose_raises_coverage)
         PD_EXPECT_REL(svc_num(sp, "powder_mass_g_m2"), dose_g_m2, 1e-12, "M_A = passes feed / (traverse spot)");
         PD_EXPECT(dose_g_m2 > prev_dose, "doses increase");
         double cov = svc_num(j, "coverage_pct");
-        PD_EXPECT(i == 3 ? cov >= prev - 1e-9 : cov > prev, "coverage %.9g %% at %g g/m2 is not above %.9g %% at %g g/m2", cov, dose_g_m2, prev,
-                  prev_dose);
+        PD_EXPECT(i == 3 ? cov >= prev - 1e-9 : cov > prev,
+                  "coverage %.9g %% at %g g/m2 is not above %.9g %% at %g g/m2", cov, dose_g_m2, prev, prev_dose);
         if (i == 0) PD_EXPECT(has_warning(j, "coverage: "), "low dose carries the dose warning: %s", r.body);
         pd_psd psd;
         pd_error err;

@@ -144,7 +144,8 @@ PD_TEST(api_predict, interpolation_inside_a_map_and_batch)
     const cJSON *eta = cJSON_GetObjectItemCaseSensitive(j, "eta");
     double e[2][2]; /* [diameter][density] */
     for (int a = 0; a < 2; a++)
-        for (int b = 0; b < 2; b++) e[a][b] = cJSON_GetArrayItem(cJSON_GetArrayItem(eta, a), b)->valuedouble;
+        for (int b = 0; b < 2; b++)
+            e[a][b] = cJSON_GetArrayItem(cJSON_GetArrayItem(eta, a), b)->valuedouble;
     cJSON_Delete(j), pd_http_reply_free(&r);
 
     /* density 7 (t = 0.5), diameter 22.5 (t = 0.25) */
@@ -173,11 +174,12 @@ PD_TEST(api_predict, interpolation_inside_a_map_and_batch)
     cJSON_Delete(j), pd_http_reply_free(&r);
 
     /* batch: a corner (cache), the middle (interpolated), a bad query (422 naming the field), a miss (202) */
-    const char *batch = "{\"queries\":["
-                        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":6},\"diameter_um\":20,\"velocity_m_s\":300},"
-                        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":7},\"diameter_um\":22.5,\"velocity_m_s\":300},"
-                        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":7},\"diameter_um\":-1,\"velocity_m_s\":300},"
-                        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":4},\"diameter_um\":40,\"velocity_m_s\":250}]}";
+    const char *batch =
+        "{\"queries\":["
+        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":6},\"diameter_um\":20,\"velocity_m_s\":300},"
+        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":7},\"diameter_um\":22.5,\"velocity_m_s\":300},"
+        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":7},\"diameter_um\":-1,\"velocity_m_s\":300},"
+        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":4},\"diameter_um\":40,\"velocity_m_s\":250}]}";
     st = svc_post(&d, "/v1/predict/batch", batch, 0, &r, &j);
     PD_EXPECT_INT(st, 200, "batch");
     const cJSON *res = cJSON_GetObjectItemCaseSensitive(j, "results");
@@ -188,8 +190,8 @@ PD_TEST(api_predict, interpolation_inside_a_map_and_batch)
     PD_EXPECT_NEAR(svc_num(r0, "eta"), e[0][0], 0, "batch[0] eta is the corner's");
     PD_EXPECT(svc_num(r1, "status") == 200 && !strcmp(svc_str(r1, "source"), "interpolated"), "batch[1]: %s", r.body);
     const cJSON *p2 = cJSON_GetObjectItemCaseSensitive(r2, "problem");
-    PD_EXPECT(svc_num(r2, "status") == 422 && !strcmp(svc_str(p2, "field"), "queries[2].diameter_um"),
-              "batch[2]: %s", r.body);
+    PD_EXPECT(svc_num(r2, "status") == 422 && !strcmp(svc_str(p2, "field"), "queries[2].diameter_um"), "batch[2]: %s",
+              r.body);
     PD_EXPECT(svc_num(r3, "status") == 202 && strlen(svc_str(r3, "job_id")) == 32, "batch[3]: %s", r.body);
     char job3[128];
     snprintf(job3, sizeof job3, "%s", svc_str(r3, "location"));
@@ -248,7 +250,8 @@ PD_TEST(api_predict, eight_identical_misses_make_one_solve)
         a[i] = (sf_arg){&d, 0, "", 0};
         pthread_create(&th[i], NULL, sf_client, &a[i]);
     }
-    for (int i = 0; i < 8; i++) pthread_join(th[i], NULL);
+    for (int i = 0; i < 8; i++)
+        pthread_join(th[i], NULL);
     int from_solver = 0;
     for (int i = 0; i < 8; i++) {
         PD_EXPECT_INT(a[i].status, 200, "each of the eight answered");
@@ -260,8 +263,8 @@ PD_TEST(api_predict, eight_identical_misses_make_one_solve)
     double hits = svc_metric(&d, "polydep_cache_hits_total");
     PD_EXPECT_NEAR(solves, 1, 0, "solves for eight identical concurrent misses");
     PD_EXPECT_NEAR(joins + hits, 7, 0, "the other seven joined the flight (or, late, hit the cache)");
-    pd_test_note(t, "single-flight: 8 requests -> %g solve, %g joins, %g cache hits, %d answered by the solve",
-                 solves, joins, hits, from_solver);
+    pd_test_note(t, "single-flight: 8 requests -> %g solve, %g joins, %g cache hits, %d answered by the solve", solves,
+                 joins, hits, from_solver);
     PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
     pd_daemon_cleanup(&d);
 }
@@ -317,17 +320,21 @@ PD_TEST(api_predict, full_queue_503_and_cancel)
     cJSON *j = NULL;
     const char *extra[] = {"--workers", "1", "--queue-limit", "1", NULL};
     PD_EXPECT(svc_start(&d, 0, extra) == 0, "daemon did not start");
-    const char *q[4] = {
-        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":3},\"diameter_um\":45,\"velocity_m_s\":410,\"wait_s\":0}",
-        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":4},\"diameter_um\":45,\"velocity_m_s\":410,\"wait_s\":0}",
-        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":5},\"diameter_um\":45,\"velocity_m_s\":410,\"wait_s\":0}",
-        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":6},\"diameter_um\":45,\"velocity_m_s\":410,\"wait_s\":0}"};
+    const char *q[4] = {"{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":3},\"diameter_um\":45,\"velocity_m_s\":"
+                        "410,\"wait_s\":0}",
+                        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":4},\"diameter_um\":45,\"velocity_m_s\":"
+                        "410,\"wait_s\":0}",
+                        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":5},\"diameter_um\":45,\"velocity_m_s\":"
+                        "410,\"wait_s\":0}",
+                        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":6},\"diameter_um\":45,\"velocity_m_s\":"
+                        "410,\"wait_s\":0}"};
     long st = svc_post(&d, "/v1/predict", q[0], 0, &r, &j);
     PD_EXPECT_INT(st, 202, "first miss accepted");
     char first[256];
     snprintf(first, sizeof first, "%s", r.location);
     cJSON_Delete(j), pd_http_reply_free(&r);
-    for (int i = 0; i < 100 && svc_metric(&d, "polydep_solves_running") < 1; i++) svc_sleep_ms(20);
+    for (int i = 0; i < 100 && svc_metric(&d, "polydep_solves_running") < 1; i++)
+        svc_sleep_ms(20);
     PD_EXPECT_NEAR(svc_metric(&d, "polydep_solves_running"), 1, 0, "the first miss is running");
     st = svc_post(&d, "/v1/predict", q[1], 0, &r, &j);
     PD_EXPECT_INT(st, 202, "second miss queued");

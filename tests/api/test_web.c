@@ -37,7 +37,8 @@ PD_TEST(api, web_page_is_served_from_the_binary)
     PD_EXPECT(html && strstr((const char *)html->data, "src=\"/app.js\"") &&
                   strstr((const char *)html->data, "href=\"/style.css\""),
               "index.html does not load /app.js and /style.css");
-    PD_EXPECT(html && !strstr((const char *)html->data, "src=\"http") && !strstr((const char *)html->data, "href=\"http"),
+    PD_EXPECT(html && !strstr((const char *)html->data, "src=\"http") &&
+                  !strstr((const char *)html->data, "href=\"http"),
               "index.html names an external resource");
 
     PD_EXPECT(pd_http(&d, "HEAD", "/", NULL, 0, NULL, &r) == 0, "HEAD /: no response");

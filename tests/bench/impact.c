@@ -104,11 +104,14 @@ int main(int argc, char **argv)
         map_job j = {0, 243, PTHREAD_MUTEX_INITIALIZER, {0}, 0};
         pthread_t th[64];
         double t0 = now_s(), c0 = clock_s(CLOCK_PROCESS_CPUTIME_ID);
-        for (int i = 0; i < threads; i++) pthread_create(&th[i], NULL, map_worker, &j);
-        for (int i = 0; i < threads; i++) pthread_join(th[i], NULL);
+        for (int i = 0; i < threads; i++)
+            pthread_create(&th[i], NULL, map_worker, &j);
+        for (int i = 0; i < threads; i++)
+            pthread_join(th[i], NULL);
         double wall = now_s() - t0, cpu_all = clock_s(CLOCK_PROCESS_CPUTIME_ID) - c0;
         int deposit = 0;
-        for (int k = 0; k < 243; k++) deposit += j.eta[k] > 0.8;
+        for (int k = 0; k < 243; k++)
+            deposit += j.eta[k] > 0.8;
         printf("impact full map 9 x 9 x 3 (standard) on %d threads: %.1f s wall, %.1f s CPU (%.2f s CPU per case), "
                "%d failed, %d of 243 with eta > 0.8\n",
                threads, wall, cpu_all, cpu_all / 243, j.failed, deposit);

@@ -25,7 +25,8 @@ static void path(long i, double amp, double f[9])
 {
     double ph = 2.0 * M_PI * (double)(i % 2000) / 2000.0; /* one cycle per 2000 steps */
     double ez = -0.2 * amp * (1.0 - cos(ph)), g = 0.15 * amp * sin(ph), er = -0.4 * ez * 0.9;
-    for (int k = 0; k < 9; k++) f[k] = 0.0;
+    for (int k = 0; k < 9; k++)
+        f[k] = 0.0;
     f[0] = exp(er);
     f[1] = g;
     f[4] = exp(ez);

@@ -15,9 +15,9 @@
 #include "polydep/version.h"
 #include "validate.h"
 
-#define CHECK(c)                                                                                   \
-    do {                                                                                           \
-        if (!(c)) __builtin_trap();                                                                \
+#define CHECK(c)                                                                                                       \
+    do {                                                                                                               \
+        if (!(c)) __builtin_trap();                                                                                    \
     } while (0)
 
 static void check_key(const char *substrate, const char *mv, const char *sv, const char *mesh, double rho_kg_m3,
@@ -72,9 +72,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     size_t at = 24;
     for (int i = 0; i < 4 && at < size; i++) {
         size_t len = 0;
-        while (at < size && data[at] != '|' && len < sizeof ids[i] - 1) ids[i][len++] = (char)data[at++];
+        while (at < size && data[at] != '|' && len < sizeof ids[i] - 1)
+            ids[i][len++] = (char)data[at++];
         ids[i][len] = '\0';
-        while (at < size && data[at] != '|') at++;
+        while (at < size && data[at] != '|')
+            at++;
         at++;
     }
     check_key(ids[0], ids[1], ids[2], ids[3], x[0], x[1], x[2]);

@@ -10,9 +10,9 @@
 #include <unistd.h>
 #include "../../cli/cmd_calibrate.c"
 
-#define CHECK(c)                                                                                   \
-    do {                                                                                           \
-        if (!(c)) __builtin_trap();                                                                \
+#define CHECK(c)                                                                                                       \
+    do {                                                                                                               \
+        if (!(c)) __builtin_trap();                                                                                    \
     } while (0)
 
 static char path[64];

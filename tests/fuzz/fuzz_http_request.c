@@ -21,9 +21,9 @@
 #include <unistd.h>
 #include "server.h"
 
-#define CHECK(c)                                                                                   \
-    do {                                                                                           \
-        if (!(c)) __builtin_trap();                                                                \
+#define CHECK(c)                                                                                                       \
+    do {                                                                                                               \
+        if (!(c)) __builtin_trap();                                                                                    \
     } while (0)
 
 static pd_server srv;
@@ -130,7 +130,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     size_t n = roundtrip(data, size, reply, sizeof reply);
     gettimeofday(&t1, NULL);
     double ms = 1e3 * (double)(t1.tv_sec - t0.tv_sec) + 1e-3 * (double)(t1.tv_usec - t0.tv_usec);
-    if (getenv("PD_FUZZ_TRACE") && ms > 20) dprintf(1, "slow %.1f ms: %.*s\n", ms, (int)(size < 60 ? size : 60), (const char *)data);
+    if (getenv("PD_FUZZ_TRACE") && ms > 20)
+        dprintf(1, "slow %.1f ms: %.*s\n", ms, (int)(size < 60 ? size : 60), (const char *)data);
     if (n >= 8) CHECK(memcmp(reply, "HTTP/1.", 7) == 0);
     if (++runs % 256 == 0) {
         static const char health[] = "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";

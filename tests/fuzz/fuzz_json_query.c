@@ -12,9 +12,9 @@
 #include <string.h>
 #include "validate.h"
 
-#define CHECK(c)                                                                                   \
-    do {                                                                                           \
-        if (!(c)) __builtin_trap();                                                                \
+#define CHECK(c)                                                                                                       \
+    do {                                                                                                               \
+        if (!(c)) __builtin_trap();                                                                                    \
     } while (0)
 
 static void check_problem(const pd_problem *p)
@@ -56,8 +56,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     pd_query q;
     memset(&p, 0, sizeof p);
-    if (pd_validate_query(root, "", &q, &p) == 0) check_query(&q);
-    else check_problem(&p);
+    if (pd_validate_query(root, "", &q, &p) == 0)
+        check_query(&q);
+    else
+        check_problem(&p);
 
     size_t n = 0;
     memset(&p, 0, sizeof p);
@@ -69,7 +71,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             char prefix[32];
             snprintf(prefix, sizeof prefix, "queries[%zu].", i);
             memset(&p, 0, sizeof p);
-            if (pd_validate_query(e, prefix, &q, &p) == 0) check_query(&q);
+            if (pd_validate_query(e, prefix, &q, &p) == 0)
+                check_query(&q);
             else {
                 check_problem(&p);
                 CHECK(strncmp(p.field, "queries[", 8) == 0);
@@ -88,7 +91,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             CHECK(m->n_density >= 1 && m->n_density <= PD_MAP_AXIS_MAX);
             CHECK(m->n_diameter >= 1 && m->n_diameter <= PD_MAP_AXIS_MAX);
             CHECK(m->n_velocity * m->n_density * m->n_diameter <= PD_MAP_POINTS_MAX);
-            for (size_t i = 0; i < m->n_velocity; i++) CHECK(isfinite(m->velocity_m_s[i]));
+            for (size_t i = 0; i < m->n_velocity; i++)
+                CHECK(isfinite(m->velocity_m_s[i]));
         } else {
             check_problem(&p);
         }

@@ -23,7 +23,8 @@ PD_TEST(calibrate, recovers_known_parameters)
     double model[16];
     pd_error err;
     PD_EXPECT(pd_calib_predict(&truth, pts, n, 2e-3, model, &err) == PD_OK, "%s", err.msg);
-    for (size_t i = 0; i < n; i++) pts[i].stress_pa = model[i];
+    for (size_t i = 0; i < n; i++)
+        pts[i].stress_pa = model[i];
     PD_EXPECT(fabs(model[n - 1]) >= fabs(model[11]) && fabs(model[n - 1]) >= fabs(model[12]), "peak >= window ends");
 
     pd_tnm_params start = truth;
@@ -35,8 +36,8 @@ PD_TEST(calibrate, recovers_known_parameters)
     opt.fit[PD_CAL_TAU_HAT_A] = opt.fit[PD_CAL_TAU_HAT_B] = opt.fit[PD_CAL_M_B] = opt.fit[PD_CAL_MU_C] = 1;
     pd_calib_result res;
     PD_EXPECT(pd_calibrate(&start, pts, n, &opt, &res, NULL, &err) == PD_OK, "%s", err.msg);
-    pd_test_note(t, "%d iterations, cost %.3g -> %.3g, R2 %.8f, worst %.2e", res.iterations, res.cost_start, res.cost_end,
-                 res.r2_all, res.worst_rel_all);
+    pd_test_note(t, "%d iterations, cost %.3g -> %.3g, R2 %.8f, worst %.2e", res.iterations, res.cost_start,
+                 res.cost_end, res.r2_all, res.worst_rel_all);
     PD_EXPECT_REL(res.fitted.tau_hat_a_pa, truth.tau_hat_a_pa, 0.01, "tau_hat_a recovered");
     PD_EXPECT_REL(res.fitted.tau_hat_b_pa, truth.tau_hat_b_pa, 0.01, "tau_hat_b recovered");
     PD_EXPECT_REL(res.fitted.m_b, truth.m_b, 0.01, "m_b recovered");
@@ -64,7 +65,8 @@ PD_TEST(calibrate, bounds_and_modulus_target)
     pd_error err;
     PD_EXPECT(pd_calib_predict(&truth, pts, 4, 2e-3, model, &err) == PD_OK, "%s", err.msg);
     /* data demanding a much larger tau_A and mu_Bf than the partners allow */
-    for (int i = 0; i < 4; i++) pts[i].stress_pa = 3.0 * model[i];
+    for (int i = 0; i < 4; i++)
+        pts[i].stress_pa = 3.0 * model[i];
     pd_calib_options opt = {.max_dstrain = 2e-3, .max_iter = 15, .modulus_target_pa = 2.5e9, .modulus_weight = 1};
     opt.fit[PD_CAL_TAU_HAT_A] = opt.fit[PD_CAL_MU_BF] = opt.fit[PD_CAL_MU_A] = 1;
     pd_calib_result res;
@@ -124,7 +126,8 @@ PD_TEST(calibrate, cli_writes_a_material_with_provenance)
                                     {1e3, 0.05, 25.69},  {1e3, 0.1, 33.57},  {1e3, 0.2, 47.86},  {1e3, 0.5, 56.94}};
     fp = fopen(data, "w");
     fprintf(fp, "strain_rate_per_s,eng_strain,eng_stress_MPa\n");
-    for (int i = 0; i < 8; i++) fprintf(fp, "%g,%.17g,%.17g\n", tr[i][0], 1 - exp(-tr[i][1]), tr[i][2] * exp(tr[i][1]));
+    for (int i = 0; i < 8; i++)
+        fprintf(fp, "%g,%.17g,%.17g\n", tr[i][0], 1 - exp(-tr[i][1]), tr[i][2] * exp(tr[i][1]));
     fclose(fp);
     char out2[] = "/tmp/pd-test-cal-out2-XXXXXX", cmd2[2048];
     close(mkstemp(out2));
@@ -163,17 +166,18 @@ PD_TEST(calibrate, shipped_pa6_meets_its_provenance)
     PD_EXPECT(pd_material_load_embedded("pa6", &m, &err) == PD_OK, "%s", err.msg);
     static const struct {
         double rate, lo, hi, mpa;
-    } tg[13] = {{1e-3, 0.07, 0.10, 90}, {1e-3, 0.2, 0.2, 88},    {1e-3, 0.5, 0.5, 100},  {1e-3, 0.8, 0.8, 125},
-                {1e-1, 0.07, 0.10, 98}, {1e-1, 0.2, 0.2, 95},    {1e-1, 0.5, 0.5, 105},  {1e3, 0.05, 0.08, 145},
-                {1e3, 0.2, 0.2, 135},   {1e3, 0.4, 0.4, 130},    {5e3, 0.05, 0.08, 158}, {5e3, 0.2, 0.2, 145},
+    } tg[13] = {{1e-3, 0.07, 0.10, 90}, {1e-3, 0.2, 0.2, 88}, {1e-3, 0.5, 0.5, 100},  {1e-3, 0.8, 0.8, 125},
+                {1e-1, 0.07, 0.10, 98}, {1e-1, 0.2, 0.2, 95}, {1e-1, 0.5, 0.5, 105},  {1e3, 0.05, 0.08, 145},
+                {1e3, 0.2, 0.2, 135},   {1e3, 0.4, 0.4, 130}, {5e3, 0.05, 0.08, 158}, {5e3, 0.2, 0.2, 145},
                 {5e3, 0.4, 0.4, 138}};
     pd_calib_point pts[13];
     double model[13], worst = 0;
     for (int i = 0; i < 13; i++)
-        pts[i] = (pd_calib_point){.rate_per_s = tg[i].rate, .strain_lo = -tg[i].hi, .strain_hi = -tg[i].lo,
-                                  .stress_pa = -tg[i].mpa * 1e6};
+        pts[i] = (pd_calib_point){
+            .rate_per_s = tg[i].rate, .strain_lo = -tg[i].hi, .strain_hi = -tg[i].lo, .stress_pa = -tg[i].mpa * 1e6};
     PD_EXPECT(pd_calib_predict(&m.tnm, pts, 13, 1e-3, model, &err) == PD_OK, "%s", err.msg);
-    for (int i = 0; i < 13; i++) worst = fmax(worst, fabs(model[i] / pts[i].stress_pa - 1));
+    for (int i = 0; i < 13; i++)
+        worst = fmax(worst, fabs(model[i] / pts[i].stress_pa - 1));
     pd_test_note(t, "pa6 vs provisional targets: worst error %.2f %%", 100 * worst);
     PD_EXPECT(worst < 0.03, "worst error %.2f %% (provenance: 2.61 %%)", 100 * worst);
     double g = pd_tnm_shear_modulus_pa(&m.tnm), k = pd_tnm_bulk_modulus_pa(&m.tnm);

@@ -55,7 +55,8 @@ PD_TEST(cli, coverage_paper_case_and_psd_query)
     cJSON_Delete(j);
 
     j = run_json("nozzle --gas air --pressure-mpa 0.7 --temperature-c 25 --nozzle generic-low-pressure "
-                 "--standoff-mm 30 --diameter 30 --density 8.96", &st);
+                 "--standoff-mm 30 --diameter 30 --density 8.96",
+                 &st);
     PD_EXPECT(j && st == 0, "polydep nozzle failed (status %d)", st);
     PD_EXPECT_NEAR(num(j, "gas_flow", "jet_velocity_m_s"), 504, 2, "fully expanded jet at 25 C");
     const cJSON *w = cJSON_GetObjectItemCaseSensitive(j, "warnings");
@@ -65,8 +66,7 @@ PD_TEST(cli, coverage_paper_case_and_psd_query)
     j = run_json("nozzle --pressure-mpa 3 --diameter 3", &st);
     PD_EXPECT(j && st == 0, "polydep nozzle (out of range) failed (status %d)", st);
     w = cJSON_GetObjectItemCaseSensitive(j, "warnings");
-    PD_EXPECT(cJSON_GetArraySize(w) >= 2, "3 MPa on the low-pressure nozzle, 3 um: %d warnings",
-              cJSON_GetArraySize(w));
+    PD_EXPECT(cJSON_GetArraySize(w) >= 2, "3 MPa on the low-pressure nozzle, 3 um: %d warnings", cJSON_GetArraySize(w));
     cJSON_Delete(j);
 
     j = run_json("coverage --eta 1.5", &st);

@@ -36,10 +36,9 @@ PD_TEST(deploy, grid_parse_ranges_lists_and_units)
     PD_EXPECT(g.particle_id[0][0] == '\0', "rho= axis has no ids");
     pd_grid_free(&g);
 
-    static const char *const bad[] = {"v=300;d=10",      "v=300;d=10;p=Cu;rho=8", "v=-1;d=10;p=Cu",
-                                      "v=1:0:1;d=1;p=Cu", "v=1:2:0;d=1;p=Cu",      "v=x;d=1;p=Cu",
-                                      "v=1;v=2;d=1;p=Cu", "q=1;v=1;d=1;p=Cu",      "v=1;d=1;p=Cu,",
-                                      "v=1:1e9:1;d=1;p=Cu"};
+    static const char *const bad[] = {
+        "v=300;d=10",   "v=300;d=10;p=Cu;rho=8", "v=-1;d=10;p=Cu",   "v=1:0:1;d=1;p=Cu", "v=1:2:0;d=1;p=Cu",
+        "v=x;d=1;p=Cu", "v=1;v=2;d=1;p=Cu",      "q=1;v=1;d=1;p=Cu", "v=1;d=1;p=Cu,",    "v=1:1e9:1;d=1;p=Cu"};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
         PD_EXPECT(pd_grid_parse(bad[i], &g, &err) == PD_EINVAL, "'%s' was accepted", bad[i]);
     PD_EXPECT(pd_grid_parse("v=1;d=1;p=Xx", &g, &err) == PD_OK, "%s", err.msg);

@@ -28,7 +28,8 @@ static double max_stress(pd_fe *fe)
     double s[4], mx = 0;
     for (size_t e = 0; e < pd_fe_n_elements(fe); e++) {
         pd_fe_element_stress(fe, e, s);
-        for (int i = 0; i < 4; i++) mx = fmax(mx, fabs(s[i]));
+        for (int i = 0; i < 4; i++)
+            mx = fmax(mx, fabs(s[i]));
     }
     return mx;
 }
@@ -107,7 +108,8 @@ PD_TEST(impact_fe, patch_radial_expansion_is_in_equilibrium)
     pd_fe_nodes nd;
     pd_fe_nodes_view(fe, &nd);
     const double eps = 0.01;
-    for (size_t k = 0; k < nd.n; k++) nd.x[2 * k] *= 1 + eps;
+    for (size_t k = 0; k < nd.n; k++)
+        nd.x[2 * k] *= 1 + eps;
     PD_EXPECT(pd_fe_evaluate(fe, 0.0, &err) == PD_OK, "evaluate");
     double s[4], worst_diff = 0, sref = 0;
     for (size_t e = 0; e < pd_fe_n_elements(fe); e++) {
@@ -149,11 +151,13 @@ PD_TEST(impact_fe, elastic_rod_rebounds_from_rigid_wall)
     PD_EXPECT(pd_fe_create(&m, &mat, &ctl, &fe, &err) == PD_OK, "fe");
     pd_fe_nodes nd;
     pd_fe_nodes_view(fe, &nd);
-    for (size_t k = 0; k < nd.n; k++) nd.v[2 * k + 1] = -v_in;
+    for (size_t k = 0; k < nd.n; k++)
+        nd.v[2 * k + 1] = -v_in;
     const double Rw = 1e5 * L;
     pd_sphere wall = {Rw, -Rw, 0, 0};
     double t_first = -1, t_last = -1, mtot = 0;
-    for (size_t k = 0; k < nd.n; k++) mtot += nd.m[k];
+    for (size_t k = 0; k < nd.n; k++)
+        mtot += nd.m[k];
     const double c = sqrt(E / rho), t_c = 2 * L / c;
     pd_fe_step_info info;
     pd_status rc = PD_OK;
@@ -166,7 +170,8 @@ PD_TEST(impact_fe, elastic_rod_rebounds_from_rigid_wall)
         }
     }
     double p = 0;
-    for (size_t k = 0; k < nd.n; k++) p += nd.m[k] * nd.v[2 * k + 1];
+    for (size_t k = 0; k < nd.n; k++)
+        p += nd.m[k] * nd.v[2 * k + 1];
     double v_out = p / mtot;
     pd_impact_energy en;
     pd_fe_energy(fe, NULL, &en);
@@ -174,10 +179,11 @@ PD_TEST(impact_fe, elastic_rod_rebounds_from_rigid_wall)
     pd_fe_destroy(fe);
     pd_mesh_free(&m);
     PD_EXPECT(rc == PD_OK, "run: %s", err.msg);
-    pd_test_note(t, "rod: v_out/v_in = %.5f, contact %.4g s (2L/c = %.4g s), drift %.2e of KE0; of KE0: rod KE %.4f "
-                 "strain %.4f viscous %.4f hourglass %.4f contact %.4f", v_out / v_in, t_last - t_first, t_c,
-                 fabs(en.total_j - ke0) / ke0, en.kinetic_substrate_j / ke0, en.strain_j / ke0, en.viscous_j / ke0,
-                 en.artificial_j / ke0, en.contact_j / ke0);
+    pd_test_note(t,
+                 "rod: v_out/v_in = %.5f, contact %.4g s (2L/c = %.4g s), drift %.2e of KE0; of KE0: rod KE %.4f "
+                 "strain %.4f viscous %.4f hourglass %.4f contact %.4f",
+                 v_out / v_in, t_last - t_first, t_c, fabs(en.total_j - ke0) / ke0, en.kinetic_substrate_j / ke0,
+                 en.strain_j / ke0, en.viscous_j / ke0, en.artificial_j / ke0, en.contact_j / ke0);
     PD_EXPECT_NEAR(v_out / v_in, 1.0, 0.01, "|v_out| / v_in");
     PD_EXPECT_REL(t_last - t_first, t_c, 0.03, "contact time against 2L/c");
     PD_EXPECT_NEAR(fabs(en.total_j - ke0) / ke0, 0, 0.01, "total energy drift / KE0");
@@ -207,7 +213,8 @@ PD_TEST(impact_fe, hertz_rigid_sphere_10_m_s)
     double dmax = pow(15 * m * V * V / (16 * Es * sqrt(R)), 0.4);
     double fmax_n = 4.0 / 3.0 * Es * sqrt(R) * pow(dmax, 1.5);
     double tc = 2.868 * pow(m * m / (R * Es * Es * V), 0.2);
-    pd_test_note(t, "hertz: delta %.1f nm (%.1f), F %.3f mN (%.3f), t_c %.1f ns (%.1f), eta %.4f, drift %.2e, "
+    pd_test_note(t,
+                 "hertz: delta %.1f nm (%.1f), F %.3f mN (%.3f), t_c %.1f ns (%.1f), eta %.4f, drift %.2e, "
                  "%ld elements, %ld steps, %.2f s",
                  r.max_penetration_m * 1e9, dmax * 1e9, r.max_contact_force_n * 1e3, fmax_n * 1e3,
                  r.contact_time_s * 1e9, tc * 1e9, r.eta, r.energy_drift_frac, r.elements, r.steps, r.wall_time_s);
@@ -241,8 +248,9 @@ PD_TEST(impact_fe, hertz_energy_balance_with_hourglass_stiffness)
     pd_impact_result r;
     pd_error err;
     PD_EXPECT(pd_impact_run(&in, &r, &err) == PD_OK, "run: %s", err.msg);
-    pd_test_note(t, "coarse Hertz, hourglass stiffness 0.05, friction 0.25: drift %.2e, artificial %.3g J, friction %.3g J",
-                 r.energy_drift_frac, r.energy_final.artificial_j, r.energy_final.friction_j);
+    pd_test_note(
+        t, "coarse Hertz, hourglass stiffness 0.05, friction 0.25: drift %.2e, artificial %.3g J, friction %.3g J",
+        r.energy_drift_frac, r.energy_final.artificial_j, r.energy_final.friction_j);
     PD_EXPECT(r.energy_final.artificial_j >= 0, "artificial energy is not negative");
     PD_EXPECT(r.energy_final.friction_j >= 0, "friction dissipation is not negative");
     PD_EXPECT_NEAR(r.energy_drift_frac, 0, 0.01, "total energy drift / KE0");
@@ -271,7 +279,8 @@ PD_TEST(impact_fe, contact_conserves_momentum_with_friction)
         rc = pd_fe_step(fe, &s, 0.25, &info, &err);
         contacts += info.contact_nodes > 0;
         double p = s.mass_kg * s.v_m_s;
-        for (size_t k = 0; k < nd.n; k++) p += nd.m[k] * nd.v[2 * k + 1];
+        for (size_t k = 0; k < nd.n; k++)
+            p += nd.m[k] * nd.v[2 * k + 1];
         worst = fmax(worst, fabs(p - p0) / fabs(p0));
     }
     pd_impact_energy en;

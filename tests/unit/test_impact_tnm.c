@@ -34,7 +34,8 @@ PD_TEST(impact_tnm, eta_rises_with_velocity_cu30_on_pa6)
         pd_error err;
         PD_EXPECT(pd_impact_run(&in, &r, &err) == PD_OK, "run at %g m/s: %s", v[i], err.msg);
         eta[i] = r.eta;
-        pd_test_note(t, "Cu 30 um on PA6 at %3.0f m/s (coarse): eta %.4f (%s), Vr %.1f m/s, depth %.2f um, drift %.2e, "
+        pd_test_note(t,
+                     "Cu 30 um on PA6 at %3.0f m/s (coarse): eta %.4f (%s), Vr %.1f m/s, depth %.2f um, drift %.2e, "
                      "AE/IE %.4f, %ld eroded, %ld steps, %.2f s",
                      v[i], r.eta, pd_impact_end_str(r.end), r.rebound_velocity_m_s, r.max_penetration_m * 1e6,
                      r.energy_drift_frac, r.artificial_over_internal, r.eroded_elements, r.steps, r.wall_time_s);

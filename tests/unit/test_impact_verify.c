@@ -37,7 +37,8 @@ PD_VERIFY_TEST(verify_impact, mesh_convergence_cu30_on_pa6)
             pd_impact_result r;
             PD_EXPECT(run_case(8.96, 30, v[i], lv[j], 5, &r) == PD_OK, "run");
             eta[j][i] = r.eta;
-            pd_test_note(t, "%-8s h = R/%.0f  %3.0f m/s: eta %.4f (%s)  depth %.2f um  AE/IE %.2f %%  drift %.2e  "
+            pd_test_note(t,
+                         "%-8s h = R/%.0f  %3.0f m/s: eta %.4f (%s)  depth %.2f um  AE/IE %.2f %%  drift %.2e  "
                          "%ld el, %ld eroded, %ld steps, %.2f s",
                          pd_mesh_level_str(lv[j]), 15e-6 / r.h_contact_m, v[i], r.eta, pd_impact_end_str(r.end),
                          r.max_penetration_m * 1e6, 100 * r.artificial_over_internal, r.energy_drift_frac, r.elements,
@@ -60,7 +61,8 @@ PD_VERIFY_TEST(verify_impact, domain_5r_versus_10r)
         pd_impact_result a, b;
         PD_EXPECT(run_case(8.96, 30, v[i], PD_MESH_STANDARD, 5, &a) == PD_OK, "5R run");
         PD_EXPECT(run_case(8.96, 30, v[i], PD_MESH_STANDARD, 10, &b) == PD_OK, "10R run");
-        pd_test_note(t, "Cu 30 um %3.0f m/s standard: eta 5R %.4f (%ld el, %.2f s), 10R %.4f (%ld el, %.2f s), "
+        pd_test_note(t,
+                     "Cu 30 um %3.0f m/s standard: eta 5R %.4f (%ld el, %.2f s), 10R %.4f (%ld el, %.2f s), "
                      "difference %.4f",
                      v[i], a.eta, a.elements, a.wall_time_s, b.eta, b.elements, b.wall_time_s, b.eta - a.eta);
         double d = fabs(b.eta - a.eta);
@@ -102,7 +104,8 @@ PD_VERIFY_TEST(verify_impact, paper_table4_cases)
             int ok = e[1] >= lo && e[1] <= hi;
             agree += ok;
             total++;
-            pd_test_note(t, "%s %3.0f m/s: eta(D10 %.1f um) %.3f  eta(D50 %.1f um) %.3f  eta(D90 %.1f um) %.3f; paper "
+            pd_test_note(t,
+                         "%s %3.0f m/s: eta(D10 %.1f um) %.3f  eta(D50 %.1f um) %.3f  eta(D90 %.1f um) %.3f; paper "
                          "%s%.2f..%.2f -> %s",
                          pw[k].name, v[i], pw[k].d10, e[0], pw[k].d50, e[1], pw[k].d90, e[2],
                          pw[k].lo[i] == pw[k].hi[i] ? "~" : "", pw[k].lo[i], pw[k].hi[i], ok ? "agrees" : "DISAGREES");

@@ -49,7 +49,8 @@ PD_TEST(materials, embedded_pa6_is_sane)
     PD_EXPECT_NEAR(m.eta_threshold, 0.8, 0, "eta threshold");
     double k = pd_tnm_bulk_modulus_pa(&m.tnm);
     PD_EXPECT_REL(k, 5.9e9, 0.02, "PA6 bulk modulus near 5.9 GPa (c_L 2600 m/s)");
-    PD_EXPECT(strstr(m.json, "NOT measured") || strstr(m.json, "not measured"), "provenance says the targets are not measured");
+    PD_EXPECT(strstr(m.json, "NOT measured") || strstr(m.json, "not measured"),
+              "provenance says the targets are not measured");
     pd_material_free(&m);
     char ids[8][32];
     size_t n = pd_material_list_embedded(ids, 8);
@@ -164,12 +165,13 @@ PD_TEST(materials, builtin_pa6_equals_shipped)
     PD_EXPECT(pd_material_load_embedded("pa6", &m, &err) == PD_OK, "%s", err.msg);
     pd_tnm_params b;
     pd_tnm_params_pa6_provisional(&b);
-    const double got[13] = {b.mu_a_pa, b.lambda_lock, b.kappa_pa, b.tau_hat_a_pa, b.a_pressure, b.m_a, b.mu_bi_pa,
-                            b.mu_bf_pa, b.beta, b.tau_hat_b_pa, b.m_b, b.mu_c_pa, b.q};
+    const double got[13] = {b.mu_a_pa,  b.lambda_lock, b.kappa_pa,     b.tau_hat_a_pa, b.a_pressure, b.m_a, b.mu_bi_pa,
+                            b.mu_bf_pa, b.beta,        b.tau_hat_b_pa, b.m_b,          b.mu_c_pa,    b.q};
     const double want[13] = {m.tnm.mu_a_pa, m.tnm.lambda_lock, m.tnm.kappa_pa, m.tnm.tau_hat_a_pa, m.tnm.a_pressure,
-                             m.tnm.m_a, m.tnm.mu_bi_pa, m.tnm.mu_bf_pa, m.tnm.beta, m.tnm.tau_hat_b_pa, m.tnm.m_b,
-                             m.tnm.mu_c_pa, m.tnm.q};
-    for (int i = 0; i < 13; i++) PD_EXPECT_NEAR(got[i], want[i], 1e-5 * fabs(want[i]), "built-in pa6 parameter");
+                             m.tnm.m_a,     m.tnm.mu_bi_pa,    m.tnm.mu_bf_pa, m.tnm.beta,         m.tnm.tau_hat_b_pa,
+                             m.tnm.m_b,     m.tnm.mu_c_pa,     m.tnm.q};
+    for (int i = 0; i < 13; i++)
+        PD_EXPECT_NEAR(got[i], want[i], 1e-5 * fabs(want[i]), "built-in pa6 parameter");
     PD_EXPECT_INT(b.kappa_mode, m.tnm.kappa_mode, "kappa_mode");
     pd_material_free(&m);
 }

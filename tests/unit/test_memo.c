@@ -85,13 +85,15 @@ static void *hammer_main(void *arg)
         char key[32], val[256];
         int kl = snprintf(key, sizeof key, "k%d", (i * 7 + h->id) % 300);
         size_t vl = (size_t)(kl * (1 + i % 8));
-        for (size_t j = 0; j < vl; j++) val[j] = key[j % (size_t)kl];
+        for (size_t j = 0; j < vl; j++)
+            val[j] = key[j % (size_t)kl];
         if (i % 3 == 0) pd_memo_put(h->m, key, (size_t)kl, 5, val, vl);
         void *got = NULL;
         size_t n = 0;
         if (pd_memo_get(h->m, key, (size_t)kl, 5, &got, &n)) {
             const char *g = got;
-            for (size_t j = 0; j < n; j++) h->bad |= g[j] != key[j % (size_t)kl];
+            for (size_t j = 0; j < n; j++)
+                h->bad |= g[j] != key[j % (size_t)kl];
             h->bad |= n % (size_t)kl != 0;
             free(got);
         }
@@ -110,8 +112,10 @@ PD_TEST(memo, threads_read_only_what_was_stored)
         h[i] = (hammer){m, i, 0};
         PD_EXPECT(pthread_create(&th[i], NULL, hammer_main, &h[i]) == 0, "thread %d", i);
     }
-    for (int i = 0; i < 4; i++) pthread_join(th[i], NULL);
-    for (int i = 0; i < 4; i++) PD_EXPECT(!h[i].bad, "thread %d read a value that was not its key's", i);
+    for (int i = 0; i < 4; i++)
+        pthread_join(th[i], NULL);
+    for (int i = 0; i < 4; i++)
+        PD_EXPECT(!h[i].bad, "thread %d read a value that was not its key's", i);
     pd_memo_stats s;
     pd_memo_get_stats(m, &s);
     PD_EXPECT(s.hits > 0 && s.entries <= 64 && s.bytes <= 8000, "hits %llu, %zu entries, %zu bytes",

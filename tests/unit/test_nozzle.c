@@ -113,16 +113,15 @@ PD_TEST(nozzle, paper_velocity_range)
                 pd_error e;
                 PD_EXPECT(pd_nozzle_solve(&in, &r, &e) == PD_OK, "%s", e.msg);
                 if (j == 1 || k == 1)
-                    pd_test_note(t, "%s %.1f um, %.1f MPa: exit %.0f m/s, impact %.0f m/s",
-                                 pw[k].name, pw[k].d[j] * 1e6, p[i] * 1e-6,
-                                 r.particle_exit_velocity_m_s, r.impact_velocity_m_s);
+                    pd_test_note(t, "%s %.1f um, %.1f MPa: exit %.0f m/s, impact %.0f m/s", pw[k].name,
+                                 pw[k].d[j] * 1e6, p[i] * 1e-6, r.particle_exit_velocity_m_s, r.impact_velocity_m_s);
                 if (pw[k].d[j] < 5e-6) { /* D10 of Sn: slowed by the stagnation layer, flagged */
                     PD_EXPECT(r.warnings & PD_NOZ_WARN_FINE_OR_LIGHT, "1.5 um not flagged");
                     continue;
                 }
                 PD_EXPECT(r.impact_velocity_m_s >= 200 && r.impact_velocity_m_s <= 400,
-                          "%s %.1f um at %.1f MPa: %.0f m/s outside 200..400", pw[k].name,
-                          pw[k].d[j] * 1e6, p[i] * 1e-6, r.impact_velocity_m_s);
+                          "%s %.1f um at %.1f MPa: %.0f m/s outside 200..400", pw[k].name, pw[k].d[j] * 1e6,
+                          p[i] * 1e-6, r.impact_velocity_m_s);
                 PD_EXPECT(r.impact_velocity_m_s > prev, "impact speed did not rise with pressure");
                 prev = r.impact_velocity_m_s;
             }
@@ -152,10 +151,9 @@ PD_TEST(nozzle, trends_and_warnings)
     in.p0_pa = 3e6;
     in.t0_k = 773.15;
     PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_OK, "%s", e.msg);
-    pd_test_note(t, "generic-high-pressure N2 3 MPa 500 C, Cu 30 um: %.0f m/s (warnings %#x)",
-                 r2.impact_velocity_m_s, r2.warnings);
-    PD_EXPECT(r2.impact_velocity_m_s > 500 && r2.impact_velocity_m_s < 900, "HPCS Cu: %g",
-              r2.impact_velocity_m_s);
+    pd_test_note(t, "generic-high-pressure N2 3 MPa 500 C, Cu 30 um: %.0f m/s (warnings %#x)", r2.impact_velocity_m_s,
+                 r2.warnings);
+    PD_EXPECT(r2.impact_velocity_m_s > 500 && r2.impact_velocity_m_s < 900, "HPCS Cu: %g", r2.impact_velocity_m_s);
     PD_EXPECT(!(r2.warnings & (PD_NOZ_WARN_PRESSURE | PD_NOZ_WARN_TEMPERATURE)), "in range");
     /* outside the validated ranges: flags, never silence */
     pd_nozzle_input_default(&in);
@@ -174,25 +172,22 @@ PD_TEST(nozzle, trends_and_warnings)
     in.particle_diameter_m = 30e-6;
     in.standoff_m = 0.03;
     PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_OK, "%s", e.msg);
-    PD_EXPECT(r2.warnings & PD_NOZ_WARN_SHOCK_INSIDE, "shock inside not flagged (pe %g)",
-              r2.exit_pressure_pa);
+    PD_EXPECT(r2.warnings & PD_NOZ_WARN_SHOCK_INSIDE, "shock inside not flagged (pe %g)", r2.exit_pressure_pa);
     /* a sub-micron particle follows the stagnation flow (Stokes number << 1/4) and does not impact;
      * a 3 um one (Stokes number >> 1/4) does */
     pd_nozzle_input_default(&in);
     in.particle_density_kg_m3 = 2700;
     in.particle_diameter_m = 0.3e-6;
     PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_OK, "%s", e.msg);
-    PD_EXPECT(r2.warnings & PD_NOZ_WARN_NO_IMPACT, "0.3 um Al not flagged, %g m/s",
-              r2.impact_velocity_m_s);
+    PD_EXPECT(r2.warnings & PD_NOZ_WARN_NO_IMPACT, "0.3 um Al not flagged, %g m/s", r2.impact_velocity_m_s);
     PD_EXPECT(r2.impact_velocity_m_s < 1, "0.3 um Al impact %g m/s", r2.impact_velocity_m_s);
     in.particle_diameter_m = 3e-6;
     PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_OK, "%s", e.msg);
-    PD_EXPECT(!(r2.warnings & PD_NOZ_WARN_NO_IMPACT) && r2.impact_velocity_m_s > 100,
-              "3 um Al: %g m/s", r2.impact_velocity_m_s);
+    PD_EXPECT(!(r2.warnings & PD_NOZ_WARN_NO_IMPACT) && r2.impact_velocity_m_s > 100, "3 um Al: %g m/s",
+              r2.impact_velocity_m_s);
     /* errors a user can act on */
     in.p0_pa = 0.15e6;
-    PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_EINVAL && strstr(e.msg, "choke"), "no choke: %s",
-              e.msg);
+    PD_EXPECT(pd_nozzle_solve(&in, &r2, &e) == PD_EINVAL && strstr(e.msg, "choke"), "no choke: %s", e.msg);
     pd_gas g;
     PD_EXPECT(pd_nozzle_gas_from_name("argon", &g, &e) == PD_EINVAL, "argon accepted");
     PD_EXPECT(pd_nozzle_preset("dymet", &in.geometry, &e) == PD_ENOTFOUND, "unknown preset");

@@ -17,8 +17,9 @@ PD_TEST(psd, fit_recovers_known_lognormal)
     pd_psd p;
     pd_psd_fit_info info;
     pd_error e;
-    PD_EXPECT(pd_psd_from_d10_d50_d90(lq(mu, sigma, 0.1), lq(mu, sigma, 0.5), lq(mu, sigma, 0.9), &p,
-                                      &info, &e) == PD_OK, "fit: %s", e.msg);
+    PD_EXPECT(pd_psd_from_d10_d50_d90(lq(mu, sigma, 0.1), lq(mu, sigma, 0.5), lq(mu, sigma, 0.9), &p, &info, &e) ==
+                  PD_OK,
+              "fit: %s", e.msg);
     PD_EXPECT_NEAR(p.mu_ln_m, mu, 1e-9, "mu from D10/D50/D90");
     PD_EXPECT_NEAR(p.sigma_ln, sigma, 1e-9, "sigma from D10/D50/D90");
     PD_EXPECT_NEAR(info.rms_ln_misfit, 0, 1e-9, "misfit of exact quantiles");
@@ -27,7 +28,8 @@ PD_TEST(psd, fit_recovers_known_lognormal)
     /* five quantiles given by number: the mass median lies 3 sigma^2 above the number median */
     const double q[5] = {0.05, 0.25, 0.5, 0.75, 0.95};
     double d[5];
-    for (int i = 0; i < 5; i++) d[i] = lq(mu, 0.6, q[i]);
+    for (int i = 0; i < 5; i++)
+        d[i] = lq(mu, 0.6, q[i]);
     PD_EXPECT(pd_psd_fit_quantiles(q, d, 5, PD_PSD_BY_NUMBER, &p, NULL, &e) == PD_OK, "%s", e.msg);
     PD_EXPECT_NEAR(p.sigma_ln, 0.6, 1e-9, "sigma from number quantiles");
     PD_EXPECT_NEAR(p.mu_ln_m, mu + 3 * 0.36, 1e-9, "Hatch-Choate mass median");
@@ -49,8 +51,7 @@ PD_TEST(psd, median_gsd_and_moments)
     PD_EXPECT_REL(pd_psd_quantile_m(&p, gsl_cdf_ugaussian_P(1.0)), 45e-6, 1e-9, "d84 = d50 gsd");
     PD_EXPECT_REL(pd_psd_sauter_m(&p), 30e-6 * exp(-0.5 * log(1.5) * log(1.5)), 1e-12, "d32");
     PD_EXPECT(pd_psd_from_median_gsd(30e-6, 0.9, &p, &e) == PD_EINVAL, "gsd < 1 accepted");
-    PD_EXPECT(pd_psd_from_d10_d50_d90(30e-6, 20e-6, 40e-6, &p, NULL, &e) == PD_EINVAL,
-              "D50 < D10 accepted");
+    PD_EXPECT(pd_psd_from_d10_d50_d90(30e-6, 20e-6, 40e-6, &p, NULL, &e) == PD_EINVAL, "D50 < D10 accepted");
 }
 
 PD_TEST(psd, paper_powders_fit_and_flags)
@@ -60,17 +61,13 @@ PD_TEST(psd, paper_powders_fit_and_flags)
     pd_psd_fit_info info;
     pd_error e;
     PD_EXPECT(pd_psd_from_d10_d50_d90(1.5e-6, 6.5e-6, 15e-6, &p, &info, &e) == PD_OK, "%s", e.msg);
-    PD_EXPECT(info.warnings & PD_PSD_WARN_NOT_LOGNORMAL, "Sn misfit %.3f not flagged",
-              info.max_rel_misfit);
-    pd_test_note(t, "Sn: mass median %.2f um, sigma_g %.2f, d32 %.2f um, misfit %.0f %%",
-                 exp(p.mu_ln_m) * 1e6, exp(p.sigma_ln), pd_psd_sauter_m(&p) * 1e6,
-                 100 * info.max_rel_misfit);
+    PD_EXPECT(info.warnings & PD_PSD_WARN_NOT_LOGNORMAL, "Sn misfit %.3f not flagged", info.max_rel_misfit);
+    pd_test_note(t, "Sn: mass median %.2f um, sigma_g %.2f, d32 %.2f um, misfit %.0f %%", exp(p.mu_ln_m) * 1e6,
+                 exp(p.sigma_ln), pd_psd_sauter_m(&p) * 1e6, 100 * info.max_rel_misfit);
     PD_EXPECT(pd_psd_from_d10_d50_d90(22e-6, 32e-6, 41e-6, &p, &info, &e) == PD_OK, "%s", e.msg);
-    PD_EXPECT(!(info.warnings & PD_PSD_WARN_NOT_LOGNORMAL), "Cu flagged, misfit %.3f",
-              info.max_rel_misfit);
-    pd_test_note(t, "Cu: mass median %.2f um, sigma_g %.3f, d32 %.2f um, misfit %.1f %%",
-                 exp(p.mu_ln_m) * 1e6, exp(p.sigma_ln), pd_psd_sauter_m(&p) * 1e6,
-                 100 * info.max_rel_misfit);
+    PD_EXPECT(!(info.warnings & PD_PSD_WARN_NOT_LOGNORMAL), "Cu flagged, misfit %.3f", info.max_rel_misfit);
+    pd_test_note(t, "Cu: mass median %.2f um, sigma_g %.3f, d32 %.2f um, misfit %.1f %%", exp(p.mu_ln_m) * 1e6,
+                 exp(p.sigma_ln), pd_psd_sauter_m(&p) * 1e6, 100 * info.max_rel_misfit);
     double rho;
     PD_EXPECT(pd_psd_paper_powder("Cu", &p, &rho, NULL, &e) == PD_OK, "%s", e.msg);
     PD_EXPECT_NEAR(rho, 8960, 1e-9, "Cu density");
@@ -93,8 +90,7 @@ PD_TEST(psd, nodes_carry_exact_fractions)
             n_below += nd[i].number_fraction;
         }
         PD_EXPECT(i == 0 || nd[i].diameter_m > nd[i - 1].diameter_m, "diameters not increasing");
-        PD_EXPECT(nd[i].diameter_m >= nd[i].d_lo_m && nd[i].diameter_m <= nd[i].d_hi_m,
-                  "node %d outside its slice", i);
+        PD_EXPECT(nd[i].diameter_m >= nd[i].d_lo_m && nd[i].diameter_m <= nd[i].d_hi_m, "node %d outside its slice", i);
     }
     PD_EXPECT_NEAR(sm, 1, 1e-12, "mass fractions sum");
     PD_EXPECT_NEAR(sa, 1, 1e-12, "area fractions sum");
@@ -119,7 +115,8 @@ PD_TEST(psd, integrate_step_probability)
     pd_error e;
     const size_t n = 64;
     PD_EXPECT(pd_psd_nodes(&p, n, nd, &e) == PD_OK, "%s", e.msg);
-    for (size_t i = 0; i < n; i++) pr[i] = nd[i].diameter_m > 25e-6 ? 1.0 : 0.0;
+    for (size_t i = 0; i < n; i++)
+        pr[i] = nd[i].diameter_m > 25e-6 ? 1.0 : 0.0;
     pd_psd_deposit dep;
     PD_EXPECT(pd_psd_integrate(nd, n, pr, &dep, &e) == PD_OK, "%s", e.msg);
     double zs = log(25.0 / 20.0) / 0.45;

@@ -96,10 +96,14 @@ static void *submit_main(void *arg)
         pd_error err = {{0}};
         memset(&pt, 0, sizeof pt);
         key_of((n * 7 + s->id * 3) % N_KEYS, &pt.key); /* every key twice, in a different order per thread */
-        if (pd_pool_submit(s->pool, &pt, 1, NULL, NULL, 0, &err) != PD_OK) s->other++;
-        else if (pt.outcome == PD_SUBMIT_QUEUED) s->queued++;
-        else if (pt.outcome == PD_SUBMIT_JOINED) s->joined++;
-        else s->other++;
+        if (pd_pool_submit(s->pool, &pt, 1, NULL, NULL, 0, &err) != PD_OK)
+            s->other++;
+        else if (pt.outcome == PD_SUBMIT_QUEUED)
+            s->queued++;
+        else if (pt.outcome == PD_SUBMIT_JOINED)
+            s->joined++;
+        else
+            s->other++;
         snprintf(s->job_ids[n], sizeof s->job_ids[n], "%s", pt.job_id);
     }
     return NULL;
@@ -245,11 +249,13 @@ PD_TEST(race, cancel_finish_and_shutdown_at_once)
     sleep_ms(20); /* let the three workers pick up their first solves */
     canceller cs[2] = {{pool, ids, 0, N_KEYS / 2, &f}, {pool, ids, N_KEYS / 2, N_KEYS, &f}};
     pthread_t th[2];
-    for (int i = 0; i < 2; i++) pthread_create(&th[i], NULL, cancel_main, &cs[i]);
+    for (int i = 0; i < 2; i++)
+        pthread_create(&th[i], NULL, cancel_main, &cs[i]);
     /* and a shutdown racing the cancellers */
     sleep_ms(5);
     pd_pool_shutdown(pool);
-    for (int i = 0; i < 2; i++) pthread_join(th[i], NULL);
+    for (int i = 0; i < 2; i++)
+        pthread_join(th[i], NULL);
     pd_pool_shutdown(pool); /* twice is allowed */
     pd_pool_free(pool);
     PD_EXPECT(atomic_load(&f.calls) <= N_KEYS, "solves: %d", atomic_load(&f.calls));
@@ -288,8 +294,7 @@ static void *writer_main(void *arg)
             snprintf(w->msg, sizeof w->msg, "%s", err.msg);
         }
         /* read another writer's row (present or not) */
-        pd_cache_key_make("pa6", "1", "race-test", "coarse", 1000.0 + 10 * i, 30e-6, 300.0 + (w->id + 1) % 4, &k,
-                          &err);
+        pd_cache_key_make("pa6", "1", "race-test", "coarse", 1000.0 + 10 * i, 30e-6, 300.0 + (w->id + 1) % 4, &k, &err);
         if (pd_cache_get(c, &k, &got, &found, &err) != PD_OK) {
             w->failed++;
             snprintf(w->msg, sizeof w->msg, "%s", err.msg);
@@ -316,8 +321,10 @@ PD_TEST(race, cache_connections_write_one_file_at_once)
         w[i].id = i;
         pthread_create(&th[i], NULL, writer_main, &w[i]);
     }
-    for (int i = 0; i < 4; i++) pthread_join(th[i], NULL);
-    for (int i = 0; i < 4; i++) PD_EXPECT(w[i].failed == 0, "writer %d: %d failures (%s)", i, w[i].failed, w[i].msg);
+    for (int i = 0; i < 4; i++)
+        pthread_join(th[i], NULL);
+    for (int i = 0; i < 4; i++)
+        PD_EXPECT(w[i].failed == 0, "writer %d: %d failures (%s)", i, w[i].failed, w[i].msg);
     sqlite3_stmt *st = NULL;
     sqlite3_prepare_v2(pd_cache_db(c), "SELECT COUNT(*) FROM results", -1, &st, NULL);
     long rows = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_int64(st, 0) : -1;

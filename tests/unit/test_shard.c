@@ -120,8 +120,8 @@ static void merge_rules(pd_test_ctx *t, const char *dir)
 
     /* Again: nothing new. */
     rc = pd_shard_merge(c, paths, 3, PD_SOLVER_MODEL_VERSION, versions, NULL, &st, &err);
-    PD_EXPECT(rc == PD_OK && st.added == 0 && st.kept == n, "second merge: %s added %ld kept %ld", err.msg,
-              st.added, st.kept);
+    PD_EXPECT(rc == PD_OK && st.added == 0 && st.kept == n, "second merge: %s added %ld kept %ld", err.msg, st.added,
+              st.kept);
     PD_EXPECT(dump_db(into, &b) == 0 && a.len == b.len && memcmp(a.text, b.text, a.len) == 0,
               "second merge changed rows");
 

@@ -12,8 +12,8 @@
 
 /* Uniaxial stress at constant true strain rate from the current point to strain `to` in steps of de,
  * recording sigma_zz (MPa) at the strains in at[] (n_at of them, in the order they are reached). */
-static int ramp(const pd_tnm_params *p, pd_tnm_point *pt, double to, double rate, double de,
-                const double *at, double *out, int n_at)
+static int ramp(const pd_tnm_params *p, pd_tnm_point *pt, double to, double rate, double de, const double *at,
+                double *out, int n_at)
 {
     pd_error err;
     double from = pt->ax_log_strain;
@@ -23,15 +23,15 @@ static int ramp(const pd_tnm_params *p, pd_tnm_point *pt, double to, double rate
     for (long i = 1; i <= n; i++) {
         double ax = from + i * step;
         if (pd_tnm_uniaxial_step(p, pt, ax, fabs(step) / rate, &err)) return -1;
-        while (k < n_at && fabs(ax - at[k]) < 0.5 * fabs(step)) out[k++] = pt->sigma_pa[4] / MPA;
+        while (k < n_at && fabs(ax - at[k]) < 0.5 * fabs(step))
+            out[k++] = pt->sigma_pa[4] / MPA;
     }
     return k == n_at ? 0 : -1;
 }
 
 static double det3(const double a[9])
 {
-    return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) +
-           a[2] * (a[3] * a[7] - a[4] * a[6]);
+    return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) + a[2] * (a[3] * a[7] - a[4] * a[6]);
 }
 
 static void mul3(const double a[9], const double b[9], double r[9])
@@ -44,7 +44,8 @@ static void mul3(const double a[9], const double b[9], double r[9])
 static void transpose3(const double a[9], double r[9])
 {
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) r[3 * j + i] = a[3 * i + j];
+        for (int j = 0; j < 3; j++)
+            r[3 * j + i] = a[3 * i + j];
 }
 
 /* Rotation by angle phi about the unit axis n (Rodrigues). */
@@ -56,7 +57,8 @@ static void rotation(double phi, double nx, double ny, double nz, double q[9])
     nz /= l;
     double n[3] = {nx, ny, nz};
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) q[3 * i + j] = (i == j ? c : 0.0) + (1 - c) * n[i] * n[j];
+        for (int j = 0; j < 3; j++)
+            q[3 * i + j] = (i == j ? c : 0.0) + (1 - c) * n[i] * n[j];
     q[1] -= s * nz;
     q[2] += s * ny;
     q[3] += s * nz;
@@ -94,7 +96,8 @@ static void hyperelastic_sum(const pd_tnm_params *p, const double f[9], double s
     double J = det3(f), ft[9], b[9], bb[9];
     transpose3(f, ft);
     mul3(f, ft, b);
-    for (int i = 0; i < 9; i++) b[i] *= pow(J, -2.0 / 3.0);
+    for (int i = 0; i < 9; i++)
+        b[i] *= pow(J, -2.0 / 3.0);
     mul3(b, b, bb);
     double i1 = b[0] + b[4] + b[8], i2 = 0.5 * (i1 * i1 - (bb[0] + bb[4] + bb[8]));
     double lam = sqrt(i1 / 3.0), l0 = pd_tnm_inv_langevin(1.0 / p->lambda_lock);
@@ -117,9 +120,11 @@ PD_TEST(tnm, stress_free_reference)
     double f[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, sig[9];
     for (int k = 0; k < 3; k++) {
         PD_EXPECT(pd_tnm_update(&p, f, 1e-3, &s, sig) == PD_OK, "update at F = I");
-        for (int i = 0; i < 9; i++) PD_EXPECT_NEAR(sig[i], 0.0, 1e-6, "sigma(F = I), Pa");
+        for (int i = 0; i < 9; i++)
+            PD_EXPECT_NEAR(sig[i], 0.0, 1e-6, "sigma(F = I), Pa");
         PD_EXPECT(pd_tnm_update_axi(&p, f, 1e-3, &s, sig) == PD_OK, "axi update at F = I");
-        for (int i = 0; i < 9; i++) PD_EXPECT_NEAR(sig[i], 0.0, 1e-6, "axi sigma(F = I), Pa");
+        for (int i = 0; i < 9; i++)
+            PD_EXPECT_NEAR(sig[i], 0.0, 1e-6, "axi sigma(F = I), Pa");
     }
     PD_EXPECT_NEAR(s.dissipated_j_m3, 0.0, 1e-12, "no dissipation at F = I");
     PD_EXPECT_NEAR(s.mu_b_pa, p.mu_bi_pa, 1e-6, "mu_B unchanged");
@@ -162,13 +167,15 @@ PD_TEST(tnm, no_flow_degeneracy)
         general_f(tf, f); /* ramp, then hold */
         PD_EXPECT(pd_tnm_update(&p, f, 0.1, &s, sig) == PD_OK, "update");
         hyperelastic_sum(&p, f, want);
-        for (int k = 0; k < 9; k++) PD_EXPECT_NEAR(sig[k], want[k], 1e-10 * 1e9 + 1e-10 * fabs(want[k]), "sigma");
+        for (int k = 0; k < 9; k++)
+            PD_EXPECT_NEAR(sig[k], want[k], 1e-10 * 1e9 + 1e-10 * fabs(want[k]), "sigma");
         PD_EXPECT(max_abs_diff(s.fv_a, eye, 9) < 1e-12 && max_abs_diff(s.fv_b, eye, 9) < 1e-12, "Fv stays I");
         /* axisymmetric path on a block deformation */
         double fa[9] = {f[0], f[1], 0, f[3], f[4], 0, 0, 0, f[8]};
         PD_EXPECT(pd_tnm_update_axi(&p, fa, 0.1, &sa, sig) == PD_OK, "axi update");
         hyperelastic_sum(&p, fa, want);
-        for (int k = 0; k < 9; k++) PD_EXPECT_NEAR(sig[k], want[k], 1e-10 * 1e9 + 1e-10 * fabs(want[k]), "axi sigma");
+        for (int k = 0; k < 9; k++)
+            PD_EXPECT_NEAR(sig[k], want[k], 1e-10 * 1e9 + 1e-10 * fabs(want[k]), "axi sigma");
     }
     PD_EXPECT_NEAR(s.dissipated_j_m3, 0.0, 1e-9, "no dissipation without flow");
 }
@@ -240,20 +247,24 @@ PD_TEST(tnm, pressure_dependence)
     pd_tnm_point pt;
     pd_tnm_point_init(&p, &pt);
     PD_EXPECT(ramp(&p, &pt, 0.2, 1e-2, 1e-4, at_t, g, 3) == 0, "tension ramp");
-    for (int k = 0; k < 3; k++) PD_EXPECT_REL(g[k], tens[k], 0.003, "T8 tension (MPa)");
+    for (int k = 0; k < 3; k++)
+        PD_EXPECT_REL(g[k], tens[k], 0.003, "T8 tension (MPa)");
     pd_tnm_point_init(&p, &pt);
     PD_EXPECT(ramp(&p, &pt, -0.2, 1e-2, 1e-4, at_c, g, 3) == 0, "compression ramp");
-    for (int k = 0; k < 3; k++) PD_EXPECT_REL(g[k], comp[k], 0.003, "T8 compression, a = 0.073 (MPa)");
+    for (int k = 0; k < 3; k++)
+        PD_EXPECT_REL(g[k], comp[k], 0.003, "T8 compression, a = 0.073 (MPa)");
     p.a_pressure = 0;
     pd_tnm_point_init(&p, &pt);
     PD_EXPECT(ramp(&p, &pt, -0.2, 1e-2, 1e-4, at_c, g0, 3) == 0, "compression ramp a = 0");
-    for (int k = 0; k < 3; k++) PD_EXPECT_REL(g0[k], comp0[k], 0.003, "T8 compression, a = 0 (MPa)");
+    for (int k = 0; k < 3; k++)
+        PD_EXPECT_REL(g0[k], comp0[k], 0.003, "T8 compression, a = 0 (MPa)");
     pd_tnm_point_init(&p, &pt);
     PD_EXPECT(ramp(&p, &pt, 0.2, 1e-2, 1e-4, at_t, g0, 3) == 0, "tension ramp a = 0");
     pd_tnm_params_uhmwpe(&p);
     pd_tnm_point_init(&p, &pt);
     PD_EXPECT(ramp(&p, &pt, 0.2, 1e-2, 1e-4, at_t, g, 3) == 0, "tension ramp");
-    for (int k = 0; k < 3; k++) PD_EXPECT_REL(g0[k], g[k], 1e-12, "tension independent of a (R(p) = 0)");
+    for (int k = 0; k < 3; k++)
+        PD_EXPECT_REL(g0[k], g[k], 1e-12, "tension independent of a (R(p) = 0)");
 }
 
 /* ---- T9: dissipation never negative, and stress power = delta psi + dissipation ---- */
@@ -274,17 +285,30 @@ PD_TEST(tnm, dissipation_nonnegative_and_balance)
         /* per reference volume: J sigma : D dt = P : dF, trapezoid with P = J sigma F^-T */
         double fi[9], pm[9], pp[9], gi[9];
         /* F^-T by cofactors */
-        fi[0] = f[4] * f[8] - f[5] * f[7]; fi[1] = f[5] * f[6] - f[3] * f[8]; fi[2] = f[3] * f[7] - f[4] * f[6];
-        fi[3] = f[2] * f[7] - f[1] * f[8]; fi[4] = f[0] * f[8] - f[2] * f[6]; fi[5] = f[1] * f[6] - f[0] * f[7];
-        fi[6] = f[1] * f[5] - f[2] * f[4]; fi[7] = f[2] * f[3] - f[0] * f[5]; fi[8] = f[0] * f[4] - f[1] * f[3];
+        fi[0] = f[4] * f[8] - f[5] * f[7];
+        fi[1] = f[5] * f[6] - f[3] * f[8];
+        fi[2] = f[3] * f[7] - f[4] * f[6];
+        fi[3] = f[2] * f[7] - f[1] * f[8];
+        fi[4] = f[0] * f[8] - f[2] * f[6];
+        fi[5] = f[1] * f[6] - f[0] * f[7];
+        fi[6] = f[1] * f[5] - f[2] * f[4];
+        fi[7] = f[2] * f[3] - f[0] * f[5];
+        fi[8] = f[0] * f[4] - f[1] * f[3];
         const double *g = fprev;
-        gi[0] = g[4] * g[8] - g[5] * g[7]; gi[1] = g[5] * g[6] - g[3] * g[8]; gi[2] = g[3] * g[7] - g[4] * g[6];
-        gi[3] = g[2] * g[7] - g[1] * g[8]; gi[4] = g[0] * g[8] - g[2] * g[6]; gi[5] = g[1] * g[6] - g[0] * g[7];
-        gi[6] = g[1] * g[5] - g[2] * g[4]; gi[7] = g[2] * g[3] - g[0] * g[5]; gi[8] = g[0] * g[4] - g[1] * g[3];
+        gi[0] = g[4] * g[8] - g[5] * g[7];
+        gi[1] = g[5] * g[6] - g[3] * g[8];
+        gi[2] = g[3] * g[7] - g[4] * g[6];
+        gi[3] = g[2] * g[7] - g[1] * g[8];
+        gi[4] = g[0] * g[8] - g[2] * g[6];
+        gi[5] = g[1] * g[6] - g[0] * g[7];
+        gi[6] = g[1] * g[5] - g[2] * g[4];
+        gi[7] = g[2] * g[3] - g[0] * g[5];
+        gi[8] = g[0] * g[4] - g[1] * g[3];
         /* cofactor matrix = J F^-T, so P = sigma * cof(F) */
         mul3(sig, fi, pp);
         mul3(sprev, gi, pm);
-        for (int k = 0; k < 9; k++) work += 0.5 * (pp[k] + pm[k]) * (f[k] - fprev[k]);
+        for (int k = 0; k < 9; k++)
+            work += 0.5 * (pp[k] + pm[k]) * (f[k] - fprev[k]);
         memcpy(fprev, f, sizeof fprev);
         memcpy(sprev, sig, sizeof sprev);
     }
@@ -383,7 +407,8 @@ PD_TEST(tnm, book_example)
         pd_tnm_point_init(&p, &pt);
         double g[5];
         PD_EXPECT(ramp(&p, &pt, 0.2, 0.02, 2e-5, at, g, 5) == 0, "load");
-        for (int k = 0; k < 5; k++) PD_EXPECT_REL(g[k], want[m][k], 0.003, "T12 sigma on loading (MPa)");
+        for (int k = 0; k < 5; k++)
+            PD_EXPECT_REL(g[k], want[m][k], 0.003, "T12 sigma on loading (MPa)");
         /* unload to 0 in 10 s, locate the zero crossing */
         pd_error err;
         double de = 2e-5, zero = -1;
@@ -493,7 +518,8 @@ PD_TEST(tnm, axi_equals_full_fast_paths)
         double f[9] = {exp(er), g, 0, 0, exp(ez), 0, 0, 0, exp(er)}, sig[9], sig_a[9];
         PD_EXPECT(pd_tnm_update(&p, f, 1e-7, &s, sig) == PD_OK, "full update");
         PD_EXPECT(pd_tnm_update_axi(&p, f, 1e-7, &sa, sig_a) == PD_OK, "axi update");
-        PD_EXPECT(max_abs_diff(sig, sig_a, 9) < 1e-2, "axi sigma = full sigma (diff %g Pa)", max_abs_diff(sig, sig_a, 9));
+        PD_EXPECT(max_abs_diff(sig, sig_a, 9) < 1e-2, "axi sigma = full sigma (diff %g Pa)",
+                  max_abs_diff(sig, sig_a, 9));
         PD_EXPECT(max_abs_diff(s.fv_a, sa.fv_a, 9) < 1e-11, "axi Fv_A = full Fv_A");
         if (fabs(sig[4]) > smax) smax = fabs(sig[4]);
     }
@@ -509,8 +535,10 @@ PD_TEST(tnm, large_step_stability)
     static const double at[4] = {-0.05, -0.1, -0.3, -0.5};
     for (int set = 0; set < 2; set++) {
         pd_tnm_params p;
-        if (set == 0) pd_tnm_params_uhmwpe(&p);
-        else pd_tnm_params_pa6_provisional(&p);
+        if (set == 0)
+            pd_tnm_params_uhmwpe(&p);
+        else
+            pd_tnm_params_pa6_provisional(&p);
         double worst = 0;
         for (int r = 0; r < 5; r++) {
             double ref[4], got[4];
@@ -518,8 +546,7 @@ PD_TEST(tnm, large_step_stability)
             pd_tnm_point_init(&p, &pt);
             PD_EXPECT(ramp(&p, &pt, -0.5, rates[r], 2e-4, at, ref, 4) == 0, "reference ramp");
             pd_tnm_point_init(&p, &pt);
-            PD_EXPECT(ramp(&p, &pt, -0.5, rates[r], 0.05, at, got, 4) == 0, "ramp with 0.05 steps at %g /s",
-                      rates[r]);
+            PD_EXPECT(ramp(&p, &pt, -0.5, rates[r], 0.05, at, got, 4) == 0, "ramp with 0.05 steps at %g /s", rates[r]);
             for (int k = 0; k < 4; k++) {
                 PD_EXPECT(isfinite(got[k]), "finite");
                 double e = fabs(got[k] - ref[k]) / fabs(ref[k]);
@@ -527,8 +554,8 @@ PD_TEST(tnm, large_step_stability)
                 PD_EXPECT_REL(got[k], ref[k], 0.01, "sigma with 0.05 steps vs converged (MPa)");
             }
         }
-        pd_test_note(t, "%s: worst error with 0.05 strain steps, 1e-3..1e9 /s: %.2f %%",
-                     set ? "pa6" : "uhmwpe", 100 * worst);
+        pd_test_note(t, "%s: worst error with 0.05 strain steps, 1e-3..1e9 /s: %.2f %%", set ? "pa6" : "uhmwpe",
+                     100 * worst);
     }
 }
 
@@ -555,7 +582,10 @@ PD_TEST(tnm, rate_sensitivity_per_decade)
 }
 
 /* ---- T17: inverse Langevin approximation within its stated error (0.085 %) ---- */
-static double langevin(double x) { return x < 1e-6 ? x / 3.0 : 1.0 / tanh(x) - 1.0 / x; }
+static double langevin(double x)
+{
+    return x < 1e-6 ? x / 3.0 : 1.0 / tanh(x) - 1.0 / x;
+}
 
 PD_TEST(tnm, inverse_langevin_accuracy)
 {
@@ -566,8 +596,10 @@ PD_TEST(tnm, inverse_langevin_accuracy)
         double lo = 0, hi = 1e9;
         for (int it = 0; it < 200; it++) {
             double fx = langevin(x) - y, sh = 1.0 / sinh(x);
-            if (fx > 0) hi = x;
-            else lo = x;
+            if (fx > 0)
+                hi = x;
+            else
+                lo = x;
             double d = 1.0 / (x * x) - sh * sh, xn = x - fx / d;
             if (!(xn > lo && xn < hi)) xn = 0.5 * (lo + (hi < 1e8 ? hi : 2 * lo + 1));
             if (fabs(xn - x) < 1e-15 * x) break;

@@ -58,8 +58,8 @@ PD_TEST(tnm_driver, program_hold_relaxes)
 {
     pd_tnm_params p;
     pd_tnm_params_uhmwpe(&p);
-    pd_tnm_program prog = {.rate_per_s = 1e-2, .strain_to = -0.05, .hold_s = 1e4, .max_dstrain = 1e-4,
-                           .hold_steps_per_decade = 400};
+    pd_tnm_program prog = {
+        .rate_per_s = 1e-2, .strain_to = -0.05, .hold_s = 1e4, .max_dstrain = 1e-4, .hold_steps_per_decade = 400};
     rec *r = calloc(1, sizeof *r);
     pd_error err;
     PD_EXPECT(pd_tnm_run_uniaxial(&p, &prog, record, r, &err) == PD_OK, "%s", err.msg);
@@ -82,7 +82,8 @@ PD_TEST(tnm_driver, paths_match_the_uniaxial_driver)
     PD_EXPECT(pd_tnm_run_path(&p, tp, eps, 3, 1, 1e-4, record, a, &err) == PD_OK, "%s", err.msg);
     pd_tnm_point pt;
     pd_tnm_point_init(&p, &pt);
-    for (int i = 1; i <= 3000; i++) PD_EXPECT(pd_tnm_uniaxial_step(&p, &pt, -1e-4 * i, 1e-7, &err) == PD_OK, "%s", err.msg);
+    for (int i = 1; i <= 3000; i++)
+        PD_EXPECT(pd_tnm_uniaxial_step(&p, &pt, -1e-4 * i, 1e-7, &err) == PD_OK, "%s", err.msg);
     for (int i = 1; i <= 2000; i++)
         PD_EXPECT(pd_tnm_uniaxial_step(&p, &pt, -0.3 + 1e-4 * i, 1e-7, &err) == PD_OK, "%s", err.msg);
     const pd_tnm_sample *e = &a->s[a->n - 1];
@@ -113,8 +114,8 @@ PD_TEST(tnm_driver, cli_stress_strain_csv)
     int fd = mkstemp(out);
     PD_EXPECT(fd >= 0, "mkstemp");
     close(fd);
-    snprintf(cmd, sizeof cmd, "%s stress-strain --material uhmwpe --rate 1e-2 --strain -0.2 --unload --step 1e-4 --out %s",
-             bin, out);
+    snprintf(cmd, sizeof cmd,
+             "%s stress-strain --material uhmwpe --rate 1e-2 --strain -0.2 --unload --step 1e-4 --out %s", bin, out);
     PD_EXPECT(system(cmd) == 0, "%s failed", cmd);
     FILE *fp = fopen(out, "r");
     PD_EXPECT(fp != NULL, "output file");
