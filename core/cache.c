@@ -14,12 +14,6 @@ enum {
     ST_PUT,
     ST_LIST_V,
     ST_LIST_ALL,
-    ST_V_LO,
-    ST_V_HI,
-    ST_RHO_LO,
-    ST_RHO_HI,
-    ST_D_LO,
-    ST_D_HI,
     ST_DATA_VERSION,
     ST_COUNT
 };
@@ -45,12 +39,6 @@ static const char *const sql[ST_COUNT] = {
                   " AND velocity_m_s=?5 ORDER BY velocity_m_s, density_kg_m3, diameter_nm",
     [ST_LIST_ALL] = "SELECT velocity_m_s, density_kg_m3, diameter_nm, " RESULT_COLS " FROM results WHERE " KEY_WHERE
                     " ORDER BY velocity_m_s, density_kg_m3, diameter_nm",
-    [ST_V_LO] = "SELECT MAX(velocity_m_s) FROM results WHERE " KEY_WHERE " AND velocity_m_s<=?5",
-    [ST_V_HI] = "SELECT MIN(velocity_m_s) FROM results WHERE " KEY_WHERE " AND velocity_m_s>=?5",
-    [ST_RHO_LO] = "SELECT MAX(density_kg_m3) FROM results WHERE " KEY_WHERE " AND density_kg_m3<=?5",
-    [ST_RHO_HI] = "SELECT MIN(density_kg_m3) FROM results WHERE " KEY_WHERE " AND density_kg_m3>=?5",
-    [ST_D_LO] = "SELECT MAX(diameter_nm) FROM results WHERE " KEY_WHERE " AND diameter_nm<=?5",
-    [ST_D_HI] = "SELECT MIN(diameter_nm) FROM results WHERE " KEY_WHERE " AND diameter_nm>=?5",
     [ST_DATA_VERSION] = "PRAGMA data_version",
 };
 
@@ -292,35 +280,6 @@ pd_status pd_cache_list(pd_cache *c, const pd_cache_key *like, long velocity_m_s
         rc = pd_fail(err, PD_EIO, "cache listing failed: %s", sqlite3_errmsg(c->db));
     done_with(st);
     return rc;
-}
-
-static pd_status axis(pd_cache *c, int which, const pd_cache_key *k, long value, long *out, pd_error *err)
-{
-    sqlite3_stmt *st = c->st[which];
-    pd_status rc = PD_OK;
-    bind_ids(st, k);
-    sqlite3_bind_int64(st, 5, value);
-    int s = sqlite3_step(st);
-    *out = -1;
-    if (s == SQLITE_ROW && sqlite3_column_type(st, 0) != SQLITE_NULL)
-        *out = (long)sqlite3_column_int64(st, 0);
-    else if (s != SQLITE_ROW && s != SQLITE_DONE)
-        rc = pd_fail(err, PD_EIO, "cache bracket lookup failed: %s", sqlite3_errmsg(c->db));
-    done_with(st);
-    return rc;
-}
-
-pd_status pd_cache_bracket_find(pd_cache *c, const pd_cache_key *k, pd_cache_bracket *b, pd_error *err)
-{
-    pd_status rc;
-    if ((rc = axis(c, ST_V_LO, k, k->velocity_m_s, &b->velocity_lo, err)) ||
-        (rc = axis(c, ST_V_HI, k, k->velocity_m_s, &b->velocity_hi, err)) ||
-        (rc = axis(c, ST_RHO_LO, k, k->density_kg_m3, &b->density_lo, err)) ||
-        (rc = axis(c, ST_RHO_HI, k, k->density_kg_m3, &b->density_hi, err)) ||
-        (rc = axis(c, ST_D_LO, k, k->diameter_nm, &b->diameter_lo, err)) ||
-        (rc = axis(c, ST_D_HI, k, k->diameter_nm, &b->diameter_hi, err)))
-        return rc;
-    return PD_OK;
 }
 
 pd_status pd_cache_transaction(pd_cache *c, pd_status (*fn)(void *ctx, pd_error *err), void *ctx, pd_error *err)

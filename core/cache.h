@@ -85,12 +85,11 @@ typedef int (*pd_cache_row_fn)(void *ctx, const pd_cache_key *k, const pd_cache_
 pd_status pd_cache_list(pd_cache *c, const pd_cache_key *like, long velocity_m_s, pd_cache_row_fn fn, void *ctx,
                         pd_error *err);
 
-/* For interpolation: the nearest cached values on each axis at or below (lo) and at or above (hi) the
- * key's value, among rows with the same substrate, versions and mesh. -1 where there is none. */
+/* The box of an interpolation: on each axis the grid values at or below (lo) and at or above (hi) the key's
+ * value, taken from a precomputed grid's axes (jobs.h, pd_job_map_grids), never from whatever the cache holds. */
 typedef struct pd_cache_bracket {
     long velocity_lo, velocity_hi, density_lo, density_hi, diameter_lo, diameter_hi;
 } pd_cache_bracket;
-pd_status pd_cache_bracket_find(pd_cache *c, const pd_cache_key *k, pd_cache_bracket *out, pd_error *err);
 
 /* Run fn inside one BEGIN IMMEDIATE transaction on the cache connection (commit on PD_OK, else roll
  * back). For batched writes: `polydep merge`, job records. */

@@ -194,6 +194,64 @@ pd_status pd_job_unfinished(pd_cache *c, pd_job_row **rows, size_t *n, pd_error 
     return rc;
 }
 
+static size_t axis_from(const cJSON *a, long *out)
+{
+    size_t n = 0;
+    for (const cJSON *v = cJSON_IsArray(a) ? a->child : NULL; v && n < PD_JOB_AXIS_MAX; v = v->next)
+        if (cJSON_IsNumber(v)) {
+            size_t j = n++;
+            for (; j > 0 && out[j - 1] > (long)v->valuedouble; j--) out[j] = out[j - 1]; /* insertion: ascending */
+            out[j] = (long)v->valuedouble;
+        }
+    return n;
+}
+
+pd_status pd_job_map_grids(pd_cache *c, const pd_cache_key *like, pd_map_axes **grids, size_t *n, pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st;
+    *grids = NULL;
+    *n = 0;
+    pd_status rc =
+        prepare(db,
+                "SELECT spec FROM jobs WHERE kind = 'map' AND json_extract(spec, '$.process') IS NULL "
+                "AND json_extract(spec, '$.velocities_m_s') IS NOT NULL "
+                "AND json_extract(spec, '$.key.substrate') = ?1 AND json_extract(spec, '$.key.material_version') = ?2 "
+                "AND json_extract(spec, '$.key.solver_version') = ?3 AND json_extract(spec, '$.key.mesh') = ?4 "
+                "ORDER BY created_at DESC, rowid DESC LIMIT 16", /* PD_JOB_GRIDS_MAX */
+                &st, err);
+    if (rc) return rc;
+    sqlite3_bind_text(st, 1, like->substrate, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, like->material_version, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, like->solver_version, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 4, like->mesh, -1, SQLITE_STATIC);
+    int s;
+    while ((s = sqlite3_step(st)) == SQLITE_ROW) {
+        const char *text = (const char *)sqlite3_column_text(st, 0);
+        cJSON *spec = text ? cJSON_Parse(text) : NULL;
+        if (!spec) continue; /* a spec that does not parse names no grid */
+        if (!*grids && !(*grids = calloc(PD_JOB_GRIDS_MAX, sizeof **grids))) {
+            cJSON_Delete(spec);
+            rc = pd_fail(err, PD_ENOMEM, "out of memory reading the map grids");
+            break;
+        }
+        pd_map_axes *g = &(*grids)[*n];
+        g->nv = axis_from(cJSON_GetObjectItemCaseSensitive(spec, "velocities_m_s"), g->velocity_m_s);
+        g->nr = axis_from(cJSON_GetObjectItemCaseSensitive(spec, "densities_kg_m3"), g->density_kg_m3);
+        g->nd = axis_from(cJSON_GetObjectItemCaseSensitive(spec, "diameters_nm"), g->diameter_nm);
+        cJSON_Delete(spec);
+        if (g->nv && g->nr && g->nd && *n < PD_JOB_GRIDS_MAX) (*n)++;
+    }
+    if (rc == PD_OK && s != SQLITE_DONE) rc = pd_fail(err, PD_EIO, "map grid lookup failed: %s", sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    if (rc || !*n) {
+        free(*grids);
+        *grids = NULL;
+        *n = 0;
+    }
+    return rc;
+}
+
 pd_status pd_job_counts(pd_cache *c, long queued[2], long running[2], pd_error *err)
 {
     sqlite3 *db = pd_cache_db(c);
@@ -354,16 +412,19 @@ pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long vel
     sqlite3 *db = pd_cache_db(c);
     sqlite3_stmt *st;
     *spec = NULL;
-#define LATEST_MAP_SQL(match)                                                                                          \
+#define LATEST_MAP_SQL(match, order)                                                                                   \
     "SELECT spec FROM jobs WHERE kind = 'map' AND state != 'canceled' "                                                \
     "AND json_extract(spec, '$.key.substrate') = ?1 AND json_extract(spec, '$.key.material_version') = ?2 "            \
     "AND json_extract(spec, '$.key.solver_version') = ?3 AND json_extract(spec, '$.key.mesh') = ?4 " match             \
-    " ORDER BY created_at DESC, rowid DESC LIMIT 1"
+    " ORDER BY " order "created_at DESC, rowid DESC LIMIT 1"
     pd_status rc =
         prepare(db,
-                process ? LATEST_MAP_SQL("AND json_extract(spec, '$.process') = ?6")
+                process ? LATEST_MAP_SQL("AND json_extract(spec, '$.process') = ?6", "")
                         : LATEST_MAP_SQL("AND json_extract(spec, '$.process') IS NULL AND EXISTS "
-                                         "(SELECT 1 FROM json_each(spec, '$.velocities_m_s') WHERE value = ?5)"),
+                                         "(SELECT 1 FROM json_each(spec, '$.velocities_m_s') WHERE value <= ?5) AND "
+                                         "EXISTS (SELECT 1 FROM json_each(spec, '$.velocities_m_s') WHERE value >= ?5)",
+                                         "EXISTS (SELECT 1 FROM json_each(spec, '$.velocities_m_s') WHERE value = ?5) "
+                                         "DESC, "),
                 &st, err);
 #undef LATEST_MAP_SQL
     if (rc) return rc;

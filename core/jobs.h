@@ -49,10 +49,23 @@ char *pd_job_map_spec(const pd_cache_key *like, const long *velocity_m_s, size_t
                       size_t nr, const long *diameter_nm, size_t nd); /* free with cJSON_free */
 
 /* The spec of the newest map job whose key matches like (substrate, versions, mesh) and whose grid has
- * velocity_m_s (process NULL), or that was asked for those process settings (pd_powder_process_tag);
+ * velocity_m_s or brackets it between two of its velocity planes (process NULL; one that has it first), or that was asked for those process settings (pd_powder_process_tag);
  * *spec NULL when there is none (else malloc'd). */
 pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long velocity_m_s, const char *process,
                                  char **spec, pd_error *err);
+
+/* The axes of a precomputed velocity grid (a map job without process settings), in the cache's units. */
+#define PD_JOB_AXIS_MAX 64
+#define PD_JOB_GRIDS_MAX 16
+typedef struct pd_map_axes {
+    size_t nv, nr, nd;
+    long velocity_m_s[PD_JOB_AXIS_MAX], density_kg_m3[PD_JOB_AXIS_MAX], diameter_nm[PD_JOB_AXIS_MAX]; /* ascending */
+} pd_map_axes;
+
+/* The velocity grids that were asked for with like's substrate, versions and mesh (map jobs, newest first, at
+ * most PD_JOB_GRIDS_MAX): the boxes interpolation may use. *n is 0 when there is none; *grids malloc'd (free it)
+ * when *n > 0. */
+pd_status pd_job_map_grids(pd_cache *c, const pd_cache_key *like, pd_map_axes **grids, size_t *n, pd_error *err);
 
 /* Jobs still to finish, for /metrics: queued[kind] and running[kind], kind PD_JOB_POINT or PD_JOB_MAP (a
  * powder query's job is stored as a map row). */

@@ -294,11 +294,17 @@ static pd_status grid_fill_process(pd_server *srv, pd_cache *c, grid *g, pd_erro
     return rc;
 }
 
+/* A velocity map's cells: exact hits, else interpolated between the velocity planes (and cells) of a
+ * precomputed grid, as a point query in mode cached would be (a map at 273 m/s from the 200/300/400 m/s map). */
 static pd_status grid_fill(pd_server *srv, pd_cache *c, grid *g, pd_error *err)
 {
     pd_status rc = grid_axes(c, g, err);
     g->missing = 0;
+    g->interpolated = 0;
     if (rc == PD_OK && g->has_process) return grid_fill_process(srv, c, g, err);
+    pd_query q;
+    memset(&q, 0, sizeof q);
+    q.mode = PD_MODE_CACHED;
     for (size_t i = 0; rc == PD_OK && i < g->nr; i++)
         for (size_t j = 0; rc == PD_OK && j < g->nd; j++) {
             pd_cache_key k = g->like;
@@ -308,6 +314,14 @@ static pd_status grid_fill(pd_server *srv, pd_cache *c, grid *g, pd_error *err)
             pd_cache_result r;
             int found = 0;
             rc = pd_cache_get(c, &k, &r, &found, err);
+            if (rc == PD_OK && !found) {
+                pd_interp ip;
+                const char *source = NULL;
+                int hit = pd_predict_lookup(srv, c, &q, &k, &r, &source, &ip, err);
+                if (hit < 0) return pd_fail(err, PD_EIO, "%s", err->msg);
+                found = hit;
+                g->interpolated += (size_t)hit;
+            }
             g->eta[i][j] = found ? r.eta : NAN;
             if (found)
                 pd_cache_result_free(&r);
@@ -341,6 +355,7 @@ static cJSON *grid_json(const grid *g)
     cJSON_AddStringToObject(j, "layout", "eta[i_diameter][i_density]; null = not computed yet");
     cJSON_AddNumberToObject(j, "points", (double)(g->nr * g->nd));
     cJSON_AddNumberToObject(j, "missing", (double)g->missing);
+    cJSON_AddNumberToObject(j, "interpolated", (double)g->interpolated);
     if (g->has_process) {
         cJSON *vs = cJSON_AddArrayToObject(j, "velocity_m_s"); /* velocity_m_s[diameter][density] */
         for (size_t jd = 0; jd < g->nd; jd++) {
@@ -352,7 +367,6 @@ static cJSON *grid_json(const grid *g)
         cJSON_AddStringToObject(j, "velocity_layout",
                                 "velocity_m_s[i_diameter][i_density]: impact velocity from the nozzle model; eta is "
                                 "taken at it rounded to the cache's velocity step (0 below the solver's range)");
-        cJSON_AddNumberToObject(j, "interpolated", (double)g->interpolated);
         cJSON *pr = cJSON_AddObjectToObject(j, "process");
         if (pr) pd_powder_process_settings_json(pr, &g->proc);
     }

@@ -16,6 +16,7 @@
 #include "predict.h"
 #include "server.h"
 #include "solve.h"
+#include "jobs.h"
 #include "jsonutil.h"
 
 /* The largest cell interpolated across (the default map's spacing is 1 g/cm3, 5 um, 100 m/s). */
@@ -38,14 +39,22 @@ static double lerp_t(long x, long lo, long hi)
     return hi > lo ? (double)(x - lo) / (double)(hi - lo) : 0.0;
 }
 
-/* Trilinear interpolation in (velocity, density, diameter) over the cached box around k. 1 when done. */
-static int interpolate(pd_cache *c, const pd_cache_key *k, pd_cache_result *out, pd_interp *ip, pd_error *err)
+/* On an ascending axis a[0..n): the values at or below (lo) and at or above (hi) x. 0 when x is outside. */
+static int bracket_axis(const long *a, size_t n, long x, long *lo, long *hi)
 {
-    pd_cache_bracket b;
-    if (pd_cache_bracket_find(c, k, &b, err)) return 0;
-    if (b.velocity_lo < 0 || b.velocity_hi < 0 || b.density_lo < 0 || b.density_hi < 0 || b.diameter_lo < 0 ||
-        b.diameter_hi < 0)
-        return 0;
+    *lo = *hi = -1;
+    for (size_t i = 0; i < n; i++) {
+        if (a[i] <= x) *lo = a[i];
+        if (a[i] >= x && *hi < 0) *hi = a[i];
+    }
+    return *lo >= 0 && *hi >= 0;
+}
+
+/* Trilinear interpolation in (velocity, density, diameter) over box b around k, every corner cached. 1 when
+ * done. */
+static int interpolate_box(pd_cache *c, const pd_cache_key *k, pd_cache_bracket b, pd_cache_result *out,
+                           pd_interp *ip, pd_error *err)
+{
     if (b.velocity_hi - b.velocity_lo > INTERP_MAX_VELOCITY_M_S ||
         b.density_hi - b.density_lo > INTERP_MAX_DENSITY_KG_M3 ||
         b.diameter_hi - b.diameter_lo > INTERP_MAX_DIAMETER_NM)
@@ -96,6 +105,26 @@ static int interpolate(pd_cache *c, const pd_cache_key *k, pd_cache_result *out,
     ip->error_estimate = 0.5 * (hi - lo);
     ip->box = b;
     return 1;
+}
+
+/* Interpolation inside a precomputed grid: the box is a cell of the axes of a map job (newest first) that
+ * holds k, so an unrelated cached point never changes which corners are used. 1 when done. */
+static int interpolate(pd_cache *c, const pd_cache_key *k, pd_cache_result *out, pd_interp *ip, pd_error *err)
+{
+    pd_map_axes *grids = NULL;
+    size_t n = 0;
+    if (pd_job_map_grids(c, k, &grids, &n, err)) return 0;
+    int done = 0;
+    for (size_t i = 0; !done && i < n; i++) {
+        const pd_map_axes *g = &grids[i];
+        pd_cache_bracket b;
+        if (bracket_axis(g->velocity_m_s, g->nv, k->velocity_m_s, &b.velocity_lo, &b.velocity_hi) &&
+            bracket_axis(g->density_kg_m3, g->nr, k->density_kg_m3, &b.density_lo, &b.density_hi) &&
+            bracket_axis(g->diameter_nm, g->nd, k->diameter_nm, &b.diameter_lo, &b.diameter_hi))
+            done = interpolate_box(c, k, b, out, ip, err);
+    }
+    free(grids);
+    return done;
 }
 
 /* ---- rendering ---- */

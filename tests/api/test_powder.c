@@ -136,7 +136,7 @@ PD_TEST(api_powder, psd_query_job_then_cache_integrates_per_size_etas)
         double e = svc_num(cJSON_GetArrayItem(sizes, i), "eta");
         PD_EXPECT(e >= -0.01 && e <= 1, "eta of size %d is %g", i, e);
     }
-    PD_EXPECT(has_warning(j, "number_fraction_deposited"), "coarse-node warning: %s", r.body);
+    PD_EXPECT(has_warning(j, "finest size slice"), "coarse-node warning: %s", r.body);
 
     /* the powder shares the cache with point queries: the D50 node as a point, cached mode */
     char point[256];

@@ -75,18 +75,6 @@ PD_TEST(cache, keys_round_to_resolutions_and_upsert_replaces)
     seen[0] = 0, seen[1] = -1;
     PD_EXPECT(pd_cache_list(c, &k, -1, count_row, seen, &err) == PD_OK && seen[0] == 6, "list all: %ld", seen[0]);
 
-    k2 = k;
-    k2.density_kg_m3 = 7000;
-    k2.diameter_nm = 25000;
-    k2.velocity_m_s = 350;
-    pd_cache_bracket b;
-    PD_EXPECT(pd_cache_bracket_find(c, &k2, &b, &err) == PD_OK, "bracket");
-    PD_EXPECT(b.density_lo == 6000 && b.density_hi == 8000 && b.diameter_lo == 20000 && b.diameter_hi == 30000 &&
-                  b.velocity_lo == 300 && b.velocity_hi == 400,
-              "bracket %ld-%ld %ld-%ld %ld-%ld", b.density_lo, b.density_hi, b.diameter_lo, b.diameter_hi,
-              b.velocity_lo, b.velocity_hi);
-    k2.density_kg_m3 = 9000;
-    PD_EXPECT(pd_cache_bracket_find(c, &k2, &b, &err) == PD_OK && b.density_hi == -1, "no bracket above the grid");
     pd_cache_close(c);
     char cmd[128];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
