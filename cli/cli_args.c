@@ -1,9 +1,11 @@
 /* cli_args.c — option helpers for the polydep subcommands (cli_args.h). */
 #include "cli_args.h"
+#include "warnings.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 int pd_cli_number(const char *cmd, const char *opt, const char *val, double lo, double hi, double *out)
 {
@@ -151,12 +153,46 @@ void pd_cli_warnings_json(cJSON *arr, unsigned flags, int count, const char *(*s
 {
     for (int i = 0; i < count; i++) {
         if (!(flags & (1u << i))) continue;
-        const char *s = str(1u << i);
-        int dup = 0;
-        cJSON *it;
-        cJSON_ArrayForEach(it, arr) if (cJSON_IsString(it) && strcmp(it->valuestring, s) == 0) dup = 1;
-        if (!dup) cJSON_AddItemToArray(arr, cJSON_CreateString(s));
+        pd_warn_add(arr, str(1u << i));
     }
+}
+
+double pd_cli_monotonic_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+const char *const pd_cli_process_options[] = {"--gas",
+                                              "--nozzle",
+                                              "--pressure-mpa",
+                                              "--temperature-c",
+                                              "--standoff-mm",
+                                              "--ambient-kpa",
+                                              "--injection-m-s",
+                                              "--throat-mm",
+                                              "--exit-mm",
+                                              "--divergent-mm",
+                                              NULL};
+
+int pd_cli_option_value(const char *cmd, const char *opt, const char *val, const char *const *known,
+                        const char *const *also)
+{
+    int is_known = 0;
+    for (int i = 0; known[i]; i++)
+        if (strcmp(opt, known[i]) == 0) is_known = 1;
+    for (int i = 0; also && also[i]; i++)
+        if (strcmp(opt, also[i]) == 0) is_known = 1;
+    if (!is_known) {
+        fprintf(stderr, "polydep %s: unknown option '%s' (see polydep %s --help)\n", cmd, opt, cmd);
+        return 2;
+    }
+    if (!val) {
+        fprintf(stderr, "polydep %s: %s needs a value\n", cmd, opt);
+        return 2;
+    }
+    return 0;
 }
 
 int pd_cli_print_json(cJSON *json)

@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "cli_args.h"
 #include "commands.h"
 #include "materials.h"
 #include "polydep/calibrate.h"
@@ -197,10 +198,11 @@ int pd_cmd_calibrate(int argc, char **argv)
             d.engineering = 1;
             continue;
         }
-        if (i + 1 >= argc) {
-            fprintf(stderr, "polydep calibrate: %s needs a value (or is unknown)\n", a);
-            return 2;
-        }
+        static const char *const known[] = {
+            "--bound",    "--data",    "--density",        "--fit",     "--id",   "--kappa-total",
+            "--max-iter", "--modulus", "--modulus-weight", "--name",    "--note", "--out",
+            "--start",    "--step",    "--summary",        "--version", NULL};
+        if (pd_cli_option_value("calibrate", a, i + 1 < argc ? argv[i + 1] : NULL, known, NULL)) return 2;
         const char *v = argv[++i];
         char *end = NULL;
         if (!strcmp(a, "--start"))

@@ -167,10 +167,27 @@ int pd_cmd_coverage(int argc, char **argv)
             return 0;
         }
         if (strcmp(opt, "--calibrate") == 0) return print_calibration();
-        if (i + 1 >= argc) {
-            fprintf(stderr, "polydep coverage: %s needs a value\n", opt);
+        static const char *const known[] = {"--d50",
+                                            "--density",
+                                            "--diameter",
+                                            "--erosion-j-m2",
+                                            "--eta",
+                                            "--eta-table",
+                                            "--eta-threshold",
+                                            "--eta-width",
+                                            "--feed-g-min",
+                                            "--gsd",
+                                            "--nodes",
+                                            "--passes",
+                                            "--powder",
+                                            "--psd",
+                                            "--solve",
+                                            "--spot-mm",
+                                            "--traverse-mm-s",
+                                            "--velocity",
+                                            NULL};
+        if (pd_cli_option_value("coverage", opt, i + 1 < argc ? argv[i + 1] : NULL, known, pd_cli_process_options))
             return 2;
-        }
         const char *val = argv[++i];
         int r = pd_cli_process_option("coverage", opt, val, &noz);
         if (r < 0) return 2;

@@ -6,10 +6,31 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "cli_args.h"
 #include "commands.h"
 #include "jsonutil.h"
 #include "materials.h"
 #include "polydep/impact.h"
+#include "warnings.h"
+
+/* A progress line on stderr for an impact that takes longer than a second and a half: "impact: 42 %",
+ * rewritten in place at most every half second. */
+typedef struct progress_line {
+    double t0_s, last_s;
+    int shown;
+} progress_line;
+
+static int show_progress(void *ctx, double fraction)
+{
+    progress_line *p = ctx;
+    double now = pd_cli_monotonic_s();
+    if (now - p->t0_s < 1.5 || now - p->last_s < 0.5) return 0;
+    p->last_s = now;
+    p->shown = 1;
+    fprintf(stderr, "\rpolydep impact: %3.0f %% of the simulated time, %.0f s", 100 * fraction, now - p->t0_s);
+    fflush(stderr);
+    return 0;
+}
 
 static void impact_usage(FILE *out)
 {
@@ -74,8 +95,12 @@ int pd_cmd_impact(int argc, char **argv)
             impact_usage(stdout);
             return 0;
         }
-        if (!val) {
-            fprintf(stderr, "polydep impact: %s needs a value\n", o);
+        static const char *const known[] = {
+            "--substrate", "--density",           "--diameter",    "--velocity",   "--failure-strain",
+            "--friction",  "--width-radii",       "--depth-radii", "--time-limit", "--youngs-gpa",
+            "--poisson",   "--substrate-density", "--history",     "--mesh",       NULL};
+        if (pd_cli_option_value("impact", o, val, known, NULL)) {
+            if (val) impact_usage(stderr);
             return 2;
         }
         i++;
@@ -153,7 +178,11 @@ int pd_cmd_impact(int argc, char **argv)
     in.keep_history = history != NULL;
     pd_impact_result r;
     pd_error err = {{0}};
+    progress_line pl = {pd_cli_monotonic_s(), -1, 0};
+    in.progress = show_progress;
+    in.progress_ctx = &pl;
     pd_status st = pd_impact_run(&in, &r, &err);
+    if (pl.shown) fprintf(stderr, "\n");
     if (st) {
         fprintf(stderr, "polydep impact: %s (%s)\n", err.msg, pd_status_str(st));
         pd_material_free(&mat);
@@ -191,15 +220,12 @@ int pd_cmd_impact(int argc, char **argv)
     cJSON_AddNumberToObject(o, "artificial_over_internal", r.artificial_over_internal);
     pd_json_add(o, "energy_final", pd_json_impact_energy(&r.energy_final));
     if (history) cJSON_AddStringToObject(o, "history_csv", history);
-    char *s = cJSON_PrintUnformatted(o);
-    if (s) {
-        printf("%s\n", s);
-        cJSON_free(s);
-    } else {
-        fprintf(stderr, "polydep impact: out of memory printing the result\n");
-        rc = 1;
-    }
-    cJSON_Delete(o);
+    /* the same warnings the API gives for this point */
+    cJSON *w = cJSON_AddArrayToObject(o, "warnings");
+    char text[400];
+    if (in.tnm && pd_warn_material(mat.id, mat.version, text, sizeof text)[0]) pd_warn_add(w, text);
+    pd_warn_point(w, density, diameter, velocity, r.energy_drift_frac);
+    if (pd_cli_print_json(o)) rc = 1;
     pd_impact_result_free(&r);
     pd_material_free(&mat);
     return rc;

@@ -33,10 +33,9 @@ int pd_cmd_nozzle(int argc, char **argv)
             usage(stdout);
             return 0;
         }
-        if (i + 1 >= argc) {
-            fprintf(stderr, "polydep nozzle: %s needs a value\n", opt);
+        static const char *const known[] = {"--diameter", "--density", NULL};
+        if (pd_cli_option_value("nozzle", opt, i + 1 < argc ? argv[i + 1] : NULL, known, pd_cli_process_options))
             return 2;
-        }
         const char *val = argv[++i];
         int r = pd_cli_process_option("nozzle", opt, val, &in);
         if (r < 0) return 2;

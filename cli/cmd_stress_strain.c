@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "cli_args.h"
 #include "commands.h"
 #include "materials.h"
 #include "polydep/tnm_driver.h"
@@ -128,6 +129,8 @@ int pd_cmd_stress_strain(int argc, char **argv)
     const char *material = NULL, *out_path = NULL, *path = NULL;
     pd_tnm_program prog = {0};
     int have_rate = 0, have_strain = 0;
+    static const char *const known[] = {"--material", "--out",     "--path", "--rate", "--strain",
+                                        "--hold",     "--recover", "--step", NULL};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         int has_val = i + 1 < argc;
@@ -136,8 +139,8 @@ int pd_cmd_stress_strain(int argc, char **argv)
             return 0;
         } else if (!strcmp(a, "--unload")) {
             prog.unload = 1;
-        } else if (!has_val && a[0] == '-') {
-            fprintf(stderr, "polydep stress-strain: %s needs a value\n", a);
+        } else if (pd_cli_option_value("stress-strain", a, has_val ? argv[i + 1] : NULL, known, NULL)) {
+            if (has_val) usage(stderr);
             return 2;
         } else if (!strcmp(a, "--material")) {
             material = argv[++i];
@@ -178,9 +181,13 @@ int pd_cmd_stress_strain(int argc, char **argv)
         fprintf(stderr, "polydep stress-strain: %s\n", err.msg);
         return 1;
     }
-    FILE *o = out_path ? fopen(out_path, "w") : stdout;
+    /* The curve is written to memory first and to stdout (or --out) only once the run succeeded, so a run
+     * that fails leaves nothing half-written behind. */
+    char *buf = NULL;
+    size_t buf_len = 0;
+    FILE *o = open_memstream(&buf, &buf_len);
     if (!o) {
-        fprintf(stderr, "polydep stress-strain: cannot write %s: %s\n", out_path, strerror(errno));
+        fprintf(stderr, "polydep stress-strain: out of memory\n");
         pd_material_free(&m);
         return 1;
     }
@@ -204,12 +211,22 @@ int pd_cmd_stress_strain(int argc, char **argv)
     } else {
         rc = pd_tnm_run_uniaxial(&m.tnm, &prog, sample_csv, o, &err);
     }
-    int bad_close = out_path ? fclose(o) != 0 : fflush(o) != 0;
+    int bad_close = fclose(o) != 0;
     pd_material_free(&m);
-    if (rc) {
-        fprintf(stderr, "polydep stress-strain: %s\n", rc == PD_ECANCELED ? "write error" : err.msg);
+    if (rc || bad_close) {
+        free(buf);
+        fprintf(stderr, "polydep stress-strain: %s\n", rc == PD_ECANCELED || !rc ? "out of memory" : err.msg);
         return 1;
     }
+    FILE *dst = out_path ? fopen(out_path, "w") : stdout;
+    if (!dst) {
+        fprintf(stderr, "polydep stress-strain: cannot write %s: %s\n", out_path, strerror(errno));
+        free(buf);
+        return 1;
+    }
+    bad_close = fwrite(buf, 1, buf_len, dst) != buf_len;
+    bad_close |= out_path ? fclose(dst) != 0 : fflush(dst) != 0;
+    free(buf);
     if (bad_close) {
         fprintf(stderr, "polydep stress-strain: write error\n");
         return 1;

@@ -5,6 +5,7 @@
 #include <string.h>
 #include "materials.h"
 #include "substrates.h"
+#include "warnings.h"
 
 #define MAX_SETS 16
 
@@ -38,13 +39,7 @@ pd_status pd_substrates_load(pd_substrates *s, pd_error *err)
         p->tnm = &m->tnm;
         p->json = m->json;
         p->set = m;
-        p->provisional = strstr(m->version, "provisional") != NULL;
-        if (p->provisional)
-            snprintf(p->trust_warning, sizeof p->trust_warning,
-                     "PROVISIONAL material data: the %.31s set (version %.40s) was fitted to provisional targets, "
-                     "not to measured stress-strain curves of the polymer; treat eta, the verdict and the coverage "
-                     "as indicative until it is calibrated on test data (docs/tnm.md sec. 4)",
-                     m->id, m->version);
+        p->provisional = pd_warn_material(m->id, m->version, p->trust_warning, sizeof p->trust_warning)[0] != '\0';
     }
     return PD_OK;
 }

@@ -45,8 +45,9 @@ static cJSON *job_doc(pd_server *srv, pd_cache *c, pd_job_row *row)
     char loc[96];
     snprintf(loc, sizeof loc, "/v1/jobs/%s", row->id);
     cJSON_AddStringToObject(j, "job_id", row->id);
-    int powder = row->kind == PD_JOB_MAP && row->priority == 0 && pd_powder_spec_is(row->spec);
-    cJSON_AddStringToObject(j, "kind", powder ? "powder" : pd_job_kind_str(row->kind));
+    int powder = row->kind == PD_JOB_MAP && row->priority == 0 && pd_powder_spec_kind_is(row->spec, "powder");
+    int batch = row->kind == PD_JOB_MAP && row->priority == 0 && pd_powder_spec_kind_is(row->spec, "batch");
+    cJSON_AddStringToObject(j, "kind", powder ? "powder" : batch ? "batch" : pd_job_kind_str(row->kind));
     cJSON_AddStringToObject(j, "state", pd_job_state_str(row->state));
     cJSON_AddNumberToObject(j, "progress", progress);
     cJSON_AddNumberToObject(j, "total", (double)row->total);
@@ -59,7 +60,10 @@ static cJSON *job_doc(pd_server *srv, pd_cache *c, pd_job_row *row)
     if (row->error[0]) cJSON_AddStringToObject(j, "error", row->error);
     cJSON *spec = cJSON_Parse(row->spec);
     if (spec) pd_json_add(j, "spec", spec);
-    if ((row->kind == PD_JOB_POINT || powder) && row->state == PD_JOB_DONE) {
+    if (batch && (row->state == PD_JOB_DONE || row->state == PD_JOB_FAILED)) {
+        cJSON *r = pd_predict_batch_job_result(srv, c, row->spec);
+        if (r) pd_json_add(j, "result", r);
+    } else if ((row->kind == PD_JOB_POINT || powder) && row->state == PD_JOB_DONE) {
         cJSON *r = powder ? pd_powder_job_result(srv, c, row->spec) : point_result(srv, c, row);
         if (r) pd_json_add(j, "result", r);
     }

@@ -19,6 +19,7 @@
 #include "polydep/psd.h"
 #include "polydep/version.h"
 #include "powder.h"
+#include "warnings.h"
 #include "predict.h"
 #include "server.h"
 #include "solve.h"
@@ -425,20 +426,13 @@ static char *plan_spec(const plan *pl, const cJSON *obj, const pd_cache_key *key
 
 /* ---- rendering ---- */
 
-static void warn(cJSON *w, const char *text)
-{
-    cJSON *it;
-    cJSON_ArrayForEach(it, w) if (cJSON_IsString(it) && strcmp(it->valuestring, text) == 0) return;
-    cJSON_AddItemToArray(w, cJSON_CreateString(text));
-}
-
 static void warn_bits(cJSON *w, const char *what, unsigned bits, int count, const char *(*str)(unsigned))
 {
     for (int b = 0; b < count; b++)
         if (bits & (1u << b)) {
             char text[256];
             snprintf(text, sizeof text, "%s: %s", what, str(1u << b));
-            warn(w, text);
+            pd_warn_add(w, text);
         }
 }
 
@@ -467,7 +461,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     const pd_powder_query *pq = &pl->pq;
     pd_error err;
     cJSON *j = cJSON_CreateObject(), *warnings = cJSON_CreateArray();
-    if (sub->trust_warning[0]) warn(warnings, sub->trust_warning);
+    if (sub->trust_warning[0]) pd_warn_add(warnings, sub->trust_warning);
     pd_coverage_model cm;
     pd_coverage_model_default(&cm);
     cm.eta_threshold = sub->eta_threshold;
@@ -568,7 +562,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
             char t[200];
             snprintf(t, sizeof t, "the %.3g um size slice is outside the solver's 1-200 um: its eta is taken at %g um",
                      1e6 * nd->diameter_m, 1e6 * pl->d_key_m[i]);
-            warn(warnings, t);
+            pd_warn_add(warnings, t);
         }
         if (!pl->solvable[i]) {
             char t[200];
@@ -576,7 +570,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
                      "the %.3g um size slice impacts at %.0f m/s, below the solver's 50 m/s: taken as "
                      "not depositing (eta 0)",
                      1e6 * nd->diameter_m, pl->v_m_s[i]);
-            warn(warnings, t);
+            pd_warn_add(warnings, t);
         }
     }
 
@@ -641,26 +635,28 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     /* everything outside a validated range says so */
     if (pl->fit.warnings) warn_bits(warnings, "powder", pl->fit.warnings, 2, psd_warning_str);
     if (pq->size == PD_POWDER_GSD && pq->gsd > 3)
-        warn(warnings, "powder: geometric standard deviation above 3: a very wide powder");
+        pd_warn_add(warnings, "powder: geometric standard deviation above 3: a very wide powder");
     if (pl->paper_rho_kg_m3 > 0 && fabs(pl->paper_rho_kg_m3 - pl->rho_kg_m3) > 0.01 * pl->paper_rho_kg_m3)
-        warn(warnings, "the paper's powder chosen is of another metal than the particle: its sizes are used with the "
-                       "particle's density");
+        pd_warn_add(warnings,
+                    "the paper's powder chosen is of another metal than the particle: its sizes are used with the "
+                    "particle's density");
     warn_bits(warnings, "nozzle", pl->noz_warn, PD_NOZ_WARN_COUNT, pd_nozzle_warning_str);
     if (have_cov) warn_bits(warnings, "coverage", cr.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
     if (pq->q.density_g_cm3 < 2.95 || pq->q.density_g_cm3 > 10.95)
-        warn(warnings, "density outside 2.95-10.95 g/cm3, the range the paper's maps cover: extrapolation");
+        pd_warn_add(warnings, "density outside 2.95-10.95 g/cm3, the range the paper's maps cover: extrapolation");
     if (1e6 * d_lo < 10 || 1e6 * d_hi > 50)
-        warn(warnings, "some sizes lie outside 10-50 um, the range the paper's maps cover: extrapolation");
+        pd_warn_add(warnings, "some sizes lie outside 10-50 um, the range the paper's maps cover: extrapolation");
     if (v_lo < 200 || v_hi > 400)
-        warn(warnings,
-             "some impact velocities lie outside 200-400 m/s, the range the paper's maps cover: extrapolation");
+        pd_warn_add(warnings,
+                    "some impact velocities lie outside 200-400 m/s, the range the paper's maps cover: extrapolation");
     if (interp && fabs(eta50 - sub->eta_threshold) < err_max)
-        warn(warnings, "eta is within the interpolation error of the threshold: the verdict is uncertain; choose mode "
-                       "exact to solve it");
+        pd_warn_add(warnings,
+                    "eta is within the interpolation error of the threshold: the verdict is uncertain; choose mode "
+                    "exact to solve it");
     if (pl->n > 1 && pl->n < 9)
-        warn(warnings,
-             "the share of particles (by count) that deposit is dominated by the finest size slice; ask for 9 "
-             "or more size slices when it matters");
+        pd_warn_add(warnings,
+                    "the share of particles (by count) that deposit is dominated by the finest size slice; ask for 9 "
+                    "or more size slices when it matters");
     cJSON_AddItemToObject(j, "warnings", warnings);
 
     cJSON *det = cJSON_AddObjectToObject(j, "details");
@@ -818,13 +814,14 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
 
 /* ---- batch and jobs ---- */
 
-cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const pd_query *q, const char *prefix)
+cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const pd_query *q, const char *prefix,
+                            pd_cache_key *keys, size_t *n_keys)
 {
     pd_problem p;
     pd_powder_query pq;
-    pd_error err = {{0}};
     plan *pl = calloc(1, sizeof *pl);
     cJSON *item = NULL;
+    *n_keys = 0;
     if (!pl) return pd_predict_item_problem(500, NULL, "out of memory");
     if (pd_powder_validate(obj, prefix, q, &pq, &p) || plan_make(srv, &pq, prefix, pl, &p)) {
         item = pd_predict_item_problem(p.status, p.field, p.detail);
@@ -835,43 +832,18 @@ cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const
         item =
             pd_predict_item_problem(404, NULL, "points of the powder are not in the cache and cannot be interpolated");
     } else {
-        pd_cache_key keys[PD_POWDER_NODES_MAX];
-        size_t nk = plan_keys(pl, keys);
-        char *spec = plan_spec(pl, obj, keys, nk);
-        char job_id[PD_JOB_ID_LEN + 1];
-        int full = 0;
-        pd_status rc = spec ? pd_pool_submit_group(srv->pool, c, keys, nk, spec, job_id, &full, &err)
-                            : pd_fail(&err, PD_ENOMEM, "out of memory");
-        cJSON_free(spec);
-        if (rc) {
-            item = pd_predict_item_problem(full || rc == PD_ECANCELED ? 503 : 500, NULL,
-                                           full ? "the solver queue is full; send this query again later" : err.msg);
-            if (full) cJSON_AddNumberToObject(item, "retry_after_s", pd_predict_retry_after_s(srv));
-        } else {
-            item = pd_predict_accepted_doc(job_id, "queued", 0);
-            cJSON_AddNumberToObject(item, "status", 202);
-        }
+        *n_keys = plan_keys(pl, keys); /* the batch's one job solves them */
     }
     free(pl);
     return item;
 }
 
-int pd_powder_spec_is(const char *spec_json)
+cJSON *pd_powder_query_result(pd_server *srv, pd_cache *c, const cJSON *obj)
 {
-    cJSON *spec = cJSON_Parse(spec_json ? spec_json : "");
-    const cJSON *kind = cJSON_GetObjectItemCaseSensitive(spec, "kind");
-    int is = cJSON_IsString(kind) && strcmp(kind->valuestring, "powder") == 0;
-    cJSON_Delete(spec);
-    return is;
-}
-
-cJSON *pd_powder_job_result(pd_server *srv, pd_cache *c, const char *spec_json)
-{
-    cJSON *spec = cJSON_Parse(spec_json ? spec_json : ""), *out = NULL;
-    const cJSON *obj = cJSON_GetObjectItemCaseSensitive(spec, "query");
     pd_query q;
     pd_powder_query pq;
     pd_problem p;
+    cJSON *out = NULL;
     plan *pl = calloc(1, sizeof *pl);
     if (pl && obj && pd_validate_query(obj, "", &q, &p) == 0 && pd_powder_validate(obj, "", &q, &pq, &p) == 0 &&
         plan_make(srv, &pq, "", pl, &p) == 0) {
@@ -880,6 +852,22 @@ cJSON *pd_powder_job_result(pd_server *srv, pd_cache *c, const char *spec_json)
         if (plan_lookup(srv, c, pl) == 0) out = plan_render(srv, pl);
     }
     free(pl);
+    return out;
+}
+
+int pd_powder_spec_kind_is(const char *spec_json, const char *kind_name)
+{
+    cJSON *spec = cJSON_Parse(spec_json ? spec_json : "");
+    const cJSON *kind = cJSON_GetObjectItemCaseSensitive(spec, "kind");
+    int is = cJSON_IsString(kind) && strcmp(kind->valuestring, kind_name) == 0;
+    cJSON_Delete(spec);
+    return is;
+}
+
+cJSON *pd_powder_job_result(pd_server *srv, pd_cache *c, const char *spec_json)
+{
+    cJSON *spec = cJSON_Parse(spec_json ? spec_json : "");
+    cJSON *out = pd_powder_query_result(srv, c, cJSON_GetObjectItemCaseSensitive(spec, "query"));
     cJSON_Delete(spec);
     return out;
 }

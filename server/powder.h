@@ -57,14 +57,19 @@ void pd_powder_process_settings_json(cJSON *pr, const pd_powder_query *pq);
 /* POST /v1/predict for a query with psd/process/spray (obj: the request body, q: its base query). */
 enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query *q);
 
-/* One item of POST /v1/predict/batch: the answer with "status" 200, a 202 job, or a problem. c is the
- * caller's cache connection. */
-cJSON *pd_powder_batch_item(struct pd_server *srv, pd_cache *c, const cJSON *obj, const pd_query *q,
-                            const char *prefix);
+/* One item of POST /v1/predict/batch: the answer with "status" 200, or a problem; or NULL with the points to
+ * solve in keys[0..*n_keys) (at most PD_POWDER_NODES_MAX), which the batch's one job takes. c is the caller's
+ * cache connection. */
+cJSON *pd_powder_batch_item(struct pd_server *srv, pd_cache *c, const cJSON *obj, const pd_query *q, const char *prefix,
+                            pd_cache_key *keys, size_t *n_keys);
 
-/* 1 when a job spec is a powder job's (kind 'map' in the table, interactive, {"kind":"powder",...}). */
-int pd_powder_spec_is(const char *spec_json);
+/* 1 when a job spec's "kind" is kind_name (a powder query's job: "powder"; a batch's: "batch"; both are kind
+ * 'map' rows at interactive priority). */
+int pd_powder_spec_kind_is(const char *spec_json, const char *kind_name);
 /* The rendered answer of a finished powder job, from the cache; NULL if a point is missing. */
 cJSON *pd_powder_job_result(struct pd_server *srv, pd_cache *c, const char *spec_json);
+/* The answer to one powder query (a request body's object) from the cache, as a finished job gives it; NULL if
+ * a point is missing. */
+cJSON *pd_powder_query_result(struct pd_server *srv, pd_cache *c, const cJSON *obj);
 
 #endif

@@ -17,20 +17,13 @@
 #include "server.h"
 #include "solve.h"
 #include "jobs.h"
+#include "warnings.h"
 #include "jsonutil.h"
 
 /* The largest cell interpolated across (the default map's spacing is 1 g/cm3, 5 um, 100 m/s). */
 #define INTERP_MAX_DENSITY_KG_M3 2500
 #define INTERP_MAX_DIAMETER_NM 10000
 #define INTERP_MAX_VELOCITY_M_S 100
-
-/* The range of the paper's Fig. 5 maps, which the solver was validated against. */
-#define MAP_DENSITY_LO 2.95
-#define MAP_DENSITY_HI 10.95
-#define MAP_DIAMETER_LO 10.0
-#define MAP_DIAMETER_HI 50.0
-#define MAP_VELOCITY_LO 200.0
-#define MAP_VELOCITY_HI 400.0
 
 /* ---- interpolation ---- */
 
@@ -52,8 +45,8 @@ static int bracket_axis(const long *a, size_t n, long x, long *lo, long *hi)
 
 /* Trilinear interpolation in (velocity, density, diameter) over box b around k, every corner cached. 1 when
  * done. */
-static int interpolate_box(pd_cache *c, const pd_cache_key *k, pd_cache_bracket b, pd_cache_result *out,
-                           pd_interp *ip, pd_error *err)
+static int interpolate_box(pd_cache *c, const pd_cache_key *k, pd_cache_bracket b, pd_cache_result *out, pd_interp *ip,
+                           pd_error *err)
 {
     if (b.velocity_hi - b.velocity_lo > INTERP_MAX_VELOCITY_M_S ||
         b.density_hi - b.density_lo > INTERP_MAX_DENSITY_KG_M3 ||
@@ -129,11 +122,6 @@ static int interpolate(pd_cache *c, const pd_cache_key *k, pd_cache_result *out,
 
 /* ---- rendering ---- */
 
-static void warn(cJSON *warnings, const char *text)
-{
-    pd_json_add(warnings, NULL, cJSON_CreateString(text));
-}
-
 cJSON *pd_predict_query_json(const pd_query *q)
 {
     cJSON *j = cJSON_CreateObject();
@@ -160,7 +148,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     double rho = pd_cache_key_density_kg_m3(k), d = pd_cache_key_diameter_m(k);
     double v = (double)k->velocity_m_s;
     cJSON *warnings = cJSON_CreateArray();
-    if (sub->trust_warning[0]) warn(warnings, sub->trust_warning);
+    if (sub->trust_warning[0]) pd_warn_add(warnings, sub->trust_warning);
 
     /* Deposition probability and coverage: include/polydep/coverage.h (branch coating), the paper's
      * Table 4 calibration, one particle size. */
@@ -227,22 +215,16 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
         cJSON_AddNumberToObject(box, "diameter_lo_um", 1e-3 * (double)ip->box.diameter_lo);
         cJSON_AddNumberToObject(box, "diameter_hi_um", 1e-3 * (double)ip->box.diameter_hi);
         if (fabs(eta - sub->eta_threshold) < ip->error_estimate)
-            warn(warnings, "eta is within the interpolation error of the threshold: the verdict is uncertain; "
-                           "choose mode exact to solve it");
+            pd_warn_add(warnings, "eta is within the interpolation error of the threshold: the verdict is uncertain; "
+                                  "choose mode exact to solve it");
     }
-    if (1e-3 * rho < MAP_DENSITY_LO || 1e-3 * rho > MAP_DENSITY_HI)
-        warn(warnings, "density outside 2.95-10.95 g/cm3, the range the paper's maps cover: extrapolation");
-    if (1e6 * d < MAP_DIAMETER_LO || 1e6 * d > MAP_DIAMETER_HI)
-        warn(warnings, "diameter outside 10-50 um, the range the paper's maps cover: extrapolation");
-    if (v < MAP_VELOCITY_LO || v > MAP_VELOCITY_HI)
-        warn(warnings, "velocity outside 200-400 m/s, the range the paper's maps cover: extrapolation");
-    if (r->energy_drift_frac > 0.05) warn(warnings, "the solve's total energy drifted by more than 5 %");
+    pd_warn_point(warnings, 1e-3 * rho, 1e6 * d, v, r->energy_drift_frac);
     if (have_cov)
         for (unsigned b = 0; b < PD_COV_WARN_COUNT; b++)
             if (cov.warnings & (1u << b)) {
                 char text[200];
                 snprintf(text, sizeof text, "coverage: %s", pd_coverage_warning_str(1u << b));
-                warn(warnings, text);
+                pd_warn_add(warnings, text);
             }
     pd_json_add(j, "warnings", warnings);
 
@@ -489,6 +471,57 @@ cJSON *pd_predict_item_problem(unsigned status, const char *field, const char *d
     return j;
 }
 
+/* The misses of one batch: their keys (the batch job's points) and, per accepted item, its index and query. */
+typedef struct batch_misses {
+    pd_cache_key *keys;
+    size_t n_keys, cap_keys;
+    cJSON *items; /* [{"index": i, "query": {...}}] for the job's spec */
+} batch_misses;
+
+static int misses_add(batch_misses *m, const pd_cache_key *k, size_t n)
+{
+    if (m->n_keys + n > m->cap_keys) {
+        size_t cap = 2 * (m->cap_keys + n);
+        pd_cache_key *g = realloc(m->keys, cap * sizeof *g);
+        if (!g) return -1;
+        m->keys = g;
+        m->cap_keys = cap;
+    }
+    memcpy(m->keys + m->n_keys, k, n * sizeof *k);
+    m->n_keys += n;
+    return 0;
+}
+
+/* The batch job's spec: {"kind":"batch","key":{substrate, versions, mesh},"points":[[v, rho, d], ...],
+ * "items":[{"index", "query"}]} (the points in the form pd_job_spec_keys reads, so the job resumes). */
+static char *batch_spec(const batch_misses *m)
+{
+    cJSON *spec = cJSON_CreateObject();
+    cJSON_AddStringToObject(spec, "kind", "batch");
+    cJSON *key = cJSON_AddObjectToObject(spec, "key");
+    cJSON_AddStringToObject(key, "substrate", m->keys[0].substrate);
+    cJSON_AddStringToObject(key, "material_version", m->keys[0].material_version);
+    cJSON_AddStringToObject(key, "solver_version", m->keys[0].solver_version);
+    cJSON_AddStringToObject(key, "mesh", m->keys[0].mesh);
+    cJSON *pts = cJSON_AddArrayToObject(spec, "points");
+    for (size_t i = 0; pts && i < m->n_keys; i++) {
+        cJSON *pt = cJSON_CreateArray();
+        pd_json_add(pt, NULL, cJSON_CreateNumber((double)m->keys[i].velocity_m_s));
+        pd_json_add(pt, NULL, cJSON_CreateNumber((double)m->keys[i].density_kg_m3));
+        pd_json_add(pt, NULL, cJSON_CreateNumber((double)m->keys[i].diameter_nm));
+        pd_json_add(pts, NULL, pt);
+    }
+    pd_json_add(spec, "items", cJSON_Duplicate(m->items, 1));
+    char *text = cJSON_PrintUnformatted(spec);
+    cJSON_Delete(spec);
+    return text;
+}
+
+/* A batch answers what it can at once (hits, interpolations, problems) and puts every miss into ONE job
+ * (pd_pool_submit_group): each queued item is a 202 naming that job, whose result lists the items once done
+ * (pd_predict_batch_job_result), and the answer names it in "job" and Location. Items that do not fit the
+ * interactive queue are refused with 503 and retry_after_s. A batch's points share one substrate's set: an
+ * item on another substrate than the first miss's is queued in a job of its own batch later (503). */
 enum MHD_Result pd_predict_batch(pd_request *req)
 {
     pd_server *srv = req->srv;
@@ -504,84 +537,153 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     }
     cJSON **items = calloc(n, sizeof *items);
-    pd_point_submit *subs = calloc(n, sizeof *subs);
-    size_t *sub_index = calloc(n, sizeof *sub_index);
-    char **qjson = calloc(n, sizeof *qjson);
-    pd_cache *c = items && subs && sub_index && qjson ? pd_server_cache(srv, &err) : NULL;
+    unsigned char *queued = calloc(n, 1);
+    batch_misses m = {NULL, 0, 0, cJSON_CreateArray()};
+    pd_cache *c = items && queued && m.items ? pd_server_cache(srv, &err) : NULL;
     if (!c) {
-        free(items), free(subs), free(sub_index), free(qjson);
+        free(items), free(queued), cJSON_Delete(m.items);
         cJSON_Delete(root);
         return pd_http_problem(req, 500, NULL, NULL, err.msg[0] ? err.msg : "out of memory");
     }
-    size_t n_sub = 0, i = 0;
+    /* room in the interactive queue now; a miss item goes into the job while its points fit */
+    long room = (long)srv->cfg.queue_limit - (long)atomic_load(&srv->metrics.queue_interactive);
+    size_t i = 0;
     for (const cJSON *e = arr->child; e; e = e->next, i++) {
         char prefix[32];
         pd_query q;
         const pd_substrate *sub;
-        pd_cache_key k;
+        pd_cache_key k[PD_POWDER_NODES_MAX];
+        size_t nk = 0;
         snprintf(prefix, sizeof prefix, "queries[%zu].", i);
         if (pd_validate_query(e, prefix, &q, &p)) {
             items[i] = pd_predict_item_problem(p.status, p.field, p.detail);
             continue;
         }
         if (q.has_psd || q.has_process || q.has_spray) {
-            items[i] = pd_powder_batch_item(srv, c, e, &q, prefix);
-            continue;
-        }
-        if (resolve(srv, &q, prefix, &sub, &k, &p)) {
+            items[i] = pd_powder_batch_item(srv, c, e, &q, prefix, k, &nk);
+            if (items[i]) continue;
+        } else if (resolve(srv, &q, prefix, &sub, &k[0], &p)) {
             items[i] = pd_predict_item_problem(p.status, p.field, p.detail);
             continue;
-        }
-        pd_cache_result r;
-        pd_interp ip;
-        const char *source;
-        int hit = pd_predict_lookup(srv, c, &q, &k, &r, &source, &ip, &err);
-        if (hit < 0) {
-            items[i] = pd_predict_item_problem(500, NULL, err.msg);
-        } else if (hit) {
-            items[i] =
-                pd_predict_render(srv, &q, sub, &k, &r, source, strcmp(source, "interpolated") == 0 ? &ip : NULL);
-            cJSON_AddNumberToObject(items[i], "status", 200);
-            pd_cache_result_free(&r);
-        } else if (q.mode == PD_MODE_CACHED) {
-            items[i] = pd_predict_item_problem(404, NULL, "not in the cache and cannot be interpolated");
         } else {
-            cJSON *qj = pd_predict_query_json(&q);
-            qjson[n_sub] = qj ? cJSON_PrintUnformatted(qj) : NULL;
-            cJSON_Delete(qj);
-            subs[n_sub].key = k;
-            subs[n_sub].query_json = qjson[n_sub];
-            sub_index[n_sub++] = i;
+            pd_cache_result r;
+            pd_interp ip;
+            const char *source;
+            int hit = pd_predict_lookup(srv, c, &q, &k[0], &r, &source, &ip, &err);
+            if (hit < 0) {
+                items[i] = pd_predict_item_problem(500, NULL, err.msg);
+                continue;
+            }
+            if (hit) {
+                items[i] = pd_predict_render(srv, &q, sub, &k[0], &r, source,
+                                             strcmp(source, "interpolated") == 0 ? &ip : NULL);
+                cJSON_AddNumberToObject(items[i], "status", 200);
+                pd_cache_result_free(&r);
+                continue;
+            }
+            if (q.mode == PD_MODE_CACHED) {
+                items[i] = pd_predict_item_problem(404, NULL, "not in the cache and cannot be interpolated");
+                continue;
+            }
+            nk = 1;
         }
+        int same_set = !m.n_keys || (strcmp(m.keys[0].substrate, k[0].substrate) == 0 &&
+                                     strcmp(m.keys[0].material_version, k[0].material_version) == 0);
+        if ((long)nk > room || !same_set) {
+            items[i] = pd_predict_item_problem(503, NULL,
+                                               same_set ? "the solver queue is full; send this query again later"
+                                                        : "a batch's solves share one substrate: send this query "
+                                                          "again in a batch of its own");
+            cJSON_AddNumberToObject(items[i], "retry_after_s", pd_predict_retry_after_s(srv));
+            continue;
+        }
+        cJSON *it = cJSON_CreateObject();
+        cJSON *qd = cJSON_Duplicate(e, 1);
+        if (qd) cJSON_DeleteItemFromObjectCaseSensitive(qd, "wait_s");
+        if (!it || !qd || misses_add(&m, k, nk)) {
+            cJSON_Delete(it), cJSON_Delete(qd);
+            items[i] = pd_predict_item_problem(500, NULL, "out of memory");
+            continue;
+        }
+        cJSON_AddNumberToObject(it, "index", (double)i);
+        cJSON_AddItemToObject(it, "query", qd);
+        cJSON_AddItemToArray(m.items, it);
+        room -= (long)nk;
+        queued[i] = 1;
+    }
+    cJSON_Delete(root);
+    char job_id[PD_JOB_ID_LEN + 1] = "";
+    int full = 0;
+    pd_status rc = PD_OK;
+    if (m.n_keys) {
+        char *spec = batch_spec(&m);
+        rc = spec ? pd_pool_submit_group(srv->pool, c, m.keys, m.n_keys, spec, job_id, &full, &err)
+                  : pd_fail(&err, PD_ENOMEM, "out of memory");
+        cJSON_free(spec);
     }
     pd_server_cache_return(srv, c);
-    cJSON_Delete(root);
-    if (n_sub) pd_pool_submit(srv->pool, subs, n_sub, NULL, NULL, 0, &err);
-    for (size_t s = 0; s < n_sub; s++) {
-        size_t at = sub_index[s];
-        switch (subs[s].outcome) {
-        case PD_SUBMIT_QUEUED:
-        case PD_SUBMIT_JOINED:
-            items[at] = pd_predict_accepted_doc(subs[s].job_id, "queued", 0);
-            cJSON_AddNumberToObject(items[at], "status", 202);
-            break;
-        case PD_SUBMIT_FULL:
-            items[at] = pd_predict_item_problem(503, NULL, "the solver queue is full; send this query again later");
-            cJSON_AddNumberToObject(items[at], "retry_after_s", pd_predict_retry_after_s(srv));
-            break;
-        case PD_SUBMIT_STOPPING:
-            items[at] = pd_predict_item_problem(503, NULL, "the server is shutting down");
-            break;
-        default:
-            items[at] = pd_predict_item_problem(500, NULL, err.msg);
-            break;
-        }
-        cJSON_free(qjson[s]);
+    cJSON *doc = cJSON_CreateObject();
+    if (m.n_keys && rc == PD_OK) {
+        snprintf(req->location, sizeof req->location, "/v1/jobs/%s", job_id);
+        cJSON *job = cJSON_AddObjectToObject(doc, "job");
+        cJSON_AddStringToObject(job, "job_id", job_id);
+        cJSON_AddStringToObject(job, "location", req->location);
+        cJSON_AddNumberToObject(job, "points", (double)m.n_keys);
     }
-    cJSON *doc = cJSON_CreateObject(), *results = cJSON_AddArrayToObject(doc, "results");
-    for (i = 0; i < n; i++)
+    cJSON *results = cJSON_AddArrayToObject(doc, "results");
+    for (i = 0; i < n; i++) {
+        if (queued[i] && rc == PD_OK) {
+            items[i] = pd_predict_accepted_doc(job_id, "queued", 0);
+            cJSON_AddNumberToObject(items[i], "status", 202);
+        } else if (queued[i]) {
+            items[i] = pd_predict_item_problem(full || rc == PD_ECANCELED ? 503 : 500, NULL,
+                                               full ? "the solver queue is full; send this query again later"
+                                               : rc == PD_ECANCELED ? "the server is shutting down"
+                                                                    : err.msg);
+            if (full) cJSON_AddNumberToObject(items[i], "retry_after_s", pd_predict_retry_after_s(srv));
+        }
         pd_json_add(results, NULL, items[i] ? items[i] : pd_predict_item_problem(500, NULL, "out of memory"));
-    free(items), free(subs), free(sub_index), free(qjson);
+    }
+    free(items), free(queued), free(m.keys), cJSON_Delete(m.items);
     req->source = "batch";
     return pd_http_send_json(req, 200, doc);
+}
+
+cJSON *pd_predict_batch_job_result(pd_server *srv, pd_cache *c, const char *spec_json)
+{
+    cJSON *spec = cJSON_Parse(spec_json ? spec_json : "");
+    const cJSON *its = cJSON_GetObjectItemCaseSensitive(spec, "items");
+    cJSON *out = cJSON_CreateObject(), *results = cJSON_AddArrayToObject(out, "results");
+    pd_error err = {{0}};
+    for (const cJSON *it = cJSON_IsArray(its) ? its->child : NULL; results && it; it = it->next) {
+        const cJSON *obj = cJSON_GetObjectItemCaseSensitive(it, "query");
+        double index = cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(it, "index"));
+        pd_query q;
+        pd_problem p;
+        const pd_substrate *sub;
+        pd_cache_key k;
+        cJSON *item = NULL;
+        if (pd_validate_query(obj, "", &q, &p) == 0) {
+            if (q.has_psd || q.has_process || q.has_spray) {
+                item = pd_powder_query_result(srv, c, obj);
+            } else if (resolve(srv, &q, "", &sub, &k, &p) == 0) {
+                pd_cache_result r;
+                pd_interp ip;
+                const char *source;
+                if (pd_predict_lookup(srv, c, &q, &k, &r, &source, &ip, &err) == 1) {
+                    item = pd_predict_render(srv, &q, sub, &k, &r, strcmp(source, "cache") == 0 ? "solver" : source,
+                                             strcmp(source, "interpolated") == 0 ? &ip : NULL);
+                    pd_cache_result_free(&r);
+                }
+            }
+        }
+        if (item)
+            cJSON_AddNumberToObject(item, "status", 200);
+        else
+            item = pd_predict_item_problem(500, NULL, "the solve of this query failed or was canceled");
+        cJSON_AddNumberToObject(item, "index", index);
+        pd_json_add(results, NULL, item);
+    }
+    cJSON_Delete(spec);
+    return out;
 }

@@ -41,6 +41,10 @@ enum MHD_Result pd_predict_send_full(pd_request *req);
 /* One failed item of a batch: {"status": s, "problem": {...}}. */
 cJSON *pd_predict_item_problem(unsigned status, const char *field, const char *detail);
 
+/* The result of a finished batch job ({"kind":"batch"} spec): {"results":[...]} with one item per queued
+ * query, its "index" in the batch and "status" 200 with the answer, or a problem. */
+cJSON *pd_predict_batch_job_result(struct pd_server *srv, pd_cache *c, const char *spec_json);
+
 /* Seconds a client should wait before retrying, from queue depth and mean solve time. */
 int pd_predict_retry_after_s(const struct pd_server *srv);
 

@@ -371,3 +371,61 @@ PD_TEST(api_contract, metrics_label_every_status_and_pass_promtool)
     PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
     pd_daemon_cleanup(&d);
 }
+
+/* A planner's batch: every miss goes into ONE job (the answer's "job" and Location name it, each queued item
+ * is a 202 naming it), whose result lists the items by their index once done; items that do not fit the
+ * interactive queue are refused with 503 and retry_after_s. */
+PD_TEST(api_contract, a_batch_s_misses_are_one_job_and_refused_items_say_when_to_retry)
+{
+    pd_test_daemon d;
+    pd_http_reply r;
+    cJSON *j = NULL;
+    const char *const extra[] = {"--queue-limit", "3", NULL};
+    PD_EXPECT(svc_start(&d, 0, extra) == 0, "daemon did not start");
+    char body[2048] = "{\"queries\":[";
+    for (int i = 0; i < 5; i++) { /* five distinct misses: three fit the queue of 3 */
+        size_t n = strlen(body);
+        snprintf(body + n, sizeof body - n,
+                 "%s{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":%d,\"velocity_m_s\":310}",
+                 i ? "," : "", 20 + i);
+    }
+    strcat(body, ",{\"substrate\":\"pa6\"}]}");
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict/batch", body, 0, &r, &j), 200, "batch");
+    const cJSON *res = cJSON_GetObjectItemCaseSensitive(j, "results");
+    const cJSON *job = cJSON_GetObjectItemCaseSensitive(j, "job");
+    char id[40], loc[128];
+    snprintf(id, sizeof id, "%s", svc_str(job, "job_id"));
+    snprintf(loc, sizeof loc, "%s", svc_str(job, "location"));
+    PD_EXPECT(strlen(id) == 32 && !strcmp(r.location, loc), "one job named in the body and Location: %.400s", r.body);
+    int queued = 0, refused = 0;
+    for (int i = 0; i < 5; i++) {
+        const cJSON *it = cJSON_GetArrayItem(res, i);
+        if (svc_num(it, "status") == 202) {
+            PD_EXPECT(!strcmp(svc_str(it, "job_id"), id), "item %d names the batch's job: %.300s", i, r.body);
+            queued++;
+        } else {
+            PD_EXPECT(svc_num(it, "status") == 503 && svc_num(it, "retry_after_s") >= 1, "item %d refused with "
+                      "retry_after_s: %.600s", i, r.body);
+            refused++;
+        }
+    }
+    PD_EXPECT(queued == 3 && refused == 2, "3 queued (the queue's room), 2 refused: %d, %d", queued, refused);
+    PD_EXPECT(svc_num(cJSON_GetArrayItem(res, 5), "status") == 422, "the bad item is a 422");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    j = svc_poll_job(&d, loc, 120 * svc_slow());
+    PD_EXPECT(j && !strcmp(svc_str(j, "state"), "done") && !strcmp(svc_str(j, "kind"), "batch") &&
+                  svc_num(j, "total") == 3,
+              "the batch job is done with 3 points: %s", j ? cJSON_PrintUnformatted(j) : "none");
+    const cJSON *items = cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(j, "result"), "results");
+    PD_EXPECT_INT(cJSON_GetArraySize(items), 3, "the result lists the 3 queued items");
+    for (int i = 0; i < 3; i++) {
+        const cJSON *it = cJSON_GetArrayItem(items, i);
+        PD_EXPECT(svc_num(it, "index") == i && svc_num(it, "status") == 200 && svc_num(it, "eta") > 0,
+                  "item %d answered: %s", i, cJSON_PrintUnformatted(it));
+        const cJSON *in = cJSON_GetObjectItemCaseSensitive(it, "inputs");
+        PD_EXPECT(svc_num(in, "diameter_um") == 20 + i, "item %d is the query at %d um", i, 20 + i);
+    }
+    cJSON_Delete(j);
+    PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
+    pd_daemon_cleanup(&d);
+}

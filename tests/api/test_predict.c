@@ -198,7 +198,11 @@ PD_TEST(api_predict, interpolation_inside_a_map_and_batch)
     cJSON_Delete(j), pd_http_reply_free(&r);
     j = svc_poll_job(&d, job3, 60 * svc_slow());
     PD_EXPECT(!strcmp(svc_str(j, "state"), "done"), "batch miss job: %s", j ? cJSON_PrintUnformatted(j) : "none");
-    bad = check_prediction(cJSON_GetObjectItemCaseSensitive(j, "result"), 250);
+    PD_EXPECT(!strcmp(svc_str(j, "kind"), "batch"), "the batch's job: %s", j ? cJSON_PrintUnformatted(j) : "none");
+    const cJSON *item = cJSON_GetArrayItem(
+        cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(j, "result"), "results"), 0);
+    PD_EXPECT(svc_num(item, "index") == 3 && svc_num(item, "status") == 200, "the job lists batch item 3");
+    bad = check_prediction(item, 250);
     PD_EXPECT(!bad, "batch miss job result: %s", bad ? bad : "");
     cJSON_Delete(j);
 
