@@ -21,6 +21,15 @@ static int path_char(char c)
            c == '$' || c == '<' || c == '>';
 }
 
+/* The end of the path token starting at s, less trailing punctuation ("docs/tnm.md." -> "docs/tnm.md"). */
+static const char *token_end(const char *s)
+{
+    const char *e = s;
+    while (*e && path_char(*e)) e++;
+    while (e > s && (e[-1] == '.' || e[-1] == ')' || e[-1] == ',' || e[-1] == ':')) e--;
+    return e;
+}
+
 /* A path with a component spelled in capitals as a placeholder: tests/fuzz/corpus/NAME, schema/materials/ID.json. */
 static int placeholder(const char *tok)
 {
@@ -47,9 +56,7 @@ static int check_text(pd_test_ctx *t, const char *root, const char *file, const 
         for (int o = 0; outside[o]; o++) {
             size_t n = strlen(outside[o]);
             if (strncmp(s, outside[o], n) != 0) continue;
-            const char *e = s;
-            while (*e && path_char(*e)) e++;
-            while (e > s && (e[-1] == '.' || e[-1] == ')' || e[-1] == ',' || e[-1] == ':')) e--;
+            const char *e = token_end(s);
             if (!strcmp(outside[o], "../")) { /* relative to the file: fine when it resolves inside */
                 char rel[512], full[5200];
                 const char *slash = strrchr(file, '/');
@@ -69,9 +76,7 @@ static int check_text(pd_test_ctx *t, const char *root, const char *file, const 
         for (int k = 0; tops[k]; k++) {
             size_t n = strlen(tops[k]);
             if (strncmp(s, tops[k], n) != 0) continue;
-            const char *e = s;
-            while (*e && path_char(*e)) e++;
-            while (e > s && (e[-1] == '.' || e[-1] == ')' || e[-1] == ',' || e[-1] == ':')) e--;
+            const char *e = token_end(s);
             char tok[512];
             if ((size_t)(e - s) >= sizeof tok) break;
             memcpy(tok, s, (size_t)(e - s));
