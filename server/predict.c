@@ -606,8 +606,8 @@ enum MHD_Result pd_predict_batch(pd_request *req)
             continue;
         }
         cJSON_AddNumberToObject(it, "index", (double)i);
-        cJSON_AddItemToObject(it, "query", qd);
-        cJSON_AddItemToArray(m.items, it);
+        pd_json_add(it, "query", qd);
+        pd_json_add(m.items, NULL, it);
         room -= (long)nk;
         queued[i] = 1;
     }
