@@ -75,13 +75,19 @@ static int cmp_entry(const void *a, const void *b)
     return c ? c : strcmp(x->name, y->name);
 }
 
-static int selected(const pd_test_entry *e, int argc, char **argv)
+/* A filter is a prefix of "suite.name". */
+static int matches(const pd_test_entry *e, const char *filter)
 {
     char full[512];
-    if (argc <= 1) return 1;
     snprintf(full, sizeof full, "%s.%s", e->suite, e->name);
+    return strncmp(full, filter, strlen(filter)) == 0;
+}
+
+static int selected(const pd_test_entry *e, int argc, char **argv)
+{
+    if (argc <= 1) return 1;
     for (int i = 1; i < argc; i++)
-        if (strncmp(full, argv[i], strlen(argv[i])) == 0) return 1;
+        if (matches(e, argv[i])) return 1;
     return 0;
 }
 
@@ -104,6 +110,20 @@ int main(int argc, char **argv)
     gsl_set_error_handler_off();
     setvbuf(stdout, NULL, _IOLBF, 0);
     qsort(registry, (size_t)n_registered, sizeof registry[0], cmp_entry);
+    /* A filter that selects nothing is a typo or a renamed suite, not a pass: refuse it. */
+    for (int a = 1; a < argc; a++) {
+        int hits = 0;
+        for (int i = 0; i < n_registered && !hits; i++)
+            hits = matches(&registry[i], argv[a]);
+        if (!hits) {
+            fprintf(stderr, "harness: no test matches '%s' (a filter is a prefix of suite.name); suites:", argv[a]);
+            for (int i = 0; i < n_registered; i++)
+                if (i == 0 || strcmp(registry[i].suite, registry[i - 1].suite))
+                    fprintf(stderr, " %s", registry[i].suite);
+            fputc('\n', stderr);
+            return 2;
+        }
+    }
     for (int i = 0; i < n_registered; i++) {
         pd_test_entry *e = &registry[i];
         if (!selected(e, argc, argv)) continue;

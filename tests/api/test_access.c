@@ -12,7 +12,7 @@
 
 #define ENV_TOKEN "env-token-abcdefghijklmnop"
 
-PD_TEST(access, auth_equal_compares_whole_tokens)
+PD_TEST(api_access, auth_equal_compares_whole_tokens)
 {
     const char *tok = ENV_TOKEN;
     size_t n = strlen(tok);
@@ -37,7 +37,7 @@ static long post_map(const pd_test_daemon *d, const char *auth, pd_http_reply *r
     return r->status;
 }
 
-PD_TEST(access, token_from_the_environment_guards_maps_and_map_job_cancel)
+PD_TEST(api_access, token_from_the_environment_guards_maps_and_map_job_cancel)
 {
     pd_test_daemon d;
     pd_http_reply r;
@@ -89,7 +89,7 @@ PD_TEST(access, token_from_the_environment_guards_maps_and_map_job_cancel)
     pd_daemon_cleanup(&d);
 }
 
-PD_TEST(access, a_short_token_is_refused_at_start)
+PD_TEST(api_access, a_short_token_is_refused_at_start)
 {
     pd_test_daemon d;
     char path[600];
@@ -114,7 +114,7 @@ PD_TEST(access, a_short_token_is_refused_at_start)
 
 /* Every formatted string in solver/, core/, server/ and cli/ that looks like SQL. Allowed: the migration counter in
  * db.c ("PRAGMA user_version=%d", an integer from the binary; PRAGMA takes no parameters). */
-PD_TEST(access, sql_is_never_formatted_from_values)
+PD_TEST(api_access, sql_is_never_formatted_from_values)
 {
     static const char *const dirs[] = {"solver", "core", "server", "cli"};
     static const char *const sql_words[] = {"SELECT", "INSERT",  "UPDATE", "DELETE", "CREATE", "PRAGMA",

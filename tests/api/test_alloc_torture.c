@@ -176,7 +176,7 @@ static void torture(pd_test_ctx *t, pd_test_daemon *dp, char *dir)
     pd_daemon_cleanup(dp);
 }
 
-PD_TEST(alloc, every_failed_allocation_on_the_request_path_gives_500_or_503_and_no_leak)
+PD_TEST(api_alloc_torture, every_failed_allocation_on_the_request_path_gives_500_or_503_and_no_leak)
 {
     pd_test_daemon d;
     char dir[] = "/tmp/pd-test-alloc-XXXXXX";

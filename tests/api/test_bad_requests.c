@@ -152,7 +152,7 @@ static int run_case(pd_test_ctx *t, const pd_test_daemon *d, const bad_case *c, 
     return why ? -1 : 0;
 }
 
-PD_TEST(api_bad, table_of_bad_requests_gets_problems_naming_the_field)
+PD_TEST(api_bad_requests, table_of_bad_requests_gets_problems_naming_the_field)
 {
     pd_test_daemon d;
     PD_EXPECT(svc_start(&d, 0, NULL) == 0, "daemon did not start");
@@ -203,7 +203,7 @@ PD_TEST(api_bad, table_of_bad_requests_gets_problems_naming_the_field)
     pd_daemon_cleanup(&d);
 }
 
-PD_TEST(api_bad, write_endpoints_refuse_without_a_configured_token)
+PD_TEST(api_bad_requests, write_endpoints_refuse_without_a_configured_token)
 {
     pd_test_daemon d;
     pd_http_reply r;

@@ -7,7 +7,7 @@
 #include "harness.h"
 #include "polydep/version.h"
 
-PD_TEST(api, health_version_and_errors)
+PD_TEST(api_basics, health_version_and_errors)
 {
     pd_test_daemon d;
     pd_http_reply r;
@@ -69,7 +69,7 @@ PD_TEST(api, health_version_and_errors)
     pd_daemon_cleanup(&d);
 }
 
-PD_TEST(api, restart_keeps_database_and_rejects_bad_listen)
+PD_TEST(api_basics, restart_keeps_database_and_rejects_bad_listen)
 {
     pd_test_daemon d;
     PD_EXPECT(pd_daemon_start(&d, 0, NULL) == 0, "first start failed");

@@ -287,12 +287,12 @@ static void run(pd_test_ctx *t, double budget_s)
     free(s);
 }
 
-PD_TEST(crash, random_kill9_during_map_and_batch_solves)
+PD_TEST(api_crash_random, random_kill9_during_map_and_batch_solves)
 {
     run(t, 20.0);
 }
 
-PD_VERIFY_TEST(crash, random_kill9_long)
+PD_VERIFY_TEST(api_crash_random, random_kill9_long)
 {
     run(t, 120.0);
 }

@@ -73,7 +73,7 @@ static int verify_unit(const char *unit_text, const char *dir, const char *name,
     return pd_run_capture(cmd, out);
 }
 
-PD_TEST(deploy, systemd_units_verify_and_are_hardened)
+PD_TEST(api_deploy, systemd_units_verify_and_are_hardened)
 {
     char p1[4096], p2[4096], pd[4096], dir[] = "/tmp/pd-test-XXXXXX";
     char *out = NULL;
@@ -222,7 +222,7 @@ static void notify_sequence(pd_test_ctx *t, pd_test_daemon *d, int fd)
     PD_EXPECT(stopping, "no STOPPING=1 after SIGTERM");
 }
 
-PD_TEST(deploy, notify_ready_watchdog_stopping)
+PD_TEST(api_deploy, notify_ready_watchdog_stopping)
 {
     char dir[] = "/tmp/pd-test-XXXXXX", sock[128];
     PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp failed");
@@ -251,7 +251,7 @@ PD_TEST(deploy, notify_ready_watchdog_stopping)
 
 /* The watchdog must not ping for a daemon whose HTTP side does not answer: a listener that accepts
  * connections (kernel backlog) but never replies, and a closed port. A real daemon is the control. */
-PD_TEST(deploy, watchdog_pings_only_while_healthz_answers)
+PD_TEST(api_deploy, watchdog_pings_only_while_healthz_answers)
 {
     char dir[] = "/tmp/pd-test-XXXXXX", sock[128], buf[256];
     pd_error err = {{0}};
@@ -318,7 +318,7 @@ PD_TEST(deploy, watchdog_pings_only_while_healthz_answers)
 }
 
 /* The abstract namespace form of NOTIFY_SOCKET ("@name") works too, and bad addresses are refused. */
-PD_TEST(deploy, notify_abstract_socket_and_bad_address)
+PD_TEST(api_deploy, notify_abstract_socket_and_bad_address)
 {
     char name[64], buf[64];
     pd_error err = {{0}};
@@ -343,7 +343,7 @@ PD_TEST(deploy, notify_abstract_socket_and_bad_address)
 
 /* The Kubernetes and Slurm manifests (no cluster here) agree with each other and with the Dockerfile:
  * tests/deploy/check_manifests.py parses them and lists the polydep commands they would run. */
-PD_TEST(deploy, cluster_manifests_agree)
+PD_TEST(api_deploy, cluster_manifests_agree)
 {
     char root[4096], cmd[8400];
     pd_src_path("deploy", root, sizeof root); /* "deploy" or "<build>/../deploy" */
@@ -412,7 +412,7 @@ PD_TEST(deploy, cluster_manifests_agree)
 /* deploy/Dockerfile cannot be built here; tests/deploy/check_dockerfile.sh checks its package lists
  * against this Debian 12: the -dev packages of tests/deps.sh in the build stage, and the runtime stage
  * providing every shared library the built binaries load. */
-PD_TEST(deploy, dockerfile_packages_cover_the_binaries)
+PD_TEST(api_deploy, dockerfile_packages_cover_the_binaries)
 {
     char root[1024], bin[1024], cmd[3 * 1024 + 64];
     pd_src_path("deploy", root, sizeof root);

@@ -240,7 +240,7 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
     pd_daemon_cleanup(dp);
 }
 
-PD_TEST(hostile, slow_huge_endless_and_crowding_clients_are_cut_off_others_served)
+PD_TEST(api_hostile, slow_huge_endless_and_crowding_clients_are_cut_off_others_served)
 {
     pd_test_daemon d;
     memset(&d, 0, sizeof d);

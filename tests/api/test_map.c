@@ -152,7 +152,7 @@ static void shards_equal_one_run(pd_test_ctx *t, const char *dir)
     }
 }
 
-PD_TEST(deploy, map_shards_merge_to_one_run)
+PD_TEST(api_map, map_shards_merge_to_one_run)
 {
     char dir[] = "/tmp/pd-test-XXXXXX", cmd[64];
     PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp");
@@ -203,7 +203,7 @@ static void rows_served(pd_test_ctx *t, pd_test_daemon *d)
     PD_EXPECT_INT(n_null, 81 - 2 + 1, "null cells in the map (79, plus the word in \"layout\")");
 }
 
-PD_TEST(deploy, map_rows_are_the_daemons_cache)
+PD_TEST(api_map, map_rows_are_the_daemons_cache)
 {
     pd_test_daemon d;
     memset(&d, 0, sizeof d);

@@ -279,7 +279,7 @@ static void front_stop(pd_front *f)
     pd_daemon_cleanup(&f->b);
 }
 
-PD_TEST(deploy, nginx_spreads_fails_over_and_buffers)
+PD_TEST(api_nginx, nginx_spreads_fails_over_and_buffers)
 {
     pd_front f;
     if (front_start(t, &f, 0, quiet_daemon) == 0) spread_failover_buffering(t, &f);
@@ -367,7 +367,7 @@ static void map_cache(pd_test_ctx *t, pd_front *f, const char *auth)
     PD_EXPECT(rc == 0 && st == 502, "with no daemon up /v1/version: expected 502, got %ld", st);
 }
 
-PD_TEST(deploy, nginx_caches_complete_map_gets)
+PD_TEST(api_nginx, nginx_caches_complete_map_gets)
 {
     char dir[] = "/tmp/pd-test-XXXXXX", token_file[64];
     PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp");

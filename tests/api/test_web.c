@@ -6,7 +6,7 @@
 #include "embedded.h"
 #include "harness.h"
 
-PD_TEST(api, web_page_is_served_from_the_binary)
+PD_TEST(api_web, web_page_is_served_from_the_binary)
 {
     static const struct {
         const char *url, *file, *type;

@@ -30,7 +30,7 @@ static double num(const cJSON *o, const char *a, const char *b)
     return cJSON_IsNumber(x) ? x->valuedouble : -1e300;
 }
 
-PD_TEST(cli, coverage_paper_case_and_psd_query)
+PD_TEST(cli_coverage, coverage_paper_case_and_psd_query)
 {
     int st;
     cJSON *j = run_json("coverage --powder Sn --eta 0.8 --velocity 300", &st);

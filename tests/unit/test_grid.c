@@ -10,7 +10,7 @@ static double density_of(const char *id)
     return strcmp(id, "Cu") == 0 ? 8960.0 : strcmp(id, "Sn") == 0 ? 7310.0 : -1.0;
 }
 
-PD_TEST(deploy, grid_parse_ranges_lists_and_units)
+PD_TEST(grid, grid_parse_ranges_lists_and_units)
 {
     pd_grid g;
     pd_error err = {{0}};
@@ -46,7 +46,7 @@ PD_TEST(deploy, grid_parse_ranges_lists_and_units)
     pd_grid_free(&g);
 }
 
-PD_TEST(deploy, grid_shards_partition_the_grid)
+PD_TEST(grid, grid_shards_partition_the_grid)
 {
     pd_grid g;
     pd_error err = {{0}};

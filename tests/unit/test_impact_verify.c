@@ -27,7 +27,7 @@ static pd_status run_case(double rho_g_cm3, double d_um, double v, pd_mesh_level
     return rc;
 }
 
-PD_VERIFY_TEST(verify_impact, mesh_convergence_cu30_on_pa6)
+PD_VERIFY_TEST(impact_verify, mesh_convergence_cu30_on_pa6)
 {
     static const double v[3] = {200, 300, 400};
     static const pd_mesh_level lv[3] = {PD_MESH_COARSE, PD_MESH_STANDARD, PD_MESH_FINE};
@@ -54,7 +54,7 @@ PD_VERIFY_TEST(verify_impact, mesh_convergence_cu30_on_pa6)
                   pd_mesh_level_str(lv[j]));
 }
 
-PD_VERIFY_TEST(verify_impact, domain_5r_versus_10r)
+PD_VERIFY_TEST(impact_verify, domain_5r_versus_10r)
 {
     static const double v[2] = {300, 400};
     for (int i = 0; i < 2; i++) {
@@ -73,7 +73,7 @@ PD_VERIFY_TEST(verify_impact, domain_5r_versus_10r)
 }
 
 /* seed paper Table 4 (data/paper_table4_coverage.csv) at the Table 1 sizes (paper_table1_powders.csv) */
-PD_VERIFY_TEST(verify_impact, paper_table4_cases)
+PD_VERIFY_TEST(impact_verify, paper_table4_cases)
 {
     static const struct {
         const char *name;
@@ -116,7 +116,7 @@ PD_VERIFY_TEST(verify_impact, paper_table4_cases)
 }
 
 /* velocity where eta crosses the paper's 0.8 deposition threshold, against the paper's ~300 m/s */
-PD_VERIFY_TEST(verify_impact, deposition_threshold_velocity)
+PD_VERIFY_TEST(impact_verify, deposition_threshold_velocity)
 {
     static const struct {
         const char *name;
@@ -142,7 +142,7 @@ PD_VERIFY_TEST(verify_impact, deposition_threshold_velocity)
 }
 
 /* seed paper Fig. 5: eta rises with size and velocity over density 2.95-10.95 g/cm3, diameter 10-50 um */
-PD_VERIFY_TEST(verify_impact, paper_fig5_trends)
+PD_VERIFY_TEST(impact_verify, paper_fig5_trends)
 {
     static const double rho[3] = {2.95, 6.95, 10.95}, dia[3] = {10, 30, 50}, v[3] = {200, 300, 400};
     double eta[3][3][3];

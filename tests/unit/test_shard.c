@@ -1,7 +1,7 @@
 /* test_shard.c — merging shard databases (core/shard.c) with rows written through the cache module:
  * N shards give the rows of one database, merging twice changes nothing, shards of another solver or
  * material version are refused without writing anything, a differing stored result is kept. The end-to-end
- * test with the real solver is deploy.map_shards_merge_to_one_run (tests/api/test_map.c). */
+ * test with the real solver is api_map.map_shards_merge_to_one_run (tests/api/test_map.c). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -165,7 +165,7 @@ static void merge_rules(pd_test_ctx *t, const char *dir)
     pd_cache_close(c);
 }
 
-PD_TEST(deploy, shard_merge_rules)
+PD_TEST(shard, shard_merge_rules)
 {
     char dir[] = "/tmp/pd-test-XXXXXX";
     PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp");
