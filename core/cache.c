@@ -9,14 +9,7 @@
 #include "cache.h"
 #include "db.h"
 
-enum {
-    ST_GET,
-    ST_PUT,
-    ST_LIST_V,
-    ST_LIST_ALL,
-    ST_DATA_VERSION,
-    ST_COUNT
-};
+enum { ST_GET, ST_PUT, ST_LIST_V, ST_LIST_ALL, ST_DATA_VERSION, ST_COUNT };
 
 #define KEY_WHERE "substrate=?1 AND material_version=?2 AND solver_version=?3 AND mesh=?4"
 #define RESULT_COLS                                                                                                    \

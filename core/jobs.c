@@ -200,7 +200,8 @@ static size_t axis_from(const cJSON *a, long *out)
     for (const cJSON *v = cJSON_IsArray(a) ? a->child : NULL; v && n < PD_JOB_AXIS_MAX; v = v->next)
         if (cJSON_IsNumber(v)) {
             size_t j = n++;
-            for (; j > 0 && out[j - 1] > (long)v->valuedouble; j--) out[j] = out[j - 1]; /* insertion: ascending */
+            for (; j > 0 && out[j - 1] > (long)v->valuedouble; j--)
+                out[j] = out[j - 1]; /* insertion: ascending */
             out[j] = (long)v->valuedouble;
         }
     return n;

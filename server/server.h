@@ -14,15 +14,15 @@ struct MHD_Daemon;
 struct pd_watchdog;
 
 typedef struct pd_server_config {
-    char listen_addr[64];  /* IPv4 address to bind, default 127.0.0.1 */
-    int port;              /* default 8080; 0 picks a free port (see pd_server.port) */
-    char db_path[1024];    /* default var/polydep.db */
-    int http_threads;      /* libmicrohttpd thread-pool size (epoll) */
-    int workers;           /* solver worker threads, default = cores */
-    unsigned body_limit;   /* request body limit in bytes (64 KiB) */
+    char listen_addr[64];      /* IPv4 address to bind, default 127.0.0.1 */
+    int port;                  /* default 8080; 0 picks a free port (see pd_server.port) */
+    char db_path[1024];        /* default var/polydep.db */
+    int http_threads;          /* libmicrohttpd thread-pool size (epoll) */
+    int workers;               /* solver worker threads, default = cores */
+    unsigned body_limit;       /* request body limit in bytes (64 KiB) */
     unsigned batch_body_limit; /* POST /v1/predict/batch: PD_BATCH_MAX queries of 1 KiB (1000 KiB) */
-    unsigned conn_limit;   /* simultaneous connections */
-    unsigned per_ip_limit; /* simultaneous connections per client address */
+    unsigned conn_limit;       /* simultaneous connections */
+    unsigned per_ip_limit;     /* simultaneous connections per client address */
     unsigned conn_timeout_s;
     unsigned queue_limit;  /* interactive solves waiting at most; beyond: 503 */
     double default_wait_s; /* how long POST /v1/predict waits for a solve when wait_s is not given */

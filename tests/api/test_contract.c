@@ -49,8 +49,10 @@ static void query_with(char *buf, size_t n, const char *parent, const char *name
     snprintf(buf, n, "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":8.96}%s%s%s%s%s%s,\"mode\":\"cached\"}",
              diam, vel, psd, process, spray, top);
     if (!parent[0] && !strcmp(name, "mode")) /* the mode itself is the member under test */
-        snprintf(buf, n, "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":8.96},\"diameter_um\":30,"
-                         "\"velocity_m_s\":300,\"mode\":%s}", text);
+        snprintf(buf, n,
+                 "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":8.96},\"diameter_um\":30,"
+                 "\"velocity_m_s\":300,\"mode\":%s}",
+                 text);
 }
 
 /* POST the query; 1 when the answer is a 422 naming field, 0 otherwise (any other answer, or a 422 about
@@ -75,8 +77,8 @@ PD_TEST(api_contract, every_schema_limit_is_the_servers)
     PD_EXPECT(svc_start(&d, 0, NULL) == 0, "daemon did not start");
     cJSON *doc = load_openapi(&d);
     PD_EXPECT(doc != NULL, "GET /openapi.json");
-    static const char *const parents[][2] = {{"", "Query"}, {"psd", "Psd"}, {"process", "Process"}, {"spray", "Spray"},
-                                             {"particle", "Particle"}};
+    static const char *const parents[][2] = {
+        {"", "Query"}, {"psd", "Psd"}, {"process", "Process"}, {"spray", "Spray"}, {"particle", "Particle"}};
     char body[1024], seen[512], field[96], text[64];
     int checked = 0;
     for (size_t k = 0; k < sizeof parents / sizeof parents[0]; k++) {
@@ -98,30 +100,40 @@ PD_TEST(api_contract, every_schema_limit_is_the_servers)
                 snprintf(text, sizeof text, "%.17g", x);
                 query_with(body, sizeof body, parent, p->string, text);
                 if (b == 2)
-                    PD_EXPECT(refused_naming(&d, body, field, seen, sizeof seen), "%s = %s (open bound) refused naming "
-                              "%s; got %.300s", field, text, field, seen);
+                    PD_EXPECT(refused_naming(&d, body, field, seen, sizeof seen),
+                              "%s = %s (open bound) refused naming "
+                              "%s; got %.300s",
+                              field, text, field, seen);
                 else
-                    PD_EXPECT(!refused_naming(&d, body, field, seen, sizeof seen), "%s = %s (the schema's %s) accepted; "
-                              "got %.300s", field, text, bounds[b], seen);
+                    PD_EXPECT(!refused_naming(&d, body, field, seen, sizeof seen),
+                              "%s = %s (the schema's %s) accepted; "
+                              "got %.300s",
+                              field, text, bounds[b], seen);
                 snprintf(text, sizeof text, "%.17g", past);
                 query_with(body, sizeof body, parent, p->string, text);
                 if (b != 2)
-                    PD_EXPECT(refused_naming(&d, body, field, seen, sizeof seen), "%s = %s (past the schema's %s) "
-                              "refused naming %s; got %.300s", field, text, bounds[b], field, seen);
+                    PD_EXPECT(refused_naming(&d, body, field, seen, sizeof seen),
+                              "%s = %s (past the schema's %s) "
+                              "refused naming %s; got %.300s",
+                              field, text, bounds[b], field, seen);
                 checked++;
             }
             const cJSON *en = cJSON_GetObjectItemCaseSensitive(p, "enum");
             for (const cJSON *e = en ? en->child : NULL; e; e = e->next) {
                 snprintf(text, sizeof text, "\"%s\"", e->valuestring);
                 query_with(body, sizeof body, parent, p->string, text);
-                PD_EXPECT(!refused_naming(&d, body, field, seen, sizeof seen), "%s = %s (in the schema's enum) "
-                          "accepted; got %.300s", field, text, seen);
+                PD_EXPECT(!refused_naming(&d, body, field, seen, sizeof seen),
+                          "%s = %s (in the schema's enum) "
+                          "accepted; got %.300s",
+                          field, text, seen);
                 checked++;
             }
             if (en) {
                 query_with(body, sizeof body, parent, p->string, "\"not-in-the-enum\"");
-                PD_EXPECT(refused_naming(&d, body, field, seen, sizeof seen), "%s outside the enum refused naming it; got "
-                          "%.300s", field, seen);
+                PD_EXPECT(refused_naming(&d, body, field, seen, sizeof seen),
+                          "%s outside the enum refused naming it; got "
+                          "%.300s",
+                          field, seen);
             }
         }
     }
@@ -131,20 +143,26 @@ PD_TEST(api_contract, every_schema_limit_is_the_servers)
     double lim[2] = {svc_num(rho, "minimum"), svc_num(rho, "maximum")};
     for (int b = 0; b < 2; b++) {
         double in = lim[b], out = b ? lim[b] + 1e-6 : lim[b] - 1e-6;
-        snprintf(body, sizeof body, "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":%.17g},\"diameter_um\":30,"
-                 "\"velocity_m_s\":300,\"mode\":\"cached\"}", in);
+        snprintf(body, sizeof body,
+                 "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":%.17g},\"diameter_um\":30,"
+                 "\"velocity_m_s\":300,\"mode\":\"cached\"}",
+                 in);
         PD_EXPECT(!refused_naming(&d, body, "particle.density_g_cm3", seen, sizeof seen), "density %g accepted: %.300s",
                   in, seen);
-        snprintf(body, sizeof body, "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":%.17g},\"diameter_um\":30,"
-                 "\"velocity_m_s\":300,\"mode\":\"cached\"}", out);
+        snprintf(body, sizeof body,
+                 "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":%.17g},\"diameter_um\":30,"
+                 "\"velocity_m_s\":300,\"mode\":\"cached\"}",
+                 out);
         PD_EXPECT(refused_naming(&d, body, "particle.density_g_cm3", seen, sizeof seen), "density %g refused: %.300s",
                   out, seen);
         checked += 2;
     }
     const cJSON *mats = cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(pp, "material"), "enum");
     for (const cJSON *e = mats ? mats->child : NULL; e; e = e->next) {
-        snprintf(body, sizeof body, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"%s\"},\"diameter_um\":30,"
-                 "\"velocity_m_s\":300,\"mode\":\"cached\"}", e->valuestring);
+        snprintf(body, sizeof body,
+                 "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"%s\"},\"diameter_um\":30,"
+                 "\"velocity_m_s\":300,\"mode\":\"cached\"}",
+                 e->valuestring);
         PD_EXPECT(!refused_naming(&d, body, "particle.material", seen, sizeof seen), "preset %s accepted: %.300s",
                   e->valuestring, seen);
         checked++;
@@ -217,8 +235,10 @@ PD_TEST(api_contract, the_default_dose_is_accepted_back)
     PD_EXPECT(svc_start(&d, 0, NULL) == 0, "daemon did not start");
     double dose = (1.0 / 60.0) / (0.1 * 5.0) * 1e6; /* g/s per mm2/s -> g/m2 */
     char body[256];
-    snprintf(body, sizeof body, "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,"
-             "\"velocity_m_s\":300,\"mode\":\"cached\",\"powder_mass_g_m2\":%.17g}", dose);
+    snprintf(body, sizeof body,
+             "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,"
+             "\"velocity_m_s\":300,\"mode\":\"cached\",\"powder_mass_g_m2\":%.17g}",
+             dose);
     long st = svc_post(&d, "/v1/predict", body, 0, &r, &j);
     PD_EXPECT(st != 422, "powder_mass_g_m2 %.1f (the default) accepted: got %ld %.300s", dose, st, r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
@@ -243,14 +263,20 @@ PD_TEST(api_contract, problems_follow_rfc_9110_and_9457)
     PD_EXPECT(!strcmp(r.allow, "GET, HEAD, DELETE"), "Allow: GET, HEAD, DELETE, got '%s'", r.allow);
     pd_http_reply_free(&r);
 
-    PD_EXPECT_INT(svc_post(&d, "/v1/predict", "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},"
-                  "\"diameter_um\":31,\"velocity_m_s\":301,\"mode\":\"cached\"}", 0, &r, &j), 404, "cached miss");
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict",
+                           "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},"
+                           "\"diameter_um\":31,\"velocity_m_s\":301,\"mode\":\"cached\"}",
+                           0, &r, &j),
+                  404, "cached miss");
     PD_EXPECT(!strcmp(svc_str(j, "title"), "Not Found") && !strcmp(svc_str(j, "type"), "about:blank"),
               "about:blank with the phrase as title: %.300s", r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
-    PD_EXPECT_INT(svc_post(&d, "/v1/predict/batch", "{\"queries\":[{\"substrate\":\"pa6\",\"particle\":{\"material\":"
-                  "\"Cu\"},\"diameter_um\":31,\"velocity_m_s\":301,\"mode\":\"cached\"},{\"substrate\":\"pa6\"}]}", 0,
-                  &r, &j), 200, "batch");
+    PD_EXPECT_INT(
+        svc_post(&d, "/v1/predict/batch",
+                 "{\"queries\":[{\"substrate\":\"pa6\",\"particle\":{\"material\":"
+                 "\"Cu\"},\"diameter_um\":31,\"velocity_m_s\":301,\"mode\":\"cached\"},{\"substrate\":\"pa6\"}]}",
+                 0, &r, &j),
+        200, "batch");
     const cJSON *res = cJSON_GetObjectItemCaseSensitive(j, "results");
     const char *want[] = {"Not Found", "Unprocessable Content"};
     for (int i = 0; i < 2; i++) {
@@ -326,8 +352,11 @@ PD_TEST(api_contract, metrics_label_every_status_and_pass_promtool)
     pd_http_reply_free(&r);
     PD_EXPECT_INT(pd_http(&d, "PUT", "/v1/predict", "{}", 2, NULL, &r), 0, "PUT");
     pd_http_reply_free(&r);
-    PD_EXPECT_INT(svc_post(&d, "/v1/predict", "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},"
-                  "\"diameter_um\":30,\"velocity_m_s\":300,\"wait_s\":0}", 0, &r, &j), 202, "a queued solve");
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict",
+                           "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},"
+                           "\"diameter_um\":30,\"velocity_m_s\":300,\"wait_s\":0}",
+                           0, &r, &j),
+                  202, "a queued solve");
     char loc[256];
     snprintf(loc, sizeof loc, "%s", r.location);
     cJSON_Delete(j), pd_http_reply_free(&r);
@@ -338,17 +367,20 @@ PD_TEST(api_contract, metrics_label_every_status_and_pass_promtool)
     cJSON_Delete(j), pd_http_reply_free(&r);
 
     PD_EXPECT_INT(svc_get(&d, "/metrics", &r, NULL), 200, "GET /metrics");
-    const char *want[] = {
-        "polydep_http_requests_total{route=\"/v1/maps\",code=\"401\"} 1\n",
-        "polydep_http_requests_total{route=\"/v1/predict\",code=\"415\"} 1\n",
-        "polydep_http_requests_total{route=\"/v1/predict\",code=\"405\"} 1\n",
-        "polydep_http_requests_total{route=\"/v1/jobs/{id}\",code=\"409\"} 1\n",
-        "polydep_http_request_duration_seconds_count{route=\"/v1/predict\"} 3\n",
-        "polydep_http_request_duration_seconds_bucket{route=\"/v1/maps\",le=\"+Inf\"} 1\n",
-        "\nprocess_resident_memory_bytes ", "\nprocess_cpu_seconds_total ", "\nprocess_open_fds ",
-        "\nprocess_max_fds ", "\nprocess_start_time_seconds ",
-        "\npolydep_build_info{version=\"", "\npolydep_jobs{kind=\"point\",state=\"queued\"} 0\n",
-        "\npolydep_jobs{kind=\"map\",state=\"running\"} 0\n"};
+    const char *want[] = {"polydep_http_requests_total{route=\"/v1/maps\",code=\"401\"} 1\n",
+                          "polydep_http_requests_total{route=\"/v1/predict\",code=\"415\"} 1\n",
+                          "polydep_http_requests_total{route=\"/v1/predict\",code=\"405\"} 1\n",
+                          "polydep_http_requests_total{route=\"/v1/jobs/{id}\",code=\"409\"} 1\n",
+                          "polydep_http_request_duration_seconds_count{route=\"/v1/predict\"} 3\n",
+                          "polydep_http_request_duration_seconds_bucket{route=\"/v1/maps\",le=\"+Inf\"} 1\n",
+                          "\nprocess_resident_memory_bytes ",
+                          "\nprocess_cpu_seconds_total ",
+                          "\nprocess_open_fds ",
+                          "\nprocess_max_fds ",
+                          "\nprocess_start_time_seconds ",
+                          "\npolydep_build_info{version=\"",
+                          "\npolydep_jobs{kind=\"point\",state=\"queued\"} 0\n",
+                          "\npolydep_jobs{kind=\"map\",state=\"running\"} 0\n"};
     for (size_t i = 0; i < sizeof want / sizeof want[0]; i++)
         PD_EXPECT(strstr(r.body, want[i]) != NULL, "/metrics has %s", want[i]);
     PD_EXPECT(strstr(r.body, "code=\"other\"") == NULL, "no status is lumped into \"other\"");
@@ -404,8 +436,10 @@ PD_TEST(api_contract, a_batch_s_misses_are_one_job_and_refused_items_say_when_to
             PD_EXPECT(!strcmp(svc_str(it, "job_id"), id), "item %d names the batch's job: %.300s", i, r.body);
             queued++;
         } else {
-            PD_EXPECT(svc_num(it, "status") == 503 && svc_num(it, "retry_after_s") >= 1, "item %d refused with "
-                      "retry_after_s: %.600s", i, r.body);
+            PD_EXPECT(svc_num(it, "status") == 503 && svc_num(it, "retry_after_s") >= 1,
+                      "item %d refused with "
+                      "retry_after_s: %.600s",
+                      i, r.body);
             refused++;
         }
     }

@@ -9,7 +9,7 @@
 #include "harness.h"
 
 /* Top-level folders of the repository: a token starting with one of these is a path to check. */
-static const char *const tops[] = {"docs/",  "server/", "solver/", "include/", "schema/", "tests/",
+static const char *const tops[] = {"docs/",   "server/", "solver/", "include/", "schema/", "tests/",
                                    "deploy/", "core/",   "cli/",    ".ci/",     NULL};
 /* Names of things outside the repository that a reader of it cannot open. */
 static const char *const outside[] = {"DESIGN.md", "research/", "shared/", "../", NULL};
@@ -17,16 +17,18 @@ static const char *const outside[] = {"DESIGN.md", "research/", "shared/", "../"
 static int path_char(char c)
 {
     return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
-           c == '.' || c == '/' || c == '@' || c == '*' || c == '{' || c == '}' || c == '[' || c == ']' ||
-           c == '$' || c == '<' || c == '>';
+           c == '.' || c == '/' || c == '@' || c == '*' || c == '{' || c == '}' || c == '[' || c == ']' || c == '$' ||
+           c == '<' || c == '>';
 }
 
 /* The end of the path token starting at s, less trailing punctuation ("docs/tnm.md." -> "docs/tnm.md"). */
 static const char *token_end(const char *s)
 {
     const char *e = s;
-    while (*e && path_char(*e)) e++;
-    while (e > s && (e[-1] == '.' || e[-1] == ')' || e[-1] == ',' || e[-1] == ':')) e--;
+    while (*e && path_char(*e))
+        e++;
+    while (e > s && (e[-1] == '.' || e[-1] == ')' || e[-1] == ',' || e[-1] == ':'))
+        e--;
     return e;
 }
 
@@ -68,8 +70,8 @@ static int check_text(pd_test_ctx *t, const char *root, const char *file, const 
                 snprintf(full, sizeof full, "%s/%.*s/%s", root, slash ? (int)(slash - file) : 0, file, rel);
                 if (access(full, F_OK) == 0 && !strstr(rel, "shared/")) continue;
             }
-            if (bad++ < 5) pd_test_note(t, "%s: refers to '%.*s', which is not part of this repository", file,
-                                        (int)(e - s), s);
+            if (bad++ < 5)
+                pd_test_note(t, "%s: refers to '%.*s', which is not part of this repository", file, (int)(e - s), s);
             s = e - 1;
             break;
         }
@@ -83,7 +85,7 @@ static int check_text(pd_test_ctx *t, const char *root, const char *file, const 
             tok[e - s] = '\0';
             /* a pattern, a template, a bare folder, installed packages, a placeholder (NAME, ID, TARGET) */
             if (strpbrk(tok, "*{}$<>@") || strlen(tok) == n || strstr(tok, "node_modules") || placeholder(tok)) break;
-            char *br = strstr(tok, ".[");                          /* file.[ch]: the first of the pair */
+            char *br = strstr(tok, ".["); /* file.[ch]: the first of the pair */
             if (br && br[2] && br[3] && br[4] == ']') br[1] = br[2], br[2] = '\0';
             char full[4700];
             snprintf(full, sizeof full, "%s/%s", root, tok);
@@ -95,7 +97,7 @@ static int check_text(pd_test_ctx *t, const char *root, const char *file, const 
     return bad;
 }
 
-PD_TEST(repo, every_path_a_file_mentions_exists_in_the_repository)
+PD_TEST(api_repo, every_path_a_file_mentions_exists_in_the_repository)
 {
     char root[4096], cmd[4200];
     pd_src_path(".", root, sizeof root);
@@ -128,7 +130,7 @@ PD_TEST(repo, every_path_a_file_mentions_exists_in_the_repository)
 }
 
 /* The OpenAPI document's licence is the repository's LICENSE. */
-PD_TEST(repo, license_file_matches_the_openapi_license)
+PD_TEST(api_repo, license_file_matches_the_openapi_license)
 {
     char p1[4096], p2[4096];
     char *lic = pd_read_file(pd_src_path("LICENSE", p1, sizeof p1));

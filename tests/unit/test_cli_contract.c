@@ -30,14 +30,13 @@ static int run(const char *args, char *out, size_t out_n, char *err, size_t err_
 
 PD_TEST(cli_contract, an_unknown_option_is_called_unknown_in_every_subcommand)
 {
-    static const char *const cmds[] = {"impact", "stress-strain --material pa6", "nozzle", "coverage",
-                                       "calibrate"};
+    static const char *const cmds[] = {"impact", "stress-strain --material pa6", "nozzle", "coverage", "calibrate"};
     char out[4096], err[4096], args[256];
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
         snprintf(args, sizeof args, "%s --no-such-option", cmds[i]); /* last: no value follows */
         int st = run(args, out, sizeof out, err, sizeof err);
-        PD_EXPECT(st == 2 && strstr(err, "unknown option '--no-such-option'"), "polydep %s: exit %d, stderr: %s",
-                  args, st, err);
+        PD_EXPECT(st == 2 && strstr(err, "unknown option '--no-such-option'"), "polydep %s: exit %d, stderr: %s", args,
+                  st, err);
     }
 }
 
@@ -56,8 +55,8 @@ PD_TEST(cli_contract, impact_json_has_the_house_style_and_the_api_warnings)
     static char out[65536], err[4096], out2[65536];
     int st = run("impact --density 8.96 --diameter 30 --velocity 450 --mesh coarse", out, sizeof out, err, sizeof err);
     PD_EXPECT(st == 0, "impact exit %d: %s", st, err);
-    st = run("nozzle --gas air --pressure-mpa 0.7 --temperature-c 25 --diameter 30", out2, sizeof out2, err,
-             sizeof err);
+    st =
+        run("nozzle --gas air --pressure-mpa 0.7 --temperature-c 25 --diameter 30", out2, sizeof out2, err, sizeof err);
     PD_EXPECT(st == 0, "nozzle exit %d: %s", st, err);
     PD_EXPECT(!strncmp(out, "{\n\t\"", 4) && !strncmp(out2, "{\n\t\"", 4), "same style: impact '%.20s', nozzle '%.20s'",
               out, out2);
