@@ -174,6 +174,8 @@ static size_t on_header(char *data, size_t size, size_t nmemb, void *userp)
         copy_header_value(data, n, r->location, sizeof r->location);
     else if (n > 12 && strncasecmp(data, "retry-after:", 12) == 0)
         copy_header_value(data, n, r->retry_after, sizeof r->retry_after);
+    else if (n > 7 && strncasecmp(data, "server:", 7) == 0)
+        copy_header_value(data, n, r->server, sizeof r->server);
     else if (n > 6 && strncasecmp(data, "allow:", 6) == 0)
         copy_header_value(data, n, r->allow, sizeof r->allow);
     else if (n > 15 && strncasecmp(data, "x-cache-status:", 15) == 0)
@@ -188,6 +190,10 @@ static void record_reply(const char *method, const char *path, const pd_http_rep
 {
     const char *file = getenv("PD_TEST_RECORD");
     if (!file || !*file || !r->body) return;
+    /* Not the contract's: answers of the allocation-failure build (tests/alloc/, which checks its own 500s and
+     * 503s) and of nginx in front (its own error pages; tests/api/test_nginx.c). */
+    const char *bin = getenv("PD_TEST_DAEMON_BIN");
+    if ((bin && *bin) || strncasecmp(r->server, "nginx", 5) == 0) return;
     cJSON *j = cJSON_CreateObject();
     if (!j) return;
     cJSON_AddStringToObject(j, "method", method);

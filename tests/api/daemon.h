@@ -21,6 +21,7 @@ typedef struct pd_http_reply {
     char location[256];
     char retry_after[32];
     char allow[64];
+    char server[32];
     char cache_status[32]; /* X-Cache-Status, set by nginx in front (tests/api/test_nginx.c) */
 } pd_http_reply;
 

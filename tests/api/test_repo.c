@@ -35,7 +35,7 @@ static const char *token_end(const char *s)
 /* A path with a component spelled in capitals as a placeholder: tests/fuzz/corpus/NAME, schema/materials/ID.json. */
 static int placeholder(const char *tok)
 {
-    static const char *const names[] = {"NAME", "ID", "TARGET", "FILE", "DIR", "N", "NNN", NULL};
+    static const char *const names[] = {"NAME", "ID", "TARGET", "FILE", "DIR", "N", "NNN", "X", NULL};
     for (const char *c = tok; c; c = strchr(c, '/')) {
         if (*c == '/') c++;
         size_t len = strcspn(c, "/.");
@@ -65,8 +65,10 @@ static int check_text(pd_test_ctx *t, const char *root, const char *file, const 
                 if ((size_t)(e - s) >= sizeof rel) continue;
                 memcpy(rel, s, (size_t)(e - s));
                 rel[e - s] = '\0';
-                const char *last = strrchr(rel, '/');
-                if (!strchr(last, '.')) continue; /* "../x": no file named, a test input */
+                const char *last = strrchr(rel, '/'), *ext = strrchr(last, '.');
+                /* only documents a reader is sent to; "../x" or "../server/http.h" are test inputs */
+                if (!ext || (strcmp(ext, ".md") && strcmp(ext, ".csv") && strcmp(ext, ".txt") && strcmp(ext, ".json")))
+                    continue;
                 snprintf(full, sizeof full, "%s/%.*s/%s", root, slash ? (int)(slash - file) : 0, file, rel);
                 if (access(full, F_OK) == 0 && !strstr(rel, "shared/")) continue;
             }

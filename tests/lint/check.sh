@@ -1,6 +1,6 @@
 #!/bin/sh
 # make check: the rules that keep the house in order, each a few lines of grep over the sources
-# (docs/architecture.md). Usage: check.sh [ROOT] (default: the repository). Prints one line per
+# (README.md, Layout). Usage: check.sh [ROOT] (default: the repository). Prints one line per
 # breach and "check: N problem(s)" at the end; exits 1 if there is any.
 #   format  every C file is clang-format clean (.clang-format, clang-format --dry-run -Werror)
 #   layers  a quoted include names a file of its own layer or of a layer below
