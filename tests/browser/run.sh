@@ -24,7 +24,10 @@ fi
 TMP=$(mktemp -d /tmp/pd-browser-XXXXXX)
 # Extra daemon flags (for example a coarse mesh) come from the test's own list, so a solve stays short.
 # shellcheck disable=SC2046
-"$B/polydepd" --listen 127.0.0.1:0 --db "$TMP/polydep.db" --port-file "$TMP/port" \
+# A token for POST /v1/maps: the test seeds its map as a precomputed grid (interpolation uses only those).
+PD_TOKEN=browser-test-token-0123456789
+export PD_TOKEN
+POLYDEP_TOKEN=$PD_TOKEN "$B/polydepd" --listen 127.0.0.1:0 --db "$TMP/polydep.db" --port-file "$TMP/port" \
     $(sh "$HERE/daemon_flags.sh" "$B/polydepd") 2>"$TMP/polydepd.log" &
 PID=$!
 cleanup() {

@@ -343,11 +343,12 @@ const QUERY = { substrate: 'pa6', particle: { material: 'Cu' }, diameter_um: 30,
 async function seedMap() {
   const dens = SCREENSHOT ? [2.95, 3.95, 4.95, 5.95, 6.95, 7.95, 8.95, 9.95, 10.95] : [7.95, 8.95, 9.95];
   const diam = SCREENSHOT ? [10, 15, 20, 25, 30, 35, 40, 45, 50] : [25, 30, 35];
-  const queries = [];
-  for (const r of dens) for (const d of diam)
-    queries.push({ substrate: 'pa6', particle: { density_g_cm3: r }, diameter_um: d, velocity_m_s: 300, mode: 'exact' });
-  const b = await api('POST', '/v1/predict/batch', { queries });
-  expect(b.status === 200 && b.json && b.json.results.length === queries.length, `batch: ${b.status} ${b.text.slice(0, 200)}`);
+  const queries = dens.flatMap((r) => diam.map((d) => [r, d]));
+  // a precomputed grid (POST /v1/maps, bearer token from run.sh): the box interpolation may use
+  const b = await fetch(BASE + '/v1/maps', { method: 'POST', headers: { 'Content-Type': 'application/json',
+    Authorization: `Bearer ${process.env.PD_TOKEN || ''}` },
+  body: JSON.stringify({ substrate: 'pa6', velocities_m_s: [300], densities_g_cm3: dens, diameters_um: diam }) });
+  expect(b.status === 202, `POST /v1/maps: ${b.status} ${(await b.text()).slice(0, 200)}`);
   const t0 = Date.now();
   for (;;) {
     const m = await api('GET', '/v1/maps/pa6?velocity_m_s=300&format=json');
@@ -580,13 +581,14 @@ test('powder (real API): D10/D50/D90 gives the fractions and the sizes that depo
   const page = await freshPage();
   await ready(page, '/?wait_s=60');
   await page.check('input[name=size_by][value=psd]');
+  await page.selectOption('#mode', 'exact'); // every size slice solved: the API's answer below is the same one
   await page.click('#submit');
   await page.waitForFunction(() => ['done', 'error'].includes(document.body.dataset.state), null, { timeout: SOLVE_TIMEOUT_MS });
   expect(await page.evaluate(() => document.body.dataset.state) === 'done', `no result: ${await page.textContent('#form-error')}`);
   expect(await page.isVisible('#powder'), 'the powder block is on the main card');
   const api = await (await fetch(BASE + '/v1/predict', { method: 'POST', headers: { 'Content-Type': 'application/json' },
     body: JSON.stringify({ substrate: 'pa6', particle: { material: 'Cu' }, psd: { d10_um: 22, d50_um: 32, d90_um: 41 },
-      velocity_m_s: 300, mode: 'cached' }) })).json();
+      velocity_m_s: 300, mode: 'exact' }) })).json();
   const d = api.distribution;
   expect(await page.textContent('#r-mass-dep') === `${(100 * d.mass_fraction_deposited).toFixed(1)} %`, 'mass fraction');
   expect(await page.textContent('#r-number-dep') === `${(100 * d.number_fraction_deposited).toFixed(1)} %`, 'number fraction');
