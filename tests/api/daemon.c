@@ -41,6 +41,7 @@ int pd_daemon_start(pd_test_daemon *d, int keep_dir, const char *const *extra_ar
     unlink(port_file);
     /* PD_TEST_DAEMON_BIN names another binary next to run_tests (polydepd_torture for test_alloc_torture). */
     const char *name = getenv("PD_TEST_DAEMON_BIN");
+    d->not_recorded = name && *name; /* another binary's answers are not the contract's (record_reply) */
     pd_test_bin(name && *name ? name : "polydepd", bin, sizeof bin);
 
     const char *argv[64];
@@ -186,14 +187,13 @@ static size_t on_header(char *data, size_t size, size_t nmemb, void *userp)
 /* With PD_TEST_RECORD=FILE every reply is appended to FILE as one JSON line {method, path, status,
  * content_type, allow, body} for the contract check (tests/contract/conform.mjs validates each against
  * schema/openapi.json). One write(2) per line on an O_APPEND descriptor, so concurrent tests do not interleave. */
-static void record_reply(const char *method, const char *path, const pd_http_reply *r)
+static void record_reply(const pd_test_daemon *d, const char *method, const char *path, const pd_http_reply *r)
 {
     const char *file = getenv("PD_TEST_RECORD");
     if (!file || !*file || !r->body) return;
     /* Not the contract's: answers of the allocation-failure build (tests/alloc/, which checks its own 500s and
      * 503s) and of nginx in front (its own error pages; tests/api/test_nginx.c). */
-    const char *bin = getenv("PD_TEST_DAEMON_BIN");
-    if ((bin && *bin) || strncasecmp(r->server, "nginx", 5) == 0) return;
+    if (d->not_recorded || strncasecmp(r->server, "nginx", 5) == 0) return;
     cJSON *j = cJSON_CreateObject();
     if (!j) return;
     cJSON_AddStringToObject(j, "method", method);
@@ -248,7 +248,7 @@ int pd_http(const pd_test_daemon *d, const char *method, const char *path, const
     curl_slist_free_all(hl);
     curl_easy_cleanup(c);
     if (!out->body) out->body = calloc(1, 1);
-    if (rc == CURLE_OK) record_reply(method, path, out);
+    if (rc == CURLE_OK) record_reply(d, method, path, out);
     return rc == CURLE_OK ? 0 : -1;
 }
 

@@ -11,6 +11,7 @@ typedef struct pd_test_daemon {
     char dir[256]; /* scratch folder holding the database and the log */
     char db_path[512];
     char log_path[512];
+    int not_recorded; /* started from PD_TEST_DAEMON_BIN (the allocation-failure build): PD_TEST_RECORD skips it */
 } pd_test_daemon;
 
 typedef struct pd_http_reply {
