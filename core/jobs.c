@@ -68,10 +68,17 @@ pd_status pd_job_insert(pd_cache *c, const pd_job_row *row, pd_error *err)
 {
     sqlite3 *db = pd_cache_db(c);
     sqlite3_stmt *st;
-    pd_status rc = prepare(db,
-                           "INSERT INTO jobs(id, kind, priority, state, spec, total, done, failed) "
-                           "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-                           &st, err);
+    pd_status rc =
+        prepare(db,
+                "INSERT INTO jobs(id, kind, priority, state, spec, total, done, failed, grid) "
+                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, "
+                /* the grid of a map job (migration 006), NULL for point and powder jobs */
+                "CASE WHEN ?2 = 'map' AND json_extract(?5, '$.kind') IS NOT 'powder' "
+                "AND (json_type(?5, '$.velocities_m_s') = 'array' OR json_extract(?5, '$.process') IS NOT NULL) "
+                "THEN json_array(json_extract(?5, '$.key.substrate'), json_extract(?5, '$.key.material_version'), "
+                "json_extract(?5, '$.key.solver_version'), json_extract(?5, '$.key.mesh'), "
+                "json_extract(?5, '$.process')) END)",
+                &st, err);
     if (rc) return rc;
     sqlite3_bind_text(st, 1, row->id, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 2, pd_job_kind_str(row->kind), -1, SQLITE_STATIC);
@@ -335,16 +342,14 @@ pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long vel
     sqlite3_stmt *st;
     *spec = NULL;
 #define LATEST_MAP_SQL(match)                                                                                          \
-    "SELECT spec FROM jobs WHERE kind = 'map' AND state != 'canceled' "                                                \
-    "AND json_extract(spec, '$.key.substrate') = ?1 AND json_extract(spec, '$.key.material_version') = ?2 "            \
-    "AND json_extract(spec, '$.key.solver_version') = ?3 AND json_extract(spec, '$.key.mesh') = ?4 " match             \
+    "SELECT spec FROM jobs WHERE grid = json_array(?1, ?2, ?3, ?4, ?6) AND state != 'canceled' " match                 \
     " ORDER BY created_at DESC, rowid DESC LIMIT 1"
-    pd_status rc =
-        prepare(db,
-                process ? LATEST_MAP_SQL("AND json_extract(spec, '$.process') = ?6")
-                        : LATEST_MAP_SQL("AND json_extract(spec, '$.process') IS NULL AND EXISTS "
-                                         "(SELECT 1 FROM json_each(spec, '$.velocities_m_s') WHERE value = ?5)"),
-                &st, err);
+    /* the index jobs_by_grid (migration 006): only this grid's jobs are read, not every map and powder row */
+    pd_status rc = prepare(db,
+                           process ? LATEST_MAP_SQL("")
+                                   : LATEST_MAP_SQL("AND EXISTS (SELECT 1 FROM json_each(spec, '$.velocities_m_s') "
+                                                    "WHERE value = ?5)"),
+                           &st, err);
 #undef LATEST_MAP_SQL
     if (rc) return rc;
     sqlite3_bind_text(st, 1, like->substrate, -1, SQLITE_STATIC);
@@ -354,13 +359,46 @@ pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long vel
     if (process)
         sqlite3_bind_text(st, 6, process, -1, SQLITE_STATIC);
     else
-        sqlite3_bind_int64(st, 5, velocity_m_s);
+        sqlite3_bind_int64(st, 5, velocity_m_s); /* ?6 unbound: NULL, as json_array stores a missing process */
     int s = sqlite3_step(st);
     if (s == SQLITE_ROW) {
         const char *t = (const char *)sqlite3_column_text(st, 0);
         if (!(*spec = strdup(t ? t : "{}"))) rc = pd_fail(err, PD_ENOMEM, "out of memory");
     } else if (s != SQLITE_DONE) {
         rc = pd_fail(err, PD_EIO, "map job lookup failed: %s", sqlite3_errmsg(db));
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+pd_status pd_job_sweep(pd_cache *c, double max_age_s, long max_final, long *deleted, pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st;
+    *deleted = 0;
+    /* Final point and powder jobs (grid NULL: map grids stay, GET /v1/maps reads them) older than max_age_s,
+     * or beyond the max_final newest; at most 5000 rows a statement, so a write lock is held briefly. */
+    pd_status rc =
+        prepare(db,
+                "DELETE FROM jobs WHERE rowid IN (SELECT rowid FROM jobs WHERE grid IS NULL "
+                "AND state IN ('done', 'failed', 'canceled') AND (created_at < strftime('%Y-%m-%dT%H:%M:%fZ', "
+                "'now', '-' || ?1 || ' seconds') OR created_at < (SELECT created_at FROM jobs "
+                "WHERE grid IS NULL AND state IN ('done', 'failed', 'canceled') ORDER BY created_at DESC "
+                "LIMIT 1 OFFSET ?2)) LIMIT 5000)",
+                &st, err);
+    if (rc) return rc;
+    sqlite3_bind_double(st, 1, max_age_s);
+    sqlite3_bind_int64(st, 2, max_final > 1 ? max_final - 1 : 0); /* OFFSET: the max_final-th newest */
+    for (int round = 0; round < 100; round++) {
+        sqlite3_reset(st);
+        int s = sqlite3_step(st);
+        if (s != SQLITE_DONE) {
+            rc = pd_fail(err, PD_EIO, "job retention sweep failed: %s", sqlite3_errmsg(db));
+            break;
+        }
+        int n = sqlite3_changes(db);
+        *deleted += n;
+        if (n < 5000) break;
     }
     sqlite3_finalize(st);
     return rc;

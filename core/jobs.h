@@ -54,6 +54,10 @@ char *pd_job_map_spec(const pd_cache_key *like, const long *velocity_m_s, size_t
 pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long velocity_m_s, const char *process,
                                  char **spec, pd_error *err);
 
+/* Retention: delete final point and powder jobs (not map grids) created more than max_age_s ago or beyond the
+ * max_final newest final ones; *deleted rows. */
+pd_status pd_job_sweep(pd_cache *c, double max_age_s, long max_final, long *deleted, pd_error *err);
+
 const char *pd_job_state_str(pd_job_state s);
 const char *pd_job_kind_str(pd_job_kind k);
 

@@ -17,6 +17,9 @@ typedef struct pd_request {
     char *body;         /* NUL-terminated; NULL when the request had none */
     size_t body_len;
     int body_too_large; /* the body passed the configured limit; it was discarded */
+    int close_conn;     /* answer with Connection: close (refused framing, 413, 414) */
+    int uri_nul;        /* the raw request target holds %00 (seen by pd_http_uri_log) */
+    int uri_args;       /* query arguments counted in the raw target when over PD_HTTP_ARGS_MAX, else 0 */
     double start_s;     /* monotonic clock at the first callback */
     unsigned status;    /* status queued, for the log line */
     const char *source; /* "cache", "interpolated", "solver", ... for the log line; may stay NULL */
@@ -43,7 +46,13 @@ enum MHD_Result pd_http_send_json(pd_request *req, unsigned status, cJSON *json)
 enum MHD_Result pd_http_problem(pd_request *req, unsigned status, const char *title, const char *field,
                                 const char *detail);
 
-/* The MHD callbacks, for pd_server_start. */
+/* Query arguments accepted at most (no route takes more than a dozen); more get 414 before MHD parses
+ * them (libmicrohttpd 0.9.75 runs out of connection memory at ~960 and then holds the connection). */
+#define PD_HTTP_ARGS_MAX 64
+
+/* The MHD callbacks, for pd_server_start. pd_http_uri_log (MHD_OPTION_URI_LOG_CALLBACK) sees the raw request
+ * target before libmicrohttpd decodes it and creates the pd_request. */
+void *pd_http_uri_log(void *cls, const char *uri, struct MHD_Connection *conn);
 enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url, const char *method,
                                const char *version, const char *upload_data, size_t *upload_data_size, void **req_cls);
 void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls, enum MHD_RequestTerminationCode toe);

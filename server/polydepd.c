@@ -14,25 +14,35 @@
 
 static void usage(FILE *out)
 {
-    fprintf(out, "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
-                 "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--queue-limit N]\n"
-                 "                [--wait-s S] [--token-file PATH] [--no-precompute] [--per-ip-limit N]\n"
-                 "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
-                 "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
-                 "  --workers N         solver threads (default: number of cores)\n"
-                 "  --http-threads N    libmicrohttpd thread pool size (default 2)\n"
-                 "  --port-file PATH    write the bound port there once listening (for tests)\n"
-                 "  --migrate-only      create/migrate the database and exit\n"
-                 "  --mesh LEVEL        solver mesh: coarse, standard (default) or fine; part of every cache key\n"
-                 "  --queue-limit N     interactive solves waiting at most, beyond that 503 (default 256)\n"
-                 "  --wait-s S          how long POST /v1/predict waits for a solve by default (10; 0..60)\n"
-                 "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
-                 "                      without one those endpoints refuse\n"
-                 "  --no-precompute     do not queue the paper's PA6 map on first start\n"
-                 "  --conn-limit N      simultaneous connections (default 2048)\n"
-                 "  --per-ip-limit N    simultaneous connections per client address (default 0 = no limit;\n"
-                 "                      set it on exposed ports; nginx and loopback load tests come from one address)\n"
-                 "  --conn-timeout-s S  close a connection idle this long (default 30; 1..3600)\n");
+    fprintf(out,
+            "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
+            "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--queue-limit N]\n"
+            "                [--wait-s S] [--token-file PATH] [--no-precompute] [--per-ip-limit N]\n"
+            "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
+            "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
+            "  --workers N         solver threads (default: number of cores)\n"
+            "  --http-threads N    libmicrohttpd thread pool size (default 2)\n"
+            "  --port-file PATH    write the bound port there once listening (for tests)\n"
+            "  --migrate-only      create/migrate the database and exit\n"
+            "  --mesh LEVEL        solver mesh: coarse, standard (default) or fine; part of every cache key\n"
+            "  --queue-limit N     interactive solves waiting at most, beyond that 503 (default 256)\n"
+            "  --wait-s S          how long POST /v1/predict waits for a solve by default (10; 0..60)\n"
+            "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
+            "                      without one those endpoints refuse\n"
+            "  --no-precompute     do not queue the paper's PA6 map on first start\n"
+            "  --conn-limit N      simultaneous connections (default 2048)\n"
+            "  --per-ip-limit N    simultaneous connections per client address (default 0 = no limit;\n"
+            "                      set it on exposed ports; nginx and loopback load tests come from one address)\n"
+            "  --conn-timeout-s S  close a connection idle this long (default 30; 1..3600)\n"
+            "  --client-budget N   work a client address may do on the HTTP threads per second, in nozzle solves\n"
+            "                      (a batch item is 0.1); beyond it 429 + Retry-After (default 100; 0 = no limit)\n"
+            "  --job-rate N        jobs (202 answers) a client address may create per second, bursts of 5 s\n"
+            "                      worth; beyond it 429 + Retry-After (default 20; 0 = no limit)\n"
+            "  --job-retention-s S finished point and powder jobs are deleted S after creation (default 86400;\n"
+            "                      0 = kept); map grids are kept\n"
+            "  --job-retention-max N  ... and beyond the N newest finished ones (default 100000)\n"
+            "  --probe-interval-s S  check the storage this often (default 1): the WAL and database are the\n"
+            "                      files opened, a write beside them succeeds; else /readyz is 503\n");
 }
 
 static int parse_listen(const char *arg, pd_server_config *cfg)
@@ -80,6 +90,11 @@ int main(int argc, char **argv)
                                          {"conn-limit", required_argument, NULL, 'C'},
                                          {"per-ip-limit", required_argument, NULL, 'I'},
                                          {"conn-timeout-s", required_argument, NULL, 'O'},
+                                         {"probe-interval-s", required_argument, NULL, 'P'},
+                                         {"client-budget", required_argument, NULL, 'B'},
+                                         {"job-rate", required_argument, NULL, 'J'},
+                                         {"job-retention-s", required_argument, NULL, 'R'},
+                                         {"job-retention-max", required_argument, NULL, 'X'},
                                          {"help", no_argument, NULL, 'h'},
                                          {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
@@ -152,6 +167,48 @@ int main(int argc, char **argv)
         case 'n':
             cfg.no_precompute = 1;
             break;
+        case 'J':
+        case 'R':
+        case 'X': { /* job creation rate and retention (issue 15: D5) */
+            char *end = NULL;
+            double v = strtod(optarg, &end);
+            double hi = c == 'J' ? 1e6 : c == 'R' ? 3.2e8 : 1e9;
+            if (!*optarg || *end || !(v >= 0 && v <= hi)) {
+                fprintf(stderr, "polydepd: --%s wants 0..%g, got '%s'\n",
+                        c == 'J'   ? "job-rate"
+                        : c == 'R' ? "job-retention-s"
+                                   : "job-retention-max",
+                        hi, optarg);
+                return 2;
+            }
+            if (c == 'J')
+                cfg.job_rate_per_s = v;
+            else if (c == 'R')
+                cfg.job_retention_s = v;
+            else
+                cfg.job_retention_max = (long)v;
+            break;
+        }
+        case 'B': {
+            char *end = NULL;
+            double v = strtod(optarg, &end);
+            if (!*optarg || *end || !(v >= 0 && v <= 1e6)) {
+                fprintf(stderr, "polydepd: --client-budget wants 0..1000000 units per second, got '%s'\n", optarg);
+                return 2;
+            }
+            cfg.client_budget_per_s = v;
+            break;
+        }
+        case 'P': {
+            char *end = NULL;
+            double v = strtod(optarg, &end);
+            if (!*optarg || *end || !(v >= 0.05 && v <= 600)) {
+                fprintf(stderr, "polydepd: --probe-interval-s wants 0.05..600 seconds, got '%s'\n", optarg);
+                return 2;
+            }
+            cfg.probe_interval_s = v;
+            break;
+        }
         case 'C':
         case 'I':
         case 'O': { /* connection limits (issue 8): --conn-limit, --per-ip-limit, --conn-timeout-s */

@@ -30,9 +30,21 @@
 #define STANDOFF_MAX_MM 500.0
 #define GSD_MAX 4.0
 #define FEED_MAX_G_MIN 1000.0
+#define TRAVERSE_MIN_MM_S 0.01 /* a tenth of the paper's 0.1 mm/s; slower would be a stationary gun */
 #define TRAVERSE_MAX_MM_S 10000.0
+#define SPOT_MIN_MM 0.1 /* a jet narrower than the particles' scatter is not a spray */
 #define SPOT_MAX_MM 1000.0
+#define SPRAY_DOSE_MAX_G_M2 1e7
 #define PASSES_MAX 10000
+#define PRESSURE_STEP_MPA 1e-3
+#define TEMPERATURE_STEP_C 0.1
+#define STANDOFF_STEP_MM 0.1
+
+/* x to the nearest multiple of step */
+static double quantise(double x, double step)
+{
+    return step * round(x / step);
+}
 
 /* ---- validation ---- */
 
@@ -134,6 +146,11 @@ static int validate_process(const cJSON *v, const char *prefix, pd_powder_query 
     if ((m = member(v, "standoff_mm")) &&
         pd_validate_number(m, pre, "standoff_mm", 0, STANDOFF_MAX_MM, 0, &pq->standoff_mm, p))
         return -1;
+    /* Settings are taken at 1 kPa, 0.1 C and 0.1 mm (finer than any gauge on a spray cell): settings closer
+     * than that share one nozzle solve through the memo (issue 15: D3), and the answer echoes what was used. */
+    pq->pressure_mpa = fmax(PRESSURE_STEP_MPA, quantise(pq->pressure_mpa, PRESSURE_STEP_MPA));
+    pq->temperature_c = quantise(pq->temperature_c, TEMPERATURE_STEP_C);
+    pq->standoff_mm = quantise(pq->standoff_mm, STANDOFF_STEP_MM);
     return 0;
 }
 
@@ -150,12 +167,20 @@ static int validate_spray(const cJSON *v, const char *prefix, pd_powder_query *p
         pd_validate_number(m, pre, "feed_g_min", 0, FEED_MAX_G_MIN, 1, &pq->feed_g_min, p))
         return -1;
     if ((m = member(v, "traverse_mm_s")) &&
-        pd_validate_number(m, pre, "traverse_mm_s", 0, TRAVERSE_MAX_MM_S, 1, &pq->traverse_mm_s, p))
+        pd_validate_number(m, pre, "traverse_mm_s", TRAVERSE_MIN_MM_S, TRAVERSE_MAX_MM_S, 0, &pq->traverse_mm_s, p))
         return -1;
     if ((m = member(v, "spot_width_mm")) &&
-        pd_validate_number(m, pre, "spot_width_mm", 0, SPOT_MAX_MM, 1, &pq->spot_width_mm, p))
+        pd_validate_number(m, pre, "spot_width_mm", SPOT_MIN_MM, SPOT_MAX_MM, 0, &pq->spot_width_mm, p))
         return -1;
     if ((m = member(v, "passes")) && integer_in(m, pre, "passes", 1, PASSES_MAX, &pq->passes, p)) return -1;
+    /* the dose these settings give (docs/coverage.md: passes x feed / (traverse x spot width)), bounded at
+     * 10 t/m2 (a metre of copper; coverage saturates at grams per m2): the paper's own settings give 33 kg/m2 */
+    double g_m2 = (double)pq->passes * (pq->feed_g_min / 60.0) / (1e-3 * pq->traverse_mm_s * 1e-3 * pq->spot_width_mm);
+    if (!(g_m2 <= SPRAY_DOSE_MAX_G_M2))
+        return pd_validate_fail(p, 422, prefix, "spray",
+                                "these settings put %.3g g/m2 of powder on the track, above the %g g/m2 accepted; "
+                                "fewer passes, less feed, a faster traverse or a wider spot",
+                                g_m2, SPRAY_DOSE_MAX_G_M2);
     return 0;
 }
 
@@ -206,7 +231,7 @@ typedef struct plan {
 /* 422 naming field; 0/-1 like the validators. */
 static int plan_fail(pd_problem *p, const char *prefix, const char *field, const char *msg)
 {
-    return pd_validate_fail(p, 422, prefix, field, "%s", msg);
+    return pd_validate_fail(p, pd_budget_refused(NULL) ? 429 : 422, prefix, field, "%s", msg);
 }
 
 static void process_input(const pd_powder_query *pq, double rho_kg_m3, double d_m, pd_nozzle_input *in)
@@ -250,6 +275,10 @@ static pd_status nozzle_solve(pd_server *srv, const pd_nozzle_input *in, pd_nozz
     k.standoff_m = in->standoff_m, k.particle_density_kg_m3 = in->particle_density_kg_m3;
     k.particle_diameter_m = in->particle_diameter_m, k.injection_velocity_m_s = in->injection_velocity_m_s;
     if (pd_memo_get_into(srv->nozzle_memo, &k, sizeof k, 0, out, sizeof *out)) return PD_OK;
+    if (pd_budget_charge(PD_BUDGET_NOZZLE_SOLVE))
+        return pd_fail(err, PD_ECANCELED,
+                       "this client's budget for new spray-setting computations is spent; retry "
+                       "after Retry-After seconds, or reuse settings already computed");
     pd_status rc = pd_nozzle_solve(in, out, err);
     if (rc == PD_OK) pd_memo_put(srv->nozzle_memo, &k, sizeof k, 0, out, sizeof *out);
     return rc;
@@ -493,6 +522,8 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     pd_coverage_input ci = {pl->rho_kg_m3, d32, pl->nodes, pl->n, p, pl->v_m_s, m_a};
     pd_coverage_result cr;
     int have_cov = pd_coverage_predict(&cm, &ci, &cr, &err) == PD_OK;
+    char why_no_cov[300] = "";
+    if (!have_cov) snprintf(why_no_cov, sizeof why_no_cov, "coverage not computed: %s", err.msg);
 
     double eta50 = eta_at(pl, pl->d50_m), v50 = pl->v_d50_m_s;
     cJSON_AddNumberToObject(j, "eta", eta50);
@@ -645,7 +676,10 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
         warn(warnings, "psd.powder is a Table 1 powder of another metal than particle: its sizes are used with the "
                        "particle's density");
     warn_bits(warnings, "nozzle", pl->noz_warn, PD_NOZ_WARN_COUNT, pd_nozzle_warning_str);
-    if (have_cov) warn_bits(warnings, "coverage", cr.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
+    if (have_cov)
+        warn_bits(warnings, "coverage", cr.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
+    else
+        warn(warnings, why_no_cov);
     if (pq->q.density_g_cm3 < 2.95 || pq->q.density_g_cm3 > 10.95)
         warn(warnings, "density outside 2.95-10.95 g/cm3, the range the paper's maps cover: extrapolation");
     if (1e6 * d_lo < 10 || 1e6 * d_hi > 50)
@@ -792,6 +826,12 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
                  missing, ctx->pl.n);
         return pd_http_problem(req, 404, "Not Cached", NULL, detail);
     }
+    if (pd_budget_charge_to(srv->job_budget, 1)) {
+        pd_server_cache_return(srv, c);
+        return pd_http_problem(req, 429, NULL, NULL,
+                               "this client creates jobs faster than the server allows "
+                               "(--job-rate); retry after Retry-After seconds");
+    }
     pd_cache_key keys[PD_POWDER_NODES_MAX];
     size_t nk = plan_keys(&ctx->pl, keys);
     char *spec = plan_spec(&ctx->pl, obj, keys, nk);
@@ -832,6 +872,9 @@ cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const
     } else if (pq.q.mode == PD_MODE_CACHED) {
         item =
             pd_predict_item_problem(404, NULL, "points of the powder are not in the cache and cannot be interpolated");
+    } else if (pd_budget_charge_to(srv->job_budget, 1)) {
+        item =
+            pd_predict_item_problem(429, NULL, "this client creates jobs faster than the server allows (--job-rate)");
     } else {
         pd_cache_key keys[PD_POWDER_NODES_MAX];
         size_t nk = plan_keys(pl, keys);

@@ -422,6 +422,12 @@ enum MHD_Result pd_predict_post(pd_request *req)
     memset(&s, 0, sizeof s);
     s.key = ctx->key;
     s.query_json = query_json;
+    if (pd_budget_charge_to(srv->job_budget, 1)) {
+        cJSON_free(query_json);
+        return pd_http_problem(req, 429, NULL, NULL,
+                               "this client creates jobs faster than the server allows "
+                               "(--job-rate); retry after Retry-After seconds");
+    }
     if (wait_s > 0) req->on_resume = predict_resumed; /* set before the pool may suspend the connection */
     pd_pool_submit(srv->pool, &s, 1, wait_s > 0 ? &ctx->waiter : NULL, req->conn, wait_s, &err);
     cJSON_free(query_json);
@@ -472,6 +478,12 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         cJSON_Delete(root);
         return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     }
+    if (pd_budget_charge(PD_BUDGET_BATCH_ITEM * (double)n)) { /* rendering n items on this thread (budget.h) */
+        cJSON_Delete(root);
+        return pd_http_problem(req, 429, NULL, NULL,
+                               "this client's budget for work on the HTTP threads is spent; "
+                               "retry after Retry-After seconds, or send smaller batches");
+    }
     cJSON **items = calloc(n, sizeof *items);
     pd_point_submit *subs = calloc(n, sizeof *subs);
     size_t *sub_index = calloc(n, sizeof *sub_index);
@@ -514,6 +526,10 @@ enum MHD_Result pd_predict_batch(pd_request *req)
             pd_cache_result_free(&r);
         } else if (q.mode == PD_MODE_CACHED) {
             items[i] = pd_predict_item_problem(404, NULL, "not in the cache and cannot be interpolated");
+        } else if (pd_budget_charge_to(srv->job_budget, 1)) {
+            items[i] = pd_predict_item_problem(429, NULL,
+                                               "this client creates jobs faster than the server allows "
+                                               "(--job-rate)");
         } else {
             cJSON *qj = pd_predict_query_json(&q);
             qjson[n_sub] = qj ? cJSON_PrintUnformatted(qj) : NULL;

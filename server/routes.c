@@ -30,11 +30,15 @@ static enum MHD_Result get_healthz(pd_request *req)
 
 static enum MHD_Result get_readyz(pd_request *req)
 {
-    int ready = atomic_load(&req->srv->ready);
+    /* ready: started and the storage probes pass (health.h); the answer never waits on SQLite */
+    char why[512] = "";
+    int started = atomic_load(&req->srv->ready);
+    int storage = pd_health_ok(req->srv->health, why, sizeof why);
     cJSON *j = cJSON_CreateObject();
-    cJSON_AddStringToObject(j, "status", ready ? "ready" : "starting");
+    cJSON_AddStringToObject(j, "status", !started ? "starting" : storage ? "ready" : "unready");
     cJSON_AddNumberToObject(j, "schema_version", req->srv->schema_version);
-    return pd_http_send_json(req, ready ? 200 : 503, j);
+    if (!storage) cJSON_AddStringToObject(j, "reason", why);
+    return pd_http_send_json(req, started && storage ? 200 : 503, j);
 }
 
 static enum MHD_Result get_version(pd_request *req)

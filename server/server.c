@@ -33,6 +33,11 @@ void pd_server_config_defaults(pd_server_config *cfg)
     cfg->conn_timeout_s = 30;
     cfg->queue_limit = 256;
     cfg->default_wait_s = 10;
+    cfg->probe_interval_s = 1.0;
+    cfg->client_budget_per_s = 100;
+    cfg->job_rate_per_s = 20;
+    cfg->job_retention_s = 86400;
+    cfg->job_retention_max = 100000;
     snprintf(cfg->mesh, sizeof cfg->mesh, "standard");
 }
 
@@ -129,6 +134,9 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
     pd_db_close(db);
     if (rc) return rc;
     if ((rc = pd_substrates_load(&srv->substrates, err))) return rc;
+    if ((rc = pd_budget_create(cfg->client_budget_per_s, 4 * cfg->client_budget_per_s, &srv->budget, err)) ||
+        (rc = pd_budget_create(cfg->job_rate_per_s, 5 * cfg->job_rate_per_s, &srv->job_budget, err)))
+        return rc;
     if ((rc = pd_memo_create(256, 8u << 20, &srv->map_memo, err)) ||
         (rc = pd_memo_create(4096, 2u << 20, &srv->nozzle_memo, err)))
         return rc;
@@ -143,6 +151,9 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
     pd_server_cache_return(srv, c);
     if (rc) return rc;
     if (resumed) fprintf(stderr, "level=info msg=jobs_resumed count=%zu\n", resumed);
+    if ((rc = pd_health_start(cfg->db_path, cfg->probe_interval_s, cfg->job_retention_s, cfg->job_retention_max,
+                              &srv->health, err)))
+        return rc;
 
     struct sockaddr_in addr;
     memset(&addr, 0, sizeof addr);
@@ -152,12 +163,12 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
         return pd_fail(err, PD_EINVAL, "--listen address '%s' is not an IPv4 address", cfg->listen_addr);
 
     unsigned flags = MHD_USE_EPOLL_INTERNAL_THREAD | MHD_ALLOW_SUSPEND_RESUME | MHD_USE_ERROR_LOG;
-    srv->httpd =
-        MHD_start_daemon(flags, (uint16_t)cfg->port, NULL, NULL, pd_http_access, srv, MHD_OPTION_SOCK_ADDR, &addr,
-                         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg->http_threads, MHD_OPTION_CONNECTION_LIMIT,
-                         cfg->conn_limit, MHD_OPTION_PER_IP_CONNECTION_LIMIT, cfg->per_ip_limit,
-                         MHD_OPTION_CONNECTION_TIMEOUT, cfg->conn_timeout_s, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
-                         (size_t)(64 * 1024), MHD_OPTION_NOTIFY_COMPLETED, pd_http_completed, srv, MHD_OPTION_END);
+    srv->httpd = MHD_start_daemon(
+        flags, (uint16_t)cfg->port, NULL, NULL, pd_http_access, srv, MHD_OPTION_SOCK_ADDR, &addr,
+        MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg->http_threads, MHD_OPTION_CONNECTION_LIMIT, cfg->conn_limit,
+        MHD_OPTION_PER_IP_CONNECTION_LIMIT, cfg->per_ip_limit, MHD_OPTION_CONNECTION_TIMEOUT, cfg->conn_timeout_s,
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024), MHD_OPTION_NOTIFY_COMPLETED, pd_http_completed, srv,
+        MHD_OPTION_URI_LOG_CALLBACK, pd_http_uri_log, srv, MHD_OPTION_END);
     if (!srv->httpd)
         return pd_fail(err, PD_EIO, "cannot listen on %s:%d (in use, or not permitted)", cfg->listen_addr, cfg->port);
     const union MHD_DaemonInfo *info = MHD_get_daemon_info(srv->httpd, MHD_DAEMON_INFO_BIND_PORT);
@@ -183,6 +194,11 @@ void pd_server_stop(pd_server *srv)
     srv->httpd = NULL;
     pd_pool_free(srv->pool);
     srv->pool = NULL;
+    pd_health_stop(srv->health);
+    srv->health = NULL;
+    pd_budget_free(srv->budget);
+    pd_budget_free(srv->job_budget);
+    srv->budget = srv->job_budget = NULL;
     if (srv->caches_init) {
         for (int i = 0; i < srv->caches.n_free; i++)
             pd_cache_close(srv->caches.free[i]);

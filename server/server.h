@@ -3,7 +3,9 @@
 #define PD_SERVER_H
 #include <pthread.h>
 #include <stdatomic.h>
+#include "budget.h"
 #include "cache.h"
+#include "health.h"
 #include "memo.h"
 #include "metrics.h"
 #include "polydep/status.h"
@@ -23,11 +25,17 @@ typedef struct pd_server_config {
     unsigned conn_limit;   /* simultaneous connections */
     unsigned per_ip_limit; /* simultaneous connections per client address */
     unsigned conn_timeout_s;
-    unsigned queue_limit;  /* interactive solves waiting at most; beyond: 503 */
-    double default_wait_s; /* how long POST /v1/predict waits for a solve when wait_s is not given */
-    char mesh[16];         /* mesh level of the solves and of the cache keys: coarse, standard, fine */
-    int no_precompute;     /* 1: do not queue the default PA6 map on first start */
-    char token[256];       /* bearer token for write endpoints; "" = none configured (they refuse) */
+    unsigned queue_limit;       /* interactive solves waiting at most; beyond: 503 */
+    double default_wait_s;      /* how long POST /v1/predict waits for a solve when wait_s is not given */
+    char mesh[16];              /* mesh level of the solves and of the cache keys: coarse, standard, fine */
+    int no_precompute;          /* 1: do not queue the default PA6 map on first start */
+    char token[256];            /* bearer token for write endpoints; "" = none configured (they refuse) */
+    double probe_interval_s;    /* storage probes (health.h), default 1 s */
+    double client_budget_per_s; /* work units a client address may spend on HTTP threads per second (budget.h);
+                                 * 0 = no limit; bursts up to 4 s worth */
+    double job_rate_per_s;  /* jobs (202s) a client address may create per second, bursts of 5 s worth; 0 = no limit */
+    double job_retention_s; /* final point and powder jobs are deleted this long after creation (0 = kept) */
+    long job_retention_max; /* ... and beyond this many final ones */
 } pd_server_config;
 
 /* HTTP threads borrow cache connections from a small stack (one connection per thread at a time). */
@@ -49,6 +57,9 @@ typedef struct pd_server {
     pd_cache_stack caches;
     int caches_init;
     struct pd_watchdog *watchdog; /* systemd watchdog pinger (notify.h); NULL unless WatchdogSec= is set */
+    pd_health *health;            /* storage probes: readiness follows them (health.h) */
+    pd_budget *budget;            /* per-client work budget on the HTTP threads (budget.h) */
+    pd_budget *job_budget;        /* per-client rate of job creation (budget.h) */
     /* Memos (memo.h). map_memo: rendered GET /v1/maps bodies, stamped with data_generation, which moves
      * whenever a borrowed connection sees the database changed (pd_server_data_generation). nozzle_memo:
      * pd_nozzle_solve results by their whole input (a pure function: stamp 0). */

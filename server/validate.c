@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "logfmt.h"
 #include "particles.h"
 #include "validate.h"
 
@@ -48,6 +49,74 @@ const char *pd_mode_str(pd_mode m)
     return m == PD_MODE_CACHED ? "cached" : m == PD_MODE_EXACT ? "exact" : "auto";
 }
 
+/* Length of the RFC 8259 section 6 number at s (at most n bytes): -? (0 | [1-9][0-9]*) (.[0-9]+)? ([eE][+-]?[0-9]+)?;
+ * 0 when s does not start with one. */
+static size_t json_number_len(const char *s, size_t n)
+{
+    size_t i = 0;
+#define DIGIT(k) ((k) < n && s[k] >= '0' && s[k] <= '9')
+    if (i < n && s[i] == '-') i++;
+    if (i < n && s[i] == '0')
+        i++;
+    else if (DIGIT(i))
+        while (DIGIT(i))
+            i++;
+    else
+        return 0;
+    if (i < n && s[i] == '.') {
+        if (!DIGIT(i + 1)) return 0;
+        for (i++; DIGIT(i); i++) {
+        }
+    }
+    if (i < n && (s[i] == 'e' || s[i] == 'E')) {
+        i++;
+        if (i < n && (s[i] == '+' || s[i] == '-')) i++;
+        if (!DIGIT(i)) return 0;
+        while (DIGIT(i))
+            i++;
+    }
+#undef DIGIT
+    return i;
+}
+
+/* What cJSON accepts beyond RFC 8259 and we refuse: numbers with leading zeros or a bare dot ("030", "30.")
+ * and the escape \u0000, which cJSON turns into a NUL that silently cuts the string ("pa6\u0000evil" would
+ * be "pa6"). 0 when s is clean, else -1 with *at the offset and *what the reason. */
+static int strict_scan(const char *s, size_t n, size_t *at, const char **what)
+{
+    int in_string = 0;
+    for (size_t i = 0; i < n; i++) {
+        char c = s[i];
+        if (in_string) {
+            if (c == '"')
+                in_string = 0;
+            else if (c == '\\') {
+                if (i + 5 < n && s[i + 1] == 'u' && memcmp(s + i + 2, "0000", 4) == 0) {
+                    *at = i;
+                    *what = "the escape \\u0000 (a NUL character) is not accepted in strings";
+                    return -1;
+                }
+                i++; /* the escaped character, whatever it is */
+            }
+            continue;
+        }
+        if (c == '"') {
+            in_string = 1;
+        } else if (c == '-' || (c >= '0' && c <= '9')) {
+            size_t end = i;
+            while (end < n && strchr("0123456789+-.eE", s[end]) && s[end])
+                end++;
+            if (json_number_len(s + i, n - i) != end - i) {
+                *at = i;
+                *what = "a number that is not in JSON's form (no leading zeros, digits after the point)";
+                return -1;
+            }
+            i = end - 1;
+        }
+    }
+    return 0;
+}
+
 cJSON *pd_validate_parse(const char *body, size_t len, pd_problem *p)
 {
     if (!body || len == 0) {
@@ -56,6 +125,16 @@ cJSON *pd_validate_parse(const char *body, size_t len, pd_problem *p)
     }
     if (memchr(body, '\0', len)) {
         fail(p, 400, NULL, "body", "the request body contains a NUL byte; expected JSON text");
+        return NULL;
+    }
+    size_t bad_at = 0;
+    const char *what = NULL;
+    if (!pd_utf8_valid(body, len, &bad_at)) {
+        fail(p, 400, NULL, "body", "the request body is not UTF-8 (RFC 8259 8.1): bad byte at offset %zu", bad_at);
+        return NULL;
+    }
+    if (strict_scan(body, len, &bad_at, &what)) {
+        fail(p, 400, NULL, "body", "%s (at byte %zu)", what, bad_at);
         return NULL;
     }
     const char *end = NULL;

@@ -14,84 +14,23 @@
 #include <time.h>
 #include <unistd.h>
 #include "harness.h"
+#include "rawsock.h"
 #include "svc.h"
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-/* A TCP connection from src (an address in 127/8) to the daemon; -1 on failure. */
-static int tcp_from(const char *src, int port)
-{
-    int fd = socket(AF_INET, SOCK_STREAM, 0);
-    if (fd < 0) return -1;
-    struct sockaddr_in a;
-    memset(&a, 0, sizeof a);
-    a.sin_family = AF_INET;
-    inet_pton(AF_INET, src, &a.sin_addr);
-    if (bind(fd, (struct sockaddr *)&a, sizeof a) != 0) {
-        close(fd);
-        return -1;
-    }
-    a.sin_port = htons((uint16_t)port);
-    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
-    if (connect(fd, (struct sockaddr *)&a, sizeof a) != 0) {
-        close(fd);
-        return -1;
-    }
-    return fd;
-}
-
-static int send_all(int fd, const char *p, size_t n)
-{
-    while (n) {
-        ssize_t w = send(fd, p, n, MSG_NOSIGNAL);
-        if (w <= 0) return -1;
-        p += w;
-        n -= (size_t)w;
-    }
-    return 0;
-}
-
-/* Read until the peer closes or timeout_s passes; keeps the first cap-1 bytes in buf (NUL-terminated).
- * Returns 1 if the peer closed (EOF or reset), 0 on timeout. */
-static int read_to_close(int fd, double timeout_s, char *buf, size_t cap)
-{
-    size_t got = 0;
-    double end = now_s() + timeout_s;
-    buf[0] = '\0';
-    for (;;) {
-        int left_ms = (int)(1e3 * (end - now_s()));
-        if (left_ms <= 0) return 0;
-        struct pollfd pf = {fd, POLLIN, 0};
-        if (poll(&pf, 1, left_ms) <= 0) continue;
-        char tmp[8192];
-        ssize_t r = recv(fd, tmp, sizeof tmp, 0);
-        if (r <= 0) return 1;
-        size_t keep = got + 1 < cap ? (cap - 1 - got < (size_t)r ? cap - 1 - got : (size_t)r) : 0;
-        memcpy(buf + got, tmp, keep);
-        got += keep;
-        buf[got] = '\0';
-    }
-}
 
 /* One GET /healthz from src with Connection: close; the status, or -1. *secs gets the wall time. */
 static int healthz_from(const char *src, int port, double *secs)
 {
-    double t0 = now_s();
-    int fd = tcp_from(src, port);
+    double t0 = raw_now_s();
+    int fd = raw_connect_from(src, port);
     if (fd < 0) return -1;
     static const char req[] = "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
     char buf[256];
     int status = -1;
-    if (send_all(fd, req, sizeof req - 1) == 0 && read_to_close(fd, 5, buf, sizeof buf) &&
+    if (raw_send_all(fd, req, sizeof req - 1) == 0 && raw_read_to_close(fd, 5, buf, sizeof buf) &&
         sscanf(buf, "HTTP/1.%*d %d", &status) != 1)
         status = -1;
     close(fd);
-    if (secs) *secs = now_s() - t0;
+    if (secs) *secs = raw_now_s() - t0;
     return status;
 }
 
@@ -109,11 +48,11 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
     int idle[3], trickle[3];
     static const char partial[] = "GET /healthz HTTP/1.1\r\nHost: x\r\nX-Slow: ";
     for (int i = 0; i < 3; i++) {
-        idle[i] = tcp_from("127.0.0.1", d.port);
-        trickle[i] = tcp_from("127.0.0.1", d.port);
+        idle[i] = raw_connect_from("127.0.0.1", d.port);
+        trickle[i] = raw_connect_from("127.0.0.1", d.port);
         PD_EXPECT(idle[i] >= 0 && trickle[i] >= 0, "slowloris connect %d failed", i);
-        PD_EXPECT(send_all(idle[i], partial, sizeof partial - 1) == 0, "idle partial send");
-        PD_EXPECT(send_all(trickle[i], partial, sizeof partial - 1) == 0, "trickle partial send");
+        PD_EXPECT(raw_send_all(idle[i], partial, sizeof partial - 1) == 0, "idle partial send");
+        PD_EXPECT(raw_send_all(trickle[i], partial, sizeof partial - 1) == 0, "trickle partial send");
     }
     /* 2. Crowding one address: more connections from 127.0.0.1, each proven accepted by one keep-alive
      * request, until one is refused (closed unanswered); with the six above at most eight may be accepted.
@@ -121,30 +60,30 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
     int fill[4], n_fill = 0, refused = 0;
     static const char keep[] = "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n";
     while (n_fill < 4 && !refused) {
-        int f = tcp_from("127.0.0.1", d.port);
+        int f = raw_connect_from("127.0.0.1", d.port);
         PD_EXPECT(f >= 0, "filler connect failed");
-        double t0 = now_s();
+        double t0 = raw_now_s();
         struct pollfd pf = {f, POLLIN, 0};
         ssize_t got = 0;
-        if (send_all(f, keep, sizeof keep - 1) == 0 && poll(&pf, 1, (int)(3000 * svc_slow())) == 1)
+        if (raw_send_all(f, keep, sizeof keep - 1) == 0 && poll(&pf, 1, (int)(3000 * svc_slow())) == 1)
             got = recv(f, buf, sizeof buf - 1, 0);
         if (got > 0) {
             fill[n_fill++] = f;
             continue;
         }
         refused = 1;
-        PD_EXPECT(now_s() - t0 < 1.0 * svc_slow(), "the refused connection took %.2f s to close", now_s() - t0);
+        PD_EXPECT(raw_now_s() - t0 < 1.0 * svc_slow(), "the refused connection took %.2f s to close", raw_now_s() - t0);
         close(f);
     }
     PD_EXPECT(refused, "%d more connections from 127.0.0.1 accepted beyond the six slow ones, --per-ip-limit 8",
               n_fill);
     PD_EXPECT(6 + n_fill <= 8, "%d connections from 127.0.0.1 accepted, --per-ip-limit 8", 6 + n_fill);
     /* ... while a client from another address is served promptly, during 3 s of trickling. */
-    double t_end = now_s() + 3.0;
+    double t_end = raw_now_s() + 3.0;
     int served = 0;
-    while (now_s() < t_end) {
+    while (raw_now_s() < t_end) {
         for (int i = 0; i < 3; i++)
-            send_all(trickle[i], "a", 1);
+            raw_send_all(trickle[i], "a", 1);
         int st = healthz_from("127.0.0.2", d.port, &secs);
         PD_EXPECT_INT(st, 200, "GET /healthz from 127.0.0.2 during the slowloris");
         if (secs > worst) worst = secs;
@@ -156,18 +95,19 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
 
     /* 3. The idle partial requests (and the idle fillers) were closed by the 2 s inactivity timeout. */
     for (int i = 0; i < 3; i++) {
-        PD_EXPECT(read_to_close(idle[i], 3, buf, sizeof buf) == 1, "idle partial request %d still open after 5 s", i);
+        PD_EXPECT(raw_read_to_close(idle[i], 3, buf, sizeof buf) == 1, "idle partial request %d still open after 5 s",
+                  i);
         close(idle[i]);
     }
     for (int i = 0; i < n_fill; i++) {
-        PD_EXPECT(read_to_close(fill[i], 1, buf, sizeof buf) == 1, "idle keep-alive filler %d still open", i);
+        PD_EXPECT(raw_read_to_close(fill[i], 1, buf, sizeof buf) == 1, "idle keep-alive filler %d still open", i);
         close(fill[i]);
     }
     /* Trickling under the inactivity timeout is not cut by MHD 0.9.75 (no header deadline; docs/security.md):
      * it only occupies its slots within the per-IP limit. Record what happened. */
     int trickle_open = 0;
     for (int i = 0; i < 3; i++) {
-        trickle_open += read_to_close(trickle[i], 0.05, buf, sizeof buf) == 0;
+        trickle_open += raw_read_to_close(trickle[i], 0.05, buf, sizeof buf) == 0;
         close(trickle[i]);
     }
     pd_test_note(t, "trickling slowloris connections still open after 3 s: %d of 3 (bounded by --per-ip-limit)",
@@ -180,10 +120,10 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
     int n = snprintf(req, 256, "GET /healthz HTTP/1.1\r\nHost: x\r\nX-Big: ");
     memset(req + n, 'a', big);
     memcpy(req + n + big, "\r\n\r\n", 4);
-    int fd = tcp_from("127.0.0.1", d.port);
+    int fd = raw_connect_from("127.0.0.1", d.port);
     PD_EXPECT(fd >= 0, "connect");
-    send_all(fd, req, (size_t)n + big + 4); /* may fail half way: the server closes early */
-    read_to_close(fd, 3, buf, sizeof buf);
+    raw_send_all(fd, req, (size_t)n + big + 4); /* may fail half way: the server closes early */
+    raw_read_to_close(fd, 3, buf, sizeof buf);
     close(fd);
     int status = 0;
     sscanf(buf, "HTTP/1.%*d %d", &status);
@@ -192,9 +132,9 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
     while (len + 16 < big)
         len += (size_t)snprintf(req + len, 16, "X-%zu: y\r\n", len);
     memcpy(req + len, "\r\n", 2);
-    fd = tcp_from("127.0.0.1", d.port);
-    send_all(fd, req, len + 2);
-    read_to_close(fd, 3, buf, sizeof buf);
+    fd = raw_connect_from("127.0.0.1", d.port);
+    raw_send_all(fd, req, len + 2);
+    raw_read_to_close(fd, 3, buf, sizeof buf);
     close(fd);
     status = 0;
     sscanf(buf, "HTTP/1.%*d %d", &status);
@@ -208,19 +148,19 @@ static void hostile(pd_test_ctx *t, pd_test_daemon *dp)
         "1000000000000\r\n\r\n",
         "POST /v1/predict HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"};
     for (int k = 0; k < 2; k++) {
-        fd = tcp_from("127.0.0.1", d.port);
-        PD_EXPECT(fd >= 0 && send_all(fd, heads[k], strlen(heads[k])) == 0, "endless body %d: connect/send", k);
+        fd = raw_connect_from("127.0.0.1", d.port);
+        PD_EXPECT(fd >= 0 && raw_send_all(fd, heads[k], strlen(heads[k])) == 0, "endless body %d: connect/send", k);
         size_t sent = 0, cap = 64u << 20;
-        double t0 = now_s();
-        while (sent < cap && now_s() - t0 < 10) {
+        double t0 = raw_now_s();
+        while (sent < cap && raw_now_s() - t0 < 10) {
             char chunk_head[16];
             int h = snprintf(chunk_head, sizeof chunk_head, "%zx\r\n", big);
-            if (k == 1 && send_all(fd, chunk_head, (size_t)h)) break;
-            if (send_all(fd, req, big)) break;
-            if (k == 1 && send_all(fd, "\r\n", 2)) break;
+            if (k == 1 && raw_send_all(fd, chunk_head, (size_t)h)) break;
+            if (raw_send_all(fd, req, big)) break;
+            if (k == 1 && raw_send_all(fd, "\r\n", 2)) break;
             sent += big;
         }
-        read_to_close(fd, 2, buf, sizeof buf);
+        raw_read_to_close(fd, 2, buf, sizeof buf);
         close(fd);
         PD_EXPECT(sent < cap, "endless body %s: the server read %zu MiB without closing",
                   k ? "(chunked)" : "(declared)", sent >> 20);
