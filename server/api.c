@@ -120,9 +120,15 @@ enum MHD_Result pd_api_job_delete(pd_request *req)
         answer = pd_http_problem(req, 409, NULL, NULL, detail);
         goto out;
     }
+    /* The row first (bounded by this connection's short busy timeout), then the solver (issue 15: D1, D2):
+     * a 200 means the cancel is stored; when it cannot be, nothing changed and the client retries. */
+    if (pd_job_cancel(c, row.id, &err)) {
+        snprintf(req->retry_after, sizeof req->retry_after, "2");
+        answer = pd_http_problem(req, sqlite3_errcode(pd_cache_db(c)) == SQLITE_FULL ? 507 : 503, NULL, NULL, err.msg);
+        goto out;
+    }
     pd_status rc = pd_pool_cancel(req->srv->pool, row.id, &err);
-    if (rc == PD_ENOTFOUND) rc = pd_job_cancel(c, row.id, &err);
-    if (rc) {
+    if (rc && rc != PD_ENOTFOUND) {
         answer = pd_http_problem(req, 500, NULL, NULL, err.msg);
         goto out;
     }

@@ -180,12 +180,16 @@ enum MHD_Result pd_maps_post(pd_request *req)
         snprintf(detail, sizeof detail, "unknown substrate '%s'; GET /v1/materials lists them", m.substrate);
         return pd_http_problem(req, 422, NULL, "substrate", detail);
     }
+    char why[400];
+    if (pd_predict_storage_refuses(req->srv, why, sizeof why)) return pd_predict_send_unstored(req, 0, why);
     pd_cache *c = pd_server_cache(req->srv, &err);
     if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
     char id[PD_JOB_ID_LEN + 1];
     size_t total = 0;
     pd_status rc = pd_maps_submit(req->srv, c, &m, m.has_process ? &proc : NULL, id, &total, &err);
+    int disk_full = rc == PD_EIO && sqlite3_errcode(pd_cache_db(c)) == SQLITE_FULL;
     pd_server_cache_return(req->srv, c);
+    if (rc == PD_EIO) return pd_predict_send_unstored(req, disk_full, err.msg);
     if (rc == PD_EINVAL) return pd_http_problem(req, 422, NULL, "process", err.msg);
     if (rc == PD_ECANCELED) {
         snprintf(req->retry_after, sizeof req->retry_after, "5");

@@ -51,7 +51,7 @@ struct pd_flight {
     int refs;
     int in_table;
     job_link *jobs;
-    char point_job[PD_JOB_ID_LEN + 1]; /* the point job answering for this key, "" if none */
+    int n_waiters; /* pending waiters linked to this flight */
     atomic_int cancel;
     atomic_int progress_pm; /* permille of the solve done */
     int aborted;            /* stopped by shutdown: its jobs stay queued */
@@ -80,7 +80,6 @@ struct pd_pool {
     pd_job *jobs;
     pd_waiter *waiters;
     int waiter_refs; /* waiters suspended or resumed but not yet finished */
-    pd_cache *db;    /* used under mu only */
     worker *workers;
     int n_workers;
     pthread_t timer;
@@ -243,6 +242,7 @@ static int flight_has_job(const pd_flight *f, const pd_job *j)
 
 static void waiter_unlink(pd_pool *p, pd_waiter *w)
 {
+    if (w->flight) w->flight->n_waiters--;
     if (w->prev)
         w->prev->next = w->next;
     else
@@ -259,18 +259,27 @@ static void resume_all(struct MHD_Connection **conns, size_t n)
         MHD_resume_connection(conns[i]);
 }
 
-/* Collect up to max pending waiters of f (all when f is NULL), setting their state. */
-static size_t take_waiters(pd_pool *p, const pd_flight *f, pd_wait_state st, struct MHD_Connection **conns, size_t max)
+/* Collect up to max pending waiters of f (all when f is NULL) or of the job job_id (when not NULL), setting
+ * their state. */
+static size_t take_waiters_of(pd_pool *p, const pd_flight *f, const char *job_id, pd_wait_state st,
+                              struct MHD_Connection **conns, size_t max)
 {
     size_t n = 0;
     for (pd_waiter *w = p->waiters, *nx; w && n < max; w = nx) {
         nx = w->next;
         if (f && w->flight != f) continue;
+        if (job_id && strcmp(w->job_id, job_id) != 0) continue;
+        if (job_id) w->canceled = 1;
         w->state = st;
         waiter_unlink(p, w);
         conns[n++] = w->conn;
     }
     return n;
+}
+
+static size_t take_waiters(pd_pool *p, const pd_flight *f, pd_wait_state st, struct MHD_Connection **conns, size_t max)
+{
+    return take_waiters_of(p, f, NULL, st, conns, max);
 }
 
 /* ---- job rows written after a flight finishes ---- */
@@ -404,6 +413,8 @@ static void *worker_main(void *arg)
         size_t n_conns = f->aborted ? 0 : take_waiters(p, f, PD_WAIT_DONE, conns, 64);
         pthread_mutex_unlock(&p->mu);
 
+        /* one transaction for the rows of every job this point counts in (a popular point has many) */
+        int tx = n_snap > 1 && sqlite3_exec(pd_cache_db(w->cache), "BEGIN IMMEDIATE", NULL, NULL, NULL) == SQLITE_OK;
         for (size_t i = 0; i < n_snap; i++) {
             pd_error e2;
             if (pd_job_progress(w->cache, snap[i].id, snap[i].done, snap[i].failed, snap[i].state, snap[i].error, &e2))
@@ -411,6 +422,11 @@ static void *worker_main(void *arg)
             else if (snap[i].state == PD_JOB_DONE || snap[i].state == PD_JOB_FAILED || snap[i].done % 10 == 0)
                 fprintf(stderr, "level=info msg=job_progress job=%s state=%s done=%ld failed=%ld\n", snap[i].id,
                         pd_job_state_str(snap[i].state), snap[i].done, snap[i].failed);
+        }
+        if (tx && sqlite3_exec(pd_cache_db(w->cache), "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
+            fprintf(stderr, "level=error msg=job_write jobs=%zu error=\"%s\"\n", n_snap,
+                    sqlite3_errmsg(pd_cache_db(w->cache)));
+            sqlite3_exec(pd_cache_db(w->cache), "ROLLBACK", NULL, NULL, NULL);
         }
         free(snap);
         resume_all(conns, n_conns);
@@ -484,7 +500,6 @@ pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err)
     pthread_cond_init(&p->timer_cv, &ca);
     pthread_condattr_destroy(&ca);
     *out = p; /* from here pd_pool_free cleans up */
-    if ((rc = pd_cache_open(cfg->db_path, &p->db, err))) return rc;
     p->workers = calloc((size_t)cfg->workers, sizeof *p->workers);
     if (!p->workers) return pd_fail(err, PD_ENOMEM, "out of memory starting the worker pool");
     for (int i = 0; i < cfg->workers; i++) {
@@ -554,7 +569,6 @@ void pd_pool_free(pd_pool *p)
     for (int i = 0; p->workers && i < p->cfg.workers; i++)
         pd_cache_close(p->workers[i].cache);
     free(p->workers);
-    pd_cache_close(p->db);
     pthread_cond_destroy(&p->work_cv);
     pthread_cond_destroy(&p->timer_cv);
     pthread_mutex_destroy(&p->mu);
@@ -576,37 +590,55 @@ static char *point_spec(const pd_cache_key *k, const char *query_json)
     return s;
 }
 
-/* A new point job for flight f (no row yet if write is 0). */
-static pd_job *point_job(pd_pool *p, pd_flight *f, const char *query_json, int write, pd_error *err)
+/* The rows of the point jobs about to be linked (those with outcome PD_SUBMIT_QUEUED or _JOINED so far), in
+ * one transaction on the caller's connection, outside the pool lock (issue 15: D1, D2). The caller's busy
+ * timeout bounds the wait for another writer (an HTTP thread's is short, pd_server_cache): when the rows
+ * cannot be stored, nothing is queued and the outcomes become PD_SUBMIT_UNSTORED. */
+static void store_points(pd_cache *c, pd_point_submit *pts, size_t n)
 {
-    char id[PD_JOB_ID_LEN + 1];
-    if (pd_job_new_id(id, err)) return NULL;
-    if (write) {
+    sqlite3 *db = pd_cache_db(c);
+    size_t todo = 0;
+    for (size_t i = 0; i < n; i++)
+        todo += pts[i].outcome == PD_SUBMIT_QUEUED || pts[i].outcome == PD_SUBMIT_JOINED;
+    if (!todo) return;
+    pd_error e = {{0}};
+    int tx = todo > 1, ok = !tx || sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) == SQLITE_OK;
+    if (!ok) snprintf(e.msg, sizeof e.msg, "%s", sqlite3_errmsg(db));
+    for (size_t i = 0; ok && i < n; i++) {
+        pd_point_submit *s = &pts[i];
+        if (s->outcome != PD_SUBMIT_QUEUED && s->outcome != PD_SUBMIT_JOINED) continue;
         pd_job_row row;
         memset(&row, 0, sizeof row);
-        snprintf(row.id, sizeof row.id, "%s", id);
+        if (pd_job_new_id(s->job_id, &e)) {
+            ok = 0;
+            break;
+        }
+        snprintf(row.id, sizeof row.id, "%s", s->job_id);
         row.kind = PD_JOB_POINT;
-        row.priority = 0;
         row.state = PD_JOB_QUEUED;
         row.total = 1;
-        row.spec = point_spec(&f->key, query_json);
-        pd_error e2;
-        if (!row.spec || pd_job_insert(p->db, &row, &e2))
-            fprintf(stderr, "level=error msg=job_insert job=%s error=\"%s\"\n", id,
-                    row.spec ? e2.msg : "out of memory");
+        row.spec = point_spec(&s->key, s->query_json);
+        ok = row.spec && pd_job_insert(c, &row, &e) == PD_OK;
+        if (!row.spec) snprintf(e.msg, sizeof e.msg, "out of memory");
         free(row.spec);
     }
-    pd_job *j = job_new(p, id, PD_JOB_POINT, 1, 0);
-    if (!j || link_job(f, j)) {
-        if (j && !j->links) {
-            j->links = 1;
-            job_release_link(p, j);
-        }
-        pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
-        return NULL;
+    int full = sqlite3_extended_errcode(db) == SQLITE_FULL || (sqlite3_errcode(db) & 0xff) == SQLITE_FULL;
+    if (tx && ok && sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
+        ok = 0;
+        full = (sqlite3_errcode(db) & 0xff) == SQLITE_FULL;
+        snprintf(e.msg, sizeof e.msg, "%s", sqlite3_errmsg(db));
     }
-    snprintf(f->point_job, sizeof f->point_job, "%s", id);
-    return j;
+    if (ok) return;
+    if (tx) sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+    fprintf(stderr, "level=warn msg=job_insert points=%zu error=\"%s\"\n", todo, e.msg);
+    for (size_t i = 0; i < n; i++) {
+        pd_point_submit *s = &pts[i];
+        if (s->outcome != PD_SUBMIT_QUEUED && s->outcome != PD_SUBMIT_JOINED) continue;
+        s->outcome = PD_SUBMIT_UNSTORED;
+        s->disk_full = full;
+        s->job_id[0] = '\0';
+        snprintf(s->error, sizeof s->error, "%s", e.msg);
+    }
 }
 
 /* Link w to flight f (lock held) and suspend conn before the lock is released, so no worker can resume
@@ -615,8 +647,10 @@ static void link_waiter(pd_pool *p, pd_flight *f, pd_waiter *w, struct MHD_Conne
 {
     w->flight = f;
     f->refs++;
+    f->n_waiters++;
     w->conn = conn;
     w->state = PD_WAIT_PENDING;
+    w->canceled = 0;
     w->deadline_s = now_s() + wait_s;
     w->prev = NULL;
     w->next = p->waiters;
@@ -627,61 +661,88 @@ static void link_waiter(pd_pool *p, pd_flight *f, pd_waiter *w, struct MHD_Conne
     pthread_cond_signal(&p->timer_cv);
 }
 
-pd_status pd_pool_submit(pd_pool *p, pd_point_submit *pts, size_t n, pd_waiter *w, struct MHD_Connection *conn,
-                         double wait_s, pd_error *err)
+pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n, pd_waiter *w,
+                         struct MHD_Connection *conn, double wait_s, pd_error *err)
 {
     pd_metrics *m = p->cfg.metrics;
+    /* 1. Under the lock, no I/O: what each point would do (join a flight, queue a new one, or be refused). */
     pthread_mutex_lock(&p->mu);
-    int tx = n > 1 && sqlite3_exec(pd_cache_db(p->db), "BEGIN IMMEDIATE", NULL, NULL, NULL) == SQLITE_OK;
+    size_t fresh = 0;
+    for (size_t i = 0; i < n; i++) {
+        pd_point_submit *s = &pts[i];
+        char ks[PD_CACHE_KEY_MAX];
+        s->job_id[0] = '\0';
+        s->error[0] = '\0';
+        s->disk_full = 0;
+        pd_cache_key_str(&s->key, ks, sizeof ks);
+        if (atomic_load(&p->stopping)) {
+            s->outcome = PD_SUBMIT_STOPPING;
+        } else if (flight_find(p, ks)) {
+            s->outcome = PD_SUBMIT_JOINED;
+        } else if (p->q[Q_INTERACTIVE].n + fresh >= p->cfg.queue_limit) {
+            s->outcome = PD_SUBMIT_FULL;
+            if (m) atomic_fetch_add(&m->rejected_full, 1);
+        } else {
+            s->outcome = PD_SUBMIT_QUEUED;
+            fresh++;
+        }
+    }
+    pthread_mutex_unlock(&p->mu);
+    /* 2. The job rows, outside the lock: a point is acknowledged only once its row is committed. */
+    store_points(c, pts, n);
+    /* 3. Under the lock again: each stored point gets its own job (its requester's handle: canceling it
+     * drops only this interest), linked to the key's flight, new or shared. */
+    pthread_mutex_lock(&p->mu);
     pd_flight *last = NULL;
     int queued_any = 0;
     for (size_t i = 0; i < n; i++) {
         pd_point_submit *s = &pts[i];
         char ks[PD_CACHE_KEY_MAX];
-        s->job_id[0] = '\0';
         last = NULL;
-        if (atomic_load(&p->stopping)) {
+        if (s->outcome != PD_SUBMIT_QUEUED && s->outcome != PD_SUBMIT_JOINED) continue;
+        if (atomic_load(&p->stopping)) { /* the row is stored: the job resumes after the restart */
             s->outcome = PD_SUBMIT_STOPPING;
             continue;
         }
         pd_cache_key_str(&s->key, ks, sizeof ks);
         pd_flight *f = flight_find(p, ks);
         if (f) {
-            if (!f->point_job[0] && !point_job(p, f, s->query_json, 1, err)) {
-                s->outcome = PD_SUBMIT_ERROR;
-                continue;
-            }
             if (f->queue == Q_BACKGROUND && p->q[Q_INTERACTIVE].n < p->cfg.queue_limit) {
                 dequeue(p, f); /* a person asked: ahead of the map */
                 enqueue(p, f, Q_INTERACTIVE);
             }
             s->outcome = PD_SUBMIT_JOINED;
             if (m) atomic_fetch_add(&m->singleflight_joins, 1);
-        } else if (p->q[Q_INTERACTIVE].n >= p->cfg.queue_limit) {
-            s->outcome = PD_SUBMIT_FULL;
-            if (m) atomic_fetch_add(&m->rejected_full, 1);
+        } else if (!(f = flight_new(p, &s->key))) {
+            s->outcome = PD_SUBMIT_ERROR;
+            pd_fail(err, PD_ENOMEM, "out of memory queueing a solve");
             continue;
         } else {
-            if (!(f = flight_new(p, &s->key))) {
-                s->outcome = PD_SUBMIT_ERROR;
-                pd_fail(err, PD_ENOMEM, "out of memory queueing a solve");
-                continue;
-            }
-            if (!point_job(p, f, s->query_json, 1, err)) {
-                table_remove(p, f);
-                s->outcome = PD_SUBMIT_ERROR;
-                continue;
-            }
             enqueue(p, f, Q_INTERACTIVE);
             s->outcome = PD_SUBMIT_QUEUED;
             queued_any = 1;
         }
-        snprintf(s->job_id, sizeof s->job_id, "%s", f->point_job);
+        pd_job *j = job_new(p, s->job_id, PD_JOB_POINT, 1, 0);
+        if (!j || link_job(f, j)) {
+            if (j) {
+                j->links = 1;
+                job_release_link(p, j);
+            }
+            if (!f->jobs && !f->n_waiters && f->state == PD_JOB_QUEUED) {
+                dequeue(p, f);
+                table_remove(p, f);
+            }
+            s->outcome = PD_SUBMIT_ERROR;
+            pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
+            continue;
+        }
         last = f;
     }
-    if (tx) sqlite3_exec(pd_cache_db(p->db), "COMMIT", NULL, NULL, NULL);
     if (queued_any) pthread_cond_broadcast(&p->work_cv);
-    if (w && n == 1 && last && wait_s > 0) link_waiter(p, last, w, conn, wait_s);
+    if (w && n == 1 && last && wait_s > 0) {
+        snprintf(w->job_id, sizeof w->job_id, "%s", pts[0].job_id);
+        link_waiter(p, last, w, conn, wait_s);
+    }
     pthread_mutex_unlock(&p->mu);
     return PD_OK;
 }
@@ -693,11 +754,11 @@ void pd_pool_waiter_finish(pd_pool *p, pd_waiter *w, pd_flight_outcome *out)
     pd_flight *f = w->flight;
     if (w->state == PD_WAIT_PENDING) waiter_unlink(p, w);
     if (f) {
-        snprintf(out->job_id, sizeof out->job_id, "%s", f->point_job);
-        out->state = f->state;
+        snprintf(out->job_id, sizeof out->job_id, "%s", w->job_id);
+        out->state = w->canceled ? PD_JOB_CANCELED : f->state;
         out->progress = 1e-3 * atomic_load(&f->progress_pm);
         snprintf(out->error, sizeof out->error, "%s", f->error);
-        if (f->state == PD_JOB_DONE) {
+        if (out->state == PD_JOB_DONE) {
             out->result = f->result;
             out->result.energy_json = strdup(f->result.energy_json ? f->result.energy_json : "{}");
         }
@@ -788,29 +849,36 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
         if (full) *full = 1;
         if (p->cfg.metrics) atomic_fetch_add(&p->cfg.metrics->rejected_full, 1);
         rc = pd_fail(err, PD_ECANCELED, "the solver queue is full");
-    } else {
-        pd_job_row row;
-        memset(&row, 0, sizeof row);
-        snprintf(row.id, sizeof row.id, "%s", job_id);
-        row.kind = PD_JOB_MAP;
-        row.priority = background;
-        row.state = (size_t)n_cached == n ? PD_JOB_DONE : PD_JOB_QUEUED;
-        row.spec = (char *)spec_json;
-        row.total = (long)n;
-        row.done = n_cached;
-        rc = pd_job_insert(p->db, &row, err);
-        if (rc == PD_OK && (size_t)n_cached < n) {
-            pd_job *j = job_new(p, job_id, PD_JOB_MAP, (long)n, n_cached);
-            if (!j)
-                rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
-            else {
-                j->links = 1;
-                rc = map_link(p, j, keys, cached, n, background ? Q_BACKGROUND : Q_INTERACTIVE, err);
-                job_release_link(p, j);
-            }
-        }
     }
     pthread_mutex_unlock(&p->mu);
+    if (rc) goto out;
+    /* The row first, outside the lock, on the caller's connection (issue 15: D1, D2): a failure (another
+     * writer past the busy timeout, a full disk) answers an error and queues nothing. */
+    pd_job_row row;
+    memset(&row, 0, sizeof row);
+    snprintf(row.id, sizeof row.id, "%s", job_id);
+    row.kind = PD_JOB_MAP;
+    row.priority = background;
+    row.state = (size_t)n_cached == n ? PD_JOB_DONE : PD_JOB_QUEUED;
+    row.spec = (char *)spec_json;
+    row.total = (long)n;
+    row.done = n_cached;
+    if ((rc = pd_job_insert(c, &row, err))) {
+        fprintf(stderr, "level=warn msg=job_insert job=%s error=\"%s\"\n", job_id, err->msg);
+        goto out;
+    }
+    if ((size_t)n_cached < n) {
+        pthread_mutex_lock(&p->mu);
+        pd_job *j = job_new(p, job_id, PD_JOB_MAP, (long)n, n_cached);
+        if (!j)
+            rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
+        else {
+            j->links = 1;
+            rc = map_link(p, j, keys, cached, n, background ? Q_BACKGROUND : Q_INTERACTIVE, err);
+            job_release_link(p, j);
+        }
+        pthread_mutex_unlock(&p->mu);
+    }
 out:
     free(cached);
     return rc;
@@ -866,10 +934,8 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
                 pd_cache_key_str(&keys[0], ks, sizeof ks);
                 pd_flight *f = flight_find(p, ks);
                 if (!f && (f = flight_new(p, &keys[0]))) enqueue(p, f, Q_INTERACTIVE);
-                if (!f || link_job(f, j))
-                    rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
-                else if (!f->point_job[0])
-                    snprintf(f->point_job, sizeof f->point_job, "%s", j->id);
+                if (!f || link_job(f, j)) rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
+
                 pthread_cond_broadcast(&p->work_cv);
             } else {
                 j->links = 1;
@@ -915,6 +981,8 @@ int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progre
 
 pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
 {
+    struct MHD_Connection *conns[64];
+    size_t n_conns;
     pthread_mutex_lock(&p->mu);
     pd_job *j = job_find(p, id);
     if (!j) {
@@ -922,9 +990,17 @@ pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
         return pd_fail(err, PD_ENOTFOUND, "job %s is not queued or running", id);
     }
     j->state = PD_JOB_CANCELED;
-    pd_status rc = pd_job_cancel(p->db, id, err);
-    struct MHD_Connection *conns[64];
-    size_t n_conns = 0;
+    /* The waiters that asked through this job get their answer now, all of them (64 at a time, resumed
+     * outside the lock); waiters of other jobs on the same flights keep waiting. */
+    while ((n_conns = take_waiters_of(p, NULL, id, PD_WAIT_DONE, conns, 64)) > 0) {
+        pthread_mutex_unlock(&p->mu);
+        resume_all(conns, n_conns);
+        pthread_mutex_lock(&p->mu);
+        if (!(j = job_find(p, id))) { /* finished meanwhile */
+            pthread_mutex_unlock(&p->mu);
+            return PD_OK;
+        }
+    }
     /* Hold the job while its links go, so it is freed once, at the end. */
     j->links++;
     for (int h = 0; h < TABLE_SIZE; h++) {
@@ -939,7 +1015,8 @@ pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
                     j->links--;
                     break;
                 }
-            if (f->jobs) continue; /* another job still needs this point */
+            /* a solve stops only when nobody needs it: no other job and no waiter on its key */
+            if (f->jobs || f->n_waiters) continue;
             if (f->state == PD_JOB_RUNNING) {
                 atomic_store(&f->cancel, 1); /* the worker stops it at the next progress call */
                 table_remove(p, f);
@@ -947,14 +1024,11 @@ pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
                 dequeue(p, f);
                 f->state = PD_JOB_CANCELED;
                 snprintf(f->error, sizeof f->error, "canceled");
-                snprintf(f->point_job, sizeof f->point_job, "%s", id);
-                n_conns += take_waiters(p, f, PD_WAIT_DONE, conns + n_conns, 64 - n_conns);
                 table_remove(p, f);
             }
         }
     }
     job_release_link(p, j);
     pthread_mutex_unlock(&p->mu);
-    resume_all(conns, n_conns);
-    return rc;
+    return PD_OK;
 }

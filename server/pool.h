@@ -10,7 +10,13 @@
  *
  * HTTP threads never block on a solve: a request that wants to wait registers a pd_waiter and suspends
  * its connection; the worker (on completion) or the timer thread (at the wait limit) resumes it.
- * One mutex guards all of this; SQLite calls made under it use the pool's own connection only. */
+ * One mutex guards all of this, and no SQLite call is made under it (issue 15: D1): job rows are written
+ * before the lock is taken, on the caller's connection, whose busy timeout bounds the wait (short on HTTP
+ * threads), and a point is acknowledged only once its row is committed (D2).
+ *
+ * Every request that queues or joins a point gets a job of its own (D4): its id is that requester's
+ * handle. Canceling it drops that interest only; the flight is canceled when no job and no waiter needs
+ * it any more. */
 #ifndef PD_POOL_H
 #define PD_POOL_H
 #include <stddef.h>
@@ -40,7 +46,9 @@ typedef enum pd_wait_state { PD_WAIT_PENDING, PD_WAIT_DONE, PD_WAIT_TIMEOUT, PD_
 /* A suspended request waiting for a flight. Lives inside the request; the pool links it while pending. */
 typedef struct pd_waiter {
     struct pd_waiter *prev, *next;
-    pd_flight *flight; /* referenced until pd_pool_waiter_finish */
+    pd_flight *flight;              /* referenced until pd_pool_waiter_finish */
+    char job_id[PD_JOB_ID_LEN + 1]; /* the requester's own job ("" when waiting on a key) */
+    int canceled;                   /* resumed because that job was canceled */
     struct MHD_Connection *conn;
     double deadline_s;
     pd_wait_state state;
@@ -60,8 +68,17 @@ typedef struct pd_point_submit {
     pd_cache_key key;
     const char *query_json;
     /* results: */
-    enum { PD_SUBMIT_QUEUED, PD_SUBMIT_JOINED, PD_SUBMIT_FULL, PD_SUBMIT_STOPPING, PD_SUBMIT_ERROR } outcome;
-    char job_id[PD_JOB_ID_LEN + 1];
+    enum {
+        PD_SUBMIT_QUEUED,
+        PD_SUBMIT_JOINED,
+        PD_SUBMIT_FULL,
+        PD_SUBMIT_STOPPING,
+        PD_SUBMIT_ERROR,
+        PD_SUBMIT_UNSTORED /* the job row could not be committed (busy past the timeout, disk full): nothing queued */
+    } outcome;
+    char job_id[PD_JOB_ID_LEN + 1]; /* this requester's own job */
+    int disk_full;                  /* PD_SUBMIT_UNSTORED because the disk is full (507) */
+    char error[256];                /* PD_SUBMIT_UNSTORED: SQLite's message */
 } pd_point_submit;
 
 pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err);
@@ -72,18 +89,20 @@ void pd_pool_shutdown(pd_pool *p);
 int pd_pool_waiters(pd_pool *p);
 void pd_pool_free(pd_pool *p);
 
-/* Queue misses (HTTP thread). Creates point jobs (one transaction) and flights, or joins flights already
- * in flight. When w is non-NULL (n must be 1) and the point is queued or joined, the waiter is linked
- * and conn suspended before the pool lock is released; wait_s bounds the wait. */
-pd_status pd_pool_submit(pd_pool *p, pd_point_submit *pts, size_t n, pd_waiter *w, struct MHD_Connection *conn,
-                         double wait_s, pd_error *err);
+/* Queue misses (HTTP thread). Writes a point job per point (one transaction on c, outside the lock), then
+ * creates flights or joins flights already in flight. When w is non-NULL (n must be 1) and the point is
+ * queued or joined, the waiter is linked and conn suspended before the pool lock is released; wait_s
+ * bounds the wait. */
+pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n, pd_waiter *w,
+                         struct MHD_Connection *conn, double wait_s, pd_error *err);
 /* After the connection was resumed: what happened, and drop the waiter's reference. */
 void pd_pool_waiter_finish(pd_pool *p, pd_waiter *w, pd_flight_outcome *out);
 /* Drop a waiter that never got to finish (request torn down). */
 void pd_pool_waiter_abandon(pd_pool *p, pd_waiter *w);
 
 /* Start a map job over these keys (all of one substrate and mesh). Cached keys count as done at once.
- * The job row is written before the call returns. c is the caller's connection (reads). */
+ * The job row is written on c (the caller's connection) before anything is queued, outside the pool lock;
+ * PD_EIO when it cannot be (busy past c's timeout, disk full): nothing is queued. */
 pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
                              char job_id[PD_JOB_ID_LEN + 1], pd_error *err);
 
@@ -102,7 +121,8 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
 
 /* Live state of a job still in memory: 1 and *row overlaid (state, done, failed, progress) if active. */
 int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progress);
-/* Cancel: queued flights that no other job or waiter needs are dropped, running ones asked to stop.
+/* Cancel in memory (the caller marks the row canceled first): the job's waiters are answered, queued
+ * flights that no other job or waiter needs are dropped, running ones asked to stop. No SQLite I/O.
  * PD_ENOTFOUND if the job is not active in memory (it may be finished). */
 pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err);
 

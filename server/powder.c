@@ -832,6 +832,11 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
                                "this client creates jobs faster than the server allows "
                                "(--job-rate); retry after Retry-After seconds");
     }
+    char why[400];
+    if (pd_predict_storage_refuses(srv, why, sizeof why)) {
+        pd_server_cache_return(srv, c);
+        return pd_predict_send_unstored(req, 0, why);
+    }
     pd_cache_key keys[PD_POWDER_NODES_MAX];
     size_t nk = plan_keys(&ctx->pl, keys);
     char *spec = plan_spec(&ctx->pl, obj, keys, nk);
@@ -841,12 +846,14 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
     cJSON_free(spec);
     req->source = "miss";
     if (rc) {
+        int disk_full = sqlite3_errcode(pd_cache_db(c)) == SQLITE_FULL;
         pd_server_cache_return(srv, c);
         if (full) return pd_predict_send_full(req);
         if (rc == PD_ECANCELED) {
             snprintf(req->retry_after, sizeof req->retry_after, "5");
             return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
         }
+        if (rc == PD_EIO) return pd_predict_send_unstored(req, disk_full, err.msg);
         return pd_http_problem(req, 500, NULL, NULL, err.msg);
     }
     double wait_s = pq.q.wait_s >= 0 ? pq.q.wait_s : srv->cfg.default_wait_s;
@@ -885,7 +892,7 @@ cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const
                             : pd_fail(&err, PD_ENOMEM, "out of memory");
         cJSON_free(spec);
         if (rc) {
-            item = pd_predict_item_problem(full || rc == PD_ECANCELED ? 503 : 500, NULL,
+            item = pd_predict_item_problem(full || rc == PD_ECANCELED || rc == PD_EIO ? 503 : 500, NULL,
                                            full ? "the solver queue is full; retry later" : err.msg);
         } else {
             item = pd_predict_accepted_doc(job_id, "queued", 0);

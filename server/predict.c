@@ -333,6 +333,22 @@ enum MHD_Result pd_predict_send_full(pd_request *req)
     return pd_http_problem(req, 503, NULL, NULL, "the solver queue is full; retry later");
 }
 
+enum MHD_Result pd_predict_send_unstored(pd_request *req, int disk_full, const char *why)
+{
+    char detail[400];
+    snprintf(req->retry_after, sizeof req->retry_after, "%d", disk_full ? 30 : 2);
+    snprintf(detail, sizeof detail, "the job could not be stored, so nothing was queued (%.300s); retry later", why);
+    return pd_http_problem(req, disk_full ? 507 : 503, NULL, NULL, detail);
+}
+
+int pd_predict_storage_refuses(pd_server *srv, char *why, size_t n)
+{
+    char reason[512];
+    if (pd_health_ok(srv->health, reason, sizeof reason)) return 0;
+    snprintf(why, n, "the storage is failing: %.300s", reason);
+    return 1;
+}
+
 /* ---- POST /v1/predict ---- */
 
 static enum MHD_Result predict_resumed(pd_request *req)
@@ -428,8 +444,19 @@ enum MHD_Result pd_predict_post(pd_request *req)
                                "this client creates jobs faster than the server allows "
                                "(--job-rate); retry after Retry-After seconds");
     }
+    char why[400];
+    if (pd_predict_storage_refuses(srv, why, sizeof why)) { /* acknowledge nothing the storage may lose */
+        cJSON_free(query_json);
+        return pd_predict_send_unstored(req, 0, why);
+    }
+    pd_cache *wc = pd_server_cache(srv, &err);
+    if (!wc) {
+        cJSON_free(query_json);
+        return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    }
     if (wait_s > 0) req->on_resume = predict_resumed; /* set before the pool may suspend the connection */
-    pd_pool_submit(srv->pool, &s, 1, wait_s > 0 ? &ctx->waiter : NULL, req->conn, wait_s, &err);
+    pd_pool_submit(srv->pool, wc, &s, 1, wait_s > 0 ? &ctx->waiter : NULL, req->conn, wait_s, &err);
+    pd_server_cache_return(srv, wc);
     cJSON_free(query_json);
     req->source = "miss";
     switch (s.outcome) {
@@ -444,6 +471,9 @@ enum MHD_Result pd_predict_post(pd_request *req)
         req->on_resume = NULL;
         snprintf(req->retry_after, sizeof req->retry_after, "5");
         return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
+    case PD_SUBMIT_UNSTORED:
+        req->on_resume = NULL;
+        return pd_predict_send_unstored(req, s.disk_full, s.error);
     default:
         req->on_resume = NULL;
         return pd_http_problem(req, 500, NULL, NULL, err.msg);
@@ -539,9 +569,16 @@ enum MHD_Result pd_predict_batch(pd_request *req)
             sub_index[n_sub++] = i;
         }
     }
-    pd_server_cache_return(srv, c);
     cJSON_Delete(root);
-    if (n_sub) pd_pool_submit(srv->pool, subs, n_sub, NULL, NULL, 0, &err);
+    char why[400] = "";
+    if (n_sub && pd_predict_storage_refuses(srv, why, sizeof why)) /* acknowledge nothing the storage may lose */
+        for (size_t s = 0; s < n_sub; s++) {
+            subs[s].outcome = PD_SUBMIT_UNSTORED;
+            snprintf(subs[s].error, sizeof subs[s].error, "%s", why);
+        }
+    else if (n_sub)
+        pd_pool_submit(srv->pool, c, subs, n_sub, NULL, NULL, 0, &err);
+    pd_server_cache_return(srv, c);
     for (size_t s = 0; s < n_sub; s++) {
         size_t at = sub_index[s];
         switch (subs[s].outcome) {
@@ -556,6 +593,13 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         case PD_SUBMIT_STOPPING:
             items[at] = pd_predict_item_problem(503, NULL, "the server is shutting down");
             break;
+        case PD_SUBMIT_UNSTORED: {
+            char detail[400];
+            snprintf(detail, sizeof detail, "the job could not be stored, so nothing was queued (%.300s); retry later",
+                     subs[s].error);
+            items[at] = pd_predict_item_problem(subs[s].disk_full ? 507 : 503, NULL, detail);
+            break;
+        }
         default:
             items[at] = pd_predict_item_problem(500, NULL, err.msg);
             break;

@@ -38,6 +38,11 @@ cJSON *pd_predict_accepted_doc(const char *job_id, const char *state, double pro
 enum MHD_Result pd_predict_send_accepted(pd_request *req, const char *job_id, const char *state, double progress);
 /* 503 + Retry-After: the interactive queue is full. */
 enum MHD_Result pd_predict_send_full(pd_request *req);
+/* A job that could not be stored (issue 15: D2): 507 when the disk is full, else 503; Retry-After; why says
+ * what SQLite or the storage probe reported. */
+enum MHD_Result pd_predict_send_unstored(pd_request *req, int disk_full, const char *why);
+/* 1 (and why) while the storage probes fail (health.h): no new job is acknowledged then. */
+int pd_predict_storage_refuses(struct pd_server *srv, char *why, size_t n);
 /* One failed item of a batch: {"status": s, "problem": {...}}. */
 cJSON *pd_predict_item_problem(unsigned status, const char *field, const char *detail);
 

@@ -34,6 +34,7 @@ void pd_server_config_defaults(pd_server_config *cfg)
     cfg->queue_limit = 256;
     cfg->default_wait_s = 10;
     cfg->probe_interval_s = 1.0;
+    cfg->http_busy_ms = 250;
     cfg->client_budget_per_s = 100;
     cfg->job_rate_per_s = 20;
     cfg->job_retention_s = 86400;
@@ -48,6 +49,8 @@ pd_cache *pd_server_cache(pd_server *srv, pd_error *err)
     if (srv->caches.n_free > 0) c = srv->caches.free[--srv->caches.n_free];
     pthread_mutex_unlock(&srv->caches.mu);
     if (!c && pd_cache_open(srv->cfg.db_path, &c, err)) return NULL;
+    /* HTTP threads wait at most this long for another writer (issue 15: D1); reads never wait in WAL */
+    if (c) sqlite3_busy_timeout(pd_cache_db(c), srv->cfg.http_busy_ms);
     return c;
 }
 

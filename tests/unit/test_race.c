@@ -85,18 +85,22 @@ typedef struct submitter {
     int queued, joined, other;
     char job_ids[2 * N_KEYS][PD_JOB_ID_LEN + 1];
     pthread_barrier_t *start;
+    const char *db;
 } submitter;
 
 static void *submit_main(void *arg)
 {
     submitter *s = arg;
+    pd_cache *c = NULL; /* the caller's connection, for the job rows (as an HTTP thread's) */
+    pd_error oerr = {{0}};
+    if (pd_cache_open(s->db, &c, &oerr)) s->other += 2 * N_KEYS;
     pthread_barrier_wait(s->start);
-    for (int n = 0; n < 2 * N_KEYS; n++) {
+    for (int n = 0; c && n < 2 * N_KEYS; n++) {
         pd_point_submit pt;
         pd_error err = {{0}};
         memset(&pt, 0, sizeof pt);
         key_of((n * 7 + s->id * 3) % N_KEYS, &pt.key); /* every key twice, in a different order per thread */
-        if (pd_pool_submit(s->pool, &pt, 1, NULL, NULL, 0, &err) != PD_OK)
+        if (pd_pool_submit(s->pool, c, &pt, 1, NULL, NULL, 0, &err) != PD_OK)
             s->other++;
         else if (pt.outcome == PD_SUBMIT_QUEUED)
             s->queued++;
@@ -106,6 +110,7 @@ static void *submit_main(void *arg)
             s->other++;
         snprintf(s->job_ids[n], sizeof s->job_ids[n], "%s", pt.job_id);
     }
+    pd_cache_close(c);
     return NULL;
 }
 
@@ -149,6 +154,7 @@ PD_TEST(race, single_flight_under_concurrent_identical_submits)
         subs[i].pool = pool;
         subs[i].id = i;
         subs[i].start = &start;
+        subs[i].db = db;
         pthread_create(&th[i], NULL, submit_main, &subs[i]);
     }
     int queued = 0, joined = 0, other = 0;
@@ -160,16 +166,15 @@ PD_TEST(race, single_flight_under_concurrent_identical_submits)
     PD_EXPECT_INT(other, 0, "submits neither queued nor joined");
     PD_EXPECT_INT(queued, N_KEYS, "flights created (one per distinct key)");
     PD_EXPECT_INT(joined, N_THREADS * 2 * N_KEYS - N_KEYS, "submits that joined a flight in flight");
-    /* one point job per key: every submit of a key was given the same job id */
-    for (int k = 0; k < N_KEYS; k++) {
-        const char *id = NULL;
-        for (int i = 0; i < N_THREADS; i++)
-            for (int n = 0; n < 2 * N_KEYS; n++)
-                if ((n * 7 + i * 3) % N_KEYS == k) {
-                    if (!id) id = subs[i].job_ids[n];
-                    PD_EXPECT(!strcmp(id, subs[i].job_ids[n]), "key %d: job ids %s and %s", k, id, subs[i].job_ids[n]);
-                }
-    }
+    /* one job per submit (each requester's own handle, issue 15: D4), one flight per key: all ids differ */
+    for (int i = 0; i < N_THREADS; i++)
+        for (int n = 0; n < 2 * N_KEYS; n++) {
+            PD_EXPECT(pd_job_id_valid(subs[i].job_ids[n]), "thread %d submit %d: no job id", i, n);
+            for (int i2 = 0; i2 <= i; i2++)
+                for (int n2 = 0; n2 < (i2 == i ? n : 2 * N_KEYS); n2++)
+                    PD_EXPECT(strcmp(subs[i].job_ids[n], subs[i2].job_ids[n2]) != 0, "job id %s given twice",
+                              subs[i].job_ids[n]);
+        }
 
     gate(&f, 1);
     /* all twenty solved and stored, with the key's value */
@@ -238,14 +243,18 @@ PD_TEST(race, cancel_finish_and_shutdown_at_once)
     pd_error err = {{0}};
     PD_EXPECT(pd_pool_start(&cfg, &pool, &err) == PD_OK, "pool start: %s", err.msg);
     static char ids[N_KEYS][PD_JOB_ID_LEN + 1];
+    pd_cache *wc = NULL;
+    PD_EXPECT(pd_cache_open(db, &wc, &err) == PD_OK, "cache open: %s", err.msg);
     for (int k = 0; k < N_KEYS; k++) {
         pd_point_submit pt;
         memset(&pt, 0, sizeof pt);
         key_of(k, &pt.key);
-        PD_EXPECT(pd_pool_submit(pool, &pt, 1, NULL, NULL, 0, &err) == PD_OK && pt.outcome == PD_SUBMIT_QUEUED,
-                  "submit %d", k);
+        if (pd_pool_submit(pool, wc, &pt, 1, NULL, NULL, 0, &err) != PD_OK || pt.outcome != PD_SUBMIT_QUEUED)
+            pd_cache_close(wc);
+        PD_EXPECT(pt.outcome == PD_SUBMIT_QUEUED, "submit %d", k);
         snprintf(ids[k], sizeof ids[k], "%s", pt.job_id);
     }
+    pd_cache_close(wc);
     sleep_ms(20); /* let the three workers pick up their first solves */
     canceller cs[2] = {{pool, ids, 0, N_KEYS / 2, &f}, {pool, ids, N_KEYS / 2, N_KEYS, &f}};
     pthread_t th[2];
