@@ -34,7 +34,7 @@ void pd_server_config_defaults(pd_server_config *cfg)
     cfg->queue_limit = 256;
     cfg->default_wait_s = 10;
     cfg->probe_interval_s = 1.0;
-    cfg->http_busy_ms = 250;
+    cfg->http_busy_ms = 100;
     cfg->client_budget_per_s = 100;
     cfg->job_rate_per_s = 20;
     cfg->job_retention_s = 86400;
@@ -49,14 +49,21 @@ pd_cache *pd_server_cache(pd_server *srv, pd_error *err)
     if (srv->caches.n_free > 0) c = srv->caches.free[--srv->caches.n_free];
     pthread_mutex_unlock(&srv->caches.mu);
     if (!c && pd_cache_open(srv->cfg.db_path, &c, err)) return NULL;
-    /* HTTP threads wait at most this long for another writer (issue 15: D1); reads never wait in WAL */
-    if (c) sqlite3_busy_timeout(pd_cache_db(c), srv->cfg.http_busy_ms);
+    /* HTTP threads wait at most http_busy_ms for another writer (issue 15: D1; reads never wait in WAL), and
+     * not at all for a second after a wait ran out: while another process holds the write lock, misses get
+     * their 503 at once instead of each holding an HTTP thread for the timeout. */
+    long long now_ms = (long long)(1e3 * pd_monotonic_s());
+    if (c)
+        sqlite3_busy_timeout(pd_cache_db(c),
+                             now_ms < atomic_load(&srv->writer_busy_until_ms) ? 0 : srv->cfg.http_busy_ms);
     return c;
 }
 
 void pd_server_cache_return(pd_server *srv, pd_cache *c)
 {
     if (!c) return;
+    if ((sqlite3_errcode(pd_cache_db(c)) & 0xff) == SQLITE_BUSY) /* its last call waited out another writer */
+        atomic_store(&srv->writer_busy_until_ms, (long long)(1e3 * pd_monotonic_s()) + 1000);
     pthread_mutex_lock(&srv->caches.mu);
     if (srv->caches.n_free < (int)(sizeof srv->caches.free / sizeof srv->caches.free[0])) {
         srv->caches.free[srv->caches.n_free++] = c;

@@ -31,7 +31,7 @@ typedef struct pd_server_config {
     int no_precompute;          /* 1: do not queue the default PA6 map on first start */
     char token[256];            /* bearer token for write endpoints; "" = none configured (they refuse) */
     double probe_interval_s;    /* storage probes (health.h), default 1 s */
-    int http_busy_ms;           /* how long an HTTP thread waits for another writer (250 ms), then 503 */
+    int http_busy_ms;           /* how long an HTTP thread waits for another writer (100 ms), then 503 */
     double client_budget_per_s; /* work units a client address may spend on HTTP threads per second (budget.h);
                                  * 0 = no limit; bursts up to 4 s worth */
     double job_rate_per_s;  /* jobs (202s) a client address may create per second, bursts of 5 s worth; 0 = no limit */
@@ -67,6 +67,7 @@ typedef struct pd_server {
     pd_memo *map_memo;
     pd_memo *nozzle_memo;
     atomic_uint_fast64_t data_generation;
+    atomic_llong writer_busy_until_ms; /* monotonic ms: until then HTTP threads do not wait for the write lock */
 } pd_server;
 
 void pd_server_config_defaults(pd_server_config *cfg);
