@@ -3,9 +3,12 @@
  * Migrations are the files schema/migrations/NNN_name.sql compiled into the binary (schema/embed.sh).
  * They are applied in ascending NNN; each runs in one BEGIN IMMEDIATE transaction that also sets
  * user_version, so a crash leaves the file at either the old or the new version, never between. */
+#include <errno.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include "db.h"
 #include "embedded.h"
 
@@ -103,4 +106,25 @@ pd_status pd_db_migrate(sqlite3 *db, int *version_out, pd_error *err)
     }
     if (version_out) *version_out = target;
     return PD_OK;
+}
+
+static pthread_mutex_t write_mu = PTHREAD_MUTEX_INITIALIZER;
+
+int pd_db_write_lock(int timeout_ms)
+{
+    if (timeout_ms < 0) return pthread_mutex_lock(&write_mu) == 0 ? 0 : -1;
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    ts.tv_sec += timeout_ms / 1000;
+    ts.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
+    if (ts.tv_nsec >= 1000000000L) {
+        ts.tv_sec++;
+        ts.tv_nsec -= 1000000000L;
+    }
+    return pthread_mutex_timedlock(&write_mu, &ts) == 0 ? 0 : -1;
+}
+
+void pd_db_write_unlock(void)
+{
+    pthread_mutex_unlock(&write_mu);
 }

@@ -18,4 +18,11 @@ int pd_db_schema_version(void);
 
 void pd_db_close(sqlite3 *db);
 
+/* One writer at a time inside this process (issue 15: D1): our own threads queue here, briefly, so that
+ * SQLite's busy timeout only ever waits for other processes (another daemon, polydep merge, sqlite3).
+ * Wait at most timeout_ms (< 0: as long as it takes); 0 when held, -1 when the wait ran out. Hold it for
+ * SQL only: never while taking another lock. (Process-wide by nature, as SQLite's own file locks are.) */
+int pd_db_write_lock(int timeout_ms);
+void pd_db_write_unlock(void);
+
 #endif

@@ -1,9 +1,13 @@
 /* jobs.c — job rows (jobs.h). Statements are prepared per call: jobs are written once per accepted job and
  * once per finished point, far less often than the cache is read. */
+#include <errno.h>
+#include <pthread.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/random.h>
+#include <unistd.h>
 #include <cjson/cJSON.h>
 #include "jobs.h"
 #include "jsonutil.h"
@@ -70,8 +74,9 @@ pd_status pd_job_insert(pd_cache *c, const pd_job_row *row, pd_error *err)
     sqlite3_stmt *st;
     pd_status rc =
         prepare(db,
-                "INSERT INTO jobs(id, kind, priority, state, spec, total, done, failed, grid) "
-                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, "
+                "INSERT INTO jobs(id, kind, priority, state, spec, total, done, failed, owner, lease_until, grid) "
+                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, NULLIF(?9, ''), "
+                "(julianday('now') - 2440587.5) * 86400.0 + ?10, "
                 /* the grid of a map job (migration 006), NULL for point and powder jobs */
                 "CASE WHEN ?2 = 'map' AND json_extract(?5, '$.kind') IS NOT 'powder' "
                 "AND (json_type(?5, '$.velocities_m_s') = 'array' OR json_extract(?5, '$.process') IS NOT NULL) "
@@ -88,6 +93,8 @@ pd_status pd_job_insert(pd_cache *c, const pd_job_row *row, pd_error *err)
     sqlite3_bind_int64(st, 6, row->total);
     sqlite3_bind_int64(st, 7, row->done);
     sqlite3_bind_int64(st, 8, row->failed);
+    sqlite3_bind_text(st, 9, row->owner, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 10, row->lease_s);
     return step_done(db, st, "job insert", err);
 }
 
@@ -402,4 +409,166 @@ pd_status pd_job_sweep(pd_cache *c, double max_age_s, long max_final, long *dele
     }
     sqlite3_finalize(st);
     return rc;
+}
+
+/* ---- several daemons on one file ---- */
+
+/* Unix seconds with a fraction, in SQL (unixepoch('subsec') needs SQLite 3.42; Debian 12 has 3.40). */
+#define NOW_S "((julianday('now') - 2440587.5) * 86400.0)"
+
+static char instance_id[64];
+
+static void make_instance_id(void)
+{
+    char host[32] = "host";
+    unsigned char r[4] = {0};
+    gethostname(host, sizeof host - 1);
+    host[strcspn(host, ":")] = '\0';
+    if (getrandom(r, sizeof r, 0) != (ssize_t)sizeof r) memset(r, 0, sizeof r);
+    snprintf(instance_id, sizeof instance_id, "%.31s:%ld:%02x%02x%02x%02x", host, (long)getpid(), r[0], r[1], r[2],
+             r[3]);
+}
+
+const char *pd_job_instance_id(void)
+{
+    static pthread_once_t once = PTHREAD_ONCE_INIT;
+    pthread_once(&once, make_instance_id);
+    return instance_id;
+}
+
+/* SQL pd_owner_gone(owner): 1 when owner names a process on this host that no longer exists (it was killed:
+ * its jobs and claims can be taken at once instead of after its lease), or an earlier life of this pid. */
+static void owner_gone(sqlite3_context *ctx, int argc, sqlite3_value **argv)
+{
+    (void)argc;
+    const char *o = (const char *)sqlite3_value_text(argv[0]);
+    char host[32] = "host";
+    gethostname(host, sizeof host - 1);
+    host[strcspn(host, ":")] = '\0';
+    size_t n = strlen(host);
+    int gone = 0;
+    if (o && strncmp(o, host, n) == 0 && o[n] == ':' && strcmp(o, pd_job_instance_id()) != 0) {
+        long pid = strtol(o + n + 1, NULL, 10);
+        gone = pid > 0 && (pid == (long)getpid() || (kill((pid_t)pid, 0) != 0 && errno == ESRCH));
+    }
+    sqlite3_result_int(ctx, gone);
+}
+
+static pd_status with_owner_gone(sqlite3 *db, pd_error *err)
+{
+    if (sqlite3_create_function(db, "pd_owner_gone", 1, SQLITE_UTF8, NULL, owner_gone, NULL, NULL) != SQLITE_OK)
+        return pd_fail(err, PD_EIO, "cannot register pd_owner_gone: %s", sqlite3_errmsg(db));
+    return PD_OK;
+}
+
+pd_status pd_job_claim_orphans(pd_cache *c, const char *owner, double lease_s, pd_job_row **rows, size_t *n,
+                               pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st;
+    *rows = NULL;
+    *n = 0;
+    size_t cap = 0;
+    pd_status rc = with_owner_gone(db, err);
+    if (rc) return rc;
+    rc = prepare(db,
+                 "UPDATE jobs SET owner = ?1, lease_until = " NOW_S " + ?2 WHERE state IN ('queued', 'running') "
+                 "AND (owner IS NULL OR lease_until IS NULL OR lease_until < " NOW_S " OR pd_owner_gone(owner)) "
+                 "RETURNING " ROW_COLS,
+                 &st, err);
+    if (rc) return rc;
+    sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 2, lease_s);
+    int s;
+    while ((s = sqlite3_step(st)) == SQLITE_ROW) {
+        if (*n == cap) {
+            size_t ncap = cap ? 2 * cap : 16;
+            pd_job_row *grown = realloc(*rows, ncap * sizeof **rows);
+            if (!grown) {
+                rc = pd_fail(err, PD_ENOMEM, "out of memory claiming jobs");
+                break;
+            }
+            *rows = grown;
+            cap = ncap;
+        }
+        if ((rc = read_row(st, &(*rows)[*n], err))) break;
+        (*n)++;
+    }
+    if (rc == PD_OK && s != SQLITE_DONE) rc = pd_fail(err, PD_EIO, "claiming jobs failed: %s", sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    return rc;
+}
+
+pd_status pd_job_leases_renew(pd_cache *c, const char *owner, double lease_s, pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st;
+    pd_status rc = prepare(db,
+                           "UPDATE jobs SET lease_until = " NOW_S " + ?2 WHERE owner = ?1 "
+                           "AND state IN ('queued', 'running')",
+                           &st, err);
+    if (rc) return rc;
+    sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 2, lease_s);
+    return step_done(db, st, "lease renewal", err);
+}
+
+pd_status pd_job_canceled_for(pd_cache *c, const char *owner, char (*ids)[PD_JOB_ID_LEN + 1], size_t max, size_t *n,
+                              pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st;
+    *n = 0;
+    /* a canceled job keeps its lease until its owner has seen the cancel; then the lease is cleared */
+    pd_status rc = prepare(db,
+                           "UPDATE jobs SET lease_until = NULL WHERE rowid IN (SELECT rowid FROM jobs WHERE owner = ?1 "
+                           "AND state = 'canceled' AND lease_until IS NOT NULL LIMIT ?2) RETURNING id",
+                           &st, err);
+    if (rc) return rc;
+    sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
+    sqlite3_bind_int64(st, 2, (sqlite3_int64)max);
+    int s;
+    while ((s = sqlite3_step(st)) == SQLITE_ROW)
+        if (*n < max) snprintf(ids[(*n)++], PD_JOB_ID_LEN + 1, "%s", (const char *)sqlite3_column_text(st, 0));
+    if (s != SQLITE_DONE) rc = pd_fail(err, PD_EIO, "cancel lookup failed: %s", sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    return rc;
+}
+
+pd_status pd_job_claim_point(pd_cache *c, const char *key, const char *owner, double lease_s, int *mine, pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st;
+    *mine = 0;
+    pd_status rc = with_owner_gone(db, err);
+    if (rc) return rc;
+    rc = prepare(db,
+                 "INSERT INTO claims(key, owner, lease_until) VALUES (?1, ?2, " NOW_S " + ?3) "
+                 "ON CONFLICT(key) DO UPDATE SET owner = excluded.owner, lease_until = excluded.lease_until "
+                 "WHERE claims.owner = excluded.owner OR claims.lease_until < " NOW_S " OR pd_owner_gone(claims.owner) "
+                 "RETURNING owner",
+                 &st, err);
+    if (rc) return rc;
+    sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, owner, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 3, lease_s);
+    int s = sqlite3_step(st);
+    if (s == SQLITE_ROW) *mine = 1; /* a row comes back only when the insert or the update happened */
+    while (s == SQLITE_ROW)
+        s = sqlite3_step(st);
+    if (s != SQLITE_DONE) rc = pd_fail(err, PD_EIO, "claiming %s failed: %s", key, sqlite3_errmsg(db));
+    sqlite3_finalize(st);
+    if (rc) *mine = 0;
+    return rc;
+}
+
+pd_status pd_job_release_point(pd_cache *c, const char *key, const char *owner, pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st;
+    pd_status rc = prepare(db, "DELETE FROM claims WHERE key = ?1 AND owner = ?2", &st, err);
+    if (rc) return rc;
+    sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, owner, -1, SQLITE_STATIC);
+    return step_done(db, st, "claim release", err);
 }

@@ -21,6 +21,8 @@ typedef struct pd_job_row {
     long total, done, failed;
     char error[256];
     char created_at[32], updated_at[32];
+    char owner[64]; /* insert: the instance that owns the job (pd_job_instance_id), "" = none */
+    double lease_s; /* insert: the owner's lease, from now */
 } pd_job_row;
 
 /* A fresh random id (getrandom). */
@@ -53,6 +55,26 @@ char *pd_job_map_spec(const pd_cache_key *like, const long *velocity_m_s, size_t
  * *spec NULL when there is none (else malloc'd). */
 pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long velocity_m_s, const char *process,
                                  char **spec, pd_error *err);
+
+/* ---- several daemons on one file (migration 007, issue 15: D6) ---- */
+
+/* This process's instance id, "host:pid:random" (fixed for the life of the process). */
+const char *pd_job_instance_id(void);
+/* Take over the unfinished jobs (queued, running) that nobody holds: no owner, a lease past its end, or an
+ * owner process on this host that is gone. One statement, so two instances never both take a job. *rows
+ * as pd_job_unfinished. */
+pd_status pd_job_claim_orphans(pd_cache *c, const char *owner, double lease_s, pd_job_row **rows, size_t *n,
+                               pd_error *err);
+/* Extend the leases of owner's unfinished jobs. */
+pd_status pd_job_leases_renew(pd_cache *c, const char *owner, double lease_s, pd_error *err);
+/* Owner's jobs canceled (by any instance) since the last call: their ids into ids (at most max), *n. */
+pd_status pd_job_canceled_for(pd_cache *c, const char *owner, char (*ids)[PD_JOB_ID_LEN + 1], size_t max, size_t *n,
+                              pd_error *err);
+/* Claim the solve of key for owner: *mine = 1 when it is owner's now (it was free, expired, its holder gone,
+ * or owner's already), 0 when another live instance is solving it. */
+pd_status pd_job_claim_point(pd_cache *c, const char *key, const char *owner, double lease_s, int *mine, pd_error *err);
+/* Give the claim back (the result is stored, or the solve stopped). */
+pd_status pd_job_release_point(pd_cache *c, const char *key, const char *owner, pd_error *err);
 
 /* Retention: delete final point and powder jobs (not map grids) created more than max_age_s ago or beyond the
  * max_final newest final ones; *deleted rows. */

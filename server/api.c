@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "api.h"
+#include "db.h"
 #include "auth.h"
 #include "embedded.h"
 #include "particles.h"
@@ -122,7 +123,14 @@ enum MHD_Result pd_api_job_delete(pd_request *req)
     }
     /* The row first (bounded by this connection's short busy timeout), then the solver (issue 15: D1, D2):
      * a 200 means the cancel is stored; when it cannot be, nothing changed and the client retries. */
-    if (pd_job_cancel(c, row.id, &err)) {
+    pd_status crc = PD_EIO;
+    if (pd_db_write_lock(2000) == 0) {
+        crc = pd_job_cancel(c, row.id, &err);
+        pd_db_write_unlock();
+    } else {
+        pd_fail(&err, PD_EIO, "the daemon's writers are backed up");
+    }
+    if (crc) {
         snprintf(req->retry_after, sizeof req->retry_after, "2");
         answer = pd_http_problem(req, sqlite3_errcode(pd_cache_db(c)) == SQLITE_FULL ? 507 : 503, NULL, NULL, err.msg);
         goto out;

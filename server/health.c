@@ -12,6 +12,7 @@
 #include <time.h>
 #include <unistd.h>
 #include "cache.h"
+#include "db.h"
 #include "health.h"
 #include "jobs.h"
 
@@ -110,7 +111,13 @@ static void sweep(pd_health *h)
     pd_cache *c = NULL;
     pd_error e;
     long deleted = 0;
-    if (pd_cache_open(h->db_path, &c, &e) || pd_job_sweep(c, h->retention_s, h->retention_max, &deleted, &e))
+    pd_status rc = pd_cache_open(h->db_path, &c, &e);
+    if (rc == PD_OK) {
+        pd_db_write_lock(-1);
+        rc = pd_job_sweep(c, h->retention_s, h->retention_max, &deleted, &e);
+        pd_db_write_unlock();
+    }
+    if (rc)
         fprintf(stderr, "level=warn msg=job_retention error=\"%s\"\n", e.msg);
     else if (deleted)
         fprintf(stderr, "level=info msg=job_retention deleted=%ld\n", deleted);

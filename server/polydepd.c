@@ -41,6 +41,8 @@ static void usage(FILE *out)
             "  --job-retention-s S finished point and powder jobs are deleted S after creation (default 86400;\n"
             "                      0 = kept); map grids are kept\n"
             "  --job-retention-max N  ... and beyond the N newest finished ones (default 100000)\n"
+            "  --lease-s S         several daemons on one file: a job or a solve whose owner stops renewing for S\n"
+            "                      is taken over (default 30; a killed owner on this host at once)\n"
             "  --probe-interval-s S  check the storage this often (default 1): the WAL and database are the\n"
             "                      files opened, a write beside them succeeds; else /readyz is 503\n");
 }
@@ -93,6 +95,7 @@ int main(int argc, char **argv)
                                          {"probe-interval-s", required_argument, NULL, 'P'},
                                          {"client-budget", required_argument, NULL, 'B'},
                                          {"job-rate", required_argument, NULL, 'J'},
+                                         {"lease-s", required_argument, NULL, 'L'},
                                          {"job-retention-s", required_argument, NULL, 'R'},
                                          {"job-retention-max", required_argument, NULL, 'X'},
                                          {"help", no_argument, NULL, 'h'},
@@ -167,6 +170,16 @@ int main(int argc, char **argv)
         case 'n':
             cfg.no_precompute = 1;
             break;
+        case 'L': {
+            char *end = NULL;
+            double v = strtod(optarg, &end);
+            if (!*optarg || *end || !(v >= 1 && v <= 3600)) {
+                fprintf(stderr, "polydepd: --lease-s wants 1..3600 seconds, got '%s'\n", optarg);
+                return 2;
+            }
+            cfg.lease_s = v;
+            break;
+        }
         case 'J':
         case 'R':
         case 'X': { /* job creation rate and retention (issue 15: D5) */

@@ -19,10 +19,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include "db.h"
 #include "http.h"
 #include "pool.h"
 
 #define TABLE_SIZE 4096
+#define PD_POOL_WRITE_WAIT_MS 2000 /* an HTTP thread waits this long for the daemon's own writers at most */
 enum { Q_NONE, Q_INTERACTIVE, Q_BACKGROUND };
 
 typedef struct pd_job pd_job;
@@ -69,6 +71,7 @@ typedef struct worker {
     pthread_t thread;
     pd_cache *cache;
     int started;
+    double claimed_s; /* when the running solve's claim was last renewed */
 } worker;
 
 struct pd_pool {
@@ -84,9 +87,16 @@ struct pd_pool {
     int n_workers;
     pthread_t timer;
     int timer_started;
+    pthread_t lease;
+    int lease_started;
+    pthread_cond_t lease_cv;
+    pd_cache *lease_db; /* the lease thread's own connection (never used under mu) */
+    char owner[64];
     atomic_int stopping;
     int joined;
 };
+
+static void *lease_main(void *arg);
 
 /* ---- small pieces (all called with p->mu held) ---- */
 
@@ -359,8 +369,44 @@ static int on_progress(void *ctx, double fraction)
     void **pair = ctx;
     pd_pool *p = pair[0];
     pd_flight *f = pair[1];
+    worker *w = pair[2];
     if (isfinite(fraction)) atomic_store(&f->progress_pm, (int)(1000 * fmin(1, fmax(0, fraction))));
+    if (now_s() - w->claimed_s > p->cfg.lease_s / 3) { /* a long solve keeps its claim (worker thread, no lock) */
+        int mine = 0;
+        pd_error e;
+        w->claimed_s = now_s();
+        pd_db_write_lock(-1);
+        pd_job_claim_point(w->cache, f->key_str, p->owner, p->cfg.lease_s, &mine, &e);
+        pd_db_write_unlock();
+    }
     return atomic_load(&f->cancel) || atomic_load(&p->stopping);
+}
+
+/* Claim key f for this instance before solving it (D6). While another live instance holds it, wait for its
+ * result to land in the cache (then *found), or for its claim to lapse. 0 when this worker may solve. */
+static int claim_or_wait(worker *w, pd_flight *f, pd_cache_result *res, int *found)
+{
+    pd_pool *p = w->pool;
+    pd_error e;
+    for (int round = 0;; round++) {
+        int mine = 0;
+        pd_db_write_lock(-1);
+        pd_status crc = pd_job_claim_point(w->cache, f->key_str, p->owner, p->cfg.lease_s, &mine, &e);
+        pd_db_write_unlock();
+        if (crc) {
+            fprintf(stderr, "level=warn msg=claim key=\"%s\" error=\"%s\"\n", f->key_str, e.msg);
+            mine = 1; /* the claims table is not writable now: solving twice beats not solving */
+        }
+        if (mine) {
+            w->claimed_s = now_s();
+            return 0;
+        }
+        if (round == 0) fprintf(stderr, "level=info msg=claim_held key=\"%s\" by=another_instance\n", f->key_str);
+        struct timespec ts = {0, 200 * 1000000L};
+        nanosleep(&ts, NULL);
+        if (atomic_load(&f->cancel) || atomic_load(&p->stopping)) return -1;
+        if (pd_cache_get(w->cache, &f->key, res, found, &e) == PD_OK && *found) return 0;
+    }
 }
 
 static void *worker_main(void *arg)
@@ -385,8 +431,15 @@ static void *worker_main(void *arg)
         int found = 0;
         /* Someone may have stored this key since it was queued (another process, a merge). */
         pd_status rc = pd_cache_get(w->cache, &f->key, &res, &found, &err);
+        int claimed = 0;
         if (rc == PD_OK && !found) {
-            void *pair[2] = {p, f};
+            if (claim_or_wait(w, f, &res, &found))
+                rc = pd_fail(&err, PD_ECANCELED, "canceled");
+            else
+                claimed = !found;
+        }
+        if (rc == PD_OK && !found) {
+            void *pair[3] = {p, f, w};
             if (m) atomic_fetch_add(&m->solves_running, 1);
             double t0 = now_s();
             rc = p->cfg.solve(p->cfg.solver_ctx, &f->key, on_progress, pair, &res, &err);
@@ -400,7 +453,11 @@ static void *worker_main(void *arg)
                 else if (rc)
                     atomic_fetch_add(&m->solves_failed, 1);
             }
+            pd_db_write_lock(-1);
             if (rc == PD_OK) rc = pd_cache_put(w->cache, &f->key, &res, &err);
+            pd_error e3;
+            if (claimed) pd_job_release_point(w->cache, f->key_str, p->owner, &e3);
+            pd_db_write_unlock();
             fprintf(stderr, "level=%s msg=solve key=\"%s\" status=%s wall_s=%.3f%s%s%s\n", rc ? "warn" : "info",
                     f->key_str, pd_status_str(rc), dt, rc ? " error=\"" : "", rc ? err.msg : "", rc ? "\"" : "");
         }
@@ -414,6 +471,7 @@ static void *worker_main(void *arg)
         pthread_mutex_unlock(&p->mu);
 
         /* one transaction for the rows of every job this point counts in (a popular point has many) */
+        pd_db_write_lock(-1);
         int tx = n_snap > 1 && sqlite3_exec(pd_cache_db(w->cache), "BEGIN IMMEDIATE", NULL, NULL, NULL) == SQLITE_OK;
         for (size_t i = 0; i < n_snap; i++) {
             pd_error e2;
@@ -428,6 +486,7 @@ static void *worker_main(void *arg)
                     sqlite3_errmsg(pd_cache_db(w->cache)));
             sqlite3_exec(pd_cache_db(w->cache), "ROLLBACK", NULL, NULL, NULL);
         }
+        pd_db_write_unlock();
         free(snap);
         resume_all(conns, n_conns);
 
@@ -492,7 +551,11 @@ pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err)
     pd_pool *p = calloc(1, sizeof *p);
     if (!p) return pd_fail(err, PD_ENOMEM, "out of memory starting the worker pool");
     p->cfg = *cfg;
+    snprintf(p->owner, sizeof p->owner, "%s", cfg->owner ? cfg->owner : pd_job_instance_id());
+    if (!(p->cfg.lease_s > 0)) p->cfg.lease_s = 30;
+    p->cfg.owner = p->owner;
     pthread_mutex_init(&p->mu, NULL);
+    pthread_cond_init(&p->lease_cv, NULL);
     pthread_cond_init(&p->work_cv, NULL);
     pthread_condattr_t ca;
     pthread_condattr_init(&ca);
@@ -516,6 +579,10 @@ pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err)
     }
     if (pthread_create(&p->timer, NULL, timer_main, p)) return pd_fail(err, PD_EINTERNAL, "cannot start the timer");
     p->timer_started = 1;
+    if ((rc = pd_cache_open(cfg->db_path, &p->lease_db, err))) return rc;
+    if (pthread_create(&p->lease, NULL, lease_main, p))
+        return pd_fail(err, PD_EINTERNAL, "cannot start the lease thread");
+    p->lease_started = 1;
     return PD_OK;
 }
 
@@ -528,6 +595,7 @@ void pd_pool_shutdown(pd_pool *p)
     size_t n;
     pthread_cond_broadcast(&p->work_cv);
     pthread_cond_broadcast(&p->timer_cv);
+    pthread_cond_broadcast(&p->lease_cv);
     while ((n = take_waiters(p, NULL, PD_WAIT_SHUTDOWN, conns, 64)) > 0) {
         pthread_mutex_unlock(&p->mu);
         resume_all(conns, n);
@@ -537,6 +605,7 @@ void pd_pool_shutdown(pd_pool *p)
     for (int i = 0; i < p->n_workers; i++)
         if (p->workers[i].started) pthread_join(p->workers[i].thread, NULL);
     if (p->timer_started) pthread_join(p->timer, NULL);
+    if (p->lease_started) pthread_join(p->lease, NULL);
     p->joined = 1;
 }
 
@@ -571,6 +640,8 @@ void pd_pool_free(pd_pool *p)
     free(p->workers);
     pthread_cond_destroy(&p->work_cv);
     pthread_cond_destroy(&p->timer_cv);
+    pthread_cond_destroy(&p->lease_cv);
+    pd_cache_close(p->lease_db);
     pthread_mutex_destroy(&p->mu);
     free(p);
 }
@@ -594,7 +665,7 @@ static char *point_spec(const pd_cache_key *k, const char *query_json)
  * one transaction on the caller's connection, outside the pool lock (issue 15: D1, D2). The caller's busy
  * timeout bounds the wait for another writer (an HTTP thread's is short, pd_server_cache): when the rows
  * cannot be stored, nothing is queued and the outcomes become PD_SUBMIT_UNSTORED. */
-static void store_points(pd_cache *c, pd_point_submit *pts, size_t n)
+static void store_points(pd_cache *c, pd_point_submit *pts, size_t n, const char *pool_owner, double lease_s)
 {
     sqlite3 *db = pd_cache_db(c);
     size_t todo = 0;
@@ -602,6 +673,14 @@ static void store_points(pd_cache *c, pd_point_submit *pts, size_t n)
         todo += pts[i].outcome == PD_SUBMIT_QUEUED || pts[i].outcome == PD_SUBMIT_JOINED;
     if (!todo) return;
     pd_error e = {{0}};
+    if (pd_db_write_lock(PD_POOL_WRITE_WAIT_MS)) { /* this process's own writers: a long queue is overload */
+        for (size_t i = 0; i < n; i++)
+            if (pts[i].outcome == PD_SUBMIT_QUEUED || pts[i].outcome == PD_SUBMIT_JOINED) {
+                pts[i].outcome = PD_SUBMIT_UNSTORED;
+                snprintf(pts[i].error, sizeof pts[i].error, "the daemon's writers are backed up");
+            }
+        return;
+    }
     int tx = todo > 1, ok = !tx || sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) == SQLITE_OK;
     if (!ok) snprintf(e.msg, sizeof e.msg, "%s", sqlite3_errmsg(db));
     for (size_t i = 0; ok && i < n; i++) {
@@ -617,6 +696,8 @@ static void store_points(pd_cache *c, pd_point_submit *pts, size_t n)
         row.kind = PD_JOB_POINT;
         row.state = PD_JOB_QUEUED;
         row.total = 1;
+        snprintf(row.owner, sizeof row.owner, "%s", pool_owner);
+        row.lease_s = lease_s;
         row.spec = point_spec(&s->key, s->query_json);
         ok = row.spec && pd_job_insert(c, &row, &e) == PD_OK;
         if (!row.spec) snprintf(e.msg, sizeof e.msg, "out of memory");
@@ -628,8 +709,9 @@ static void store_points(pd_cache *c, pd_point_submit *pts, size_t n)
         full = (sqlite3_errcode(db) & 0xff) == SQLITE_FULL;
         snprintf(e.msg, sizeof e.msg, "%s", sqlite3_errmsg(db));
     }
+    if (!ok && tx) sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+    pd_db_write_unlock();
     if (ok) return;
-    if (tx) sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
     fprintf(stderr, "level=warn msg=job_insert points=%zu error=\"%s\"\n", todo, e.msg);
     for (size_t i = 0; i < n; i++) {
         pd_point_submit *s = &pts[i];
@@ -689,7 +771,7 @@ pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n
     }
     pthread_mutex_unlock(&p->mu);
     /* 2. The job rows, outside the lock: a point is acknowledged only once its row is committed. */
-    store_points(c, pts, n);
+    store_points(c, pts, n, p->owner, p->cfg.lease_s);
     /* 3. Under the lock again: each stored point gets its own job (its requester's handle: canceling it
      * drops only this interest), linked to the key's flight, new or shared. */
     pthread_mutex_lock(&p->mu);
@@ -863,7 +945,15 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
     row.spec = (char *)spec_json;
     row.total = (long)n;
     row.done = n_cached;
-    if ((rc = pd_job_insert(c, &row, err))) {
+    snprintf(row.owner, sizeof row.owner, "%s", p->owner);
+    row.lease_s = p->cfg.lease_s;
+    if (pd_db_write_lock(PD_POOL_WRITE_WAIT_MS)) {
+        rc = pd_fail(err, PD_EIO, "the daemon's writers are backed up");
+        goto out;
+    }
+    rc = pd_job_insert(c, &row, err);
+    pd_db_write_unlock();
+    if (rc) {
         fprintf(stderr, "level=warn msg=job_insert job=%s error=\"%s\"\n", job_id, err->msg);
         goto out;
     }
@@ -907,12 +997,10 @@ int pd_pool_wait_key(pd_pool *p, const pd_cache_key *k, pd_waiter *w, struct MHD
     return f != NULL;
 }
 
-pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error *err)
+/* Queue the claimed rows' missing points (jobs already live here are left alone). */
+static pd_status resume_rows(pd_pool *p, pd_cache *c, pd_job_row *rows, size_t n, size_t *resumed, pd_error *err)
 {
-    pd_job_row *rows = NULL;
-    size_t n = 0;
-    *resumed = 0;
-    pd_status rc = pd_job_unfinished(c, &rows, &n, err);
+    pd_status rc = PD_OK;
     for (size_t i = 0; rc == PD_OK && i < n; i++) {
         pd_cache_key *keys = NULL;
         size_t nk = 0;
@@ -921,11 +1009,21 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
         pd_error e2;
         if (pd_job_spec_keys(rows[i].spec, &keys, &nk, &e2) || nk == 0 || plan(c, keys, nk, &cached, &n_cached, &e2)) {
             fprintf(stderr, "level=error msg=job_resume job=%s error=\"%s\"\n", rows[i].id, e2.msg);
+            pd_db_write_lock(-1);
             pd_job_progress(c, rows[i].id, rows[i].done, rows[i].failed, PD_JOB_FAILED, "cannot resume", &e2);
+            pd_db_write_unlock();
         } else if ((size_t)n_cached == nk) {
+            pd_db_write_lock(-1);
             rc = pd_job_progress(c, rows[i].id, n_cached, 0, PD_JOB_DONE, NULL, err);
+            pd_db_write_unlock();
         } else {
             pthread_mutex_lock(&p->mu);
+            if (job_find(p, rows[i].id)) { /* live here already (its lease had lapsed): nothing to resume */
+                pthread_mutex_unlock(&p->mu);
+                free(keys);
+                free(cached);
+                continue;
+            }
             pd_job *j = job_new(p, rows[i].id, rows[i].kind, (long)nk, n_cached);
             if (!j)
                 rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
@@ -950,10 +1048,70 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
         free(keys);
         free(cached);
     }
+    return rc;
+}
+
+pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error *err)
+{
+    pd_job_row *rows = NULL;
+    size_t n = 0;
+    *resumed = 0;
+    /* only what nobody holds: another live daemon on this file keeps its own jobs (D6) */
+    pd_db_write_lock(-1);
+    pd_status rc = pd_job_claim_orphans(c, p->owner, p->cfg.lease_s, &rows, &n, err);
+    pd_db_write_unlock();
+    if (rc == PD_OK) rc = resume_rows(p, c, rows, n, resumed, err);
     for (size_t i = 0; i < n; i++)
         pd_job_row_free(&rows[i]);
     free(rows);
     return rc;
+}
+
+/* The lease thread (D6), on its own connection and never under mu while it does I/O: every lease_s / 3 it
+ * renews this instance's leases, applies cancels that another instance wrote into this instance's jobs, and
+ * takes over the unfinished jobs of instances that are gone. */
+static void *lease_main(void *arg)
+{
+    pd_pool *p = arg;
+    pthread_mutex_lock(&p->mu);
+    while (!atomic_load(&p->stopping)) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        double wait = p->cfg.lease_s / 3;
+        ts.tv_sec += (time_t)wait;
+        ts.tv_nsec += (long)((wait - floor(wait)) * 1e9);
+        if (ts.tv_nsec >= 1000000000L) {
+            ts.tv_sec++;
+            ts.tv_nsec -= 1000000000L;
+        }
+        pthread_cond_timedwait(&p->lease_cv, &p->mu, &ts);
+        if (atomic_load(&p->stopping)) break;
+        pthread_mutex_unlock(&p->mu);
+        pd_error e = {{0}};
+        char ids[64][PD_JOB_ID_LEN + 1];
+        size_t n_ids = 0, resumed = 0, n = 0;
+        pd_job_row *rows = NULL;
+        pd_db_write_lock(-1);
+        pd_status r1 = pd_job_leases_renew(p->lease_db, p->owner, p->cfg.lease_s, &e);
+        pd_status r2 = pd_job_canceled_for(p->lease_db, p->owner, ids, 64, &n_ids, &e);
+        pd_status r3 = pd_job_claim_orphans(p->lease_db, p->owner, p->cfg.lease_s, &rows, &n, &e);
+        pd_db_write_unlock();
+        if (r1) fprintf(stderr, "level=warn msg=lease_renewal error=\"%s\"\n", e.msg);
+        if (r2 == PD_OK)
+            for (size_t i = 0; i < n_ids; i++)
+                if (pd_pool_cancel(p, ids[i], &e) == PD_OK)
+                    fprintf(stderr, "level=info msg=job_canceled job=%s by=another_instance\n", ids[i]);
+        if (r3 == PD_OK && n) {
+            resume_rows(p, p->lease_db, rows, n, &resumed, &e);
+            fprintf(stderr, "level=info msg=jobs_taken_over count=%zu\n", resumed);
+        }
+        for (size_t i = 0; i < n; i++)
+            pd_job_row_free(&rows[i]);
+        free(rows);
+        pthread_mutex_lock(&p->mu);
+    }
+    pthread_mutex_unlock(&p->mu);
+    return NULL;
 }
 
 int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progress)

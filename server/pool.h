@@ -39,6 +39,12 @@ typedef struct pd_pool_config {
     pd_solve_fn solve;
     void *solver_ctx;
     pd_metrics *metrics;
+    /* Several daemons on one file (issue 15: D6): jobs carry this instance as owner with a lease of lease_s
+     * (renewed every lease_s / 3 by the pool's lease thread, which also takes over jobs whose owner is gone
+     * and applies cancels written by other instances); a solve is claimed per key first, so no key is
+     * solved by two instances. NULL / 0: pd_job_instance_id(), 30 s. */
+    const char *owner;
+    double lease_s;
 } pd_pool_config;
 
 typedef enum pd_wait_state { PD_WAIT_PENDING, PD_WAIT_DONE, PD_WAIT_TIMEOUT, PD_WAIT_SHUTDOWN } pd_wait_state;

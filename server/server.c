@@ -35,6 +35,7 @@ void pd_server_config_defaults(pd_server_config *cfg)
     cfg->default_wait_s = 10;
     cfg->probe_interval_s = 1.0;
     cfg->http_busy_ms = 100;
+    cfg->lease_s = 30;
     cfg->client_budget_per_s = 100;
     cfg->job_rate_per_s = 20;
     cfg->job_retention_s = 86400;
@@ -50,7 +51,7 @@ pd_cache *pd_server_cache(pd_server *srv, pd_error *err)
     pthread_mutex_unlock(&srv->caches.mu);
     if (!c && pd_cache_open(srv->cfg.db_path, &c, err)) return NULL;
     /* HTTP threads wait at most http_busy_ms for another writer (issue 15: D1; reads never wait in WAL), and
-     * not at all for a second after a wait ran out: while another process holds the write lock, misses get
+     * not at all for half a second after a wait ran out: while another process holds the write lock, misses get
      * their 503 at once instead of each holding an HTTP thread for the timeout. */
     long long now_ms = (long long)(1e3 * pd_monotonic_s());
     if (c)
@@ -63,7 +64,7 @@ void pd_server_cache_return(pd_server *srv, pd_cache *c)
 {
     if (!c) return;
     if ((sqlite3_errcode(pd_cache_db(c)) & 0xff) == SQLITE_BUSY) /* its last call waited out another writer */
-        atomic_store(&srv->writer_busy_until_ms, (long long)(1e3 * pd_monotonic_s()) + 1000);
+        atomic_store(&srv->writer_busy_until_ms, (long long)(1e3 * pd_monotonic_s()) + 500);
     pthread_mutex_lock(&srv->caches.mu);
     if (srv->caches.n_free < (int)(sizeof srv->caches.free / sizeof srv->caches.free[0])) {
         srv->caches.free[srv->caches.n_free++] = c;
@@ -151,7 +152,8 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
         (rc = pd_memo_create(4096, 2u << 20, &srv->nozzle_memo, err)))
         return rc;
 
-    pd_pool_config pc = {cfg->db_path, cfg->workers, cfg->queue_limit, pd_solve_point, &srv->substrates, &srv->metrics};
+    pd_pool_config pc = {cfg->db_path,     cfg->workers,  cfg->queue_limit,     pd_solve_point,
+                         &srv->substrates, &srv->metrics, pd_job_instance_id(), cfg->lease_s};
     if ((rc = pd_pool_start(&pc, &srv->pool, err))) return rc;
     pd_cache *c = pd_server_cache(srv, err);
     if (!c) return PD_EIO;

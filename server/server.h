@@ -31,6 +31,7 @@ typedef struct pd_server_config {
     int no_precompute;          /* 1: do not queue the default PA6 map on first start */
     char token[256];            /* bearer token for write endpoints; "" = none configured (they refuse) */
     double probe_interval_s;    /* storage probes (health.h), default 1 s */
+    double lease_s;             /* job and solve leases when several daemons share the file (pool.h), 30 s */
     int http_busy_ms;           /* how long an HTTP thread waits for another writer (100 ms), then 503 */
     double client_budget_per_s; /* work units a client address may spend on HTTP threads per second (budget.h);
                                  * 0 = no limit; bursts up to 4 s worth */

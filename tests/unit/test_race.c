@@ -139,7 +139,7 @@ PD_TEST(race, single_flight_under_concurrent_identical_submits)
     pthread_cond_init(&f.cv, NULL);
     static pd_metrics m;
     pd_metrics_init(&m);
-    pd_pool_config cfg = {db, 3, 10000, fake_solve, &f, &m};
+    pd_pool_config cfg = {db, 3, 10000, fake_solve, &f, &m, NULL, 0};
     pd_pool *pool = NULL;
     pd_error err = {{0}};
     PD_EXPECT(pd_pool_start(&cfg, &pool, &err) == PD_OK, "pool start: %s", err.msg);
@@ -238,7 +238,7 @@ PD_TEST(race, cancel_finish_and_shutdown_at_once)
     pthread_cond_init(&f.cv, NULL);
     static pd_metrics m;
     pd_metrics_init(&m);
-    pd_pool_config cfg = {db, 3, 10000, fake_solve, &f, &m};
+    pd_pool_config cfg = {db, 3, 10000, fake_solve, &f, &m, NULL, 0};
     pd_pool *pool = NULL;
     pd_error err = {{0}};
     PD_EXPECT(pd_pool_start(&cfg, &pool, &err) == PD_OK, "pool start: %s", err.msg);
