@@ -398,7 +398,13 @@ static int claim_or_wait(worker *w, pd_flight *f, pd_cache_result *res, int *fou
             mine = 1; /* the claims table is not writable now: solving twice beats not solving */
         }
         if (mine) {
+            /* the last holder may have stored the result and let go just now: look once more */
             w->claimed_s = now_s();
+            if (pd_cache_get(w->cache, &f->key, res, found, &e) == PD_OK && *found) {
+                pd_db_write_lock(-1);
+                pd_job_release_point(w->cache, f->key_str, p->owner, &e);
+                pd_db_write_unlock();
+            }
             return 0;
         }
         if (round == 0) fprintf(stderr, "level=info msg=claim_held key=\"%s\" by=another_instance\n", f->key_str);

@@ -13,6 +13,7 @@
  * sanitizer build); make verify (PD_VERIFY=1): about 120 s. PD_CRASH_SEED fixes the random sequence (the seed used is
  * printed). */
 #include <float.h>
+#include <pthread.h>
 #include <math.h>
 #include <sqlite3.h>
 #include <stdio.h>
@@ -295,4 +296,146 @@ PD_TEST(api_crash_random, random_kill9_during_map_and_batch_solves)
 PD_VERIFY_TEST(api_crash_random, random_kill9_long)
 {
     run(t, 120.0);
+}
+
+/* ---- two daemons on one file under random SIGKILL (issue 15: D6) ---- */
+
+typedef struct driver {
+    const pd_test_daemon *d;
+    crash_state *s;
+    double until;
+} driver;
+
+static void *drive_main(void *arg)
+{
+    driver *x = arg;
+    drive(x->d, x->s, x->until);
+    return NULL;
+}
+
+/* Keys with more than one finished solve ("msg=solve key=... status=ok") across the logs; the first in dup. */
+static int solved_twice(const char *const *logs, int n_logs, char *dup, size_t cap, int *solves)
+{
+    enum { MAXK = 1024 };
+    static char keys[MAXK][192];
+    int n = 0, twice = 0;
+    dup[0] = '\0';
+    *solves = 0;
+    for (int l = 0; l < n_logs; l++) {
+        FILE *f = fopen(logs[l], "r");
+        char line[1024], key[192];
+        while (f && fgets(line, sizeof line, f)) {
+            const char *k = strstr(line, "msg=solve key=\"");
+            if (!k || !strstr(line, "status=ok") || sscanf(k, "msg=solve key=\"%191[^\"]", key) != 1) continue;
+            (*solves)++;
+            int seen = 0;
+            for (int i = 0; i < n && !seen; i++)
+                seen = !strcmp(keys[i], key);
+            if (seen) {
+                if (!twice++) snprintf(dup, cap, "%s", key);
+            } else if (n < MAXK) {
+                snprintf(keys[n++], sizeof keys[0], "%s", key);
+            }
+        }
+        if (f) fclose(f);
+    }
+    return twice;
+}
+
+static void two_daemon_rounds(pd_test_ctx *t, pd_test_daemon *d, crash_state **s, double budget_s)
+{
+    const char *extra[] = {"--workers", "1", "--wait-s", "1", "--lease-s", "2", "--job-rate", "0", NULL};
+    const char *seed_env = getenv("PD_CRASH_SEED");
+    unsigned seed = seed_env ? (unsigned)strtoul(seed_env, NULL, 10) : (unsigned)time(NULL);
+    pd_test_note(t, "PD_CRASH_SEED=%u", seed);
+    s[0]->seed = s[1]->seed = seed; /* the same traffic to both: the same points asked of both at once */
+    PD_EXPECT(pd_daemon_scratch(&d[0], 0) == 0 && pd_daemon_scratch(&d[1], 0) == 0, "scratch folders");
+    snprintf(d[1].db_path, sizeof d[1].db_path, "%s", d[0].db_path);
+    unsigned pick = seed ^ 0x9e3779b9u;
+    double t_end = now_s() + budget_s;
+    int rounds = 0, kills = 0;
+    while (now_s() < t_end) {
+        for (int k = 0; k < 2; k++)
+            if (d[k].pid <= 0)
+                PD_EXPECT(svc_start(&d[k], 1, extra) == 0, "round %d: daemon %c (re)start failed; log %s", rounds,
+                          'A' + k, d[k].log_path);
+        double run_s = 0.3 + 1.7 * (double)(rand_r(&pick) % 1000) / 1000.0;
+        driver x[2] = {{&d[0], s[0], now_s() + run_s}, {&d[1], s[1], now_s() + run_s}};
+        pthread_t th[2];
+        for (int k = 0; k < 2; k++)
+            pthread_create(&th[k], NULL, drive_main, &x[k]);
+        for (int k = 0; k < 2; k++)
+            pthread_join(th[k], NULL);
+        int victim = rand_r(&pick) % 3; /* A, B, or both */
+        for (int k = 0; k < 2; k++)
+            if (victim == k || victim == 2) {
+                PD_EXPECT_INT(pd_daemon_stop(&d[k], 1), 128 + 9, "SIGKILL");
+                d[k].pid = 0;
+                kills++;
+            }
+        rounds++;
+        for (int k = 0; k < 2; k++) {
+            db_check c;
+            check_db(d[0].db_path, s[k], &c);
+            PD_EXPECT(!strcmp(c.integrity, "ok"), "round %d: integrity_check: %s", rounds, c.integrity);
+            PD_EXPECT(c.results_missing == 0 && c.results_changed == 0 && c.jobs_missing == 0,
+                      "round %d, daemon %c: %d acknowledged results missing, %d changed, %d acknowledged jobs missing "
+                      "(%s)",
+                      rounds, 'A' + k, c.results_missing, c.results_changed, c.jobs_missing, c.first_problem);
+        }
+    }
+    pd_test_note(t, "%d rounds, %d kill -9: %d + %d results and %d + %d jobs acknowledged, all present", rounds, kills,
+                 s[0]->n_results, s[1]->n_results, s[0]->n_jobs, s[1]->n_jobs);
+    /* both up again: every acknowledged job finishes, whichever daemon took it over */
+    for (int k = 0; k < 2; k++)
+        if (d[k].pid <= 0) PD_EXPECT(svc_start(&d[k], 1, extra) == 0, "final start of %c failed", 'A' + k);
+    int done = 0;
+    for (int k = 0; k < 2; k++)
+        for (int i = 0; i < s[k]->n_jobs; i++) {
+            char path[96];
+            snprintf(path, sizeof path, "/v1/jobs/%s", s[k]->jobs[i]);
+            cJSON *j = svc_poll_job(&d[1 - k], path, 180 * svc_slow()); /* asked of the other daemon */
+            PD_EXPECT(j && !strcmp(svc_str(j, "state"), "done"), "job %s after the final start: %s", s[k]->jobs[i],
+                      j ? svc_str(j, "state") : "no answer");
+            cJSON_Delete(j);
+            done++;
+        }
+    for (int k = 0; k < 2; k++) {
+        PD_EXPECT_INT(pd_daemon_stop(&d[k], 0), 0, "clean stop at the end");
+        d[k].pid = 0;
+    }
+    const char *logs[2] = {d[0].log_path, d[1].log_path};
+    char dup[192];
+    int solves = 0, twice = solved_twice(logs, 2, dup, sizeof dup, &solves);
+    PD_EXPECT(twice == 0, "%d points solved twice across the two daemons (first: %s)", twice, dup);
+    for (int k = 0; k < 2; k++) {
+        db_check c;
+        check_db(d[0].db_path, s[k], &c);
+        PD_EXPECT(!strcmp(c.integrity, "ok") && c.results_missing == 0 && c.results_changed == 0,
+                  "final: integrity %s, %d missing, %d changed", c.integrity, c.results_missing, c.results_changed);
+    }
+    pd_test_note(t, "final: %d acknowledged jobs all done, %d solves in all, none of a point twice", done, solves);
+}
+
+PD_TEST(crash, two_daemons_on_one_file_under_random_kill9)
+{
+    pd_test_daemon d[2];
+    crash_state *s[2] = {calloc(1, sizeof(crash_state)), calloc(1, sizeof(crash_state))};
+    memset(d, 0, sizeof d);
+    if (s[0] && s[1]) {
+        int slow = svc_slow() > 1;
+        s[0]->max_new = s[1]->max_new = slow ? 6 : 10;
+        two_daemon_rounds(t, d, s, slow ? 6 : 10);
+    } else {
+        pd_test_fail(t, __FILE__, __LINE__, "out of memory");
+    }
+    for (int k = 0; k < 2; k++)
+        if (d[k].pid > 0) pd_daemon_stop(&d[k], 1);
+    if (!pd_test_failed(t))
+        for (int k = 0; k < 2; k++)
+            pd_daemon_cleanup(&d[k]);
+    else
+        pd_test_note(t, "database and logs kept in %s and %s", d[0].dir, d[1].dir);
+    free(s[0]);
+    free(s[1]);
 }

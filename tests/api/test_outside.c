@@ -333,3 +333,71 @@ PD_TEST(api_outside, a_canceled_job_id_is_never_handed_to_the_next_requester)
     map_shared(t, &d);
     finish(t, &d);
 }
+
+/* D6: two daemons on one file share work: the same grid asked of both and its points asked of both are
+ * solved once in all, and a DELETE sent to one reaches the requester waiting on the other. */
+static void two(pd_test_ctx *t, pd_test_daemon *a, pd_test_daemon *b)
+{
+    const char *extra[] = {"--workers", "1", "--lease-s", "3", "--job-rate", "0", NULL};
+    static const char grid[] = "{\"substrate\":\"pa6\",\"velocities_m_s\":[300],\"densities_g_cm3\":[8.96],"
+                               "\"diameters_um\":[14,18,22,26]}";
+    char loc_a[256], loc_b[256], buf[8192];
+    pd_http_reply r;
+    PD_EXPECT(svc_start(a, 0, extra) == 0, "daemon A did not start (log in %s)", a->log_path);
+    PD_EXPECT(pd_daemon_scratch(b, 0) == 0, "scratch folder for B");
+    snprintf(b->db_path, sizeof b->db_path, "%s", a->db_path);
+    PD_EXPECT(svc_start(b, 1, extra) == 0, "daemon B did not start on A's file (log in %s)", b->log_path);
+    PD_EXPECT_INT(svc_post(a, "/v1/maps", grid, 1, &r, NULL), 202, "map on A");
+    snprintf(loc_a, sizeof loc_a, "%s", r.location);
+    pd_http_reply_free(&r);
+    PD_EXPECT_INT(svc_post(b, "/v1/maps", grid, 1, &r, NULL), 202, "the same map on B");
+    snprintf(loc_b, sizeof loc_b, "%s", r.location);
+    pd_http_reply_free(&r);
+    for (int d = 14; d <= 26; d += 4) { /* and each point asked of B too */
+        char q[256];
+        snprintf(q, sizeof q, "{" CU ",\"diameter_um\":%d,\"velocity_m_s\":300,\"wait_s\":0}", d);
+        long st = svc_post(b, "/v1/predict", q, 0, &r, NULL);
+        pd_http_reply_free(&r);
+        PD_EXPECT(st == 202 || st == 200, "point %d um on B: %ld", d, st);
+    }
+    cJSON *ja = svc_poll_job(b, loc_a, 180 * svc_slow()), *jb = svc_poll_job(a, loc_b, 180 * svc_slow());
+    int ok = ja && jb && !strcmp(svc_str(ja, "state"), "done") && !strcmp(svc_str(jb, "state"), "done");
+    cJSON_Delete(ja), cJSON_Delete(jb);
+    PD_EXPECT(ok, "the two map jobs did not both finish");
+    double sa = svc_metric(a, "polydep_solves_total"), sb = svc_metric(b, "polydep_solves_total");
+    PD_EXPECT(sa + sb == 4, "solves: %g on A + %g on B for 4 distinct points", sa, sb);
+    pd_test_note(t, "one grid and its points asked of two daemons: %g + %g solves", sa, sb);
+    /* a requester waits on A; its job is canceled through B */
+    int fd = post_async(a->port, "/v1/predict", "{" CU ",\"diameter_um\":35,\"velocity_m_s\":333,\"wait_s\":30}");
+    PD_EXPECT(fd >= 0, "connect to A");
+    char ids[4][PD_TEST_ID];
+    int n = 0;
+    for (int k = 0; k < 100 && n < 1; k++) {
+        n = queued_ids(a->db_path, ids, 4);
+        if (!n) svc_sleep_ms(50);
+    }
+    PD_EXPECT_INT(n, 1, "the waiting requester's job");
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%.32s", ids[0]);
+    double t0 = raw_now_s();
+    PD_EXPECT_INT(svc_delete(b, path, 0, &r, NULL), 200, "DELETE through B");
+    pd_http_reply_free(&r);
+    int st = read_answer(fd, 20, buf, sizeof buf);
+    double took = raw_now_s() - t0;
+    PD_EXPECT(st == 409, "the requester on A after the cancel through B: %d after %.1f s", st, took);
+    PD_EXPECT(took < 3.0 * svc_slow(), "the cancel reached A after %.1f s (lease 3 s: within a renewal)", took);
+}
+
+PD_TEST(api_outside, two_daemons_on_one_file_solve_once_and_cancel_reaches_the_owner)
+{
+    pd_test_daemon a, b;
+    memset(&a, 0, sizeof a);
+    memset(&b, 0, sizeof b);
+    two(t, &a, &b);
+    if (b.pid > 0) pd_daemon_stop(&b, 1);
+    if (!pd_test_failed(t) && b.dir[0])
+        pd_daemon_cleanup(&b);
+    else if (b.dir[0])
+        pd_test_note(t, "B's log kept in %s", b.log_path);
+    finish(t, &a);
+}
