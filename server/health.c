@@ -11,6 +11,7 @@
 #include <sys/statvfs.h>
 #include <time.h>
 #include <unistd.h>
+#include "logfmt.h"
 #include "cache.h"
 #include "db.h"
 #include "health.h"
@@ -43,8 +44,8 @@ static void set_state(pd_health *h, int ok, const char *reason)
     }
     pthread_mutex_unlock(&h->mu);
     if (was != ok && (!ok || !h->sticky))
-        fprintf(stderr, "level=%s msg=%s reason=\"%s\"\n", ok ? "info" : "error", ok ? "storage_ok" : "storage_failing",
-                ok ? "probes pass again" : reason);
+        fprintf(stderr, "level=%s msg=%s reason=%s\n", ok ? "info" : "error", ok ? "storage_ok" : "storage_failing",
+                PD_LOGQ(ok ? "probes pass again" : reason));
 }
 
 static int same_file(const struct stat *a, const struct stat *b)
@@ -118,7 +119,7 @@ static void sweep(pd_health *h)
         pd_db_write_unlock();
     }
     if (rc)
-        fprintf(stderr, "level=warn msg=job_retention error=\"%s\"\n", e.msg);
+        fprintf(stderr, "level=warn msg=job_retention error=%s\n", PD_LOGQ(e.msg));
     else if (deleted)
         fprintf(stderr, "level=info msg=job_retention deleted=%ld\n", deleted);
     pd_cache_close(c);

@@ -12,6 +12,10 @@
  * gives "-". Returns buf. */
 const char *pd_logfmt_quote(char *buf, size_t cap, const char *s);
 
+/* pd_logfmt_quote into a buffer of its own, for use inside one fprintf call (the compound literal lives to
+ * the end of the enclosing block). */
+#define PD_LOGQ(s) pd_logfmt_quote((char[320]){0}, 320, (s))
+
 /* s with every byte that is not part of a well-formed UTF-8 sequence (RFC 3629: overlong forms, surrogates
  * and code points past U+10FFFF included) replaced by U+FFFD; malloc'd, NULL when out of memory. */
 char *pd_utf8_sanitize(const char *s);

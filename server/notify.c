@@ -15,6 +15,7 @@
 #include <sys/un.h>
 #include <time.h>
 #include <unistd.h>
+#include "logfmt.h"
 #include "notify.h"
 
 pd_status pd_notify_to(const char *socket_addr, const char *state, pd_error *err)
@@ -142,7 +143,7 @@ static void *watchdog_main(void *arg)
         pd_status rc = pd_watchdog_probe(wd->addr, wd->port, timeout_ms, &e);
         if (!rc) rc = pd_notify_to(wd->socket_addr, "WATCHDOG=1", &e);
         if (!rc) atomic_fetch_add(&wd->pings, 1);
-        if (rc && !failing) fprintf(stderr, "level=warn msg=watchdog_not_pinging detail=\"%s\"\n", e.msg);
+        if (rc && !failing) fprintf(stderr, "level=warn msg=watchdog_not_pinging detail=%s\n", PD_LOGQ(e.msg));
         if (!rc && failing) fprintf(stderr, "level=info msg=watchdog_pinging_again\n");
         failing = rc != PD_OK;
 

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "logfmt.h"
 #include "auth.h"
 #include "db.h"
 #include "notify.h"
@@ -263,7 +264,7 @@ int main(int argc, char **argv)
             return 1;
         }
         pd_db_close(db);
-        fprintf(stderr, "level=info msg=migrated db=%s schema_version=%d\n", cfg.db_path, v);
+        fprintf(stderr, "level=info msg=migrated db=%s schema_version=%d\n", PD_LOGQ(cfg.db_path), v);
         return 0;
     }
 
@@ -295,7 +296,7 @@ int main(int argc, char **argv)
     fprintf(stderr,
             "level=info msg=listening addr=%s port=%d db=%s schema_version=%d workers=%d mesh=%s queue_limit=%u "
             "token=%s substrates=%zu\n",
-            cfg.listen_addr, srv.port, cfg.db_path, srv.schema_version, cfg.workers, cfg.mesh, cfg.queue_limit,
+            cfg.listen_addr, srv.port, PD_LOGQ(cfg.db_path), srv.schema_version, cfg.workers, cfg.mesh, cfg.queue_limit,
             cfg.token[0] ? "configured" : "none", srv.substrates.n);
     if (port_file) {
         FILE *f = fopen(port_file, "w");
@@ -305,11 +306,12 @@ int main(int argc, char **argv)
         }
     }
     /* Type=notify: ready once migrated and listening (a no-op outside systemd). */
-    if (pd_notify("READY=1\nSTATUS=serving", &err)) fprintf(stderr, "level=warn msg=\"%s\"\n", err.msg);
+    if (pd_notify("READY=1\nSTATUS=serving", &err))
+        fprintf(stderr, "level=warn msg=notify error=%s\n", PD_LOGQ(err.msg));
     int sig = 0;
     sigwait(&stop, &sig);
     fprintf(stderr, "level=info msg=stopping signal=%s\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
-    if (pd_notify("STOPPING=1", &err)) fprintf(stderr, "level=warn msg=\"%s\"\n", err.msg);
+    if (pd_notify("STOPPING=1", &err)) fprintf(stderr, "level=warn msg=notify error=%s\n", PD_LOGQ(err.msg));
     pd_server_stop(&srv);
     fprintf(stderr, "level=info msg=stopped\n");
     return 0;

@@ -21,6 +21,7 @@
 #include <time.h>
 #include "db.h"
 #include "http.h"
+#include "logfmt.h"
 #include "pool.h"
 
 #define TABLE_SIZE 4096
@@ -394,7 +395,7 @@ static int claim_or_wait(worker *w, pd_flight *f, pd_cache_result *res, int *fou
         pd_status crc = pd_job_claim_point(w->cache, f->key_str, p->owner, p->cfg.lease_s, &mine, &e);
         pd_db_write_unlock();
         if (crc) {
-            fprintf(stderr, "level=warn msg=claim key=\"%s\" error=\"%s\"\n", f->key_str, e.msg);
+            fprintf(stderr, "level=warn msg=claim key=%s error=%s\n", PD_LOGQ(f->key_str), PD_LOGQ(e.msg));
             mine = 1; /* the claims table is not writable now: solving twice beats not solving */
         }
         if (mine) {
@@ -407,7 +408,7 @@ static int claim_or_wait(worker *w, pd_flight *f, pd_cache_result *res, int *fou
             }
             return 0;
         }
-        if (round == 0) fprintf(stderr, "level=info msg=claim_held key=\"%s\" by=another_instance\n", f->key_str);
+        if (round == 0) fprintf(stderr, "level=info msg=claim_held key=%s by=another_instance\n", PD_LOGQ(f->key_str));
         struct timespec ts = {0, 200 * 1000000L};
         nanosleep(&ts, NULL);
         if (atomic_load(&f->cancel) || atomic_load(&p->stopping)) return -1;
@@ -464,8 +465,8 @@ static void *worker_main(void *arg)
             pd_error e3;
             if (claimed) pd_job_release_point(w->cache, f->key_str, p->owner, &e3);
             pd_db_write_unlock();
-            fprintf(stderr, "level=%s msg=solve key=\"%s\" status=%s wall_s=%.3f%s%s%s\n", rc ? "warn" : "info",
-                    f->key_str, pd_status_str(rc), dt, rc ? " error=\"" : "", rc ? err.msg : "", rc ? "\"" : "");
+            fprintf(stderr, "level=%s msg=solve key=%s status=%s wall_s=%.3f%s%s\n", rc ? "warn" : "info",
+                    PD_LOGQ(f->key_str), pd_status_str(rc), dt, rc ? " error=" : "", rc ? PD_LOGQ(err.msg) : "");
         }
         if (rc) pd_cache_result_free(&res);
 
@@ -482,14 +483,14 @@ static void *worker_main(void *arg)
         for (size_t i = 0; i < n_snap; i++) {
             pd_error e2;
             if (pd_job_progress(w->cache, snap[i].id, snap[i].done, snap[i].failed, snap[i].state, snap[i].error, &e2))
-                fprintf(stderr, "level=error msg=job_write job=%s error=\"%s\"\n", snap[i].id, e2.msg);
+                fprintf(stderr, "level=error msg=job_write job=%s error=%s\n", PD_LOGQ(snap[i].id), PD_LOGQ(e2.msg));
             else if (snap[i].state == PD_JOB_DONE || snap[i].state == PD_JOB_FAILED || snap[i].done % 10 == 0)
-                fprintf(stderr, "level=info msg=job_progress job=%s state=%s done=%ld failed=%ld\n", snap[i].id,
-                        pd_job_state_str(snap[i].state), snap[i].done, snap[i].failed);
+                fprintf(stderr, "level=info msg=job_progress job=%s state=%s done=%ld failed=%ld\n",
+                        PD_LOGQ(snap[i].id), pd_job_state_str(snap[i].state), snap[i].done, snap[i].failed);
         }
         if (tx && sqlite3_exec(pd_cache_db(w->cache), "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
-            fprintf(stderr, "level=error msg=job_write jobs=%zu error=\"%s\"\n", n_snap,
-                    sqlite3_errmsg(pd_cache_db(w->cache)));
+            fprintf(stderr, "level=error msg=job_write jobs=%zu error=%s\n", n_snap,
+                    PD_LOGQ(sqlite3_errmsg(pd_cache_db(w->cache))));
             sqlite3_exec(pd_cache_db(w->cache), "ROLLBACK", NULL, NULL, NULL);
         }
         pd_db_write_unlock();
@@ -718,7 +719,7 @@ static void store_points(pd_cache *c, pd_point_submit *pts, size_t n, const char
     if (!ok && tx) sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
     pd_db_write_unlock();
     if (ok) return;
-    fprintf(stderr, "level=warn msg=job_insert points=%zu error=\"%s\"\n", todo, e.msg);
+    fprintf(stderr, "level=warn msg=job_insert points=%zu error=%s\n", todo, PD_LOGQ(e.msg));
     for (size_t i = 0; i < n; i++) {
         pd_point_submit *s = &pts[i];
         if (s->outcome != PD_SUBMIT_QUEUED && s->outcome != PD_SUBMIT_JOINED) continue;
@@ -960,7 +961,7 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
     rc = pd_job_insert(c, &row, err);
     pd_db_write_unlock();
     if (rc) {
-        fprintf(stderr, "level=warn msg=job_insert job=%s error=\"%s\"\n", job_id, err->msg);
+        fprintf(stderr, "level=warn msg=job_insert job=%s error=%s\n", PD_LOGQ(job_id), PD_LOGQ(err->msg));
         goto out;
     }
     if ((size_t)n_cached < n) {
@@ -1014,7 +1015,7 @@ static pd_status resume_rows(pd_pool *p, pd_cache *c, pd_job_row *rows, size_t n
         long n_cached = 0;
         pd_error e2;
         if (pd_job_spec_keys(rows[i].spec, &keys, &nk, &e2) || nk == 0 || plan(c, keys, nk, &cached, &n_cached, &e2)) {
-            fprintf(stderr, "level=error msg=job_resume job=%s error=\"%s\"\n", rows[i].id, e2.msg);
+            fprintf(stderr, "level=error msg=job_resume job=%s error=%s\n", PD_LOGQ(rows[i].id), PD_LOGQ(e2.msg));
             pd_db_write_lock(-1);
             pd_job_progress(c, rows[i].id, rows[i].done, rows[i].failed, PD_JOB_FAILED, "cannot resume", &e2);
             pd_db_write_unlock();
@@ -1047,7 +1048,7 @@ static pd_status resume_rows(pd_pool *p, pd_cache *c, pd_job_row *rows, size_t n
                 job_release_link(p, j);
             }
             pthread_mutex_unlock(&p->mu);
-            fprintf(stderr, "level=info msg=job_resumed job=%s kind=%s total=%zu done=%ld\n", rows[i].id,
+            fprintf(stderr, "level=info msg=job_resumed job=%s kind=%s total=%zu done=%ld\n", PD_LOGQ(rows[i].id),
                     pd_job_kind_str(rows[i].kind), nk, n_cached);
             (*resumed)++;
         }
@@ -1102,11 +1103,11 @@ static void *lease_main(void *arg)
         pd_status r2 = pd_job_canceled_for(p->lease_db, p->owner, ids, 64, &n_ids, &e);
         pd_status r3 = pd_job_claim_orphans(p->lease_db, p->owner, p->cfg.lease_s, &rows, &n, &e);
         pd_db_write_unlock();
-        if (r1) fprintf(stderr, "level=warn msg=lease_renewal error=\"%s\"\n", e.msg);
+        if (r1) fprintf(stderr, "level=warn msg=lease_renewal error=%s\n", PD_LOGQ(e.msg));
         if (r2 == PD_OK)
             for (size_t i = 0; i < n_ids; i++)
                 if (pd_pool_cancel(p, ids[i], &e) == PD_OK)
-                    fprintf(stderr, "level=info msg=job_canceled job=%s by=another_instance\n", ids[i]);
+                    fprintf(stderr, "level=info msg=job_canceled job=%s by=another_instance\n", PD_LOGQ(ids[i]));
         if (r3 == PD_OK && n) {
             resume_rows(p, p->lease_db, rows, n, &resumed, &e);
             fprintf(stderr, "level=info msg=jobs_taken_over count=%zu\n", resumed);
