@@ -8,7 +8,8 @@ ensure_wrk() {
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends wrk >/dev/null
 }
 
-# start_daemon BUILD_DIR EXTRA_ARGS...: sets PD_DIR, PD_PID, PD_PORT, PD_URL
+# start_daemon BUILD_DIR EXTRA_ARGS...: sets PD_DIR, PD_PID, PD_PORT, PD_URL. --job-rate 0: the load comes from one
+# address (loopback) standing for many clients, as --per-ip-limit is off by default for the same reason.
 start_daemon() {
     b=$1
     shift
@@ -16,7 +17,7 @@ start_daemon() {
     echo "bench-token-0123456789" > "$PD_DIR/token"
     ulimit -n 65536 2>/dev/null || ulimit -n 8192 2>/dev/null || true
     "$b/polydepd" --listen 127.0.0.1:0 --db "$PD_DIR/polydep.db" --port-file "$PD_DIR/port" --mesh coarse \
-        --no-precompute --token-file "$PD_DIR/token" --conn-limit 4096 "$@" 2>"$PD_DIR/polydepd.log" &
+        --no-precompute --token-file "$PD_DIR/token" --conn-limit 4096 --job-rate 0 "$@" 2>"$PD_DIR/polydepd.log" &
     PD_PID=$!
     for _ in $(seq 1 100); do
         [ -s "$PD_DIR/port" ] && break
