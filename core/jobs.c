@@ -176,25 +176,19 @@ pd_status pd_job_get(pd_cache *c, const char *id, pd_job_row *row, int *found, p
     return rc;
 }
 
-pd_status pd_job_unfinished(pd_cache *c, pd_job_row **rows, size_t *n, pd_error *err)
+/* Step st to the end, reading every row into *rows (grown as needed; *n of them); finalizes st. */
+static pd_status collect_rows(sqlite3 *db, sqlite3_stmt *st, pd_job_row **rows, size_t *n, const char *what,
+                              pd_error *err)
 {
-    sqlite3 *db = pd_cache_db(c);
-    sqlite3_stmt *st;
-    *rows = NULL;
-    *n = 0;
     size_t cap = 0;
-    pd_status rc = prepare(db,
-                           "SELECT " ROW_COLS " FROM jobs WHERE state IN ('queued', 'running') "
-                           "ORDER BY priority, created_at",
-                           &st, err);
-    if (rc) return rc;
+    pd_status rc = PD_OK;
     int s;
     while ((s = sqlite3_step(st)) == SQLITE_ROW) {
         if (*n == cap) {
             size_t ncap = cap ? 2 * cap : 16;
             pd_job_row *grown = realloc(*rows, ncap * sizeof **rows);
             if (!grown) {
-                rc = pd_fail(err, PD_ENOMEM, "out of memory loading jobs");
+                rc = pd_fail(err, PD_ENOMEM, "out of memory: %s", what);
                 break;
             }
             *rows = grown;
@@ -203,9 +197,23 @@ pd_status pd_job_unfinished(pd_cache *c, pd_job_row **rows, size_t *n, pd_error 
         if ((rc = read_row(st, &(*rows)[*n], err))) break;
         (*n)++;
     }
-    if (rc == PD_OK && s != SQLITE_DONE) rc = pd_fail(err, PD_EIO, "job listing failed: %s", sqlite3_errmsg(db));
+    if (rc == PD_OK && s != SQLITE_DONE) rc = pd_fail(err, PD_EIO, "%s failed: %s", what, sqlite3_errmsg(db));
     sqlite3_finalize(st);
     return rc;
+}
+
+pd_status pd_job_unfinished(pd_cache *c, pd_job_row **rows, size_t *n, pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st;
+    *rows = NULL;
+    *n = 0;
+    pd_status rc = prepare(db,
+                           "SELECT " ROW_COLS " FROM jobs WHERE state IN ('queued', 'running') "
+                           "ORDER BY priority, created_at",
+                           &st, err);
+    if (rc) return rc;
+    return collect_rows(db, st, rows, n, "job listing", err);
 }
 
 void pd_job_row_free(pd_job_row *row)
@@ -468,7 +476,6 @@ pd_status pd_job_claim_orphans(pd_cache *c, const char *owner, double lease_s, p
     sqlite3_stmt *st;
     *rows = NULL;
     *n = 0;
-    size_t cap = 0;
     pd_status rc = with_owner_gone(db, err);
     if (rc) return rc;
     rc = prepare(db,
@@ -479,24 +486,7 @@ pd_status pd_job_claim_orphans(pd_cache *c, const char *owner, double lease_s, p
     if (rc) return rc;
     sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
     sqlite3_bind_double(st, 2, lease_s);
-    int s;
-    while ((s = sqlite3_step(st)) == SQLITE_ROW) {
-        if (*n == cap) {
-            size_t ncap = cap ? 2 * cap : 16;
-            pd_job_row *grown = realloc(*rows, ncap * sizeof **rows);
-            if (!grown) {
-                rc = pd_fail(err, PD_ENOMEM, "out of memory claiming jobs");
-                break;
-            }
-            *rows = grown;
-            cap = ncap;
-        }
-        if ((rc = read_row(st, &(*rows)[*n], err))) break;
-        (*n)++;
-    }
-    if (rc == PD_OK && s != SQLITE_DONE) rc = pd_fail(err, PD_EIO, "claiming jobs failed: %s", sqlite3_errmsg(db));
-    sqlite3_finalize(st);
-    return rc;
+    return collect_rows(db, st, rows, n, "claiming jobs", err);
 }
 
 pd_status pd_job_leases_renew(pd_cache *c, const char *owner, double lease_s, pd_error *err)

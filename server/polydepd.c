@@ -61,6 +61,44 @@ static int parse_listen(const char *arg, pd_server_config *cfg)
     return 0;
 }
 
+/* The real-valued options: name, range, unit, where they go. */
+typedef struct real_option {
+    int c;
+    const char *name, *unit;
+    double lo, hi;
+} real_option;
+
+static const real_option real_options[] = {
+    {'L', "lease-s", "seconds", 1, 3600},
+    {'J', "job-rate", "jobs per second", 0, 1e6},
+    {'R', "job-retention-s", "seconds", 0, 3.2e8},
+    {'X', "job-retention-max", "jobs", 0, 1e9},
+    {'B', "client-budget", "units per second", 0, 1e6},
+    {'P', "probe-interval-s", "seconds", 0.05, 600},
+};
+
+static int parse_real_option(int c, const char *arg, pd_server_config *cfg)
+{
+    for (size_t i = 0; i < sizeof real_options / sizeof real_options[0]; i++) {
+        const real_option *o = &real_options[i];
+        if (o->c != c) continue;
+        char *end = NULL;
+        double v = strtod(arg, &end);
+        if (!*arg || *end || !(v >= o->lo && v <= o->hi)) {
+            fprintf(stderr, "polydepd: --%s wants %g..%g %s, got '%s'\n", o->name, o->lo, o->hi, o->unit, arg);
+            return -1;
+        }
+        if (c == 'L') cfg->lease_s = v;
+        if (c == 'J') cfg->job_rate_per_s = v;
+        if (c == 'R') cfg->job_retention_s = v;
+        if (c == 'X') cfg->job_retention_max = (long)v;
+        if (c == 'B') cfg->client_budget_per_s = v;
+        if (c == 'P') cfg->probe_interval_s = v;
+        return 0;
+    }
+    return -1;
+}
+
 static int parse_count(const char *arg, int lo, int hi, int *out)
 {
     char *end = NULL;
@@ -171,58 +209,14 @@ int main(int argc, char **argv)
         case 'n':
             cfg.no_precompute = 1;
             break;
-        case 'L': {
-            char *end = NULL;
-            double v = strtod(optarg, &end);
-            if (!*optarg || *end || !(v >= 1 && v <= 3600)) {
-                fprintf(stderr, "polydepd: --lease-s wants 1..3600 seconds, got '%s'\n", optarg);
-                return 2;
-            }
-            cfg.lease_s = v;
-            break;
-        }
+        case 'L':
         case 'J':
         case 'R':
-        case 'X': { /* job creation rate and retention (issue 15: D5) */
-            char *end = NULL;
-            double v = strtod(optarg, &end);
-            double hi = c == 'J' ? 1e6 : c == 'R' ? 3.2e8 : 1e9;
-            if (!*optarg || *end || !(v >= 0 && v <= hi)) {
-                fprintf(stderr, "polydepd: --%s wants 0..%g, got '%s'\n",
-                        c == 'J'   ? "job-rate"
-                        : c == 'R' ? "job-retention-s"
-                                   : "job-retention-max",
-                        hi, optarg);
-                return 2;
-            }
-            if (c == 'J')
-                cfg.job_rate_per_s = v;
-            else if (c == 'R')
-                cfg.job_retention_s = v;
-            else
-                cfg.job_retention_max = (long)v;
+        case 'X':
+        case 'B':
+        case 'P': /* real-valued settings (issue 15), one table */
+            if (parse_real_option(c, optarg, &cfg)) return 2;
             break;
-        }
-        case 'B': {
-            char *end = NULL;
-            double v = strtod(optarg, &end);
-            if (!*optarg || *end || !(v >= 0 && v <= 1e6)) {
-                fprintf(stderr, "polydepd: --client-budget wants 0..1000000 units per second, got '%s'\n", optarg);
-                return 2;
-            }
-            cfg.client_budget_per_s = v;
-            break;
-        }
-        case 'P': {
-            char *end = NULL;
-            double v = strtod(optarg, &end);
-            if (!*optarg || *end || !(v >= 0.05 && v <= 600)) {
-                fprintf(stderr, "polydepd: --probe-interval-s wants 0.05..600 seconds, got '%s'\n", optarg);
-                return 2;
-            }
-            cfg.probe_interval_s = v;
-            break;
-        }
         case 'C':
         case 'I':
         case 'O': { /* connection limits (issue 8): --conn-limit, --per-ip-limit, --conn-timeout-s */

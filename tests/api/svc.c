@@ -4,6 +4,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <errno.h>
+#include <sys/mount.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include "harness.h"
 #include "svc.h"
 
 void svc_sleep_ms(int ms)
@@ -113,4 +118,44 @@ cJSON *svc_poll_job(const pd_test_daemon *d, const char *path, double timeout_s)
         svc_sleep_ms(100);
     }
     return doc;
+}
+
+void svc_finish(pd_test_ctx *t, pd_test_daemon *d)
+{
+    if (d->pid > 0) pd_daemon_stop(d, 1);
+    d->pid = 0;
+    if (!d->dir[0]) return;
+    if (pd_test_failed(t))
+        pd_test_note(t, "log kept in %s", d->log_path);
+    else
+        pd_daemon_cleanup(d);
+}
+
+int svc_small_disk(pd_test_daemon *d, char *mnt, size_t n, char *why, size_t wn)
+{
+    memset(d, 0, sizeof *d);
+    if (geteuid() != 0) {
+        snprintf(why, wn, "mounting a small tmpfs needs root");
+        return 1;
+    }
+    if (pd_daemon_scratch(d, 0)) {
+        snprintf(why, wn, "no scratch folder");
+        return 1;
+    }
+    snprintf(mnt, n, "%.200s/mnt", d->dir);
+    if (mkdir(mnt, 0700) != 0 || mount("tmpfs", mnt, "tmpfs", 0, "size=2m") != 0) {
+        snprintf(why, wn, "cannot mount a tmpfs (%s)", strerror(errno));
+        pd_daemon_cleanup(d);
+        return 1;
+    }
+    snprintf(d->db_path, sizeof d->db_path, "%.200s/polydep.db", mnt);
+    return 0;
+}
+
+void svc_small_disk_release(pd_test_ctx *t, pd_test_daemon *d, const char *mnt)
+{
+    if (d->pid > 0) pd_daemon_stop(d, 1);
+    d->pid = 0;
+    umount2(mnt, MNT_DETACH);
+    svc_finish(t, d);
 }

@@ -28,4 +28,13 @@ void svc_sleep_ms(int ms);
 /* A wall-clock budget factor: 3 under the sanitizer build (PD_TEST_SANITIZER), else 1. */
 double svc_slow(void);
 
+struct pd_test_ctx;
+/* Stop d (SIGKILL); remove its folder, or keep it (noted) when the test failed. */
+void svc_finish(struct pd_test_ctx *t, pd_test_daemon *d);
+/* A scratch folder for d whose database lies on a fresh 2 MiB tmpfs mounted at mnt (n bytes): 0 when
+ * mounted; 1 when that cannot be done here (not root, mount refused), with why (wn bytes). */
+int svc_small_disk(pd_test_daemon *d, char *mnt, size_t n, char *why, size_t wn);
+/* Stop d, unmount mnt, and remove or keep the folder as svc_finish. */
+void svc_small_disk_release(struct pd_test_ctx *t, pd_test_daemon *d, const char *mnt);
+
 #endif

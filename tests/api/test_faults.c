@@ -20,17 +20,6 @@ static int start(pd_test_ctx *t, pd_test_daemon *d)
     return -1;
 }
 
-static void stop(pd_test_ctx *t, pd_test_daemon *d)
-{
-    if (d->pid <= 0) return;
-    int alive = pd_daemon_alive(d);
-    pd_daemon_stop(d, !alive);
-    if (pd_test_failed(t) || !alive)
-        pd_test_note(t, "log kept in %s", d->log_path);
-    else
-        pd_daemon_cleanup(d);
-}
-
 static int count(const char *hay, const char *needle)
 {
     int n = 0;
@@ -82,7 +71,7 @@ PD_TEST(api_faults, smuggling_framing_refused_400_501_and_closed)
 {
     pd_test_daemon d;
     framing(t, &d);
-    stop(t, &d);
+    svc_finish(t, &d);
 }
 
 static void injection(pd_test_ctx *t, pd_test_daemon *d)
@@ -110,7 +99,7 @@ PD_TEST(api_faults, request_path_cannot_forge_log_lines)
 {
     pd_test_daemon d;
     injection(t, &d);
-    stop(t, &d);
+    svc_finish(t, &d);
 }
 
 static void many_args(pd_test_ctx *t, pd_test_daemon *d)
@@ -141,7 +130,7 @@ PD_TEST(api_faults, hundreds_of_query_arguments_get_414_at_once)
 {
     pd_test_daemon d;
     many_args(t, &d);
-    stop(t, &d);
+    svc_finish(t, &d);
 }
 
 /* The body of a raw reply (after the blank line). */
@@ -178,7 +167,7 @@ PD_TEST(api_faults, problem_documents_stay_utf8_when_input_is_not)
 {
     pd_test_daemon d;
     utf8_problems(t, &d);
-    stop(t, &d);
+    svc_finish(t, &d);
 }
 
 static void strict(pd_test_ctx *t, pd_test_daemon *d)
@@ -217,7 +206,7 @@ PD_TEST(api_faults, leading_zeros_bare_points_and_nul_escapes_are_refused)
 {
     pd_test_daemon d;
     strict(t, &d);
-    stop(t, &d);
+    svc_finish(t, &d);
 }
 
 static void big_body(pd_test_ctx *t, pd_test_daemon *d)
@@ -271,7 +260,7 @@ PD_TEST(api_faults, declared_oversized_body_gets_a_413_the_client_can_read)
 {
     pd_test_daemon d;
     big_body(t, &d);
-    stop(t, &d);
+    svc_finish(t, &d);
 }
 
 static void spray_bounds(pd_test_ctx *t, pd_test_daemon *d)
@@ -307,7 +296,7 @@ PD_TEST(api_faults, spray_settings_with_an_absurd_dose_are_refused)
 {
     pd_test_daemon d;
     spray_bounds(t, &d);
-    stop(t, &d);
+    svc_finish(t, &d);
 }
 
 /* A cached predict (no process) from src over a raw socket: status, *secs the time. */
@@ -406,5 +395,5 @@ PD_TEST(api_faults, spray_settings_are_quantised_and_new_ones_spend_a_client_bud
 {
     pd_test_daemon d;
     budget(t, &d);
-    stop(t, &d);
+    svc_finish(t, &d);
 }

@@ -56,16 +56,6 @@ static double timed_get(const pd_test_daemon *d, const char *path, long *status)
     return raw_now_s() - t0;
 }
 
-static void finish(pd_test_ctx *t, pd_test_daemon *d)
-{
-    if (d->pid <= 0) return;
-    pd_daemon_stop(d, 1);
-    if (pd_test_failed(t))
-        pd_test_note(t, "log kept in %s", d->log_path);
-    else
-        pd_daemon_cleanup(d);
-}
-
 static void locked(pd_test_ctx *t, pd_test_daemon *d, sqlite3 **outside)
 {
     const char *extra[] = {"--workers", "1", NULL};
@@ -135,7 +125,7 @@ PD_TEST(api_outside, held_write_lock_does_not_freeze_health_or_cached_answers)
         sqlite3_exec(outside, "ROLLBACK", NULL, NULL, NULL);
         sqlite3_close(outside);
     }
-    finish(t, &d);
+    svc_finish(t, &d);
 }
 
 /* Every 202 of misses posted now must name a stored job; the counts of 202 and of 503/507. */
@@ -189,28 +179,13 @@ static void full_disk(pd_test_ctx *t, pd_test_daemon *d, const char *mnt)
 PD_TEST(api_outside, full_disk_acknowledges_only_stored_jobs)
 {
     pd_test_daemon d;
-    char mnt[300];
-    memset(&d, 0, sizeof d);
-    if (geteuid() != 0) {
-        pd_test_note(t, "skipped: mounting a small tmpfs needs root");
+    char mnt[300], why[128];
+    if (svc_small_disk(&d, mnt, sizeof mnt, why, sizeof why)) {
+        pd_test_note(t, "skipped: %s", why);
         return;
     }
-    PD_EXPECT(pd_daemon_scratch(&d, 0) == 0, "scratch folder");
-    snprintf(mnt, sizeof mnt, "%s/mnt", d.dir);
-    PD_EXPECT(mkdir(mnt, 0700) == 0, "mkdir %s", mnt);
-    if (mount("tmpfs", mnt, "tmpfs", 0, "size=2m") != 0) {
-        pd_test_note(t, "skipped: cannot mount a tmpfs (%s)", strerror(errno));
-        pd_daemon_cleanup(&d);
-        return;
-    }
-    snprintf(d.db_path, sizeof d.db_path, "%s/polydep.db", mnt);
     full_disk(t, &d, mnt);
-    if (d.pid > 0) pd_daemon_stop(&d, 1);
-    umount2(mnt, MNT_DETACH);
-    if (pd_test_failed(t))
-        pd_test_note(t, "log kept in %s", d.log_path);
-    else
-        pd_daemon_cleanup(&d);
+    svc_small_disk_release(t, &d, mnt);
 }
 
 /* The ids of the queued point jobs, read from outside; *n of at most max. */
@@ -284,7 +259,7 @@ PD_TEST(api_outside, a_cancel_drops_only_its_requesters_interest)
     pd_test_daemon d;
     memset(&d, 0, sizeof d);
     interest(t, &d);
-    finish(t, &d);
+    svc_finish(t, &d);
 }
 
 /* D11: a map needs a point; a requester of that point cancels its job; the next requester gets a new job,
@@ -331,7 +306,7 @@ PD_TEST(api_outside, a_canceled_job_id_is_never_handed_to_the_next_requester)
     pd_test_daemon d;
     memset(&d, 0, sizeof d);
     map_shared(t, &d);
-    finish(t, &d);
+    svc_finish(t, &d);
 }
 
 /* D6: two daemons on one file share work: the same grid asked of both and its points asked of both are
@@ -394,10 +369,6 @@ PD_TEST(api_outside, two_daemons_on_one_file_solve_once_and_cancel_reaches_the_o
     memset(&a, 0, sizeof a);
     memset(&b, 0, sizeof b);
     two(t, &a, &b);
-    if (b.pid > 0) pd_daemon_stop(&b, 1);
-    if (!pd_test_failed(t) && b.dir[0])
-        pd_daemon_cleanup(&b);
-    else if (b.dir[0])
-        pd_test_note(t, "B's log kept in %s", b.log_path);
-    finish(t, &a);
+    svc_finish(t, &b);
+    svc_finish(t, &a);
 }

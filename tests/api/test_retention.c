@@ -39,16 +39,6 @@ static long miss(const pd_test_daemon *d, int i, char *loc, size_t n)
     return st;
 }
 
-static void finish(pd_test_ctx *t, pd_test_daemon *d)
-{
-    if (d->pid <= 0) return;
-    pd_daemon_stop(d, 1);
-    if (pd_test_failed(t))
-        pd_test_note(t, "log kept in %s", d->log_path);
-    else
-        pd_daemon_cleanup(d);
-}
-
 static void rate(pd_test_ctx *t, pd_test_daemon *d)
 {
     const char *extra[] = {"--job-rate", "2", "--workers", "1", NULL}; /* bursts of 10 */
@@ -78,7 +68,7 @@ PD_TEST(api_jobs, job_creation_is_rate_limited_per_client)
     pd_test_daemon d;
     memset(&d, 0, sizeof d);
     rate(t, &d);
-    finish(t, &d);
+    svc_finish(t, &d);
 }
 
 static void retention(pd_test_ctx *t, pd_test_daemon *d, const char *const *extra, long want_left)
@@ -120,7 +110,7 @@ PD_TEST(api_jobs, final_jobs_are_deleted_after_the_retention_age)
     const char *extra[] = {"--job-retention-s", "1", "--probe-interval-s", "0.1", NULL};
     memset(&d, 0, sizeof d);
     retention(t, &d, extra, 0);
-    finish(t, &d);
+    svc_finish(t, &d);
 }
 
 PD_TEST(api_jobs, final_jobs_beyond_the_retention_count_are_deleted)
@@ -129,7 +119,7 @@ PD_TEST(api_jobs, final_jobs_beyond_the_retention_count_are_deleted)
     const char *extra[] = {"--job-retention-max", "3", "--probe-interval-s", "0.1", NULL};
     memset(&d, 0, sizeof d);
     retention(t, &d, extra, 3);
-    finish(t, &d);
+    svc_finish(t, &d);
 }
 
 static void grid_index(pd_test_ctx *t, pd_test_daemon *d)
@@ -186,5 +176,5 @@ PD_TEST(api_jobs, maps_find_their_grid_by_index_among_thousands_of_powder_jobs)
     pd_test_daemon d;
     memset(&d, 0, sizeof d);
     grid_index(t, &d);
-    finish(t, &d);
+    svc_finish(t, &d);
 }

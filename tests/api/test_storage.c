@@ -35,16 +35,6 @@ static long readyz_until(const pd_test_daemon *d, long want, double timeout_s, c
     return st;
 }
 
-static void finish(pd_test_ctx *t, pd_test_daemon *d)
-{
-    if (d->pid <= 0) return;
-    pd_daemon_stop(d, 1);
-    if (pd_test_failed(t))
-        pd_test_note(t, "log kept in %s", d->log_path);
-    else
-        pd_daemon_cleanup(d);
-}
-
 static void wal_removed(pd_test_ctx *t, pd_test_daemon *d)
 {
     char wal[600], why[600];
@@ -64,7 +54,7 @@ PD_TEST(api_storage, wal_removed_under_the_daemon_makes_it_unready)
     pd_test_daemon d;
     memset(&d, 0, sizeof d);
     wal_removed(t, &d);
-    finish(t, &d);
+    svc_finish(t, &d);
 }
 
 static void full_disk(pd_test_ctx *t, pd_test_daemon *d, const char *mnt)
@@ -89,28 +79,13 @@ static void full_disk(pd_test_ctx *t, pd_test_daemon *d, const char *mnt)
 PD_TEST(api_storage, full_disk_makes_it_unready_until_space_is_back)
 {
     pd_test_daemon d;
-    char mnt[300];
-    memset(&d, 0, sizeof d);
-    if (geteuid() != 0) {
-        pd_test_note(t, "skipped: mounting a small tmpfs needs root");
+    char mnt[300], why[128];
+    if (svc_small_disk(&d, mnt, sizeof mnt, why, sizeof why)) {
+        pd_test_note(t, "skipped: %s", why);
         return;
     }
-    PD_EXPECT(pd_daemon_scratch(&d, 0) == 0, "scratch folder");
-    snprintf(mnt, sizeof mnt, "%s/mnt", d.dir);
-    PD_EXPECT(mkdir(mnt, 0700) == 0, "mkdir %s", mnt);
-    if (mount("tmpfs", mnt, "tmpfs", 0, "size=2m") != 0) {
-        pd_test_note(t, "skipped: cannot mount a tmpfs (%s)", strerror(errno));
-        pd_daemon_cleanup(&d);
-        return;
-    }
-    snprintf(d.db_path, sizeof d.db_path, "%s/polydep.db", mnt);
     full_disk(t, &d, mnt);
-    if (d.pid > 0) pd_daemon_stop(&d, 1);
-    umount2(mnt, MNT_DETACH);
-    if (pd_test_failed(t))
-        pd_test_note(t, "log kept in %s", d.log_path);
-    else
-        pd_daemon_cleanup(&d);
+    svc_small_disk_release(t, &d, mnt);
 }
 
 /* Overwrite the root page of table name in the (checkpointed, closed) database at path with garbage. */
@@ -158,7 +133,7 @@ PD_TEST(api_storage, corrupt_table_found_at_start_makes_it_unready)
     pd_test_daemon d;
     memset(&d, 0, sizeof d);
     corrupt(t, &d);
-    finish(t, &d);
+    svc_finish(t, &d);
 }
 
 /* D18: the durability the docs promise is the one the connections are opened with. */
