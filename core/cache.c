@@ -332,3 +332,18 @@ pd_status pd_cache_transaction(pd_cache *c, pd_status (*fn)(void *ctx, pd_error 
     if (rc) sqlite3_exec(c->db, "ROLLBACK", NULL, NULL, NULL);
     return rc;
 }
+
+void pd_cache_busy_timeout(pd_cache *c, int ms)
+{
+    sqlite3_busy_timeout(c->db, ms);
+}
+
+int pd_cache_disk_full(pd_cache *c)
+{
+    return (sqlite3_errcode(c->db) & 0xff) == SQLITE_FULL;
+}
+
+int pd_cache_busy(pd_cache *c)
+{
+    return (sqlite3_errcode(c->db) & 0xff) == SQLITE_BUSY;
+}

@@ -54,6 +54,12 @@ pd_status pd_cache_open(const char *path, pd_cache **out, pd_error *err);
 void pd_cache_close(pd_cache *c);
 /* The underlying connection, for other modules' statements on the same thread (jobs.c). */
 sqlite3 *pd_cache_db(pd_cache *c);
+/* How long calls on c wait for another writer's lock (issue 15: short on HTTP threads). */
+void pd_cache_busy_timeout(pd_cache *c, int ms);
+/* 1 when the last call on c failed because the disk is full (SQLITE_FULL), or gave up waiting for another
+ * writer (SQLITE_BUSY). */
+int pd_cache_disk_full(pd_cache *c);
+int pd_cache_busy(pd_cache *c);
 
 /* *changed = 1 when the database may differ from what this connection saw at its previous call (always on
  * the first): another connection committed (PRAGMA data_version) or this one wrote rows

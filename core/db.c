@@ -128,3 +128,29 @@ void pd_db_write_unlock(void)
 {
     pthread_mutex_unlock(&write_mu);
 }
+
+pd_status pd_db_quick_check(const char *path, char *why, size_t n)
+{
+    sqlite3 *db = NULL;
+    sqlite3_stmt *st = NULL;
+    pd_status rc = PD_OK;
+    why[0] = '\0';
+    if (sqlite3_open_v2(path, &db, SQLITE_OPEN_READONLY, NULL) != SQLITE_OK ||
+        sqlite3_prepare_v2(db, "PRAGMA quick_check(1)", -1, &st, NULL) != SQLITE_OK) {
+        snprintf(why, n, "the integrity check (PRAGMA quick_check) cannot run: %s",
+                 db ? sqlite3_errmsg(db) : "out of memory");
+        rc = PD_EIO;
+    } else {
+        sqlite3_busy_timeout(db, 5000);
+        int s = sqlite3_step(st);
+        const char *res = s == SQLITE_ROW ? (const char *)sqlite3_column_text(st, 0) : NULL;
+        if (!res || strcmp(res, "ok") != 0)
+            snprintf(why, n,
+                     "the integrity check (PRAGMA quick_check) failed: %s; restore the database from a "
+                     "backup or rebuild it",
+                     res ? res : sqlite3_errmsg(db));
+    }
+    sqlite3_finalize(st);
+    sqlite3_close(db);
+    return rc;
+}

@@ -18,6 +18,10 @@ int pd_db_schema_version(void);
 
 void pd_db_close(sqlite3 *db);
 
+/* PRAGMA quick_check on a read-only connection of its own: PD_OK with why "" when the file is sound, else
+ * PD_OK with what is wrong in why (n bytes); an error only when the check cannot run at all (also in why). */
+pd_status pd_db_quick_check(const char *path, char *why, size_t n);
+
 /* One writer at a time inside this process (issue 15: D1): our own threads queue here, briefly, so that
  * SQLite's busy timeout only ever waits for other processes (another daemon, polydep merge, sqlite3).
  * Wait at most timeout_ms (< 0: as long as it takes); 0 when held, -1 when the wait ran out. Hold it for

@@ -132,7 +132,7 @@ enum MHD_Result pd_api_job_delete(pd_request *req)
     }
     if (crc) {
         snprintf(req->retry_after, sizeof req->retry_after, "2");
-        answer = pd_http_problem(req, sqlite3_errcode(pd_cache_db(c)) == SQLITE_FULL ? 507 : 503, NULL, NULL, err.msg);
+        answer = pd_http_problem(req, pd_cache_disk_full(c) ? 507 : 503, NULL, NULL, err.msg);
         goto out;
     }
     pd_status rc = pd_pool_cancel(req->srv->pool, row.id, &err);

@@ -2,7 +2,6 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <pthread.h>
-#include <sqlite3.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -152,30 +151,6 @@ static void *health_main(void *arg)
     return NULL;
 }
 
-/* PRAGMA quick_check on its own read connection: *why empty when ok. */
-static void quick_check(const char *path, char *why, size_t n)
-{
-    sqlite3 *db = NULL;
-    sqlite3_stmt *st = NULL;
-    why[0] = '\0';
-    if (sqlite3_open_v2(path, &db, SQLITE_OPEN_READONLY, NULL) != SQLITE_OK ||
-        sqlite3_prepare_v2(db, "PRAGMA quick_check(1)", -1, &st, NULL) != SQLITE_OK) {
-        snprintf(why, n, "the integrity check at start (PRAGMA quick_check) cannot run: %s",
-                 db ? sqlite3_errmsg(db) : "out of memory");
-    } else {
-        sqlite3_busy_timeout(db, 5000);
-        int rc = sqlite3_step(st);
-        const char *res = rc == SQLITE_ROW ? (const char *)sqlite3_column_text(st, 0) : NULL;
-        if (!res || strcmp(res, "ok") != 0)
-            snprintf(why, n,
-                     "the integrity check at start (PRAGMA quick_check) failed: %s; restore the database from a backup "
-                     "or rebuild it",
-                     res ? res : sqlite3_errmsg(db));
-    }
-    sqlite3_finalize(st);
-    sqlite3_close(db);
-}
-
 pd_status pd_health_start(const char *db_path, double interval_s, double retention_s, long retention_max,
                           pd_health **out, pd_error *err)
 {
@@ -206,7 +181,7 @@ pd_status pd_health_start(const char *db_path, double interval_s, double retenti
         return pd_fail(err, PD_EIO, "cannot stat the database %s: %s", db_path, strerror(errno));
     }
     char why[512];
-    quick_check(db_path, why, sizeof why);
+    pd_db_quick_check(db_path, why, sizeof why);
     if (why[0]) {
         set_state(h, 0, why);
         h->sticky = 1;

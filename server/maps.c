@@ -187,7 +187,7 @@ enum MHD_Result pd_maps_post(pd_request *req)
     char id[PD_JOB_ID_LEN + 1];
     size_t total = 0;
     pd_status rc = pd_maps_submit(req->srv, c, &m, m.has_process ? &proc : NULL, id, &total, &err);
-    int disk_full = rc == PD_EIO && sqlite3_errcode(pd_cache_db(c)) == SQLITE_FULL;
+    int disk_full = rc == PD_EIO && pd_cache_disk_full(c);
     pd_server_cache_return(req->srv, c);
     if (rc == PD_EIO) return pd_predict_send_unstored(req, disk_full, err.msg);
     if (rc == PD_EINVAL) return pd_http_problem(req, 422, NULL, "process", err.msg);

@@ -416,6 +416,26 @@ static int claim_or_wait(worker *w, pd_flight *f, pd_cache_result *res, int *fou
     }
 }
 
+typedef struct progress_ctx {
+    pd_cache *c;
+    const snapshot *snap;
+    size_t n;
+} progress_ctx;
+
+static pd_status write_progress(void *arg, pd_error *err)
+{
+    progress_ctx *x = arg;
+    for (size_t i = 0; i < x->n; i++) {
+        const snapshot *s = &x->snap[i];
+        pd_status rc = pd_job_progress(x->c, s->id, s->done, s->failed, s->state, s->error, err);
+        if (rc) return rc;
+        if (s->state == PD_JOB_DONE || s->state == PD_JOB_FAILED || s->done % 10 == 0)
+            fprintf(stderr, "level=info msg=job_progress job=%s state=%s done=%ld failed=%ld\n", PD_LOGQ(s->id),
+                    pd_job_state_str(s->state), s->done, s->failed);
+    }
+    return PD_OK;
+}
+
 static void *worker_main(void *arg)
 {
     worker *w = arg;
@@ -478,22 +498,14 @@ static void *worker_main(void *arg)
         pthread_mutex_unlock(&p->mu);
 
         /* one transaction for the rows of every job this point counts in (a popular point has many) */
-        pd_db_write_lock(-1);
-        int tx = n_snap > 1 && sqlite3_exec(pd_cache_db(w->cache), "BEGIN IMMEDIATE", NULL, NULL, NULL) == SQLITE_OK;
-        for (size_t i = 0; i < n_snap; i++) {
-            pd_error e2;
-            if (pd_job_progress(w->cache, snap[i].id, snap[i].done, snap[i].failed, snap[i].state, snap[i].error, &e2))
-                fprintf(stderr, "level=error msg=job_write job=%s error=%s\n", PD_LOGQ(snap[i].id), PD_LOGQ(e2.msg));
-            else if (snap[i].state == PD_JOB_DONE || snap[i].state == PD_JOB_FAILED || snap[i].done % 10 == 0)
-                fprintf(stderr, "level=info msg=job_progress job=%s state=%s done=%ld failed=%ld\n",
-                        PD_LOGQ(snap[i].id), pd_job_state_str(snap[i].state), snap[i].done, snap[i].failed);
+        if (n_snap) {
+            pd_error e2 = {{0}};
+            progress_ctx x = {w->cache, snap, n_snap};
+            pd_db_write_lock(-1);
+            if (pd_cache_transaction(w->cache, write_progress, &x, &e2))
+                fprintf(stderr, "level=error msg=job_write jobs=%zu error=%s\n", n_snap, PD_LOGQ(e2.msg));
+            pd_db_write_unlock();
         }
-        if (tx && sqlite3_exec(pd_cache_db(w->cache), "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
-            fprintf(stderr, "level=error msg=job_write jobs=%zu error=%s\n", n_snap,
-                    PD_LOGQ(sqlite3_errmsg(pd_cache_db(w->cache))));
-            sqlite3_exec(pd_cache_db(w->cache), "ROLLBACK", NULL, NULL, NULL);
-        }
-        pd_db_write_unlock();
         free(snap);
         resume_all(conns, n_conns);
 
@@ -672,57 +684,65 @@ static char *point_spec(const pd_cache_key *k, const char *query_json)
  * one transaction on the caller's connection, outside the pool lock (issue 15: D1, D2). The caller's busy
  * timeout bounds the wait for another writer (an HTTP thread's is short, pd_server_cache): when the rows
  * cannot be stored, nothing is queued and the outcomes become PD_SUBMIT_UNSTORED. */
-static void store_points(pd_cache *c, pd_point_submit *pts, size_t n, const char *pool_owner, double lease_s)
+typedef struct store_ctx {
+    pd_cache *c;
+    pd_point_submit *pts;
+    size_t n;
+    const char *owner;
+    double lease_s;
+} store_ctx;
+
+static int to_store(const pd_point_submit *s)
 {
-    sqlite3 *db = pd_cache_db(c);
-    size_t todo = 0;
-    for (size_t i = 0; i < n; i++)
-        todo += pts[i].outcome == PD_SUBMIT_QUEUED || pts[i].outcome == PD_SUBMIT_JOINED;
-    if (!todo) return;
-    pd_error e = {{0}};
-    if (pd_db_write_lock(PD_POOL_WRITE_WAIT_MS)) { /* this process's own writers: a long queue is overload */
-        for (size_t i = 0; i < n; i++)
-            if (pts[i].outcome == PD_SUBMIT_QUEUED || pts[i].outcome == PD_SUBMIT_JOINED) {
-                pts[i].outcome = PD_SUBMIT_UNSTORED;
-                snprintf(pts[i].error, sizeof pts[i].error, "the daemon's writers are backed up");
-            }
-        return;
-    }
-    int tx = todo > 1, ok = !tx || sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL, NULL) == SQLITE_OK;
-    if (!ok) snprintf(e.msg, sizeof e.msg, "%s", sqlite3_errmsg(db));
-    for (size_t i = 0; ok && i < n; i++) {
-        pd_point_submit *s = &pts[i];
-        if (s->outcome != PD_SUBMIT_QUEUED && s->outcome != PD_SUBMIT_JOINED) continue;
+    return s->outcome == PD_SUBMIT_QUEUED || s->outcome == PD_SUBMIT_JOINED;
+}
+
+static pd_status insert_points(void *arg, pd_error *err)
+{
+    store_ctx *x = arg;
+    for (size_t i = 0; i < x->n; i++) {
+        pd_point_submit *s = &x->pts[i];
+        if (!to_store(s)) continue;
         pd_job_row row;
         memset(&row, 0, sizeof row);
-        if (pd_job_new_id(s->job_id, &e)) {
-            ok = 0;
-            break;
-        }
+        pd_status rc = pd_job_new_id(s->job_id, err);
+        if (rc) return rc;
         snprintf(row.id, sizeof row.id, "%s", s->job_id);
         row.kind = PD_JOB_POINT;
         row.state = PD_JOB_QUEUED;
         row.total = 1;
-        snprintf(row.owner, sizeof row.owner, "%s", pool_owner);
-        row.lease_s = lease_s;
-        row.spec = point_spec(&s->key, s->query_json);
-        ok = row.spec && pd_job_insert(c, &row, &e) == PD_OK;
-        if (!row.spec) snprintf(e.msg, sizeof e.msg, "out of memory");
+        snprintf(row.owner, sizeof row.owner, "%s", x->owner);
+        row.lease_s = x->lease_s;
+        if (!(row.spec = point_spec(&s->key, s->query_json))) return pd_fail(err, PD_ENOMEM, "out of memory");
+        rc = pd_job_insert(x->c, &row, err);
         free(row.spec);
+        if (rc) return rc;
     }
-    int full = sqlite3_extended_errcode(db) == SQLITE_FULL || (sqlite3_errcode(db) & 0xff) == SQLITE_FULL;
-    if (tx && ok && sqlite3_exec(db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
-        ok = 0;
-        full = (sqlite3_errcode(db) & 0xff) == SQLITE_FULL;
-        snprintf(e.msg, sizeof e.msg, "%s", sqlite3_errmsg(db));
+    return PD_OK;
+}
+
+static void store_points(pd_cache *c, pd_point_submit *pts, size_t n, const char *pool_owner, double lease_s)
+{
+    size_t todo = 0;
+    for (size_t i = 0; i < n; i++)
+        todo += to_store(&pts[i]);
+    if (!todo) return;
+    pd_error e = {{0}};
+    pd_status rc = PD_EIO;
+    int full = 0;
+    if (pd_db_write_lock(PD_POOL_WRITE_WAIT_MS)) { /* this process's own writers: a long queue is overload */
+        snprintf(e.msg, sizeof e.msg, "the daemon's writers are backed up");
+    } else {
+        store_ctx x = {c, pts, n, pool_owner, lease_s};
+        rc = pd_cache_transaction(c, insert_points, &x, &e); /* one commit for a batch */
+        full = rc && pd_cache_disk_full(c);
+        pd_db_write_unlock();
     }
-    if (!ok && tx) sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
-    pd_db_write_unlock();
-    if (ok) return;
+    if (rc == PD_OK) return;
     fprintf(stderr, "level=warn msg=job_insert points=%zu error=%s\n", todo, PD_LOGQ(e.msg));
     for (size_t i = 0; i < n; i++) {
         pd_point_submit *s = &pts[i];
-        if (s->outcome != PD_SUBMIT_QUEUED && s->outcome != PD_SUBMIT_JOINED) continue;
+        if (!to_store(s)) continue;
         s->outcome = PD_SUBMIT_UNSTORED;
         s->disk_full = full;
         s->job_id[0] = '\0';

@@ -846,7 +846,7 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
     cJSON_free(spec);
     req->source = "miss";
     if (rc) {
-        int disk_full = sqlite3_errcode(pd_cache_db(c)) == SQLITE_FULL;
+        int disk_full = pd_cache_disk_full(c);
         pd_server_cache_return(srv, c);
         if (full) return pd_predict_send_full(req);
         if (rc == PD_ECANCELED) {

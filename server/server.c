@@ -54,16 +54,14 @@ pd_cache *pd_server_cache(pd_server *srv, pd_error *err)
      * not at all for half a second after a wait ran out: while another process holds the write lock, misses get
      * their 503 at once instead of each holding an HTTP thread for the timeout. */
     long long now_ms = (long long)(1e3 * pd_monotonic_s());
-    if (c)
-        sqlite3_busy_timeout(pd_cache_db(c),
-                             now_ms < atomic_load(&srv->writer_busy_until_ms) ? 0 : srv->cfg.http_busy_ms);
+    if (c) pd_cache_busy_timeout(c, now_ms < atomic_load(&srv->writer_busy_until_ms) ? 0 : srv->cfg.http_busy_ms);
     return c;
 }
 
 void pd_server_cache_return(pd_server *srv, pd_cache *c)
 {
     if (!c) return;
-    if ((sqlite3_errcode(pd_cache_db(c)) & 0xff) == SQLITE_BUSY) /* its last call waited out another writer */
+    if (pd_cache_busy(c)) /* its last call waited out another writer */
         atomic_store(&srv->writer_busy_until_ms, (long long)(1e3 * pd_monotonic_s()) + 500);
     pthread_mutex_lock(&srv->caches.mu);
     if (srv->caches.n_free < (int)(sizeof srv->caches.free / sizeof srv->caches.free[0])) {

@@ -417,7 +417,7 @@ static void two_daemon_rounds(pd_test_ctx *t, pd_test_daemon *d, crash_state **s
     pd_test_note(t, "final: %d acknowledged jobs all done, %d solves in all, none of a point twice", done, solves);
 }
 
-PD_TEST(crash, two_daemons_on_one_file_under_random_kill9)
+PD_TEST(api_crash_random, two_daemons_on_one_file_under_random_kill9)
 {
     pd_test_daemon d[2];
     crash_state *s[2] = {calloc(1, sizeof(crash_state)), calloc(1, sizeof(crash_state))};

@@ -63,7 +63,7 @@ static void rate(pd_test_ctx *t, pd_test_daemon *d)
     PD_EXPECT(rows == accepted, "point job rows %ld, accepted %d", rows, accepted);
 }
 
-PD_TEST(api_jobs, job_creation_is_rate_limited_per_client)
+PD_TEST(api_retention, job_creation_is_rate_limited_per_client)
 {
     pd_test_daemon d;
     memset(&d, 0, sizeof d);
@@ -104,7 +104,7 @@ static void retention(pd_test_ctx *t, pd_test_daemon *d, const char *const *extr
               "the map grid's job is gone");
 }
 
-PD_TEST(api_jobs, final_jobs_are_deleted_after_the_retention_age)
+PD_TEST(api_retention, final_jobs_are_deleted_after_the_retention_age)
 {
     pd_test_daemon d;
     const char *extra[] = {"--job-retention-s", "1", "--probe-interval-s", "0.1", NULL};
@@ -113,7 +113,7 @@ PD_TEST(api_jobs, final_jobs_are_deleted_after_the_retention_age)
     svc_finish(t, &d);
 }
 
-PD_TEST(api_jobs, final_jobs_beyond_the_retention_count_are_deleted)
+PD_TEST(api_retention, final_jobs_beyond_the_retention_count_are_deleted)
 {
     pd_test_daemon d;
     const char *extra[] = {"--job-retention-max", "3", "--probe-interval-s", "0.1", NULL};
@@ -171,7 +171,7 @@ static void grid_index(pd_test_ctx *t, pd_test_daemon *d)
     cJSON_Delete(j), pd_http_reply_free(&r);
 }
 
-PD_TEST(api_jobs, maps_find_their_grid_by_index_among_thousands_of_powder_jobs)
+PD_TEST(api_retention, maps_find_their_grid_by_index_among_thousands_of_powder_jobs)
 {
     pd_test_daemon d;
     memset(&d, 0, sizeof d);
