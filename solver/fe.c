@@ -19,7 +19,8 @@ typedef struct fe_elem {
     double ks;       /* hourglass stiffness, fixed at the first evaluation (a constant spring conserves) */
     double c;        /* P-wave speed, refreshed every PD_FE_C_EVERY steps for the TNM (it costs 13 % of a step) */
     double c0;       /* the first one */
-    unsigned char alive;
+    double f0[5];    /* ALE: deformation at the last re-basing (rr, rz, zr, zz, tt); F = F_rel F0 */
+    unsigned char alive, rebased;
 } fe_elem;
 
 struct pd_fe {
@@ -39,6 +40,14 @@ struct pd_fe {
     double e_mat, e_hg, e_bv, e_cn, e_ct;
     size_t eroded, distorted;
     double eroded_vol;
+    /* ALE (pd_fe_set_ale) */
+    int ale_on;
+    pd_ale_controls ale;
+    pd_ale_grid grid;
+    long remaps;
+    double e_ale; /* remap energy booked (per radian): -(dKE + dPsi) of every remap */
+    double *ale_w, *xn, *m_old, *flux_r, *flux_z, *emass, *q, *psi, *size_ref;
+    unsigned char *movable, *active;
 };
 
 void pd_fe_controls_defaults(pd_fe_controls *c)
@@ -57,6 +66,9 @@ void pd_fe_destroy(pd_fe *fe)
     free(fe->el);
     free(fe->tnm_state);
     free(fe->bc);
+    free(fe->ale_w);
+    free(fe->q);
+    free(fe->movable);
     pd_contact_out_free(&fe->co);
     free(fe);
 }
@@ -85,6 +97,8 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
     size_t nn = mesh->n_nodes, ne = mesh->n_elems;
     fe->nn = nn;
     fe->ne = ne;
+    fe->grid.nr = mesh->nr;
+    fe->grid.nz = mesh->nz;
     fe->x = calloc(15 * nn, sizeof(double)); /* x v v_old f fhg fbv (2 each), x0 (2), m */
     fe->el = calloc(ne, sizeof *fe->el);
     fe->bc = calloc(2 * nn, 1);
@@ -186,6 +200,17 @@ static double mises_log_strain(double brr, double bzz, double brz, double btt)
     return sqrt(2.0 / 3.0 * (e1 * e1 + e2 * e2 + e3 * e3));
 }
 
+/* F = F_rel F0 on the (r, z) block and the hoop stretch (the element re-based by the last ALE remap) */
+static void rebase_product(double f9[9], const double f0[5])
+{
+    double a = f9[0], b = f9[1], c = f9[3], d = f9[4];
+    f9[0] = a * f0[0] + b * f0[2];
+    f9[1] = a * f0[1] + b * f0[3];
+    f9[3] = c * f0[0] + d * f0[2];
+    f9[4] = c * f0[1] + d * f0[3];
+    f9[8] *= f0[4];
+}
+
 static void erode(pd_fe *fe, fe_elem *el, int distorted)
 {
     el->alive = 0;
@@ -264,6 +289,7 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
             f9[4] += z[i] * el->dn0[4 + i];
         }
         f9[8] = rc / el->r0;
+        if (el->rebased) rebase_product(f9, el->f0);
         double A = 0.5 * ((r[2] - r[0]) * (z[3] - z[1]) + (r[1] - r[3]) * (z[2] - z[0]));
         double det2 = f9[0] * f9[4] - f9[1] * f9[3];
         /* rate of deformation on the mid-step geometry (fe.md 1.1) */
@@ -289,13 +315,13 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
         double vol_m = 0.25 * sum_rm * Am;
         int inverted = !(A > 0) || !(det2 > 0) || !(rc > 0) || !(Am > 0);
         int failed = 0;
-        if (!inverted && fail > 0) {
+        if (!inverted && fail > 0 && !fe->ale_on) {
             double brr = f9[0] * f9[0] + f9[1] * f9[1], bzz = f9[3] * f9[3] + f9[4] * f9[4];
             double brz = f9[0] * f9[3] + f9[1] * f9[4];
             failed = mises_log_strain(brr, bzz, brz, f9[8] * f9[8]) >= fail;
         }
         int locked = 0;
-        if (!inverted && fe->mat.law == PD_FE_TNM) {
+        if (!inverted && fe->mat.law == PD_FE_TNM && !fe->ale_on) {
             /* the eight-chain network C sees the total F: chain stretch sqrt(tr(J^-2/3 B)/3); at lambda_L its
              * stiffness and wave speed have no bound. Such an element is deleted (counted as distorted). */
             double J = det2 * f9[8];
@@ -303,6 +329,11 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
             double cj = cbrt(J), lam_ch = sqrt(tr / (3.0 * cj * cj));
             locked = lam_ch >= PD_FE_LOCK_FRACTION * fe->mat.tnm->lambda_lock;
         }
+        if (inverted && fe->ale_on)
+            return pd_fail(err, PD_ENUMERIC,
+                           "fe: element %zu inverted at t = %g s under ALE (no deletion); the mesh tangled: try "
+                           "--method erosion, a finer mesh or a smaller remap interval",
+                           e, fe->t_s);
         if (inverted || failed || locked) {
             /* fe.md 3: delete; the work of the old stress over this last step stays in ALLIE */
             if (!inverted)
@@ -352,7 +383,7 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
         /* an element whose own step fell below PD_FE_DT_FLOOR of the initial smallest one is collapsing (for
          * the TNM: chain locking, wave speed without bound); it is deleted like LS-DYNA's ERODE=1 at TSMIN and
          * counted as distorted. Its work so far stays in the totals. */
-        if (fe->dt_floor > 0 && dte < fe->dt_floor) {
+        if (fe->dt_floor > 0 && dte < fe->dt_floor && !fe->ale_on) {
             erode(fe, el, 1);
             continue;
         }
@@ -445,6 +476,10 @@ pd_status pd_fe_step(pd_fe *fe, pd_sphere *s, double mu, pd_fe_step_info *info, 
     fe->t_s += dt;
     fe->dt_prev = dt;
     fe->steps++;
+    if (fe->ale_on && fe->steps % fe->ale.every_n == 0) {
+        pd_status rc_a = pd_fe_remap(fe, NULL, NULL, err);
+        if (rc_a) return rc_a;
+    }
     pd_status rc = pd_fe_evaluate(fe, dt, err);
     info->t_s = fe->t_s;
     info->dt_s = dt;
@@ -486,8 +521,9 @@ void pd_fe_energy(const pd_fe *fe, const pd_sphere *s, pd_impact_energy *e)
     e->viscous_j = PD_TWO_PI * fe->e_bv;
     e->friction_j = PD_TWO_PI * fe->e_ct;
     e->contact_j = PD_TWO_PI * fe->e_cn;
+    e->remap_j = PD_TWO_PI * fe->e_ale;
     e->total_j = e->kinetic_particle_j + e->kinetic_substrate_j + e->strain_j + e->plastic_j + e->artificial_j +
-                 e->viscous_j + e->friction_j + e->contact_j;
+                 e->viscous_j + e->friction_j + e->contact_j + e->remap_j;
 }
 
 double pd_fe_time_s(const pd_fe *fe)
@@ -505,4 +541,316 @@ size_t pd_fe_eroded(const pd_fe *fe, size_t *distorted, double *vol)
     if (distorted) *distorted = fe->distorted;
     if (vol) *vol = PD_TWO_PI * fe->eroded_vol;
     return fe->eroded;
+}
+
+/* ---------------------------------------------------------------------------------------------------------
+ * ALE: relaxation, remap and re-basing (docs/impact.md section 3). */
+
+#define PD_FE_NQ_TNM 19 /* h_C (4), h_A (4), h_B (4), mu_B, dissipation per kg, stress (4), J */
+#define PD_FE_NQ_NH 9   /* h_C (4), stress (4), J */
+
+/* total F of element el at positions x (as in pd_fe_evaluate) */
+static void elem_deformation(const fe_elem *el, const double *x, double f9[9])
+{
+    memset(f9, 0, 9 * sizeof *f9);
+    double rc = 0;
+    for (int i = 0; i < 4; i++) {
+        int k = el->n[i];
+        double r = x[2 * k], z = x[2 * k + 1];
+        f9[0] += r * el->dn0[i];
+        f9[1] += r * el->dn0[4 + i];
+        f9[3] += z * el->dn0[i];
+        f9[4] += z * el->dn0[4 + i];
+        rc += 0.25 * r;
+    }
+    f9[8] = rc / el->r0;
+    if (el->rebased) rebase_product(f9, el->f0);
+}
+
+void pd_fe_element_deformation(const pd_fe *fe, size_t e, double f9[9])
+{
+    elem_deformation(&fe->el[e], fe->x, f9);
+}
+
+/* Bonet & Wood (2008) eq. 6.27: compressible neo-Hookean Psi = mu/2 (I1 - 3) - mu ln J + lambda/2 (ln J)^2 */
+static double free_energy_j_m3(const pd_fe *fe, size_t e, const double f9[9])
+{
+    if (fe->mat.law == PD_FE_TNM) return pd_tnm_free_energy_j_m3(fe->mat.tnm, &fe->tnm_state[e], f9);
+    double J = (f9[0] * f9[4] - f9[1] * f9[3]) * f9[8];
+    double i1 = f9[0] * f9[0] + f9[1] * f9[1] + f9[3] * f9[3] + f9[4] * f9[4] + f9[8] * f9[8];
+    double lj = log(J);
+    return 0.5 * fe->mu_pa * (i1 - 3) - fe->mu_pa * lj + 0.5 * fe->lambda_pa * lj * lj;
+}
+
+/* isochoric log-stretch of a 2x2 + hoop matrix a (rr, rz, zr, zz, tt): h = ln(J^-2/3 a a^T), J = det a */
+static int iso_log(double arr, double arz, double azr, double azz, double att, double h[4])
+{
+    double J = (arr * azz - arz * azr) * att;
+    if (!(J > 0)) return -1;
+    double s = pow(J, -2.0 / 3.0);
+    double b[4] = {s * (arr * arr + arz * arz), s * (azr * azr + azz * azz), s * (arr * azr + arz * azz),
+                   s * att * att};
+    pd_ale_sym_log(b, h);
+    return isfinite(h[0] + h[1] + h[2] + h[3]) ? 0 : -1;
+}
+
+/* Fe = F Fv^-1 on the block form */
+static void elastic_part(const double f9[9], const double fv[9], double fe5[5])
+{
+    double det = fv[0] * fv[4] - fv[1] * fv[3];
+    double i00 = fv[4] / det, i01 = -fv[1] / det, i10 = -fv[3] / det, i11 = fv[0] / det;
+    fe5[0] = f9[0] * i00 + f9[1] * i10;
+    fe5[1] = f9[0] * i01 + f9[1] * i11;
+    fe5[2] = f9[3] * i00 + f9[4] * i10;
+    fe5[3] = f9[3] * i01 + f9[4] * i11;
+    fe5[4] = f9[8] / fv[8];
+}
+
+/* h := h - tr(h)/3 I: the remapped log-stretch is trace free again, so det exp(h) = 1 exactly */
+static void project_deviatoric(double h[4])
+{
+    double m = (h[0] + h[1] + h[3]) / 3.0;
+    h[0] -= m;
+    h[1] -= m;
+    h[3] -= m;
+}
+
+/* Fv = exp(-h_N / 2) exp(h_C / 2) as a 9-array (det 1 when both h are trace free) */
+static void viscous_part(const double hn[4], const double hc[4], double fv[9])
+{
+    double a[4] = {-0.5 * hn[0], -0.5 * hn[1], -0.5 * hn[2], -0.5 * hn[3]};
+    double b[4] = {0.5 * hc[0], 0.5 * hc[1], 0.5 * hc[2], 0.5 * hc[3]};
+    double P[4], Q[4];
+    pd_ale_sym_exp(a, P);
+    pd_ale_sym_exp(b, Q);
+    memset(fv, 0, 9 * sizeof *fv);
+    fv[0] = P[0] * Q[0] + P[2] * Q[2];
+    fv[1] = P[0] * Q[2] + P[2] * Q[1];
+    fv[3] = P[2] * Q[0] + P[1] * Q[2];
+    fv[4] = P[2] * Q[2] + P[1] * Q[1];
+    fv[8] = P[3] * Q[3];
+}
+
+pd_status pd_fe_set_ale(pd_fe *fe, const pd_ale_controls *ctl, pd_error *err)
+{
+    int nr = fe->grid.nr, nz = fe->grid.nz;
+    if (nr < 2 || nz < 2 || (size_t)nr * (size_t)nz != fe->nn)
+        return pd_fail(err, PD_EINVAL, "fe: ALE needs a structured mesh (pd_mesh_graded or pd_mesh_rect)");
+    pd_ale_controls c;
+    if (ctl)
+        c = *ctl;
+    else
+        pd_ale_controls_defaults(&c);
+    if (c.every_n < 1 || !(c.move_cap > 0 && c.move_cap <= 0.5) || (c.order != 1 && c.order != 2))
+        return pd_fail(err, PD_EINVAL,
+                       "fe: ALE controls need every_n >= 1, 0 < move_cap <= 0.5, order 1 or 2 (got %d, %g, %d)",
+                       c.every_n, c.move_cap, c.order);
+    if (!fe->ale_w) {
+        size_t nn = fe->nn, ne = fe->ne, nq = fe->mat.law == PD_FE_TNM ? PD_FE_NQ_TNM : PD_FE_NQ_NH;
+        size_t nfr = (size_t)(nz - 1) * (size_t)nr, nfz = (size_t)nz * (size_t)(nr - 1);
+        fe->ale_w = malloc((4 * nn + 2 * nn + nn + nfr + nfz) * sizeof(double));
+        fe->q = malloc((ne * nq + 3 * ne) * sizeof(double));
+        fe->movable = malloc(nn + ne + nn);
+        if (!fe->ale_w || !fe->q || !fe->movable) return pd_fail(err, PD_ENOMEM, "fe: out of memory for ALE");
+        fe->xn = fe->ale_w + 4 * nn;
+        fe->m_old = fe->xn + 2 * nn;
+        fe->flux_r = fe->m_old + nn;
+        fe->flux_z = fe->flux_r + nfr;
+        fe->emass = fe->q + ne * nq;
+        fe->psi = fe->emass + ne;
+        fe->size_ref = fe->psi + ne;
+        fe->active = fe->movable + nn;
+        for (size_t e = 0; e < ne; e++) {
+            fe->emass[e] = fe->mat.density_kg_m3 * fe->el[e].vol0;
+            fe->size_ref[e] = pd_ale_element_size(fe->x0, fe->el[e].n);
+        }
+    }
+    pd_status rc = pd_ale_weights(&fe->grid, fe->x0, fe->ale_w, err);
+    if (rc) return rc;
+    double ztop = -INFINITY;
+    for (size_t k = 0; k < fe->nn; k++)
+        ztop = fmax(ztop, fe->x0[2 * k + 1]);
+    for (int j = 0; j < nz; j++)
+        for (int i = 0; i < nr; i++) {
+            size_t k = (size_t)j * (size_t)nr + (size_t)i;
+            unsigned char mv = 0;
+            /* interior nodes move; axis nodes slide along r = 0; every boundary stays Lagrangian */
+            if (j > 0 && j < nz - 1 && i < nr - 1) mv = i > 0 ? 1 : (fe->bc[k] & PD_MESH_FIX_R) ? 2 : 0;
+            if (fe->bc[k] & PD_MESH_FIX_Z) mv = 0;
+            if (c.zone_r_m > 0 && !(fe->x0[2 * k] < c.zone_r_m)) mv = 0;
+            if (c.zone_depth_m > 0 && !(ztop - fe->x0[2 * k + 1] < c.zone_depth_m)) mv = 0;
+            fe->movable[k] = mv;
+        }
+    fe->ale = c;
+    fe->ale_on = 1;
+    return PD_OK;
+}
+
+long pd_fe_remaps(const pd_fe *fe)
+{
+    return fe->remaps;
+}
+
+double pd_fe_element_mass(const pd_fe *fe, size_t e)
+{
+    return fe->emass ? fe->emass[e] : fe->mat.density_kg_m3 * fe->el[e].vol0;
+}
+
+int pd_fe_element_tnm_state(const pd_fe *fe, size_t e, pd_tnm_state *s)
+{
+    if (!fe->tnm_state || e >= fe->ne) return 0;
+    *s = fe->tnm_state[e];
+    return 1;
+}
+
+/* pack the state of element e (at positions x) into q: log-stretches, mu_B, dissipation per kg, stress */
+static pd_status pack_state(pd_fe *fe, size_t e, double *q, pd_error *err)
+{
+    fe_elem *el = &fe->el[e];
+    double f9[9];
+    elem_deformation(el, fe->x, f9);
+    if (iso_log(f9[0], f9[1], f9[3], f9[4], f9[8], q))
+        return pd_fail(err, PD_ENUMERIC, "fe: element %zu is inverted at the remap (t = %g s)", e, fe->t_s);
+    fe->psi[e] = free_energy_j_m3(fe, e, f9) * fe->emass[e] / fe->mat.density_kg_m3;
+    double *sig = q + (fe->mat.law == PD_FE_TNM ? 14 : 4);
+    sig[0] = el->sig[0];
+    sig[1] = el->sig[1];
+    sig[2] = el->sig[2];
+    sig[3] = el->sig[3];
+    /* J per unit mass is the specific volume: its mass-weighted remap conserves the current volume */
+    sig[4] = (f9[0] * f9[4] - f9[1] * f9[3]) * f9[8];
+    if (fe->mat.law != PD_FE_TNM) return PD_OK;
+    const pd_tnm_state *s = &fe->tnm_state[e];
+    double a5[5];
+    elastic_part(f9, s->fv_a, a5);
+    int bad = iso_log(a5[0], a5[1], a5[2], a5[3], a5[4], q + 4);
+    elastic_part(f9, s->fv_b, a5);
+    bad |= iso_log(a5[0], a5[1], a5[2], a5[3], a5[4], q + 8);
+    if (bad) return pd_fail(err, PD_ENUMERIC, "fe: element %zu has a singular elastic part at the remap", e);
+    q[12] = s->mu_b_pa;
+    q[13] = s->dissipated_j_m3 / fe->mat.density_kg_m3;
+    return PD_OK;
+}
+
+/* re-base element e on the new positions (fe->x) with the remapped q and mass */
+static void unpack_state(pd_fe *fe, size_t e, double *q)
+{
+    fe_elem *el = &fe->el[e];
+    const double rho0 = fe->mat.density_kg_m3;
+    double r[4], z[4];
+    for (int i = 0; i < 4; i++) {
+        r[i] = fe->x[2 * el->n[i]];
+        z[i] = fe->x[2 * el->n[i] + 1];
+    }
+    double A = 0.5 * ((r[2] - r[0]) * (z[3] - z[1]) + (r[1] - r[3]) * (z[2] - z[0]));
+    double rc = 0.25 * (r[0] + r[1] + r[2] + r[3]);
+    for (int i = 0; i < 4; i++) {
+        el->dn0[i] = 0.5 * (z[(i + 1) & 3] - z[(i + 3) & 3]) / A;
+        el->dn0[4 + i] = 0.5 * (r[(i + 3) & 3] - r[(i + 1) & 3]) / A;
+    }
+    el->r0 = rc;
+    el->vol0 = fe->emass[e] / rho0; /* the reference volume follows the mass */
+    double J = q[fe->mat.law == PD_FE_TNM ? 18 : 8];
+    double *hc = q;
+    project_deviatoric(hc);
+    double half[4] = {0.5 * hc[0], 0.5 * hc[1], 0.5 * hc[2], 0.5 * hc[3]}, v0[4];
+    pd_ale_sym_exp(half, v0);
+    double j3 = cbrt(J);
+    el->f0[0] = j3 * v0[0];
+    el->f0[1] = el->f0[2] = j3 * v0[2];
+    el->f0[3] = j3 * v0[1];
+    el->f0[4] = j3 * v0[3];
+    el->rebased = 1;
+    el->q[0] = el->q[1] = 0;
+    el->c = 0; /* refresh the wave speed at the next evaluation */
+    const double *sig = q + (fe->mat.law == PD_FE_TNM ? 14 : 4);
+    memcpy(el->sig, sig, 4 * sizeof *sig);
+    if (fe->mat.law != PD_FE_TNM) return;
+    const pd_tnm_params *p = fe->mat.tnm;
+    pd_tnm_state *s = &fe->tnm_state[e];
+    double dis = q[13] * rho0;
+    pd_tnm_state_init(p, s);
+    project_deviatoric(q + 4);
+    project_deviatoric(q + 8);
+    viscous_part(q + 4, hc, s->fv_a);
+    viscous_part(q + 8, hc, s->fv_b);
+    s->mu_b_pa = fmin(p->mu_bi_pa, fmax(p->mu_bf_pa, q[12]));
+    s->dissipated_j_m3 = dis;
+    memset(s->f_prev, 0, sizeof s->f_prev);
+    s->f_prev[0] = el->f0[0];
+    s->f_prev[1] = el->f0[1];
+    s->f_prev[3] = el->f0[2];
+    s->f_prev[4] = el->f0[3];
+    s->f_prev[8] = el->f0[4];
+}
+
+pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved_out, pd_error *err)
+{
+    if (!fe->ale_on) return pd_fail(err, PD_EINVAL, "fe: ALE is not enabled (pd_fe_set_ale)");
+    const size_t nn = fe->nn, ne = fe->ne;
+    const size_t nq = fe->mat.law == PD_FE_TNM ? PD_FE_NQ_TNM : PD_FE_NQ_NH;
+    size_t moved = 0;
+    if (x_target) {
+        memcpy(fe->xn, x_target, 2 * nn * sizeof *fe->xn);
+        for (size_t k = 0; k < nn; k++)
+            moved += fe->xn[2 * k] != fe->x[2 * k] || fe->xn[2 * k + 1] != fe->x[2 * k + 1];
+    } else {
+        pd_ale_relax(&fe->grid, fe->ale_w, fe->size_ref, fe->movable, fe->x, fe->ale.move_cap, fe->xn, &moved);
+    }
+    if (moved_out) *moved_out = moved;
+    if (!moved) return PD_OK;
+    /* the elements with a moved node; only they change */
+    static const int grp_tnm[PD_FE_NQ_TNM] = {0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 4, 5, 5, 5, 5, 6};
+    static const int grp_nh[PD_FE_NQ_NH] = {0, 0, 0, 0, 1, 1, 1, 1, 2};
+    for (size_t e = 0; e < ne; e++) {
+        const int *n = fe->el[e].n;
+        unsigned char a = 0;
+        for (int i = 0; i < 4; i++) {
+            size_t k = (size_t)n[i];
+            a |= fe->xn[2 * k] != fe->x[2 * k] || fe->xn[2 * k + 1] != fe->x[2 * k + 1];
+        }
+        fe->active[e] = a;
+        if (a) {
+            pd_status rc = pack_state(fe, e, fe->q + e * nq, err);
+            if (rc) return rc;
+        }
+    }
+    double ke0 = 0, ke1 = 0, psi0 = 0, psi1 = 0;
+    for (size_t k = 0; k < nn; k++)
+        ke0 += 0.5 * fe->m[k] * (fe->v[2 * k] * fe->v[2 * k] + fe->v[2 * k + 1] * fe->v[2 * k + 1]);
+    for (size_t e = 0; e < ne; e++)
+        if (fe->active[e]) psi0 += fe->psi[e];
+    pd_status rc =
+        pd_ale_remap_cells(&fe->grid, fe->x, fe->xn, fe->ale.order, fe->active, nq,
+                           fe->mat.law == PD_FE_TNM ? grp_tnm : grp_nh, fe->emass, fe->q, fe->flux_r, fe->flux_z, err);
+    if (rc) return rc;
+    /* nodal masses sum M_e / 4 of the nodes around the changed elements */
+    memcpy(fe->m_old, fe->m, nn * sizeof *fe->m);
+    unsigned char *touched = fe->active + ne;
+    memset(touched, 0, nn);
+    for (size_t e = 0; e < ne; e++)
+        if (fe->active[e])
+            for (int i = 0; i < 4; i++)
+                touched[fe->el[e].n[i]] = 1;
+    for (size_t k = 0; k < nn; k++)
+        if (touched[k]) fe->m[k] = 0;
+    for (size_t e = 0; e < ne; e++)
+        for (int i = 0; i < 4; i++)
+            if (touched[fe->el[e].n[i]]) fe->m[fe->el[e].n[i]] += 0.25 * fe->emass[e];
+    pd_ale_remap_nodes(&fe->grid, fe->ale.order, fe->m_old, fe->m, fe->flux_r, fe->flux_z, fe->bc, fe->v);
+    memcpy(fe->x, fe->xn, 2 * nn * sizeof *fe->x);
+    for (size_t e = 0; e < ne; e++) {
+        if (!fe->active[e]) continue;
+        unpack_state(fe, e, fe->q + e * nq);
+        double f9[9];
+        elem_deformation(&fe->el[e], fe->x, f9);
+        psi1 += free_energy_j_m3(fe, e, f9) * fe->emass[e] / fe->mat.density_kg_m3;
+    }
+    for (size_t k = 0; k < nn; k++)
+        ke1 += 0.5 * fe->m[k] * (fe->v[2 * k] * fe->v[2 * k] + fe->v[2 * k + 1] * fe->v[2 * k + 1]);
+    /* the ledger: the strain energy is what the remapped state stores; the difference is the remap's loss */
+    fe->e_mat += psi1 - psi0;
+    fe->e_ale -= (ke1 - ke0) + (psi1 - psi0);
+    fe->remaps++;
+    return PD_OK;
 }

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include "polydep/ale.h"
 #include "polydep/fe.h"
 #include "polydep/mesh.h"
 
@@ -16,7 +17,7 @@ void pd_impact_input_defaults(pd_impact_input *in)
     in->failure_strain = 1.0;
     in->friction = 0.25;
     in->width_radii = 5;
-    in->depth_radii = 5;
+    in->depth_radii = 0; /* automatic: 5 R or deeper with the expected penetration */
     in->time_limit_d_over_v = 8;
     in->mesh = PD_MESH_STANDARD;
 }
@@ -30,8 +31,34 @@ const char *pd_impact_end_str(pd_impact_end e)
         return "embedded";
     case PD_END_TIME_LIMIT:
         return "time_limit";
+    case PD_END_PERFORATED:
+        return "perforated";
+    case PD_END_UNFINISHED:
+        return "unfinished";
     }
     return "unknown";
+}
+
+const char *pd_impact_method_str(pd_impact_method m)
+{
+    switch (m) {
+    case PD_METHOD_ALE:
+        return "ale";
+    case PD_METHOD_EROSION:
+        return "erosion";
+    }
+    return "unknown";
+}
+
+pd_status pd_impact_method_parse(const char *s, pd_impact_method *out)
+{
+    static const pd_impact_method all[] = {PD_METHOD_ALE, PD_METHOD_EROSION};
+    for (size_t i = 0; s && i < 2; i++)
+        if (strcmp(s, pd_impact_method_str(all[i])) == 0) {
+            *out = all[i];
+            return PD_OK;
+        }
+    return PD_EINVAL;
 }
 
 const char *pd_mesh_level_str(pd_mesh_level m)
@@ -87,9 +114,14 @@ static pd_status validate(const pd_impact_input *in, pd_error *err)
                        in->substrate_density_kg_m3);
     if (!(in->friction >= 0 && in->friction <= 10))
         return pd_fail(err, PD_EINVAL, "friction coefficient must be in [0, 10], got %g", in->friction);
-    if (!(in->width_radii >= 2 && in->width_radii <= 50 && in->depth_radii >= 2 && in->depth_radii <= 50))
-        return pd_fail(err, PD_EINVAL, "substrate width and depth must be 2..50 particle radii, got %g x %g",
+    if (!(in->width_radii >= 2 && in->width_radii <= 50 &&
+          (in->depth_radii == 0 || (in->depth_radii >= 2 && in->depth_radii <= 50))))
+        return pd_fail(err, PD_EINVAL,
+                       "substrate width and depth must be 2..50 particle radii (depth 0: automatic), "
+                       "got %g x %g",
                        in->width_radii, in->depth_radii);
+    if (in->method != PD_METHOD_ALE && in->method != PD_METHOD_EROSION)
+        return pd_fail(err, PD_EINVAL, "method must be ale or erosion (got %d)", (int)in->method);
     if (!(in->time_limit_d_over_v > 0 && in->time_limit_d_over_v <= 1000))
         return pd_fail(err, PD_EINVAL, "time limit must be in (0, 1000] diameters/velocity, got %g",
                        in->time_limit_d_over_v);
@@ -110,6 +142,47 @@ static pd_status push_history(pd_impact_result *out, size_t *cap, const pd_impac
     return PD_OK;
 }
 
+/* Energy guards (docs/impact.md section 5): the booked losses must not turn into sources and the total must
+ * stay within 1 % of the initial kinetic energy; otherwise the answer is not to be trusted. */
+static pd_status energy_guard(const pd_impact_energy *e, double ke0, double t, pd_error *err)
+{
+    static const double neg_tol = 5e-3, total_tol = 1e-2;
+    const struct {
+        const char *name;
+        double v;
+    } terms[] = {{"contact", e->contact_j},
+                 {"artificial (hourglass)", e->artificial_j},
+                 {"friction", e->friction_j},
+                 {"viscous", e->viscous_j},
+                 {"remap", e->remap_j}};
+    for (size_t i = 0; i < sizeof terms / sizeof terms[0]; i++)
+        if (!(terms[i].v >= -neg_tol * ke0))
+            return pd_fail(err, PD_ENUMERIC,
+                           "impact: the %s energy went negative (%.3g of the initial kinetic energy) at t = %.3g s: "
+                           "the run is not trustworthy; try a finer mesh or the other method",
+                           terms[i].name, terms[i].v / ke0, t);
+    double d = (e->total_j - ke0) / ke0;
+    if (!(fabs(d) <= total_tol))
+        return pd_fail(err, PD_ENUMERIC,
+                       "impact: the total energy left the initial kinetic energy by %+.3g of it at t = %.3g s (kinetic "
+                       "%.3g, strain %.3g, plastic %.3g, contact %.3g, remap %.3g of KE0): numerical instability",
+                       d, t, (e->kinetic_particle_j + e->kinetic_substrate_j) / ke0, e->strain_j / ke0,
+                       e->plastic_j / ke0, e->contact_j / ke0, e->remap_j / ke0);
+    return PD_OK;
+}
+
+double pd_impact_expected_penetration_radii(const pd_impact_input *in)
+{
+    /* fit to the ALE crater depths of Cu 30 um on the PA6 set (0.82 / 1.25 / 1.71 R at 200 / 300 / 400 m/s) */
+    return 4.4e-5 * in->velocity_m_s * sqrt(in->particle_density_kg_m3);
+}
+
+double pd_impact_default_depth_radii(const pd_impact_input *in)
+{
+    if (in->method == PD_METHOD_EROSION) return 5.0;
+    return fmax(5.0, 3.0 + pd_impact_expected_penetration_radii(in));
+}
+
 pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_error *err)
 {
     memset(out, 0, sizeof *out);
@@ -121,7 +194,10 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
     pd_mesh mesh = {0};
     pd_fe *fe = NULL;
     size_t hist_cap = 0;
-    rc = pd_mesh_spec_for_level(in->mesh, R, in->width_radii, in->depth_radii, &spec, err);
+    const double depth_radii = in->depth_radii > 0 ? in->depth_radii : pd_impact_default_depth_radii(in);
+    out->depth_radii = depth_radii;
+    out->method = in->method;
+    rc = pd_mesh_spec_for_level(in->mesh, R, in->width_radii, depth_radii, &spec, err);
     if (rc) return rc;
     if (in->mesh_h_radii > 0) spec.h_fine_m = in->mesh_h_radii * R;
     if (in->mesh_fine_radii > 0) spec.fine_width_m = spec.fine_depth_m = in->mesh_fine_radii * R;
@@ -134,8 +210,29 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
     mat.poisson = in->elastic_poisson;
     mat.tnm = in->tnm;
     mat.failure_strain = in->failure_strain;
-    rc = pd_fe_create(&mesh, &mat, in->fe_controls, &fe, err);
+    pd_fe_controls ctl_ale;
+    const pd_fe_controls *ctl = in->fe_controls;
+    if (!ctl && in->method == PD_METHOD_ALE) {
+        /* without deletion the viscous form alone lets the crowded elements under the sphere zig-zag (hourglass
+         * modes cross neighbouring rows at 400 m/s); the FB stiffness form holds them (docs/impact.md section 3) */
+        pd_fe_controls_defaults(&ctl_ale);
+        ctl_ale.hourglass_stiffness = 0.05;
+        ctl = &ctl_ale;
+    }
+    rc = pd_fe_create(&mesh, &mat, ctl, &fe, err);
     if (rc) goto done;
+    if (in->method == PD_METHOD_ALE) {
+        pd_ale_controls ac;
+        if (in->ale) {
+            ac = *in->ale;
+        } else {
+            pd_ale_controls_defaults(&ac);
+            ac.zone_r_m = 4 * R;
+            ac.zone_depth_m = fmin(depth_radii, 4 + pd_impact_expected_penetration_radii(in)) * R;
+        }
+        rc = pd_fe_set_ale(fe, &ac, err);
+        if (rc) goto done;
+    }
     out->nodes = (long)mesh.n_nodes;
     out->elements = (long)mesh.n_elems;
     out->h_contact_m = mesh.h_contact_m;
@@ -147,6 +244,7 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
     const double t_limit = in->time_limit_d_over_v * t_dv;
     const double t_rest = 0.5 * t_dv, v_rest = 0.02 * V;
     const double t_hist = t_limit / 2000;
+    const double z_bottom = -depth_radii * R;
     double first_contact = -1, last_contact = -1, rest_since = -1, next_hist = 0, dt_min = INFINITY, dt_first = 0;
     double drift = 0;
     /* running mean of the contact force over a few steps: the kinematic contact force is spiky */
@@ -165,10 +263,17 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
         if (step == 1) dt_first = info.dt_s;
         /* collapsing elements drive the stable step to zero and the run would never end */
         if (info.dt_s < 1e-2 * dt_first) {
-            rc = pd_fail(err, PD_ENUMERIC,
-                         "impact: the stable time step fell to %.3g s (1/100 of the initial %.3g s) at t = %.3g s: "
-                         "elements are collapsing; use element deletion (failure strain > 0) or another mesh",
-                         info.dt_s, dt_first, t);
+            if (in->method == PD_METHOD_ALE)
+                rc = pd_fail(err, PD_ENUMERIC,
+                             "impact: the ALE mesh failed at t = %.3g s, %.2f R deep: the stable step fell to %.3g s "
+                             "(1/100 of the initial %.3g s); a fixed-topology mesh cannot follow this impact, so "
+                             "there is no answer (try a finer mesh, or --method erosion)",
+                             t, (R - sph.z_m) / R, info.dt_s, dt_first);
+            else
+                rc = pd_fail(err, PD_ENUMERIC,
+                             "impact: the stable time step fell to %.3g s (1/100 of the initial %.3g s) at t = %.3g s: "
+                             "elements are collapsing; use element deletion (failure strain > 0) or another mesh",
+                             info.dt_s, dt_first, t);
             goto done;
         }
         fsum += info.sphere_force_n - fbuf[step % NAVG];
@@ -182,19 +287,20 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
         }
         double pen = R - sph.z_m;
         if (pen > out->max_penetration_m) out->max_penetration_m = pen;
+        /* honest ends: the block's bottom is a wall for the sphere; within one radius of it the answer would
+         * be the block's, not the substrate's */
+        if (sph.z_m - R <= z_bottom + R) {
+            end = PD_END_PERFORATED;
+            break;
+        }
         int sample = (step % 8) == 0;
         int hist = in->keep_history && t >= next_hist;
         if (sample || hist) {
             pd_fe_energy(fe, &sph, &e);
             double d = fabs(e.total_j - ke0) / ke0;
             if (d > drift) drift = d;
-            if (!(d < 0.5)) {
-                rc = pd_fail(err, PD_ENUMERIC,
-                             "impact: the total energy left the initial kinetic energy by %.3g of it at t = %.3g s "
-                             "(numerical instability)",
-                             d, t);
-                goto done;
-            }
+            rc = energy_guard(&e, ke0, t, err);
+            if (rc) goto done;
             if (hist) {
                 rc = push_history(out, &hist_cap, &e, err);
                 if (rc) goto done;
@@ -231,15 +337,29 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
     {
         double d = fabs(e.total_j - ke0) / ke0;
         if (d > drift) drift = d;
+        rc = energy_guard(&e, ke0, pd_fe_time_s(fe), err);
+        if (rc) goto done;
+    }
+    /* at the time limit: at rest (kinetic energy below 1 % of KE0) is embedded; still moving in is unfinished;
+     * moving out while in contact gives eta from v_z, an upper bound (the contact can only push it further) */
+    if (end == PD_END_TIME_LIMIT) {
+        if (fabs(sph.v_m_s) < 0.1 * V)
+            end = PD_END_EMBEDDED;
+        else if (sph.v_m_s < 0)
+            end = PD_END_UNFINISHED;
     }
     if (in->keep_history) {
         rc = push_history(out, &hist_cap, &e, err);
         if (rc) goto done;
     }
     out->end = end;
+    out->final_velocity_m_s = sph.v_m_s;
     out->rebound_velocity_m_s = (end == PD_END_EMBEDDED || sph.v_m_s <= 0) ? 0 : sph.v_m_s;
-    /* seed paper Eq. 4 */
+    /* seed paper Eq. 4; no eta where the run says nothing about the substrate */
     out->eta = (V * V - out->rebound_velocity_m_s * out->rebound_velocity_m_s) / (V * V);
+    if (end == PD_END_PERFORATED || end == PD_END_UNFINISHED) out->eta = NAN;
+    out->remaps = pd_fe_remaps(fe);
+    out->remap_over_ke0 = e.remap_j / ke0;
     out->contact_time_s = first_contact >= 0 ? last_contact - first_contact : 0;
     out->steps = step;
     size_t distorted = 0;

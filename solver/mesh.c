@@ -64,6 +64,8 @@ static pd_status tensor_mesh(const double *rs, int nr, const double *zs, int nz,
 {
     pd_status rc = alloc_mesh(m, (size_t)nr * (size_t)nz, (size_t)(nr - 1) * (size_t)(nz - 1), err);
     if (rc) return rc;
+    m->nr = nr;
+    m->nz = nz;
     for (int j = 0; j < nz; j++)
         for (int i = 0; i < nr; i++) {
             size_t k = (size_t)j * (size_t)nr + (size_t)i;

@@ -9,6 +9,7 @@
 #ifndef PD_FE_H
 #define PD_FE_H
 #include <stddef.h>
+#include "polydep/ale.h"
 #include "polydep/contact.h"
 #include "polydep/impact.h"
 #include "polydep/mesh.h"
@@ -81,5 +82,25 @@ void pd_fe_energy(const pd_fe *fe, const pd_sphere *sphere, pd_impact_energy *e)
 double pd_fe_time_s(const pd_fe *fe);
 size_t pd_fe_n_elements(const pd_fe *fe);
 size_t pd_fe_eroded(const pd_fe *fe, size_t *distorted, double *eroded_volume_m3);
+
+/* ALE (ale.h, docs/impact.md section 3): from the next step on, every ctl->every_n steps the interior nodes are
+ * relaxed and mass, momentum and the material state are remapped conservatively. The state of an element is
+ * carried as logarithmic stretches: h_C = ln(J^-2/3 F F^T) for the total deformation and, for the TNM,
+ * h_N = ln(J^-2/3 Fe_N Fe_N^T) for networks A and B, plus mu_B, the dissipation per unit mass and the stress
+ * (only for the energy integral of the next step); after the remap the element is re-based on its new
+ * geometry with F0 = J^1/3 exp(h_C / 2) and Fv_N = exp(-h_N / 2) exp(h_C / 2) (det Fv_N = 1). Element
+ * deletion is off under ALE. The mesh must be structured (pd_mesh.nr, nz). ctl NULL: the defaults. */
+pd_status pd_fe_set_ale(pd_fe *fe, const pd_ale_controls *ctl, pd_error *err);
+/* Remaps so far and the worst (smallest) scaled corner Jacobian met in the last one. */
+long pd_fe_remaps(const pd_fe *fe);
+/* Do one relaxation + remap now (tests; pd_fe_step calls it on its own). moved: nodes that moved (may be NULL).
+ * x_target (2 per node) != NULL: move to these positions instead of relaxing (tests of the remap). */
+pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved, pd_error *err);
+/* Element mass (per radian) and the remapped log-stretch h_C (rr, zz, rz, tt) of element e. */
+double pd_fe_element_mass(const pd_fe *fe, size_t e);
+/* Network A/B viscoplastic deformation (9, row-major) and mu_B of element e (TNM only; returns 0 if none). */
+int pd_fe_element_tnm_state(const pd_fe *fe, size_t e, pd_tnm_state *s);
+/* Total deformation gradient (9, row-major, axes r z theta) of element e at the current positions. */
+void pd_fe_element_deformation(const pd_fe *fe, size_t e, double f9[9]);
 
 #endif

@@ -20,6 +20,7 @@ typedef struct pd_mesh {
     int *conn;            /* 4 * n_elems node indices, counter-clockwise */
     unsigned char *flags; /* n_nodes PD_MESH_* bits */
     double h_contact_m;   /* element size in the fine zone */
+    int nr, nz;           /* structured: nr x nz nodes, node k = j nr + i, element j (nr - 1) + i (ale.h) */
 } pd_mesh;
 
 /* A graded block. All lengths in m. */

@@ -5,6 +5,6 @@
 
 #define PD_NAME "polydep"
 #define PD_VERSION "0.1.0"
-#define PD_SOLVER_MODEL_VERSION "pd-impact-0.1"
+#define PD_SOLVER_MODEL_VERSION "pd-impact-0.2-ale"
 
 #endif

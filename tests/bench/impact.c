@@ -1,7 +1,9 @@
 /* bench_impact — wall time of the impact solver (issue 4):
- *   1. the `standard` case (Cu 30 um on PA6 at 300 m/s), median of 5 runs on one core;
+ *   1. the `standard` case (Cu 30 um on PA6 at 300 m/s), median of 5 runs on one core, default method;
  *   2. with --map [THREADS]: the seed paper's full Fig. 5 map (9 densities 2.95..10.95 g/cm3 x 9 diameters
- *      10..50 um x 200/300/400 m/s) on THREADS threads (2), standard mesh. */
+ *      10..50 um x 200/300/400 m/s) on THREADS threads (2), standard mesh;
+ *   3. with --sweep METHOD MESH RHO D V0 V1 STEP: only an eta(v) sweep as CSV (v, eta, end, remaps), for the
+ *      figure of docs/impact.md (tests/bench/eta_sweep_svg.py draws it). */
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -73,8 +75,41 @@ static void *map_worker(void *arg)
     }
 }
 
+static int sweep(char **a)
+{
+    pd_impact_method method;
+    pd_mesh_level level;
+    if (pd_impact_method_parse(a[0], &method) || pd_mesh_level_parse(a[1], &level)) {
+        fprintf(stderr, "bench_impact --sweep: METHOD is ale or erosion, MESH coarse, standard or fine\n");
+        return 2;
+    }
+    double rho = atof(a[2]), d = atof(a[3]), v0 = atof(a[4]), v1 = atof(a[5]), dv = atof(a[6]);
+    if (!(dv > 0) || !(v1 >= v0)) return 2;
+    printf("method,mesh,velocity_m_s,eta,end,remaps,eroded\n");
+    for (double v = v0; v <= v1 + 1e-9; v += dv) {
+        pd_impact_input in;
+        pd_tnm_params p;
+        setup(&in, &p, rho, d, v);
+        in.method = method;
+        in.mesh = level;
+        pd_impact_result r;
+        pd_error err;
+        if (pd_impact_run(&in, &r, &err)) {
+            printf("%s,%s,%g,,error,,\n", a[0], a[1], v);
+            fprintf(stderr, "%g m/s: %s\n", v, err.msg);
+            continue;
+        }
+        printf("%s,%s,%g,%.5f,%s,%ld,%ld\n", a[0], a[1], v, r.eta, pd_impact_end_str(r.end), r.remaps,
+               r.eroded_elements);
+        fflush(stdout);
+        pd_impact_result_free(&r);
+    }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
+    if (argc == 9 && strcmp(argv[1], "--sweep") == 0) return sweep(argv + 2);
     double w[5], cpu[5];
     pd_impact_result r = {0};
     for (int i = 0; i < 5; i++) {

@@ -20,6 +20,7 @@ static void cu30_on_pa6(pd_impact_input *in, pd_tnm_params *p, double v, double 
     in->substrate_density_kg_m3 = 1140;
     in->failure_strain = failure;
     in->mesh = level;
+    in->method = PD_METHOD_EROSION; /* these tests are of the paper's deletion model */
 }
 
 PD_TEST(impact_tnm, eta_rises_with_velocity_cu30_on_pa6)
@@ -119,6 +120,7 @@ PD_TEST(impact_tnm, concurrent_runs_give_identical_results)
 {
     job a, b;
     cu30_on_pa6(&a.in, &a.p, 250, 1.0, PD_MESH_COARSE);
+    a.in.method = PD_METHOD_ALE;    /* the ALE remap must be re-entrant too */
     a.in.time_limit_d_over_v = 1.0; /* a short slice is enough to compare */
     b = a;
     pthread_t ta, tb;
