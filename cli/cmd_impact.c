@@ -17,10 +17,12 @@ static void impact_usage(FILE *out)
                  "  --substrate ID|FILE|elastic material set (pa6, or a material JSON file; elastic: neo-Hookean,\n"
                  "                              for verification) (pa6)\n"
                  "  --youngs-gpa E --poisson NU --substrate-density G_CM3   elastic substrate constants\n"
-                 "  --failure-strain EPS        von Mises log strain for element deletion (1.0; 0: none)\n"
+                 "  --method ale|erosion        ale (default): relaxed and remapped mesh, no deletion; erosion: the\n"
+                 "                              paper's Lagrangian mesh with element deletion\n"
+                 "  --failure-strain EPS        erosion: von Mises log strain for element deletion (1.0; 0: none)\n"
                  "  --friction MU               Coulomb coefficient (0.25)\n"
                  "  --mesh coarse|standard|fine fidelity level (standard)\n"
-                 "  --width-radii W --depth-radii D   substrate size in particle radii (5, 5)\n"
+                 "  --width-radii W --depth-radii D   substrate size in particle radii (5; depth 0: automatic)\n"
                  "  --time-limit T              simulated time limit in diameters / velocity (8)\n"
                  "  --history FILE.csv          write the energy history (J, full ring) as CSV\n");
 }
@@ -46,12 +48,12 @@ static int write_history(const char *path, const pd_impact_result *r)
         return 1;
     }
     fprintf(f, "t_s,kinetic_particle_j,kinetic_substrate_j,strain_j,plastic_j,artificial_j,viscous_j,friction_j,"
-               "contact_j,total_j\n");
+               "contact_j,remap_j,total_j\n");
     for (size_t i = 0; i < r->n_history; i++) {
         const pd_impact_energy *e = &r->history[i];
-        fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", e->t_s, e->kinetic_particle_j,
+        fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", e->t_s, e->kinetic_particle_j,
                 e->kinetic_substrate_j, e->strain_j, e->plastic_j, e->artificial_j, e->viscous_j, e->friction_j,
-                e->contact_j, e->total_j);
+                e->contact_j, e->remap_j, e->total_j);
     }
     if (fclose(f)) {
         fprintf(stderr, "polydep impact: error writing %s\n", path);
@@ -105,7 +107,12 @@ int pd_cmd_impact(int argc, char **argv)
             rc = parse_num(o, val, &sub_density);
         else if (strcmp(o, "--history") == 0)
             history = val;
-        else if (strcmp(o, "--mesh") == 0) {
+        else if (strcmp(o, "--method") == 0) {
+            if (pd_impact_method_parse(val, &in.method)) {
+                fprintf(stderr, "polydep impact: --method must be ale or erosion, got '%s'\n", val);
+                return 2;
+            }
+        } else if (strcmp(o, "--mesh") == 0) {
             if (pd_mesh_level_parse(val, &in.mesh)) {
                 fprintf(stderr, "polydep impact: --mesh must be coarse, standard or fine, got '%s'\n", val);
                 return 2;
@@ -169,10 +176,29 @@ int pd_cmd_impact(int argc, char **argv)
     cJSON_AddNumberToObject(o, "failure_strain", in.failure_strain);
     cJSON_AddNumberToObject(o, "friction", in.friction);
     cJSON_AddStringToObject(o, "mesh", pd_mesh_level_str(in.mesh));
-    cJSON_AddNumberToObject(o, "eta", r.eta);
+    cJSON_AddStringToObject(o, "method", pd_impact_method_str(in.method));
+    cJSON_AddNumberToObject(o, "depth_radii", r.depth_radii);
+    if (isnan(r.eta))
+        cJSON_AddNullToObject(o, "eta");
+    else
+        cJSON_AddNumberToObject(o, "eta", r.eta);
     double eta_c = in.tnm && mat.eta_threshold > 0 ? mat.eta_threshold : 0.8; /* the paper's deposit criterion */
     cJSON_AddNumberToObject(o, "eta_threshold", eta_c);
-    cJSON_AddStringToObject(o, "verdict", r.eta > eta_c ? "deposit" : "rebound");
+    /* perforated and unfinished runs say nothing about deposition (docs/impact.md section 5) */
+    cJSON_AddStringToObject(o, "verdict", isnan(r.eta) ? "invalid" : r.eta > eta_c ? "deposit" : "rebound");
+    if (r.end == PD_END_PERFORATED)
+        cJSON_AddStringToObject(o, "warning",
+                                "the particle came within one radius of the block's bottom: the answer "
+                                "would be the block's, not the substrate's; use a deeper block "
+                                "(--depth-radii)");
+    else if (r.end == PD_END_UNFINISHED)
+        cJSON_AddStringToObject(o, "warning",
+                                "the particle was still moving into the substrate at the time limit; "
+                                "use a longer --time-limit or a deeper block (--depth-radii)");
+    else if (r.end == PD_END_TIME_LIMIT)
+        cJSON_AddStringToObject(o, "warning",
+                                "the particle was still in contact at the time limit: eta is an upper "
+                                "bound; use a longer --time-limit");
     cJSON_AddNumberToObject(o, "rebound_velocity_m_s", r.rebound_velocity_m_s);
     cJSON_AddStringToObject(o, "end", pd_impact_end_str(r.end));
     cJSON_AddNumberToObject(o, "max_penetration_um", 1e6 * r.max_penetration_m);
@@ -189,6 +215,9 @@ int pd_cmd_impact(int argc, char **argv)
     cJSON_AddNumberToObject(o, "wall_time_s", r.wall_time_s);
     cJSON_AddNumberToObject(o, "energy_drift_frac", r.energy_drift_frac);
     cJSON_AddNumberToObject(o, "artificial_over_internal", r.artificial_over_internal);
+    cJSON_AddNumberToObject(o, "remaps", (double)r.remaps);
+    cJSON_AddNumberToObject(o, "remap_over_ke0", r.remap_over_ke0);
+    cJSON_AddNumberToObject(o, "final_velocity_m_s", r.final_velocity_m_s);
     pd_json_add(o, "energy_final", pd_json_impact_energy(&r.energy_final));
     if (history) cJSON_AddStringToObject(o, "history_csv", history);
     char *s = cJSON_PrintUnformatted(o);

@@ -36,7 +36,7 @@ typedef struct pd_cache_key {
 typedef struct pd_cache_result {
     double eta;
     double rebound_velocity_m_s;
-    char end_reason[16]; /* "separated", "embedded", "time_limit" */
+    char end_reason[16]; /* pd_impact_end_str: "separated", "embedded", "time_limit" (no eta: not stored) */
     double max_penetration_m;
     double crater_radius_m;
     double eroded_volume_m3;

@@ -22,6 +22,7 @@ cJSON *pd_json_impact_energy(const pd_impact_energy *e)
     cJSON_AddNumberToObject(o, "viscous_j", e->viscous_j);
     cJSON_AddNumberToObject(o, "friction_j", e->friction_j);
     cJSON_AddNumberToObject(o, "contact_j", e->contact_j);
+    cJSON_AddNumberToObject(o, "remap_j", e->remap_j);
     cJSON_AddNumberToObject(o, "total_j", e->total_j);
     return o;
 }

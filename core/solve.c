@@ -3,6 +3,7 @@
 #include <cjson/cJSON.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <math.h>
 #include <string.h>
 #include "polydep/impact.h"
 #include "polydep/version.h"
@@ -49,6 +50,15 @@ pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress
     if ((rc = pd_impact_run(&in, &r, err))) {
         pd_impact_result_free(&r);
         return rc;
+    }
+    if (isnan(r.eta)) { /* perforated or unfinished: no eta to store or to interpolate (docs/impact.md section 5) */
+        pd_status st = pd_fail(err, PD_ENUMERIC,
+                               "the impact ended %s (%.2f radii deep, still at %.0f m/s): no eta; the block of %.1f "
+                               "radii is too shallow or the time limit too short for this point",
+                               pd_impact_end_str(r.end), r.max_penetration_m / (0.5 * in.particle_diameter_m),
+                               r.final_velocity_m_s, r.depth_radii);
+        pd_impact_result_free(&r);
+        return st;
     }
     memset(out, 0, sizeof *out);
     out->eta = r.eta;

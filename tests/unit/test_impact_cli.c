@@ -70,3 +70,28 @@ PD_TEST(impact_cli, unknown_substrate_is_a_usage_error)
     int status = system(cmd);
     PD_EXPECT(WIFEXITED(status) && WEXITSTATUS(status) == 2, "exit status 2, got %d", status);
 }
+
+/* issue 12: a perforated block is answered verdict "invalid" with eta null and a warning, never "deposit" */
+PD_TEST(impact_cli, perforated_block_is_invalid_not_deposit)
+{
+    char bin[4096], cmd[8192];
+    snprintf(cmd, sizeof cmd, "%s impact --density 8.96 --diameter 30 --velocity 1200 --mesh coarse --method erosion",
+             pd_test_bin("polydep", bin, sizeof bin));
+    FILE *p = popen(cmd, "r");
+    PD_EXPECT(p != NULL, "popen");
+    char *out = slurp(p);
+    int status = pclose(p);
+    PD_EXPECT(out != NULL && status == 0, "polydep impact exit status %d", status);
+    cJSON *j = cJSON_Parse(out);
+    free(out);
+    PD_EXPECT(j != NULL, "output is JSON");
+    const cJSON *eta = cJSON_GetObjectItem(j, "eta"), *verdict = cJSON_GetObjectItem(j, "verdict");
+    const cJSON *end = cJSON_GetObjectItem(j, "end"), *warn = cJSON_GetObjectItem(j, "warning");
+    const cJSON *method = cJSON_GetObjectItem(j, "method");
+    int ok = cJSON_IsNull(eta) && cJSON_IsString(verdict) && strcmp(verdict->valuestring, "invalid") == 0 &&
+             cJSON_IsString(end) && strcmp(end->valuestring, "perforated") == 0 && cJSON_IsString(warn) &&
+             strstr(warn->valuestring, "--depth-radii") != NULL && cJSON_IsString(method) &&
+             strcmp(method->valuestring, "erosion") == 0;
+    cJSON_Delete(j);
+    PD_EXPECT(ok, "eta null, verdict invalid, end perforated, a warning naming --depth-radii, method erosion");
+}
