@@ -152,6 +152,41 @@ PD_TEST(impact_ale, remap_keeps_a_uniform_state_and_conserves)
     PD_EXPECT_NEAR((p1 - p0) / p0, 0, 1e-13, "relative change of the axial momentum");
 }
 
+/* second order: a velocity linear in z survives a uniform axial shift of the interior rows (0.1 h) exactly
+ * where the limiter sees both neighbours (rows 3 .. nz - 3; next to the fixed rows the scheme is donor cell) */
+PD_TEST(impact_ale, linear_velocity_survives_a_shift_exactly)
+{
+    const int nr = 10, nz = 12;
+    const double h = 1e-3;
+    pd_mesh m;
+    pd_error err;
+    PD_EXPECT(pd_mesh_rect(nr, nz, 0, nr * h, 0, nz * h, &m, &err) == PD_OK, "mesh");
+    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0};
+    pd_fe *fe = NULL;
+    PD_EXPECT(pd_fe_create(&m, &mat, NULL, &fe, &err) == PD_OK, "fe");
+    PD_EXPECT(pd_fe_set_ale(fe, NULL, &err) == PD_OK, "ale");
+    pd_fe_nodes nd;
+    pd_fe_nodes_view(fe, &nd);
+    double *xt = malloc(2 * nd.n * sizeof *xt);
+    PD_EXPECT(xt != NULL, "memory");
+    for (size_t k = 0; k < nd.n; k++) {
+        int j = (int)(k / (size_t)(nr + 1));
+        nd.v[2 * k + 1] = 3 + 1000 * nd.x[2 * k + 1];
+        xt[2 * k] = nd.x[2 * k];
+        xt[2 * k + 1] = nd.x[2 * k + 1] + (j > 0 && j < nz ? 0.1 * h : 0);
+    }
+    PD_EXPECT(pd_fe_remap(fe, xt, NULL, &err) == PD_OK, "remap: %s", err.msg);
+    double worst = 0;
+    for (size_t k = 0; k < nd.n; k++) {
+        int j = (int)(k / (size_t)(nr + 1));
+        if (j > 2 && j < nz - 2) worst = fmax(worst, fabs(nd.v[2 * k + 1] - (3 + 1000 * nd.x[2 * k + 1])));
+    }
+    free(xt);
+    pd_fe_destroy(fe);
+    pd_mesh_free(&m);
+    PD_EXPECT_NEAR(worst, 0, 1e-12, "error of the remapped linear velocity (m/s, range 12 m/s)");
+}
+
 /* TNM block driven through a shear, a stretch and a 29 degree rigid rotation (the networks flow), then one node
  * moved: the remapped state rebuilds det Fv = 1 and a stress that differs from the old one only in proportion
  * to the move (no jump from the change of reference: the state is objective, carried as log-stretches). */
