@@ -18,6 +18,19 @@ static double jitter(unsigned *s)
     return (double)((*s >> 8) & 0xffff) / 65536.0 - 0.5;
 }
 
+/* a particle of rho g/cm3 and d um at v m/s on the shipped PA6 set, default method */
+static void on_pa6(pd_impact_input *in, pd_tnm_params *p, double rho_g_cm3, double d_um, double v, pd_mesh_level level)
+{
+    pd_tnm_params_pa6_provisional(p);
+    pd_impact_input_defaults(in);
+    in->particle_density_kg_m3 = 1000 * rho_g_cm3;
+    in->particle_diameter_m = 1e-6 * d_um;
+    in->velocity_m_s = v;
+    in->tnm = p;
+    in->substrate_density_kg_m3 = 1140;
+    in->mesh = level;
+}
+
 /* random moves of the interior nodes of an nr x nz node grid by up to amp */
 static void random_moves(const double *x, size_t nr, size_t nz, double amp, unsigned seed, double *xt)
 {
@@ -262,15 +275,8 @@ PD_TEST(impact_ale, remapped_tnm_state_is_consistent_and_keeps_det_fv_one)
 PD_TEST(impact_ale, perforation_is_an_honest_end)
 {
     pd_tnm_params p;
-    pd_tnm_params_pa6_provisional(&p);
     pd_impact_input in;
-    pd_impact_input_defaults(&in);
-    in.particle_density_kg_m3 = 8960;
-    in.particle_diameter_m = 30e-6;
-    in.velocity_m_s = 1200;
-    in.tnm = &p;
-    in.substrate_density_kg_m3 = 1140;
-    in.mesh = PD_MESH_COARSE;
+    on_pa6(&in, &p, 8.96, 30, 1200, PD_MESH_COARSE);
     pd_impact_result r;
     pd_error err;
     for (int k = 0; k < 3; k++) {
@@ -324,15 +330,8 @@ PD_TEST(impact_ale, energy_guards_trip_on_an_unstable_time_step)
 static pd_status ale_case(double rho_g_cm3, double d_um, double v, pd_mesh_level level, pd_impact_result *r)
 {
     pd_tnm_params p;
-    pd_tnm_params_pa6_provisional(&p);
     pd_impact_input in;
-    pd_impact_input_defaults(&in);
-    in.particle_density_kg_m3 = 1000 * rho_g_cm3;
-    in.particle_diameter_m = 1e-6 * d_um;
-    in.velocity_m_s = v;
-    in.tnm = &p;
-    in.substrate_density_kg_m3 = 1140;
-    in.mesh = level;
+    on_pa6(&in, &p, rho_g_cm3, d_um, v, level);
     pd_error err;
     pd_status rc = pd_impact_run(&in, r, &err);
     if (rc) pd_test_note(NULL, "run %.2f g/cm3 %.0f um %.0f m/s failed: %s", rho_g_cm3, d_um, v, err.msg);

@@ -20,6 +20,18 @@ static char *slurp(FILE *f)
     return buf;
 }
 
+/* the JSON printed by a command that exits 0, or NULL (status in *status) */
+static cJSON *run_json(const char *cmd, int *status)
+{
+    FILE *p = popen(cmd, "r");
+    if (!p) return NULL;
+    char *out = slurp(p);
+    *status = pclose(p);
+    cJSON *j = out && *status == 0 ? cJSON_Parse(out) : NULL;
+    free(out);
+    return j;
+}
+
 PD_TEST(impact_cli, elastic_case_prints_json_and_history)
 {
     char bin[4096], cmd[8192], csv[] = "/tmp/pd_impact_cli_XXXXXX";
@@ -30,14 +42,9 @@ PD_TEST(impact_cli, elastic_case_prints_json_and_history)
              "%s impact --substrate elastic --youngs-gpa 3 --poisson 0.4 --substrate-density 1.3 --density 7.8 "
              "--diameter 20 --velocity 10 --mesh coarse --failure-strain 0 --friction 0 --history %s",
              pd_test_bin("polydep", bin, sizeof bin), csv);
-    FILE *p = popen(cmd, "r");
-    PD_EXPECT(p != NULL, "popen");
-    char *out = slurp(p);
-    int status = pclose(p);
-    PD_EXPECT(out != NULL && status == 0, "polydep impact exit status %d", status);
-    cJSON *j = cJSON_Parse(out);
-    free(out);
-    PD_EXPECT(j != NULL, "output is JSON");
+    int status = -1;
+    cJSON *j = run_json(cmd, &status);
+    PD_EXPECT(j != NULL, "polydep impact prints JSON and exits 0 (status %d)", status);
     const cJSON *eta = cJSON_GetObjectItem(j, "eta"), *end = cJSON_GetObjectItem(j, "end");
     const cJSON *pen = cJSON_GetObjectItem(j, "max_penetration_um");
     int ok = cJSON_IsNumber(eta) && cJSON_IsString(end) && cJSON_IsNumber(pen);
@@ -77,14 +84,9 @@ PD_TEST(impact_cli, perforated_block_is_invalid_not_deposit)
     char bin[4096], cmd[8192];
     snprintf(cmd, sizeof cmd, "%s impact --density 8.96 --diameter 30 --velocity 1200 --mesh coarse --method erosion",
              pd_test_bin("polydep", bin, sizeof bin));
-    FILE *p = popen(cmd, "r");
-    PD_EXPECT(p != NULL, "popen");
-    char *out = slurp(p);
-    int status = pclose(p);
-    PD_EXPECT(out != NULL && status == 0, "polydep impact exit status %d", status);
-    cJSON *j = cJSON_Parse(out);
-    free(out);
-    PD_EXPECT(j != NULL, "output is JSON");
+    int status = -1;
+    cJSON *j = run_json(cmd, &status);
+    PD_EXPECT(j != NULL, "polydep impact prints JSON and exits 0 (status %d)", status);
     const cJSON *eta = cJSON_GetObjectItem(j, "eta"), *verdict = cJSON_GetObjectItem(j, "verdict");
     const cJSON *end = cJSON_GetObjectItem(j, "end"), *warn = cJSON_GetObjectItem(j, "warning");
     const cJSON *method = cJSON_GetObjectItem(j, "method");

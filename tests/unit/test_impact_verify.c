@@ -9,6 +9,7 @@
 #include "polydep/tnm.h"
 
 static pd_impact_method method_now = PD_METHOD_ALE; /* set by each test before its runs (one thread) */
+static double failure_now = 1.0;                    /* erosion's failure strain, likewise */
 
 static pd_status run_case(double rho_g_cm3, double d_um, double v, pd_mesh_level level, double width_radii,
                           pd_impact_result *r)
@@ -24,6 +25,7 @@ static pd_status run_case(double rho_g_cm3, double d_um, double v, pd_mesh_level
     in.substrate_density_kg_m3 = 1140;
     in.mesh = level;
     in.method = method_now;
+    in.failure_strain = failure_now;
     in.width_radii = width_radii;
     if (width_radii != 5 || method_now == PD_METHOD_EROSION) in.depth_radii = width_radii;
     pd_error err;
@@ -133,21 +135,9 @@ PD_VERIFY_TEST(verify_impact, paper_table3_both_methods)
         method_now = mth == 0 ? PD_METHOD_ALE : PD_METHOD_EROSION;
         double cpu_ref = 0;
         for (int i = 0; i < 3; i++) {
-            pd_tnm_params p;
-            pd_tnm_params_pa6_provisional(&p);
-            pd_impact_input in;
-            pd_impact_input_defaults(&in);
-            in.particle_density_kg_m3 = 8960;
-            in.particle_diameter_m = 30e-6;
-            in.velocity_m_s = 400;
-            in.tnm = &p;
-            in.substrate_density_kg_m3 = 1140;
-            in.mesh = PD_MESH_COARSE;
-            in.method = method_now;
-            in.failure_strain = fs[i];
             pd_impact_result r;
-            pd_error err;
-            PD_EXPECT(pd_impact_run(&in, &r, &err) == PD_OK, "run: %s", err.msg);
+            failure_now = fs[i];
+            PD_EXPECT(run_case(8.96, 30, 400, PD_MESH_COARSE, 5, &r) == PD_OK, "run");
             if (i == 0) cpu_ref = r.wall_time_s;
             pd_test_note(
                 t,
