@@ -91,14 +91,14 @@ size_t pd_fe_eroded(const pd_fe *fe, size_t *distorted, double *eroded_volume_m3
  * geometry with F0 = J^1/3 exp(h_C / 2) and Fv_N = exp(-h_N / 2) exp(h_C / 2) (det Fv_N = 1). Element
  * deletion is off under ALE. The mesh must be structured (pd_mesh.nr, nz). ctl NULL: the defaults. */
 pd_status pd_fe_set_ale(pd_fe *fe, const pd_ale_controls *ctl, pd_error *err);
-/* Remaps so far and the worst (smallest) scaled corner Jacobian met in the last one. */
+/* Remaps done so far (those in which a node moved). */
 long pd_fe_remaps(const pd_fe *fe);
 /* Do one relaxation + remap now (tests; pd_fe_step calls it on its own). moved: nodes that moved (may be NULL).
  * x_target (2 per node) != NULL: move to these positions instead of relaxing (tests of the remap). */
 pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved, pd_error *err);
-/* Element mass (per radian) and the remapped log-stretch h_C (rr, zz, rz, tt) of element e. */
+/* Element mass of element e (per radian; remapped under ALE). */
 double pd_fe_element_mass(const pd_fe *fe, size_t e);
-/* Network A/B viscoplastic deformation (9, row-major) and mu_B of element e (TNM only; returns 0 if none). */
+/* A copy of the TNM state of element e (returns 0, *s untouched, for a non-TNM substrate). */
 int pd_fe_element_tnm_state(const pd_fe *fe, size_t e, pd_tnm_state *s);
 /* Total deformation gradient (9, row-major, axes r z theta) of element e at the current positions. */
 void pd_fe_element_deformation(const pd_fe *fe, size_t e, double f9[9]);

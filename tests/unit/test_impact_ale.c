@@ -326,6 +326,12 @@ PD_TEST(impact_ale, energy_guards_trip_on_an_unstable_time_step)
     if (!rc) pd_impact_result_free(&r);
 }
 
+/* under the sanitizer build (run_all.sh sets PD_TEST_SANITIZER, 3-5 x slower) the sweeps take fewer points */
+static int sanitizer_build(void)
+{
+    return getenv("PD_TEST_SANITIZER") != NULL;
+}
+
 /* Cu on the PA6 set with the default method (ALE) */
 static pd_status ale_case(double rho_g_cm3, double d_um, double v, pd_mesh_level level, pd_impact_result *r)
 {
@@ -343,7 +349,8 @@ PD_TEST(impact_ale, eta_is_continuous_in_velocity_cu30_coarse)
 {
     double prev = NAN, worst = 0;
     int changes = 0, prev_dep = -1;
-    for (double v = 240; v <= 270 + 1e-9; v += 2) {
+    const double v_end = sanitizer_build() ? 246 : 270;
+    for (double v = 240; v <= v_end + 1e-9; v += 2) {
         pd_impact_result r;
         PD_EXPECT(ale_case(8.96, 30, v, PD_MESH_COARSE, &r) == PD_OK, "run at %.0f m/s", v);
         pd_test_note(t, "%.0f m/s: eta %.4f (%s), remap energy %.2e KE0, %ld remaps", v, r.eta,
@@ -368,7 +375,7 @@ PD_TEST(impact_ale, eta_converges_coarse_to_standard_at_six_points)
     static const double pts[6][3] = {{2.95, 10, 200},  {6.95, 30, 300}, {10.95, 50, 400},
                                      {10.95, 10, 300}, {2.95, 50, 400}, {6.95, 50, 200}};
     double worst = 0;
-    for (int i = 0; i < 6; i++) {
+    for (int i = 0; i < (sanitizer_build() ? 2 : 6); i++) {
         pd_impact_result a, b;
         PD_EXPECT(ale_case(pts[i][0], pts[i][1], pts[i][2], PD_MESH_COARSE, &a) == PD_OK, "coarse run");
         PD_EXPECT(ale_case(pts[i][0], pts[i][1], pts[i][2], PD_MESH_STANDARD, &b) == PD_OK, "standard run");
