@@ -71,7 +71,7 @@ PD_VERIFY_TEST(impact_verify, mesh_convergence_cu30_on_pa6)
 /* issue 12: the 3 x 3 x 3 sub-grid of the paper's map (density 2.95/6.95/10.95, diameter 10/30/50 um,
  * 200/300/400 m/s) under ALE on standard and fine meshes: |standard - fine| <= 0.01 everywhere, eta monotone in
  * velocity and size (the paper's Fig. 5), density reported */
-PD_VERIFY_TEST(verify_impact, ale_subgrid_standard_versus_fine)
+PD_VERIFY_TEST(impact_verify, ale_subgrid_standard_versus_fine)
 {
     method_now = PD_METHOD_ALE;
     static const double rho[3] = {2.95, 6.95, 10.95}, dia[3] = {10, 30, 50}, v[3] = {200, 300, 400};
@@ -128,7 +128,7 @@ PD_VERIFY_TEST(impact_verify, domain_5r_versus_10r)
 
 /* seed paper Table 3: Cu 30 um at 400 m/s, failure strain 0.6 / 1.0 / 1.4 (coarse); ALE has no deletion, so
  * its answer is one number whatever the failure strain (as the paper's eta = 1 / 1 / 1) */
-PD_VERIFY_TEST(verify_impact, paper_table3_both_methods)
+PD_VERIFY_TEST(impact_verify, paper_table3_both_methods)
 {
     static const double fs[3] = {0.6, 1.0, 1.4};
     for (int mth = 0; mth < 2; mth++) {
