@@ -345,7 +345,13 @@ int pd_predict_storage_refuses(pd_server *srv, char *why, size_t n)
 {
     char reason[512];
     if (pd_health_ok(srv->health, reason, sizeof reason)) return 0;
-    snprintf(why, n, "the storage is failing: %.300s", reason);
+    static const char prefix[] = "the storage is failing: ";
+    if (n == 0) return 1;
+    size_t at = sizeof prefix - 1 < n - 1 ? sizeof prefix - 1 : n - 1; /* a longer reason is cut */
+    memcpy(why, prefix, at);
+    size_t rest = strnlen(reason, n - 1 - at);
+    memcpy(why + at, reason, rest);
+    why[at + rest] = '\0';
     return 1;
 }
 
@@ -570,7 +576,7 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         }
     }
     cJSON_Delete(root);
-    char why[400] = "";
+    char why[sizeof subs[0].error] = "";
     if (n_sub && pd_predict_storage_refuses(srv, why, sizeof why)) /* acknowledge nothing the storage may lose */
         for (size_t s = 0; s < n_sub; s++) {
             subs[s].outcome = PD_SUBMIT_UNSTORED;
