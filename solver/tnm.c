@@ -14,6 +14,7 @@
  *   network C: eight-chain + q I2 term on the total F (sec. 1.3), no state.
  * The axisymmetric path does the same on the (r,z) 2x2 block plus the hoop direction. */
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 #include "polydep/tnm.h"
 
@@ -140,23 +141,86 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
 }
 
 /* ------------------------------------------------------------------------------------------------ */
+/* Elementary functions of the update (docs/tnm.md sec. 2.1). Each replaces a libm call on the range the
+ * update needs; `ex` (pd_tnm_params.exact_functions) selects the libm call instead, the reference the
+ * fast forms are tested against (tests/unit/test_tnm_fast.c). */
+
+/* tan x for 0 <= x <= 1.3341 (= IL_C2 IL_SWITCH) by the [9/10] convergent of Lambert's continued fraction
+ * tan x = x / (1 - x^2 / (3 - x^2 / (5 - ...))) (Abramowitz & Stegun 4.3.94), truncated after 19: one
+ * division, truncation error 1.9e-16 relative at x = 1.3341 and smaller below; measured 4 ulp with rounding. */
+static double tan_cf(double x)
+{
+    double z = x * x;
+    double num = 1.0 + z * (-8.0 / 57.0 + z * (7.0 / 1615.0 + z * (-4.0 / 101745.0 + z * (1.0 / 11904165.0))));
+    double den = 1.0 + z * (-9.0 / 19.0 + z * (28.0 / 969.0 + z * (-7.0 / 14535.0 + z * (1.0 / 440895.0 +
+                                                                                       z * (-1.0 / 654729075.0)))));
+    return x * num / den;
+}
+
+static double tan_x(double x, int ex) { return ex ? tan(x) : tan_cf(x); }
+
+/* exp(x): Taylor series of degree 8 where |x| < 1/64 (truncation (1/64)^9 / 9! = 4e-22 relative); the
+ * flow increments of one step are mostly that small. */
+static double expx(double x, int ex)
+{
+    if (ex || !(fabs(x) < 0.015625)) return exp(x);
+    return 1.0 + x * (1.0 + x * (1.0 / 2 + x * (1.0 / 6 + x * (1.0 / 24 + x * (1.0 / 120 + x * (1.0 / 720 +
+           x * (1.0 / 5040 + x * (1.0 / 40320))))))));
+}
+
+/* ln r for r near 1: 2 atanh(s), s = (r - 1)/(r + 1), by its series to s^9 where |r - 1| < 1/64
+ * (|s| < 0.0079, truncation 2 s^11 / 11 = 1.4e-24 absolute). */
+static double log_near1(double r, int ex)
+{
+    double u = r - 1.0;
+    if (ex || !(fabs(u) < 0.015625)) return log(r);
+    double s = u / (r + 1.0), z = s * s;
+    return 2.0 * s * (1.0 + z * (1.0 / 3 + z * (1.0 / 5 + z * (1.0 / 7 + z * (1.0 / 9)))));
+}
+
+/* J^(-2/3) = exp(-(2/3) ln J), both by the series above where |J - 1| < 1/64 (cbrt otherwise). */
+static double jm23_of(double J, int ex)
+{
+    if (ex || !(fabs(J - 1.0) < 0.015625)) {
+        double cr = cbrt(J);
+        return 1.0 / (cr * cr);
+    }
+    return expx(-2.0 / 3.0 * log_near1(J, 0), 0);
+}
+
+/* ------------------------------------------------------------------------------------------------ */
 /* Inverse Langevin (tnm.md sec. 3.6, Bergström's approximation from S1 Chap05.py).                  */
 
 static double clamp_y(double y) { return y < 0 ? 0 : (y > Y_MAX ? Y_MAX : y); }
 
-double pd_tnm_inv_langevin(double y)
+static double linv(double y, int ex)
 {
     y = clamp_y(y);
-    if (y < IL_SWITCH) return IL_C1 * tan(IL_C2 * y) + IL_C3 * y;
+    if (y < IL_SWITCH) return IL_C1 * tan_x(IL_C2 * y, ex) + IL_C3 * y;
     return 1.0 / (1.0 - y);
 }
 
+double pd_tnm_inv_langevin(double y) { return linv(y, 0); }
+
+double pd_tnm_inv_langevin_libm(double y) { return linv(y, 1); }
+
+double pd_tnm_elementary(pd_tnm_fn fn, double x, int exact)
+{
+    switch (fn) {
+    case PD_TNM_FN_TAN: return tan_x(x, exact);
+    case PD_TNM_FN_EXP: return expx(x, exact);
+    case PD_TNM_FN_LOG_NEAR1: return log_near1(x, exact);
+    case PD_TNM_FN_J_M23: return jm23_of(x, exact);
+    }
+    return NAN;
+}
+
 /* Value and derivative. */
-static double linv_d(double y, double *d)
+static double linv_d(double y, double *d, int ex)
 {
     y = clamp_y(y);
     if (y < IL_SWITCH) {
-        double t = tan(IL_C2 * y);
+        double t = tan_x(IL_C2 * y, ex);
         *d = IL_C1 * IL_C2 * (1.0 + t * t) + IL_C3;
         return IL_C1 * t + IL_C3 * y;
     }
@@ -165,20 +229,23 @@ static double linv_d(double y, double *d)
     return r;
 }
 
-/* Integral from 0 to y of the approximation (the energy it defines, sec. 1.2). */
-static double linv_int(double y)
+/* Integral from 0 to y of the approximation (the energy it defines, sec. 1.2); -ln cos x = ln(1 + tan^2 x)/2. */
+static double linv_int(double y, int ex)
 {
     y = clamp_y(y);
-    if (y < IL_SWITCH) return -(IL_C1 / IL_C2) * log(cos(IL_C2 * y)) + 0.5 * IL_C3 * y * y;
+    if (y < IL_SWITCH) {
+        double t = tan_x(IL_C2 * y, ex);
+        return (0.5 * IL_C1 / IL_C2) * log1p(t * t) + 0.5 * IL_C3 * y * y;
+    }
     double g0 = -(IL_C1 / IL_C2) * log(cos(IL_C2 * IL_SWITCH)) + 0.5 * IL_C3 * IL_SWITCH * IL_SWITCH;
     return g0 - log(1.0 - y) + log(1.0 - IL_SWITCH);
 }
 
 /* Eight-chain energy per unit shear modulus at chain stretch lam (sec. 1.2):
  * 3 lambda_L [G(lam/lambda_L) - G(1/lambda_L)] / L^-1(1/lambda_L). */
-static double w8_hat(double lam, double lam_l, double linv0)
+static double w8_hat(double lam, double lam_l, double linv0, int ex)
 {
-    return 3.0 * lam_l * (linv_int(lam / lam_l) - linv_int(1.0 / lam_l)) / linv0;
+    return 3.0 * lam_l * (linv_int(lam / lam_l, ex) - linv_int(1.0 / lam_l, ex)) / linv0;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -298,14 +365,40 @@ typedef struct net_par {
     double ln_a;  /* ln(dt gamma_dot0 g_theta); -INFINITY when dt = 0 */
     double jm23;  /* J^(-2/3) */
     double ln_s;  /* ln s */
+    int ex;       /* exact_functions: libm everywhere */
 } net_par;
 
 typedef struct step_const {
     double f_theta, g_theta;
     double ln_rate; /* ln(dt gamma_dot0 g_theta), -INFINITY when dt = 0 */
     double kap_a, kap_b, kap_c;
-    double linv0;
+    double linv0;   /* L^-1(1 / lambda_L) */
+    double g0;      /* integral of L^-1 from 0 to 1 / lambda_L */
+    double jm23;    /* J^(-2/3) of the step */
+    int ex;
 } step_const;
+
+/* The logarithms and inverse Langevin values that depend only on the parameters and dt, kept per thread
+ * from the previous update and recomputed when the value they depend on changes (an impact calls the
+ * update millions of times with the same material and a slowly changing dt). Fast path only. */
+typedef struct derived_cache {
+    double lam_l, linv0, g0; /* lambda_L and its L^-1(1/lambda_L), G(1/lambda_L) */
+    double rate, ln_rate;    /* dt gamma_dot0 g_theta and its log */
+    double s[2], ln_s[2];    /* the last two flow resistances and their logs */
+} derived_cache;
+static _Thread_local derived_cache dcache;
+
+static double cached_ln_s(double s, int ex)
+{
+    if (ex) return log(s);
+    if (s == dcache.s[0]) return dcache.ln_s[0];
+    if (s == dcache.s[1]) return dcache.ln_s[1];
+    dcache.s[1] = dcache.s[0];
+    dcache.ln_s[1] = dcache.ln_s[0];
+    dcache.s[0] = s;
+    dcache.ln_s[0] = log(s);
+    return dcache.ln_s[0];
+}
 
 static void kappas(const pd_tnm_params *p, double *ka, double *kb, double *kc)
 {
@@ -336,13 +429,37 @@ static void temp_factors(const pd_tnm_params *p, double *f_theta, double *g_thet
     if (p->n_temp != 0.0) *g_theta = pow(p->temperature_k / p->theta0_k, p->n_temp);
 }
 
-static void step_init(const pd_tnm_params *p, double dt_s, step_const *c)
+static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const *c)
 {
+    int ex = c->ex = p->exact_functions != 0;
     temp_factors(p, &c->f_theta, &c->g_theta);
     kappas(p, &c->kap_a, &c->kap_b, &c->kap_c);
-    c->linv0 = pd_tnm_inv_langevin(1.0 / p->lambda_lock);
+    double lam_l = p->lambda_lock;
+    if (ex || lam_l != dcache.lam_l) {
+        c->linv0 = linv(1.0 / lam_l, ex);
+        c->g0 = linv_int(1.0 / lam_l, ex);
+        if (!ex) {
+            dcache.lam_l = lam_l;
+            dcache.linv0 = c->linv0;
+            dcache.g0 = c->g0;
+        }
+    } else {
+        c->linv0 = dcache.linv0;
+        c->g0 = dcache.g0;
+    }
     double rate = dt_s * p->gamma_dot0_per_s * c->g_theta;
-    c->ln_rate = rate > 0 ? log(rate) : -INFINITY;
+    if (!(rate > 0)) {
+        c->ln_rate = -INFINITY;
+    } else if (ex || rate != dcache.rate) {
+        c->ln_rate = log(rate);
+        if (!ex) {
+            dcache.rate = rate;
+            dcache.ln_rate = c->ln_rate;
+        }
+    } else {
+        c->ln_rate = dcache.ln_rate;
+    }
+    c->jm23 = jm23_of(J, ex);
 }
 
 static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, double kap, double tau_hat,
@@ -357,21 +474,13 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
     np->s = tau_hat + p->a_pressure * (pr > 0 ? pr : 0.0);
     np->m = m;
     np->ln_a = c->ln_rate;
-    np->ln_s = log(np->s);
-    double cr = cbrt(J);
-    np->jm23 = 1.0 / (cr * cr);
+    np->ln_s = cached_ln_s(np->s, c->ex);
+    np->jm23 = c->jm23;
+    np->ex = c->ex;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
 /* Principal eight-chain deviatoric stress of a network and its derivative (sec. 1.2)               */
-
-/* exp(x), by its Taylor series where |x| < 1e-3 (truncation below 1e-20 relative): the flow increments
- * of one step are mostly that small, and libm's exp is a large share of the update's cost. */
-static double expx(double x)
-{
-    if (fabs(x) < 1e-3) return 1.0 + x * (1.0 + 0.5 * x * (1.0 + x / 3.0 * (1.0 + 0.25 * x * (1.0 + 0.2 * x))));
-    return exp(x);
-}
 
 /* B: isochoric principal stretches squared, B_i = exp(2 e_i) with e the deviatoric principal log
  * strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j (optional). */
@@ -384,7 +493,7 @@ static void dev_stress_pre(const net_par *np, double J, const double B[3], doubl
         li = pre[0];
         dli = pre[1];
     } else {
-        li = linv_d(lam / np->lam_l, &dli);
+        li = linv_d(lam / np->lam_l, &dli, np->ex);
     }
     double cj = np->mu / (J * np->linv0);
     double c = cj * li / lam;
@@ -416,11 +525,11 @@ static int solve3(const double m[9], const double r[3], double x[3])
 }
 
 /* Move the strain state by de: d += de, B *= exp(2 de). */
-static void move(double e[3], double B[3], const double de[3])
+static void move(double e[3], double B[3], const double de[3], int ex)
 {
     for (int i = 0; i < 3; i++) {
         e[i] += de[i];
-        B[i] *= expx(2.0 * de[i]);
+        B[i] *= expx(2.0 * de[i], ex);
     }
 }
 
@@ -430,11 +539,13 @@ static void lin_stress(double S[3], const double dS[9], const double de[3])
 }
 
 /* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
- * trial stretches squared. Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), B = exp(2 e),
- * S (deviatoric stress at e), tau, dgamma. Returns 0, or -1 if Newton failed. */
+ * trial stretches squared; pre (optional): L^-1 and its derivative at the trial chain stretch and ln tau_tr.
+ * Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), B = exp(2 e), S (deviatoric stress at e),
+ * tau, dgamma. Returns 0, or -1 if Newton failed. */
 static int net_return(const net_par *np, double J, const double btr[3], const double *pre, double e[3],
                       double B[3], double S[3], double *tau_out, double *dg_out)
 {
+    const int ex = np->ex;
     double dS[9];
     e[0] = e[1] = e[2] = 0.0;
     memcpy(B, btr, 3 * sizeof *B);
@@ -445,7 +556,8 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
     if (!(tau > 1e-300) || np->ln_a == -INFINITY) return 0;
     double N[3] = {S[0] / tau, S[1] / tau, S[2] / tau};
     const double ln_s = np->ln_s;
-    double ln_dg_tr = np->ln_a + np->m * (log(tau) - ln_s);
+    double ln_tau = pre ? pre[2] : log(tau);
+    double ln_dg_tr = np->ln_a + np->m * (ln_tau - ln_s);
     /* stiffness along N, linearised at the trial state */
     double k = 0;
     for (int i = 0; i < 3; i++)
@@ -453,7 +565,7 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
     if (!(k > 0)) k = 2.0 * np->mu;
     /* scalar stage: tau(dg) = tau (1 - k dg / tau) =: tau u, solve m ln u - ln(1 - u) = C for
      * u in (0, 1), C = ln(tau / k) - ln dg_tr, by Newton on w = logit(u) (phi(w) concave, increasing) */
-    double C = log(tau / k) - ln_dg_tr, dg, de[3];
+    double ln_tk = ln_tau - log(k), C = ln_tk - ln_dg_tr, dg, de[3];
     if (C > 14.0) {
         /* little flow, x = k dg / tau < 1e-6: ln x - m ln(1 - x) = -C gives x = e^-C (1 - m e^-C)
          * + O(m^2 x^3); keep the linearised stress, the neglected terms are O(x^2) of tau */
@@ -461,27 +573,34 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         x *= 1.0 - np->m * x;
         dg = x * tau / k;
         for (int i = 0; i < 3; i++) de[i] = -dg * N[i];
-        move(e, B, de);
+        move(e, B, de, ex);
         lin_stress(S, dS, de);
         *tau_out = norm3(S);
         *dg_out = dg;
         return 0;
     }
-    /* phi(w) = w - (m - 1) softplus(-w), phi' = u + m (1 - u), 1 - u = 1 / (1 + e^w) */
-    double w = C < 0 ? C / np->m : C;
+    /* phi(w) = w - (m - 1) softplus(-w), phi' = u + m (1 - u), 1 - u = 1 / (1 + e^w); e^w is carried
+     * along (e^(w - dw) = e^w e^-dw) and softplus(-w) updated to first order in the last, < 1e-5 step
+     * (error < 1e-10 in the start of the full Newton, which removes it) */
+    double w = C < 0 ? C / np->m : C, ew = exp(w), sp = 0;
     for (int it = 0; it < 60; it++) {
-        double ew = exp(w), omu = 1.0 / (1.0 + ew);
-        double sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
+        double omu = 1.0 / (1.0 + ew);
+        sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
         double phi = w - (np->m - 1.0) * sp;
         double dw = (phi - C) / ((1.0 - omu) + np->m * omu);
         w -= dw;
+        ew = ex ? exp(w) : ew * expx(-dw, 0);
+        sp += dw * omu;
         if (fabs(dw) < 1e-5) break;
     }
-    dg = tau / (k * (1.0 + exp(w)));
+    dg = tau / (k * (1.0 + ew));
     for (int i = 0; i < 3; i++) de[i] = -dg * N[i];
-    move(e, B, de);
-    /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y */
-    double y = log(dg);
+    move(e, B, de, ex);
+    /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y.
+     * ln dg = ln(tau/k) - softplus(w) = ln(tau/k) - w - softplus(-w); the linearised stress after the
+     * scalar stage is tau u, ln u = -softplus(-w): ln tau is carried as ln of the ratio to it. */
+    double y = ex ? log(dg) : ln_tk - w - sp;
+    double tau_ref = tau * ew / (1.0 + ew), ln_ref = ln_tau - sp;
     for (int it = 0; it < 40; it++) {
         dev_stress(np, J, B, S, dS);
         tau = norm3(S);
@@ -489,7 +608,10 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         for (int i = 0; i < 3; i++) N[i] = S[i] / tau;
         double dtau[3], jm[9], r[3];
         for (int j = 0; j < 3; j++) dtau[j] = N[0] * dS[j] + N[1] * dS[3 + j] + N[2] * dS[6 + j];
-        double r2 = np->ln_a + np->m * (log(tau) - ln_s) - y;
+        double ln_t = ex || !(tau_ref > 1e-300) ? log(tau) : ln_ref + log_near1(tau / tau_ref, 0);
+        tau_ref = tau;
+        ln_ref = ln_t;
+        double r2 = np->ln_a + np->m * (ln_t - ln_s) - y;
         double it_ = 1.0 / tau, mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
         /* J = I + dg dN/de + dg N (m/tau) dtau/de = I + (dg/tau) [dS + (m - 1) N dtau] */
         for (int i = 0; i < 3; i++) {
@@ -508,9 +630,9 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
             if (fabs(B[i] - 1.0) > emax) emax = fabs(B[i] - 1.0);
         }
         emax *= 0.5;
-        move(e, B, de);
+        move(e, B, de, ex);
         y += damp * dy;
-        dg = exp(y);
+        dg = ex ? exp(y) : dg * expx(damp * dy, 0);
         /* quadratic convergence: after a step this small the remaining error is ~1e-12 relative */
         if (damp == 1.0 && demax <= 1e-6 * (emax + 1e-8) && fabs(dy) < 1e-5) {
             lin_stress(S, dS, de);
@@ -529,22 +651,22 @@ static void iso_b(const double beta[3], double jm23, double btr[3])
 }
 
 /* exp-map factors exp(d_i), d = e - e_tr made exactly trace-free so det Fv is preserved. */
-static void flow_factors(const double d[3], double x[3])
+static void flow_factors(const double d[3], double x[3], int ex)
 {
     double m = (d[0] + d[1] + d[2]) / 3.0;
-    for (int i = 0; i < 3; i++) x[i] = expx(d[i] - m);
+    for (int i = 0; i < 3; i++) x[i] = expx(d[i] - m, ex);
 }
 
 /* Network C stress (sec. 1.3) from b = F F^T, full 3x3. */
 static void stress_c(const pd_tnm_params *p, const step_const *c, double J, const double b[9],
                      double sig[9])
 {
-    double jm23 = pow(J, -2.0 / 3.0), bs[9], bb[9];
+    double jm23 = c->jm23, bs[9], bb[9];
     for (int i = 0; i < 9; i++) bs[i] = jm23 * b[i];
     mul3(bs, bs, bb);
     double i1 = bs[0] + bs[4] + bs[8], trbb = bb[0] + bb[4] + bb[8];
     double i2 = 0.5 * (i1 * i1 - trbb), lam = sqrt(i1 / 3.0);
-    double ratio = pd_tnm_inv_langevin(lam / p->lambda_lock) / c->linv0;
+    double ratio = linv(lam / p->lambda_lock, c->ex) / c->linv0;
     double mu = p->mu_c_pa * c->f_theta / (1.0 + p->q);
     double c8 = mu * ratio / (J * lam), cq = mu * p->q / J;
     double vol = c->kap_c * (J - 1.0);
@@ -559,7 +681,8 @@ static void stress_c(const pd_tnm_params *p, const step_const *c, double J, cons
 static double softening_release(const pd_tnm_params *p, const step_const *c, double lam, double dmu)
 {
     if (!(dmu > 1e-12 * p->mu_bi_pa)) return 0.0; /* skip the energy of negligible softening */
-    return c->f_theta * w8_hat(lam, p->lambda_lock, c->linv0) * dmu;
+    double w8 = 3.0 * p->lambda_lock * (linv_int(lam / p->lambda_lock, c->ex) - c->g0) / c->linv0;
+    return c->f_theta * w8 * dmu;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -587,6 +710,42 @@ double pd_tnm_bulk_modulus_pa(const pd_tnm_params *p)
     return ka + kb + kc;
 }
 
+/* The fast path below is taken where the trial flow fraction x = k dgamma / tau is below FAST_X; a
+ * necessary condition, ln dgamma < ln(FAST_X / 6), spares the exp of most flowing steps. */
+#define FAST_X 1e-7
+#define FAST_LN_DG_MAX (-17.90)
+/* Below this flow fraction the step is elastic to double precision (Fv, mu_B unchanged, no flow term):
+ * the terms dropped are below 1e-16 of the deviatoric stress. */
+#define ELASTIC_LN_X (-36.84) /* ln 1e-16 */
+#define LN2 0.69314718055994530942
+
+/* Bounds of ln x for a positive normal double x = f 2^e, f in [1/2, 1), without a log:
+ * ln f <= f - 1 (within 0.19) and ln f >= -ln 2. */
+static double ln_upper(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    int e = (int)((b >> 52) & 0x7ff) - 1022;
+    b = (b & UINT64_C(0x000fffffffffffff)) | UINT64_C(0x3fe0000000000000);
+    double f;
+    memcpy(&f, &b, sizeof f);
+    return e * LN2 + (f - 1.0);
+}
+
+static double ln_lower(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((int)((b >> 52) & 0x7ff) - 1023) * LN2;
+}
+
+/* An upper bound of ln x_up (x_up = 6 I1* dgamma / |dev b*|, the bound of the trial flow fraction) from
+ * tau = c |dev b*| and m3 = I1* / 3 (all positive, normal): ln 18 + ln m3 + ln dgamma - ln |dev b*|. */
+static double ln_flow_fraction_upper(const net_par *np, double tau, double nd, double m3)
+{
+    return np->ln_a + np->m * (ln_upper(tau) - np->ln_s) + 2.8903717578961647 + (m3 - 1.0) - ln_lower(nd);
+}
+
 /* Fast path for negligible flow, without eigen-decomposition (tensor form of sec. 1.2): the eight-chain
  * deviatoric stress is c(lambda*) dev b*, so tau and the trial flow follow from b* directly. When the
  * trial flow fraction x = k dgamma / tau is below 1e-7 (k bounded above by 6 c I1*), the step is taken
@@ -608,13 +767,23 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
     double nd2 = 0;
     for (int i = 0; i < 9; i++) nd2 += dev[i] * dev[i];
     double nd = sqrt(nd2);
-    double c = np->mu / (J * np->linv0) * pd_tnm_inv_langevin(lam / np->lam_l) / lam;
+    double c = np->mu / (J * np->linv0) * linv(lam / np->lam_l, np->ex) / lam;
     double tau = c * nd;
     if (!(tau > 1e-300)) return 0;
+    if (nd > 1e-300 && ln_flow_fraction_upper(np, tau, nd, m3) < ELASTIC_LN_X) {
+        /* elastic to double precision: Fv unchanged */
+        double vol = np->kap * (J - 1.0);
+        for (int i = 0; i < 9; i++) sig[i] = c * dev[i] + ((i % 4 == 0) ? vol : 0.0);
+        *tau_out = tau;
+        *dg_out = 0.0;
+        *lam_out = lam;
+        return 1;
+    }
     double ln_dg = np->ln_a + np->m * (log(tau) - np->ln_s);
-    double k_up = 6.0 * c * i1;
-    if (!(ln_dg + log(k_up / tau) < -16.1)) return 0; /* x < 1e-7 */
+    /* x_up = k_up dg / tau = 6 I1* dg / |dev b*| < FAST_X; k_up / tau >= 6 (|dev b*| <= I1*) */
+    if (!(ln_dg < FAST_LN_DG_MAX)) return 0;
     double dg = exp(ln_dg), in = 1.0 / nd, n[9], nb[9], n2[9];
+    if (!(6.0 * i1 * dg < FAST_X * nd)) return 0;
     for (int i = 0; i < 9; i++) n[i] = dev[i] * in;
     mul3(n, bs, nb);
     mul3(n, n, n2);
@@ -656,7 +825,7 @@ static int net_update3(const net_par *np, const double f[9], double J, double fv
     if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
     if (net_return(np, J, btr, NULL, e, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);
-    flow_factors(e, x);
+    flow_factors(e, x, np->ex);
     double minv[9];
     for (int i = 0; i < 3; i++)
         for (int j = i; j < 3; j++) {
@@ -690,24 +859,23 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
     double J = det3(f);
     if (check_f(f, dt_s, J)) return PD_ENUMERIC;
     step_const c;
-    step_init(p, dt_s, &c);
+    step_init(p, dt_s, J, &c);
     net_par na, nb;
-    double sa[9], sb[9], sc[9], b[9], tau_a, tau_b, dg_a, dg_b, w8b;
-    pd_tnm_state n = *s;
+    double sa[9], sb[9], sc[9], b[9], tau_a, tau_b, dg_a, dg_b, w8b, mu_b0 = s->mu_b_pa;
+    pd_tnm_state *n = s; /* updated in place: the caller works on a copy it drops on failure */
     /* network A, then mu_B exactly for the frozen dgamma_A (sec. 3.2 step 6), then B */
     net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, &na);
-    if (net_update3(&na, f, J, n.fv_a, sa, &tau_a, &dg_a, NULL)) return PD_ENUMERIC;
-    n.mu_b_pa = p->mu_bf_pa + (s->mu_b_pa - p->mu_bf_pa) * exp(-p->beta * dg_a);
-    net_setup(p, &c, n.mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
-    if (net_update3(&nb, f, J, n.fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
+    if (net_update3(&na, f, J, n->fv_a, sa, &tau_a, &dg_a, NULL)) return PD_ENUMERIC;
+    n->mu_b_pa = p->mu_bf_pa + (mu_b0 - p->mu_bf_pa) * expx(-p->beta * dg_a, c.ex);
+    net_setup(p, &c, n->mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
+    if (net_update3(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
     aat3(f, b);
     stress_c(p, &c, J, b, sc);
     for (int i = 0; i < 9; i++) sigma_pa[i] = sa[i] + sb[i] + sc[i];
     /* T9: D = J (dg_A tau_A + dg_B tau_B) + psi_hat_B (mu_B,n - mu_B,n+1) >= 0 */
-    n.dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, s->mu_b_pa - n.mu_b_pa);
+    n->dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, mu_b0 - n->mu_b_pa);
     for (int i = 0; i < 9; i++)
         if (!isfinite(sigma_pa[i])) return PD_ENUMERIC;
-    *s = n;
     return PD_OK;
 }
 
@@ -724,7 +892,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     double e8 = f[8] / fv[8];
     double b00 = e0 * e0 + e1 * e1, b01 = e0 * e3 + e1 * e4, b11 = e3 * e3 + e4 * e4;
     double beta[3], cs, sn, btr[3], e[3], B[3], S[3], x[3];
-    double pre[2];
+    double pre[3];
     int have_pre = 0;
     if (np->ln_a != -INFINITY) {
         /* the fast path of fast_step (see there) on the block form */
@@ -732,12 +900,27 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
         double m3 = (s00 + s11 + s22) / 3.0, lam = sqrt(m3);
         double d00 = s00 - m3, d11 = s11 - m3, d22 = s22 - m3;
         double nd = sqrt(d00 * d00 + 2.0 * s01 * s01 + d11 * d11 + d22 * d22);
-        pre[0] = linv_d(lam / np->lam_l, &pre[1]);
-        have_pre = 1;
+        pre[0] = linv_d(lam / np->lam_l, &pre[1], np->ex);
         double c = np->mu / (J * np->linv0) * pre[0] / lam, t = c * nd;
-        double ln_dg = t > 1e-300 ? np->ln_a + np->m * (log(t) - np->ln_s) : 0.0;
-        if (t > 1e-300 && ln_dg + log(6.0 * c * 3.0 * m3 / t) < -16.1) {
-            double g = exp(ln_dg), in = 1.0 / nd;
+        if (t > 1e-300 && nd > 1e-300 && ln_flow_fraction_upper(np, t, nd, m3) < ELASTIC_LN_X) {
+            /* elastic to double precision: Fv unchanged */
+            double vol = np->kap * (J - 1.0);
+            sig[0] = c * d00 + vol;
+            sig[4] = c * d11 + vol;
+            sig[8] = c * d22 + vol;
+            sig[1] = sig[3] = c * s01;
+            sig[2] = sig[5] = sig[6] = sig[7] = 0.0;
+            *tau = t;
+            *dg = 0.0;
+            if (w8_trial) *w8_trial = lam;
+            return 0;
+        }
+        double ln_t = t > 1e-300 ? log(t) : 0.0, ln_dg = np->ln_a + np->m * (ln_t - np->ln_s), g = 0;
+        pre[2] = ln_t;
+        have_pre = t > 1e-300;
+        /* x_up = 6 I1* dg / |dev b*| < FAST_X, as in fast_step */
+        if (t > 1e-300 && ln_dg < FAST_LN_DG_MAX && 18.0 * m3 * (g = exp(ln_dg)) < FAST_X * nd) {
+            double in = 1.0 / nd;
             double n00 = d00 * in, n01 = s01 * in, n11 = d11 * in, n22 = d22 * in;
             /* N b* (symmetric: N and b* commute) and N^2 */
             double q00 = n00 * s00 + n01 * s01, q01 = n00 * s01 + n01 * s11, q11 = n01 * s01 + n11 * s11;
@@ -779,7 +962,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     sig[1] = sig[3] = (S[0] - S[1]) * csn;
     sig[8] = S[2] + vol;
     sig[2] = sig[5] = sig[6] = sig[7] = 0.0;
-    flow_factors(e, x);
+    flow_factors(e, x, np->ex);
     double m00 = x[0] * cc + x[1] * ss, m11 = x[0] * ss + x[1] * cc, m01 = (x[0] - x[1]) * csn;
     /* Fe_new = Minv Fe; Fv_new = Fe_new^-1 F */
     double n0 = m00 * e0 + m01 * e3, n1 = m00 * e1 + m01 * e4;
@@ -800,23 +983,23 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     double J = (f[0] * f[4] - f[1] * f[3]) * f[8];
     if (check_f(f, dt_s, J)) return PD_ENUMERIC;
     step_const c;
-    step_init(p, dt_s, &c);
+    step_init(p, dt_s, J, &c);
     net_par na, nb;
-    double sa[9], sb[9], tau_a, tau_b, dg_a, dg_b, w8b;
-    pd_tnm_state n = *s;
+    double sa[9], sb[9], tau_a, tau_b, dg_a, dg_b, w8b, mu_b0 = s->mu_b_pa;
+    pd_tnm_state *n = s; /* updated in place: the caller works on a copy it drops on failure */
     net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, &na);
-    if (net_update_axi(&na, f, J, n.fv_a, sa, &tau_a, &dg_a, NULL)) return PD_ENUMERIC;
-    n.mu_b_pa = p->mu_bf_pa + (s->mu_b_pa - p->mu_bf_pa) * exp(-p->beta * dg_a);
-    net_setup(p, &c, n.mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
-    if (net_update_axi(&nb, f, J, n.fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
+    if (net_update_axi(&na, f, J, n->fv_a, sa, &tau_a, &dg_a, NULL)) return PD_ENUMERIC;
+    n->mu_b_pa = p->mu_bf_pa + (mu_b0 - p->mu_bf_pa) * expx(-p->beta * dg_a, c.ex);
+    net_setup(p, &c, n->mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
+    if (net_update_axi(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
     /* network C on the block form of b = F F^T */
-    double cr = cbrt(J), jm23 = 1.0 / (cr * cr);
+    double jm23 = c.jm23;
     double b00 = jm23 * (f[0] * f[0] + f[1] * f[1]), b01 = jm23 * (f[0] * f[3] + f[1] * f[4]);
     double b11 = jm23 * (f[3] * f[3] + f[4] * f[4]), b22 = jm23 * f[8] * f[8];
     double bb00 = b00 * b00 + b01 * b01, bb01 = b01 * (b00 + b11), bb11 = b01 * b01 + b11 * b11;
     double bb22 = b22 * b22;
     double i1 = b00 + b11 + b22, i2 = 0.5 * (i1 * i1 - (bb00 + bb11 + bb22)), lam = sqrt(i1 / 3.0);
-    double ratio = pd_tnm_inv_langevin(lam / p->lambda_lock) / c.linv0;
+    double ratio = linv(lam / p->lambda_lock, c.ex) / c.linv0;
     double mu = p->mu_c_pa * c.f_theta / (1.0 + p->q);
     double c8 = mu * ratio / (J * lam), cq = mu * p->q / J, vol = c.kap_c * (J - 1.0);
     double iso = -c8 * i1 / 3.0 - cq * (2.0 / 3.0) * i2 + vol;
@@ -825,15 +1008,14 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     sigma_pa[8] = sa[8] + sb[8] + c8 * b22 + cq * (i1 * b22 - bb22) + iso;
     sigma_pa[1] = sigma_pa[3] = sa[1] + sb[1] + c8 * b01 + cq * (i1 * b01 - bb01);
     sigma_pa[2] = sigma_pa[5] = sigma_pa[6] = sigma_pa[7] = 0.0;
-    n.dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, s->mu_b_pa - n.mu_b_pa);
+    n->dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, mu_b0 - n->mu_b_pa);
     if (!isfinite(sigma_pa[0] + sigma_pa[1] + sigma_pa[4] + sigma_pa[8])) return PD_ENUMERIC;
-    *s = n;
     return PD_OK;
 }
 
 /* Elastic energy of network N from its Fv (per unit reference volume; volumetric part added by caller). */
 static double net_energy(const pd_tnm_params *p, double mu, const double f[9], const double fv[9],
-                         double linv0)
+                         double linv0, int ex)
 {
     double fvi[9], fe[9], be[9];
     inv3(fv, det3(fv), fvi);
@@ -841,16 +1023,16 @@ static double net_energy(const pd_tnm_params *p, double mu, const double f[9], c
     aat3(fe, be);
     double J = det3(fe);
     double i1 = pow(J, -2.0 / 3.0) * (be[0] + be[4] + be[8]);
-    return mu * w8_hat(sqrt(i1 / 3.0), p->lambda_lock, linv0);
+    return mu * w8_hat(sqrt(i1 / 3.0), p->lambda_lock, linv0, ex);
 }
 
 double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9])
 {
     step_const c;
-    step_init(p, 0.0, &c);
     double J = det3(f), b[9], bb[9];
-    double wa = net_energy(p, p->mu_a_pa * c.f_theta, f, s->fv_a, c.linv0);
-    double wb = net_energy(p, s->mu_b_pa * c.f_theta, f, s->fv_b, c.linv0);
+    step_init(p, 0.0, J, &c);
+    double wa = net_energy(p, p->mu_a_pa * c.f_theta, f, s->fv_a, c.linv0, c.ex);
+    double wb = net_energy(p, s->mu_b_pa * c.f_theta, f, s->fv_b, c.linv0, c.ex);
     aat3(f, b);
     double jm23 = pow(J, -2.0 / 3.0);
     for (int i = 0; i < 9; i++) b[i] *= jm23;
@@ -858,7 +1040,7 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
     double i1 = b[0] + b[4] + b[8], i2 = 0.5 * (i1 * i1 - (bb[0] + bb[4] + bb[8]));
     double muc = p->mu_c_pa * c.f_theta / (1.0 + p->q);
     /* sec. 1.3: W_C = mu_C/(1+q) [W8 + (q/2)(I2* - 3)] */
-    double wc = muc * (w8_hat(sqrt(i1 / 3.0), p->lambda_lock, c.linv0) + 0.5 * p->q * (i2 - 3.0));
+    double wc = muc * (w8_hat(sqrt(i1 / 3.0), p->lambda_lock, c.linv0, c.ex) + 0.5 * p->q * (i2 - 3.0));
     double wv = 0.5 * (c.kap_a + c.kap_b + c.kap_c) * (J - 1.0) * (J - 1.0);
     return wa + wb + wc + wv;
 }
@@ -866,21 +1048,21 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
 /* Chain-stiffening factor of the tangent shear stiffness relative to the initial one: the secant factor
  * L^-1(y)/(lambda L^-1(y0)) times the normalised local log-slope of L^-1 (1 at rest, ~1/(1-y) near
  * locking). An estimate for the stable time step, not an exact tangent. */
-static double stiffening(double i1_iso, double lam_l, double linv0)
+static double stiffening(double i1_iso, double lam_l, double linv0, int ex)
 {
     double lam = sqrt(i1_iso / 3.0), y = lam / lam_l, y0 = 1.0 / lam_l, d, d0;
-    double li = linv_d(y, &d), li0 = linv_d(y0, &d0);
+    double li = linv_d(y, &d, ex), li0 = linv_d(y0, &d0, ex);
     double h = li / (lam * linv0) * ((d * y / li) / (d0 * y0 / li0));
     return h > 1.0 ? h : 1.0;
 }
 
-static double net_i1(const double f[9], const double fv[9])
+static double net_i1(const double f[9], const double fv[9], int ex)
 {
     double fvi[9], fe[9], be[9];
     inv3(fv, det3(fv), fvi);
     mul3(f, fvi, fe);
     aat3(fe, be);
-    return pow(det3(fe), -2.0 / 3.0) * (be[0] + be[4] + be[8]);
+    return jm23_of(det3(fe), ex) * (be[0] + be[4] + be[8]);
 }
 
 double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9],
@@ -892,12 +1074,13 @@ double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, cons
     if (!f || !s) {
         g = pd_tnm_shear_modulus_pa(p);
     } else {
-        double linv0 = pd_tnm_inv_langevin(1.0 / p->lambda_lock), b[9];
+        int ex = p->exact_functions != 0;
+        double lam_l = p->lambda_lock, linv0 = linv(1.0 / lam_l, ex), b[9];
         aat3(f, b);
-        double ic = pow(det3(f), -2.0 / 3.0) * (b[0] + b[4] + b[8]);
-        g = ft * (p->mu_a_pa * stiffening(net_i1(f, s->fv_a), p->lambda_lock, linv0) +
-                  s->mu_b_pa * stiffening(net_i1(f, s->fv_b), p->lambda_lock, linv0) +
-                  p->mu_c_pa * stiffening(ic, p->lambda_lock, linv0));
+        double ic = jm23_of(det3(f), ex) * (b[0] + b[4] + b[8]);
+        g = ft * (p->mu_a_pa * stiffening(net_i1(f, s->fv_a, ex), lam_l, linv0, ex) +
+                  s->mu_b_pa * stiffening(net_i1(f, s->fv_b, ex), lam_l, linv0, ex) +
+                  p->mu_c_pa * stiffening(ic, lam_l, linv0, ex));
     }
     return sqrt((K + 4.0 / 3.0 * g) / density_kg_m3);
 }
@@ -913,8 +1096,8 @@ static int n_sub(const double dc[9])
 {
     double n2 = 0;
     for (int i = 0; i < 9; i++) n2 += dc[i] * dc[i];
+    if (!(n2 > 4.0 * SUB_GREEN_MAX * SUB_GREEN_MAX)) return 1; /* |dE| = |dC| / 2 */
     double de = 0.5 * sqrt(n2);
-    if (!(de > SUB_GREEN_MAX)) return 1;
     double n = ceil(de / SUB_GREEN_MAX);
     return n > SUB_MAX ? SUB_MAX : (int)n;
 }

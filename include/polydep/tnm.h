@@ -53,6 +53,10 @@ struct pd_tnm_params {
     double theta0_k;
     double theta_hat_k;
     double n_temp;
+    /* Numerics, not physics: 0 (default) evaluates tan, exp, log and J^(-2/3) in the update by the fast
+     * forms of docs/tnm.md sec. 2.1 (each within a few ulp of libm on its range); 1 calls libm everywhere,
+     * the reference the fast forms are tested against. Results agree to ~1e-12 relative. */
+    int exact_functions;
 };
 
 typedef struct pd_tnm_state {
@@ -95,8 +99,16 @@ double pd_tnm_bulk_modulus_pa(const pd_tnm_params *p);
 double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9]);
 
 /* The inverse Langevin approximation used throughout (Bergstrom's, research/tnm.md sec. 3.6, max
- * relative error 0.085 %), for 0 <= y < 1 (clamped at 1 - 1e-9). */
+ * relative error 0.085 %), for 0 <= y < 1 (clamped at 1 - 1e-9), with tan by a continued fraction
+ * (docs/tnm.md sec. 2.1); _libm: the same with libm's tan. */
 double pd_tnm_inv_langevin(double y);
+double pd_tnm_inv_langevin_libm(double y);
+
+/* The fast elementary functions of the update (docs/tnm.md sec. 2.1), exposed so that tests can hold
+ * them against libm: exact = 0 the fast form, 1 the libm call it replaces.
+ *   TAN: tan x, 0 <= x <= 1.3341; EXP: e^x; LOG_NEAR1: ln x; J_M23: x^(-2/3). */
+typedef enum pd_tnm_fn { PD_TNM_FN_TAN, PD_TNM_FN_EXP, PD_TNM_FN_LOG_NEAR1, PD_TNM_FN_J_M23 } pd_tnm_fn;
+double pd_tnm_elementary(pd_tnm_fn fn, double x, int exact);
 
 /* Longitudinal wave speed sqrt((K + 4/3 G)/rho) for the stable time step, with G the current tangent
  * shear stiffness estimate at deformation f (NULL: the undeformed, initial value). */
