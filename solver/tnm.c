@@ -24,6 +24,10 @@
 #define IL_C2 1.59
 #define IL_C3 0.911249
 #define Y_MAX (1.0 - 1e-9)
+/* The return is explicit (one series step, no Newton) where C = ln(tau/(k dgamma_tr)) exceeds this:
+ * flow fraction x < 1.0e-4; with exact_functions, x < 8e-7 as before. */
+#define SMALL_C 9.2
+#define SMALL_C_EXACT 14.0
 
 /* ------------------------------------------------------------------------------------------------ */
 /* Parameter sets                                                                                   */
@@ -148,7 +152,7 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
 /* tan x for 0 <= x <= 1.3341 (= IL_C2 IL_SWITCH) by the [9/10] convergent of Lambert's continued fraction
  * tan x = x / (1 - x^2 / (3 - x^2 / (5 - ...))) (Abramowitz & Stegun 4.3.94), truncated after 19: one
  * division, truncation error 1.9e-16 relative at x = 1.3341 and smaller below; measured 4 ulp with rounding. */
-static double tan_cf(double x)
+static inline double tan_cf(double x)
 {
     double z = x * x;
     double num = 1.0 + z * (-8.0 / 57.0 + z * (7.0 / 1615.0 + z * (-4.0 / 101745.0 + z * (1.0 / 11904165.0))));
@@ -157,11 +161,11 @@ static double tan_cf(double x)
     return x * num / den;
 }
 
-static double tan_x(double x, int ex) { return ex ? tan(x) : tan_cf(x); }
+static inline double tan_x(double x, int ex) { return ex ? tan(x) : tan_cf(x); }
 
 /* exp(x): Taylor series of degree 8 where |x| < 1/64 (truncation (1/64)^9 / 9! = 4e-22 relative); the
  * flow increments of one step are mostly that small. */
-static double expx(double x, int ex)
+static inline double expx(double x, int ex)
 {
     if (ex || !(fabs(x) < 0.015625)) return exp(x);
     return 1.0 + x * (1.0 + x * (1.0 / 2 + x * (1.0 / 6 + x * (1.0 / 24 + x * (1.0 / 120 + x * (1.0 / 720 +
@@ -170,7 +174,7 @@ static double expx(double x, int ex)
 
 /* ln r for r near 1: 2 atanh(s), s = (r - 1)/(r + 1), by its series to s^9 where |r - 1| < 1/64
  * (|s| < 0.0079, truncation 2 s^11 / 11 = 1.4e-24 absolute). */
-static double log_near1(double r, int ex)
+static inline double log_near1(double r, int ex)
 {
     double u = r - 1.0;
     if (ex || !(fabs(u) < 0.015625)) return log(r);
@@ -179,7 +183,7 @@ static double log_near1(double r, int ex)
 }
 
 /* J^(-2/3) = exp(-(2/3) ln J), both by the series above where |J - 1| < 1/64 (cbrt otherwise). */
-static double jm23_of(double J, int ex)
+static inline double jm23_of(double J, int ex)
 {
     if (ex || !(fabs(J - 1.0) < 0.015625)) {
         double cr = cbrt(J);
@@ -193,7 +197,7 @@ static double jm23_of(double J, int ex)
 
 static double clamp_y(double y) { return y < 0 ? 0 : (y > Y_MAX ? Y_MAX : y); }
 
-static double linv(double y, int ex)
+static inline double linv(double y, int ex)
 {
     y = clamp_y(y);
     if (y < IL_SWITCH) return IL_C1 * tan_x(IL_C2 * y, ex) + IL_C3 * y;
@@ -216,7 +220,7 @@ double pd_tnm_elementary(pd_tnm_fn fn, double x, int exact)
 }
 
 /* Value and derivative. */
-static double linv_d(double y, double *d, int ex)
+static inline double linv_d(double y, double *d, int ex)
 {
     y = clamp_y(y);
     if (y < IL_SWITCH) {
@@ -484,7 +488,7 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
 
 /* B: isochoric principal stretches squared, B_i = exp(2 e_i) with e the deviatoric principal log
  * strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j (optional). */
-static void dev_stress_pre(const net_par *np, double J, const double B[3], double S[3], double *dS,
+static inline void dev_stress_pre(const net_par *np, double J, const double B[3], double S[3], double *dS,
                            const double *pre)
 {
     double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0, lam = sqrt(m3);
@@ -495,15 +499,14 @@ static void dev_stress_pre(const net_par *np, double J, const double B[3], doubl
     } else {
         li = linv_d(lam / np->lam_l, &dli, np->ex);
     }
-    double cj = np->mu / (J * np->linv0);
-    double c = cj * li / lam;
+    double cj = np->mu / (J * np->linv0), il = 1.0 / lam;
+    double c = cj * li * il;
     for (int i = 0; i < 3; i++) S[i] = c * (B[i] - m3);
     if (!dS) return;
-    double dc = cj * (dli / (np->lam_l * lam) - li / (lam * lam));
+    double dc = cj * il * (dli / np->lam_l - li * il), dc3 = dc * il / 3.0;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
-            dS[3 * i + j] = dc * B[j] / (3.0 * lam) * (B[i] - m3) + c * ((i == j ? 2.0 * B[i] : 0.0) -
-                                                                          (2.0 / 3.0) * B[j]);
+            dS[3 * i + j] = dc3 * B[j] * (B[i] - m3) + c * ((i == j ? 2.0 * B[i] : 0.0) - (2.0 / 3.0) * B[j]);
 }
 
 static void dev_stress(const net_par *np, double J, const double B[3], double S[3], double *dS)
@@ -525,7 +528,7 @@ static int solve3(const double m[9], const double r[3], double x[3])
 }
 
 /* Move the strain state by de: d += de, B *= exp(2 de). */
-static void move(double e[3], double B[3], const double de[3], int ex)
+static inline void move(double e[3], double B[3], const double de[3], int ex)
 {
     for (int i = 0; i < 3; i++) {
         e[i] += de[i];
@@ -554,7 +557,7 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
     *dg_out = 0.0;
     *tau_out = tau;
     if (!(tau > 1e-300) || np->ln_a == -INFINITY) return 0;
-    double N[3] = {S[0] / tau, S[1] / tau, S[2] / tau};
+    double itau = 1.0 / tau, N[3] = {S[0] * itau, S[1] * itau, S[2] * itau};
     const double ln_s = np->ln_s;
     double ln_tau = pre ? pre[2] : log(tau);
     double ln_dg_tr = np->ln_a + np->m * (ln_tau - ln_s);
@@ -566,11 +569,12 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
     /* scalar stage: tau(dg) = tau (1 - k dg / tau) =: tau u, solve m ln u - ln(1 - u) = C for
      * u in (0, 1), C = ln(tau / k) - ln dg_tr, by Newton on w = logit(u) (phi(w) concave, increasing) */
     double ln_tk = ln_tau - log(k), C = ln_tk - ln_dg_tr, dg, de[3];
-    if (C > 14.0) {
-        /* little flow, x = k dg / tau < 1e-6: ln x - m ln(1 - x) = -C gives x = e^-C (1 - m e^-C)
-         * + O(m^2 x^3); keep the linearised stress, the neglected terms are O(x^2) of tau */
-        double x = exp(-C);
-        x *= 1.0 - np->m * x;
+    if (C > (ex ? SMALL_C_EXACT : SMALL_C)) {
+        /* little flow, x = k dg / tau < 1e-4 (exact_functions: 1e-6): ln x - m ln(1 - x) = -C, i.e.
+         * x = X (1 - x)^m with X = e^-C, by Lagrange inversion x = X - m X^2 + m (3m - 1)/2 X^3 + O(m^3 X^4);
+         * keep the linearised stress and the trial direction, the neglected terms are O(x^2) of tau */
+        double x = exp(-C), mx = np->m * x;
+        x *= ex ? 1.0 - mx : 1.0 - mx * (1.0 - 0.5 * (3.0 * np->m - 1.0) * x);
         dg = x * tau / k;
         for (int i = 0; i < 3; i++) de[i] = -dg * N[i];
         move(e, B, de, ex);
@@ -605,14 +609,14 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         dev_stress(np, J, B, S, dS);
         tau = norm3(S);
         if (!(tau > 1e-300)) tau = 1e-300;
-        for (int i = 0; i < 3; i++) N[i] = S[i] / tau;
+        double it_ = 1.0 / tau, mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
+        for (int i = 0; i < 3; i++) N[i] = S[i] * it_;
         double dtau[3], jm[9], r[3];
         for (int j = 0; j < 3; j++) dtau[j] = N[0] * dS[j] + N[1] * dS[3 + j] + N[2] * dS[6 + j];
         double ln_t = ex || !(tau_ref > 1e-300) ? log(tau) : ln_ref + log_near1(tau / tau_ref, 0);
         tau_ref = tau;
         ln_ref = ln_t;
         double r2 = np->ln_a + np->m * (ln_t - ln_s) - y;
-        double it_ = 1.0 / tau, mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
         /* J = I + dg dN/de + dg N (m/tau) dtau/de = I + (dg/tau) [dS + (m - 1) N dtau] */
         for (int i = 0; i < 3; i++) {
             r[i] = -(e[i] + dg * N[i]) - dg * N[i] * r2;
@@ -721,7 +725,7 @@ double pd_tnm_bulk_modulus_pa(const pd_tnm_params *p)
 
 /* Bounds of ln x for a positive normal double x = f 2^e, f in [1/2, 1), without a log:
  * ln f <= f - 1 (within 0.19) and ln f >= -ln 2. */
-static double ln_upper(double x)
+static inline double ln_upper(double x)
 {
     uint64_t b;
     memcpy(&b, &x, sizeof b);
@@ -732,7 +736,7 @@ static double ln_upper(double x)
     return e * LN2 + (f - 1.0);
 }
 
-static double ln_lower(double x)
+static inline double ln_lower(double x)
 {
     uint64_t b;
     memcpy(&b, &x, sizeof b);
@@ -741,7 +745,7 @@ static double ln_lower(double x)
 
 /* An upper bound of ln x_up (x_up = 6 I1* dgamma / |dev b*|, the bound of the trial flow fraction) from
  * tau = c |dev b*| and m3 = I1* / 3 (all positive, normal): ln 18 + ln m3 + ln dgamma - ln |dev b*|. */
-static double ln_flow_fraction_upper(const net_par *np, double tau, double nd, double m3)
+static inline double ln_flow_fraction_upper(const net_par *np, double tau, double nd, double m3)
 {
     return np->ln_a + np->m * (ln_upper(tau) - np->ln_s) + 2.8903717578961647 + (m3 - 1.0) - ln_lower(nd);
 }
@@ -885,8 +889,8 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
                           double *tau, double *dg, double *w8_trial)
 {
     /* Fe = F Fv^-1 on the block and the hoop component */
-    double d2 = fv[0] * fv[4] - fv[1] * fv[3];
-    double i0 = fv[4] / d2, i1 = -fv[1] / d2, i3 = -fv[3] / d2, i4 = fv[0] / d2;
+    double id2 = 1.0 / (fv[0] * fv[4] - fv[1] * fv[3]);
+    double i0 = fv[4] * id2, i1 = -fv[1] * id2, i3 = -fv[3] * id2, i4 = fv[0] * id2;
     double e0 = f[0] * i0 + f[1] * i3, e1 = f[0] * i1 + f[1] * i4;
     double e3 = f[3] * i0 + f[4] * i3, e4 = f[3] * i1 + f[4] * i4;
     double e8 = f[8] / fv[8];
@@ -901,7 +905,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
         double d00 = s00 - m3, d11 = s11 - m3, d22 = s22 - m3;
         double nd = sqrt(d00 * d00 + 2.0 * s01 * s01 + d11 * d11 + d22 * d22);
         pre[0] = linv_d(lam / np->lam_l, &pre[1], np->ex);
-        double c = np->mu / (J * np->linv0) * pre[0] / lam, t = c * nd;
+        double c = np->mu * pre[0] / (J * np->linv0 * lam), t = c * nd;
         if (t > 1e-300 && nd > 1e-300 && ln_flow_fraction_upper(np, t, nd, m3) < ELASTIC_LN_X) {
             /* elastic to double precision: Fv unchanged */
             double vol = np->kap * (J - 1.0);
@@ -939,8 +943,8 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
             double m00 = 1.0 - g * n00 + h * (n00 * n00 + n01 * n01), m01 = -g * n01 + h * n01 * (n00 + n11);
             double m11 = 1.0 - g * n11 + h * (n01 * n01 + n11 * n11), m22 = 1.0 - g * n22 + h * n22 * n22;
             double a0 = m00 * e0 + m01 * e3, a1 = m00 * e1 + m01 * e4, a3 = m01 * e0 + m11 * e3, a4 = m01 * e1 + m11 * e4;
-            double da = a0 * a4 - a1 * a3;
-            double k0 = a4 / da, k1 = -a1 / da, k3 = -a3 / da, k4 = a0 / da;
+            double ida = 1.0 / (a0 * a4 - a1 * a3);
+            double k0 = a4 * ida, k1 = -a1 * ida, k3 = -a3 * ida, k4 = a0 * ida;
             fv[0] = k0 * f[0] + k1 * f[3];
             fv[1] = k0 * f[1] + k1 * f[4];
             fv[3] = k3 * f[0] + k4 * f[3];
@@ -967,8 +971,8 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     /* Fe_new = Minv Fe; Fv_new = Fe_new^-1 F */
     double n0 = m00 * e0 + m01 * e3, n1 = m00 * e1 + m01 * e4;
     double n3 = m01 * e0 + m11 * e3, n4 = m01 * e1 + m11 * e4;
-    double dn = n0 * n4 - n1 * n3;
-    double k0 = n4 / dn, k1 = -n1 / dn, k3 = -n3 / dn, k4 = n0 / dn;
+    double idn = 1.0 / (n0 * n4 - n1 * n3);
+    double k0 = n4 * idn, k1 = -n1 * idn, k3 = -n3 * idn, k4 = n0 * idn;
     fv[0] = k0 * f[0] + k1 * f[3];
     fv[1] = k0 * f[1] + k1 * f[4];
     fv[3] = k3 * f[0] + k4 * f[3];
