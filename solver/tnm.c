@@ -583,18 +583,24 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         *dg_out = dg;
         return 0;
     }
-    /* phi(w) = w - (m - 1) softplus(-w), phi' = u + m (1 - u), 1 - u = 1 / (1 + e^w); e^w is carried
-     * along (e^(w - dw) = e^w e^-dw) and softplus(-w) updated to first order in the last, < 1e-5 step
-     * (error < 1e-10 in the start of the full Newton, which removes it) */
-    double w = C < 0 ? C / np->m : C, ew = exp(w), sp = 0;
+    /* phi(w) = w - (m - 1) softplus(-w), phi' = u + m (1 - u), 1 - u = 1 / (1 + e^w); after a Newton
+     * step below 1e-3, e^w and softplus(-w) are carried along by series instead of exp and log1p */
+    double w = C < 0 ? C / np->m : C, ew = exp(w);
+    double sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
     for (int it = 0; it < 60; it++) {
         double omu = 1.0 / (1.0 + ew);
-        sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
         double phi = w - (np->m - 1.0) * sp;
         double dw = (phi - C) / ((1.0 - omu) + np->m * omu);
         w -= dw;
-        ew = ex ? exp(w) : ew * expx(-dw, 0);
-        sp += dw * omu;
+        if (ex || !(fabs(dw) < 1e-3)) {
+            ew = exp(w);
+            sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
+        } else {
+            /* softplus(-(w - dw)) by its Taylor series to dw^3 (error < dw^4 / 24 < 5e-14) */
+            double v = omu * (1.0 - omu);
+            ew *= expx(-dw, 0);
+            sp += dw * (omu + dw * (0.5 * v + dw * v * (1.0 - 2.0 * omu) / 6.0));
+        }
         if (fabs(dw) < 1e-5) break;
     }
     dg = tau / (k * (1.0 + ew));
@@ -1051,17 +1057,28 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
 
 /* Chain-stiffening factor of the tangent shear stiffness relative to the initial one: the secant factor
  * L^-1(y)/(lambda L^-1(y0)) times the normalised local log-slope of L^-1 (1 at rest, ~1/(1-y) near
- * locking). An estimate for the stable time step, not an exact tangent. */
-static double stiffening(double i1_iso, double lam_l, double linv0, int ex)
+ * locking), y = lambda / lambda_L, y0 = 1 / lambda_L. The product is L^-1'(y) / L^-1'(y0). An estimate
+ * for the stable time step, not an exact tangent. d0 = L^-1'(y0). */
+static double stiffening(double i1_iso, double lam_l, double d0, int ex)
 {
-    double lam = sqrt(i1_iso / 3.0), y = lam / lam_l, y0 = 1.0 / lam_l, d, d0;
-    double li = linv_d(y, &d, ex), li0 = linv_d(y0, &d0, ex);
-    double h = li / (lam * linv0) * ((d * y / li) / (d0 * y0 / li0));
+    double d;
+    linv_d(sqrt(i1_iso / 3.0) / lam_l, &d, ex);
+    double h = d / d0;
     return h > 1.0 ? h : 1.0;
 }
 
+static int block_form(const double a[9]) { return a[2] == 0 && a[5] == 0 && a[6] == 0 && a[7] == 0; }
+
+/* I1* of the elastic part F Fv^-1 of a network (the axisymmetric block form in 2x2 + hoop). */
 static double net_i1(const double f[9], const double fv[9], int ex)
 {
+    if (block_form(f) && block_form(fv)) {
+        double id2 = 1.0 / (fv[0] * fv[4] - fv[1] * fv[3]);
+        double e0 = (f[0] * fv[4] - f[1] * fv[3]) * id2, e1 = (f[1] * fv[0] - f[0] * fv[1]) * id2;
+        double e3 = (f[3] * fv[4] - f[4] * fv[3]) * id2, e4 = (f[4] * fv[0] - f[3] * fv[1]) * id2;
+        double e8 = f[8] / fv[8];
+        return jm23_of((e0 * e4 - e1 * e3) * e8, ex) * (e0 * e0 + e1 * e1 + e3 * e3 + e4 * e4 + e8 * e8);
+    }
     double fvi[9], fe[9], be[9];
     inv3(fv, det3(fv), fvi);
     mul3(f, fvi, fe);
@@ -1079,12 +1096,13 @@ double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, cons
         g = pd_tnm_shear_modulus_pa(p);
     } else {
         int ex = p->exact_functions != 0;
-        double lam_l = p->lambda_lock, linv0 = linv(1.0 / lam_l, ex), b[9];
-        aat3(f, b);
-        double ic = jm23_of(det3(f), ex) * (b[0] + b[4] + b[8]);
-        g = ft * (p->mu_a_pa * stiffening(net_i1(f, s->fv_a, ex), lam_l, linv0, ex) +
-                  s->mu_b_pa * stiffening(net_i1(f, s->fv_b, ex), lam_l, linv0, ex) +
-                  p->mu_c_pa * stiffening(ic, lam_l, linv0, ex));
+        double lam_l = p->lambda_lock, d0;
+        linv_d(1.0 / lam_l, &d0, ex);
+        double ic = jm23_of(det3(f), ex) * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2] + f[3] * f[3] + f[4] * f[4] +
+                                             f[5] * f[5] + f[6] * f[6] + f[7] * f[7] + f[8] * f[8]);
+        g = ft * (p->mu_a_pa * stiffening(net_i1(f, s->fv_a, ex), lam_l, d0, ex) +
+                  s->mu_b_pa * stiffening(net_i1(f, s->fv_b, ex), lam_l, d0, ex) +
+                  p->mu_c_pa * stiffening(ic, lam_l, d0, ex));
     }
     return sqrt((K + 4.0 / 3.0 * g) / density_kg_m3);
 }
