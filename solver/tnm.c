@@ -101,7 +101,10 @@ void pd_tnm_params_pa6_provisional(pd_tnm_params *p)
     p->q = 0.0;
 }
 
-static int bad(double x) { return !isfinite(x); }
+static int bad(double x)
+{
+    return !isfinite(x);
+}
 
 pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
 {
@@ -111,13 +114,20 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
         double lo;
         int strict; /* 1: v > lo, 0: v >= lo */
     } f[] = {
-        {"mu_a_pa", p->mu_a_pa, 0, 0},           {"lambda_lock", p->lambda_lock, 1, 1},
-        {"kappa_pa", p->kappa_pa, 0, 1},         {"tau_hat_a_pa", p->tau_hat_a_pa, 0, 1},
-        {"a_pressure", p->a_pressure, 0, 0},     {"m_a", p->m_a, 0, 1},
-        {"mu_bi_pa", p->mu_bi_pa, 0, 0},         {"mu_bf_pa", p->mu_bf_pa, 0, 0},
-        {"beta", p->beta, 0, 0},                 {"tau_hat_b_pa", p->tau_hat_b_pa, 0, 1},
-        {"m_b", p->m_b, 0, 1},                   {"mu_c_pa", p->mu_c_pa, 0, 0},
-        {"q", p->q, 0, 0},                       {"gamma_dot0_per_s", p->gamma_dot0_per_s, 0, 1},
+        {"mu_a_pa", p->mu_a_pa, 0, 0},
+        {"lambda_lock", p->lambda_lock, 1, 1},
+        {"kappa_pa", p->kappa_pa, 0, 1},
+        {"tau_hat_a_pa", p->tau_hat_a_pa, 0, 1},
+        {"a_pressure", p->a_pressure, 0, 0},
+        {"m_a", p->m_a, 0, 1},
+        {"mu_bi_pa", p->mu_bi_pa, 0, 0},
+        {"mu_bf_pa", p->mu_bf_pa, 0, 0},
+        {"beta", p->beta, 0, 0},
+        {"tau_hat_b_pa", p->tau_hat_b_pa, 0, 1},
+        {"m_b", p->m_b, 0, 1},
+        {"mu_c_pa", p->mu_c_pa, 0, 0},
+        {"q", p->q, 0, 0},
+        {"gamma_dot0_per_s", p->gamma_dot0_per_s, 0, 1},
     };
     for (size_t i = 0; i < sizeof f / sizeof f[0]; i++) {
         if (bad(f[i].v)) return pd_fail(err, PD_EINVAL, "TNM parameter %s is not finite", f[i].name);
@@ -126,8 +136,8 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
                            f[i].strict ? ">" : ">=", f[i].lo, f[i].v);
     }
     if (p->mu_bf_pa > p->mu_bi_pa)
-        return pd_fail(err, PD_EINVAL, "TNM parameter mu_bf_pa (%g) must not exceed mu_bi_pa (%g)",
-                       p->mu_bf_pa, p->mu_bi_pa);
+        return pd_fail(err, PD_EINVAL, "TNM parameter mu_bf_pa (%g) must not exceed mu_bi_pa (%g)", p->mu_bf_pa,
+                       p->mu_bi_pa);
     if (p->mu_a_pa + p->mu_bi_pa + p->mu_c_pa <= 0)
         return pd_fail(err, PD_EINVAL, "TNM parameters: mu_a_pa + mu_bi_pa + mu_c_pa must be > 0");
     if (p->kappa_mode != PD_TNM_KAPPA_PER_NETWORK && p->kappa_mode != PD_TNM_KAPPA_PAPER &&
@@ -156,20 +166,27 @@ static inline double tan_cf(double x)
 {
     double z = x * x;
     double num = 1.0 + z * (-8.0 / 57.0 + z * (7.0 / 1615.0 + z * (-4.0 / 101745.0 + z * (1.0 / 11904165.0))));
-    double den = 1.0 + z * (-9.0 / 19.0 + z * (28.0 / 969.0 + z * (-7.0 / 14535.0 + z * (1.0 / 440895.0 +
-                                                                                       z * (-1.0 / 654729075.0)))));
+    double den =
+        1.0 +
+        z * (-9.0 / 19.0 + z * (28.0 / 969.0 + z * (-7.0 / 14535.0 + z * (1.0 / 440895.0 + z * (-1.0 / 654729075.0)))));
     return x * num / den;
 }
 
-static inline double tan_x(double x, int ex) { return ex ? tan(x) : tan_cf(x); }
+static inline double tan_x(double x, int ex)
+{
+    return ex ? tan(x) : tan_cf(x);
+}
 
 /* exp(x): Taylor series of degree 8 where |x| < 1/64 (truncation (1/64)^9 / 9! = 4e-22 relative); the
  * flow increments of one step are mostly that small. */
 static inline double expx(double x, int ex)
 {
     if (ex || !(fabs(x) < 0.015625)) return exp(x);
-    return 1.0 + x * (1.0 + x * (1.0 / 2 + x * (1.0 / 6 + x * (1.0 / 24 + x * (1.0 / 120 + x * (1.0 / 720 +
-           x * (1.0 / 5040 + x * (1.0 / 40320))))))));
+    return 1.0 +
+           x * (1.0 +
+                x * (1.0 / 2 +
+                     x * (1.0 / 6 +
+                          x * (1.0 / 24 + x * (1.0 / 120 + x * (1.0 / 720 + x * (1.0 / 5040 + x * (1.0 / 40320))))))));
 }
 
 /* ln r for r near 1: 2 atanh(s), s = (r - 1)/(r + 1), by its series to s^9 where |r - 1| < 1/64
@@ -195,7 +212,10 @@ static inline double jm23_of(double J, int ex)
 /* ------------------------------------------------------------------------------------------------ */
 /* Inverse Langevin (tnm.md sec. 3.6, Bergström's approximation from S1 Chap05.py).                  */
 
-static double clamp_y(double y) { return y < 0 ? 0 : (y > Y_MAX ? Y_MAX : y); }
+static double clamp_y(double y)
+{
+    return y < 0 ? 0 : (y > Y_MAX ? Y_MAX : y);
+}
 
 static inline double linv(double y, int ex)
 {
@@ -204,17 +224,27 @@ static inline double linv(double y, int ex)
     return 1.0 / (1.0 - y);
 }
 
-double pd_tnm_inv_langevin(double y) { return linv(y, 0); }
+double pd_tnm_inv_langevin(double y)
+{
+    return linv(y, 0);
+}
 
-double pd_tnm_inv_langevin_libm(double y) { return linv(y, 1); }
+double pd_tnm_inv_langevin_libm(double y)
+{
+    return linv(y, 1);
+}
 
 double pd_tnm_elementary(pd_tnm_fn fn, double x, int exact)
 {
     switch (fn) {
-    case PD_TNM_FN_TAN: return tan_x(x, exact);
-    case PD_TNM_FN_EXP: return expx(x, exact);
-    case PD_TNM_FN_LOG_NEAR1: return log_near1(x, exact);
-    case PD_TNM_FN_J_M23: return jm23_of(x, exact);
+    case PD_TNM_FN_TAN:
+        return tan_x(x, exact);
+    case PD_TNM_FN_EXP:
+        return expx(x, exact);
+    case PD_TNM_FN_LOG_NEAR1:
+        return log_near1(x, exact);
+    case PD_TNM_FN_J_M23:
+        return jm23_of(x, exact);
     }
     return NAN;
 }
@@ -257,8 +287,7 @@ static double w8_hat(double lam, double lam_l, double linv0, int ex)
 
 static double det3(const double a[9])
 {
-    return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) +
-           a[2] * (a[3] * a[7] - a[4] * a[6]);
+    return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) + a[2] * (a[3] * a[7] - a[4] * a[6]);
 }
 
 static void inv3(const double a[9], double det, double r[9])
@@ -299,7 +328,8 @@ static void eig_sym3(const double a_in[9], double w[3], double v[9])
 {
     double a[9];
     memcpy(a, a_in, sizeof a);
-    for (int i = 0; i < 9; i++) v[i] = (i % 4 == 0) ? 1.0 : 0.0;
+    for (int i = 0; i < 9; i++)
+        v[i] = (i % 4 == 0) ? 1.0 : 0.0;
     for (int sweep = 0; sweep < 30; sweep++) {
         double off = a[1] * a[1] + a[2] * a[2] + a[5] * a[5];
         double dia = a[0] * a[0] + a[4] * a[4] + a[8] * a[8];
@@ -376,9 +406,9 @@ typedef struct step_const {
     double f_theta, g_theta;
     double ln_rate; /* ln(dt gamma_dot0 g_theta), -INFINITY when dt = 0 */
     double kap_a, kap_b, kap_c;
-    double linv0;   /* L^-1(1 / lambda_L) */
-    double g0;      /* integral of L^-1 from 0 to 1 / lambda_L */
-    double jm23;    /* J^(-2/3) of the step */
+    double linv0; /* L^-1(1 / lambda_L) */
+    double g0;    /* integral of L^-1 from 0 to 1 / lambda_L */
+    double jm23;  /* J^(-2/3) of the step */
     int ex;
 } step_const;
 
@@ -466,8 +496,8 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
     c->jm23 = jm23_of(J, ex);
 }
 
-static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, double kap, double tau_hat,
-                      double m, double J, net_par *np)
+static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, double kap, double tau_hat, double m,
+                      double J, net_par *np)
 {
     np->mu = mu * c->f_theta;
     np->kap = kap;
@@ -489,7 +519,7 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
 /* B: isochoric principal stretches squared, B_i = exp(2 e_i) with e the deviatoric principal log
  * strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j (optional). */
 static inline void dev_stress_pre(const net_par *np, double J, const double B[3], double S[3], double *dS,
-                           const double *pre)
+                                  const double *pre)
 {
     double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0, lam = sqrt(m3);
     double dli, li;
@@ -501,7 +531,8 @@ static inline void dev_stress_pre(const net_par *np, double J, const double B[3]
     }
     double cj = np->mu / (J * np->linv0), il = 1.0 / lam;
     double c = cj * li * il;
-    for (int i = 0; i < 3; i++) S[i] = c * (B[i] - m3);
+    for (int i = 0; i < 3; i++)
+        S[i] = c * (B[i] - m3);
     if (!dS) return;
     double dc = cj * il * (dli / np->lam_l - li * il), dc3 = dc * il / 3.0;
     for (int i = 0; i < 3; i++)
@@ -514,7 +545,10 @@ static void dev_stress(const net_par *np, double J, const double B[3], double S[
     dev_stress_pre(np, J, B, S, dS, NULL);
 }
 
-static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+static double norm3(const double v[3])
+{
+    return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
 
 /* Solve the 3x3 system m x = r by Cramer's rule. */
 static int solve3(const double m[9], const double r[3], double x[3])
@@ -523,7 +557,8 @@ static int solve3(const double m[9], const double r[3], double x[3])
     if (!(fabs(d) > 0) || !isfinite(d)) return -1;
     double inv[9];
     inv3(m, d, inv);
-    for (int i = 0; i < 3; i++) x[i] = inv[3 * i] * r[0] + inv[3 * i + 1] * r[1] + inv[3 * i + 2] * r[2];
+    for (int i = 0; i < 3; i++)
+        x[i] = inv[3 * i] * r[0] + inv[3 * i + 1] * r[1] + inv[3 * i + 2] * r[2];
     return 0;
 }
 
@@ -538,15 +573,16 @@ static inline void move(double e[3], double B[3], const double de[3], int ex)
 
 static void lin_stress(double S[3], const double dS[9], const double de[3])
 {
-    for (int i = 0; i < 3; i++) S[i] += dS[3 * i] * de[0] + dS[3 * i + 1] * de[1] + dS[3 * i + 2] * de[2];
+    for (int i = 0; i < 3; i++)
+        S[i] += dS[3 * i] * de[0] + dS[3 * i + 1] * de[1] + dS[3 * i + 2] * de[2];
 }
 
 /* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
  * trial stretches squared; pre (optional): L^-1 and its derivative at the trial chain stretch and ln tau_tr.
  * Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), B = exp(2 e), S (deviatoric stress at e),
  * tau, dgamma. Returns 0, or -1 if Newton failed. */
-static int net_return(const net_par *np, double J, const double btr[3], const double *pre, double e[3],
-                      double B[3], double S[3], double *tau_out, double *dg_out)
+static int net_return(const net_par *np, double J, const double btr[3], const double *pre, double e[3], double B[3],
+                      double S[3], double *tau_out, double *dg_out)
 {
     const int ex = np->ex;
     double dS[9];
@@ -564,7 +600,8 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
     /* stiffness along N, linearised at the trial state */
     double k = 0;
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) k += N[i] * dS[3 * i + j] * N[j];
+        for (int j = 0; j < 3; j++)
+            k += N[i] * dS[3 * i + j] * N[j];
     if (!(k > 0)) k = 2.0 * np->mu;
     /* scalar stage: tau(dg) = tau (1 - k dg / tau) =: tau u, solve m ln u - ln(1 - u) = C for
      * u in (0, 1), C = ln(tau / k) - ln dg_tr, by Newton on w = logit(u) (phi(w) concave, increasing) */
@@ -576,7 +613,8 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         double x = exp(-C), mx = np->m * x;
         x *= ex ? 1.0 - mx : 1.0 - mx * (1.0 - 0.5 * (3.0 * np->m - 1.0) * x);
         dg = x * tau / k;
-        for (int i = 0; i < 3; i++) de[i] = -dg * N[i];
+        for (int i = 0; i < 3; i++)
+            de[i] = -dg * N[i];
         move(e, B, de, ex);
         lin_stress(S, dS, de);
         *tau_out = norm3(S);
@@ -604,7 +642,8 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         if (fabs(dw) < 1e-5) break;
     }
     dg = tau / (k * (1.0 + ew));
-    for (int i = 0; i < 3; i++) de[i] = -dg * N[i];
+    for (int i = 0; i < 3; i++)
+        de[i] = -dg * N[i];
     move(e, B, de, ex);
     /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y.
      * ln dg = ln(tau/k) - softplus(w) = ln(tau/k) - w - softplus(-w); the linearised stress after the
@@ -616,9 +655,11 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         tau = norm3(S);
         if (!(tau > 1e-300)) tau = 1e-300;
         double it_ = 1.0 / tau, mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
-        for (int i = 0; i < 3; i++) N[i] = S[i] * it_;
+        for (int i = 0; i < 3; i++)
+            N[i] = S[i] * it_;
         double dtau[3], jm[9], r[3];
-        for (int j = 0; j < 3; j++) dtau[j] = N[0] * dS[j] + N[1] * dS[3 + j] + N[2] * dS[6 + j];
+        for (int j = 0; j < 3; j++)
+            dtau[j] = N[0] * dS[j] + N[1] * dS[3 + j] + N[2] * dS[6 + j];
         double ln_t = ex || !(tau_ref > 1e-300) ? log(tau) : ln_ref + log_near1(tau / tau_ref, 0);
         tau_ref = tau;
         ln_ref = ln_t;
@@ -627,7 +668,8 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
         for (int i = 0; i < 3; i++) {
             r[i] = -(e[i] + dg * N[i]) - dg * N[i] * r2;
             double mn = m1 * N[i];
-            for (int j = 0; j < 3; j++) jm[3 * i + j] = g1 * (dS[3 * i + j] + mn * dtau[j]);
+            for (int j = 0; j < 3; j++)
+                jm[3 * i + j] = g1 * (dS[3 * i + j] + mn * dtau[j]);
             jm[4 * i] += 1.0;
         }
         if (solve3(jm, r, de)) return -1;
@@ -657,22 +699,24 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
 /* From the eigenvalues beta_i of the trial b^e: the isochoric B_tr = J_e^(-2/3) beta, J_e = J (det Fv = 1). */
 static void iso_b(const double beta[3], double jm23, double btr[3])
 {
-    for (int i = 0; i < 3; i++) btr[i] = beta[i] * jm23;
+    for (int i = 0; i < 3; i++)
+        btr[i] = beta[i] * jm23;
 }
 
 /* exp-map factors exp(d_i), d = e - e_tr made exactly trace-free so det Fv is preserved. */
 static void flow_factors(const double d[3], double x[3], int ex)
 {
     double m = (d[0] + d[1] + d[2]) / 3.0;
-    for (int i = 0; i < 3; i++) x[i] = expx(d[i] - m, ex);
+    for (int i = 0; i < 3; i++)
+        x[i] = expx(d[i] - m, ex);
 }
 
 /* Network C stress (sec. 1.3) from b = F F^T, full 3x3. */
-static void stress_c(const pd_tnm_params *p, const step_const *c, double J, const double b[9],
-                     double sig[9])
+static void stress_c(const pd_tnm_params *p, const step_const *c, double J, const double b[9], double sig[9])
 {
     double jm23 = c->jm23, bs[9], bb[9];
-    for (int i = 0; i < 9; i++) bs[i] = jm23 * b[i];
+    for (int i = 0; i < 9; i++)
+        bs[i] = jm23 * b[i];
     mul3(bs, bs, bb);
     double i1 = bs[0] + bs[4] + bs[8], trbb = bb[0] + bb[4] + bb[8];
     double i2 = 0.5 * (i1 * i1 - trbb), lam = sqrt(i1 / 3.0);
@@ -682,8 +726,7 @@ static void stress_c(const pd_tnm_params *p, const step_const *c, double J, cons
     double vol = c->kap_c * (J - 1.0);
     for (int i = 0; i < 9; i++) {
         double del = (i % 4 == 0) ? 1.0 : 0.0;
-        sig[i] = c8 * (bs[i] - i1 / 3.0 * del) + cq * (i1 * bs[i] - bb[i] - (2.0 / 3.0) * i2 * del) +
-                 vol * del;
+        sig[i] = c8 * (bs[i] - i1 / 3.0 * del) + cq * (i1 * bs[i] - bb[i] - (2.0 / 3.0) * i2 * del) + vol * del;
     }
 }
 
@@ -701,7 +744,8 @@ static double softening_release(const pd_tnm_params *p, const step_const *c, dou
 void pd_tnm_state_init(const pd_tnm_params *p, pd_tnm_state *s)
 {
     memset(s, 0, sizeof *s);
-    for (int i = 0; i < 9; i += 4) s->fv_a[i] = s->fv_b[i] = s->f_prev[i] = 1.0;
+    for (int i = 0; i < 9; i += 4)
+        s->fv_a[i] = s->fv_b[i] = s->f_prev[i] = 1.0;
     s->mu_b_pa = p->mu_bi_pa;
     s->dissipated_j_m3 = 0.0;
 }
@@ -767,7 +811,8 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
 {
     if (np->ln_a == -INFINITY) return 0;
     double jm23 = np->jm23, bs[9];
-    for (int i = 0; i < 9; i++) bs[i] = jm23 * be[i];
+    for (int i = 0; i < 9; i++)
+        bs[i] = jm23 * be[i];
     double i1 = bs[0] + bs[4] + bs[8], m3 = i1 / 3.0, lam = sqrt(m3);
     double dev[9];
     memcpy(dev, bs, sizeof dev);
@@ -775,7 +820,8 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
     dev[4] -= m3;
     dev[8] -= m3;
     double nd2 = 0;
-    for (int i = 0; i < 9; i++) nd2 += dev[i] * dev[i];
+    for (int i = 0; i < 9; i++)
+        nd2 += dev[i] * dev[i];
     double nd = sqrt(nd2);
     double c = np->mu / (J * np->linv0) * linv(lam / np->lam_l, np->ex) / lam;
     double tau = c * nd;
@@ -783,7 +829,8 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
     if (nd > 1e-300 && ln_flow_fraction_upper(np, tau, nd, m3) < ELASTIC_LN_X) {
         /* elastic to double precision: Fv unchanged */
         double vol = np->kap * (J - 1.0);
-        for (int i = 0; i < 9; i++) sig[i] = c * dev[i] + ((i % 4 == 0) ? vol : 0.0);
+        for (int i = 0; i < 9; i++)
+            sig[i] = c * dev[i] + ((i % 4 == 0) ? vol : 0.0);
         *tau_out = tau;
         *dg_out = 0.0;
         *lam_out = lam;
@@ -794,7 +841,8 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
     if (!(ln_dg < FAST_LN_DG_MAX)) return 0;
     double dg = exp(ln_dg), in = 1.0 / nd, n[9], nb[9], n2[9];
     if (!(6.0 * i1 * dg < FAST_X * nd)) return 0;
-    for (int i = 0; i < 9; i++) n[i] = dev[i] * in;
+    for (int i = 0; i < 9; i++)
+        n[i] = dev[i] * in;
     mul3(n, bs, nb);
     mul3(n, n, n2);
     double vol = np->kap * (J - 1.0), tr = nb[0] + nb[4] + nb[8];
@@ -803,12 +851,15 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
         sig[i] = c * (dev[i] - 2.0 * dg * (nb[i] - tr / 3.0 * del)) + vol * del;
     }
     /* the deviatoric stress after the flow, for the dissipation J dgamma tau */
-    *tau_out = tau * (1.0 - 2.0 * dg * (nb[0] * n[0] + nb[1] * n[1] + nb[2] * n[2] + nb[3] * n[3] + nb[4] * n[4] +
-                                         nb[5] * n[5] + nb[6] * n[6] + nb[7] * n[7] + nb[8] * n[8]) / nd);
+    *tau_out = tau * (1.0 - 2.0 * dg *
+                                (nb[0] * n[0] + nb[1] * n[1] + nb[2] * n[2] + nb[3] * n[3] + nb[4] * n[4] +
+                                 nb[5] * n[5] + nb[6] * n[6] + nb[7] * n[7] + nb[8] * n[8]) /
+                                nd);
     *dg_out = dg;
     *lam_out = lam;
     double minv[9], fen[9], feni[9];
-    for (int i = 0; i < 9; i++) minv[i] = ((i % 4 == 0) ? 1.0 : 0.0) - dg * n[i] + 0.5 * dg * dg * n2[i];
+    for (int i = 0; i < 9; i++)
+        minv[i] = ((i % 4 == 0) ? 1.0 : 0.0) - dg * n[i] + 0.5 * dg * dg * n2[i];
     mul3(minv, fe, fen);
     inv3(fen, det3(fen), feni);
     mul3(feni, f, fv);
@@ -816,8 +867,8 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
 }
 
 /* One network, full 3x3: trial, eigen-decomposition, return, stress and Fv update. */
-static int net_update3(const net_par *np, const double f[9], double J, double fv[9], double sig[9],
-                       double *tau, double *dg, double *w8_trial)
+static int net_update3(const net_par *np, const double f[9], double J, double fv[9], double sig[9], double *tau,
+                       double *dg, double *w8_trial)
 {
     double fvi[9], fe[9], be[9], beta[3], v[9], btr[3], e[3], B[3], S[3], x[3];
     inv3(fv, det3(fv), fvi);
@@ -863,8 +914,7 @@ static pd_status check_f(const double f[9], double dt_s, double J)
     return PD_OK;
 }
 
-static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
-                       double sigma_pa[9])
+static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9])
 {
     double J = det3(f);
     if (check_f(f, dt_s, J)) return PD_ENUMERIC;
@@ -881,7 +931,8 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
     if (net_update3(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
     aat3(f, b);
     stress_c(p, &c, J, b, sc);
-    for (int i = 0; i < 9; i++) sigma_pa[i] = sa[i] + sb[i] + sc[i];
+    for (int i = 0; i < 9; i++)
+        sigma_pa[i] = sa[i] + sb[i] + sc[i];
     /* T9: D = J (dg_A tau_A + dg_B tau_B) + psi_hat_B (mu_B,n - mu_B,n+1) >= 0 */
     n->dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, mu_b0 - n->mu_b_pa);
     for (int i = 0; i < 9; i++)
@@ -891,8 +942,8 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
 
 /* ---- axisymmetric block form: (r, z) block [0 1; 3 4] and hoop 8 ---- */
 
-static int net_update_axi(const net_par *np, const double f[9], double J, double fv[9], double sig[9],
-                          double *tau, double *dg, double *w8_trial)
+static int net_update_axi(const net_par *np, const double f[9], double J, double fv[9], double sig[9], double *tau,
+                          double *dg, double *w8_trial)
 {
     /* Fe = F Fv^-1 on the block and the hoop component */
     double id2 = 1.0 / (fv[0] * fv[4] - fv[1] * fv[3]);
@@ -948,7 +999,8 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
             double h = 0.5 * g * g;
             double m00 = 1.0 - g * n00 + h * (n00 * n00 + n01 * n01), m01 = -g * n01 + h * n01 * (n00 + n11);
             double m11 = 1.0 - g * n11 + h * (n01 * n01 + n11 * n11), m22 = 1.0 - g * n22 + h * n22 * n22;
-            double a0 = m00 * e0 + m01 * e3, a1 = m00 * e1 + m01 * e4, a3 = m01 * e0 + m11 * e3, a4 = m01 * e1 + m11 * e4;
+            double a0 = m00 * e0 + m01 * e3, a1 = m00 * e1 + m01 * e4, a3 = m01 * e0 + m11 * e3,
+                   a4 = m01 * e1 + m11 * e4;
             double ida = 1.0 / (a0 * a4 - a1 * a3);
             double k0 = a4 * ida, k1 = -a1 * ida, k3 = -a3 * ida, k4 = a0 * ida;
             fv[0] = k0 * f[0] + k1 * f[3];
@@ -987,8 +1039,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     return 0;
 }
 
-static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
-                          double sigma_pa[9])
+static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9])
 {
     double J = (f[0] * f[4] - f[1] * f[3]) * f[8];
     if (check_f(f, dt_s, J)) return PD_ENUMERIC;
@@ -1024,8 +1075,7 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
 }
 
 /* Elastic energy of network N from its Fv (per unit reference volume; volumetric part added by caller). */
-static double net_energy(const pd_tnm_params *p, double mu, const double f[9], const double fv[9],
-                         double linv0, int ex)
+static double net_energy(const pd_tnm_params *p, double mu, const double f[9], const double fv[9], double linv0, int ex)
 {
     double fvi[9], fe[9], be[9];
     inv3(fv, det3(fv), fvi);
@@ -1045,7 +1095,8 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
     double wb = net_energy(p, s->mu_b_pa * c.f_theta, f, s->fv_b, c.linv0, c.ex);
     aat3(f, b);
     double jm23 = pow(J, -2.0 / 3.0);
-    for (int i = 0; i < 9; i++) b[i] *= jm23;
+    for (int i = 0; i < 9; i++)
+        b[i] *= jm23;
     mul3(b, b, bb);
     double i1 = b[0] + b[4] + b[8], i2 = 0.5 * (i1 * i1 - (bb[0] + bb[4] + bb[8]));
     double muc = p->mu_c_pa * c.f_theta / (1.0 + p->q);
@@ -1067,7 +1118,10 @@ static double stiffening(double i1_iso, double lam_l, double d0, int ex)
     return h > 1.0 ? h : 1.0;
 }
 
-static int block_form(const double a[9]) { return a[2] == 0 && a[5] == 0 && a[6] == 0 && a[7] == 0; }
+static int block_form(const double a[9])
+{
+    return a[2] == 0 && a[5] == 0 && a[6] == 0 && a[7] == 0;
+}
 
 /* I1* of the elastic part F Fv^-1 of a network (the axisymmetric block form in 2x2 + hoop). */
 static double net_i1(const double f[9], const double fv[9], int ex)
@@ -1086,8 +1140,7 @@ static double net_i1(const double f[9], const double fv[9], int ex)
     return jm23_of(det3(fe), ex) * (be[0] + be[4] + be[8]);
 }
 
-double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9],
-                             double density_kg_m3)
+double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9], double density_kg_m3)
 {
     double K = pd_tnm_bulk_modulus_pa(p), g;
     double ft, gt;
@@ -1099,7 +1152,7 @@ double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, cons
         double lam_l = p->lambda_lock, d0;
         linv_d(1.0 / lam_l, &d0, ex);
         double ic = jm23_of(det3(f), ex) * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2] + f[3] * f[3] + f[4] * f[4] +
-                                             f[5] * f[5] + f[6] * f[6] + f[7] * f[7] + f[8] * f[8]);
+                                            f[5] * f[5] + f[6] * f[6] + f[7] * f[7] + f[8] * f[8]);
         g = ft * (p->mu_a_pa * stiffening(net_i1(f, s->fv_a, ex), lam_l, d0, ex) +
                   s->mu_b_pa * stiffening(net_i1(f, s->fv_b, ex), lam_l, d0, ex) +
                   p->mu_c_pa * stiffening(ic, lam_l, d0, ex));
@@ -1117,7 +1170,8 @@ double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, cons
 static int n_sub(const double dc[9])
 {
     double n2 = 0;
-    for (int i = 0; i < 9; i++) n2 += dc[i] * dc[i];
+    for (int i = 0; i < 9; i++)
+        n2 += dc[i] * dc[i];
     if (!(n2 > 4.0 * SUB_GREEN_MAX * SUB_GREEN_MAX)) return 1; /* |dE| = |dC| / 2 */
     double de = 0.5 * sqrt(n2);
     double n = ceil(de / SUB_GREEN_MAX);
@@ -1139,11 +1193,12 @@ static void sym_fn3(const double a[9], double (*fn)(double), double r[9])
 {
     double lam[3], v[9];
     eig_sym3(a, lam, v);
-    for (int m = 0; m < 3; m++) lam[m] = fn(lam[m]);
+    for (int m = 0; m < 3; m++)
+        lam[m] = fn(lam[m]);
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
-            r[3 * i + j] =
-                lam[0] * v[3 * i] * v[3 * j] + lam[1] * v[3 * i + 1] * v[3 * j + 1] + lam[2] * v[3 * i + 2] * v[3 * j + 2];
+            r[3 * i + j] = lam[0] * v[3 * i] * v[3 * j] + lam[1] * v[3 * i + 1] * v[3 * j + 1] +
+                           lam[2] * v[3 * i + 2] * v[3 * j + 2];
 }
 
 static void sym_fn2(double a, double b, double d, double (*fn)(double), double *ra, double *rb, double *rd)
@@ -1157,7 +1212,10 @@ static void sym_fn2(double a, double b, double d, double (*fn)(double), double *
     *rb = (l1 - l2) * cs * sn;
 }
 
-static double half_exp(double x) { return exp(0.5 * x); }
+static double half_exp(double x)
+{
+    return exp(0.5 * x);
+}
 
 /* n sub-steps from the state's f_prev to f, full 3x3. */
 static pd_status substeps3(const pd_tnm_params *p, const double f[9], double dt_s, const double c0[9],
@@ -1169,7 +1227,8 @@ static pd_status substeps3(const pd_tnm_params *p, const double f[9], double dt_
         sym_fn3(c1, log, l1);
         for (int k = 1; k < n; k++) {
             double lk[9], u[9], sig[9];
-            for (int i = 0; i < 9; i++) lk[i] = l0[i] + (double)k / n * (l1[i] - l0[i]);
+            for (int i = 0; i < 9; i++)
+                lk[i] = l0[i] + (double)k / n * (l1[i] - l0[i]);
             sym_fn3(lk, half_exp, u);
             if (step3(p, u, dt_s / n, w, sig)) return PD_ENUMERIC;
         }
@@ -1203,12 +1262,13 @@ static pd_status update_common(const pd_tnm_params *p, const double f[9], double
                                double sigma_pa[9], int axi, const double c0[9], const double c1[9])
 {
     double dc[9];
-    for (int i = 0; i < 9; i++) dc[i] = c1[i] - c0[i];
+    for (int i = 0; i < 9; i++)
+        dc[i] = c1[i] - c0[i];
     int n = isfinite(dc[0] + dc[1] + dc[2] + dc[4] + dc[5] + dc[8]) ? n_sub(dc) : 1;
     for (;;) {
         pd_tnm_state w = *s;
-        pd_status rc = axi ? substeps_axi(p, f, dt_s, c0, c1, n, &w, sigma_pa)
-                           : substeps3(p, f, dt_s, c0, c1, n, &w, sigma_pa);
+        pd_status rc =
+            axi ? substeps_axi(p, f, dt_s, c0, c1, n, &w, sigma_pa) : substeps3(p, f, dt_s, c0, c1, n, &w, sigma_pa);
         if (rc == PD_OK) {
             memcpy(w.f_prev, f, sizeof w.f_prev);
             *s = w;
@@ -1222,8 +1282,7 @@ static pd_status update_common(const pd_tnm_params *p, const double f[9], double
 /* The update depends on F only through C (isotropy, zero plastic spin), so an intermediate sub-step
  * may use U = exp(L/2) with L = ln C interpolated linearly (constant log-strain rate on coaxial paths):
  * objective for any rotation between the steps. */
-pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
-                        double sigma_pa[9])
+pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9])
 {
     if (check_f(f, dt_s, det3(f))) return PD_ENUMERIC;
     double c0[9], c1[9];
@@ -1232,8 +1291,7 @@ pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, 
     return update_common(p, f, dt_s, s, sigma_pa, 0, c0, c1);
 }
 
-pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
-                            double sigma_pa[9])
+pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9])
 {
     if (check_f(f, dt_s, (f[0] * f[4] - f[1] * f[3]) * f[8])) return PD_ENUMERIC;
     const double *g = s->f_prev;

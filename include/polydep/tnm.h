@@ -72,8 +72,7 @@ typedef struct pd_tnm_state {
 void pd_tnm_state_init(const pd_tnm_params *p, pd_tnm_state *s);
 
 /* Full 3x3 kinematics (rotations included). */
-pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
-                        double sigma_pa[9]);
+pd_status pd_tnm_update(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9]);
 
 /* Axisymmetric block form (see the contract above). */
 pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s,
@@ -112,7 +111,6 @@ double pd_tnm_elementary(pd_tnm_fn fn, double x, int exact);
 
 /* Longitudinal wave speed sqrt((K + 4/3 G)/rho) for the stable time step, with G the current tangent
  * shear stiffness estimate at deformation f (NULL: the undeformed, initial value). */
-double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9],
-                             double density_kg_m3);
+double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9], double density_kg_m3);
 
 #endif
