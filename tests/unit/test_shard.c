@@ -1,4 +1,4 @@
-/* test_shard.c — merging shard databases (server/shard.c) with rows written through the cache module:
+/* test_shard.c — merging shard databases (core/shard.c) with rows written through the cache module:
  * N shards give the rows of one database, merging twice changes nothing, shards of another solver or
  * material version are refused without writing anything, a differing stored result is kept. The end-to-end
  * test with the real solver is deploy.map_shards_merge_to_one_run (tests/api/test_map.c). */
@@ -120,8 +120,8 @@ static void merge_rules(pd_test_ctx *t, const char *dir)
 
     /* Again: nothing new. */
     rc = pd_shard_merge(c, paths, 3, PD_SOLVER_MODEL_VERSION, versions, NULL, &st, &err);
-    PD_EXPECT(rc == PD_OK && st.added == 0 && st.kept == n, "second merge: %s added %ld kept %ld", err.msg,
-              st.added, st.kept);
+    PD_EXPECT(rc == PD_OK && st.added == 0 && st.kept == n, "second merge: %s added %ld kept %ld", err.msg, st.added,
+              st.kept);
     PD_EXPECT(dump_db(into, &b) == 0 && a.len == b.len && memcmp(a.text, b.text, a.len) == 0,
               "second merge changed rows");
 
