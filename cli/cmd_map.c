@@ -3,8 +3,11 @@
  * (pd_solve_key: the substrate's material version, this solver's version, the mesh level), so a merged
  * file is a cache polydepd serves from directly. Points already in --out are skipped: a preempted or
  * retried shard resumes. Keys and solving are the daemon's own (solve.h); rows go through the cache
- * (cache.h). */
+ * (cache.h). The points are solved by a pool of worker threads (one per online processor unless --threads):
+ * each point is an independent, deterministic solve, so the rows are those of one thread; the cache file is
+ * read and written under one lock (solving, seconds a point, runs outside it). */
 #include <getopt.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,11 +21,14 @@
 #include "solve.h"
 #include "substrates.h"
 
+#define MAP_THREADS_MAX 256
+
 typedef struct {
     long done, total, skipped, failed;
     double t0_s, drawn_s;
     int tty;
     FILE *out;
+    double running; /* sum over the workers of the part of their current point done */
 } progress_bar;
 
 static double now_s(void)
@@ -51,15 +57,15 @@ static void bar_draw(progress_bar *b, double fraction, int point_finished)
     double t = now_s();
     if (!point_finished && t - b->drawn_s < 0.2) return; /* at most 5 redraws a second */
     b->drawn_s = t;
-    double done = (double)b->done + fraction, el = t - b->t0_s;
+    double done = (double)b->done + fraction + b->running, el = t - b->t0_s;
     double pct = b->total ? 100.0 * done / (double)b->total : 100.0;
     char elapsed[32], left[32] = "?";
     fmt_duration(el, elapsed, sizeof elapsed);
     long solved = b->done - b->skipped;
     if (done >= (double)b->total) {
         snprintf(left, sizeof left, "0s");
-    } else if (solved > 0 || fraction > 0) {
-        double per_point = el / ((double)solved + fraction);
+    } else if (solved > 0 || fraction + b->running > 0) {
+        double per_point = el / ((double)solved + fraction + b->running);
         fmt_duration(per_point * ((double)b->total - done), left, sizeof left);
     }
     if (b->tty) {
@@ -77,10 +83,93 @@ static void bar_draw(progress_bar *b, double fraction, int point_finished)
     fflush(b->out);
 }
 
+/* The shared state of the worker pool; lock guards everything below it. */
+typedef struct map_run {
+    pthread_mutex_t lock;
+    const pd_grid *g;
+    const pd_substrates *subs;
+    const pd_substrate *sub;
+    const char *mesh_name;
+    pd_cache *cache;
+    long next, total, count; /* next point index to claim; the shard's stride */
+    int stop;                /* the file failed: claim no more points */
+    progress_bar bar;
+} map_run;
+
+typedef struct map_worker {
+    map_run *run;
+    double fraction; /* of the point being solved */
+    pthread_t th;
+} map_worker;
+
 static int on_progress(void *ctx, double fraction)
 {
-    bar_draw(ctx, fraction, 0);
+    map_worker *w = ctx;
+    map_run *r = w->run;
+    pthread_mutex_lock(&r->lock);
+    r->bar.running += fraction - w->fraction;
+    w->fraction = fraction;
+    bar_draw(&r->bar, 0, 0);
+    pthread_mutex_unlock(&r->lock);
     return 0;
+}
+
+/* One worker: claim a point, look it up, solve it outside the lock, store it. */
+static void *map_worker_main(void *arg)
+{
+    map_worker *w = arg;
+    map_run *r = w->run;
+    for (;;) {
+        pthread_mutex_lock(&r->lock);
+        long k = r->next;
+        if (r->stop || k >= r->total) {
+            pthread_mutex_unlock(&r->lock);
+            return NULL;
+        }
+        r->next += r->count;
+        pd_grid_point pt;
+        pd_cache_key key;
+        pd_cache_result res;
+        pd_error err = {{0}};
+        int found = 0;
+        memset(&key, 0, sizeof key);
+        pd_grid_point_at(r->g, k, &pt);
+        pd_status rc = pd_solve_key(r->sub, r->mesh_name, pt.density_kg_m3, pt.diameter_m, pt.velocity_m_s, &key, &err);
+        if (!rc) rc = pd_cache_get(r->cache, &key, &res, &found, &err);
+        pthread_mutex_unlock(&r->lock);
+        int solved = 0;
+        if (!rc && found) {
+            pd_cache_result_free(&res);
+        } else if (!rc) {
+            rc = pd_solve_point((void *)r->subs, &key, on_progress, w, &res, &err);
+            solved = !rc;
+        }
+        pthread_mutex_lock(&r->lock);
+        if (solved) {
+            rc = pd_cache_put(r->cache, &key, &res, &err);
+            pd_cache_result_free(&res);
+        }
+        if (!rc && found) r->bar.skipped++;
+        if (rc) {
+            char ks[PD_CACHE_KEY_MAX] = "";
+            pd_cache_key_str(&key, ks, sizeof ks);
+            fprintf(stderr, "%spolydep map: point %ld (%s): %s\n", r->bar.tty ? "\n" : "", k, ks, err.msg);
+            r->bar.failed++;
+            if (rc == PD_EIO || rc == PD_ENOMEM) r->stop = 1; /* the file, not the point: stop */
+        }
+        r->bar.running -= w->fraction;
+        w->fraction = 0;
+        r->bar.done++;
+        bar_draw(&r->bar, 0, 1);
+        pthread_mutex_unlock(&r->lock);
+    }
+}
+
+/* Default worker count: the online processors (at least 1, at most MAP_THREADS_MAX). */
+static int default_threads(void)
+{
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1 : (n > MAP_THREADS_MAX ? MAP_THREADS_MAX : (int)n);
 }
 
 static double preset_density_kg_m3(const char *id)
@@ -91,16 +180,19 @@ static double preset_density_kg_m3(const char *id)
 
 static void usage(FILE *out)
 {
-    fprintf(out, "usage: polydep map --substrate ID --grid SPEC --out FILE.db [--mesh LEVEL] [--shard i/N]\n"
-                 "                   [--dry-run] [--quiet]\n"
-                 "  --grid SPEC   axes separated by ';': v= velocities (m/s), d= diameters (um), and p= particle\n"
-                 "                presets (Cu,Al,...) or rho= densities (g/cm3); each a list a,b,c or a range\n"
-                 "                start:stop:step (stop included). Example: 'v=200:1000:25;d=10:50:5;p=Cu,Sn'\n"
-                 "  --shard i/N   solve only the points k with k %% N == i (default 0/1: all)\n"
-                 "  --mesh LEVEL  coarse, standard (default) or fine; use the daemon's level\n"
-                 "  --out FILE    SQLite cache file (created; points already in it are skipped)\n"
-                 "  --dry-run     print how many points this shard has and exit\n"
-                 "  --quiet       no progress bar\n");
+    fprintf(out,
+            "usage: polydep map --substrate ID --grid SPEC --out FILE.db [--mesh LEVEL] [--shard i/N]\n"
+            "                   [--threads N] [--dry-run] [--quiet]\n"
+            "  --grid SPEC   axes separated by ';': v= velocities (m/s), d= diameters (um), and p= particle\n"
+            "                presets (Cu,Al,...) or rho= densities (g/cm3); each a list a,b,c or a range\n"
+            "                start:stop:step (stop included). Example: 'v=200:1000:25;d=10:50:5;p=Cu,Sn'\n"
+            "  --shard i/N   solve only the points k with k %% N == i (default 0/1: all)\n"
+            "  --mesh LEVEL  coarse, standard (default) or fine; use the daemon's level\n"
+            "  --out FILE    SQLite cache file (created; points already in it are skipped)\n"
+            "  --threads N   solve N points at a time (default: one per online processor, here %d)\n"
+            "  --dry-run     print how many points this shard has and exit\n"
+            "  --quiet       no progress bar\n",
+            default_threads());
 }
 
 int pd_cmd_map(int argc, char **argv)
@@ -112,10 +204,13 @@ int pd_cmd_map(int argc, char **argv)
                                          {"out", required_argument, NULL, 'o'},
                                          {"dry-run", no_argument, NULL, 'd'},
                                          {"quiet", no_argument, NULL, 'q'},
+                                         {"threads", required_argument, NULL, 't'},
                                          {"help", no_argument, NULL, 'h'},
                                          {NULL, 0, NULL, 0}};
     const char *substrate = NULL, *spec = NULL, *mesh = "standard", *shard = "0/1", *out = NULL;
-    int dry = 0, quiet = 0, c;
+    int dry = 0, quiet = 0, threads = default_threads(), c;
+    char *end = NULL;
+    long tl;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
@@ -139,6 +234,15 @@ int pd_cmd_map(int argc, char **argv)
             break;
         case 'q':
             quiet = 1;
+            break;
+        case 't':
+            tl = strtol(optarg, &end, 10);
+            if (end == optarg || *end || tl < 1 || tl > MAP_THREADS_MAX) {
+                fprintf(stderr, "polydep map: --threads wants a whole number 1..%d, got '%s'\n", MAP_THREADS_MAX,
+                        optarg);
+                return 2;
+            }
+            threads = (int)tl;
             break;
         case 'h':
             usage(stdout);
@@ -196,37 +300,38 @@ int pd_cmd_map(int argc, char **argv)
         fprintf(stderr, "polydep map: %s\n", err.msg);
         goto done;
     }
-    progress_bar bar = {0, mine, 0, 0, now_s(), 0, isatty(STDERR_FILENO), quiet ? NULL : stderr};
-    for (long k = index; k < total; k += count) {
-        pd_grid_point pt;
-        pd_cache_key key;
-        pd_cache_result res;
-        int found = 0;
-        memset(&key, 0, sizeof key);
-        pd_grid_point_at(&g, k, &pt);
-        pd_status rc = pd_solve_key(sub, mesh_name, pt.density_kg_m3, pt.diameter_m, pt.velocity_m_s, &key, &err);
-        if (!rc) rc = pd_cache_get(cache, &key, &res, &found, &err);
-        if (!rc && found) {
-            pd_cache_result_free(&res);
-            bar.skipped++;
-        } else if (!rc) {
-            rc = pd_solve_point(&subs, &key, on_progress, &bar, &res, &err);
-            if (!rc) rc = pd_cache_put(cache, &key, &res, &err);
-            if (!rc) pd_cache_result_free(&res);
+    map_run run;
+    memset(&run, 0, sizeof run);
+    pthread_mutex_init(&run.lock, NULL);
+    run.g = &g;
+    run.subs = &subs;
+    run.sub = sub;
+    run.mesh_name = mesh_name;
+    run.cache = cache;
+    run.next = index;
+    run.total = total;
+    run.count = count;
+    run.bar = (progress_bar){0, mine, 0, 0, now_s(), 0, isatty(STDERR_FILENO), quiet ? NULL : stderr, 0};
+    if (threads > mine) threads = mine > 0 ? (int)mine : 1;
+    map_worker *ws = calloc((size_t)threads, sizeof *ws);
+    int started = 0;
+    if (!ws) {
+        fprintf(stderr, "polydep map: out of memory for %d workers\n", threads);
+    } else {
+        for (; started < threads; started++) {
+            ws[started].run = &run;
+            if (pthread_create(&ws[started].th, NULL, map_worker_main, &ws[started])) break;
         }
-        if (rc) {
-            char ks[PD_CACHE_KEY_MAX] = "";
-            pd_cache_key_str(&key, ks, sizeof ks);
-            fprintf(stderr, "%spolydep map: point %ld (%s): %s\n", bar.tty ? "\n" : "", k, ks, err.msg);
-            bar.failed++;
-            if (rc == PD_EIO || rc == PD_ENOMEM) break; /* the file, not the point: stop */
-        }
-        bar.done++;
-        bar_draw(&bar, 0, 1);
+        if (started == 0) fprintf(stderr, "polydep map: cannot start a worker thread\n");
+        for (int i = 0; i < started; i++)
+            pthread_join(ws[i].th, NULL);
     }
-    fprintf(stderr, "polydep map: shard %ld/%ld: %ld points, %ld solved, %ld already in %s, %ld failed\n", index, count,
-            mine, bar.done - bar.skipped - bar.failed, bar.skipped, out, bar.failed);
-    status = bar.failed || bar.done != mine ? 1 : 0;
+    free(ws);
+    pthread_mutex_destroy(&run.lock);
+    progress_bar *bar = &run.bar;
+    fprintf(stderr, "polydep map: shard %ld/%ld: %ld points, %ld solved, %ld already in %s, %ld failed (%d threads)\n",
+            index, count, mine, bar->done - bar->skipped - bar->failed, bar->skipped, out, bar->failed, started);
+    status = bar->failed || bar->done != mine ? 1 : 0;
 done:
     pd_cache_close(cache);
     pd_substrates_free(&subs);

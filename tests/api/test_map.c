@@ -1,7 +1,7 @@
 /* test_map.c — sharded precompute end to end with the real binaries and the real solver (coarse mesh, a
- * 4-point grid): `polydep map` in one run and in 3 shards, `polydep merge` of the shards, and the rows
- * compared bit for bit (every column but the wall time and the insertion time); refused merges create
- * nothing. */
+ * 4-point grid): `polydep map` in one run on 3 threads and in 3 shards on one thread each, `polydep merge` of
+ * the shards, and the rows compared bit for bit (every column but the wall time and the insertion time); refused merges
+ * create nothing. */
 #include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -66,13 +66,15 @@ static void shards_equal_one_run(pd_test_ctx *t, const char *dir)
     char *out = NULL;
     pd_test_bin("polydep", bin, sizeof bin);
 
-    /* One run over the whole grid, progress on stderr. */
-    snprintf(cmd, sizeof cmd, "'%s' map --substrate pa6 --grid '%s' --mesh coarse --out '%s/one.db'", bin, GRID, dir);
+    /* One run over the whole grid on 3 worker threads, progress on stderr. */
+    snprintf(cmd, sizeof cmd, "'%s' map --substrate pa6 --grid '%s' --mesh coarse --threads 3 --out '%s/one.db'", bin,
+             GRID, dir);
     long long t0 = pd_now_ms();
     int rc = run(cmd, &out);
     double one_s = 1e-3 * (double)(pd_now_ms() - t0);
     PD_EXPECT(rc == 0, "map (one run) exit %d: %s", rc, out);
-    PD_EXPECT(strstr(out, "map: 4/4 points (100.0%)") && strstr(out, "4 points, 4 solved"),
+    PD_EXPECT(strstr(out, "map: 4/4 points (100.0%)") && strstr(out, "4 points, 4 solved") &&
+                  strstr(out, "(3 threads)"),
               "no progress or summary on stderr: %s", out);
     free(out);
 
@@ -81,8 +83,8 @@ static void shards_equal_one_run(pd_test_ctx *t, const char *dir)
     t0 = pd_now_ms();
     for (int i = 0; i < 3; i++) {
         snprintf(cmd, sizeof cmd,
-                 "'%s' map --substrate pa6 --grid '%s' --mesh coarse --shard %d/3 --out '%s/shard-%d.db'", bin, GRID, i,
-                 dir, i);
+                 "'%s' map --substrate pa6 --grid '%s' --mesh coarse --shard %d/3 --threads 1 --out '%s/shard-%d.db'",
+                 bin, GRID, i, dir, i);
         rc = run(cmd, &out);
         char want[64];
         snprintf(want, sizeof want, "shard %d/3: %d points, %d solved", i, sizes[i], sizes[i]);

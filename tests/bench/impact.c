@@ -1,7 +1,8 @@
 /* bench_impact — wall time of the impact solver (issue 4):
  *   1. the `standard` case (Cu 30 um on PA6 at 300 m/s), median of 5 runs on one core;
  *   2. with --map [THREADS]: the seed paper's full Fig. 5 map (9 densities 2.95..10.95 g/cm3 x 9 diameters
- *      10..50 um x 200/300/400 m/s) on THREADS threads (2), standard mesh. */
+ *      10..50 um x 200/300/400 m/s) on THREADS threads (2), standard mesh;
+ *   3. --once and --grid, used by tests/bench/vs_baseline.sh (see there). */
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -73,8 +74,54 @@ static void *map_worker(void *arg)
     }
 }
 
+/* --once: the standard case once, its CPU seconds and eta on one line (tests/bench/vs_baseline.sh times this
+ * binary against the same source built on the baseline solver). */
+static int run_once(void)
+{
+    pd_impact_input in;
+    pd_tnm_params p;
+    setup(&in, &p, 8.96, 30, 300);
+    pd_impact_result r;
+    pd_error err;
+    double c0 = clock_s(CLOCK_PROCESS_CPUTIME_ID);
+    if (pd_impact_run(&in, &r, &err)) {
+        fprintf(stderr, "bench_impact: %s\n", err.msg);
+        return 1;
+    }
+    printf("cpu_s %.4f eta %.9f\n", clock_s(CLOCK_PROCESS_CPUTIME_ID) - c0, r.eta);
+    pd_impact_result_free(&r);
+    return 0;
+}
+
+/* --grid [K N]: the 3 x 3 x 3 sub-grid of the paper map (2.95/6.95/10.95 g/cm3, 10/30/50 um, 200/300/400 m/s),
+ * standard mesh, one line per point "rho d v eta"; with K N only the points k with k % N == K (to split the grid
+ * over processes). */
+static int run_grid(int part, int parts)
+{
+    for (int k = 0; k < 27; k++) {
+        if (k % parts != part) continue;
+        double rho = 2.95 + 4.0 * (k / 9), d = 10 + 20.0 * ((k / 3) % 3), v = 200 + 100.0 * (k % 3);
+        pd_impact_input in;
+        pd_tnm_params p;
+        setup(&in, &p, rho, d, v);
+        pd_impact_result r;
+        pd_error err;
+        if (pd_impact_run(&in, &r, &err)) {
+            fprintf(stderr, "bench_impact: %g %g %g: %s\n", rho, d, v, err.msg);
+            return 1;
+        }
+        printf("%.2f %.0f %.0f %.9f\n", rho, d, v, r.eta);
+        fflush(stdout);
+        pd_impact_result_free(&r);
+    }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
+    if (argc > 1 && strcmp(argv[1], "--once") == 0) return run_once();
+    if (argc > 1 && strcmp(argv[1], "--grid") == 0)
+        return run_grid(argc > 3 ? atoi(argv[2]) : 0, argc > 3 && atoi(argv[3]) > 0 ? atoi(argv[3]) : 1);
     double w[5], cpu[5];
     pd_impact_result r = {0};
     for (int i = 0; i < 5; i++) {
