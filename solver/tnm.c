@@ -177,16 +177,19 @@ static inline double tan_x(double x, int ex)
     return ex ? tan(x) : tan_cf(x);
 }
 
-/* exp(x): Taylor series of degree 8 where |x| < 1/64 (truncation (1/64)^9 / 9! = 4e-22 relative); the
- * flow increments of one step are mostly that small. */
+/* exp(x) by its Taylor series where |x| < 1/64: degree 3 below 1e-4, 5 below 3e-3, 8 (Estrin's scheme)
+ * below 1/64; truncation below 5e-18 relative in each band. The flow increments of one step are mostly
+ * that small. */
 static inline double expx(double x, int ex)
 {
-    if (ex || !(fabs(x) < 0.015625)) return exp(x);
-    return 1.0 +
-           x * (1.0 +
-                x * (1.0 / 2 +
-                     x * (1.0 / 6 +
-                          x * (1.0 / 24 + x * (1.0 / 120 + x * (1.0 / 720 + x * (1.0 / 5040 + x * (1.0 / 40320))))))));
+    double a = fabs(x);
+    if (ex || !(a < 0.015625)) return exp(x);
+    if (a < 1e-4) return 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6)));
+    if (a < 3e-3) return 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6 + x * (1.0 / 24 + x * (1.0 / 120)))));
+    double x2 = x * x, x4 = x2 * x2;
+    double p01 = 1.0 + x, p23 = 0.5 + x * (1.0 / 6), p45 = 1.0 / 24 + x * (1.0 / 120),
+           p67 = 1.0 / 720 + x * (1.0 / 5040);
+    return (p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * (1.0 / 40320));
 }
 
 /* ln r for r near 1: 2 atanh(s), s = (r - 1)/(r + 1), by its series to s^9 where |r - 1| < 1/64
@@ -393,6 +396,8 @@ typedef struct net_par {
     double mu;    /* shear modulus (temperature factor included) */
     double kap;   /* this network's bulk term */
     double lam_l; /* locking stretch */
+    double il_l;  /* 1 / lambda_L */
+    double cj;    /* mu / (J L^-1(1 / lambda_L)) */
     double linv0; /* L^-1(1 / lambda_L) */
     double s;     /* flow resistance tau_hat + a R(p) */
     double m;     /* flow exponent */
@@ -502,6 +507,7 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
     np->mu = mu * c->f_theta;
     np->kap = kap;
     np->lam_l = p->lambda_lock;
+    np->il_l = 1.0 / p->lambda_lock;
     np->linv0 = c->linv0;
     /* sec. 1.5: s = tau_hat + a R(p), p = -kappa_N (J - 1) is the network's own pressure */
     double pr = -kap * (J - 1.0);
@@ -511,6 +517,7 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
     np->ln_s = cached_ln_s(np->s, c->ex);
     np->jm23 = c->jm23;
     np->ex = c->ex;
+    np->cj = np->mu / (J * np->linv0);
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -518,8 +525,7 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
 
 /* B: isochoric principal stretches squared, B_i = exp(2 e_i) with e the deviatoric principal log
  * strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j (optional). */
-static inline void dev_stress_pre(const net_par *np, double J, const double B[3], double S[3], double *dS,
-                                  const double *pre)
+static inline void dev_stress_pre(const net_par *np, const double B[3], double S[3], double *dS, const double *pre)
 {
     double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0, lam = sqrt(m3);
     double dli, li;
@@ -527,22 +533,22 @@ static inline void dev_stress_pre(const net_par *np, double J, const double B[3]
         li = pre[0];
         dli = pre[1];
     } else {
-        li = linv_d(lam / np->lam_l, &dli, np->ex);
+        li = linv_d(lam * np->il_l, &dli, np->ex);
     }
-    double cj = np->mu / (J * np->linv0), il = 1.0 / lam;
+    double cj = np->cj, il = 1.0 / lam;
     double c = cj * li * il;
     for (int i = 0; i < 3; i++)
         S[i] = c * (B[i] - m3);
     if (!dS) return;
-    double dc = cj * il * (dli / np->lam_l - li * il), dc3 = dc * il / 3.0;
+    double dc = cj * il * (dli * np->il_l - li * il), dc3 = dc * il * (1.0 / 3.0);
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             dS[3 * i + j] = dc3 * B[j] * (B[i] - m3) + c * ((i == j ? 2.0 * B[i] : 0.0) - (2.0 / 3.0) * B[j]);
 }
 
-static void dev_stress(const net_par *np, double J, const double B[3], double S[3], double *dS)
+static void dev_stress(const net_par *np, const double B[3], double S[3], double *dS)
 {
-    dev_stress_pre(np, J, B, S, dS, NULL);
+    dev_stress_pre(np, B, S, dS, NULL);
 }
 
 static double norm3(const double v[3])
@@ -581,14 +587,14 @@ static void lin_stress(double S[3], const double dS[9], const double de[3])
  * trial stretches squared; pre (optional): L^-1 and its derivative at the trial chain stretch and ln tau_tr.
  * Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), B = exp(2 e), S (deviatoric stress at e),
  * tau, dgamma. Returns 0, or -1 if Newton failed. */
-static int net_return(const net_par *np, double J, const double btr[3], const double *pre, double e[3], double B[3],
-                      double S[3], double *tau_out, double *dg_out)
+static int net_return(const net_par *np, const double btr[3], const double *pre, double e[3], double B[3], double S[3],
+                      double *tau_out, double *dg_out)
 {
     const int ex = np->ex;
     double dS[9];
     e[0] = e[1] = e[2] = 0.0;
     memcpy(B, btr, 3 * sizeof *B);
-    dev_stress_pre(np, J, B, S, dS, pre);
+    dev_stress_pre(np, B, S, dS, pre);
     double tau = norm3(S);
     *dg_out = 0.0;
     *tau_out = tau;
@@ -651,7 +657,7 @@ static int net_return(const net_par *np, double J, const double btr[3], const do
     double y = ex ? log(dg) : ln_tk - w - sp;
     double tau_ref = tau * ew / (1.0 + ew), ln_ref = ln_tau - sp;
     for (int it = 0; it < 40; it++) {
-        dev_stress(np, J, B, S, dS);
+        dev_stress(np, B, S, dS);
         tau = norm3(S);
         if (!(tau > 1e-300)) tau = 1e-300;
         double it_ = 1.0 / tau, mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
@@ -823,7 +829,7 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
     for (int i = 0; i < 9; i++)
         nd2 += dev[i] * dev[i];
     double nd = sqrt(nd2);
-    double c = np->mu / (J * np->linv0) * linv(lam / np->lam_l, np->ex) / lam;
+    double c = np->cj * linv(lam * np->il_l, np->ex) / lam;
     double tau = c * nd;
     if (!(tau > 1e-300)) return 0;
     if (nd > 1e-300 && ln_flow_fraction_upper(np, tau, nd, m3) < ELASTIC_LN_X) {
@@ -884,7 +890,7 @@ static int net_update3(const net_par *np, const double f[9], double J, double fv
         if (!(beta[i] > 0)) return -1;
     iso_b(beta, np->jm23, btr);
     if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
-    if (net_return(np, J, btr, NULL, e, B, S, tau, dg)) return -1;
+    if (net_return(np, btr, NULL, e, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);
     flow_factors(e, x, np->ex);
     double minv[9];
@@ -961,8 +967,8 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
         double m3 = (s00 + s11 + s22) / 3.0, lam = sqrt(m3);
         double d00 = s00 - m3, d11 = s11 - m3, d22 = s22 - m3;
         double nd = sqrt(d00 * d00 + 2.0 * s01 * s01 + d11 * d11 + d22 * d22);
-        pre[0] = linv_d(lam / np->lam_l, &pre[1], np->ex);
-        double c = np->mu * pre[0] / (J * np->linv0 * lam), t = c * nd;
+        pre[0] = linv_d(lam * np->il_l, &pre[1], np->ex);
+        double c = np->cj * pre[0] / lam, t = c * nd;
         if (t > 1e-300 && nd > 1e-300 && ln_flow_fraction_upper(np, t, nd, m3) < ELASTIC_LN_X) {
             /* elastic to double precision: Fv unchanged */
             double vol = np->kap * (J - 1.0);
@@ -1016,7 +1022,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     if (!(beta[0] > 0) || !(beta[1] > 0) || !(beta[2] > 0)) return -1;
     iso_b(beta, np->jm23, btr);
     if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
-    if (net_return(np, J, btr, have_pre ? pre : NULL, e, B, S, tau, dg)) return -1;
+    if (net_return(np, btr, have_pre ? pre : NULL, e, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);
     double cc = cs * cs, ss = sn * sn, csn = cs * sn;
     sig[0] = S[0] * cc + S[1] * ss + vol;
