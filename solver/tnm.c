@@ -634,7 +634,13 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
     for (int it = 0; it < 60; it++) {
         double omu = 1.0 / (1.0 + ew);
         double phi = w - (np->m - 1.0) * sp;
-        double dw = (phi - C) / ((1.0 - omu) + np->m * omu);
+        double fp = (1.0 - omu) + np->m * omu, dw = (phi - C) / fp;
+        if (!ex) {
+            /* Halley's correction (cubic convergence), phi'' = (1 - m) u (1 - u); kept within [1/2, 2] of the
+             * Newton step */
+            double h = 1.0 - 0.5 * dw * (1.0 - np->m) * omu * (1.0 - omu) / fp;
+            if (h > 0.5 && h < 2.0) dw /= h;
+        }
         w -= dw;
         if (ex || !(fabs(dw) < 1e-3)) {
             ew = exp(w);
