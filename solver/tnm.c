@@ -785,8 +785,8 @@ double pd_tnm_bulk_modulus_pa(const pd_tnm_params *p)
 #define ELASTIC_LN_X (-36.84) /* ln 1e-16 */
 #define LN2 0.69314718055994530942
 
-/* Bounds of ln x for a positive normal double x = f 2^e, f in [1/2, 1), without a log:
- * ln f <= f - 1 (within 0.19) and ln f >= -ln 2. */
+/* Bounds of ln x for a positive normal double x = f 2^e, f in [1/2, 1), without a log: ln f from above by
+ * two tangents (within 0.02), from below by -ln 2. */
 static inline double ln_upper(double x)
 {
     uint64_t b;
@@ -795,7 +795,9 @@ static inline double ln_upper(double x)
     b = (b & UINT64_C(0x000fffffffffffff)) | UINT64_C(0x3fe0000000000000);
     double f;
     memcpy(&f, &b, sizeof f);
-    return e * LN2 + (f - 1.0);
+    /* ln is concave: its tangents at 0.6 and 0.85 bound it from above, together within 0.02 on [1/2, 1) */
+    double t1 = -0.51082562376599072 + (f - 0.6) * (1.0 / 0.6), t2 = -0.16251892949777494 + (f - 0.85) * (1.0 / 0.85);
+    return e * LN2 + (t1 < t2 ? t1 : t2);
 }
 
 static inline double ln_lower(double x)
