@@ -18,6 +18,10 @@ if [ -x "$B/bench_impact" ]; then
 else
     echo "=== bench_impact: not built (make all)"
 fi
+# issue 17: TNM update and standard impact against the solver before the fast TNM (built here from git), and
+# eta at the 27 points of the 3 x 3 x 3 sub-grid against it
+echo "=== vs baseline (tests/bench/vs_baseline.sh)"
+sh tests/bench/vs_baseline.sh "$B" || echo "=== vs baseline: failed or |d eta| above 1e-3"
 # polydepd cached answers vs nginx serving the same bytes (wrk; installs wrk/nginx if missing)
 echo "=== service (tests/bench/service.sh)"
 sh tests/bench/service.sh "$B" || echo "=== service bench failed"

@@ -37,7 +37,7 @@ for i in 1 2 3; do
     b=$(axi_ns "$BASE_TNM")
     echo "$a $b" | awk '{printf "  %6d ns / %6d ns  ratio %.3f\n", $1, $2, $1 / $2}'
 done | tee "$W/tnm.txt"
-awk '{print $5}' "$W/tnm.txt" | sort -n | sed -n 2p | awk '{printf "  median ratio %.3f\n", $1}'
+awk '{print $7}' "$W/tnm.txt" | sort -n | sed -n 2p | awk '{printf "  median ratio %.3f\n", $1}'
 
 cpu_of() { "$1" --once | awk '{print $2}'; }
 echo "--- standard impact case, CPU s, new / baseline, in turn"
@@ -46,7 +46,7 @@ for i in 1 2 3 4 5; do
     b=$(cpu_of "$BASE_IMP")
     echo "$a $b" | awk '{printf "  %7.3f s / %7.3f s  ratio %.3f\n", $1, $2, $1 / $2}'
 done | tee "$W/imp.txt"
-awk '{print $6}' "$W/imp.txt" | sort -n | sed -n 3p | awk '{printf "  median ratio %.3f (goal <= 0.333)\n", $1}'
+awk '{print $7}' "$W/imp.txt" | sort -n | sed -n 3p | awk '{printf "  median ratio %.3f (goal <= 0.333)\n", $1}'
 
 echo "--- eta at the 27 points of the 3 x 3 x 3 sub-grid (standard mesh), new vs baseline"
 "$NEW_IMP" --grid >"$W/eta_new.txt" &
