@@ -39,7 +39,7 @@ spec:
               i="$JOB_COMPLETION_INDEX"; n=8;
               if [ -f "/maps/shard-$i.db" ]; then cp "/maps/shard-$i.db" "/work/shard-$i.db"; fi;
               /usr/local/bin/polydep map --substrate pa6 --grid "v=200,300,400;d=10:50:5;rho=2.95:10.95:1"
-              --mesh standard --shard "$i/$n" --out "/work/shard-$i.db";
+              --mesh standard --shard "$i/$n" --threads 1 --out "/work/shard-$i.db";
               cp "/work/shard-$i.db" "/maps/shard-$i.db.part";
               mv "/maps/shard-$i.db.part" "/maps/shard-$i.db"
           resources:

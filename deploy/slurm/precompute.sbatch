@@ -23,13 +23,14 @@ SHARED_DIR=${SHARED_DIR:-$PWD/shards}          # on the cluster file system
 LOCAL_DIR=${SLURM_TMPDIR:-${TMPDIR:-/tmp}}     # node-local: SQLite's WAL wants a local disk
 GRID=${GRID:-"v=200,300,400;d=10:50:5;rho=2.95:10.95:1"}   # the seed paper's Fig. 5 map
 MESH=${MESH:-standard}                         # the mesh level the daemons run (polydepd --mesh)
+THREADS=${SLURM_CPUS_PER_TASK:-1}              # polydep map solves this many points at a time
 i=${SLURM_ARRAY_TASK_ID:?run me with sbatch --array}
 
 mkdir -p "$SHARED_DIR"
 out="$LOCAL_DIR/polydep-shard-$i.db"
 # Resume a requeued task from its last published file.
 [ -f "$SHARED_DIR/shard-$i.db" ] && cp "$SHARED_DIR/shard-$i.db" "$out"
-"$POLYDEP" map --substrate pa6 --grid "$GRID" --mesh "$MESH" --shard "$i/$SHARDS" --out "$out"
+"$POLYDEP" map --substrate pa6 --grid "$GRID" --mesh "$MESH" --shard "$i/$SHARDS" --threads "$THREADS" --out "$out"
 cp "$out" "$SHARED_DIR/shard-$i.db.part"
 mv "$SHARED_DIR/shard-$i.db.part" "$SHARED_DIR/shard-$i.db"
 rm -f "$out"

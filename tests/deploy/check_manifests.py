@@ -129,7 +129,7 @@ if not mesh or mesh.group(1) != "standard" or "--mesh" in open(os.path.join(root
     err("precompute.sbatch: MESH must default to the systemd unit's mesh (standard, polydepd's default)")
 if shards and grid and mesh:
     commands += polydep_commands(sb, {"i": "0", "SHARDS": shards.group(1), "GRID": grid.group(1), "MESH": mesh.group(1),
-                                      "out": "/work/shard-0.db", "POLYDEP": "polydep"})
+                                      "out": "/work/shard-0.db", "POLYDEP": "polydep", "THREADS": "1"})
 commands += polydep_commands(open(os.path.join(root, "deploy/slurm/merge.sbatch")).read(),
                              {"db": "/work/polydep.db", "SHARED_DIR": "/maps", "POLYDEP": "polydep"})
 
