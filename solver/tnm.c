@@ -202,14 +202,20 @@ static inline double log_near1(double r, int ex)
     return 2.0 * s * (1.0 + z * (1.0 / 3 + z * (1.0 / 5 + z * (1.0 / 7 + z * (1.0 / 9)))));
 }
 
-/* J^(-2/3) = exp(-(2/3) ln J), both by the series above where |J - 1| < 1/64 (cbrt otherwise). */
+/* J^(-2/3) = (1 + u)^(-2/3), u = J - 1, by the binomial series to u^9 where |u| < 1/64 (truncation 3e-19
+ * relative; Estrin's scheme), cbrt otherwise. */
 static inline double jm23_of(double J, int ex)
 {
-    if (ex || !(fabs(J - 1.0) < 0.015625)) {
+    double u = J - 1.0;
+    if (ex || !(fabs(u) < 0.015625)) {
         double cr = cbrt(J);
         return 1.0 / (cr * cr);
     }
-    return expx(-2.0 / 3.0 * log_near1(J, 0), 0);
+    double u2 = u * u, u4 = u2 * u2, u8 = u4 * u4;
+    double p01 = 1.0 + u * (-2.0 / 3), p23 = 5.0 / 9 + u * (-40.0 / 81);
+    double p45 = 110.0 / 243 + u * (-308.0 / 729), p67 = 2618.0 / 6561 + u * (-7480.0 / 19683);
+    double p89 = 21505.0 / 59049 + u * (-559130.0 / 1594323);
+    return (p01 + u2 * p23) + u4 * (p45 + u2 * p67) + u8 * p89;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -1279,15 +1285,15 @@ static pd_status update_common(const pd_tnm_params *p, const double f[9], double
     for (int i = 0; i < 9; i++)
         dc[i] = c1[i] - c0[i];
     int n = isfinite(dc[0] + dc[1] + dc[2] + dc[4] + dc[5] + dc[8]) ? n_sub(dc) : 1;
+    pd_tnm_state backup = *s; /* the steps update *s in place; a failed attempt is undone from this */
     for (;;) {
-        pd_tnm_state w = *s;
         pd_status rc =
-            axi ? substeps_axi(p, f, dt_s, c0, c1, n, &w, sigma_pa) : substeps3(p, f, dt_s, c0, c1, n, &w, sigma_pa);
+            axi ? substeps_axi(p, f, dt_s, c0, c1, n, s, sigma_pa) : substeps3(p, f, dt_s, c0, c1, n, s, sigma_pa);
         if (rc == PD_OK) {
-            memcpy(w.f_prev, f, sizeof w.f_prev);
-            *s = w;
+            memmove(s->f_prev, f, sizeof s->f_prev);
             return PD_OK;
         }
+        *s = backup;
         if (n >= 4 * SUB_MAX || !isfinite(dc[0] + dc[4] + dc[8])) return rc;
         n = n < 4 ? 4 : 4 * n;
     }
