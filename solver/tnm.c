@@ -218,6 +218,30 @@ static inline double jm23_of(double J, int ex)
     return (p01 + u2 * p23) + u4 * (p45 + u2 * p67) + u8 * p89;
 }
 
+#define LN2 0.69314718055994530942
+
+/* Bounds of ln x for a positive normal double x = f 2^e, f in [1/2, 1), without a log: ln f from above by
+ * two tangents (within 0.02), from below by -ln 2. */
+static inline double ln_upper(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    int e = (int)((b >> 52) & 0x7ff) - 1022;
+    b = (b & UINT64_C(0x000fffffffffffff)) | UINT64_C(0x3fe0000000000000);
+    double f;
+    memcpy(&f, &b, sizeof f);
+    /* ln is concave: its tangents at 0.6 and 0.85 bound it from above, together within 0.02 on [1/2, 1) */
+    double t1 = -0.51082562376599072 + (f - 0.6) * (1.0 / 0.6), t2 = -0.16251892949777494 + (f - 0.85) * (1.0 / 0.85);
+    return e * LN2 + (t1 < t2 ? t1 : t2);
+}
+
+static inline double ln_lower(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((int)((b >> 52) & 0x7ff) - 1023) * LN2;
+}
+
 /* ------------------------------------------------------------------------------------------------ */
 /* Inverse Langevin (tnm.md sec. 3.6, Bergström's approximation from S1 Chap05.py).                  */
 
@@ -617,12 +641,21 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
     if (!(k > 0)) k = 2.0 * np->mu;
     /* scalar stage: tau(dg) = tau (1 - k dg / tau) =: tau u, solve m ln u - ln(1 - u) = C for
      * u in (0, 1), C = ln(tau / k) - ln dg_tr, by Newton on w = logit(u) (phi(w) concave, increasing) */
-    double ln_tk = ln_tau - log(k), C = ln_tk - ln_dg_tr, dg, de[3];
+    /* C = ln(tau/k) - ln dg_tr; where the log-free bounds of ln k already put C above SMALL_C, X = e^-C is
+     * taken as k e^(ln dg_tr - ln tau) and ln k is not needed */
+    double dg, de[3], C, ln_tk = 0, X = -1;
+    if (!ex && ln_tau - ln_upper(k) - ln_dg_tr > SMALL_C) {
+        X = k * exp(ln_dg_tr - ln_tau);
+        C = SMALL_C + 1.0;
+    } else {
+        ln_tk = ln_tau - log(k);
+        C = ln_tk - ln_dg_tr;
+    }
     if (C > (ex ? SMALL_C_EXACT : SMALL_C)) {
         /* little flow, x = k dg / tau < 1e-4 (exact_functions: 1e-6): ln x - m ln(1 - x) = -C, i.e.
          * x = X (1 - x)^m with X = e^-C, by Lagrange inversion x = X - m X^2 + m (3m - 1)/2 X^3 + O(m^3 X^4);
          * keep the linearised stress and the trial direction, the neglected terms are O(x^2) of tau */
-        double x = exp(-C), mx = np->m * x;
+        double x = X >= 0 ? X : exp(-C), mx = np->m * x;
         x *= ex ? 1.0 - mx : 1.0 - mx * (1.0 - 0.5 * (3.0 * np->m - 1.0) * x);
         dg = x * tau / k;
         for (int i = 0; i < 3; i++)
@@ -789,29 +822,6 @@ double pd_tnm_bulk_modulus_pa(const pd_tnm_params *p)
 /* Below this flow fraction the step is elastic to double precision (Fv, mu_B unchanged, no flow term):
  * the terms dropped are below 1e-16 of the deviatoric stress. */
 #define ELASTIC_LN_X (-36.84) /* ln 1e-16 */
-#define LN2 0.69314718055994530942
-
-/* Bounds of ln x for a positive normal double x = f 2^e, f in [1/2, 1), without a log: ln f from above by
- * two tangents (within 0.02), from below by -ln 2. */
-static inline double ln_upper(double x)
-{
-    uint64_t b;
-    memcpy(&b, &x, sizeof b);
-    int e = (int)((b >> 52) & 0x7ff) - 1022;
-    b = (b & UINT64_C(0x000fffffffffffff)) | UINT64_C(0x3fe0000000000000);
-    double f;
-    memcpy(&f, &b, sizeof f);
-    /* ln is concave: its tangents at 0.6 and 0.85 bound it from above, together within 0.02 on [1/2, 1) */
-    double t1 = -0.51082562376599072 + (f - 0.6) * (1.0 / 0.6), t2 = -0.16251892949777494 + (f - 0.85) * (1.0 / 0.85);
-    return e * LN2 + (t1 < t2 ? t1 : t2);
-}
-
-static inline double ln_lower(double x)
-{
-    uint64_t b;
-    memcpy(&b, &x, sizeof b);
-    return ((int)((b >> 52) & 0x7ff) - 1023) * LN2;
-}
 
 /* An upper bound of ln x_up (x_up = 6 I1* dgamma / |dev b*|, the bound of the trial flow fraction) from
  * tau = c |dev b*| and m3 = I1* / 3 (all positive, normal): ln 18 + ln m3 + ln dgamma - ln |dev b*|. */
