@@ -443,6 +443,7 @@ typedef struct step_const {
     double kap_a, kap_b, kap_c;
     double linv0; /* L^-1(1 / lambda_L) */
     double g0;    /* integral of L^-1 from 0 to 1 / lambda_L */
+    double ld[3]; /* 1st, 2nd, 3rd derivative of L^-1 at 1 / lambda_L (below the switch; else NAN) */
     double jm23;  /* J^(-2/3) of the step */
     int ex;
 } step_const;
@@ -452,6 +453,7 @@ typedef struct step_const {
  * update millions of times with the same material and a slowly changing dt). Fast path only. */
 typedef struct derived_cache {
     double lam_l, linv0, g0; /* lambda_L and its L^-1(1/lambda_L), G(1/lambda_L) */
+    double ld[3];            /* derivatives of L^-1 there */
     double rate, ln_rate;    /* dt gamma_dot0 g_theta and its log */
     double s[2], ln_s[2];    /* the last two flow resistances and their logs */
 } derived_cache;
@@ -507,14 +509,25 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
     if (ex || lam_l != dcache.lam_l) {
         c->linv0 = linv(1.0 / lam_l, ex);
         c->g0 = linv_int(1.0 / lam_l, ex);
+        c->ld[0] = c->ld[1] = c->ld[2] = NAN;
+        if (1.0 / lam_l < IL_SWITCH) {
+            /* L = C1 tan(C2 y) + C3 y: L' = C1 C2 (1 + t^2) + C3, L'' = 2 C1 C2^2 t (1 + t^2),
+             * L''' = 2 C1 C2^3 (1 + t^2)(1 + 3 t^2) */
+            double t = tan_x(IL_C2 / lam_l, ex), q = 1.0 + t * t;
+            c->ld[0] = IL_C1 * IL_C2 * q + IL_C3;
+            c->ld[1] = 2.0 * IL_C1 * IL_C2 * IL_C2 * t * q;
+            c->ld[2] = 2.0 * IL_C1 * IL_C2 * IL_C2 * IL_C2 * q * (1.0 + 3.0 * t * t);
+        }
         if (!ex) {
             dcache.lam_l = lam_l;
             dcache.linv0 = c->linv0;
             dcache.g0 = c->g0;
+            memcpy(dcache.ld, c->ld, sizeof c->ld);
         }
     } else {
         c->linv0 = dcache.linv0;
         c->g0 = dcache.g0;
+        memcpy(c->ld, dcache.ld, sizeof c->ld);
     }
     double rate = dt_s * p->gamma_dot0_per_s * c->g_theta;
     if (!(rate > 0)) {
@@ -785,7 +798,15 @@ static void stress_c(const pd_tnm_params *p, const step_const *c, double J, cons
 static double softening_release(const pd_tnm_params *p, const step_const *c, double lam, double dmu)
 {
     if (!(dmu > 1e-12 * p->mu_bi_pa)) return 0.0; /* skip the energy of negligible softening */
-    double w8 = 3.0 * p->lambda_lock * (linv_int(lam / p->lambda_lock, c->ex) - c->g0) / c->linv0;
+    double h = (lam - 1.0) / p->lambda_lock, dgi; /* y - y0 */
+    if (!c->ex && fabs(h) < 2e-3 && isfinite(c->ld[2])) {
+        /* G(y0 + h) - G(y0) by its Taylor series to h^4 (L^-1 and three derivatives at y0): truncation
+         * ~ L'''' h^5 / 120, below 1e-10 of the result for |h| < 2e-3 */
+        dgi = h * (c->linv0 + h * (0.5 * c->ld[0] + h * (c->ld[1] / 6.0 + h * (c->ld[2] / 24.0))));
+    } else {
+        dgi = linv_int(lam / p->lambda_lock, c->ex) - c->g0;
+    }
+    double w8 = 3.0 * p->lambda_lock * dgi / c->linv0;
     return c->f_theta * w8 * dmu;
 }
 
