@@ -443,7 +443,7 @@ typedef struct step_const {
     double kap_a, kap_b, kap_c;
     double linv0; /* L^-1(1 / lambda_L) */
     double g0;    /* integral of L^-1 from 0 to 1 / lambda_L */
-    double ld[3]; /* 1st, 2nd, 3rd derivative of L^-1 at 1 / lambda_L (below the switch; else NAN) */
+    double ld[3]; /* 1st, 2nd, 3rd derivative of L^-1 at 1 / lambda_L (lambda_L >= 1.5; else NAN) */
     double jm23;  /* J^(-2/3) of the step */
     int ex;
 } step_const;
@@ -510,7 +510,7 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
         c->linv0 = linv(1.0 / lam_l, ex);
         c->g0 = linv_int(1.0 / lam_l, ex);
         c->ld[0] = c->ld[1] = c->ld[2] = NAN;
-        if (1.0 / lam_l < IL_SWITCH) {
+        if (lam_l >= 1.5) { /* y0 <= 2/3: the series below stays within 2.7e-10 */
             /* L = C1 tan(C2 y) + C3 y: L' = C1 C2 (1 + t^2) + C3, L'' = 2 C1 C2^2 t (1 + t^2),
              * L''' = 2 C1 C2^3 (1 + t^2)(1 + 3 t^2) */
             double t = tan_x(IL_C2 / lam_l, ex), q = 1.0 + t * t;
@@ -801,7 +801,7 @@ static double softening_release(const pd_tnm_params *p, const step_const *c, dou
     double h = (lam - 1.0) / p->lambda_lock, dgi; /* y - y0 */
     if (!c->ex && fabs(h) < 2e-3 && isfinite(c->ld[2])) {
         /* G(y0 + h) - G(y0) by its Taylor series to h^4 (L^-1 and three derivatives at y0): truncation
-         * ~ L'''' h^5 / 120, below 1e-10 of the result for |h| < 2e-3 */
+         * ~ L'''' h^5 / 120, at most 2.7e-10 of the result for |h| < 2e-3 and lambda_L >= 1.5 */
         dgi = h * (c->linv0 + h * (0.5 * c->ld[0] + h * (c->ld[1] / 6.0 + h * (c->ld[2] / 24.0))));
     } else {
         dgi = linv_int(lam / p->lambda_lock, c->ex) - c->g0;
