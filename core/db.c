@@ -3,9 +3,12 @@
  * Migrations are the files schema/migrations/NNN_name.sql compiled into the binary (schema/embed.sh).
  * They are applied in ascending NNN; each runs in one BEGIN IMMEDIATE transaction that also sets
  * user_version, so a crash leaves the file at either the old or the new version, never between. */
+#include <errno.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include "db.h"
 #include "embedded.h"
 
@@ -103,4 +106,51 @@ pd_status pd_db_migrate(sqlite3 *db, int *version_out, pd_error *err)
     }
     if (version_out) *version_out = target;
     return PD_OK;
+}
+
+static pthread_mutex_t write_mu = PTHREAD_MUTEX_INITIALIZER;
+
+int pd_db_write_lock(int timeout_ms)
+{
+    if (timeout_ms < 0) return pthread_mutex_lock(&write_mu) == 0 ? 0 : -1;
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    ts.tv_sec += timeout_ms / 1000;
+    ts.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
+    if (ts.tv_nsec >= 1000000000L) {
+        ts.tv_sec++;
+        ts.tv_nsec -= 1000000000L;
+    }
+    return pthread_mutex_timedlock(&write_mu, &ts) == 0 ? 0 : -1;
+}
+
+void pd_db_write_unlock(void)
+{
+    pthread_mutex_unlock(&write_mu);
+}
+
+pd_status pd_db_quick_check(const char *path, char *why, size_t n)
+{
+    sqlite3 *db = NULL;
+    sqlite3_stmt *st = NULL;
+    pd_status rc = PD_OK;
+    why[0] = '\0';
+    if (sqlite3_open_v2(path, &db, SQLITE_OPEN_READONLY, NULL) != SQLITE_OK ||
+        sqlite3_prepare_v2(db, "PRAGMA quick_check(1)", -1, &st, NULL) != SQLITE_OK) {
+        snprintf(why, n, "the integrity check (PRAGMA quick_check) cannot run: %s",
+                 db ? sqlite3_errmsg(db) : "out of memory");
+        rc = PD_EIO;
+    } else {
+        sqlite3_busy_timeout(db, 5000);
+        int s = sqlite3_step(st);
+        const char *res = s == SQLITE_ROW ? (const char *)sqlite3_column_text(st, 0) : NULL;
+        if (!res || strcmp(res, "ok") != 0)
+            snprintf(why, n,
+                     "the integrity check (PRAGMA quick_check) failed: %s; restore the database from a "
+                     "backup or rebuild it",
+                     res ? res : sqlite3_errmsg(db));
+    }
+    sqlite3_finalize(st);
+    sqlite3_close(db);
+    return rc;
 }

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "api.h"
+#include "db.h"
 #include "auth.h"
 #include "embedded.h"
 #include "particles.h"
@@ -120,9 +121,22 @@ enum MHD_Result pd_api_job_delete(pd_request *req)
         answer = pd_http_problem(req, 409, NULL, NULL, detail);
         goto out;
     }
+    /* The row first (bounded by this connection's short busy timeout), then the solver (issue 15: D1, D2):
+     * a 200 means the cancel is stored; when it cannot be, nothing changed and the client retries. */
+    pd_status crc = PD_EIO;
+    if (pd_db_write_lock(2000) == 0) {
+        crc = pd_job_cancel(c, row.id, &err);
+        pd_db_write_unlock();
+    } else {
+        pd_fail(&err, PD_EIO, "the daemon's writers are backed up");
+    }
+    if (crc) {
+        snprintf(req->retry_after, sizeof req->retry_after, "2");
+        answer = pd_http_problem(req, pd_cache_disk_full(c) ? 507 : 503, NULL, NULL, err.msg);
+        goto out;
+    }
     pd_status rc = pd_pool_cancel(req->srv->pool, row.id, &err);
-    if (rc == PD_ENOTFOUND) rc = pd_job_cancel(c, row.id, &err);
-    if (rc) {
+    if (rc && rc != PD_ENOTFOUND) {
         answer = pd_http_problem(req, 500, NULL, NULL, err.msg);
         goto out;
     }

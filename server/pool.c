@@ -19,10 +19,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include "db.h"
 #include "http.h"
+#include "logfmt.h"
 #include "pool.h"
 
 #define TABLE_SIZE 4096
+#define PD_POOL_WRITE_WAIT_MS 2000 /* an HTTP thread waits this long for the daemon's own writers at most */
 enum { Q_NONE, Q_INTERACTIVE, Q_BACKGROUND };
 
 typedef struct pd_job pd_job;
@@ -51,7 +54,7 @@ struct pd_flight {
     int refs;
     int in_table;
     job_link *jobs;
-    char point_job[PD_JOB_ID_LEN + 1]; /* the point job answering for this key, "" if none */
+    int n_waiters; /* pending waiters linked to this flight */
     atomic_int cancel;
     atomic_int progress_pm; /* permille of the solve done */
     int aborted;            /* stopped by shutdown: its jobs stay queued */
@@ -69,6 +72,7 @@ typedef struct worker {
     pthread_t thread;
     pd_cache *cache;
     int started;
+    double claimed_s; /* when the running solve's claim was last renewed */
 } worker;
 
 struct pd_pool {
@@ -80,14 +84,20 @@ struct pd_pool {
     pd_job *jobs;
     pd_waiter *waiters;
     int waiter_refs; /* waiters suspended or resumed but not yet finished */
-    pd_cache *db;    /* used under mu only */
     worker *workers;
     int n_workers;
     pthread_t timer;
     int timer_started;
+    pthread_t lease;
+    int lease_started;
+    pthread_cond_t lease_cv;
+    pd_cache *lease_db; /* the lease thread's own connection (never used under mu) */
+    char owner[64];
     atomic_int stopping;
     int joined;
 };
+
+static void *lease_main(void *arg);
 
 /* ---- small pieces (all called with p->mu held) ---- */
 
@@ -243,6 +253,7 @@ static int flight_has_job(const pd_flight *f, const pd_job *j)
 
 static void waiter_unlink(pd_pool *p, pd_waiter *w)
 {
+    if (w->flight) w->flight->n_waiters--;
     if (w->prev)
         w->prev->next = w->next;
     else
@@ -259,18 +270,27 @@ static void resume_all(struct MHD_Connection **conns, size_t n)
         MHD_resume_connection(conns[i]);
 }
 
-/* Collect up to max pending waiters of f (all when f is NULL), setting their state. */
-static size_t take_waiters(pd_pool *p, const pd_flight *f, pd_wait_state st, struct MHD_Connection **conns, size_t max)
+/* Collect up to max pending waiters of f (all when f is NULL) or of the job job_id (when not NULL), setting
+ * their state. */
+static size_t take_waiters_of(pd_pool *p, const pd_flight *f, const char *job_id, pd_wait_state st,
+                              struct MHD_Connection **conns, size_t max)
 {
     size_t n = 0;
     for (pd_waiter *w = p->waiters, *nx; w && n < max; w = nx) {
         nx = w->next;
         if (f && w->flight != f) continue;
+        if (job_id && strcmp(w->job_id, job_id) != 0) continue;
+        if (job_id) w->canceled = 1;
         w->state = st;
         waiter_unlink(p, w);
         conns[n++] = w->conn;
     }
     return n;
+}
+
+static size_t take_waiters(pd_pool *p, const pd_flight *f, pd_wait_state st, struct MHD_Connection **conns, size_t max)
+{
+    return take_waiters_of(p, f, NULL, st, conns, max);
 }
 
 /* ---- job rows written after a flight finishes ---- */
@@ -350,8 +370,70 @@ static int on_progress(void *ctx, double fraction)
     void **pair = ctx;
     pd_pool *p = pair[0];
     pd_flight *f = pair[1];
+    worker *w = pair[2];
     if (isfinite(fraction)) atomic_store(&f->progress_pm, (int)(1000 * fmin(1, fmax(0, fraction))));
+    if (now_s() - w->claimed_s > p->cfg.lease_s / 3) { /* a long solve keeps its claim (worker thread, no lock) */
+        int mine = 0;
+        pd_error e;
+        w->claimed_s = now_s();
+        pd_db_write_lock(-1);
+        pd_job_claim_point(w->cache, f->key_str, p->owner, p->cfg.lease_s, &mine, &e);
+        pd_db_write_unlock();
+    }
     return atomic_load(&f->cancel) || atomic_load(&p->stopping);
+}
+
+/* Claim key f for this instance before solving it (D6). While another live instance holds it, wait for its
+ * result to land in the cache (then *found), or for its claim to lapse. 0 when this worker may solve. */
+static int claim_or_wait(worker *w, pd_flight *f, pd_cache_result *res, int *found)
+{
+    pd_pool *p = w->pool;
+    pd_error e;
+    for (int round = 0;; round++) {
+        int mine = 0;
+        pd_db_write_lock(-1);
+        pd_status crc = pd_job_claim_point(w->cache, f->key_str, p->owner, p->cfg.lease_s, &mine, &e);
+        pd_db_write_unlock();
+        if (crc) {
+            fprintf(stderr, "level=warn msg=claim key=%s error=%s\n", PD_LOGQ(f->key_str), PD_LOGQ(e.msg));
+            mine = 1; /* the claims table is not writable now: solving twice beats not solving */
+        }
+        if (mine) {
+            /* the last holder may have stored the result and let go just now: look once more */
+            w->claimed_s = now_s();
+            if (pd_cache_get(w->cache, &f->key, res, found, &e) == PD_OK && *found) {
+                pd_db_write_lock(-1);
+                pd_job_release_point(w->cache, f->key_str, p->owner, &e);
+                pd_db_write_unlock();
+            }
+            return 0;
+        }
+        if (round == 0) fprintf(stderr, "level=info msg=claim_held key=%s by=another_instance\n", PD_LOGQ(f->key_str));
+        struct timespec ts = {0, 200 * 1000000L};
+        nanosleep(&ts, NULL);
+        if (atomic_load(&f->cancel) || atomic_load(&p->stopping)) return -1;
+        if (pd_cache_get(w->cache, &f->key, res, found, &e) == PD_OK && *found) return 0;
+    }
+}
+
+typedef struct progress_ctx {
+    pd_cache *c;
+    const snapshot *snap;
+    size_t n;
+} progress_ctx;
+
+static pd_status write_progress(void *arg, pd_error *err)
+{
+    progress_ctx *x = arg;
+    for (size_t i = 0; i < x->n; i++) {
+        const snapshot *s = &x->snap[i];
+        pd_status rc = pd_job_progress(x->c, s->id, s->done, s->failed, s->state, s->error, err);
+        if (rc) return rc;
+        if (s->state == PD_JOB_DONE || s->state == PD_JOB_FAILED || s->done % 10 == 0)
+            fprintf(stderr, "level=info msg=job_progress job=%s state=%s done=%ld failed=%ld\n", PD_LOGQ(s->id),
+                    pd_job_state_str(s->state), s->done, s->failed);
+    }
+    return PD_OK;
 }
 
 static void *worker_main(void *arg)
@@ -376,8 +458,15 @@ static void *worker_main(void *arg)
         int found = 0;
         /* Someone may have stored this key since it was queued (another process, a merge). */
         pd_status rc = pd_cache_get(w->cache, &f->key, &res, &found, &err);
+        int claimed = 0;
         if (rc == PD_OK && !found) {
-            void *pair[2] = {p, f};
+            if (claim_or_wait(w, f, &res, &found))
+                rc = pd_fail(&err, PD_ECANCELED, "canceled");
+            else
+                claimed = !found;
+        }
+        if (rc == PD_OK && !found) {
+            void *pair[3] = {p, f, w};
             if (m) atomic_fetch_add(&m->solves_running, 1);
             double t0 = now_s();
             rc = p->cfg.solve(p->cfg.solver_ctx, &f->key, on_progress, pair, &res, &err);
@@ -391,9 +480,13 @@ static void *worker_main(void *arg)
                 else if (rc)
                     atomic_fetch_add(&m->solves_failed, 1);
             }
+            pd_db_write_lock(-1);
             if (rc == PD_OK) rc = pd_cache_put(w->cache, &f->key, &res, &err);
-            fprintf(stderr, "level=%s msg=solve key=\"%s\" status=%s wall_s=%.3f%s%s%s\n", rc ? "warn" : "info",
-                    f->key_str, pd_status_str(rc), dt, rc ? " error=\"" : "", rc ? err.msg : "", rc ? "\"" : "");
+            pd_error e3;
+            if (claimed) pd_job_release_point(w->cache, f->key_str, p->owner, &e3);
+            pd_db_write_unlock();
+            fprintf(stderr, "level=%s msg=solve key=%s status=%s wall_s=%.3f%s%s\n", rc ? "warn" : "info",
+                    PD_LOGQ(f->key_str), pd_status_str(rc), dt, rc ? " error=" : "", rc ? PD_LOGQ(err.msg) : "");
         }
         if (rc) pd_cache_result_free(&res);
 
@@ -404,13 +497,14 @@ static void *worker_main(void *arg)
         size_t n_conns = f->aborted ? 0 : take_waiters(p, f, PD_WAIT_DONE, conns, 64);
         pthread_mutex_unlock(&p->mu);
 
-        for (size_t i = 0; i < n_snap; i++) {
-            pd_error e2;
-            if (pd_job_progress(w->cache, snap[i].id, snap[i].done, snap[i].failed, snap[i].state, snap[i].error, &e2))
-                fprintf(stderr, "level=error msg=job_write job=%s error=\"%s\"\n", snap[i].id, e2.msg);
-            else if (snap[i].state == PD_JOB_DONE || snap[i].state == PD_JOB_FAILED || snap[i].done % 10 == 0)
-                fprintf(stderr, "level=info msg=job_progress job=%s state=%s done=%ld failed=%ld\n", snap[i].id,
-                        pd_job_state_str(snap[i].state), snap[i].done, snap[i].failed);
+        /* one transaction for the rows of every job this point counts in (a popular point has many) */
+        if (n_snap) {
+            pd_error e2 = {{0}};
+            progress_ctx x = {w->cache, snap, n_snap};
+            pd_db_write_lock(-1);
+            if (pd_cache_transaction(w->cache, write_progress, &x, &e2))
+                fprintf(stderr, "level=error msg=job_write jobs=%zu error=%s\n", n_snap, PD_LOGQ(e2.msg));
+            pd_db_write_unlock();
         }
         free(snap);
         resume_all(conns, n_conns);
@@ -476,7 +570,11 @@ pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err)
     pd_pool *p = calloc(1, sizeof *p);
     if (!p) return pd_fail(err, PD_ENOMEM, "out of memory starting the worker pool");
     p->cfg = *cfg;
+    snprintf(p->owner, sizeof p->owner, "%s", cfg->owner ? cfg->owner : pd_job_instance_id());
+    if (!(p->cfg.lease_s > 0)) p->cfg.lease_s = 30;
+    p->cfg.owner = p->owner;
     pthread_mutex_init(&p->mu, NULL);
+    pthread_cond_init(&p->lease_cv, NULL);
     pthread_cond_init(&p->work_cv, NULL);
     pthread_condattr_t ca;
     pthread_condattr_init(&ca);
@@ -484,7 +582,6 @@ pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err)
     pthread_cond_init(&p->timer_cv, &ca);
     pthread_condattr_destroy(&ca);
     *out = p; /* from here pd_pool_free cleans up */
-    if ((rc = pd_cache_open(cfg->db_path, &p->db, err))) return rc;
     p->workers = calloc((size_t)cfg->workers, sizeof *p->workers);
     if (!p->workers) return pd_fail(err, PD_ENOMEM, "out of memory starting the worker pool");
     for (int i = 0; i < cfg->workers; i++) {
@@ -501,6 +598,10 @@ pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err)
     }
     if (pthread_create(&p->timer, NULL, timer_main, p)) return pd_fail(err, PD_EINTERNAL, "cannot start the timer");
     p->timer_started = 1;
+    if ((rc = pd_cache_open(cfg->db_path, &p->lease_db, err))) return rc;
+    if (pthread_create(&p->lease, NULL, lease_main, p))
+        return pd_fail(err, PD_EINTERNAL, "cannot start the lease thread");
+    p->lease_started = 1;
     return PD_OK;
 }
 
@@ -513,6 +614,7 @@ void pd_pool_shutdown(pd_pool *p)
     size_t n;
     pthread_cond_broadcast(&p->work_cv);
     pthread_cond_broadcast(&p->timer_cv);
+    pthread_cond_broadcast(&p->lease_cv);
     while ((n = take_waiters(p, NULL, PD_WAIT_SHUTDOWN, conns, 64)) > 0) {
         pthread_mutex_unlock(&p->mu);
         resume_all(conns, n);
@@ -522,6 +624,7 @@ void pd_pool_shutdown(pd_pool *p)
     for (int i = 0; i < p->n_workers; i++)
         if (p->workers[i].started) pthread_join(p->workers[i].thread, NULL);
     if (p->timer_started) pthread_join(p->timer, NULL);
+    if (p->lease_started) pthread_join(p->lease, NULL);
     p->joined = 1;
 }
 
@@ -554,9 +657,10 @@ void pd_pool_free(pd_pool *p)
     for (int i = 0; p->workers && i < p->cfg.workers; i++)
         pd_cache_close(p->workers[i].cache);
     free(p->workers);
-    pd_cache_close(p->db);
     pthread_cond_destroy(&p->work_cv);
     pthread_cond_destroy(&p->timer_cv);
+    pthread_cond_destroy(&p->lease_cv);
+    pd_cache_close(p->lease_db);
     pthread_mutex_destroy(&p->mu);
     free(p);
 }
@@ -576,37 +680,74 @@ static char *point_spec(const pd_cache_key *k, const char *query_json)
     return s;
 }
 
-/* A new point job for flight f (no row yet if write is 0). */
-static pd_job *point_job(pd_pool *p, pd_flight *f, const char *query_json, int write, pd_error *err)
+/* The rows of the point jobs about to be linked (those with outcome PD_SUBMIT_QUEUED or _JOINED so far), in
+ * one transaction on the caller's connection, outside the pool lock (issue 15: D1, D2). The caller's busy
+ * timeout bounds the wait for another writer (an HTTP thread's is short, pd_server_cache): when the rows
+ * cannot be stored, nothing is queued and the outcomes become PD_SUBMIT_UNSTORED. */
+typedef struct store_ctx {
+    pd_cache *c;
+    pd_point_submit *pts;
+    size_t n;
+    const char *owner;
+    double lease_s;
+} store_ctx;
+
+static int to_store(const pd_point_submit *s)
 {
-    char id[PD_JOB_ID_LEN + 1];
-    if (pd_job_new_id(id, err)) return NULL;
-    if (write) {
+    return s->outcome == PD_SUBMIT_QUEUED || s->outcome == PD_SUBMIT_JOINED;
+}
+
+static pd_status insert_points(void *arg, pd_error *err)
+{
+    store_ctx *x = arg;
+    for (size_t i = 0; i < x->n; i++) {
+        pd_point_submit *s = &x->pts[i];
+        if (!to_store(s)) continue;
         pd_job_row row;
         memset(&row, 0, sizeof row);
-        snprintf(row.id, sizeof row.id, "%s", id);
+        pd_status rc = pd_job_new_id(s->job_id, err);
+        if (rc) return rc;
+        snprintf(row.id, sizeof row.id, "%s", s->job_id);
         row.kind = PD_JOB_POINT;
-        row.priority = 0;
         row.state = PD_JOB_QUEUED;
         row.total = 1;
-        row.spec = point_spec(&f->key, query_json);
-        pd_error e2;
-        if (!row.spec || pd_job_insert(p->db, &row, &e2))
-            fprintf(stderr, "level=error msg=job_insert job=%s error=\"%s\"\n", id,
-                    row.spec ? e2.msg : "out of memory");
+        snprintf(row.owner, sizeof row.owner, "%s", x->owner);
+        row.lease_s = x->lease_s;
+        if (!(row.spec = point_spec(&s->key, s->query_json))) return pd_fail(err, PD_ENOMEM, "out of memory");
+        rc = pd_job_insert(x->c, &row, err);
         free(row.spec);
+        if (rc) return rc;
     }
-    pd_job *j = job_new(p, id, PD_JOB_POINT, 1, 0);
-    if (!j || link_job(f, j)) {
-        if (j && !j->links) {
-            j->links = 1;
-            job_release_link(p, j);
-        }
-        pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
-        return NULL;
+    return PD_OK;
+}
+
+static void store_points(pd_cache *c, pd_point_submit *pts, size_t n, const char *pool_owner, double lease_s)
+{
+    size_t todo = 0;
+    for (size_t i = 0; i < n; i++)
+        todo += to_store(&pts[i]);
+    if (!todo) return;
+    pd_error e = {{0}};
+    pd_status rc = PD_EIO;
+    int full = 0;
+    if (pd_db_write_lock(PD_POOL_WRITE_WAIT_MS)) { /* this process's own writers: a long queue is overload */
+        snprintf(e.msg, sizeof e.msg, "the daemon's writers are backed up");
+    } else {
+        store_ctx x = {c, pts, n, pool_owner, lease_s};
+        rc = pd_cache_transaction(c, insert_points, &x, &e); /* one commit for a batch */
+        full = rc && pd_cache_disk_full(c);
+        pd_db_write_unlock();
     }
-    snprintf(f->point_job, sizeof f->point_job, "%s", id);
-    return j;
+    if (rc == PD_OK) return;
+    fprintf(stderr, "level=warn msg=job_insert points=%zu error=%s\n", todo, PD_LOGQ(e.msg));
+    for (size_t i = 0; i < n; i++) {
+        pd_point_submit *s = &pts[i];
+        if (!to_store(s)) continue;
+        s->outcome = PD_SUBMIT_UNSTORED;
+        s->disk_full = full;
+        s->job_id[0] = '\0';
+        snprintf(s->error, sizeof s->error, "%s", e.msg);
+    }
 }
 
 /* Link w to flight f (lock held) and suspend conn before the lock is released, so no worker can resume
@@ -615,8 +756,10 @@ static void link_waiter(pd_pool *p, pd_flight *f, pd_waiter *w, struct MHD_Conne
 {
     w->flight = f;
     f->refs++;
+    f->n_waiters++;
     w->conn = conn;
     w->state = PD_WAIT_PENDING;
+    w->canceled = 0;
     w->deadline_s = now_s() + wait_s;
     w->prev = NULL;
     w->next = p->waiters;
@@ -627,61 +770,88 @@ static void link_waiter(pd_pool *p, pd_flight *f, pd_waiter *w, struct MHD_Conne
     pthread_cond_signal(&p->timer_cv);
 }
 
-pd_status pd_pool_submit(pd_pool *p, pd_point_submit *pts, size_t n, pd_waiter *w, struct MHD_Connection *conn,
-                         double wait_s, pd_error *err)
+pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n, pd_waiter *w,
+                         struct MHD_Connection *conn, double wait_s, pd_error *err)
 {
     pd_metrics *m = p->cfg.metrics;
+    /* 1. Under the lock, no I/O: what each point would do (join a flight, queue a new one, or be refused). */
     pthread_mutex_lock(&p->mu);
-    int tx = n > 1 && sqlite3_exec(pd_cache_db(p->db), "BEGIN IMMEDIATE", NULL, NULL, NULL) == SQLITE_OK;
+    size_t fresh = 0;
+    for (size_t i = 0; i < n; i++) {
+        pd_point_submit *s = &pts[i];
+        char ks[PD_CACHE_KEY_MAX];
+        s->job_id[0] = '\0';
+        s->error[0] = '\0';
+        s->disk_full = 0;
+        pd_cache_key_str(&s->key, ks, sizeof ks);
+        if (atomic_load(&p->stopping)) {
+            s->outcome = PD_SUBMIT_STOPPING;
+        } else if (flight_find(p, ks)) {
+            s->outcome = PD_SUBMIT_JOINED;
+        } else if (p->q[Q_INTERACTIVE].n + fresh >= p->cfg.queue_limit) {
+            s->outcome = PD_SUBMIT_FULL;
+            if (m) atomic_fetch_add(&m->rejected_full, 1);
+        } else {
+            s->outcome = PD_SUBMIT_QUEUED;
+            fresh++;
+        }
+    }
+    pthread_mutex_unlock(&p->mu);
+    /* 2. The job rows, outside the lock: a point is acknowledged only once its row is committed. */
+    store_points(c, pts, n, p->owner, p->cfg.lease_s);
+    /* 3. Under the lock again: each stored point gets its own job (its requester's handle: canceling it
+     * drops only this interest), linked to the key's flight, new or shared. */
+    pthread_mutex_lock(&p->mu);
     pd_flight *last = NULL;
     int queued_any = 0;
     for (size_t i = 0; i < n; i++) {
         pd_point_submit *s = &pts[i];
         char ks[PD_CACHE_KEY_MAX];
-        s->job_id[0] = '\0';
         last = NULL;
-        if (atomic_load(&p->stopping)) {
+        if (s->outcome != PD_SUBMIT_QUEUED && s->outcome != PD_SUBMIT_JOINED) continue;
+        if (atomic_load(&p->stopping)) { /* the row is stored: the job resumes after the restart */
             s->outcome = PD_SUBMIT_STOPPING;
             continue;
         }
         pd_cache_key_str(&s->key, ks, sizeof ks);
         pd_flight *f = flight_find(p, ks);
         if (f) {
-            if (!f->point_job[0] && !point_job(p, f, s->query_json, 1, err)) {
-                s->outcome = PD_SUBMIT_ERROR;
-                continue;
-            }
             if (f->queue == Q_BACKGROUND && p->q[Q_INTERACTIVE].n < p->cfg.queue_limit) {
                 dequeue(p, f); /* a person asked: ahead of the map */
                 enqueue(p, f, Q_INTERACTIVE);
             }
             s->outcome = PD_SUBMIT_JOINED;
             if (m) atomic_fetch_add(&m->singleflight_joins, 1);
-        } else if (p->q[Q_INTERACTIVE].n >= p->cfg.queue_limit) {
-            s->outcome = PD_SUBMIT_FULL;
-            if (m) atomic_fetch_add(&m->rejected_full, 1);
+        } else if (!(f = flight_new(p, &s->key))) {
+            s->outcome = PD_SUBMIT_ERROR;
+            pd_fail(err, PD_ENOMEM, "out of memory queueing a solve");
             continue;
         } else {
-            if (!(f = flight_new(p, &s->key))) {
-                s->outcome = PD_SUBMIT_ERROR;
-                pd_fail(err, PD_ENOMEM, "out of memory queueing a solve");
-                continue;
-            }
-            if (!point_job(p, f, s->query_json, 1, err)) {
-                table_remove(p, f);
-                s->outcome = PD_SUBMIT_ERROR;
-                continue;
-            }
             enqueue(p, f, Q_INTERACTIVE);
             s->outcome = PD_SUBMIT_QUEUED;
             queued_any = 1;
         }
-        snprintf(s->job_id, sizeof s->job_id, "%s", f->point_job);
+        pd_job *j = job_new(p, s->job_id, PD_JOB_POINT, 1, 0);
+        if (!j || link_job(f, j)) {
+            if (j) {
+                j->links = 1;
+                job_release_link(p, j);
+            }
+            if (!f->jobs && !f->n_waiters && f->state == PD_JOB_QUEUED) {
+                dequeue(p, f);
+                table_remove(p, f);
+            }
+            s->outcome = PD_SUBMIT_ERROR;
+            pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
+            continue;
+        }
         last = f;
     }
-    if (tx) sqlite3_exec(pd_cache_db(p->db), "COMMIT", NULL, NULL, NULL);
     if (queued_any) pthread_cond_broadcast(&p->work_cv);
-    if (w && n == 1 && last && wait_s > 0) link_waiter(p, last, w, conn, wait_s);
+    if (w && n == 1 && last && wait_s > 0) {
+        snprintf(w->job_id, sizeof w->job_id, "%s", pts[0].job_id);
+        link_waiter(p, last, w, conn, wait_s);
+    }
     pthread_mutex_unlock(&p->mu);
     return PD_OK;
 }
@@ -693,11 +863,11 @@ void pd_pool_waiter_finish(pd_pool *p, pd_waiter *w, pd_flight_outcome *out)
     pd_flight *f = w->flight;
     if (w->state == PD_WAIT_PENDING) waiter_unlink(p, w);
     if (f) {
-        snprintf(out->job_id, sizeof out->job_id, "%s", f->point_job);
-        out->state = f->state;
+        snprintf(out->job_id, sizeof out->job_id, "%s", w->job_id);
+        out->state = w->canceled ? PD_JOB_CANCELED : f->state;
         out->progress = 1e-3 * atomic_load(&f->progress_pm);
         snprintf(out->error, sizeof out->error, "%s", f->error);
-        if (f->state == PD_JOB_DONE) {
+        if (out->state == PD_JOB_DONE) {
             out->result = f->result;
             out->result.energy_json = strdup(f->result.energy_json ? f->result.energy_json : "{}");
         }
@@ -788,29 +958,44 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
         if (full) *full = 1;
         if (p->cfg.metrics) atomic_fetch_add(&p->cfg.metrics->rejected_full, 1);
         rc = pd_fail(err, PD_ECANCELED, "the solver queue is full");
-    } else {
-        pd_job_row row;
-        memset(&row, 0, sizeof row);
-        snprintf(row.id, sizeof row.id, "%s", job_id);
-        row.kind = PD_JOB_MAP;
-        row.priority = background;
-        row.state = (size_t)n_cached == n ? PD_JOB_DONE : PD_JOB_QUEUED;
-        row.spec = (char *)spec_json;
-        row.total = (long)n;
-        row.done = n_cached;
-        rc = pd_job_insert(p->db, &row, err);
-        if (rc == PD_OK && (size_t)n_cached < n) {
-            pd_job *j = job_new(p, job_id, PD_JOB_MAP, (long)n, n_cached);
-            if (!j)
-                rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
-            else {
-                j->links = 1;
-                rc = map_link(p, j, keys, cached, n, background ? Q_BACKGROUND : Q_INTERACTIVE, err);
-                job_release_link(p, j);
-            }
-        }
     }
     pthread_mutex_unlock(&p->mu);
+    if (rc) goto out;
+    /* The row first, outside the lock, on the caller's connection (issue 15: D1, D2): a failure (another
+     * writer past the busy timeout, a full disk) answers an error and queues nothing. */
+    pd_job_row row;
+    memset(&row, 0, sizeof row);
+    snprintf(row.id, sizeof row.id, "%s", job_id);
+    row.kind = PD_JOB_MAP;
+    row.priority = background;
+    row.state = (size_t)n_cached == n ? PD_JOB_DONE : PD_JOB_QUEUED;
+    row.spec = (char *)spec_json;
+    row.total = (long)n;
+    row.done = n_cached;
+    snprintf(row.owner, sizeof row.owner, "%s", p->owner);
+    row.lease_s = p->cfg.lease_s;
+    if (pd_db_write_lock(PD_POOL_WRITE_WAIT_MS)) {
+        rc = pd_fail(err, PD_EIO, "the daemon's writers are backed up");
+        goto out;
+    }
+    rc = pd_job_insert(c, &row, err);
+    pd_db_write_unlock();
+    if (rc) {
+        fprintf(stderr, "level=warn msg=job_insert job=%s error=%s\n", PD_LOGQ(job_id), PD_LOGQ(err->msg));
+        goto out;
+    }
+    if ((size_t)n_cached < n) {
+        pthread_mutex_lock(&p->mu);
+        pd_job *j = job_new(p, job_id, PD_JOB_MAP, (long)n, n_cached);
+        if (!j)
+            rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
+        else {
+            j->links = 1;
+            rc = map_link(p, j, keys, cached, n, background ? Q_BACKGROUND : Q_INTERACTIVE, err);
+            job_release_link(p, j);
+        }
+        pthread_mutex_unlock(&p->mu);
+    }
 out:
     free(cached);
     return rc;
@@ -839,12 +1024,10 @@ int pd_pool_wait_key(pd_pool *p, const pd_cache_key *k, pd_waiter *w, struct MHD
     return f != NULL;
 }
 
-pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error *err)
+/* Queue the claimed rows' missing points (jobs already live here are left alone). */
+static pd_status resume_rows(pd_pool *p, pd_cache *c, pd_job_row *rows, size_t n, size_t *resumed, pd_error *err)
 {
-    pd_job_row *rows = NULL;
-    size_t n = 0;
-    *resumed = 0;
-    pd_status rc = pd_job_unfinished(c, &rows, &n, err);
+    pd_status rc = PD_OK;
     for (size_t i = 0; rc == PD_OK && i < n; i++) {
         pd_cache_key *keys = NULL;
         size_t nk = 0;
@@ -852,12 +1035,22 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
         long n_cached = 0;
         pd_error e2;
         if (pd_job_spec_keys(rows[i].spec, &keys, &nk, &e2) || nk == 0 || plan(c, keys, nk, &cached, &n_cached, &e2)) {
-            fprintf(stderr, "level=error msg=job_resume job=%s error=\"%s\"\n", rows[i].id, e2.msg);
+            fprintf(stderr, "level=error msg=job_resume job=%s error=%s\n", PD_LOGQ(rows[i].id), PD_LOGQ(e2.msg));
+            pd_db_write_lock(-1);
             pd_job_progress(c, rows[i].id, rows[i].done, rows[i].failed, PD_JOB_FAILED, "cannot resume", &e2);
+            pd_db_write_unlock();
         } else if ((size_t)n_cached == nk) {
+            pd_db_write_lock(-1);
             rc = pd_job_progress(c, rows[i].id, n_cached, 0, PD_JOB_DONE, NULL, err);
+            pd_db_write_unlock();
         } else {
             pthread_mutex_lock(&p->mu);
+            if (job_find(p, rows[i].id)) { /* live here already (its lease had lapsed): nothing to resume */
+                pthread_mutex_unlock(&p->mu);
+                free(keys);
+                free(cached);
+                continue;
+            }
             pd_job *j = job_new(p, rows[i].id, rows[i].kind, (long)nk, n_cached);
             if (!j)
                 rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
@@ -866,10 +1059,8 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
                 pd_cache_key_str(&keys[0], ks, sizeof ks);
                 pd_flight *f = flight_find(p, ks);
                 if (!f && (f = flight_new(p, &keys[0]))) enqueue(p, f, Q_INTERACTIVE);
-                if (!f || link_job(f, j))
-                    rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
-                else if (!f->point_job[0])
-                    snprintf(f->point_job, sizeof f->point_job, "%s", j->id);
+                if (!f || link_job(f, j)) rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
+
                 pthread_cond_broadcast(&p->work_cv);
             } else {
                 j->links = 1;
@@ -877,17 +1068,77 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
                 job_release_link(p, j);
             }
             pthread_mutex_unlock(&p->mu);
-            fprintf(stderr, "level=info msg=job_resumed job=%s kind=%s total=%zu done=%ld\n", rows[i].id,
+            fprintf(stderr, "level=info msg=job_resumed job=%s kind=%s total=%zu done=%ld\n", PD_LOGQ(rows[i].id),
                     pd_job_kind_str(rows[i].kind), nk, n_cached);
             (*resumed)++;
         }
         free(keys);
         free(cached);
     }
+    return rc;
+}
+
+pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error *err)
+{
+    pd_job_row *rows = NULL;
+    size_t n = 0;
+    *resumed = 0;
+    /* only what nobody holds: another live daemon on this file keeps its own jobs (D6) */
+    pd_db_write_lock(-1);
+    pd_status rc = pd_job_claim_orphans(c, p->owner, p->cfg.lease_s, &rows, &n, err);
+    pd_db_write_unlock();
+    if (rc == PD_OK) rc = resume_rows(p, c, rows, n, resumed, err);
     for (size_t i = 0; i < n; i++)
         pd_job_row_free(&rows[i]);
     free(rows);
     return rc;
+}
+
+/* The lease thread (D6), on its own connection and never under mu while it does I/O: every lease_s / 3 it
+ * renews this instance's leases, applies cancels that another instance wrote into this instance's jobs, and
+ * takes over the unfinished jobs of instances that are gone. */
+static void *lease_main(void *arg)
+{
+    pd_pool *p = arg;
+    pthread_mutex_lock(&p->mu);
+    while (!atomic_load(&p->stopping)) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        double wait = p->cfg.lease_s / 3;
+        ts.tv_sec += (time_t)wait;
+        ts.tv_nsec += (long)((wait - floor(wait)) * 1e9);
+        if (ts.tv_nsec >= 1000000000L) {
+            ts.tv_sec++;
+            ts.tv_nsec -= 1000000000L;
+        }
+        pthread_cond_timedwait(&p->lease_cv, &p->mu, &ts);
+        if (atomic_load(&p->stopping)) break;
+        pthread_mutex_unlock(&p->mu);
+        pd_error e = {{0}};
+        char ids[64][PD_JOB_ID_LEN + 1];
+        size_t n_ids = 0, resumed = 0, n = 0;
+        pd_job_row *rows = NULL;
+        pd_db_write_lock(-1);
+        pd_status r1 = pd_job_leases_renew(p->lease_db, p->owner, p->cfg.lease_s, &e);
+        pd_status r2 = pd_job_canceled_for(p->lease_db, p->owner, ids, 64, &n_ids, &e);
+        pd_status r3 = pd_job_claim_orphans(p->lease_db, p->owner, p->cfg.lease_s, &rows, &n, &e);
+        pd_db_write_unlock();
+        if (r1) fprintf(stderr, "level=warn msg=lease_renewal error=%s\n", PD_LOGQ(e.msg));
+        if (r2 == PD_OK)
+            for (size_t i = 0; i < n_ids; i++)
+                if (pd_pool_cancel(p, ids[i], &e) == PD_OK)
+                    fprintf(stderr, "level=info msg=job_canceled job=%s by=another_instance\n", PD_LOGQ(ids[i]));
+        if (r3 == PD_OK && n) {
+            resume_rows(p, p->lease_db, rows, n, &resumed, &e);
+            fprintf(stderr, "level=info msg=jobs_taken_over count=%zu\n", resumed);
+        }
+        for (size_t i = 0; i < n; i++)
+            pd_job_row_free(&rows[i]);
+        free(rows);
+        pthread_mutex_lock(&p->mu);
+    }
+    pthread_mutex_unlock(&p->mu);
+    return NULL;
 }
 
 int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progress)
@@ -915,6 +1166,8 @@ int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progre
 
 pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
 {
+    struct MHD_Connection *conns[64];
+    size_t n_conns;
     pthread_mutex_lock(&p->mu);
     pd_job *j = job_find(p, id);
     if (!j) {
@@ -922,9 +1175,17 @@ pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
         return pd_fail(err, PD_ENOTFOUND, "job %s is not queued or running", id);
     }
     j->state = PD_JOB_CANCELED;
-    pd_status rc = pd_job_cancel(p->db, id, err);
-    struct MHD_Connection *conns[64];
-    size_t n_conns = 0;
+    /* The waiters that asked through this job get their answer now, all of them (64 at a time, resumed
+     * outside the lock); waiters of other jobs on the same flights keep waiting. */
+    while ((n_conns = take_waiters_of(p, NULL, id, PD_WAIT_DONE, conns, 64)) > 0) {
+        pthread_mutex_unlock(&p->mu);
+        resume_all(conns, n_conns);
+        pthread_mutex_lock(&p->mu);
+        if (!(j = job_find(p, id))) { /* finished meanwhile */
+            pthread_mutex_unlock(&p->mu);
+            return PD_OK;
+        }
+    }
     /* Hold the job while its links go, so it is freed once, at the end. */
     j->links++;
     for (int h = 0; h < TABLE_SIZE; h++) {
@@ -939,7 +1200,8 @@ pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
                     j->links--;
                     break;
                 }
-            if (f->jobs) continue; /* another job still needs this point */
+            /* a solve stops only when nobody needs it: no other job and no waiter on its key */
+            if (f->jobs || f->n_waiters) continue;
             if (f->state == PD_JOB_RUNNING) {
                 atomic_store(&f->cancel, 1); /* the worker stops it at the next progress call */
                 table_remove(p, f);
@@ -947,14 +1209,11 @@ pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
                 dequeue(p, f);
                 f->state = PD_JOB_CANCELED;
                 snprintf(f->error, sizeof f->error, "canceled");
-                snprintf(f->point_job, sizeof f->point_job, "%s", id);
-                n_conns += take_waiters(p, f, PD_WAIT_DONE, conns + n_conns, 64 - n_conns);
                 table_remove(p, f);
             }
         }
     }
     job_release_link(p, j);
     pthread_mutex_unlock(&p->mu);
-    resume_all(conns, n_conns);
-    return rc;
+    return PD_OK;
 }
