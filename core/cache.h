@@ -6,12 +6,14 @@
  * round to the same key share one result; a change of solver or material version is a different key.
  * The schema is schema/migrations/002_results.sql, documented in docs/service.md.
  *
+ * The store is this file and db.c (open, migrate), jobs.c (job rows), meta.c (metadata and seeding),
+ * shard.c (merging files): together they hold every SQL statement of polydep.
+ *
  * A pd_cache is one SQLite connection with its prepared statements: use it from one thread at a time.
  * polydepd opens one per worker thread and a small pool for the HTTP threads; `polydep map --shard`
  * and `polydep merge` open their own. */
 #ifndef PD_CACHE_H
 #define PD_CACHE_H
-#include <sqlite3.h>
 #include <stddef.h>
 #include "polydep/status.h"
 
@@ -52,7 +54,9 @@ typedef struct pd_cache_result {
  * prepared. */
 pd_status pd_cache_open(const char *path, pd_cache **out, pd_error *err);
 void pd_cache_close(pd_cache *c);
-/* The underlying connection, for other modules' statements on the same thread (jobs.c). */
+/* The underlying connection, for the store's other files only (db.c, jobs.c, meta.c, shard.c: every SQL
+ * statement of polydep is in one of them and cache.c; make check holds the rest of the tree to that). */
+typedef struct sqlite3 sqlite3;
 sqlite3 *pd_cache_db(pd_cache *c);
 /* How long calls on c wait for another writer's lock (issue 15: short on HTTP threads). */
 void pd_cache_busy_timeout(pd_cache *c, int ms);

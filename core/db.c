@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sqlite3.h>
 #include "db.h"
 #include "embedded.h"
 
@@ -152,5 +153,14 @@ pd_status pd_db_quick_check(const char *path, char *why, size_t n)
     }
     sqlite3_finalize(st);
     sqlite3_close(db);
+    return rc;
+}
+
+pd_status pd_db_migrate_path(const char *path, int *version_out, pd_error *err)
+{
+    sqlite3 *db = NULL;
+    pd_status rc = pd_db_open(path, &db, err);
+    if (rc == PD_OK) rc = pd_db_migrate(db, version_out, err);
+    pd_db_close(db);
     return rc;
 }

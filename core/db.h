@@ -2,8 +2,13 @@
  * One connection per thread; never share a sqlite3* between threads. */
 #ifndef PD_DB_H
 #define PD_DB_H
-#include <sqlite3.h>
 #include "polydep/status.h"
+
+typedef struct sqlite3 sqlite3;
+
+/* Open the database at path, apply the migrations (pd_db_migrate) and close it: what a process does once
+ * before it serves (polydepd, and polydepd --migrate-only). *version_out (may be NULL) as below. */
+pd_status pd_db_migrate_path(const char *path, int *version_out, pd_error *err);
 
 /* Open (creating if needed) the database at path with WAL journaling and a busy timeout.
  * Does not migrate; call pd_db_migrate once at start-up. */

@@ -8,6 +8,7 @@
 #include <string.h>
 #include <sys/random.h>
 #include <unistd.h>
+#include <sqlite3.h>
 #include <cjson/cJSON.h>
 #include "jobs.h"
 #include "jsonutil.h"

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include <sqlite3.h>
 #include "shard.h"
 
 int pd_shard_same_result(const pd_cache_result *a, const pd_cache_result *b)

@@ -250,14 +250,11 @@ int main(int argc, char **argv)
     }
 
     if (migrate_only) {
-        sqlite3 *db = NULL;
         int v = 0;
-        if (pd_db_open(cfg.db_path, &db, &err) || pd_db_migrate(db, &v, &err)) {
+        if (pd_db_migrate_path(cfg.db_path, &v, &err)) {
             fprintf(stderr, "polydepd: %s\n", err.msg);
-            pd_db_close(db);
             return 1;
         }
-        pd_db_close(db);
         fprintf(stderr, "level=info msg=migrated db=%s schema_version=%d\n", PD_LOGQ(cfg.db_path), v);
         return 0;
     }

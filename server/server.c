@@ -13,6 +13,7 @@
 #include "db.h"
 #include "http.h"
 #include "maps.h"
+#include "meta.h"
 #include "notify.h"
 #include "polydep/version.h"
 #include "server.h"
@@ -91,45 +92,27 @@ pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double de
  * at background priority (unless --no-precompute). */
 static pd_status seed(pd_server *srv, pd_cache *c, pd_error *err)
 {
-    sqlite3 *db = pd_cache_db(c);
-    sqlite3_stmt *st = NULL;
     int seeded = 0;
-    if (sqlite3_prepare_v2(db, "SELECT 1 FROM meta WHERE key = 'seeded'", -1, &st, NULL) != SQLITE_OK)
-        return pd_fail(err, PD_EIO, "cannot read meta: %s", sqlite3_errmsg(db));
-    seeded = sqlite3_step(st) == SQLITE_ROW;
-    sqlite3_finalize(st);
-    for (size_t i = 0; i < srv->substrates.n; i++) {
+    pd_status rc = pd_meta_seeded(c, &seeded, err);
+    for (size_t i = 0; rc == PD_OK && i < srv->substrates.n; i++) {
         const pd_substrate *s = &srv->substrates.v[i];
-        if (sqlite3_prepare_v2(db, "INSERT OR IGNORE INTO material_sets(id, version, json) VALUES (?1, ?2, ?3)", -1,
-                               &st, NULL) != SQLITE_OK)
-            return pd_fail(err, PD_EIO, "cannot seed material sets: %s", sqlite3_errmsg(db));
-        sqlite3_bind_text(st, 1, s->id, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 2, s->version, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 3, s->json ? s->json : "{}", -1, SQLITE_STATIC);
-        int rc = sqlite3_step(st);
-        sqlite3_finalize(st);
-        if (rc != SQLITE_DONE) return pd_fail(err, PD_EIO, "cannot seed material sets: %s", sqlite3_errmsg(db));
+        rc = pd_meta_record_material_set(c, s->id, s->version, s->json, err);
     }
-    if (seeded) return PD_OK;
+    if (rc || seeded) return rc;
     if (!srv->cfg.no_precompute && pd_substrates_find(&srv->substrates, "pa6")) {
         pd_map_request m;
         char id[PD_JOB_ID_LEN + 1];
         size_t total = 0;
         pd_maps_paper_grid("pa6", &m);
-        pd_status rc = pd_maps_submit(srv, c, &m, NULL, id, &total, err);
-        if (rc) return rc;
+        if ((rc = pd_maps_submit(srv, c, &m, NULL, id, &total, err))) return rc;
         fprintf(stderr, "level=info msg=precompute_queued job=%s substrate=pa6 points=%zu priority=background\n", id,
                 total);
     }
-    if (sqlite3_exec(db, "INSERT OR IGNORE INTO meta(key, value) VALUES ('seeded', strftime('%Y-%m-%dT%H:%M:%SZ'))",
-                     NULL, NULL, NULL) != SQLITE_OK)
-        return pd_fail(err, PD_EIO, "cannot record the seeding: %s", sqlite3_errmsg(db));
-    return PD_OK;
+    return pd_meta_mark_seeded(c, err);
 }
 
 pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error *err)
 {
-    sqlite3 *db = NULL;
     pd_status rc;
     memset(srv, 0, sizeof *srv);
     atomic_init(&srv->data_generation, 1);
@@ -138,10 +121,7 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
     pthread_mutex_init(&srv->caches.mu, NULL);
     srv->caches_init = 1;
 
-    if ((rc = pd_db_open(cfg->db_path, &db, err))) return rc;
-    rc = pd_db_migrate(db, &srv->schema_version, err);
-    pd_db_close(db);
-    if (rc) return rc;
+    if ((rc = pd_db_migrate_path(cfg->db_path, &srv->schema_version, err))) return rc;
     if ((rc = pd_substrates_load(&srv->substrates, err))) return rc;
     if ((rc = pd_budget_create(cfg->client_budget_per_s, 4 * cfg->client_budget_per_s, &srv->budget, err)) ||
         (rc = pd_budget_create(cfg->job_rate_per_s, 5 * cfg->job_rate_per_s, &srv->job_budget, err)))

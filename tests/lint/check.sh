@@ -5,17 +5,15 @@
 #   format  every C file is clang-format clean (.clang-format, clang-format --dry-run -Werror)
 #   layers  a quoted include names a file of its own layer or of a layer below
 #           (solver: include/; core: + core/; server: + server/; cli: + cli/), never with "../"
-#   sqlite  sqlite3_ and <sqlite3.h> only in the store (STORE below)
+#   sqlite  sqlite3_*, the sqlite3 type and <sqlite3.h> only in the store (STORE below)
 #   mhd     MHD_ and <microhttpd.h> only in server/
 #   suites  tests/unit/test_X.c registers suite X only, tests/api/test_X.c suite api_X only
 set -u
 ROOT=${1:-.}
 cd "$ROOT" || exit 2
 CLANG_FORMAT=${CLANG_FORMAT:-clang-format}
-# The store: the only files that speak SQL.
-STORE="core/cache.c core/cache.h core/db.c core/db.h core/jobs.c core/shard.c"
-# Files that still speak SQL outside the store, on their way into it (empty when the store is done).
-STORE_PENDING="server/server.c server/pool.c"
+# The store: the only files that speak SQL (cache.h and db.h name the sqlite3 type for the store's files).
+STORE="core/cache.c core/cache.h core/db.c core/db.h core/jobs.c core/meta.c core/shard.c"
 BAD=0
 say() {
     echo "$1"
@@ -81,9 +79,9 @@ EOT
 # sqlite, mhd
 # shellcheck disable=SC2086
 CODE=$(code $SRC)
-for f in $(echo "$CODE" | grep -a 'sqlite3_\|sqlite3\.h' | cut -d: -f1 | sort -u); do
+for f in $(echo "$CODE" | grep -a '\<sqlite3' | cut -d: -f1 | sort -u); do
     # shellcheck disable=SC2086
-    in_list "$f" $STORE $STORE_PENDING || say "sqlite: $f calls SQLite; only the store may ($STORE)"
+    in_list "$f" $STORE || say "sqlite: $f calls SQLite; only the store may ($STORE)"
 done
 for f in $(echo "$CODE" | grep -a 'MHD_\|microhttpd\.h' | cut -d: -f1 | sort -u); do
     case $f in server/*) ;; *) say "mhd: $f uses libmicrohttpd; only server/ may" ;; esac

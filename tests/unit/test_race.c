@@ -11,6 +11,7 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+#include <sqlite3.h>
 #include "cache.h"
 #include "harness.h"
 #include "metrics.h"
