@@ -2,6 +2,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "answer.h"
 #include "api.h"
 #include "db.h"
 #include "auth.h"
@@ -10,6 +11,7 @@
 #include "powder.h"
 #include "predict.h"
 #include "server.h"
+#include "warnings.h"
 #include "jsonutil.h"
 
 /* ---- jobs ---- */
@@ -30,7 +32,7 @@ static cJSON *point_result(pd_server *srv, pd_cache *c, const pd_job_row *row)
     pd_cache_result r;
     int found = 0;
     if (pd_cache_get(c, &keys[0], &r, &found, &err) || !found) goto done;
-    out = pd_predict_render(srv, &q, sub, &keys[0], &r, "solver", NULL);
+    out = pd_predict_render(srv, &q, sub, &keys[0], &r, PD_SOURCE_SOLVER, NULL);
     pd_cache_result_free(&r);
 done:
     cJSON_Delete(spec);
@@ -99,7 +101,7 @@ enum MHD_Result pd_api_job_get(pd_request *req)
     cJSON *doc = job_doc(req->srv, c, &row);
     pd_server_cache_return(req->srv, c);
     if (row.state == PD_JOB_QUEUED || row.state == PD_JOB_RUNNING)
-        snprintf(req->retry_after, sizeof req->retry_after, "%d", pd_predict_retry_after_s(req->srv));
+        snprintf(req->retry_after, sizeof req->retry_after, "%d", pd_answer_retry_after_s(req->srv));
     pd_job_row_free(&row);
     return pd_http_send_json(req, 200, doc);
 }
@@ -179,7 +181,7 @@ static cJSON *particle_doc(const pd_particle *p)
     cJSON_AddStringToObject(j, "kind", "particle");
     cJSON_AddStringToObject(j, "name", p->name);
     cJSON_AddNumberToObject(j, "density_g_cm3", p->density_g_cm3);
-    cJSON_AddBoolToObject(j, "inside_paper_map", p->density_g_cm3 >= 2.95 && p->density_g_cm3 <= 10.95);
+    cJSON_AddBoolToObject(j, "inside_paper_map", pd_warnings_density_in_map(p->density_g_cm3));
     cJSON_AddStringToObject(j, "source", p->source);
     return j;
 }

@@ -13,7 +13,6 @@
 #include "budget.h"
 #include "http.h"
 #include "logfmt.h"
-#include "routes.h"
 #include "server.h"
 
 /* Bytes past the body limit read and discarded before the 413 (see pd_http_access): a client that sends its
@@ -335,7 +334,7 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
         return pd_http_problem(req, 413, NULL, "body", detail);
     }
     pd_budget_scope_enter(srv->budget, conn);
-    r = pd_routes_dispatch(req);
+    r = srv->cfg.dispatch(req);
     pd_budget_scope_leave();
     return r;
 }

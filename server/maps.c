@@ -8,11 +8,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "answer.h"
 #include "auth.h"
 #include "maps.h"
 #include "polydep/version.h"
-#include "predict.h"
 #include "server.h"
+#include "warnings.h"
 #include "jsonutil.h"
 
 #define MAX_AXIS PD_MAP_AXIS_MAX
@@ -23,8 +24,8 @@ void pd_maps_paper_grid(const char *substrate, pd_map_request *m)
     snprintf(m->substrate, sizeof m->substrate, "%s", substrate);
     /* seed paper Fig. 5: density 2.95-10.95 g/cm3, diameter 10-50 um, at 200, 300 and 400 m/s */
     for (int i = 0; i < 9; i++) {
-        m->density_g_cm3[i] = 2.95 + i;
-        m->diameter_um[i] = 10 + 5 * i;
+        m->density_g_cm3[i] = PD_PAPER_MAP_DENSITY_LO_G_CM3 + i;
+        m->diameter_um[i] = PD_PAPER_MAP_DIAMETER_LO_UM + 5 * i;
     }
     m->n_density = m->n_diameter = 9;
     m->velocity_m_s[0] = 200, m->velocity_m_s[1] = 300, m->velocity_m_s[2] = 400;
@@ -159,6 +160,20 @@ pd_status pd_maps_submit(pd_server *srv, pd_cache *c, const pd_map_request *m, c
     return rc;
 }
 
+pd_status pd_maps_first_start(pd_server *srv, pd_cache *c, pd_error *err)
+{
+    if (srv->cfg.no_precompute || !pd_substrates_find(&srv->substrates, "pa6")) return PD_OK;
+    pd_map_request m;
+    char id[PD_JOB_ID_LEN + 1];
+    size_t total = 0;
+    pd_maps_paper_grid("pa6", &m);
+    pd_status rc = pd_maps_submit(srv, c, &m, NULL, id, &total, err);
+    if (rc) return rc;
+    fprintf(stderr, "level=info msg=precompute_queued job=%s substrate=pa6 points=%zu priority=background\n", id,
+            total);
+    return PD_OK;
+}
+
 enum MHD_Result pd_maps_post(pd_request *req)
 {
     enum MHD_Result answer;
@@ -181,7 +196,7 @@ enum MHD_Result pd_maps_post(pd_request *req)
         return pd_http_problem(req, 422, NULL, "substrate", detail);
     }
     char why[400];
-    if (pd_predict_storage_refuses(req->srv, why, sizeof why)) return pd_predict_send_unstored(req, 0, why);
+    if (pd_server_storage_refuses(req->srv, why, sizeof why)) return pd_answer_unstored(req, 0, why);
     pd_cache *c = pd_server_cache(req->srv, &err);
     if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
     char id[PD_JOB_ID_LEN + 1];
@@ -189,7 +204,7 @@ enum MHD_Result pd_maps_post(pd_request *req)
     pd_status rc = pd_maps_submit(req->srv, c, &m, m.has_process ? &proc : NULL, id, &total, &err);
     int disk_full = rc == PD_EIO && pd_cache_disk_full(c);
     pd_server_cache_return(req->srv, c);
-    if (rc == PD_EIO) return pd_predict_send_unstored(req, disk_full, err.msg);
+    if (rc == PD_EIO) return pd_answer_unstored(req, disk_full, err.msg);
     if (rc == PD_EINVAL) return pd_http_problem(req, 422, NULL, "process", err.msg);
     if (rc == PD_ECANCELED) {
         snprintf(req->retry_after, sizeof req->retry_after, "5");
@@ -269,9 +284,6 @@ static pd_status grid_axes(pd_cache *c, grid *g, pd_error *err)
  * powder query. PD_EINVAL when the nozzle model fails (err says why). */
 static pd_status grid_fill_process(pd_server *srv, pd_cache *c, grid *g, pd_error *err)
 {
-    pd_query q;
-    memset(&q, 0, sizeof q);
-    q.mode = PD_MODE_AUTO;
     pd_status rc = PD_OK;
     for (size_t i = 0; rc == PD_OK && i < g->nr; i++)
         for (size_t j = 0; rc == PD_OK && j < g->nd; j++) {
@@ -284,12 +296,13 @@ static pd_status grid_fill_process(pd_server *srv, pd_cache *c, grid *g, pd_erro
             if ((rc = pd_server_key(srv, g->sub, (double)g->r[i], 1e-9 * (double)g->d[j], g->v[i][j], &k, err))) break;
             pd_cache_result r;
             pd_interp ip;
-            const char *source = NULL;
-            int hit = pd_predict_lookup(srv, c, &q, &k, &r, &source, &ip, err);
-            if (hit < 0) return pd_fail(err, PD_EIO, "%s", err->msg);
+            pd_source source;
+            if (pd_server_lookup(srv, c, &k, 1 /* mode auto */, &r, &source, &ip, err))
+                return pd_fail(err, PD_EIO, "%s", err->msg);
+            int hit = source != PD_SOURCE_NONE;
             g->eta[i][j] = hit ? r.eta : NAN;
             if (hit) {
-                g->interpolated += strcmp(source, "interpolated") == 0;
+                g->interpolated += source == PD_SOURCE_INTERPOLATED;
                 pd_cache_result_free(&r);
             } else {
                 g->missing++;

@@ -16,6 +16,10 @@ enum MHD_Result pd_maps_post(pd_request *req); /* POST /v1/maps (bearer token) *
 /* The paper's grid for substrate: density 2.95-10.95 g/cm3 (9), diameter 10-50 um (9), 200/300/400 m/s. */
 void pd_maps_paper_grid(const char *substrate, pd_map_request *m);
 
+/* polydepd's first start (pd_server_config.first_start): queue the paper's PA6 map at background priority,
+ * unless --no-precompute or there is no pa6 material set. */
+pd_status pd_maps_first_start(struct pd_server *srv, pd_cache *c, pd_error *err);
+
 /* Queue a map job for m (validated). c: the caller's connection. proc: NULL for m's velocities, or the
  * validated process settings (m->has_process) that give each cell its impact velocity (the nozzle model);
  * cells the particle does not reach at PD_VELOCITY_MIN_M_S are not queued. PD_EINVAL when the nozzle model

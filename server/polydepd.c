@@ -9,8 +9,10 @@
 #include "logfmt.h"
 #include "auth.h"
 #include "db.h"
+#include "maps.h"
 #include "notify.h"
 #include "polydep/version.h"
+#include "routes.h"
 #include "server.h"
 
 static void usage(FILE *out)
@@ -279,6 +281,8 @@ int main(int argc, char **argv)
     pthread_sigmask(SIG_BLOCK, &stop, NULL);
     signal(SIGPIPE, SIG_IGN);
 
+    cfg.dispatch = pd_routes_dispatch;
+    cfg.first_start = pd_maps_first_start;
     if (pd_server_start(&srv, &cfg, &err)) {
         fprintf(stderr, "polydepd: %s\n", err.msg);
         pd_server_stop(&srv);

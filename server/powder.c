@@ -4,7 +4,7 @@
  *   psd        -> log-normal fit (pd_psd_from_*) -> n equal-mass nodes (pd_psd_nodes);
  *   process    -> pd_nozzle_solve per node (and once at the D50) -> impact velocity per node
  *                 (memoised on the server by the solver's whole input: srv->nozzle_memo);
- *   each node  -> a cache key (rho, d_i, v_i), looked up / interpolated per mode (pd_predict_lookup);
+ *   each node  -> a cache key (rho, d_i, v_i), looked up / interpolated per mode (lookup.h);
  *   eta_i      -> P_i = pd_coverage_probability -> pd_psd_integrate (fractions) and pd_coverage_predict.
  * All points there: 200 at once. Otherwise the missing keys go to the pool as one interactive job
  * (pd_pool_submit_group: single-flight with every other query and map); the request waits up to wait_s
@@ -18,10 +18,11 @@
 #include "polydep/nozzle.h"
 #include "polydep/psd.h"
 #include "polydep/version.h"
+#include "answer.h"
 #include "powder.h"
-#include "predict.h"
 #include "server.h"
 #include "solve.h"
+#include "warnings.h"
 
 /* What the API accepts (outside: 422); the solver's velocity range is validate.h's. */
 #define PRESSURE_MAX_MPA 10.0
@@ -225,7 +226,7 @@ typedef struct plan {
     int have[PD_POWDER_NODES_MAX];
     int was_missing[PD_POWDER_NODES_MAX];
     double eta[PD_POWDER_NODES_MAX], eta_err[PD_POWDER_NODES_MAX];
-    const char *source[PD_POWDER_NODES_MAX];
+    pd_source source[PD_POWDER_NODES_MAX];
 } plan;
 
 /* 422 naming field; 0/-1 like the validators. */
@@ -371,7 +372,7 @@ static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *pref
             return plan_fail(p, prefix, "process", "the computed impact velocity is above 1500 m/s, beyond the solver");
         pl->d_key_m[i] = fmin(1e-6 * PD_DIAMETER_MAX_UM, fmax(1e-6 * PD_DIAMETER_MIN_UM, d));
         pl->solvable[i] = pl->v_m_s[i] >= PD_VELOCITY_MIN_M_S;
-        pl->source[i] = "none";
+        pl->source[i] = PD_SOURCE_NONE;
         if (!pl->solvable[i]) continue;
         if (pd_server_key(srv, pl->sub, pl->rho_kg_m3, pl->d_key_m[i], pl->v_m_s[i], &pl->key[i], &err))
             return plan_fail(p, prefix, "body", err.msg);
@@ -392,14 +393,15 @@ static size_t plan_lookup(pd_server *srv, pd_cache *c, plan *pl)
         }
         pd_cache_result r;
         pd_interp ip;
-        const char *source = NULL;
+        pd_source source = PD_SOURCE_NONE;
         pd_error err;
-        /* a database error (-1) counts as missing: the point is solved again rather than reported absent */
-        if (pd_predict_lookup(srv, c, &pl->pq.q, &pl->key[i], &r, &source, &ip, &err) > 0) {
+        /* a database error counts as missing: the point is solved again rather than reported absent */
+        if (pd_server_lookup(srv, c, &pl->key[i], pl->pq.q.mode != PD_MODE_EXACT, &r, &source, &ip, &err) == PD_OK &&
+            source != PD_SOURCE_NONE) {
             pl->have[i] = 1;
             pl->eta[i] = r.eta;
-            pl->eta_err[i] = strcmp(source, "interpolated") == 0 ? ip.error_estimate : 0;
-            pl->source[i] = pl->was_missing[i] && strcmp(source, "cache") == 0 ? "solver" : source;
+            pl->eta_err[i] = source == PD_SOURCE_INTERPOLATED ? ip.error_estimate : 0;
+            pl->source[i] = pl->was_missing[i] && source == PD_SOURCE_CACHE ? PD_SOURCE_SOLVER : source;
             pd_cache_result_free(&r);
         } else {
             pl->was_missing[i] = 1;
@@ -453,23 +455,6 @@ static char *plan_spec(const plan *pl, const cJSON *obj, const pd_cache_key *key
 }
 
 /* ---- rendering ---- */
-
-static void warn(cJSON *w, const char *text)
-{
-    cJSON *it;
-    cJSON_ArrayForEach(it, w) if (cJSON_IsString(it) && strcmp(it->valuestring, text) == 0) return;
-    cJSON_AddItemToArray(w, cJSON_CreateString(text));
-}
-
-static void warn_bits(cJSON *w, const char *what, unsigned bits, int count, const char *(*str)(unsigned))
-{
-    for (int b = 0; b < count; b++)
-        if (bits & (1u << b)) {
-            char text[256];
-            snprintf(text, sizeof text, "%s: %s", what, str(1u << b));
-            warn(w, text);
-        }
-}
 
 static const char *psd_warning_str(unsigned bit)
 {
@@ -538,11 +523,14 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     cJSON_AddNumberToObject(j, "velocity_m_s", v50);
     int solved = 0, interp = 0, cached = 0;
     for (size_t i = 0; i < pl->n; i++) {
-        solved += strcmp(pl->source[i], "solver") == 0;
-        interp += strcmp(pl->source[i], "interpolated") == 0;
-        cached += strcmp(pl->source[i], "cache") == 0;
+        solved += pl->source[i] == PD_SOURCE_SOLVER;
+        interp += pl->source[i] == PD_SOURCE_INTERPOLATED;
+        cached += pl->source[i] == PD_SOURCE_CACHE;
     }
-    cJSON_AddStringToObject(j, "source", solved ? "solver" : interp ? "interpolated" : "cache");
+    cJSON_AddStringToObject(j, "source",
+                            pd_source_str(solved   ? PD_SOURCE_SOLVER
+                                          : interp ? PD_SOURCE_INTERPOLATED
+                                                   : PD_SOURCE_CACHE));
 
     cJSON *dist = cJSON_AddObjectToObject(j, "distribution");
     cJSON_AddStringToObject(dist, "basis", "by mass (log-normal), n equal-mass slices, each at its mass median");
@@ -584,7 +572,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
         cJSON_AddNumberToObject(s, "eta", pl->eta[i]);
         cJSON_AddNumberToObject(s, "deposition_probability", p[i]);
         cJSON_AddStringToObject(s, "verdict", pl->eta[i] > sub->eta_threshold ? "deposit" : "rebound");
-        cJSON_AddStringToObject(s, "source", pl->source[i]);
+        cJSON_AddStringToObject(s, "source", pd_source_str(pl->source[i]));
         if (pl->solvable[i]) {
             char key[PD_CACHE_KEY_MAX];
             pd_cache_key_str(&pl->key[i], key, sizeof key);
@@ -598,7 +586,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
             char t[200];
             snprintf(t, sizeof t, "the %.3g um size slice is outside the solver's 1-200 um: its eta is taken at %g um",
                      1e6 * nd->diameter_m, 1e6 * pl->d_key_m[i]);
-            warn(warnings, t);
+            pd_warnings_add_text(warnings, t);
         }
         if (!pl->solvable[i]) {
             char t[200];
@@ -606,7 +594,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
                      "the %.3g um size slice impacts at %.0f m/s, below the solver's 50 m/s: taken as "
                      "not depositing (eta 0)",
                      1e6 * nd->diameter_m, pl->v_m_s[i]);
-            warn(warnings, t);
+            pd_warnings_add_text(warnings, t);
         }
     }
 
@@ -669,30 +657,18 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
                                               : "given velocity_m_s, the same for every size");
 
     /* everything outside a validated range says so */
-    if (pl->fit.warnings) warn_bits(warnings, "psd", pl->fit.warnings, 2, psd_warning_str);
-    if (pq->size == PD_POWDER_GSD && pq->gsd > 3)
-        warn(warnings, "psd: geometric standard deviation above 3: a very wide powder");
+    if (pl->fit.warnings) pd_warnings_add_bits(warnings, "psd", pl->fit.warnings, 2, psd_warning_str);
+    if (pq->size == PD_POWDER_GSD && pq->gsd > 3) pd_warnings_add(warnings, PD_WARN_PSD_WIDE);
     if (pl->paper_rho_kg_m3 > 0 && fabs(pl->paper_rho_kg_m3 - pl->rho_kg_m3) > 0.01 * pl->paper_rho_kg_m3)
-        warn(warnings, "psd.powder is a Table 1 powder of another metal than particle: its sizes are used with the "
-                       "particle's density");
-    warn_bits(warnings, "nozzle", pl->noz_warn, PD_NOZ_WARN_COUNT, pd_nozzle_warning_str);
+        pd_warnings_add(warnings, PD_WARN_PSD_OTHER_METAL);
+    pd_warnings_add_bits(warnings, "nozzle", pl->noz_warn, PD_NOZ_WARN_COUNT, pd_nozzle_warning_str);
     if (have_cov)
-        warn_bits(warnings, "coverage", cr.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
+        pd_warnings_add_bits(warnings, "coverage", cr.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
     else
-        warn(warnings, why_no_cov);
-    if (pq->q.density_g_cm3 < 2.95 || pq->q.density_g_cm3 > 10.95)
-        warn(warnings, "density outside 2.95-10.95 g/cm3, the range the paper's maps cover: extrapolation");
-    if (1e6 * d_lo < 10 || 1e6 * d_hi > 50)
-        warn(warnings, "some sizes lie outside 10-50 um, the range the paper's maps cover: extrapolation");
-    if (v_lo < 200 || v_hi > 400)
-        warn(warnings,
-             "some impact velocities lie outside 200-400 m/s, the range the paper's maps cover: extrapolation");
-    if (interp && fabs(eta50 - sub->eta_threshold) < err_max)
-        warn(warnings, "eta is within the interpolation error of the threshold: the verdict is uncertain; use mode "
-                       "\"exact\"");
-    if (pl->n > 1 && pl->n < 9)
-        warn(warnings, "number_fraction_deposited is dominated by the finest slice; use psd.nodes 9 or more when it "
-                       "matters");
+        pd_warnings_add_text(warnings, why_no_cov);
+    pd_warnings_add_map_range(warnings, pq->q.density_g_cm3, 1e6 * d_lo, 1e6 * d_hi, v_lo, v_hi, 1);
+    if (interp && fabs(eta50 - sub->eta_threshold) < err_max) pd_warnings_add(warnings, PD_WARN_VERDICT_UNCERTAIN);
+    if (pl->n > 1 && pl->n < 9) pd_warnings_add(warnings, PD_WARN_FEW_NODES);
     cJSON_AddItemToObject(j, "warnings", warnings);
 
     cJSON *det = cJSON_AddObjectToObject(j, "details");
@@ -732,7 +708,7 @@ static enum MHD_Result pending(pd_request *req, const powder_ctx *ctx)
     double progress = 0;
     memset(&row, 0, sizeof row);
     pd_pool_job_live(req->srv->pool, ctx->job_id, &row, &progress);
-    return pd_predict_send_accepted(req, ctx->job_id, pd_job_state_str(row.state), progress);
+    return pd_answer_accepted(req, ctx->job_id, pd_job_state_str(row.state), progress);
 }
 
 /* Every point there: 200. Time left: wait for the next missing point's flight. Else 202, or the job's end. */
@@ -833,9 +809,9 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
                                "(--job-rate); retry after Retry-After seconds");
     }
     char why[400];
-    if (pd_predict_storage_refuses(srv, why, sizeof why)) {
+    if (pd_server_storage_refuses(srv, why, sizeof why)) {
         pd_server_cache_return(srv, c);
-        return pd_predict_send_unstored(req, 0, why);
+        return pd_answer_unstored(req, 0, why);
     }
     pd_cache_key keys[PD_POWDER_NODES_MAX];
     size_t nk = plan_keys(&ctx->pl, keys);
@@ -848,12 +824,12 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
     if (rc) {
         int disk_full = pd_cache_disk_full(c);
         pd_server_cache_return(srv, c);
-        if (full) return pd_predict_send_full(req);
+        if (full) return pd_answer_full(req);
         if (rc == PD_ECANCELED) {
             snprintf(req->retry_after, sizeof req->retry_after, "5");
             return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
         }
-        if (rc == PD_EIO) return pd_predict_send_unstored(req, disk_full, err.msg);
+        if (rc == PD_EIO) return pd_answer_unstored(req, disk_full, err.msg);
         return pd_http_problem(req, 500, NULL, NULL, err.msg);
     }
     double wait_s = pq.q.wait_s >= 0 ? pq.q.wait_s : srv->cfg.default_wait_s;
@@ -870,18 +846,17 @@ cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const
     pd_error err = {{0}};
     plan *pl = calloc(1, sizeof *pl);
     cJSON *item = NULL;
-    if (!pl) return pd_predict_item_problem(500, NULL, "out of memory");
+    if (!pl) return pd_answer_item_problem(500, NULL, "out of memory");
     if (pd_powder_validate(obj, prefix, q, &pq, &p) || plan_make(srv, &pq, prefix, pl, &p)) {
-        item = pd_predict_item_problem(p.status, p.field, p.detail);
+        item = pd_answer_item_problem(p.status, p.field, p.detail);
     } else if (plan_lookup(srv, c, pl) == 0) {
         item = plan_render(srv, pl);
         cJSON_AddNumberToObject(item, "status", 200);
     } else if (pq.q.mode == PD_MODE_CACHED) {
         item =
-            pd_predict_item_problem(404, NULL, "points of the powder are not in the cache and cannot be interpolated");
+            pd_answer_item_problem(404, NULL, "points of the powder are not in the cache and cannot be interpolated");
     } else if (pd_budget_charge_to(srv->job_budget, 1)) {
-        item =
-            pd_predict_item_problem(429, NULL, "this client creates jobs faster than the server allows (--job-rate)");
+        item = pd_answer_item_problem(429, NULL, "this client creates jobs faster than the server allows (--job-rate)");
     } else {
         pd_cache_key keys[PD_POWDER_NODES_MAX];
         size_t nk = plan_keys(pl, keys);
@@ -892,10 +867,10 @@ cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const
                             : pd_fail(&err, PD_ENOMEM, "out of memory");
         cJSON_free(spec);
         if (rc) {
-            item = pd_predict_item_problem(full || rc == PD_ECANCELED || rc == PD_EIO ? 503 : 500, NULL,
-                                           full ? "the solver queue is full; retry later" : err.msg);
+            item = pd_answer_item_problem(full || rc == PD_ECANCELED || rc == PD_EIO ? 503 : 500, NULL,
+                                          full ? "the solver queue is full; retry later" : err.msg);
         } else {
-            item = pd_predict_accepted_doc(job_id, "queued", 0);
+            item = pd_answer_accepted_doc(job_id, "queued", 0);
             cJSON_AddNumberToObject(item, "status", 202);
         }
     }

@@ -6,6 +6,8 @@
 #include "budget.h"
 #include "cache.h"
 #include "health.h"
+#include "http.h"
+#include "lookup.h"
 #include "memo.h"
 #include "metrics.h"
 #include "polydep/status.h"
@@ -38,6 +40,11 @@ typedef struct pd_server_config {
     double job_rate_per_s;  /* jobs (202s) a client address may create per second, bursts of 5 s worth; 0 = no limit */
     double job_retention_s; /* final point and powder jobs are deleted this long after creation (0 = kept) */
     long job_retention_max; /* ... and beyond this many final ones */
+    /* What the daemon serves, set by the caller of pd_server_start (polydepd.c), so that the life cycle
+     * knows neither the routes nor the maps: dispatch answers one complete request (routes.c); first_start
+     * (may be NULL) queues the work of a first start, after the seeding records (maps.c: the paper's map). */
+    enum MHD_Result (*dispatch)(pd_request *req);
+    pd_status (*first_start)(struct pd_server *srv, pd_cache *c, pd_error *err);
 } pd_server_config;
 
 /* HTTP threads borrow cache connections from a small stack (one connection per thread at a time). */
@@ -92,5 +99,12 @@ pd_status pd_server_data_generation(pd_server *srv, pd_cache *c, uint64_t *gen, 
 /* The key of a query for this server (its mesh, the substrate's version, the solver's version). */
 pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double density_kg_m3, double diameter_m,
                         double velocity_m_s, pd_cache_key *k, pd_error *err);
+
+/* 1 (and why) while the storage probes fail (health.h): no new job is acknowledged then. */
+int pd_server_storage_refuses(pd_server *srv, char *why, size_t n);
+
+/* pd_lookup_point (lookup.h) on c, counted in the metrics as a hit, an interpolation or a miss. */
+pd_status pd_server_lookup(pd_server *srv, pd_cache *c, const pd_cache_key *k, int allow_interpolation,
+                           pd_cache_result *r, pd_source *source, pd_interp *ip, pd_error *err);
 
 #endif

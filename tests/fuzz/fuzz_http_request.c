@@ -19,6 +19,7 @@
 #include <sys/socket.h>
 #include <sys/time.h>
 #include <unistd.h>
+#include "routes.h"
 #include "server.h"
 
 #define CHECK(c)                                                                                                       \
@@ -51,6 +52,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     snprintf(cfg.db_path, sizeof cfg.db_path, "%s/polydep.db", dir);
     cfg.no_precompute = 1; /* no background solves; no token either, so write endpoints refuse (403) */
     snprintf(cfg.mesh, sizeof cfg.mesh, "coarse");
+    cfg.dispatch = pd_routes_dispatch;
     if (pd_server_start(&srv, &cfg, &err) != PD_OK) {
         fprintf(stderr, "fuzz_http_request: cannot start the server: %s\n", err.msg);
         abort();
