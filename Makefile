@@ -104,22 +104,11 @@ TORTURE_WRAP := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--w
 $(B)/polydepd_torture: $(B)/obj/server/polydepd.o $(B)/obj/tests/alloc/failmalloc.o $(SERVER_LIBS)
 	@echo "  LINK  $@"; $(CC) $(LDFLAGS) $(TORTURE_WRAP) -o $@ $^ $(LDLIBS)
 
-# One rule per layer, each with its own include paths.
-$(B)/obj/solver/%.o: solver/%.c
+# One rule for every layer, each compiled with its own include paths: INC_<first folder of the source>
+# (a folder without an INC_ line gets none and does not compile).
+$(B)/obj/%.o: %.c
 	@mkdir -p $(@D)
-	@echo "  CC    $<"; $(CC) $(INC_solver) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
-$(B)/obj/core/%.o: core/%.c
-	@mkdir -p $(@D)
-	@echo "  CC    $<"; $(CC) $(INC_core) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
-$(B)/obj/server/%.o: server/%.c
-	@mkdir -p $(@D)
-	@echo "  CC    $<"; $(CC) $(INC_server) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
-$(B)/obj/cli/%.o: cli/%.c
-	@mkdir -p $(@D)
-	@echo "  CC    $<"; $(CC) $(INC_cli) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
-$(B)/obj/tests/%.o: tests/%.c
-	@mkdir -p $(@D)
-	@echo "  CC    $<"; $(CC) $(INC_tests) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+	@echo "  CC    $<"; $(CC) $(INC_$(firstword $(subst /, ,$*))) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
 # The version object carries the git revision; rebuild it whenever the revision changes.
 $(B)/obj/core/version.o: CPPFLAGS += -DPD_GIT_REV='"$(GIT_REV)"'
 $(B)/obj/core/version.o: $(B)/gen/git_rev.txt
