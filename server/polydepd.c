@@ -9,8 +9,10 @@
 #include "logfmt.h"
 #include "auth.h"
 #include "db.h"
+#include "maps.h"
 #include "notify.h"
 #include "polydep/version.h"
+#include "routes.h"
 #include "server.h"
 
 static void usage(FILE *out)
@@ -250,14 +252,11 @@ int main(int argc, char **argv)
     }
 
     if (migrate_only) {
-        sqlite3 *db = NULL;
         int v = 0;
-        if (pd_db_open(cfg.db_path, &db, &err) || pd_db_migrate(db, &v, &err)) {
+        if (pd_db_migrate_path(cfg.db_path, &v, &err)) {
             fprintf(stderr, "polydepd: %s\n", err.msg);
-            pd_db_close(db);
             return 1;
         }
-        pd_db_close(db);
         fprintf(stderr, "level=info msg=migrated db=%s schema_version=%d\n", PD_LOGQ(cfg.db_path), v);
         return 0;
     }
@@ -282,6 +281,8 @@ int main(int argc, char **argv)
     pthread_sigmask(SIG_BLOCK, &stop, NULL);
     signal(SIGPIPE, SIG_IGN);
 
+    cfg.dispatch = pd_routes_dispatch;
+    cfg.first_start = pd_maps_first_start;
     if (pd_server_start(&srv, &cfg, &err)) {
         fprintf(stderr, "polydepd: %s\n", err.msg);
         pd_server_stop(&srv);
