@@ -209,7 +209,8 @@ static int queued_ids(const char *db_path, char (*ids)[PD_TEST_ID], int max)
 static void interest(pd_test_ctx *t, pd_test_daemon *d)
 {
     enum { N = 100 };
-    const char *extra[] = {"--workers", "1", "--job-rate", "0", NULL};
+    /* the standard mesh: the solve must outlast 99 DELETEs on a loaded machine (coarse ALE took ~1 s) */
+    const char *extra[] = {"--workers", "1", "--job-rate", "0", "--mesh", "standard", NULL};
     static char ids[N][PD_TEST_ID], buf[8192];
     int fds[N];
     PD_EXPECT(svc_start(d, 0, extra) == 0, "polydepd did not start (log in %s)", d->log_path);
@@ -236,7 +237,7 @@ static void interest(pd_test_ctx *t, pd_test_daemon *d)
     }
     int canceled = 0, solved = 0, other = 0;
     for (int i = 0; i < N; i++) {
-        int st = read_answer(fds[i], i == 0 ? 60 : 60, buf, sizeof buf);
+        int st = read_answer(fds[i], 120, buf, sizeof buf);
         if (st == 409)
             canceled++;
         else if (st == 200 && strstr(buf, "\"eta\""))
