@@ -153,7 +153,7 @@ void pd_cli_warnings_json(cJSON *arr, unsigned flags, int count, const char *(*s
 {
     for (int i = 0; i < count; i++) {
         if (!(flags & (1u << i))) continue;
-        pd_warn_add(arr, str(1u << i));
+        pd_warnings_add_text(arr, str(1u << i));
     }
 }
 

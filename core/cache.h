@@ -6,12 +6,14 @@
  * round to the same key share one result; a change of solver or material version is a different key.
  * The schema is schema/migrations/002_results.sql, documented in docs/service.md.
  *
+ * The store is this file and db.c (open, migrate), jobs.c (job rows), meta.c (metadata and seeding),
+ * shard.c (merging files): together they hold every SQL statement of polydep.
+ *
  * A pd_cache is one SQLite connection with its prepared statements: use it from one thread at a time.
  * polydepd opens one per worker thread and a small pool for the HTTP threads; `polydep map --shard`
  * and `polydep merge` open their own. */
 #ifndef PD_CACHE_H
 #define PD_CACHE_H
-#include <sqlite3.h>
 #include <stddef.h>
 #include "polydep/status.h"
 
@@ -36,7 +38,7 @@ typedef struct pd_cache_key {
 typedef struct pd_cache_result {
     double eta;
     double rebound_velocity_m_s;
-    char end_reason[16]; /* "separated", "embedded", "time_limit" */
+    char end_reason[16]; /* pd_impact_end_str: "separated", "embedded", "time_limit" (no eta: not stored) */
     double max_penetration_m;
     double crater_radius_m;
     double eroded_volume_m3;
@@ -52,8 +54,16 @@ typedef struct pd_cache_result {
  * prepared. */
 pd_status pd_cache_open(const char *path, pd_cache **out, pd_error *err);
 void pd_cache_close(pd_cache *c);
-/* The underlying connection, for other modules' statements on the same thread (jobs.c). */
+/* The underlying connection, for the store's other files only (db.c, jobs.c, meta.c, shard.c: every SQL
+ * statement of polydep is in one of them and cache.c; make check holds the rest of the tree to that). */
+typedef struct sqlite3 sqlite3;
 sqlite3 *pd_cache_db(pd_cache *c);
+/* How long calls on c wait for another writer's lock (issue 15: short on HTTP threads). */
+void pd_cache_busy_timeout(pd_cache *c, int ms);
+/* 1 when the last call on c failed because the disk is full (SQLITE_FULL), or gave up waiting for another
+ * writer (SQLITE_BUSY). */
+int pd_cache_disk_full(pd_cache *c);
+int pd_cache_busy(pd_cache *c);
 
 /* *changed = 1 when the database may differ from what this connection saw at its previous call (always on
  * the first): another connection committed (PRAGMA data_version) or this one wrote rows

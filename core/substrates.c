@@ -39,7 +39,7 @@ pd_status pd_substrates_load(pd_substrates *s, pd_error *err)
         p->tnm = &m->tnm;
         p->json = m->json;
         p->set = m;
-        p->provisional = pd_warn_material(m->id, m->version, p->trust_warning, sizeof p->trust_warning)[0] != '\0';
+        p->provisional = pd_warnings_material(m->id, m->version, p->trust_warning, sizeof p->trust_warning)[0] != '\0';
     }
     return PD_OK;
 }

@@ -2,13 +2,16 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "answer.h"
 #include "api.h"
+#include "db.h"
 #include "auth.h"
 #include "embedded.h"
 #include "particles.h"
 #include "powder.h"
 #include "predict.h"
 #include "server.h"
+#include "warnings.h"
 #include "jsonutil.h"
 
 /* ---- jobs ---- */
@@ -29,7 +32,7 @@ static cJSON *point_result(pd_server *srv, pd_cache *c, const pd_job_row *row)
     pd_cache_result r;
     int found = 0;
     if (pd_cache_get(c, &keys[0], &r, &found, &err) || !found) goto done;
-    out = pd_predict_render(srv, &q, sub, &keys[0], &r, "solver", NULL);
+    out = pd_predict_render(srv, &q, sub, &keys[0], &r, PD_SOURCE_SOLVER, NULL);
     pd_cache_result_free(&r);
 done:
     cJSON_Delete(spec);
@@ -102,7 +105,7 @@ enum MHD_Result pd_api_job_get(pd_request *req)
     cJSON *doc = job_doc(req->srv, c, &row);
     pd_server_cache_return(req->srv, c);
     if (row.state == PD_JOB_QUEUED || row.state == PD_JOB_RUNNING)
-        snprintf(req->retry_after, sizeof req->retry_after, "%d", pd_predict_retry_after_s(req->srv));
+        snprintf(req->retry_after, sizeof req->retry_after, "%d", pd_answer_retry_after_s(req->srv));
     pd_job_row_free(&row);
     return pd_http_send_json(req, 200, doc);
 }
@@ -124,9 +127,22 @@ enum MHD_Result pd_api_job_delete(pd_request *req)
         answer = pd_http_problem(req, 409, NULL, NULL, detail);
         goto out;
     }
+    /* The row first (bounded by this connection's short busy timeout), then the solver (issue 15: D1, D2):
+     * a 200 means the cancel is stored; when it cannot be, nothing changed and the client retries. */
+    pd_status crc = PD_EIO;
+    if (pd_db_write_lock(2000) == 0) {
+        crc = pd_job_cancel(c, row.id, &err);
+        pd_db_write_unlock();
+    } else {
+        pd_fail(&err, PD_EIO, "the daemon's writers are backed up");
+    }
+    if (crc) {
+        snprintf(req->retry_after, sizeof req->retry_after, "2");
+        answer = pd_http_problem(req, pd_cache_disk_full(c) ? 507 : 503, NULL, NULL, err.msg);
+        goto out;
+    }
     pd_status rc = pd_pool_cancel(req->srv->pool, row.id, &err);
-    if (rc == PD_ENOTFOUND) rc = pd_job_cancel(c, row.id, &err);
-    if (rc) {
+    if (rc && rc != PD_ENOTFOUND) {
         answer = pd_http_problem(req, 500, NULL, NULL, err.msg);
         goto out;
     }
@@ -169,7 +185,7 @@ static cJSON *particle_doc(const pd_particle *p)
     cJSON_AddStringToObject(j, "kind", "particle");
     cJSON_AddStringToObject(j, "name", p->name);
     cJSON_AddNumberToObject(j, "density_g_cm3", p->density_g_cm3);
-    cJSON_AddBoolToObject(j, "inside_paper_map", p->density_g_cm3 >= 2.95 && p->density_g_cm3 <= 10.95);
+    cJSON_AddBoolToObject(j, "inside_paper_map", pd_warnings_density_in_map(p->density_g_cm3));
     cJSON_AddStringToObject(j, "source", p->source);
     return j;
 }

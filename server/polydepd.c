@@ -6,33 +6,48 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "logfmt.h"
 #include "auth.h"
 #include "db.h"
+#include "maps.h"
 #include "notify.h"
 #include "polydep/version.h"
+#include "routes.h"
 #include "server.h"
 
 static void usage(FILE *out)
 {
-    fprintf(out, "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
-                 "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--queue-limit N]\n"
-                 "                [--wait-s S] [--token-file PATH] [--no-precompute] [--per-ip-limit N]\n"
-                 "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
-                 "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
-                 "  --workers N         solver threads (default: number of cores)\n"
-                 "  --http-threads N    libmicrohttpd thread pool size (default 2)\n"
-                 "  --port-file PATH    write the bound port there once listening (for tests)\n"
-                 "  --migrate-only      create/migrate the database and exit\n"
-                 "  --mesh LEVEL        solver mesh: coarse, standard (default) or fine; part of every cache key\n"
-                 "  --queue-limit N     interactive solves waiting at most, beyond that 503 (default 256)\n"
-                 "  --wait-s S          how long POST /v1/predict waits for a solve by default (10; 0..60)\n"
-                 "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
-                 "                      without one those endpoints refuse\n"
-                 "  --no-precompute     do not queue the paper's PA6 map on first start\n"
-                 "  --conn-limit N      simultaneous connections (default 2048)\n"
-                 "  --per-ip-limit N    simultaneous connections per client address (default 0 = no limit;\n"
-                 "                      set it on exposed ports; nginx and loopback load tests come from one address)\n"
-                 "  --conn-timeout-s S  close a connection idle this long (default 30; 1..3600)\n");
+    fprintf(out,
+            "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
+            "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--queue-limit N]\n"
+            "                [--wait-s S] [--token-file PATH] [--no-precompute] [--per-ip-limit N]\n"
+            "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
+            "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
+            "  --workers N         solver threads (default: number of cores)\n"
+            "  --http-threads N    libmicrohttpd thread pool size (default 2)\n"
+            "  --port-file PATH    write the bound port there once listening (for tests)\n"
+            "  --migrate-only      create/migrate the database and exit\n"
+            "  --mesh LEVEL        solver mesh: coarse, standard (default) or fine; part of every cache key\n"
+            "  --queue-limit N     interactive solves waiting at most, beyond that 503 (default 256)\n"
+            "  --wait-s S          how long POST /v1/predict waits for a solve by default (10; 0..60)\n"
+            "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
+            "                      without one those endpoints refuse\n"
+            "  --no-precompute     do not queue the paper's PA6 map on first start\n"
+            "  --conn-limit N      simultaneous connections (default 2048)\n"
+            "  --per-ip-limit N    simultaneous connections per client address (default 0 = no limit;\n"
+            "                      set it on exposed ports; nginx and loopback load tests come from one address)\n"
+            "  --conn-timeout-s S  close a connection idle this long (default 30; 1..3600)\n"
+            "  --client-budget N   work a client address may do on the HTTP threads per second, in nozzle solves\n"
+            "                      (a batch item is 0.1); beyond it 429 + Retry-After (default 100; 0 = no limit)\n"
+            "  --job-rate N        jobs (202 answers) a client address may create per second, bursts of 5 s\n"
+            "                      worth; beyond it 429 + Retry-After (default 20; 0 = no limit)\n"
+            "  --job-retention-s S finished point and powder jobs are deleted S after creation (default 86400;\n"
+            "                      0 = kept); map grids are kept\n"
+            "  --job-retention-max N  ... and beyond the N newest finished ones (default 100000)\n"
+            "  --lease-s S         several daemons on one file: a job or a solve whose owner stops renewing for S\n"
+            "                      is taken over (default 30; a killed owner on this host at once)\n"
+            "  --probe-interval-s S  check the storage this often (default 1): the WAL and database are the\n"
+            "                      files opened, a write beside them succeeds; else /readyz is 503\n");
 }
 
 static int parse_listen(const char *arg, pd_server_config *cfg)
@@ -46,6 +61,44 @@ static int parse_listen(const char *arg, pd_server_config *cfg)
     cfg->listen_addr[colon - arg] = '\0';
     cfg->port = (int)port;
     return 0;
+}
+
+/* The real-valued options: name, range, unit, where they go. */
+typedef struct real_option {
+    int c;
+    const char *name, *unit;
+    double lo, hi;
+} real_option;
+
+static const real_option real_options[] = {
+    {'L', "lease-s", "seconds", 1, 3600},
+    {'J', "job-rate", "jobs per second", 0, 1e6},
+    {'R', "job-retention-s", "seconds", 0, 3.2e8},
+    {'X', "job-retention-max", "jobs", 0, 1e9},
+    {'B', "client-budget", "units per second", 0, 1e6},
+    {'P', "probe-interval-s", "seconds", 0.05, 600},
+};
+
+static int parse_real_option(int c, const char *arg, pd_server_config *cfg)
+{
+    for (size_t i = 0; i < sizeof real_options / sizeof real_options[0]; i++) {
+        const real_option *o = &real_options[i];
+        if (o->c != c) continue;
+        char *end = NULL;
+        double v = strtod(arg, &end);
+        if (!*arg || *end || !(v >= o->lo && v <= o->hi)) {
+            fprintf(stderr, "polydepd: --%s wants %g..%g %s, got '%s'\n", o->name, o->lo, o->hi, o->unit, arg);
+            return -1;
+        }
+        if (c == 'L') cfg->lease_s = v;
+        if (c == 'J') cfg->job_rate_per_s = v;
+        if (c == 'R') cfg->job_retention_s = v;
+        if (c == 'X') cfg->job_retention_max = (long)v;
+        if (c == 'B') cfg->client_budget_per_s = v;
+        if (c == 'P') cfg->probe_interval_s = v;
+        return 0;
+    }
+    return -1;
 }
 
 static int parse_count(const char *arg, int lo, int hi, int *out)
@@ -80,6 +133,12 @@ int main(int argc, char **argv)
                                          {"conn-limit", required_argument, NULL, 'C'},
                                          {"per-ip-limit", required_argument, NULL, 'I'},
                                          {"conn-timeout-s", required_argument, NULL, 'O'},
+                                         {"probe-interval-s", required_argument, NULL, 'P'},
+                                         {"client-budget", required_argument, NULL, 'B'},
+                                         {"job-rate", required_argument, NULL, 'J'},
+                                         {"lease-s", required_argument, NULL, 'L'},
+                                         {"job-retention-s", required_argument, NULL, 'R'},
+                                         {"job-retention-max", required_argument, NULL, 'X'},
                                          {"help", no_argument, NULL, 'h'},
                                          {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
@@ -152,6 +211,14 @@ int main(int argc, char **argv)
         case 'n':
             cfg.no_precompute = 1;
             break;
+        case 'L':
+        case 'J':
+        case 'R':
+        case 'X':
+        case 'B':
+        case 'P': /* real-valued settings (issue 15), one table */
+            if (parse_real_option(c, optarg, &cfg)) return 2;
+            break;
         case 'C':
         case 'I':
         case 'O': { /* connection limits (issue 8): --conn-limit, --per-ip-limit, --conn-timeout-s */
@@ -185,15 +252,12 @@ int main(int argc, char **argv)
     }
 
     if (migrate_only) {
-        sqlite3 *db = NULL;
         int v = 0;
-        if (pd_db_open(cfg.db_path, &db, &err) || pd_db_migrate(db, &v, &err)) {
+        if (pd_db_migrate_path(cfg.db_path, &v, &err)) {
             fprintf(stderr, "polydepd: %s\n", err.msg);
-            pd_db_close(db);
             return 1;
         }
-        pd_db_close(db);
-        fprintf(stderr, "level=info msg=migrated db=%s schema_version=%d\n", cfg.db_path, v);
+        fprintf(stderr, "level=info msg=migrated db=%s schema_version=%d\n", PD_LOGQ(cfg.db_path), v);
         return 0;
     }
 
@@ -217,6 +281,8 @@ int main(int argc, char **argv)
     pthread_sigmask(SIG_BLOCK, &stop, NULL);
     signal(SIGPIPE, SIG_IGN);
 
+    cfg.dispatch = pd_routes_dispatch;
+    cfg.first_start = pd_maps_first_start;
     if (pd_server_start(&srv, &cfg, &err)) {
         fprintf(stderr, "polydepd: %s\n", err.msg);
         pd_server_stop(&srv);
@@ -225,7 +291,7 @@ int main(int argc, char **argv)
     fprintf(stderr,
             "level=info msg=listening addr=%s port=%d db=%s schema_version=%d workers=%d mesh=%s queue_limit=%u "
             "token=%s substrates=%zu\n",
-            cfg.listen_addr, srv.port, cfg.db_path, srv.schema_version, cfg.workers, cfg.mesh, cfg.queue_limit,
+            cfg.listen_addr, srv.port, PD_LOGQ(cfg.db_path), srv.schema_version, cfg.workers, cfg.mesh, cfg.queue_limit,
             cfg.token[0] ? "configured" : "none", srv.substrates.n);
     if (port_file) {
         FILE *f = fopen(port_file, "w");
@@ -235,11 +301,12 @@ int main(int argc, char **argv)
         }
     }
     /* Type=notify: ready once migrated and listening (a no-op outside systemd). */
-    if (pd_notify("READY=1\nSTATUS=serving", &err)) fprintf(stderr, "level=warn msg=\"%s\"\n", err.msg);
+    if (pd_notify("READY=1\nSTATUS=serving", &err))
+        fprintf(stderr, "level=warn msg=notify error=%s\n", PD_LOGQ(err.msg));
     int sig = 0;
     sigwait(&stop, &sig);
     fprintf(stderr, "level=info msg=stopping signal=%s\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
-    if (pd_notify("STOPPING=1", &err)) fprintf(stderr, "level=warn msg=\"%s\"\n", err.msg);
+    if (pd_notify("STOPPING=1", &err)) fprintf(stderr, "level=warn msg=notify error=%s\n", PD_LOGQ(err.msg));
     pd_server_stop(&srv);
     fprintf(stderr, "level=info msg=stopped\n");
     return 0;

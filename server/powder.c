@@ -4,7 +4,7 @@
  *   psd        -> log-normal fit (pd_psd_from_*) -> n equal-mass nodes (pd_psd_nodes);
  *   process    -> pd_nozzle_solve per node (and once at the D50) -> impact velocity per node
  *                 (memoised on the server by the solver's whole input: srv->nozzle_memo);
- *   each node  -> a cache key (rho, d_i, v_i), looked up / interpolated per mode (pd_predict_lookup);
+ *   each node  -> a cache key (rho, d_i, v_i), looked up / interpolated per mode (lookup.h);
  *   eta_i      -> P_i = pd_coverage_probability -> pd_psd_integrate (fractions) and pd_coverage_predict.
  * All points there: 200 at once. Otherwise the missing keys go to the pool as one interactive job
  * (pd_pool_submit_group: single-flight with every other query and map); the request waits up to wait_s
@@ -18,11 +18,11 @@
 #include "polydep/nozzle.h"
 #include "polydep/psd.h"
 #include "polydep/version.h"
+#include "answer.h"
 #include "powder.h"
-#include "warnings.h"
-#include "predict.h"
 #include "server.h"
 #include "solve.h"
+#include "warnings.h"
 
 /* What the API accepts (outside: 422); the solver's velocity range is validate.h's. */
 #define PRESSURE_MAX_MPA 10.0
@@ -31,9 +31,21 @@
 #define STANDOFF_MAX_MM 500.0
 #define GSD_MAX 4.0
 #define FEED_MAX_G_MIN 1000.0
+#define TRAVERSE_MIN_MM_S 0.01 /* a tenth of the paper's 0.1 mm/s; slower would be a stationary gun */
 #define TRAVERSE_MAX_MM_S 10000.0
+#define SPOT_MIN_MM 0.1 /* a jet narrower than the particles' scatter is not a spray */
 #define SPOT_MAX_MM 1000.0
+#define SPRAY_DOSE_MAX_G_M2 1e7
 #define PASSES_MAX 10000
+#define PRESSURE_STEP_MPA 1e-3
+#define TEMPERATURE_STEP_C 0.1
+#define STANDOFF_STEP_MM 0.1
+
+/* x to the nearest multiple of step */
+static double quantise(double x, double step)
+{
+    return step * round(x / step);
+}
 
 /* ---- validation ---- */
 
@@ -135,6 +147,11 @@ static int validate_process(const cJSON *v, const char *prefix, pd_powder_query 
     if ((m = member(v, "standoff_mm")) &&
         pd_validate_number(m, pre, "standoff_mm", 0, STANDOFF_MAX_MM, 0, &pq->standoff_mm, p))
         return -1;
+    /* Settings are taken at 1 kPa, 0.1 C and 0.1 mm (finer than any gauge on a spray cell): settings closer
+     * than that share one nozzle solve through the memo (issue 15: D3), and the answer echoes what was used. */
+    pq->pressure_mpa = fmax(PRESSURE_STEP_MPA, quantise(pq->pressure_mpa, PRESSURE_STEP_MPA));
+    pq->temperature_c = quantise(pq->temperature_c, TEMPERATURE_STEP_C);
+    pq->standoff_mm = quantise(pq->standoff_mm, STANDOFF_STEP_MM);
     return 0;
 }
 
@@ -151,12 +168,20 @@ static int validate_spray(const cJSON *v, const char *prefix, pd_powder_query *p
         pd_validate_number(m, pre, "feed_g_min", 0, FEED_MAX_G_MIN, 1, &pq->feed_g_min, p))
         return -1;
     if ((m = member(v, "traverse_mm_s")) &&
-        pd_validate_number(m, pre, "traverse_mm_s", 0, TRAVERSE_MAX_MM_S, 1, &pq->traverse_mm_s, p))
+        pd_validate_number(m, pre, "traverse_mm_s", TRAVERSE_MIN_MM_S, TRAVERSE_MAX_MM_S, 0, &pq->traverse_mm_s, p))
         return -1;
     if ((m = member(v, "spot_width_mm")) &&
-        pd_validate_number(m, pre, "spot_width_mm", 0, SPOT_MAX_MM, 1, &pq->spot_width_mm, p))
+        pd_validate_number(m, pre, "spot_width_mm", SPOT_MIN_MM, SPOT_MAX_MM, 0, &pq->spot_width_mm, p))
         return -1;
     if ((m = member(v, "passes")) && integer_in(m, pre, "passes", 1, PASSES_MAX, &pq->passes, p)) return -1;
+    /* the dose these settings give (docs/coverage.md: passes x feed / (traverse x spot width)), bounded at
+     * 10 t/m2 (a metre of copper; coverage saturates at grams per m2): the paper's own settings give 33 kg/m2 */
+    double g_m2 = (double)pq->passes * (pq->feed_g_min / 60.0) / (1e-3 * pq->traverse_mm_s * 1e-3 * pq->spot_width_mm);
+    if (!(g_m2 <= SPRAY_DOSE_MAX_G_M2))
+        return pd_validate_fail(p, 422, prefix, "spray",
+                                "these settings put %.3g g/m2 of powder on the track, above the %g g/m2 accepted; "
+                                "fewer passes, less feed, a faster traverse or a wider spot",
+                                g_m2, SPRAY_DOSE_MAX_G_M2);
     return 0;
 }
 
@@ -201,13 +226,13 @@ typedef struct plan {
     int have[PD_POWDER_NODES_MAX];
     int was_missing[PD_POWDER_NODES_MAX];
     double eta[PD_POWDER_NODES_MAX], eta_err[PD_POWDER_NODES_MAX];
-    const char *source[PD_POWDER_NODES_MAX];
+    pd_source source[PD_POWDER_NODES_MAX];
 } plan;
 
 /* 422 naming field; 0/-1 like the validators. */
 static int plan_fail(pd_problem *p, const char *prefix, const char *field, const char *msg)
 {
-    return pd_validate_fail(p, 422, prefix, field, "%s", msg);
+    return pd_validate_fail(p, pd_budget_refused(NULL) ? 429 : 422, prefix, field, "%s", msg);
 }
 
 static void process_input(const pd_powder_query *pq, double rho_kg_m3, double d_m, pd_nozzle_input *in)
@@ -251,6 +276,10 @@ static pd_status nozzle_solve(pd_server *srv, const pd_nozzle_input *in, pd_nozz
     k.standoff_m = in->standoff_m, k.particle_density_kg_m3 = in->particle_density_kg_m3;
     k.particle_diameter_m = in->particle_diameter_m, k.injection_velocity_m_s = in->injection_velocity_m_s;
     if (pd_memo_get_into(srv->nozzle_memo, &k, sizeof k, 0, out, sizeof *out)) return PD_OK;
+    if (pd_budget_charge(PD_BUDGET_NOZZLE_SOLVE))
+        return pd_fail(err, PD_ECANCELED,
+                       "this client's budget for new spray-setting computations is spent; retry "
+                       "after Retry-After seconds, or reuse settings already computed");
     pd_status rc = pd_nozzle_solve(in, out, err);
     if (rc == PD_OK) pd_memo_put(srv->nozzle_memo, &k, sizeof k, 0, out, sizeof *out);
     return rc;
@@ -343,7 +372,7 @@ static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *pref
             return plan_fail(p, prefix, "process", "the computed impact velocity is above 1500 m/s, beyond the solver");
         pl->d_key_m[i] = fmin(1e-6 * PD_DIAMETER_MAX_UM, fmax(1e-6 * PD_DIAMETER_MIN_UM, d));
         pl->solvable[i] = pl->v_m_s[i] >= PD_VELOCITY_MIN_M_S;
-        pl->source[i] = "none";
+        pl->source[i] = PD_SOURCE_NONE;
         if (!pl->solvable[i]) continue;
         if (pd_server_key(srv, pl->sub, pl->rho_kg_m3, pl->d_key_m[i], pl->v_m_s[i], &pl->key[i], &err))
             return plan_fail(p, prefix, "body", err.msg);
@@ -364,14 +393,15 @@ static size_t plan_lookup(pd_server *srv, pd_cache *c, plan *pl)
         }
         pd_cache_result r;
         pd_interp ip;
-        const char *source = NULL;
+        pd_source source = PD_SOURCE_NONE;
         pd_error err;
-        /* a database error (-1) counts as missing: the point is solved again rather than reported absent */
-        if (pd_predict_lookup(srv, c, &pl->pq.q, &pl->key[i], &r, &source, &ip, &err) > 0) {
+        /* a database error counts as missing: the point is solved again rather than reported absent */
+        if (pd_server_lookup(srv, c, &pl->key[i], pl->pq.q.mode != PD_MODE_EXACT, &r, &source, &ip, &err) == PD_OK &&
+            source != PD_SOURCE_NONE) {
             pl->have[i] = 1;
             pl->eta[i] = r.eta;
-            pl->eta_err[i] = strcmp(source, "interpolated") == 0 ? ip.error_estimate : 0;
-            pl->source[i] = pl->was_missing[i] && strcmp(source, "cache") == 0 ? "solver" : source;
+            pl->eta_err[i] = source == PD_SOURCE_INTERPOLATED ? ip.error_estimate : 0;
+            pl->source[i] = pl->was_missing[i] && source == PD_SOURCE_CACHE ? PD_SOURCE_SOLVER : source;
             pd_cache_result_free(&r);
         } else {
             pl->was_missing[i] = 1;
@@ -426,16 +456,6 @@ static char *plan_spec(const plan *pl, const cJSON *obj, const pd_cache_key *key
 
 /* ---- rendering ---- */
 
-static void warn_bits(cJSON *w, const char *what, unsigned bits, int count, const char *(*str)(unsigned))
-{
-    for (int b = 0; b < count; b++)
-        if (bits & (1u << b)) {
-            char text[256];
-            snprintf(text, sizeof text, "%s: %s", what, str(1u << b));
-            pd_warn_add(w, text);
-        }
-}
-
 static const char *psd_warning_str(unsigned bit)
 {
     return bit == PD_PSD_WARN_NOT_LOGNORMAL ? "the quantiles misfit a log-normal by more than 10 %"
@@ -461,7 +481,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     const pd_powder_query *pq = &pl->pq;
     pd_error err;
     cJSON *j = cJSON_CreateObject(), *warnings = cJSON_CreateArray();
-    if (sub->trust_warning[0]) pd_warn_add(warnings, sub->trust_warning);
+    if (sub->trust_warning[0]) pd_warnings_add_text(warnings, sub->trust_warning);
     pd_coverage_model cm;
     pd_coverage_model_default(&cm);
     cm.eta_threshold = sub->eta_threshold;
@@ -488,6 +508,8 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     pd_coverage_input ci = {pl->rho_kg_m3, d32, pl->nodes, pl->n, p, pl->v_m_s, m_a};
     pd_coverage_result cr;
     int have_cov = pd_coverage_predict(&cm, &ci, &cr, &err) == PD_OK;
+    char why_no_cov[300] = "";
+    if (!have_cov) snprintf(why_no_cov, sizeof why_no_cov, "coverage not computed: %s", err.msg);
 
     double eta50 = eta_at(pl, pl->d50_m), v50 = pl->v_d50_m_s;
     cJSON_AddNumberToObject(j, "eta", eta50);
@@ -502,11 +524,14 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     cJSON_AddNumberToObject(j, "velocity_m_s", v50);
     int solved = 0, interp = 0, cached = 0;
     for (size_t i = 0; i < pl->n; i++) {
-        solved += strcmp(pl->source[i], "solver") == 0;
-        interp += strcmp(pl->source[i], "interpolated") == 0;
-        cached += strcmp(pl->source[i], "cache") == 0;
+        solved += pl->source[i] == PD_SOURCE_SOLVER;
+        interp += pl->source[i] == PD_SOURCE_INTERPOLATED;
+        cached += pl->source[i] == PD_SOURCE_CACHE;
     }
-    cJSON_AddStringToObject(j, "source", solved ? "solver" : interp ? "interpolated" : "cache");
+    cJSON_AddStringToObject(j, "source",
+                            pd_source_str(solved   ? PD_SOURCE_SOLVER
+                                          : interp ? PD_SOURCE_INTERPOLATED
+                                                   : PD_SOURCE_CACHE));
 
     cJSON *dist = cJSON_AddObjectToObject(j, "distribution");
     cJSON_AddStringToObject(dist, "basis", "by mass (log-normal), n equal-mass slices, each at its mass median");
@@ -548,7 +573,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
         cJSON_AddNumberToObject(s, "eta", pl->eta[i]);
         cJSON_AddNumberToObject(s, "deposition_probability", p[i]);
         cJSON_AddStringToObject(s, "verdict", pl->eta[i] > sub->eta_threshold ? "deposit" : "rebound");
-        cJSON_AddStringToObject(s, "source", pl->source[i]);
+        cJSON_AddStringToObject(s, "source", pd_source_str(pl->source[i]));
         if (pl->solvable[i]) {
             char key[PD_CACHE_KEY_MAX];
             pd_cache_key_str(&pl->key[i], key, sizeof key);
@@ -562,7 +587,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
             char t[200];
             snprintf(t, sizeof t, "the %.3g um size slice is outside the solver's 1-200 um: its eta is taken at %g um",
                      1e6 * nd->diameter_m, 1e6 * pl->d_key_m[i]);
-            pd_warn_add(warnings, t);
+            pd_warnings_add_text(warnings, t);
         }
         if (!pl->solvable[i]) {
             char t[200];
@@ -570,7 +595,7 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
                      "the %.3g um size slice impacts at %.0f m/s, below the solver's 50 m/s: taken as "
                      "not depositing (eta 0)",
                      1e6 * nd->diameter_m, pl->v_m_s[i]);
-            pd_warn_add(warnings, t);
+            pd_warnings_add_text(warnings, t);
         }
     }
 
@@ -633,30 +658,18 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
                                               : "given velocity_m_s, the same for every size");
 
     /* everything outside a validated range says so */
-    if (pl->fit.warnings) warn_bits(warnings, "powder", pl->fit.warnings, 2, psd_warning_str);
-    if (pq->size == PD_POWDER_GSD && pq->gsd > 3)
-        pd_warn_add(warnings, "powder: geometric standard deviation above 3: a very wide powder");
+    if (pl->fit.warnings) pd_warnings_add_bits(warnings, "powder", pl->fit.warnings, 2, psd_warning_str);
+    if (pq->size == PD_POWDER_GSD && pq->gsd > 3) pd_warnings_add(warnings, PD_WARN_PSD_WIDE);
     if (pl->paper_rho_kg_m3 > 0 && fabs(pl->paper_rho_kg_m3 - pl->rho_kg_m3) > 0.01 * pl->paper_rho_kg_m3)
-        pd_warn_add(warnings,
-                    "the paper's powder chosen is of another metal than the particle: its sizes are used with the "
-                    "particle's density");
-    warn_bits(warnings, "nozzle", pl->noz_warn, PD_NOZ_WARN_COUNT, pd_nozzle_warning_str);
-    if (have_cov) warn_bits(warnings, "coverage", cr.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
-    if (pq->q.density_g_cm3 < 2.95 || pq->q.density_g_cm3 > 10.95)
-        pd_warn_add(warnings, "density outside 2.95-10.95 g/cm3, the range the paper's maps cover: extrapolation");
-    if (1e6 * d_lo < 10 || 1e6 * d_hi > 50)
-        pd_warn_add(warnings, "some sizes lie outside 10-50 um, the range the paper's maps cover: extrapolation");
-    if (v_lo < 200 || v_hi > 400)
-        pd_warn_add(warnings,
-                    "some impact velocities lie outside 200-400 m/s, the range the paper's maps cover: extrapolation");
-    if (interp && fabs(eta50 - sub->eta_threshold) < err_max)
-        pd_warn_add(warnings,
-                    "eta is within the interpolation error of the threshold: the verdict is uncertain; choose mode "
-                    "exact to solve it");
-    if (pl->n > 1 && pl->n < 9)
-        pd_warn_add(warnings,
-                    "the share of particles (by count) that deposit is dominated by the finest size slice; ask for 9 "
-                    "or more size slices when it matters");
+        pd_warnings_add(warnings, PD_WARN_PSD_OTHER_METAL);
+    pd_warnings_add_bits(warnings, "nozzle", pl->noz_warn, PD_NOZ_WARN_COUNT, pd_nozzle_warning_str);
+    if (have_cov)
+        pd_warnings_add_bits(warnings, "coverage", cr.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
+    else
+        pd_warnings_add_text(warnings, why_no_cov);
+    pd_warnings_add_map_range(warnings, pq->q.density_g_cm3, 1e6 * d_lo, 1e6 * d_hi, v_lo, v_hi, 1);
+    if (interp && fabs(eta50 - sub->eta_threshold) < err_max) pd_warnings_add(warnings, PD_WARN_VERDICT_UNCERTAIN);
+    if (pl->n > 1 && pl->n < 9) pd_warnings_add(warnings, PD_WARN_FEW_NODES);
     cJSON_AddItemToObject(j, "warnings", warnings);
 
     cJSON *det = cJSON_AddObjectToObject(j, "details");
@@ -696,7 +709,7 @@ static enum MHD_Result pending(pd_request *req, const powder_ctx *ctx)
     double progress = 0;
     memset(&row, 0, sizeof row);
     pd_pool_job_live(req->srv->pool, ctx->job_id, &row, &progress);
-    return pd_predict_send_accepted(req, ctx->job_id, pd_job_state_str(row.state), progress);
+    return pd_answer_accepted(req, ctx->job_id, pd_job_state_str(row.state), progress);
 }
 
 /* Every point there: 200. Time left: wait for the next missing point's flight. Else 202, or the job's end. */
@@ -790,6 +803,17 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
                  missing, ctx->pl.n);
         return pd_http_problem(req, 404, NULL, NULL, detail);
     }
+    if (pd_budget_charge_to(srv->job_budget, 1)) {
+        pd_server_cache_return(srv, c);
+        return pd_http_problem(req, 429, NULL, NULL,
+                               "this client creates jobs faster than the server allows "
+                               "(--job-rate); retry after Retry-After seconds");
+    }
+    char why[400];
+    if (pd_server_storage_refuses(srv, why, sizeof why)) {
+        pd_server_cache_return(srv, c);
+        return pd_answer_unstored(req, 0, why);
+    }
     pd_cache_key keys[PD_POWDER_NODES_MAX];
     size_t nk = plan_keys(&ctx->pl, keys);
     char *spec = plan_spec(&ctx->pl, obj, keys, nk);
@@ -799,12 +823,14 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
     cJSON_free(spec);
     req->source = "miss";
     if (rc) {
+        int disk_full = pd_cache_disk_full(c);
         pd_server_cache_return(srv, c);
-        if (full) return pd_predict_send_full(req);
+        if (full) return pd_answer_full(req);
         if (rc == PD_ECANCELED) {
             snprintf(req->retry_after, sizeof req->retry_after, "5");
             return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
         }
+        if (rc == PD_EIO) return pd_answer_unstored(req, disk_full, err.msg);
         return pd_http_problem(req, 500, NULL, NULL, err.msg);
     }
     double wait_s = pq.q.wait_s >= 0 ? pq.q.wait_s : srv->cfg.default_wait_s;
@@ -822,17 +848,17 @@ cJSON *pd_powder_batch_item(pd_server *srv, pd_cache *c, const cJSON *obj, const
     plan *pl = calloc(1, sizeof *pl);
     cJSON *item = NULL;
     *n_keys = 0;
-    if (!pl) return pd_predict_item_problem(500, NULL, "out of memory");
+    if (!pl) return pd_answer_item_problem(500, NULL, "out of memory");
     if (pd_powder_validate(obj, prefix, q, &pq, &p) || plan_make(srv, &pq, prefix, pl, &p)) {
-        item = pd_predict_item_problem(p.status, p.field, p.detail);
+        item = pd_answer_item_problem(p.status, p.field, p.detail);
     } else if (plan_lookup(srv, c, pl) == 0) {
         item = plan_render(srv, pl);
         cJSON_AddNumberToObject(item, "status", 200);
     } else if (pq.q.mode == PD_MODE_CACHED) {
         item =
-            pd_predict_item_problem(404, NULL, "points of the powder are not in the cache and cannot be interpolated");
+            pd_answer_item_problem(404, NULL, "points of the powder are not in the cache and cannot be interpolated");
     } else {
-        *n_keys = plan_keys(pl, keys); /* the batch's one job solves them */
+        *n_keys = plan_keys(pl, keys); /* the batch's one job solves them (and is charged to --job-rate once) */
     }
     free(pl);
     return item;

@@ -1,7 +1,7 @@
 /* predict.c — the prediction routes (predict.h).
  *
  * auto:   exact cache hit, else trilinear interpolation when every surrounding cached point is there and
- *         the cell is no larger than a map cell (INTERP_MAX_*), else a solve;
+ *         the cell is no larger than a map cell (lookup.h), else a solve;
  * cached: exact hit or interpolation, never a solve (404 when neither);
  * exact:  exact hit or a solve.
  * A solve is queued in the worker pool; the connection is suspended until the result or wait_s, then
@@ -12,113 +12,13 @@
 #include <string.h>
 #include "polydep/coverage.h"
 #include "polydep/version.h"
+#include "answer.h"
 #include "powder.h"
 #include "predict.h"
 #include "server.h"
 #include "solve.h"
-#include "jobs.h"
 #include "warnings.h"
 #include "jsonutil.h"
-
-/* The largest cell interpolated across (the default map's spacing is 1 g/cm3, 5 um, 100 m/s). */
-#define INTERP_MAX_DENSITY_KG_M3 2500
-#define INTERP_MAX_DIAMETER_NM 10000
-#define INTERP_MAX_VELOCITY_M_S 100
-
-/* ---- interpolation ---- */
-
-static double lerp_t(long x, long lo, long hi)
-{
-    return hi > lo ? (double)(x - lo) / (double)(hi - lo) : 0.0;
-}
-
-/* On an ascending axis a[0..n): the values at or below (lo) and at or above (hi) x. 0 when x is outside. */
-static int bracket_axis(const long *a, size_t n, long x, long *lo, long *hi)
-{
-    *lo = *hi = -1;
-    for (size_t i = 0; i < n; i++) {
-        if (a[i] <= x) *lo = a[i];
-        if (a[i] >= x && *hi < 0) *hi = a[i];
-    }
-    return *lo >= 0 && *hi >= 0;
-}
-
-/* Trilinear interpolation in (velocity, density, diameter) over box b around k, every corner cached. 1 when
- * done. */
-static int interpolate_box(pd_cache *c, const pd_cache_key *k, pd_cache_bracket b, pd_cache_result *out, pd_interp *ip,
-                           pd_error *err)
-{
-    if (b.velocity_hi - b.velocity_lo > INTERP_MAX_VELOCITY_M_S ||
-        b.density_hi - b.density_lo > INTERP_MAX_DENSITY_KG_M3 ||
-        b.diameter_hi - b.diameter_lo > INTERP_MAX_DIAMETER_NM)
-        return 0;
-    double tv = lerp_t(k->velocity_m_s, b.velocity_lo, b.velocity_hi);
-    double tr = lerp_t(k->density_kg_m3, b.density_lo, b.density_hi);
-    double td = lerp_t(k->diameter_nm, b.diameter_lo, b.diameter_hi);
-    double eta = 0, pen = 0, crater = 0, contact = 0, eroded = 0, lo = INFINITY, hi = -INFINITY;
-    int corners = 0;
-    for (int iv = 0; iv < 2; iv++)
-        for (int ir = 0; ir < 2; ir++)
-            for (int id = 0; id < 2; id++) {
-                double w = (iv ? tv : 1 - tv) * (ir ? tr : 1 - tr) * (id ? td : 1 - td);
-                /* a degenerate axis has lo == hi: visit it once */
-                if ((iv && b.velocity_hi == b.velocity_lo) || (ir && b.density_hi == b.density_lo) ||
-                    (id && b.diameter_hi == b.diameter_lo))
-                    continue;
-                pd_cache_key ck = *k;
-                ck.velocity_m_s = iv ? b.velocity_hi : b.velocity_lo;
-                ck.density_kg_m3 = ir ? b.density_hi : b.density_lo;
-                ck.diameter_nm = id ? b.diameter_hi : b.diameter_lo;
-                pd_cache_result r;
-                int found = 0;
-                if (pd_cache_get(c, &ck, &r, &found, err) || !found) return 0;
-                eta += w * r.eta;
-                pen += w * r.max_penetration_m;
-                crater += w * r.crater_radius_m;
-                contact += w * r.contact_time_s;
-                eroded += w * r.eroded_volume_m3;
-                lo = fmin(lo, r.eta);
-                hi = fmax(hi, r.eta);
-                corners++;
-                pd_cache_result_free(&r);
-            }
-    if (corners < 2) return 0; /* a single point is an exact hit, handled before */
-    memset(out, 0, sizeof *out);
-    out->eta = eta;
-    /* Vr from eta and the query's velocity, by the paper's Eq. 4 */
-    out->rebound_velocity_m_s = (double)k->velocity_m_s * sqrt(fmax(0, 1 - eta));
-    snprintf(out->end_reason, sizeof out->end_reason, "interpolated");
-    out->max_penetration_m = pen;
-    out->crater_radius_m = crater;
-    out->contact_time_s = contact;
-    out->eroded_volume_m3 = eroded;
-    out->energy_json = strdup("{}");
-    if (!out->energy_json) return 0;
-    ip->corners = corners;
-    ip->error_estimate = 0.5 * (hi - lo);
-    ip->box = b;
-    return 1;
-}
-
-/* Interpolation inside a precomputed grid: the box is a cell of the axes of a map job (newest first) that
- * holds k, so an unrelated cached point never changes which corners are used. 1 when done. */
-static int interpolate(pd_cache *c, const pd_cache_key *k, pd_cache_result *out, pd_interp *ip, pd_error *err)
-{
-    pd_map_axes *grids = NULL;
-    size_t n = 0;
-    if (pd_job_map_grids(c, k, &grids, &n, err)) return 0;
-    int done = 0;
-    for (size_t i = 0; !done && i < n; i++) {
-        const pd_map_axes *g = &grids[i];
-        pd_cache_bracket b;
-        if (bracket_axis(g->velocity_m_s, g->nv, k->velocity_m_s, &b.velocity_lo, &b.velocity_hi) &&
-            bracket_axis(g->density_kg_m3, g->nr, k->density_kg_m3, &b.density_lo, &b.density_hi) &&
-            bracket_axis(g->diameter_nm, g->nd, k->diameter_nm, &b.diameter_lo, &b.diameter_hi))
-            done = interpolate_box(c, k, b, out, ip, err);
-    }
-    free(grids);
-    return done;
-}
 
 /* ---- rendering ---- */
 
@@ -139,7 +39,7 @@ cJSON *pd_predict_query_json(const pd_query *q)
 }
 
 cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_substrate *sub, const pd_cache_key *k,
-                         const pd_cache_result *r, const char *source, const pd_interp *ip)
+                         const pd_cache_result *r, pd_source source, const pd_interp *ip)
 {
     cJSON *j = cJSON_CreateObject();
     (void)srv;
@@ -148,7 +48,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     double rho = pd_cache_key_density_kg_m3(k), d = pd_cache_key_diameter_m(k);
     double v = (double)k->velocity_m_s;
     cJSON *warnings = cJSON_CreateArray();
-    if (sub->trust_warning[0]) pd_warn_add(warnings, sub->trust_warning);
+    if (sub->trust_warning[0]) pd_warnings_add_text(warnings, sub->trust_warning);
 
     /* Deposition probability and coverage: include/polydep/coverage.h (branch coating), the paper's
      * Table 4 calibration, one particle size. */
@@ -179,7 +79,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     else
         cJSON_AddNullToObject(j, "coverage_pct");
     cJSON_AddNumberToObject(j, "rebound_velocity_m_s", r->rebound_velocity_m_s);
-    cJSON_AddStringToObject(j, "source", source);
+    cJSON_AddStringToObject(j, "source", pd_source_str(source));
 
     cJSON *in = cJSON_AddObjectToObject(j, "inputs");
     cJSON_AddStringToObject(in, "substrate", sub->id);
@@ -214,18 +114,11 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
         cJSON_AddNumberToObject(box, "density_hi_g_cm3", 1e-3 * (double)ip->box.density_hi);
         cJSON_AddNumberToObject(box, "diameter_lo_um", 1e-3 * (double)ip->box.diameter_lo);
         cJSON_AddNumberToObject(box, "diameter_hi_um", 1e-3 * (double)ip->box.diameter_hi);
-        if (fabs(eta - sub->eta_threshold) < ip->error_estimate)
-            pd_warn_add(warnings, "eta is within the interpolation error of the threshold: the verdict is uncertain; "
-                                  "choose mode exact to solve it");
+        if (fabs(eta - sub->eta_threshold) < ip->error_estimate) pd_warnings_add(warnings, PD_WARN_VERDICT_UNCERTAIN);
     }
-    pd_warn_point(warnings, 1e-3 * rho, 1e6 * d, v, r->energy_drift_frac);
-    if (have_cov)
-        for (unsigned b = 0; b < PD_COV_WARN_COUNT; b++)
-            if (cov.warnings & (1u << b)) {
-                char text[200];
-                snprintf(text, sizeof text, "coverage: %s", pd_coverage_warning_str(1u << b));
-                pd_warn_add(warnings, text);
-            }
+    pd_warnings_add_map_range(warnings, 1e-3 * rho, 1e6 * d, 1e6 * d, v, v, 0);
+    if (r->energy_drift_frac > 0.05) pd_warnings_add(warnings, PD_WARN_ENERGY_DRIFT);
+    if (have_cov) pd_warnings_add_bits(warnings, "coverage", cov.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
     pd_json_add(j, "warnings", warnings);
 
     cJSON *det = cJSON_AddObjectToObject(j, "details");
@@ -243,18 +136,6 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
         cJSON_AddNumberToObject(det, "steps", (double)r->steps);
     }
     return j;
-}
-
-int pd_predict_retry_after_s(const pd_server *srv)
-{
-    const pd_metrics *m = &srv->metrics;
-    unsigned long long n = 0;
-    for (int b = 0; b <= m->solve_time.n; b++)
-        n += atomic_load(&m->solve_time.counts[b]);
-    double mean_s = n ? 1e-6 * (double)atomic_load(&m->solve_time.sum_us) / (double)n : 5.0;
-    double depth = (double)atomic_load(&m->queue_interactive) + 1;
-    double s = ceil(depth * mean_s / (srv->cfg.workers > 0 ? srv->cfg.workers : 1));
-    return s < 1 ? 1 : s > 300 ? 300 : (int)s;
 }
 
 /* ---- shared request steps ---- */
@@ -296,55 +177,6 @@ static int resolve(const pd_server *srv, const pd_query *q, const char *prefix, 
     return 0;
 }
 
-/* Exact hit, or interpolation when the mode allows. 1 with *r and *source filled; -1 when the database
- * failed (out of memory, I/O): an error, not a miss, so a cached point is never reported absent or re-solved. */
-int pd_predict_lookup(pd_server *srv, pd_cache *c, const pd_query *q, const pd_cache_key *k, pd_cache_result *r,
-                      const char **source, pd_interp *ip, pd_error *err)
-{
-    int found = 0;
-    err->msg[0] = '\0';
-    if (pd_cache_get(c, k, r, &found, err) != PD_OK) return -1;
-    if (found) {
-        atomic_fetch_add(&srv->metrics.cache_hits, 1);
-        *source = "cache";
-        return 1;
-    }
-    if (q->mode != PD_MODE_EXACT && interpolate(c, k, r, ip, err)) {
-        atomic_fetch_add(&srv->metrics.cache_interpolated, 1);
-        *source = "interpolated";
-        return 1;
-    }
-    if (err->msg[0]) return -1; /* interpolate() stopped on a database error */
-    atomic_fetch_add(&srv->metrics.cache_misses, 1);
-    return 0;
-}
-
-cJSON *pd_predict_accepted_doc(const char *job_id, const char *state, double progress)
-{
-    cJSON *j = cJSON_CreateObject();
-    char loc[96];
-    snprintf(loc, sizeof loc, "/v1/jobs/%s", job_id);
-    cJSON_AddStringToObject(j, "job_id", job_id);
-    cJSON_AddStringToObject(j, "state", state);
-    cJSON_AddNumberToObject(j, "progress", progress);
-    cJSON_AddStringToObject(j, "location", loc);
-    return j;
-}
-
-enum MHD_Result pd_predict_send_accepted(pd_request *req, const char *job_id, const char *state, double progress)
-{
-    snprintf(req->location, sizeof req->location, "/v1/jobs/%s", job_id);
-    snprintf(req->retry_after, sizeof req->retry_after, "%d", pd_predict_retry_after_s(req->srv));
-    req->source = "queued";
-    return pd_http_send_json(req, 202, pd_predict_accepted_doc(job_id, state, progress));
-}
-
-enum MHD_Result pd_predict_send_full(pd_request *req)
-{
-    snprintf(req->retry_after, sizeof req->retry_after, "%d", pd_predict_retry_after_s(req->srv));
-    return pd_http_problem(req, 503, NULL, NULL, "the solver queue is full; retry later");
-}
-
 /* ---- POST /v1/predict ---- */
 
 static enum MHD_Result predict_resumed(pd_request *req)
@@ -362,8 +194,8 @@ static enum MHD_Result predict_resumed(pd_request *req)
         r = pd_http_problem(req, 503, NULL, NULL, detail);
     } else if (o.state == PD_JOB_DONE) {
         req->source = "solver";
-        r = pd_http_send_json(req, 200,
-                              pd_predict_render(req->srv, &ctx->q, ctx->sub, &ctx->key, &o.result, "solver", NULL));
+        r = pd_http_send_json(
+            req, 200, pd_predict_render(req->srv, &ctx->q, ctx->sub, &ctx->key, &o.result, PD_SOURCE_SOLVER, NULL));
     } else if (o.state == PD_JOB_FAILED) {
         char detail[320];
         snprintf(detail, sizeof detail, "the solver failed: %s", o.error);
@@ -371,7 +203,7 @@ static enum MHD_Result predict_resumed(pd_request *req)
     } else if (o.state == PD_JOB_CANCELED) {
         r = pd_http_problem(req, 409, NULL, NULL, "the job was canceled (DELETE /v1/jobs/{id})");
     } else {
-        r = pd_predict_send_accepted(req, o.job_id, pd_job_state_str(o.state), o.progress);
+        r = pd_answer_accepted(req, o.job_id, pd_job_state_str(o.state), o.progress);
     }
     pd_cache_result_free(&o.result);
     return r;
@@ -408,14 +240,14 @@ enum MHD_Result pd_predict_post(pd_request *req)
     if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
     pd_cache_result r;
     pd_interp ip;
-    const char *source = NULL;
-    int hit = pd_predict_lookup(srv, c, &ctx->q, &ctx->key, &r, &source, &ip, &err);
+    pd_source source;
+    pd_status lrc = pd_server_lookup(srv, c, &ctx->key, ctx->q.mode != PD_MODE_EXACT, &r, &source, &ip, &err);
     pd_server_cache_return(srv, c);
-    if (hit < 0) return pd_http_problem(req, 500, NULL, NULL, err.msg);
-    if (hit) {
-        req->source = source;
+    if (lrc) return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    if (source != PD_SOURCE_NONE) {
+        req->source = pd_source_str(source);
         cJSON *doc = pd_predict_render(srv, &ctx->q, ctx->sub, &ctx->key, &r, source,
-                                       strcmp(source, "interpolated") == 0 ? &ip : NULL);
+                                       source == PD_SOURCE_INTERPOLATED ? &ip : NULL);
         pd_cache_result_free(&r);
         return pd_http_send_json(req, 200, doc);
     }
@@ -434,22 +266,42 @@ enum MHD_Result pd_predict_post(pd_request *req)
     memset(&s, 0, sizeof s);
     s.key = ctx->key;
     s.query_json = query_json;
+    if (pd_budget_charge_to(srv->job_budget, 1)) {
+        cJSON_free(query_json);
+        return pd_http_problem(req, 429, NULL, NULL,
+                               "this client creates jobs faster than the server allows "
+                               "(--job-rate); retry after Retry-After seconds");
+    }
+    char why[400];
+    if (pd_server_storage_refuses(srv, why, sizeof why)) { /* acknowledge nothing the storage may lose */
+        cJSON_free(query_json);
+        return pd_answer_unstored(req, 0, why);
+    }
+    pd_cache *wc = pd_server_cache(srv, &err);
+    if (!wc) {
+        cJSON_free(query_json);
+        return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    }
     if (wait_s > 0) req->on_resume = predict_resumed; /* set before the pool may suspend the connection */
-    pd_pool_submit(srv->pool, &s, 1, wait_s > 0 ? &ctx->waiter : NULL, req->conn, wait_s, &err);
+    pd_pool_submit(srv->pool, wc, &s, 1, wait_s > 0 ? &ctx->waiter : NULL, req->conn, wait_s, &err);
+    pd_server_cache_return(srv, wc);
     cJSON_free(query_json);
     req->source = "miss";
     switch (s.outcome) {
     case PD_SUBMIT_QUEUED:
     case PD_SUBMIT_JOINED:
         if (wait_s > 0) return MHD_YES; /* suspended; predict_resumed answers */
-        return pd_predict_send_accepted(req, s.job_id, "queued", 0);
+        return pd_answer_accepted(req, s.job_id, "queued", 0);
     case PD_SUBMIT_FULL:
         req->on_resume = NULL;
-        return pd_predict_send_full(req);
+        return pd_answer_full(req);
     case PD_SUBMIT_STOPPING:
         req->on_resume = NULL;
         snprintf(req->retry_after, sizeof req->retry_after, "5");
         return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
+    case PD_SUBMIT_UNSTORED:
+        req->on_resume = NULL;
+        return pd_answer_unstored(req, s.disk_full, s.error);
     default:
         req->on_resume = NULL;
         return pd_http_problem(req, 500, NULL, NULL, err.msg);
@@ -457,19 +309,6 @@ enum MHD_Result pd_predict_post(pd_request *req)
 }
 
 /* ---- POST /v1/predict/batch ---- */
-
-cJSON *pd_predict_item_problem(unsigned status, const char *field, const char *detail)
-{
-    cJSON *j = cJSON_CreateObject(), *p = cJSON_CreateObject();
-    cJSON_AddNumberToObject(j, "status", status);
-    cJSON_AddStringToObject(p, "type", "about:blank");
-    cJSON_AddStringToObject(p, "title", pd_http_status_title(status));
-    cJSON_AddNumberToObject(p, "status", status);
-    if (field && *field) cJSON_AddStringToObject(p, "field", field);
-    cJSON_AddStringToObject(p, "detail", detail);
-    pd_json_add(j, "problem", p);
-    return j;
-}
 
 /* The misses of one batch: their keys (the batch job's points) and, per accepted item, its index and query. */
 typedef struct batch_misses {
@@ -536,6 +375,12 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         cJSON_Delete(root);
         return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     }
+    if (pd_budget_charge(PD_BUDGET_BATCH_ITEM * (double)n)) { /* rendering n items on this thread (budget.h) */
+        cJSON_Delete(root);
+        return pd_http_problem(req, 429, NULL, NULL,
+                               "this client's budget for work on the HTTP threads is spent; "
+                               "retry after Retry-After seconds, or send smaller batches");
+    }
     cJSON **items = calloc(n, sizeof *items);
     unsigned char *queued = calloc(n, 1);
     batch_misses m = {NULL, 0, 0, cJSON_CreateArray()};
@@ -556,33 +401,32 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         size_t nk = 0;
         snprintf(prefix, sizeof prefix, "queries[%zu].", i);
         if (pd_validate_query(e, prefix, &q, &p)) {
-            items[i] = pd_predict_item_problem(p.status, p.field, p.detail);
+            items[i] = pd_answer_item_problem(p.status, p.field, p.detail);
             continue;
         }
         if (q.has_psd || q.has_process || q.has_spray) {
             items[i] = pd_powder_batch_item(srv, c, e, &q, prefix, k, &nk);
             if (items[i]) continue;
         } else if (resolve(srv, &q, prefix, &sub, &k[0], &p)) {
-            items[i] = pd_predict_item_problem(p.status, p.field, p.detail);
+            items[i] = pd_answer_item_problem(p.status, p.field, p.detail);
             continue;
         } else {
             pd_cache_result r;
             pd_interp ip;
-            const char *source;
-            int hit = pd_predict_lookup(srv, c, &q, &k[0], &r, &source, &ip, &err);
-            if (hit < 0) {
-                items[i] = pd_predict_item_problem(500, NULL, err.msg);
+            pd_source source;
+            if (pd_server_lookup(srv, c, &k[0], q.mode != PD_MODE_EXACT, &r, &source, &ip, &err)) {
+                items[i] = pd_answer_item_problem(500, NULL, err.msg);
                 continue;
             }
-            if (hit) {
-                items[i] = pd_predict_render(srv, &q, sub, &k[0], &r, source,
-                                             strcmp(source, "interpolated") == 0 ? &ip : NULL);
+            if (source != PD_SOURCE_NONE) {
+                items[i] =
+                    pd_predict_render(srv, &q, sub, &k[0], &r, source, source == PD_SOURCE_INTERPOLATED ? &ip : NULL);
                 cJSON_AddNumberToObject(items[i], "status", 200);
                 pd_cache_result_free(&r);
                 continue;
             }
             if (q.mode == PD_MODE_CACHED) {
-                items[i] = pd_predict_item_problem(404, NULL, "not in the cache and cannot be interpolated");
+                items[i] = pd_answer_item_problem(404, NULL, "not in the cache and cannot be interpolated");
                 continue;
             }
             nk = 1;
@@ -590,11 +434,11 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         int same_set = !m.n_keys || (strcmp(m.keys[0].substrate, k[0].substrate) == 0 &&
                                      strcmp(m.keys[0].material_version, k[0].material_version) == 0);
         if ((long)nk > room || !same_set) {
-            items[i] = pd_predict_item_problem(503, NULL,
-                                               same_set ? "the solver queue is full; send this query again later"
-                                                        : "a batch's solves share one substrate: send this query "
-                                                          "again in a batch of its own");
-            cJSON_AddNumberToObject(items[i], "retry_after_s", pd_predict_retry_after_s(srv));
+            items[i] = pd_answer_item_problem(503, NULL,
+                                              same_set ? "the solver queue is full; send this query again later"
+                                                       : "a batch's solves share one substrate: send this query "
+                                                         "again in a batch of its own");
+            cJSON_AddNumberToObject(items[i], "retry_after_s", pd_answer_retry_after_s(srv));
             continue;
         }
         cJSON *it = cJSON_CreateObject();
@@ -602,7 +446,7 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         if (qd) cJSON_DeleteItemFromObjectCaseSensitive(qd, "wait_s");
         if (!it || !qd || misses_add(&m, k, nk)) {
             cJSON_Delete(it), cJSON_Delete(qd);
-            items[i] = pd_predict_item_problem(500, NULL, "out of memory");
+            items[i] = pd_answer_item_problem(500, NULL, "out of memory");
             continue;
         }
         cJSON_AddNumberToObject(it, "index", (double)i);
@@ -613,17 +457,25 @@ enum MHD_Result pd_predict_batch(pd_request *req)
     }
     cJSON_Delete(root);
     char job_id[PD_JOB_ID_LEN + 1] = "";
-    int full = 0;
+    char why[400] = "";
+    int full = 0, disk_full = 0;
+    unsigned refused = 0; /* 429: the client's job-creation rate is spent; 503: the storage refuses writes */
     pd_status rc = PD_OK;
-    if (m.n_keys) {
+    if (m.n_keys && pd_budget_charge_to(srv->job_budget, 1)) { /* the batch's misses are one job */
+        refused = 429;
+    } else if (m.n_keys && pd_server_storage_refuses(srv, why, sizeof why)) { /* acknowledge nothing it may lose */
+        refused = 503;
+    } else if (m.n_keys) {
         char *spec = batch_spec(&m);
         rc = spec ? pd_pool_submit_group(srv->pool, c, m.keys, m.n_keys, spec, job_id, &full, &err)
                   : pd_fail(&err, PD_ENOMEM, "out of memory");
         cJSON_free(spec);
+        if (rc == PD_EIO) disk_full = pd_cache_disk_full(c);
     }
     pd_server_cache_return(srv, c);
+    int queued_ok = m.n_keys && !refused && rc == PD_OK;
     cJSON *doc = cJSON_CreateObject();
-    if (m.n_keys && rc == PD_OK) {
+    if (queued_ok) {
         snprintf(req->location, sizeof req->location, "/v1/jobs/%s", job_id);
         cJSON *job = cJSON_AddObjectToObject(doc, "job");
         cJSON_AddStringToObject(job, "job_id", job_id);
@@ -632,17 +484,27 @@ enum MHD_Result pd_predict_batch(pd_request *req)
     }
     cJSON *results = cJSON_AddArrayToObject(doc, "results");
     for (i = 0; i < n; i++) {
-        if (queued[i] && rc == PD_OK) {
-            items[i] = pd_predict_accepted_doc(job_id, "queued", 0);
+        if (queued[i] && queued_ok) {
+            items[i] = pd_answer_accepted_doc(job_id, "queued", 0);
             cJSON_AddNumberToObject(items[i], "status", 202);
+        } else if (queued[i] && refused == 429) {
+            items[i] = pd_answer_item_problem(429, NULL,
+                                              "this client creates jobs faster than the server allows "
+                                              "(--job-rate)");
+        } else if (queued[i] && (refused == 503 || rc == PD_EIO)) {
+            char detail[512];
+            snprintf(detail, sizeof detail, "the job could not be stored, so nothing was queued (%.300s); retry later",
+                     refused ? why : err.msg);
+            items[i] = pd_answer_item_problem(disk_full ? 507 : 503, NULL, detail);
+            cJSON_AddNumberToObject(items[i], "retry_after_s", pd_answer_retry_after_s(srv));
         } else if (queued[i]) {
-            items[i] = pd_predict_item_problem(full || rc == PD_ECANCELED ? 503 : 500, NULL,
-                                               full ? "the solver queue is full; send this query again later"
-                                               : rc == PD_ECANCELED ? "the server is shutting down"
-                                                                    : err.msg);
-            if (full) cJSON_AddNumberToObject(items[i], "retry_after_s", pd_predict_retry_after_s(srv));
+            items[i] = pd_answer_item_problem(full || rc == PD_ECANCELED ? 503 : 500, NULL,
+                                              full ? "the solver queue is full; send this query again later"
+                                              : rc == PD_ECANCELED ? "the server is shutting down"
+                                                                   : err.msg);
+            if (full) cJSON_AddNumberToObject(items[i], "retry_after_s", pd_answer_retry_after_s(srv));
         }
-        pd_json_add(results, NULL, items[i] ? items[i] : pd_predict_item_problem(500, NULL, "out of memory"));
+        pd_json_add(results, NULL, items[i] ? items[i] : pd_answer_item_problem(500, NULL, "out of memory"));
     }
     free(items), free(queued), free(m.keys), cJSON_Delete(m.items);
     req->source = "batch";
@@ -669,10 +531,12 @@ cJSON *pd_predict_batch_job_result(pd_server *srv, pd_cache *c, const char *spec
             } else if (resolve(srv, &q, "", &sub, &k, &p) == 0) {
                 pd_cache_result r;
                 pd_interp ip;
-                const char *source;
-                if (pd_predict_lookup(srv, c, &q, &k, &r, &source, &ip, &err) == 1) {
-                    item = pd_predict_render(srv, &q, sub, &k, &r, strcmp(source, "cache") == 0 ? "solver" : source,
-                                             strcmp(source, "interpolated") == 0 ? &ip : NULL);
+                pd_source source;
+                if (pd_server_lookup(srv, c, &k, q.mode != PD_MODE_EXACT, &r, &source, &ip, &err) == PD_OK &&
+                    source != PD_SOURCE_NONE) {
+                    item =
+                        pd_predict_render(srv, &q, sub, &k, &r, source == PD_SOURCE_CACHE ? PD_SOURCE_SOLVER : source,
+                                          source == PD_SOURCE_INTERPOLATED ? &ip : NULL);
                     pd_cache_result_free(&r);
                 }
             }
@@ -680,7 +544,7 @@ cJSON *pd_predict_batch_job_result(pd_server *srv, pd_cache *c, const char *spec
         if (item)
             cJSON_AddNumberToObject(item, "status", 200);
         else
-            item = pd_predict_item_problem(500, NULL, "the solve of this query failed or was canceled");
+            item = pd_answer_item_problem(500, NULL, "the solve of this query failed or was canceled");
         cJSON_AddNumberToObject(item, "index", index);
         pd_json_add(results, NULL, item);
     }

@@ -14,6 +14,7 @@
 #include "http.h"
 #include "maps.h"
 #include "validate.h"
+#include "meta.h"
 #include "notify.h"
 #include "polydep/version.h"
 #include "server.h"
@@ -35,6 +36,13 @@ void pd_server_config_defaults(pd_server_config *cfg)
     cfg->conn_timeout_s = 30;
     cfg->queue_limit = 256;
     cfg->default_wait_s = 10;
+    cfg->probe_interval_s = 1.0;
+    cfg->http_busy_ms = 100;
+    cfg->lease_s = 30;
+    cfg->client_budget_per_s = 100;
+    cfg->job_rate_per_s = 20;
+    cfg->job_retention_s = 86400;
+    cfg->job_retention_max = 100000;
     snprintf(cfg->mesh, sizeof cfg->mesh, "standard");
 }
 
@@ -45,12 +53,19 @@ pd_cache *pd_server_cache(pd_server *srv, pd_error *err)
     if (srv->caches.n_free > 0) c = srv->caches.free[--srv->caches.n_free];
     pthread_mutex_unlock(&srv->caches.mu);
     if (!c && pd_cache_open(srv->cfg.db_path, &c, err)) return NULL;
+    /* HTTP threads wait at most http_busy_ms for another writer (issue 15: D1; reads never wait in WAL), and
+     * not at all for half a second after a wait ran out: while another process holds the write lock, misses get
+     * their 503 at once instead of each holding an HTTP thread for the timeout. */
+    long long now_ms = (long long)(1e3 * pd_monotonic_s());
+    if (c) pd_cache_busy_timeout(c, now_ms < atomic_load(&srv->writer_busy_until_ms) ? 0 : srv->cfg.http_busy_ms);
     return c;
 }
 
 void pd_server_cache_return(pd_server *srv, pd_cache *c)
 {
     if (!c) return;
+    if (pd_cache_busy(c)) /* its last call waited out another writer */
+        atomic_store(&srv->writer_busy_until_ms, (long long)(1e3 * pd_monotonic_s()) + 500);
     pthread_mutex_lock(&srv->caches.mu);
     if (srv->caches.n_free < (int)(sizeof srv->caches.free / sizeof srv->caches.free[0])) {
         srv->caches.free[srv->caches.n_free++] = c;
@@ -75,67 +90,68 @@ pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double de
     return pd_solve_key(sub, srv->cfg.mesh, density_kg_m3, diameter_m, velocity_m_s, k, err);
 }
 
-/* On the first start (no 'seeded' row in meta): record the material sets and queue the paper's PA6 map
- * at background priority (unless --no-precompute). */
+pd_status pd_server_lookup(pd_server *srv, pd_cache *c, const pd_cache_key *k, int allow_interpolation,
+                           pd_cache_result *r, pd_source *source, pd_interp *ip, pd_error *err)
+{
+    pd_status rc = pd_lookup_point(c, k, allow_interpolation, r, source, ip, err);
+    if (rc) return rc;
+    atomic_fetch_add(*source == PD_SOURCE_CACHE          ? &srv->metrics.cache_hits
+                     : *source == PD_SOURCE_INTERPOLATED ? &srv->metrics.cache_interpolated
+                                                         : &srv->metrics.cache_misses,
+                     1);
+    return PD_OK;
+}
+
+int pd_server_storage_refuses(pd_server *srv, char *why, size_t n)
+{
+    char reason[512];
+    if (pd_health_ok(srv->health, reason, sizeof reason)) return 0;
+    static const char prefix[] = "the storage is failing: ";
+    if (n == 0) return 1;
+    size_t at = sizeof prefix - 1 < n - 1 ? sizeof prefix - 1 : n - 1; /* a longer reason is cut */
+    memcpy(why, prefix, at);
+    size_t rest = strnlen(reason, n - 1 - at);
+    memcpy(why + at, reason, rest);
+    why[at + rest] = '\0';
+    return 1;
+}
+
+/* Record the material sets; on the first start (no 'seeded' row in meta) also run cfg.first_start. */
 static pd_status seed(pd_server *srv, pd_cache *c, pd_error *err)
 {
-    sqlite3 *db = pd_cache_db(c);
-    sqlite3_stmt *st = NULL;
     int seeded = 0;
-    if (sqlite3_prepare_v2(db, "SELECT 1 FROM meta WHERE key = 'seeded'", -1, &st, NULL) != SQLITE_OK)
-        return pd_fail(err, PD_EIO, "cannot read meta: %s", sqlite3_errmsg(db));
-    seeded = sqlite3_step(st) == SQLITE_ROW;
-    sqlite3_finalize(st);
-    for (size_t i = 0; i < srv->substrates.n; i++) {
+    pd_status rc = pd_meta_seeded(c, &seeded, err);
+    for (size_t i = 0; rc == PD_OK && i < srv->substrates.n; i++) {
         const pd_substrate *s = &srv->substrates.v[i];
-        if (sqlite3_prepare_v2(db, "INSERT OR IGNORE INTO material_sets(id, version, json) VALUES (?1, ?2, ?3)", -1,
-                               &st, NULL) != SQLITE_OK)
-            return pd_fail(err, PD_EIO, "cannot seed material sets: %s", sqlite3_errmsg(db));
-        sqlite3_bind_text(st, 1, s->id, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 2, s->version, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 3, s->json ? s->json : "{}", -1, SQLITE_STATIC);
-        int rc = sqlite3_step(st);
-        sqlite3_finalize(st);
-        if (rc != SQLITE_DONE) return pd_fail(err, PD_EIO, "cannot seed material sets: %s", sqlite3_errmsg(db));
+        rc = pd_meta_record_material_set(c, s->id, s->version, s->json, err);
     }
-    if (seeded) return PD_OK;
-    if (!srv->cfg.no_precompute && pd_substrates_find(&srv->substrates, "pa6")) {
-        pd_map_request m;
-        char id[PD_JOB_ID_LEN + 1];
-        size_t total = 0;
-        pd_maps_paper_grid("pa6", &m);
-        pd_status rc = pd_maps_submit(srv, c, &m, NULL, id, &total, err);
-        if (rc) return rc;
-        fprintf(stderr, "level=info msg=precompute_queued job=%s substrate=pa6 points=%zu priority=background\n", id,
-                total);
-    }
-    if (sqlite3_exec(db, "INSERT OR IGNORE INTO meta(key, value) VALUES ('seeded', strftime('%Y-%m-%dT%H:%M:%SZ'))",
-                     NULL, NULL, NULL) != SQLITE_OK)
-        return pd_fail(err, PD_EIO, "cannot record the seeding: %s", sqlite3_errmsg(db));
-    return PD_OK;
+    if (rc || seeded) return rc;
+    if (srv->cfg.first_start && (rc = srv->cfg.first_start(srv, c, err))) return rc;
+    return pd_meta_mark_seeded(c, err);
 }
 
 pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error *err)
 {
-    sqlite3 *db = NULL;
     pd_status rc;
     memset(srv, 0, sizeof *srv);
     atomic_init(&srv->data_generation, 1);
     srv->cfg = *cfg;
+    if (!cfg->dispatch) return pd_fail(err, PD_EINVAL, "no request handler given (pd_server_config.dispatch)");
     pd_metrics_init(&srv->metrics);
     pthread_mutex_init(&srv->caches.mu, NULL);
     srv->caches_init = 1;
 
-    if ((rc = pd_db_open(cfg->db_path, &db, err))) return rc;
-    rc = pd_db_migrate(db, &srv->schema_version, err);
-    pd_db_close(db);
-    if (rc) return rc;
+    if ((rc = pd_db_migrate_path(cfg->db_path, &srv->schema_version, err))) return rc;
     if ((rc = pd_substrates_load(&srv->substrates, err))) return rc;
+    if ((rc = pd_budget_create(cfg->client_budget_per_s, 4 * cfg->client_budget_per_s, &srv->budget, err)) ||
+        (rc = pd_budget_create(cfg->job_rate_per_s, 5 * cfg->job_rate_per_s, &srv->job_budget, err)))
+        return rc;
     if ((rc = pd_memo_create(256, 8u << 20, &srv->map_memo, err)) ||
         (rc = pd_memo_create(4096, 2u << 20, &srv->nozzle_memo, err)))
         return rc;
 
-    pd_pool_config pc = {cfg->db_path, cfg->workers, cfg->queue_limit, pd_solve_point, &srv->substrates, &srv->metrics};
+    pd_pool_config pc = {cfg->db_path,     cfg->workers,  cfg->queue_limit,     pd_solve_point,
+                         &srv->substrates, &srv->metrics, pd_job_instance_id(), cfg->lease_s};
     if ((rc = pd_pool_start(&pc, &srv->pool, err))) return rc;
     pd_cache *c = pd_server_cache(srv, err);
     if (!c) return PD_EIO;
@@ -145,6 +161,9 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
     pd_server_cache_return(srv, c);
     if (rc) return rc;
     if (resumed) fprintf(stderr, "level=info msg=jobs_resumed count=%zu\n", resumed);
+    if ((rc = pd_health_start(cfg->db_path, cfg->probe_interval_s, cfg->job_retention_s, cfg->job_retention_max,
+                              &srv->health, err)))
+        return rc;
 
     struct sockaddr_in addr;
     memset(&addr, 0, sizeof addr);
@@ -154,12 +173,12 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
         return pd_fail(err, PD_EINVAL, "--listen address '%s' is not an IPv4 address", cfg->listen_addr);
 
     unsigned flags = MHD_USE_EPOLL_INTERNAL_THREAD | MHD_ALLOW_SUSPEND_RESUME | MHD_USE_ERROR_LOG;
-    srv->httpd =
-        MHD_start_daemon(flags, (uint16_t)cfg->port, NULL, NULL, pd_http_access, srv, MHD_OPTION_SOCK_ADDR, &addr,
-                         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg->http_threads, MHD_OPTION_CONNECTION_LIMIT,
-                         cfg->conn_limit, MHD_OPTION_PER_IP_CONNECTION_LIMIT, cfg->per_ip_limit,
-                         MHD_OPTION_CONNECTION_TIMEOUT, cfg->conn_timeout_s, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
-                         (size_t)(64 * 1024), MHD_OPTION_NOTIFY_COMPLETED, pd_http_completed, srv, MHD_OPTION_END);
+    srv->httpd = MHD_start_daemon(
+        flags, (uint16_t)cfg->port, NULL, NULL, pd_http_access, srv, MHD_OPTION_SOCK_ADDR, &addr,
+        MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg->http_threads, MHD_OPTION_CONNECTION_LIMIT, cfg->conn_limit,
+        MHD_OPTION_PER_IP_CONNECTION_LIMIT, cfg->per_ip_limit, MHD_OPTION_CONNECTION_TIMEOUT, cfg->conn_timeout_s,
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024), MHD_OPTION_NOTIFY_COMPLETED, pd_http_completed, srv,
+        MHD_OPTION_URI_LOG_CALLBACK, pd_http_uri_log, srv, MHD_OPTION_END);
     if (!srv->httpd)
         return pd_fail(err, PD_EIO, "cannot listen on %s:%d (in use, or not permitted)", cfg->listen_addr, cfg->port);
     const union MHD_DaemonInfo *info = MHD_get_daemon_info(srv->httpd, MHD_DAEMON_INFO_BIND_PORT);
@@ -185,6 +204,11 @@ void pd_server_stop(pd_server *srv)
     srv->httpd = NULL;
     pd_pool_free(srv->pool);
     srv->pool = NULL;
+    pd_health_stop(srv->health);
+    srv->health = NULL;
+    pd_budget_free(srv->budget);
+    pd_budget_free(srv->job_budget);
+    srv->budget = srv->job_budget = NULL;
     if (srv->caches_init) {
         for (int i = 0; i < srv->caches.n_free; i++)
             pd_cache_close(srv->caches.free[i]);

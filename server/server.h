@@ -3,7 +3,11 @@
 #define PD_SERVER_H
 #include <pthread.h>
 #include <stdatomic.h>
+#include "budget.h"
 #include "cache.h"
+#include "health.h"
+#include "http.h"
+#include "lookup.h"
 #include "memo.h"
 #include "metrics.h"
 #include "polydep/status.h"
@@ -24,11 +28,24 @@ typedef struct pd_server_config {
     unsigned conn_limit;       /* simultaneous connections */
     unsigned per_ip_limit;     /* simultaneous connections per client address */
     unsigned conn_timeout_s;
-    unsigned queue_limit;  /* interactive solves waiting at most; beyond: 503 */
-    double default_wait_s; /* how long POST /v1/predict waits for a solve when wait_s is not given */
-    char mesh[16];         /* mesh level of the solves and of the cache keys: coarse, standard, fine */
-    int no_precompute;     /* 1: do not queue the default PA6 map on first start */
-    char token[256];       /* bearer token for write endpoints; "" = none configured (they refuse) */
+    unsigned queue_limit;       /* interactive solves waiting at most; beyond: 503 */
+    double default_wait_s;      /* how long POST /v1/predict waits for a solve when wait_s is not given */
+    char mesh[16];              /* mesh level of the solves and of the cache keys: coarse, standard, fine */
+    int no_precompute;          /* 1: do not queue the default PA6 map on first start */
+    char token[256];            /* bearer token for write endpoints; "" = none configured (they refuse) */
+    double probe_interval_s;    /* storage probes (health.h), default 1 s */
+    double lease_s;             /* job and solve leases when several daemons share the file (pool.h), 30 s */
+    int http_busy_ms;           /* how long an HTTP thread waits for another writer (100 ms), then 503 */
+    double client_budget_per_s; /* work units a client address may spend on HTTP threads per second (budget.h);
+                                 * 0 = no limit; bursts up to 4 s worth */
+    double job_rate_per_s;  /* jobs (202s) a client address may create per second, bursts of 5 s worth; 0 = no limit */
+    double job_retention_s; /* final point and powder jobs are deleted this long after creation (0 = kept) */
+    long job_retention_max; /* ... and beyond this many final ones */
+    /* What the daemon serves, set by the caller of pd_server_start (polydepd.c), so that the life cycle
+     * knows neither the routes nor the maps: dispatch answers one complete request (routes.c); first_start
+     * (may be NULL) queues the work of a first start, after the seeding records (maps.c: the paper's map). */
+    enum MHD_Result (*dispatch)(pd_request *req);
+    pd_status (*first_start)(struct pd_server *srv, pd_cache *c, pd_error *err);
 } pd_server_config;
 
 /* HTTP threads borrow cache connections from a small stack (one connection per thread at a time). */
@@ -50,12 +67,16 @@ typedef struct pd_server {
     pd_cache_stack caches;
     int caches_init;
     struct pd_watchdog *watchdog; /* systemd watchdog pinger (notify.h); NULL unless WatchdogSec= is set */
+    pd_health *health;            /* storage probes: readiness follows them (health.h) */
+    pd_budget *budget;            /* per-client work budget on the HTTP threads (budget.h) */
+    pd_budget *job_budget;        /* per-client rate of job creation (budget.h) */
     /* Memos (memo.h). map_memo: rendered GET /v1/maps bodies, stamped with data_generation, which moves
      * whenever a borrowed connection sees the database changed (pd_server_data_generation). nozzle_memo:
      * pd_nozzle_solve results by their whole input (a pure function: stamp 0). */
     pd_memo *map_memo;
     pd_memo *nozzle_memo;
     atomic_uint_fast64_t data_generation;
+    atomic_llong writer_busy_until_ms; /* monotonic ms: until then HTTP threads do not wait for the write lock */
 } pd_server;
 
 void pd_server_config_defaults(pd_server_config *cfg);
@@ -79,5 +100,12 @@ pd_status pd_server_data_generation(pd_server *srv, pd_cache *c, uint64_t *gen, 
 /* The key of a query for this server (its mesh, the substrate's version, the solver's version). */
 pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double density_kg_m3, double diameter_m,
                         double velocity_m_s, pd_cache_key *k, pd_error *err);
+
+/* 1 (and why) while the storage probes fail (health.h): no new job is acknowledged then. */
+int pd_server_storage_refuses(pd_server *srv, char *why, size_t n);
+
+/* pd_lookup_point (lookup.h) on c, counted in the metrics as a hit, an interpolation or a miss. */
+pd_status pd_server_lookup(pd_server *srv, pd_cache *c, const pd_cache_key *k, int allow_interpolation,
+                           pd_cache_result *r, pd_source *source, pd_interp *ip, pd_error *err);
 
 #endif
