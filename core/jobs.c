@@ -13,6 +13,9 @@
 #include "jobs.h"
 #include "jsonutil.h"
 
+/* Unix seconds with a fraction, in SQL (unixepoch('subsec') needs SQLite 3.42; Debian 12 has 3.40). */
+#define NOW_S "((julianday('now') - 2440587.5) * 86400.0)"
+
 static const char *const state_names[] = {"queued", "running", "done", "failed", "canceled"};
 
 const char *pd_job_state_str(pd_job_state s)
@@ -417,13 +420,14 @@ pd_status pd_job_sweep(pd_cache *c, double max_age_s, long max_final, long *dele
         if (n < 5000) break;
     }
     sqlite3_finalize(st);
+    /* claims left by a daemon that died and whose keys nobody asked for again */
+    if (rc == PD_OK &&
+        sqlite3_exec(db, "DELETE FROM claims WHERE lease_until < " NOW_S " - 3600", NULL, NULL, NULL) != SQLITE_OK)
+        rc = pd_fail(err, PD_EIO, "claims sweep failed: %s", sqlite3_errmsg(db));
     return rc;
 }
 
 /* ---- several daemons on one file ---- */
-
-/* Unix seconds with a fraction, in SQL (unixepoch('subsec') needs SQLite 3.42; Debian 12 has 3.40). */
-#define NOW_S "((julianday('now') - 2440587.5) * 86400.0)"
 
 static char instance_id[64];
 

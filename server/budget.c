@@ -104,6 +104,7 @@ void pd_budget_scope_leave(void)
 {
     cur.b = NULL;
     cur.conn = NULL;
+    cur.refused = 0; /* a later request on this thread, answered outside a scope, was never refused */
 }
 
 int pd_budget_charge(double cost)
@@ -129,6 +130,7 @@ int pd_budget_charge_to(pd_budget *b, double cost)
 
 int pd_budget_refused(double *retry_s)
 {
+    if (!cur.conn) return 0; /* outside a handler's scope */
     if (cur.refused && retry_s) *retry_s = cur.retry_s;
     return cur.refused;
 }

@@ -387,7 +387,7 @@ enum MHD_Result pd_predict_batch(pd_request *req)
     if (n_sub && pd_server_storage_refuses(srv, why, sizeof why)) /* acknowledge nothing the storage may lose */
         for (size_t s = 0; s < n_sub; s++) {
             subs[s].outcome = PD_SUBMIT_UNSTORED;
-            snprintf(subs[s].error, sizeof subs[s].error, "%s", why);
+            snprintf(subs[s].error, sizeof subs[s].error, "%.250s", why);
         }
     else if (n_sub)
         pd_pool_submit(srv->pool, c, subs, n_sub, NULL, NULL, 0, &err);
