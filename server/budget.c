@@ -8,8 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include "clock.h"
 #include "budget.h"
-#include "http.h"
 
 #define SLOTS 1024
 #define PROBE 8
@@ -55,7 +55,7 @@ static unsigned hash(const char *s)
 int pd_budget_take(pd_budget *b, const char *client, double cost, double *retry_s)
 {
     if (!b || b->rate <= 0) return 0;
-    double now = pd_monotonic_s();
+    double now = pd_clock_monotonic_s();
     unsigned h = hash(client);
     pthread_mutex_lock(&b->mu);
     bucket *k = NULL, *oldest = NULL;

@@ -10,6 +10,7 @@
 #include <string.h>
 #include <strings.h>
 #include <time.h>
+#include "clock.h"
 #include "budget.h"
 #include "http.h"
 #include "logfmt.h"
@@ -18,13 +19,6 @@
 /* Bytes past the body limit read and discarded before the 413 (see pd_http_access): a client that sends its
  * whole body before reading gets the answer instead of a reset; longer bodies are cut off at once. */
 #define PD_HTTP_DISCARD_MAX (4u * 1024u * 1024u)
-
-double pd_monotonic_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *content_type, const char *body, size_t len)
 {
@@ -39,7 +33,7 @@ enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *conte
         MHD_add_response_header(resp, MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer realm=\"polydep\"");
     if (!req->status) /* once per request, when its answer is queued (deterministic for clients) */
         pd_metrics_request(&req->srv->metrics, pd_metrics_route(req->method, req->url), status,
-                           pd_monotonic_s() - req->start_s);
+                           pd_clock_monotonic_s() - req->start_s);
     req->status = status;
     enum MHD_Result r = MHD_queue_response(req->conn, status, resp);
     MHD_destroy_response(resp);
@@ -185,7 +179,7 @@ void *pd_http_uri_log(void *cls, const char *uri, struct MHD_Connection *conn)
     (void)cls;
     (void)conn;
     if (!req) return NULL; /* pd_http_access allocates it then */
-    req->start_s = pd_monotonic_s();
+    req->start_s = pd_clock_monotonic_s();
     /* %00 decodes to a NUL that would cut the path or a value short ("/healthz%00x" is "/healthz"). */
     req->uri_nul = strstr(uri, "%00") != NULL;
     char *q = strchr(uri, '?');
@@ -258,7 +252,7 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
         if (!req) {
             req = calloc(1, sizeof *req);
             if (!req) return MHD_NO;
-            req->start_s = pd_monotonic_s();
+            req->start_s = pd_clock_monotonic_s();
         }
         req->srv = srv;
         req->conn = conn;
@@ -345,7 +339,7 @@ void pd_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls, e
     (void)cls;
     (void)conn;
     if (!req) return;
-    double ms = 1e3 * (pd_monotonic_s() - req->start_s);
+    double ms = 1e3 * (pd_clock_monotonic_s() - req->start_s);
     if (req->cleanup) req->cleanup(req);
     /* One structured line per request (logfmt), on stderr for the journal; every value quoted and escaped
      * (a path is the client's text: "/nope%0alevel=error" must not start a line of its own). */

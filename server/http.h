@@ -66,6 +66,4 @@ const char *pd_http_arg(pd_request *req, const char *name);
  * *bad_name set (static storage per request is not needed: it points into MHD's copy). */
 int pd_http_args_check(pd_request *req, const char *const *allowed, const char **bad_name);
 
-double pd_monotonic_s(void);
-
 #endif

@@ -19,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include "clock.h"
 #include "db.h"
 #include "http.h"
 #include "logfmt.h"
@@ -103,7 +104,7 @@ static void *lease_main(void *arg);
 
 static double now_s(void)
 {
-    return pd_monotonic_s();
+    return pd_clock_monotonic_s();
 }
 
 static unsigned hash(const char *s)

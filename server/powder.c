@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "clock.h"
 #include "polydep/coverage.h"
 #include "polydep/nozzle.h"
 #include "polydep/psd.h"
@@ -722,7 +723,7 @@ static enum MHD_Result answer_or_wait(pd_request *req, pd_cache *c)
         req->source = "solver";
         return pd_http_send_json(req, 200, plan_render(srv, &ctx->pl));
     }
-    double left = ctx->deadline_s - pd_monotonic_s();
+    double left = ctx->deadline_s - pd_clock_monotonic_s();
     if (left <= 0) return pending(req, ctx);
     for (size_t i = 0; i < ctx->pl.n; i++) {
         if (ctx->pl.have[i]) continue;
@@ -833,7 +834,7 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
         return pd_http_problem(req, 500, NULL, NULL, err.msg);
     }
     double wait_s = pq.q.wait_s >= 0 ? pq.q.wait_s : srv->cfg.default_wait_s;
-    ctx->deadline_s = pd_monotonic_s() + wait_s;
+    ctx->deadline_s = pd_clock_monotonic_s() + wait_s;
     return answer_or_wait(req, c);
 }
 

@@ -10,6 +10,7 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+#include "clock.h"
 #include "db.h"
 #include "http.h"
 #include "meta.h"
@@ -53,7 +54,7 @@ pd_cache *pd_server_cache(pd_server *srv, pd_error *err)
     /* HTTP threads wait at most http_busy_ms for another writer (issue 15: D1; reads never wait in WAL), and
      * not at all for half a second after a wait ran out: while another process holds the write lock, misses get
      * their 503 at once instead of each holding an HTTP thread for the timeout. */
-    long long now_ms = (long long)(1e3 * pd_monotonic_s());
+    long long now_ms = (long long)(1e3 * pd_clock_monotonic_s());
     if (c) pd_cache_busy_timeout(c, now_ms < atomic_load(&srv->writer_busy_until_ms) ? 0 : srv->cfg.http_busy_ms);
     return c;
 }
@@ -62,7 +63,7 @@ void pd_server_cache_return(pd_server *srv, pd_cache *c)
 {
     if (!c) return;
     if (pd_cache_busy(c)) /* its last call waited out another writer */
-        atomic_store(&srv->writer_busy_until_ms, (long long)(1e3 * pd_monotonic_s()) + 500);
+        atomic_store(&srv->writer_busy_until_ms, (long long)(1e3 * pd_clock_monotonic_s()) + 500);
     pthread_mutex_lock(&srv->caches.mu);
     if (srv->caches.n_free < (int)(sizeof srv->caches.free / sizeof srv->caches.free[0])) {
         srv->caches.free[srv->caches.n_free++] = c;
