@@ -8,8 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include "clock.h"
 #include "budget.h"
-#include "http.h"
 
 #define SLOTS 1024
 #define PROBE 8
@@ -55,7 +55,7 @@ static unsigned hash(const char *s)
 int pd_budget_take(pd_budget *b, const char *client, double cost, double *retry_s)
 {
     if (!b || b->rate <= 0) return 0;
-    double now = pd_monotonic_s();
+    double now = pd_clock_monotonic_s();
     unsigned h = hash(client);
     pthread_mutex_lock(&b->mu);
     bucket *k = NULL, *oldest = NULL;
@@ -104,6 +104,7 @@ void pd_budget_scope_leave(void)
 {
     cur.b = NULL;
     cur.conn = NULL;
+    cur.refused = 0; /* a later request on this thread, answered outside a scope, was never refused */
 }
 
 int pd_budget_charge(double cost)
@@ -129,6 +130,7 @@ int pd_budget_charge_to(pd_budget *b, double cost)
 
 int pd_budget_refused(double *retry_s)
 {
+    if (!cur.conn) return 0; /* outside a handler's scope */
     if (cur.refused && retry_s) *retry_s = cur.retry_s;
     return cur.refused;
 }
