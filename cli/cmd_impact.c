@@ -97,10 +97,10 @@ int pd_cmd_impact(int argc, char **argv)
             impact_usage(stdout);
             return 0;
         }
-        static const char *const known[] = {
-            "--substrate", "--density",           "--diameter",    "--velocity",   "--failure-strain",
-            "--friction",  "--width-radii",       "--depth-radii", "--time-limit", "--youngs-gpa",
-            "--poisson",   "--substrate-density", "--history",     "--mesh",       NULL};
+        static const char *const known[] = {"--substrate",      "--density",    "--diameter",    "--velocity",
+                                            "--failure-strain", "--friction",   "--width-radii", "--depth-radii",
+                                            "--time-limit",     "--youngs-gpa", "--poisson",     "--substrate-density",
+                                            "--history",        "--mesh",       "--method",      NULL};
         if (pd_cli_option_value("impact", o, val, known, NULL)) {
             if (val) impact_usage(stderr);
             return 2;
