@@ -48,6 +48,7 @@ cJSON *pd_answer_item_problem(unsigned status, const char *field, const char *de
     cJSON *j = cJSON_CreateObject(), *p = cJSON_CreateObject();
     cJSON_AddNumberToObject(j, "status", status);
     cJSON_AddStringToObject(p, "type", "about:blank");
+    cJSON_AddStringToObject(p, "title", pd_http_status_title(status));
     cJSON_AddNumberToObject(p, "status", status);
     if (field && *field) cJSON_AddStringToObject(p, "field", field);
     cJSON_AddStringToObject(p, "detail", detail);
