@@ -314,7 +314,8 @@ PD_TEST(api_outside, a_canceled_job_id_is_never_handed_to_the_next_requester)
  * solved once in all, and a DELETE sent to one reaches the requester waiting on the other. */
 static void two(pd_test_ctx *t, pd_test_daemon *a, pd_test_daemon *b)
 {
-    const char *extra[] = {"--workers", "1", "--lease-s", "3", "--job-rate", "0", NULL};
+    /* the standard mesh: the last solve must outlast the cancel's way through B (a coarse solve takes 0.4 s) */
+    const char *extra[] = {"--workers", "1", "--lease-s", "3", "--job-rate", "0", "--mesh", "standard", NULL};
     static const char grid[] = "{\"substrate\":\"pa6\",\"velocities_m_s\":[300],\"densities_g_cm3\":[8.96],"
                                "\"diameters_um\":[14,18,22,26]}";
     char loc_a[256], loc_b[256], buf[8192];

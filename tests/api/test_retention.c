@@ -144,7 +144,7 @@ static void grid_index(pd_test_ctx *t, pd_test_daemon *d)
                      "'done', '{\"kind\":\"powder\",\"key\":{\"substrate\":\"pa6\"},\"points\":[]}', 1 FROM n",
                      NULL, NULL, NULL);
     PD_EXPECT(rc == SQLITE_OK, "insert powder rows: %s", sqlite3_errmsg(db));
-    /* the lookup GET /v1/maps makes (server/jobs.c) is answered from the index, not a scan of the rows */
+    /* the lookup GET /v1/maps makes (core/jobs.c) is answered from the index, not a scan of the rows */
     sqlite3_stmt *st = NULL;
     char plan[1024] = "";
     rc = sqlite3_prepare_v2(db,
