@@ -587,7 +587,12 @@ pd_status pd_job_leases_renew(pd_cache *c, const char *owner, double lease_s, pd
     if (rc) return rc;
     sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
     sqlite3_bind_double(st, 2, lease_s);
-    return step_done(db, st, "lease renewal", err);
+    if ((rc = step_done(db, st, "lease renewal", err))) return rc;
+    /* the keys owner is solving now: a solve that outlasts the lease stays owner's, not solved twice */
+    if ((rc = prepare(db, "UPDATE claims SET lease_until = " NOW_S " + ?2 WHERE owner = ?1", &st, err))) return rc;
+    sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 2, lease_s);
+    return step_done(db, st, "claim renewal", err);
 }
 
 pd_status pd_job_canceled_for(pd_cache *c, const char *owner, char (*ids)[PD_JOB_ID_LEN + 1], size_t max, size_t *n,

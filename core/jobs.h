@@ -81,7 +81,7 @@ const char *pd_job_instance_id(void);
  * as pd_job_unfinished. */
 pd_status pd_job_claim_orphans(pd_cache *c, const char *owner, double lease_s, pd_job_row **rows, size_t *n,
                                pd_error *err);
-/* Extend the leases of owner's unfinished jobs. */
+/* Extend the leases of owner's unfinished jobs and of its point claims (the keys it is solving). */
 pd_status pd_job_leases_renew(pd_cache *c, const char *owner, double lease_s, pd_error *err);
 /* Owner's jobs canceled (by any instance) since the last call: their ids into ids (at most max), *n. */
 pd_status pd_job_canceled_for(pd_cache *c, const char *owner, char (*ids)[PD_JOB_ID_LEN + 1], size_t max, size_t *n,
