@@ -1,7 +1,10 @@
 /* calibrate.c — TNM parameter fitting (include/polydep/calibrate.h). */
 #include <gsl/gsl_blas.h>
+#include <gsl/gsl_eigen.h>
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_multifit_nlinear.h>
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
 #include <gsl/gsl_vector.h>
 #include <math.h>
 #include <stdio.h>
@@ -328,8 +331,33 @@ static void stats(const pd_calib_point *pts, size_t n, const double *model, pd_c
     }
 }
 
-pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, size_t n, const pd_calib_options *opt,
-                       pd_calib_result *res, double *model_pa, pd_error *err)
+/* The fit's unknowns and bounds for a start set and options (shared by the fit and its covariance). */
+static pd_status ctx_init(fit_ctx *cp, const pd_tnm_params *start, const pd_calib_point *pts, size_t n,
+                          const pd_calib_options *opt, pd_error *err)
+{
+    memset(cp, 0, sizeof *cp);
+    fit_ctx c = {.start = start, .pts = pts, .n = n, .opt = opt, .de = opt->max_dstrain > 0 ? opt->max_dstrain : 1e-3};
+    for (int k = 0; k < PD_CAL_N_PARAMS; k++) {
+        if (!opt->fit[k]) continue;
+        c.idx[c.np++] = k;
+        if (opt->lo[k] == 0 && opt->hi[k] == 0) default_bounds(start, k, &c.lo[k], &c.hi[k]);
+        else {
+            c.lo[k] = opt->lo[k];
+            c.hi[k] = opt->hi[k];
+        }
+        double v = pd_calib_param_get(start, (pd_calib_param)k);
+        if (!(c.lo[k] >= 0) || !(c.hi[k] > c.lo[k]))
+            return pd_fail(err, PD_EINVAL, "calibrate: bounds of %s must satisfy 0 <= lo < hi", params[k].name);
+        if (!(v >= c.lo[k] && v <= c.hi[k]))
+            return pd_fail(err, PD_EINVAL, "calibrate: start value of %s (%g) is outside its bounds %g..%g",
+                           params[k].name, v, c.lo[k], c.hi[k]);
+    }
+    *cp = c;
+    return PD_OK;
+}
+
+pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, size_t n,
+                       const pd_calib_options *opt, pd_calib_result *res, double *model_pa, pd_error *err)
 {
     memset(res, 0, sizeof *res);
     pd_status rc = pd_tnm_params_check(start, err);
@@ -348,23 +376,8 @@ pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, si
         if (q->stress_pa * (q->strain_lo + q->strain_hi) < 0)
             return pd_fail(err, PD_EINVAL, "calibrate: data point %zu has stress and strain of opposite sign", i + 1);
     }
-    fit_ctx c = {.start = start, .pts = pts, .n = n, .opt = opt, .de = opt->max_dstrain > 0 ? opt->max_dstrain : 1e-3};
-    for (int k = 0; k < PD_CAL_N_PARAMS; k++) {
-        if (!opt->fit[k]) continue;
-        c.idx[c.np++] = k;
-        if (opt->lo[k] == 0 && opt->hi[k] == 0)
-            default_bounds(start, k, &c.lo[k], &c.hi[k]);
-        else {
-            c.lo[k] = opt->lo[k];
-            c.hi[k] = opt->hi[k];
-        }
-        double v = pd_calib_param_get(start, (pd_calib_param)k);
-        if (!(c.lo[k] >= 0) || !(c.hi[k] > c.lo[k]))
-            return pd_fail(err, PD_EINVAL, "calibrate: bounds of %s must satisfy 0 <= lo < hi", params[k].name);
-        if (!(v >= c.lo[k] && v <= c.hi[k]))
-            return pd_fail(err, PD_EINVAL, "calibrate: start value of %s (%g) is outside its bounds %g..%g",
-                           params[k].name, v, c.lo[k], c.hi[k]);
-    }
+    fit_ctx c;
+    if ((rc = ctx_init(&c, start, pts, n, opt, err))) return rc;
     size_t nres = n + (opt->modulus_target_pa > 0 ? 1 : 0);
     if (c.np == 0) return pd_fail(err, PD_EINVAL, "calibrate: choose at least one parameter to fit");
     if ((size_t)c.np > nres)
@@ -416,5 +429,184 @@ out:
     if (w) gsl_multifit_nlinear_free(w);
     if (x) gsl_vector_free(x);
     free(model);
+    return rc;
+}
+
+/* ---- covariance of the fit and an ensemble drawn from it ---- */
+
+/* Where a fitted parameter sits between its bounds, 0..1 on the fit's map (log or linear). */
+static double bound_fraction(double v, double lo, double hi)
+{
+    if (hi <= lo) return 0.0;
+    return lo > 0 ? (log(v) - log(lo)) / (log(hi) - log(lo)) : (v - lo) / (hi - lo);
+}
+
+/* A fit context over the free unknowns only: bounds from the start set (as in the fit), parameters held
+ * at their fitted values (on_bound[k] marks the fitted ones held on a bound). */
+static pd_status covar_ctx(fit_ctx *c, pd_calib_options *opt2, const pd_tnm_params *start,
+                           const pd_tnm_params *fitted, const pd_calib_point *pts, size_t n,
+                           const pd_calib_options *opt, const int *on_bound, pd_error *err)
+{
+    *opt2 = *opt;
+    for (int k = 0; k < PD_CAL_N_PARAMS; k++)
+        if (on_bound[k]) opt2->fit[k] = 0;
+    int any = 0;
+    for (int k = 0; k < PD_CAL_N_PARAMS; k++) any |= opt2->fit[k];
+    if (!any) return pd_fail(err, PD_EINVAL, "calibration covariance: every fitted parameter sits on a bound");
+    pd_status rc = ctx_init(c, start, pts, n, opt2, err);
+    if (rc) return rc;
+    c->start = fitted; /* the base of params_of: held parameters keep their fitted values */
+    return PD_OK;
+}
+
+pd_status pd_calib_covariance(const pd_tnm_params *start, const pd_tnm_params *fitted, const pd_calib_point *pts,
+                              size_t n, const pd_calib_options *opt, pd_calib_covar *cv, pd_error *err)
+{
+    memset(cv, 0, sizeof *cv);
+    if (!start || !fitted || !pts || !opt || n == 0)
+        return pd_fail(err, PD_EINVAL, "calibration covariance: start, fitted set, points and options are needed");
+    pd_status rc = pd_tnm_params_check(fitted, err);
+    if (rc) return rc;
+    fit_ctx full;
+    if ((rc = ctx_init(&full, start, pts, n, opt, err))) return rc;
+    for (int j = 0; j < full.np; j++) {
+        int k = full.idx[j];
+        double lo, hi;
+        eff_bounds(&full, fitted, k, &lo, &hi);
+        double f = bound_fraction(pd_calib_param_get(fitted, (pd_calib_param)k), lo, hi);
+        cv->on_bound[k] = f < PD_CALIB_ON_BOUND || f > 1.0 - PD_CALIB_ON_BOUND;
+    }
+    fit_ctx c;
+    pd_calib_options opt2;
+    if ((rc = covar_ctx(&c, &opt2, start, fitted, pts, n, opt, cv->on_bound, err))) return rc;
+    size_t nres = n + (opt->modulus_target_pa > 0 ? 1 : 0);
+    if ((size_t)c.np >= nres)
+        return pd_fail(err, PD_EINVAL, "calibration covariance: %d free parameters need more than %zu residuals", c.np,
+                       nres);
+    double *model = malloc(n * sizeof *model);
+    gsl_vector *x = gsl_vector_alloc(c.np), *f = gsl_vector_alloc(nres);
+    gsl_matrix *J = gsl_matrix_alloc(nres, c.np), *C = gsl_matrix_alloc(c.np, c.np);
+    if (!model || !x || !f || !J || !C) {
+        rc = pd_fail(err, PD_ENOMEM, "calibration covariance: out of memory");
+        goto out;
+    }
+    c.model = model;
+    cv->np = c.np;
+    for (int j = 0; j < c.np; j++) {
+        int k = c.idx[j];
+        double lo, hi;
+        eff_bounds(&c, fitted, k, &lo, &hi);
+        cv->idx[j] = k;
+        cv->z[j] = map_from(pd_calib_param_get(fitted, (pd_calib_param)k), lo, hi);
+        gsl_vector_set(x, j, cv->z[j]);
+    }
+    if (resid(x, &c, f) != GSL_SUCCESS || jac(x, &c, J) != GSL_SUCCESS) {
+        rc = pd_fail(err, PD_ENUMERIC, "calibration covariance: the model could not be evaluated at the fitted set");
+        goto out;
+    }
+    double ss;
+    gsl_blas_ddot(f, f, &ss);
+    cv->dof = (int)nres - c.np;
+    /* Bates & Watts (1988) eq. 2.6: s^2 = S(theta_hat) / (N - P) */
+    cv->s2 = ss / cv->dof;
+    /* (J^T J)^-1 by column-pivoted QR; directions with |R_kk| <= 1e-8 |R_11| are left out (zero variance) */
+    if (gsl_multifit_nlinear_covar(J, 1e-8, C) != GSL_SUCCESS) {
+        rc = pd_fail(err, PD_ENUMERIC, "calibration covariance: (J^T J)^-1 failed");
+        goto out;
+    }
+    pd_tnm_params p0;
+    params_of(&c, x, &p0);
+    for (int i = 0; i < c.np; i++) {
+        for (int j = 0; j < c.np; j++) cv->cov[i][j] = cv->s2 * gsl_matrix_get(C, i, j);
+        /* delta method: sd(p) = |dp/dz| sd(z), dp/dz by central differences of the map */
+        double h = 1e-4, zi = gsl_vector_get(x, i);
+        pd_tnm_params pa, pb;
+        gsl_vector_set(x, i, zi + h);
+        params_of(&c, x, &pa);
+        gsl_vector_set(x, i, zi - h);
+        params_of(&c, x, &pb);
+        gsl_vector_set(x, i, zi);
+        int k = c.idx[i];
+        double v = pd_calib_param_get(&p0, (pd_calib_param)k);
+        double dpdz = (pd_calib_param_get(&pa, (pd_calib_param)k) - pd_calib_param_get(&pb, (pd_calib_param)k)) / (2 * h);
+        cv->rel_sd[k] = v != 0 ? fabs(dpdz) * sqrt(fmax(cv->cov[i][i], 0.0)) / fabs(v) : 0.0;
+    }
+out:
+    free(model);
+    if (x) gsl_vector_free(x);
+    if (f) gsl_vector_free(f);
+    if (J) gsl_matrix_free(J);
+    if (C) gsl_matrix_free(C);
+    return rc;
+}
+
+pd_status pd_calib_draw_z(const pd_calib_covar *cv, int n_members, unsigned long seed, double *z_out, pd_error *err)
+{
+    if (!cv || cv->np < 1 || cv->np > PD_CAL_N_PARAMS || n_members < 1 || !z_out)
+        return pd_fail(err, PD_EINVAL, "ensemble: need a covariance with 1..%d unknowns and at least one member",
+                       PD_CAL_N_PARAMS);
+    int np = cv->np;
+    pd_status rc = PD_OK;
+    gsl_matrix *A = gsl_matrix_alloc(np, np), *V = gsl_matrix_alloc(np, np);
+    gsl_vector *lam = gsl_vector_alloc(np);
+    gsl_eigen_symmv_workspace *w = gsl_eigen_symmv_alloc(np);
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    if (!A || !V || !lam || !w || !rng) {
+        rc = pd_fail(err, PD_ENOMEM, "ensemble: out of memory");
+        goto out;
+    }
+    for (int i = 0; i < np; i++)
+        for (int j = 0; j < np; j++) gsl_matrix_set(A, i, j, 0.5 * (cv->cov[i][j] + cv->cov[j][i]));
+    /* C = V diag(lambda) V^T; z = z_hat + V diag(sqrt(max(lambda, 0))) u, u ~ N(0, I): a normal law with
+     * covariance C, also when C is only semi-definite */
+    if (gsl_eigen_symmv(A, lam, V, w) != GSL_SUCCESS) {
+        rc = pd_fail(err, PD_ENUMERIC, "ensemble: eigen-decomposition of the covariance failed");
+        goto out;
+    }
+    gsl_rng_set(rng, seed);
+    for (int m = 0; m < n_members; m++) {
+        double u[PD_CAL_N_PARAMS];
+        for (int j = 0; j < np; j++) u[j] = gsl_ran_gaussian(rng, 1.0) * sqrt(fmax(gsl_vector_get(lam, j), 0.0));
+        for (int i = 0; i < np; i++) {
+            double z = cv->z[i];
+            for (int j = 0; j < np; j++) z += gsl_matrix_get(V, i, j) * u[j];
+            z_out[(size_t)m * np + i] = z;
+        }
+    }
+out:
+    if (A) gsl_matrix_free(A);
+    if (V) gsl_matrix_free(V);
+    if (lam) gsl_vector_free(lam);
+    if (w) gsl_eigen_symmv_free(w);
+    if (rng) gsl_rng_free(rng);
+    return rc;
+}
+
+pd_status pd_calib_ensemble(const pd_tnm_params *start, const pd_tnm_params *fitted, const pd_calib_options *opt,
+                            const pd_calib_covar *cv, int n_members, unsigned long seed, pd_tnm_params *members,
+                            pd_error *err)
+{
+    if (!start || !fitted || !opt || !cv || !members)
+        return pd_fail(err, PD_EINVAL, "ensemble: start, fitted set, options and covariance are needed");
+    /* one dummy point: ctx_init needs points only for the fit, the map uses bounds alone */
+    pd_calib_point dummy = {.rate_per_s = 1, .strain_lo = -0.1, .strain_hi = -0.1, .stress_pa = -1};
+    fit_ctx c;
+    pd_calib_options opt2;
+    pd_status rc = covar_ctx(&c, &opt2, start, fitted, &dummy, 1, opt, cv->on_bound, err);
+    if (rc) return rc;
+    if (c.np != cv->np)
+        return pd_fail(err, PD_EINVAL, "ensemble: the covariance has %d unknowns, the options give %d", cv->np, c.np);
+    double *z = malloc((size_t)n_members * (cv->np > 0 ? cv->np : 1) * sizeof *z);
+    if (!z) return pd_fail(err, PD_ENOMEM, "ensemble: out of memory");
+    if ((rc = pd_calib_draw_z(cv, n_members, seed, z, err))) {
+        free(z);
+        return rc;
+    }
+    for (int m = 0; m < n_members && !rc; m++) {
+        gsl_vector_view x = gsl_vector_view_array(z + (size_t)m * cv->np, cv->np);
+        params_of(&c, &x.vector, &members[m]);
+        rc = pd_tnm_params_check(&members[m], err);
+    }
+    free(z);
     return rc;
 }

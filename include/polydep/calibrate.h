@@ -87,4 +87,43 @@ pd_status pd_calib_predict(const pd_tnm_params *p, const pd_calib_point *pts, si
 pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, size_t n, const pd_calib_options *opt,
                        pd_calib_result *res, double *model_pa, pd_error *err);
 
+/* ---- the fit's uncertainty: covariance and an ensemble of parameter sets (docs/tnm.md sec. 6) ----
+ *
+ * The covariance is that of the fit's own unknowns z (the bounded reparametrisation above) at a fitted
+ * set: C = s^2 (J^T J)^-1 with J the Jacobian of the weighted relative residuals (the fit's forward
+ * differences), s^2 = |r|^2 / (n - p) the residual variance (no measurement errors are given, so the
+ * misfit stands in for them), and (J^T J)^-1 from gsl_multifit_nlinear_covar (rank-revealing QR; directions
+ * the data do not determine get zero variance). A parameter that sits on one of its bounds (logistic within
+ * PD_CALIB_ON_BOUND of 0 or 1, e.g. lambda_lock at 1.7 in the PA6 set) is held there: the data pushed it
+ * against the bound, a normal law in z would not describe it. Bates & Watts, "Nonlinear Regression Analysis
+ * and Its Applications" (1988) sec. 2.3 (linear approximation inference regions). */
+#define PD_CALIB_ON_BOUND 1e-3
+
+typedef struct pd_calib_covar {
+    int np;                                         /* free unknowns (fitted, not on a bound) */
+    int idx[PD_CAL_N_PARAMS];                       /* the parameter of each free unknown */
+    int on_bound[PD_CAL_N_PARAMS];                  /* per parameter: 1 fitted but held on its bound */
+    double z[PD_CAL_N_PARAMS];                      /* the free unknowns at the fitted set */
+    double cov[PD_CAL_N_PARAMS][PD_CAL_N_PARAMS];   /* covariance of z (np x np) */
+    double s2;                                      /* residual variance */
+    int dof;                                        /* residuals - free unknowns */
+    double rel_sd[PD_CAL_N_PARAMS];                 /* per parameter: sd of p / p (delta method), 0 if held */
+} pd_calib_covar;
+
+/* Covariance of the fit of `opt` (same start, points and options as pd_calibrate) at `fitted`. */
+pd_status pd_calib_covariance(const pd_tnm_params *start, const pd_tnm_params *fitted, const pd_calib_point *pts,
+                              size_t n, const pd_calib_options *opt, pd_calib_covar *cv, pd_error *err);
+
+/* n_members draws z ~ N(cv->z, cv->cov) (gsl_rng mt19937 seeded with seed, so the same seed gives the same
+ * members), into z_out[n_members * cv->np]. */
+pd_status pd_calib_draw_z(const pd_calib_covar *cv, int n_members, unsigned long seed, double *z_out,
+                          pd_error *err);
+
+/* The parameter sets of those draws (members[n_members]): `fitted` with each free unknown replaced,
+ * through the same bounded map as the fit (so every member honours the bounds and mu_Bf <= mu_Bi,
+ * tau_hat_A <= tau_hat_B). */
+pd_status pd_calib_ensemble(const pd_tnm_params *start, const pd_tnm_params *fitted, const pd_calib_options *opt,
+                            const pd_calib_covar *cv, int n_members, unsigned long seed, pd_tnm_params *members,
+                            pd_error *err);
+
 #endif

@@ -202,3 +202,135 @@ PD_TEST(calibrate, shipped_pa6_meets_its_provenance)
     }
     pd_material_free(&m);
 }
+
+/* Points on curves of a known set, stresses off by +-3 % alternately (a misfit with a known size). */
+static size_t noisy_points(const pd_tnm_params *truth, pd_calib_point *pts, double noise, pd_error *err)
+{
+    static const double rates[2] = {1e-3, 1e3}, strains[5] = {-0.02, -0.05, -0.1, -0.2, -0.4};
+    size_t n = 0;
+    for (int r = 0; r < 2; r++)
+        for (int k = 0; k < 5; k++)
+            pts[n++] = (pd_calib_point){.rate_per_s = rates[r], .strain_lo = strains[k], .strain_hi = strains[k]};
+    double model[10];
+    if (pd_calib_predict(truth, pts, n, 2e-3, model, err)) return 0;
+    for (size_t i = 0; i < n; i++) pts[i].stress_pa = model[i] * (1.0 + (i % 2 ? noise : -noise));
+    return n;
+}
+
+PD_TEST(calibrate, covariance_scales_as_least_squares)
+{
+    gsl_set_error_handler_off();
+    pd_tnm_params truth;
+    pd_tnm_params_pa6_provisional(&truth);
+    truth.m_b = 40;
+    pd_calib_point pts[20];
+    pd_error err;
+    size_t n = noisy_points(&truth, pts, 0.03, &err);
+    PD_EXPECT(n == 10, "%s", err.msg);
+    pd_calib_options opt = {.max_dstrain = 2e-3};
+    opt.fit[PD_CAL_TAU_HAT_A] = opt.fit[PD_CAL_TAU_HAT_B] = opt.fit[PD_CAL_MU_C] = 1;
+    pd_calib_covar a, b, d;
+    PD_EXPECT(pd_calib_covariance(&truth, &truth, pts, n, &opt, &a, &err) == PD_OK, "%s", err.msg);
+    PD_EXPECT_INT(a.np, 3, "three free unknowns");
+    PD_EXPECT_INT(a.dof, 7, "10 residuals - 3 unknowns");
+    /* residuals are exactly +-0.03/(1 -+ 0.03) at the truth: s^2 = sum r^2 / 7 */
+    double ss = 0;
+    for (size_t i = 0; i < n; i++) {
+        double r = 1.0 / (1.0 + (i % 2 ? 0.03 : -0.03)) - 1.0;
+        ss += r * r;
+    }
+    PD_EXPECT_REL(a.s2, ss / 7, 1e-6, "residual variance");
+    for (int i = 0; i < 3; i++) {
+        PD_EXPECT(a.cov[i][i] > 0, "variance %d positive: %g", i, a.cov[i][i]);
+        for (int j = 0; j < 3; j++) PD_EXPECT_NEAR(a.cov[i][j], a.cov[j][i], 1e-12 * fabs(a.cov[i][i]), "symmetric");
+    }
+    /* all weights doubled: s^2 x 4, (J^T J)^-1 / 4, the covariance unchanged */
+    for (size_t i = 0; i < n; i++) pts[i].weight = 2;
+    PD_EXPECT(pd_calib_covariance(&truth, &truth, pts, n, &opt, &b, &err) == PD_OK, "%s", err.msg);
+    PD_EXPECT_REL(b.s2, 4 * a.s2, 1e-9, "s^2 with doubled weights");
+    for (int i = 0; i < 3; i++) PD_EXPECT_REL(b.cov[i][i], a.cov[i][i], 1e-6, "covariance independent of weights");
+    /* every point twice: J^T J doubles, s^2 = 2 S / (2n - p): covariance x (n - p) / (2n - p) = 7/17 */
+    for (size_t i = 0; i < n; i++) {
+        pts[i].weight = 1;
+        pts[n + i] = pts[i];
+    }
+    PD_EXPECT(pd_calib_covariance(&truth, &truth, pts, 2 * n, &opt, &d, &err) == PD_OK, "%s", err.msg);
+    for (int i = 0; i < 3; i++) PD_EXPECT_REL(d.cov[i][i], a.cov[i][i] * 7.0 / 17.0, 1e-6, "duplicated data");
+    pd_test_note(t, "relative sd: tau_hat_a %.3g, tau_hat_b %.3g, mu_c %.3g", a.rel_sd[PD_CAL_TAU_HAT_A],
+                 a.rel_sd[PD_CAL_TAU_HAT_B], a.rel_sd[PD_CAL_MU_C]);
+}
+
+PD_TEST(calibrate, covariance_holds_parameters_on_bounds)
+{
+    gsl_set_error_handler_off();
+    pd_tnm_params truth;
+    pd_tnm_params_pa6_provisional(&truth);
+    pd_calib_point pts[10];
+    pd_error err;
+    size_t n = noisy_points(&truth, pts, 0.02, &err);
+    PD_EXPECT(n == 10, "%s", err.msg);
+    pd_calib_options opt = {.max_dstrain = 2e-3};
+    opt.fit[PD_CAL_MU_C] = opt.fit[PD_CAL_M_B] = 1;
+    opt.lo[PD_CAL_M_B] = truth.m_b;       /* m_b exactly on its lower bound */
+    opt.hi[PD_CAL_M_B] = 10 * truth.m_b;
+    pd_calib_covar cv;
+    PD_EXPECT(pd_calib_covariance(&truth, &truth, pts, n, &opt, &cv, &err) == PD_OK, "%s", err.msg);
+    PD_EXPECT(cv.on_bound[PD_CAL_M_B] && !cv.on_bound[PD_CAL_MU_C] && cv.np == 1 && cv.idx[0] == PD_CAL_MU_C,
+              "m_b held on its bound, mu_c free (np %d)", cv.np);
+    PD_EXPECT(cv.rel_sd[PD_CAL_M_B] == 0 && cv.rel_sd[PD_CAL_MU_C] > 0, "sd of the held parameter is 0");
+}
+
+PD_TEST(calibrate, ensemble_draws_the_covariance)
+{
+    pd_calib_covar cv;
+    memset(&cv, 0, sizeof cv);
+    cv.np = 2;
+    cv.z[0] = 1.0, cv.z[1] = -2.0;
+    cv.cov[0][0] = 1.0, cv.cov[0][1] = cv.cov[1][0] = 0.6, cv.cov[1][1] = 2.0;
+    enum { N = 20000 };
+    static double z[2 * N];
+    pd_error err;
+    PD_EXPECT(pd_calib_draw_z(&cv, N, 16, z, &err) == PD_OK, "%s", err.msg);
+    double m0 = 0, m1 = 0, c00 = 0, c01 = 0, c11 = 0;
+    for (int i = 0; i < N; i++) m0 += z[2 * i] / N, m1 += z[2 * i + 1] / N;
+    for (int i = 0; i < N; i++) {
+        double a = z[2 * i] - m0, b = z[2 * i + 1] - m1;
+        c00 += a * a / (N - 1), c01 += a * b / (N - 1), c11 += b * b / (N - 1);
+    }
+    /* sampling error of a variance ~ sqrt(2/N) = 1 %: 5 % is > 4 sigma */
+    PD_EXPECT_NEAR(m0, 1.0, 0.05, "mean 0");
+    PD_EXPECT_NEAR(m1, -2.0, 0.05, "mean 1");
+    PD_EXPECT_REL(c00, 1.0, 0.05, "var 0");
+    PD_EXPECT_REL(c01, 0.6, 0.08, "cov 01");
+    PD_EXPECT_REL(c11, 2.0, 0.05, "var 1");
+    double again[4];
+    PD_EXPECT(pd_calib_draw_z(&cv, 2, 16, again, &err) == PD_OK, "%s", err.msg);
+    PD_EXPECT(again[0] == z[0] && again[3] == z[3], "the same seed gives the same members");
+}
+
+PD_TEST(calibrate, ensemble_members_honour_bounds)
+{
+    gsl_set_error_handler_off();
+    pd_tnm_params truth;
+    pd_tnm_params_pa6_provisional(&truth);
+    truth.m_b = 40;
+    pd_calib_options opt = {.max_dstrain = 2e-3};
+    opt.fit[PD_CAL_MU_BI] = opt.fit[PD_CAL_MU_BF] = opt.fit[PD_CAL_MU_C] = 1;
+    pd_calib_covar cv;
+    memset(&cv, 0, sizeof cv);
+    cv.np = 3; /* mu_bi, mu_bf, mu_c in the fit's order, very wide in z */
+    cv.idx[0] = PD_CAL_MU_BI, cv.idx[1] = PD_CAL_MU_BF, cv.idx[2] = PD_CAL_MU_C;
+    for (int i = 0; i < 3; i++) cv.cov[i][i] = 25.0;
+    pd_tnm_params m[64];
+    pd_error err;
+    PD_EXPECT(pd_calib_ensemble(&truth, &truth, &opt, &cv, 64, 7, m, &err) == PD_OK, "%s", err.msg);
+    int differ = 0;
+    for (int i = 0; i < 64; i++) {
+        PD_EXPECT(m[i].mu_bf_pa <= m[i].mu_bi_pa, "member %d: mu_bf %g > mu_bi %g", i, m[i].mu_bf_pa, m[i].mu_bi_pa);
+        PD_EXPECT(m[i].mu_c_pa >= truth.mu_c_pa / 20 * (1 - 1e-12) && m[i].mu_c_pa <= truth.mu_c_pa * 20 * (1 + 1e-12),
+                  "member %d: mu_c %g outside start/20..start*20", i, m[i].mu_c_pa);
+        PD_EXPECT(m[i].mu_a_pa == truth.mu_a_pa, "unfitted parameters kept");
+        differ += m[i].mu_c_pa != m[0].mu_c_pa;
+    }
+    PD_EXPECT(differ > 50, "members differ (%d of 63)", differ);
+}
