@@ -10,6 +10,7 @@
 #include "commands.h"
 #include "materials.h"
 #include "polydep/calibrate.h"
+#include "polydep/eta_interval.h"
 #include "polydep/version.h"
 
 #define MAX_POINTS 4096
@@ -18,27 +19,30 @@
 
 static void usage(FILE *o)
 {
-    fprintf(o, "usage: polydep calibrate --start ID|FILE.json --data FILE.csv [--data FILE.csv ...]\n"
-               "                         --fit NAME[,NAME...] --out FILE.json [options]\n"
-               "  Fits the named TNM parameters (mu_a lambda_lock kappa tau_hat_a a m_a mu_bi mu_bf beta tau_hat_b\n"
-               "  m_b mu_c q) of the start set to uniaxial stress-strain data with GSL nonlinear least squares,\n"
-               "  honouring bounds (mu_bf <= mu_bi, tau_hat_a <= tau_hat_b), and writes the fitted set with its\n"
-               "  provenance. Data CSV: a header line, then rows 'strain_rate_per_s,true_strain,true_stress_MPa'\n"
-               "  (more columns are ignored; '#' lines are comments); true_strain may be 'peak(A-B)': the largest\n"
-               "  stress between true strains A and B. Tension > 0, compression < 0 unless --compression.\n"
-               "options:\n"
-               "  --compression        the data give compression as positive strain and stress\n"
-               "  --engineering        the data are engineering strain and stress; converted to true values\n"
-               "                       assuming constant volume: true strain ln(1+e), true stress s(1+e)\n"
-               "  --bound NAME=LO:HI   bounds in SI units (default start/20..start*20; m 1..100;\n"
-               "                       lambda_lock 1.05..20; a, q 0..2)\n"
-               "  --kappa-total PA     set kappa so that the total bulk modulus is PA (not fitted)\n"
-               "  --modulus PA         also fit the small-strain Young's modulus to PA (--modulus-weight W, 1)\n"
-               "  --density KG_M3      density of the written set (default: the start set's)\n"
-               "  --id ID --name TEXT --version V    identity of the written set (default: the start set's)\n"
-               "  --summary TEXT       provenance summary (what the data are)\n"
-               "  --note KEY=TEXT      an extra provenance entry (repeatable)\n"
-               "  --step DE            simulation strain step (1e-3)   --max-iter N (200)\n");
+    fprintf(o,
+            "usage: polydep calibrate --start ID|FILE.json --data FILE.csv [--data FILE.csv ...]\n"
+            "                         --fit NAME[,NAME...] --out FILE.json [options]\n"
+            "  Fits the named TNM parameters (mu_a lambda_lock kappa tau_hat_a a m_a mu_bi mu_bf beta tau_hat_b\n"
+            "  m_b mu_c q) of the start set to uniaxial stress-strain data with GSL nonlinear least squares,\n"
+            "  honouring bounds (mu_bf <= mu_bi, tau_hat_a <= tau_hat_b), and writes the fitted set with its\n"
+            "  provenance. Data CSV: a header line, then rows 'strain_rate_per_s,true_strain,true_stress_MPa'\n"
+            "  (more columns are ignored; '#' lines are comments); true_strain may be 'peak(A-B)': the largest\n"
+            "  stress between true strains A and B. Tension > 0, compression < 0 unless --compression.\n"
+            "options:\n"
+            "  --compression        the data give compression as positive strain and stress\n"
+            "  --engineering        the data are engineering strain and stress; converted to true values\n"
+            "                       assuming constant volume: true strain ln(1+e), true stress s(1+e)\n"
+            "  --bound NAME=LO:HI   bounds in SI units (default start/20..start*20; m 1..100;\n"
+            "                       lambda_lock 1.05..20; a, q 0..2)\n"
+            "  --kappa-total PA     set kappa so that the total bulk modulus is PA (not fitted)\n"
+            "  --modulus PA         also fit the small-strain Young's modulus to PA (--modulus-weight W, 1)\n"
+            "  --density KG_M3      density of the written set (default: the start set's)\n"
+            "  --id ID --name TEXT --version V    identity of the written set (default: the start set's)\n"
+            "  --summary TEXT       provenance summary (what the data are)\n"
+            "  --note KEY=TEXT      an extra provenance entry (repeatable)\n"
+            "  --step DE            simulation strain step (1e-3)   --max-iter N (200)\n"
+            "  --ensemble N --ensemble-dir DIR   also write N parameter sets drawn from the fit's covariance\n"
+            "                       (DIR/ID_mNN.json, version V+mNN; docs/tnm.md sec. 6; 19 gives a 90 %% range)\n");
 }
 
 typedef struct {
@@ -138,6 +142,67 @@ static int read_data(const data_opts *d, pd_calib_point *pts, size_t *n)
     return 0;
 }
 
+/* The fit's covariance at the fitted set and n_members sets drawn from it, each written as a material
+ * file DIR/ID_mNN.json (version V+mNN) with the covariance summary in its provenance. */
+static int write_ensemble(const pd_material_set *start, const pd_material_set *fitted, const pd_calib_point *pts,
+                          size_t n, const pd_calib_options *opt, int n_members, const char *dir)
+{
+    pd_error err;
+    pd_calib_covar cv;
+    if (pd_calib_covariance(&start->tnm, &fitted->tnm, pts, n, opt, &cv, &err)) {
+        fprintf(stderr, "polydep calibrate: %s\n", err.msg);
+        return -1;
+    }
+    printf("covariance: %d free parameters, %d degrees of freedom, residual sd %.4g\n", cv.np, cv.dof, sqrt(cv.s2));
+    printf("%-12s %s\n", "parameter", "sd/value");
+    for (int k = 0; k < PD_CAL_N_PARAMS; k++) {
+        if (!opt->fit[k]) continue;
+        if (cv.on_bound[k]) printf("%-12s on its bound (held)\n", pd_calib_param_name((pd_calib_param)k));
+        else printf("%-12s %.4g\n", pd_calib_param_name((pd_calib_param)k), cv.rel_sd[k]);
+    }
+    pd_tnm_params *members = malloc((size_t)n_members * sizeof *members);
+    if (!members) {
+        fprintf(stderr, "polydep calibrate: out of memory\n");
+        return -1;
+    }
+    int rc = -1;
+    if (pd_calib_ensemble(&start->tnm, &fitted->tnm, opt, &cv, n_members, PD_ETA_ENSEMBLE_SEED, members, &err)) {
+        fprintf(stderr, "polydep calibrate: %s\n", err.msg);
+        goto out;
+    }
+    for (int i = 0; i < n_members; i++) {
+        pd_material_set mm = *fitted;
+        mm.tnm = members[i];
+        snprintf(mm.version, sizeof mm.version, "%.*s+m%02d", (int)sizeof mm.version - 6, fitted->version, i + 1);
+        cJSON *prov = cJSON_CreateObject();
+        cJSON_AddStringToObject(prov, "summary", "ensemble member: a parameter set drawn from the covariance of the fit "
+                                                 "of the set with the same id (docs/tnm.md sec. 6)");
+        cJSON_AddNumberToObject(prov, "member", i + 1);
+        cJSON_AddNumberToObject(prov, "members", n_members);
+        cJSON_AddNumberToObject(prov, "seed", (double)PD_ETA_ENSEMBLE_SEED);
+        cJSON_AddNumberToObject(prov, "residual_sd", sqrt(cv.s2));
+        cJSON_AddStringToObject(prov, "polydep_version", PD_VERSION);
+        char *pt = cJSON_PrintUnformatted(prov), *text = pt ? pd_material_format(&mm, pt, &err) : NULL;
+        cJSON_Delete(prov);
+        cJSON_free(pt);
+        char path[1024];
+        snprintf(path, sizeof path, "%s/%s_m%02d.json", dir, fitted->id, i + 1);
+        FILE *fo = text ? fopen(path, "w") : NULL;
+        int ok = fo && fputs(text, fo) >= 0;
+        if (fo && fclose(fo) != 0) ok = 0;
+        free(text);
+        if (!ok) {
+            fprintf(stderr, "polydep calibrate: cannot write %s\n", path);
+            goto out;
+        }
+    }
+    printf("wrote %d ensemble members to %s\n", n_members, dir);
+    rc = 0;
+out:
+    free(members);
+    return rc;
+}
+
 /* The command line, each argument shell-quoted where needed (' written as '\''). */
 static char *join_args(int argc, char **argv)
 {
@@ -179,6 +244,8 @@ int pd_cmd_calibrate(int argc, char **argv)
     data_opts d = {0};
     pd_calib_options opt = {0};
     double kappa_total = 0, density = 0;
+    int n_members = 0;
+    const char *ensemble_dir = NULL;
     struct {
         const char *spec;
     } bounds[PD_CAL_N_PARAMS];
@@ -203,38 +270,24 @@ int pd_cmd_calibrate(int argc, char **argv)
         }
         const char *v = argv[++i];
         char *end = NULL;
-        if (!strcmp(a, "--start"))
-            start_s = v;
-        else if (!strcmp(a, "--out"))
-            out = v;
-        else if (!strcmp(a, "--fit"))
-            fit_s = v;
-        else if (!strcmp(a, "--id"))
-            id = v;
-        else if (!strcmp(a, "--name"))
-            name = v;
-        else if (!strcmp(a, "--version"))
-            version = v;
-        else if (!strcmp(a, "--summary"))
-            summary = v;
-        else if (!strcmp(a, "--note") && n_notes < MAX_NOTES && strchr(v, '='))
-            notes[n_notes++] = v;
-        else if (!strcmp(a, "--data") && d.n_files < MAX_FILES)
-            d.files[d.n_files++] = v;
-        else if (!strcmp(a, "--bound") && n_bounds < PD_CAL_N_PARAMS)
-            bounds[n_bounds++].spec = v;
-        else if (!strcmp(a, "--kappa-total"))
-            kappa_total = strtod(v, &end);
-        else if (!strcmp(a, "--modulus"))
-            opt.modulus_target_pa = strtod(v, &end);
-        else if (!strcmp(a, "--modulus-weight"))
-            opt.modulus_weight = strtod(v, &end);
-        else if (!strcmp(a, "--density"))
-            density = strtod(v, &end);
-        else if (!strcmp(a, "--step"))
-            opt.max_dstrain = strtod(v, &end);
-        else if (!strcmp(a, "--max-iter"))
-            opt.max_iter = (int)strtol(v, &end, 10);
+        if (!strcmp(a, "--start")) start_s = v;
+        else if (!strcmp(a, "--out")) out = v;
+        else if (!strcmp(a, "--fit")) fit_s = v;
+        else if (!strcmp(a, "--id")) id = v;
+        else if (!strcmp(a, "--name")) name = v;
+        else if (!strcmp(a, "--version")) version = v;
+        else if (!strcmp(a, "--summary")) summary = v;
+        else if (!strcmp(a, "--note") && n_notes < MAX_NOTES && strchr(v, '=')) notes[n_notes++] = v;
+        else if (!strcmp(a, "--data") && d.n_files < MAX_FILES) d.files[d.n_files++] = v;
+        else if (!strcmp(a, "--bound") && n_bounds < PD_CAL_N_PARAMS) bounds[n_bounds++].spec = v;
+        else if (!strcmp(a, "--kappa-total")) kappa_total = strtod(v, &end);
+        else if (!strcmp(a, "--modulus")) opt.modulus_target_pa = strtod(v, &end);
+        else if (!strcmp(a, "--modulus-weight")) opt.modulus_weight = strtod(v, &end);
+        else if (!strcmp(a, "--density")) density = strtod(v, &end);
+        else if (!strcmp(a, "--step")) opt.max_dstrain = strtod(v, &end);
+        else if (!strcmp(a, "--max-iter")) opt.max_iter = (int)strtol(v, &end, 10);
+        else if (!strcmp(a, "--ensemble")) n_members = (int)strtol(v, &end, 10);
+        else if (!strcmp(a, "--ensemble-dir")) ensemble_dir = v;
         else {
             fprintf(stderr, "polydep calibrate: unknown option '%s' (or too many of it)\n", a);
             usage(stderr);
@@ -244,6 +297,10 @@ int pd_cmd_calibrate(int argc, char **argv)
             fprintf(stderr, "polydep calibrate: %s needs a number, got '%s'\n", a, v);
             return 2;
         }
+    }
+    if ((n_members != 0) != (ensemble_dir != NULL) || n_members < 0 || n_members > 999) {
+        fprintf(stderr, "polydep calibrate: --ensemble N (1..999) and --ensemble-dir DIR go together\n");
+        return 2;
     }
     if (!start_s || !out || !fit_s || d.n_files == 0) {
         fprintf(stderr, "polydep calibrate: --start, --data, --fit and --out are required\n");
@@ -411,6 +468,7 @@ int pd_cmd_calibrate(int argc, char **argv)
         goto done;
     }
     printf("wrote %s\n", out);
+    if (n_members > 0 && write_ensemble(&m, &outm, pts, n, &opt, n_members, ensemble_dir)) goto done;
     rc = 0;
     goto done;
 nomem:
