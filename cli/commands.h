@@ -12,5 +12,7 @@ int pd_cmd_map(int argc, char **argv);
 int pd_cmd_merge(int argc, char **argv);
 int pd_cmd_stress_strain(int argc, char **argv);
 int pd_cmd_calibrate(int argc, char **argv);
+int pd_cmd_critical_velocity(int argc, char **argv);
+int pd_cmd_eta_interval(int argc, char **argv);
 
 #endif

@@ -1,0 +1,350 @@
+/* cmd_critvel.c — `polydep critical-velocity`: the impact velocity at which eta first reaches the
+ * substrate's threshold, by direct solves (critvel.h), for one diameter or, over a list of diameters,
+ * the window of deposition with its upper limit (crater deeper than the particle diameter); optionally
+ * its interval (cli_solve.h), a check by solves at v_cr +- 10 m/s, and the lowest inlet pressure that
+ * reaches it through the nozzle model. Units at this edge: g/cm3, um, m/s, MPa; SI inside.
+ * docs/critical-velocity.md. */
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "cli_args.h"
+#include "cli_solve.h"
+#include "commands.h"
+#include "particles.h"
+#include "polydep/critvel.h"
+
+#define MAX_DIAMETERS 16
+/* the velocities at which the seed paper sprayed and measured (its Table 4) */
+#define VALIDATED_LO_M_S 200.0
+#define VALIDATED_HI_M_S 400.0
+
+static void usage(FILE *o)
+{
+    fprintf(o,
+            "usage: polydep critical-velocity (--density G_CM3 | --material Cu) (--diameter UM | --diameters LIST)\n"
+            "                                 [options]\n"
+            "  The lowest impact velocity at which eta reaches the substrate's threshold (0.8 for PA6), by\n"
+            "  sampling upward and Brent's method over direct solves; with --diameters the window of deposition.\n"
+            "  --substrate ID|FILE     material set (pa6)\n"
+            "  --mesh LEVEL            coarse, standard or fine (standard)\n"
+            "  --from V --to V --step V --tol V   search range, sampling step, tolerance in m/s (100, 1000, 50, 1)\n"
+            "  --upper                 also the window's upper limit: the lowest velocity (up to --upper-to, 1500)\n"
+            "                          at which the crater gets deeper than the particle diameter\n"
+            "  --interval DIR          the interval of v_cr: eta at v_cr on the next finer mesh and with the\n"
+            "                          ensemble members DIR/ID_mNN.json (schema/calibration/pa6_ensemble)\n"
+            "  --check                 solve at v_cr - 10 and v_cr + 10 m/s and report both etas\n"
+            "  --format json|csv       csv: one row per diameter (json)\n"
+            "  spray settings (any of them: also the lowest inlet pressure, searched over the nozzle's range):\n"
+            "%s",
+            pd_cli_process_usage);
+}
+
+typedef struct point_ctx {
+    const pd_material_set *mat;
+    pd_mesh_level mesh;
+    double density_kg_m3, diameter_m;
+    int depth; /* 0: response eta; 1: response max penetration / diameter */
+} point_ctx;
+
+static pd_status response(void *ctx, double v, double *y, pd_error *err)
+{
+    point_ctx *c = ctx;
+    pd_impact_result r;
+    pd_status rc = pd_cli_solve_impact(c->mat, c->mesh, c->density_kg_m3, c->diameter_m, v, &r, err);
+    if (rc == PD_OK) *y = c->depth ? r.max_penetration_m / c->diameter_m : r.eta;
+    pd_impact_result_free(&r);
+    return rc;
+}
+
+static cJSON *evals_json(const pd_critvel_result *r, const char *name)
+{
+    cJSON *a = cJSON_CreateArray();
+    for (int i = 0; i < r->n_evals; i++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddNumberToObject(o, "velocity_m_s", r->x[i]);
+        cJSON_AddNumberToObject(o, name, r->y[i]);
+        cJSON_AddItemToArray(a, o);
+    }
+    return a;
+}
+
+static void add_pair(cJSON *o, const char *name, double a, double b)
+{
+    cJSON *p = cJSON_AddArrayToObject(o, name);
+    cJSON_AddItemToArray(p, cJSON_CreateNumber(a));
+    cJSON_AddItemToArray(p, cJSON_CreateNumber(b));
+}
+
+static const char *outcome_str(pd_critvel_outcome o)
+{
+    return o == PD_CRITVEL_FOUND ? "found" : o == PD_CRITVEL_BELOW_RANGE ? "below_range" : "above_range";
+}
+
+typedef struct run_opts {
+    pd_critvel_options search;
+    int upper, check, has_process;
+    double upper_to;
+    const char *interval_dir;
+    pd_nozzle_input process;
+} run_opts;
+
+/* One diameter: the critical velocity and what was asked about it, as a JSON object (NULL on failure,
+ * message printed). */
+static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, double rho, double d_um,
+                           const run_opts *ro)
+{
+    pd_error err;
+    double thr = mat->eta_threshold > 0 ? mat->eta_threshold : 0.8;
+    point_ctx c = {.mat = mat, .mesh = mesh, .density_kg_m3 = rho, .diameter_m = 1e-6 * d_um};
+    pd_critvel_result r;
+    if (pd_critvel_find(response, &c, thr, &ro->search, &r, &err)) {
+        fprintf(stderr, "polydep critical-velocity: %g um: %s\n", d_um, err.msg);
+        return NULL;
+    }
+    cJSON *o = cJSON_CreateObject(), *w = NULL;
+    cJSON_AddNumberToObject(o, "diameter_um", d_um);
+    cJSON_AddStringToObject(o, "outcome", outcome_str(r.outcome));
+    w = cJSON_AddArrayToObject(o, "warnings");
+    char msg[256];
+    if (r.outcome == PD_CRITVEL_FOUND) {
+        cJSON_AddNumberToObject(o, "critical_velocity_m_s", r.x_crit);
+        add_pair(o, "bracket_m_s", r.bracket_lo, r.bracket_hi);
+        add_pair(o, "bracket_eta", r.y_lo, r.y_hi);
+        if (r.x_crit < VALIDATED_LO_M_S || r.x_crit > VALIDATED_HI_M_S) {
+            snprintf(msg, sizeof msg, "the critical velocity %.0f m/s lies outside the 200-400 m/s the paper measured",
+                     r.x_crit);
+            cJSON_AddItemToArray(w, cJSON_CreateString(msg));
+        }
+    } else {
+        cJSON_AddNullToObject(o, "critical_velocity_m_s");
+        if (r.outcome == PD_CRITVEL_BELOW_RANGE)
+            snprintf(msg, sizeof msg, "eta already reaches %g at %g m/s: the critical velocity lies below the range",
+                     thr, ro->search.x_lo);
+        else snprintf(msg, sizeof msg, "eta stays below %g up to %g m/s: no crossing in the range", thr, ro->search.x_hi);
+        cJSON_AddItemToArray(w, cJSON_CreateString(msg));
+    }
+    cJSON_AddItemToObject(o, "evaluations", evals_json(&r, "eta"));
+    if (r.outcome == PD_CRITVEL_FOUND && ro->interval_dir) {
+        pd_cli_interval iv;
+        if (pd_cli_eta_interval(mat, ro->interval_dir, mesh, rho, c.diameter_m, r.x_crit, &iv, &err)) {
+            fprintf(stderr, "polydep critical-velocity: interval: %s\n", err.msg);
+            cJSON_Delete(o);
+            return NULL;
+        }
+        double vlo, vhi;
+        if (pd_critvel_interval(&r, iv.eta - iv.lo, iv.hi - iv.eta, &vlo, &vhi, &err) == PD_OK)
+            add_pair(o, "interval_m_s", vlo, vhi);
+        else cJSON_AddItemToArray(w, cJSON_CreateString(err.msg));
+        cJSON *p = cJSON_AddObjectToObject(o, "interval_parts");
+        cJSON_AddNumberToObject(p, "eta_at_critical_velocity", iv.eta);
+        add_pair(p, "eta_interval", iv.lo, iv.hi);
+        if (iv.has_finer) cJSON_AddNumberToObject(p, "eta_finer_mesh", iv.eta_finer);
+        cJSON_AddNumberToObject(p, "members", iv.n_members);
+        if (iv.n_members) add_pair(p, "member_eta_range", iv.parts.material_lo, iv.parts.material_hi);
+        cJSON_AddNumberToObject(p, "slope_per_m_s", (r.sample_y_hi - r.sample_y_lo) / (r.sample_hi - r.sample_lo));
+    }
+    if (r.outcome == PD_CRITVEL_FOUND && ro->check) {
+        double e[2];
+        for (int s = 0; s < 2; s++) {
+            if (response(&c, r.x_crit + (s ? 10.0 : -10.0), &e[s], &err)) {
+                fprintf(stderr, "polydep critical-velocity: check: %s\n", err.msg);
+                cJSON_Delete(o);
+                return NULL;
+            }
+        }
+        cJSON *k = cJSON_AddObjectToObject(o, "check");
+        cJSON_AddNumberToObject(k, "eta_minus_10_m_s", e[0]);
+        cJSON_AddNumberToObject(k, "eta_plus_10_m_s", e[1]);
+        cJSON_AddBoolToObject(k, "consistent", e[0] < thr && e[1] > thr);
+    }
+    if (ro->upper) {
+        point_ctx u = c;
+        u.depth = 1;
+        pd_critvel_options uo = ro->search;
+        uo.x_lo = r.outcome == PD_CRITVEL_FOUND ? r.bracket_hi : ro->search.x_lo;
+        uo.x_hi = ro->upper_to;
+        uo.step = 2 * ro->search.step;
+        pd_critvel_result ur;
+        if (pd_critvel_find(response, &u, 1.0, &uo, &ur, &err)) {
+            fprintf(stderr, "polydep critical-velocity: upper limit: %s\n", err.msg);
+            cJSON_Delete(o);
+            return NULL;
+        }
+        cJSON *k = cJSON_AddObjectToObject(o, "upper_limit");
+        cJSON_AddStringToObject(k, "criterion", "crater deeper than the particle diameter");
+        cJSON_AddStringToObject(k, "outcome", outcome_str(ur.outcome));
+        if (ur.outcome == PD_CRITVEL_FOUND) {
+            cJSON_AddNumberToObject(k, "velocity_m_s", ur.x_crit);
+            add_pair(k, "bracket_m_s", ur.bracket_lo, ur.bracket_hi);
+        } else cJSON_AddNullToObject(k, "velocity_m_s");
+        cJSON_AddItemToObject(k, "evaluations", evals_json(&ur, "penetration_over_diameter"));
+    }
+    if (r.outcome == PD_CRITVEL_FOUND && ro->has_process) {
+        pd_nozzle_input in = ro->process;
+        in.particle_density_kg_m3 = rho;
+        in.particle_diameter_m = c.diameter_m;
+        double plo = in.geometry.p0_min_pa > 0 ? in.geometry.p0_min_pa : 0.4e6;
+        double phi = in.geometry.p0_max_pa > 0 ? in.geometry.p0_max_pa : 5e6;
+        pd_critvel_result pr;
+        if (pd_critvel_pressure(&in, r.x_crit, plo, phi, (phi - plo) / 12, 1e3, &pr, &err)) {
+            fprintf(stderr, "polydep critical-velocity: lowest pressure: %s\n", err.msg);
+            cJSON_Delete(o);
+            return NULL;
+        }
+        cJSON *k = cJSON_AddObjectToObject(o, "lowest_pressure");
+        cJSON_AddStringToObject(k, "gas", pd_nozzle_gas_name(in.gas));
+        cJSON_AddStringToObject(k, "nozzle", in.geometry.name);
+        cJSON_AddNumberToObject(k, "temperature_c", in.t0_k - 273.15);
+        cJSON_AddNumberToObject(k, "standoff_mm", 1e3 * in.standoff_m);
+        cJSON_AddStringToObject(k, "outcome", outcome_str(pr.outcome));
+        add_pair(k, "searched_mpa", plo / 1e6, phi / 1e6);
+        if (pr.outcome == PD_CRITVEL_FOUND) cJSON_AddNumberToObject(k, "pressure_mpa", pr.x_crit / 1e6);
+        else if (pr.outcome == PD_CRITVEL_BELOW_RANGE) cJSON_AddNumberToObject(k, "pressure_mpa", plo / 1e6);
+        else cJSON_AddNullToObject(k, "pressure_mpa");
+    }
+    return o;
+}
+
+int pd_cmd_critical_velocity(int argc, char **argv)
+{
+    const char *cmd = "critical-velocity", *substrate = "pa6", *format = "json";
+    double density = NAN, diam[MAX_DIAMETERS];
+    int n_diam = 0;
+    pd_mesh_level mesh = PD_MESH_STANDARD;
+    run_opts ro = {.search = {.x_lo = 100, .x_hi = 1000, .step = 50, .tol = 1}, .upper_to = 1500};
+    pd_nozzle_input_default(&ro.process);
+    for (int i = 1; i < argc; i++) {
+        const char *o = argv[i];
+        if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
+            usage(stdout);
+            return 0;
+        }
+        if (!strcmp(o, "--upper")) {
+            ro.upper = 1;
+            continue;
+        }
+        if (!strcmp(o, "--check")) {
+            ro.check = 1;
+            continue;
+        }
+        const char *v = i + 1 < argc ? argv[++i] : NULL;
+        if (!v) {
+            fprintf(stderr, "polydep %s: %s needs a value (or is unknown)\n", cmd, o);
+            return 2;
+        }
+        int bad = 0;
+        if (!strcmp(o, "--substrate")) substrate = v;
+        else if (!strcmp(o, "--format")) format = v;
+        else if (!strcmp(o, "--interval")) ro.interval_dir = v;
+        else if (!strcmp(o, "--density")) bad = pd_cli_number(cmd, o, v, 0.1, 30, &density);
+        else if (!strcmp(o, "--material")) {
+            const pd_particle *p = pd_particle_find(v);
+            if (!p) {
+                fprintf(stderr, "polydep %s: unknown particle material '%s' (Cu, Sn, Al, ...; or --density)\n", cmd, v);
+                return 2;
+            }
+            density = p->density_g_cm3;
+        } else if (!strcmp(o, "--diameter")) {
+            bad = pd_cli_number(cmd, o, v, 1, 200, &diam[0]);
+            n_diam = 1;
+        } else if (!strcmp(o, "--diameters")) {
+            n_diam = pd_cli_number_list(cmd, o, v, 1, 200, diam, MAX_DIAMETERS);
+            bad = n_diam < 0;
+        } else if (!strcmp(o, "--mesh")) {
+            if (pd_mesh_level_parse(v, &mesh)) {
+                fprintf(stderr, "polydep %s: --mesh must be coarse, standard or fine, got '%s'\n", cmd, v);
+                return 2;
+            }
+        } else if (!strcmp(o, "--from")) bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.search.x_lo);
+        else if (!strcmp(o, "--to")) bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.search.x_hi);
+        else if (!strcmp(o, "--step")) bad = pd_cli_number(cmd, o, v, 1, 1000, &ro.search.step);
+        else if (!strcmp(o, "--tol")) bad = pd_cli_number(cmd, o, v, 0.01, 100, &ro.search.tol);
+        else if (!strcmp(o, "--upper-to")) bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.upper_to);
+        else {
+            int p = pd_cli_process_option(cmd, o, v, &ro.process);
+            if (p < 0) return 2;
+            if (p == 0) {
+                fprintf(stderr, "polydep %s: unknown option '%s'\n", cmd, o);
+                usage(stderr);
+                return 2;
+            }
+            ro.has_process = 1;
+        }
+        if (bad) return 2;
+    }
+    if (isnan(density) || n_diam < 1) {
+        fprintf(stderr, "polydep %s: --density (or --material) and --diameter (or --diameters) are required\n", cmd);
+        usage(stderr);
+        return 2;
+    }
+    if (strcmp(format, "json") && strcmp(format, "csv")) {
+        fprintf(stderr, "polydep %s: --format must be json or csv, got '%s'\n", cmd, format);
+        return 2;
+    }
+    if (ro.upper && !(ro.upper_to > ro.search.x_lo)) {
+        fprintf(stderr, "polydep %s: --upper-to must lie above --from\n", cmd);
+        return 2;
+    }
+    pd_material_set mat;
+    memset(&mat, 0, sizeof mat);
+    pd_error err;
+    pd_status ms = pd_material_load_any(substrate, &mat, &err);
+    if (ms) {
+        fprintf(stderr, "polydep %s: substrate '%s': %s\n", cmd, substrate, err.msg);
+        return ms == PD_ENOTFOUND || ms == PD_EINVAL ? 2 : 1;
+    }
+    cJSON *doc = cJSON_CreateObject(), *rows = NULL;
+    cJSON_AddStringToObject(doc, "substrate", mat.id);
+    cJSON_AddStringToObject(doc, "substrate_version", mat.version);
+    cJSON_AddNumberToObject(doc, "density_g_cm3", density);
+    cJSON_AddStringToObject(doc, "mesh", pd_mesh_level_str(mesh));
+    cJSON_AddNumberToObject(doc, "eta_threshold", mat.eta_threshold > 0 ? mat.eta_threshold : 0.8);
+    add_pair(doc, "searched_m_s", ro.search.x_lo, ro.search.x_hi);
+    if (n_diam > 1) rows = cJSON_AddArrayToObject(doc, "window");
+    int rc = 0;
+    for (int k = 0; k < n_diam && !rc; k++) {
+        cJSON *one = one_diameter(&mat, mesh, 1000 * density, diam[k], &ro);
+        if (!one) {
+            rc = 1;
+            break;
+        }
+        if (rows) cJSON_AddItemToArray(rows, one);
+        else {
+            /* one diameter: its fields at the top level */
+            cJSON *it = one->child;
+            while (it) {
+                cJSON *next = it->next;
+                cJSON_AddItemToObject(doc, it->string, cJSON_DetachItemViaPointer(one, it));
+                it = next;
+            }
+            cJSON_Delete(one);
+        }
+    }
+    if (!rc && !strcmp(format, "csv")) {
+        printf("diameter_um,critical_velocity_m_s,bracket_lo_m_s,bracket_hi_m_s,interval_lo_m_s,interval_hi_m_s,"
+               "upper_limit_m_s\n");
+        for (int k = 0; k < n_diam; k++) {
+            cJSON *row = rows ? cJSON_GetArrayItem(rows, k) : doc;
+            cJSON *b = cJSON_GetObjectItem(row, "bracket_m_s"), *iv = cJSON_GetObjectItem(row, "interval_m_s");
+            cJSON *vc = cJSON_GetObjectItem(row, "critical_velocity_m_s"), *up = cJSON_GetObjectItem(row, "upper_limit");
+            cJSON *uv = up ? cJSON_GetObjectItem(up, "velocity_m_s") : NULL;
+            printf("%g", diam[k]);
+            const cJSON *cells[6] = {vc,
+                                     b ? cJSON_GetArrayItem(b, 0) : NULL,
+                                     b ? cJSON_GetArrayItem(b, 1) : NULL,
+                                     iv ? cJSON_GetArrayItem(iv, 0) : NULL,
+                                     iv ? cJSON_GetArrayItem(iv, 1) : NULL,
+                                     uv};
+            for (int j = 0; j < 6; j++)
+                if (cells[j] && cJSON_IsNumber(cells[j])) printf(",%.1f", cells[j]->valuedouble);
+                else printf(",");
+            printf("\n");
+        }
+        cJSON_Delete(doc);
+    } else if (!rc) rc = pd_cli_print_json(doc);
+    else cJSON_Delete(doc);
+    pd_material_free(&mat);
+    return rc;
+}

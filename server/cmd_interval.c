@@ -1,0 +1,120 @@
+/* cmd_interval.c — `polydep eta-interval`: eta at one point with its interval from solves (the next
+ * finer mesh level, the material ensemble; eta_interval.h, cli_solve.h), the three-way verdict and the
+ * deposition probability widened by the interval (coverage.h). docs/critical-velocity.md sec. 4. */
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "cli_args.h"
+#include "cli_solve.h"
+#include "commands.h"
+#include "particles.h"
+#include "polydep/coverage.h"
+
+static void usage(FILE *o)
+{
+    fprintf(o, "usage: polydep eta-interval (--density G_CM3 | --material Cu) --diameter UM --velocity M_S\n"
+               "                            [--substrate ID|FILE (pa6)] [--mesh LEVEL (standard)]\n"
+               "                            [--ensemble DIR (members DIR/ID_mNN.json; none: no material part)]\n");
+}
+
+int pd_cmd_eta_interval(int argc, char **argv)
+{
+    const char *cmd = "eta-interval", *substrate = "pa6", *dir = NULL;
+    double density = NAN, diameter = NAN, velocity = NAN;
+    pd_mesh_level mesh = PD_MESH_STANDARD;
+    for (int i = 1; i < argc; i++) {
+        const char *o = argv[i];
+        if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
+            usage(stdout);
+            return 0;
+        }
+        const char *v = i + 1 < argc ? argv[++i] : NULL;
+        if (!v) {
+            fprintf(stderr, "polydep %s: %s needs a value (or is unknown)\n", cmd, o);
+            return 2;
+        }
+        int bad = 0;
+        if (!strcmp(o, "--substrate")) substrate = v;
+        else if (!strcmp(o, "--ensemble")) dir = v;
+        else if (!strcmp(o, "--density")) bad = pd_cli_number(cmd, o, v, 0.1, 30, &density);
+        else if (!strcmp(o, "--diameter")) bad = pd_cli_number(cmd, o, v, 1, 200, &diameter);
+        else if (!strcmp(o, "--velocity")) bad = pd_cli_number(cmd, o, v, 10, 3000, &velocity);
+        else if (!strcmp(o, "--material")) {
+            const pd_particle *p = pd_particle_find(v);
+            if (!p) {
+                fprintf(stderr, "polydep %s: unknown particle material '%s' (Cu, Sn, Al, ...; or --density)\n", cmd, v);
+                return 2;
+            }
+            density = p->density_g_cm3;
+        } else if (!strcmp(o, "--mesh")) {
+            if (pd_mesh_level_parse(v, &mesh)) {
+                fprintf(stderr, "polydep %s: --mesh must be coarse, standard or fine, got '%s'\n", cmd, v);
+                return 2;
+            }
+        } else {
+            fprintf(stderr, "polydep %s: unknown option '%s'\n", cmd, o);
+            usage(stderr);
+            return 2;
+        }
+        if (bad) return 2;
+    }
+    if (isnan(density) || isnan(diameter) || isnan(velocity)) {
+        fprintf(stderr, "polydep %s: --density (or --material), --diameter and --velocity are required\n", cmd);
+        usage(stderr);
+        return 2;
+    }
+    pd_material_set mat;
+    memset(&mat, 0, sizeof mat);
+    pd_error err;
+    pd_status ms = pd_material_load_any(substrate, &mat, &err);
+    if (ms) {
+        fprintf(stderr, "polydep %s: substrate '%s': %s\n", cmd, substrate, err.msg);
+        return ms == PD_ENOTFOUND || ms == PD_EINVAL ? 2 : 1;
+    }
+    pd_cli_interval iv;
+    if (pd_cli_eta_interval(&mat, dir, mesh, 1000 * density, 1e-6 * diameter, velocity, &iv, &err)) {
+        fprintf(stderr, "polydep %s: %s\n", cmd, err.msg);
+        pd_material_free(&mat);
+        return 1;
+    }
+    double thr = mat.eta_threshold > 0 ? mat.eta_threshold : 0.8;
+    pd_coverage_model cm;
+    pd_coverage_model_default(&cm);
+    cm.eta_threshold = thr;
+    double p_point = pd_coverage_probability(&cm, iv.eta), s = pd_eta_interval_sd(iv.eta, iv.lo, iv.hi, thr);
+    cm.eta_width = sqrt(cm.eta_width * cm.eta_width + s * s);
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "substrate", mat.id);
+    cJSON_AddStringToObject(o, "substrate_version", mat.version);
+    cJSON_AddNumberToObject(o, "density_g_cm3", density);
+    cJSON_AddNumberToObject(o, "diameter_um", diameter);
+    cJSON_AddNumberToObject(o, "velocity_m_s", velocity);
+    cJSON_AddStringToObject(o, "mesh", pd_mesh_level_str(mesh));
+    cJSON_AddNumberToObject(o, "eta", iv.eta);
+    cJSON *a = cJSON_AddArrayToObject(o, "eta_interval");
+    cJSON_AddItemToArray(a, cJSON_CreateNumber(iv.lo));
+    cJSON_AddItemToArray(a, cJSON_CreateNumber(iv.hi));
+    cJSON_AddNumberToObject(o, "eta_threshold", thr);
+    cJSON_AddStringToObject(o, "verdict", pd_eta_verdict_str(pd_eta_verdict_of(iv.lo, iv.hi, thr)));
+    cJSON_AddStringToObject(o, "point_verdict", iv.eta > thr ? "deposit" : "rebound");
+    cJSON_AddNumberToObject(o, "deposition_probability", pd_coverage_probability(&cm, iv.eta));
+    cJSON_AddNumberToObject(o, "point_deposition_probability", p_point);
+    cJSON *parts = cJSON_AddObjectToObject(o, "interval_parts");
+    if (iv.has_finer) {
+        cJSON *d = cJSON_AddObjectToObject(parts, "discretisation");
+        cJSON_AddStringToObject(d, "finer_mesh", pd_mesh_level_str((pd_mesh_level)(mesh + 1)));
+        cJSON_AddNumberToObject(d, "eta_finer", iv.eta_finer);
+        cJSON_AddNumberToObject(d, "half_width", iv.parts.discretisation);
+    }
+    if (iv.n_members) {
+        cJSON *m = cJSON_AddObjectToObject(parts, "material");
+        cJSON_AddNumberToObject(m, "members", iv.n_members);
+        cJSON_AddNumberToObject(m, "eta_min", iv.parts.material_lo);
+        cJSON_AddNumberToObject(m, "eta_max", iv.parts.material_hi);
+        cJSON *e = cJSON_AddArrayToObject(m, "member_eta");
+        for (int i = 0; i < iv.n_members; i++) cJSON_AddItemToArray(e, cJSON_CreateNumber(iv.member_eta[i]));
+    }
+    pd_material_free(&mat);
+    return pd_cli_print_json(o);
+}
