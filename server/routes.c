@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "api.h"
+#include "critvel_api.h"
 #include "db.h"
 #include "maps.h"
 #include "predict.h"
@@ -67,6 +68,8 @@ static const pd_route routes[] = {
     {"GET", "/v1/materials/", pd_api_material, 1},
     {"GET", "/v1/maps/", pd_maps_get, 1},
     {"POST", "/v1/maps", pd_maps_post, 0},
+    {"POST", "/v1/critical-velocity", pd_critvel_post, 0},
+    {"GET", "/v1/window/", pd_window_get, 1},
     {"GET", "/", pd_web_get, 0},
     {"GET", "/index.html", pd_web_get, 0},
     {"GET", "/app.js", pd_web_get, 0},

@@ -128,6 +128,14 @@ pd_status pd_critvel_find(pd_critvel_fn fn, void *ctx, double threshold, const p
             return pd_fail(err, PD_ENUMERIC, "critical value: Brent's method failed on %g..%g (%s)", lo, hi,
                            gsl_strerror(st));
     }
+    /* Brent may stop on an exact hit of the threshold with the known bracket still wide: bisect it down */
+    while (hi - lo > opt->tol) {
+        double mid = 0.5 * (lo + hi), y;
+        if ((rc = eval(&s, mid, &y))) return rc;
+        if (y >= threshold) hi = mid, y_hi = y;
+        else lo = mid, y_lo = y;
+        if (!(y > threshold) && !(y < threshold)) res->x_crit = mid;
+    }
     if (!isfinite(res->x_crit)) res->x_crit = hi;
     /* the estimate lies in the closed bracket whose ends were evaluated */
     res->x_crit = fmin(fmax(res->x_crit, lo), hi);

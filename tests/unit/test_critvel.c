@@ -119,6 +119,10 @@ PD_TEST(critvel, interval_by_slope)
 {
     pd_critvel_result r;
     pd_error e;
+    /* the secant lands exactly on 0.8 at 300: the bracket is still narrowed to tol */
+    PD_EXPECT(pd_critvel_find(linear, NULL, 0.8, &opt50, &r, &e) == PD_OK, "%s", e.msg);
+    PD_EXPECT(r.bracket_hi - r.bracket_lo <= 0.5 && r.bracket_lo < 300 && r.bracket_hi >= 300,
+              "bracket %g..%g around an exact hit", r.bracket_lo, r.bracket_hi);
     PD_EXPECT(pd_critvel_find(linear, NULL, 0.81, &opt50, &r, &e) == PD_OK, "%s", e.msg);
     PD_EXPECT_NEAR(r.x_crit, 302.5, 0.5, "(v - 100)/250 = 0.81");
     double lo, hi;

@@ -1,0 +1,135 @@
+/* test_critvel_api.c — POST /v1/critical-velocity and GET /v1/window/{substrate} against a real daemon
+ * over a cache seeded with a closed-form eta(v, d) = 0.6 + 0.0015 (v - 200) + 0.002 (d_um - 30) and
+ * penetration / diameter = 0.3 + 0.004 (v - 200), so the critical velocity is 200 + (0.2 - 0.002 (d - 30))
+ * / 0.0015 m/s (333.3 at 30 um) and the crater passes the diameter at 375 m/s; both are linear in v, so
+ * the cache's trilinear interpolation reproduces them exactly. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "cache.h"
+#include "harness.h"
+#include "materials.h"
+#include "polydep/version.h"
+#include "svc.h"
+
+static double eta_of(double v, double d_um) { return 0.6 + 0.0015 * (v - 200) + 0.002 * (d_um - 30); }
+static double vcr_of(double d_um) { return 200 + (0.2 - 0.002 * (d_um - 30)) / 0.0015; }
+
+static int seed(const char *db, pd_error *err)
+{
+    pd_material_set m;
+    memset(&m, 0, sizeof m);
+    if (pd_material_load_embedded("pa6", &m, err)) return -1;
+    pd_cache *c = NULL;
+    int rc = pd_cache_open(db, &c, err) ? -1 : 0;
+    static const double rho[2] = {8.95, 9.95}, d[3] = {25, 30, 35}, v[3] = {200, 300, 400};
+    for (int i = 0; !rc && i < 2; i++)
+        for (int j = 0; !rc && j < 3; j++)
+            for (int k = 0; !rc && k < 3; k++) {
+                pd_cache_key key;
+                pd_cache_result r;
+                memset(&r, 0, sizeof r);
+                r.eta = eta_of(v[k], d[j]);
+                r.rebound_velocity_m_s = v[k] * sqrt(1 - r.eta);
+                snprintf(r.end_reason, sizeof r.end_reason, "separated");
+                r.max_penetration_m = 1e-6 * d[j] * (0.3 + 0.004 * (v[k] - 200));
+                r.energy_json = "{}";
+                rc = pd_cache_key_make("pa6", m.version, PD_SOLVER_MODEL_VERSION, "coarse", 1e3 * rho[i], 1e-6 * d[j],
+                                       v[k], &key, err) ||
+                             pd_cache_put(c, &key, &r, err)
+                         ? -1
+                         : 0;
+            }
+    pd_cache_close(c);
+    pd_material_free(&m);
+    return rc;
+}
+
+static double item(const cJSON *o, const char *name, int i)
+{
+    const cJSON *a = cJSON_GetObjectItemCaseSensitive(o, name), *x = a ? cJSON_GetArrayItem(a, i) : NULL;
+    return cJSON_IsNumber(x) ? x->valuedouble : NAN;
+}
+
+PD_TEST(api_critvel, critical_velocity_and_window_from_the_cache)
+{
+    pd_test_daemon d;
+    memset(&d, 0, sizeof d);
+    pd_error err;
+    PD_EXPECT(pd_daemon_scratch(&d, 0) == 0, "scratch folder");
+    PD_EXPECT(seed(d.db_path, &err) == 0, "seeding the cache: %s", err.msg);
+    PD_EXPECT(svc_start(&d, 1, NULL) == 0, "daemon did not start");
+    pd_http_reply r;
+    cJSON *j = NULL;
+
+    /* on a grid point (9.95 g/cm3, 30 um): the crossing of the interpolant along v */
+    long st = svc_post(&d, "/v1/critical-velocity",
+                       "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":9.95},\"diameter_um\":30}", 0, &r, &j);
+    PD_EXPECT(st == 200 && j, "POST /v1/critical-velocity: %ld %s", st, r.body);
+    double vc = svc_num(j, "critical_velocity_m_s");
+    PD_EXPECT_NEAR(vc, vcr_of(30), 1.0, "v_cr at 30 um (1 m/s key resolution)");
+    PD_EXPECT(item(j, "bracket_m_s", 0) <= vcr_of(30) && vcr_of(30) <= item(j, "bracket_m_s", 1),
+              "the bracket holds the exact crossing");
+    PD_EXPECT(!strcmp(svc_str(j, "outcome"), "found") && svc_num(j, "eta_threshold") == 0.8, "outcome, threshold");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+
+    /* Cu 8.96 g/cm3, 32 um: interpolated in density and diameter; the interval spans the corners' v_cr */
+    st = svc_post(&d, "/v1/critical-velocity",
+                  "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":32}", 0, &r, &j);
+    PD_EXPECT(st == 200 && j, "Cu 32 um: %ld %s", st, r.body);
+    PD_EXPECT_NEAR(svc_num(j, "critical_velocity_m_s"), vcr_of(32), 1.0, "v_cr at 32 um");
+    PD_EXPECT(!strcmp(svc_str(j, "source"), "interpolated"), "source %s", svc_str(j, "source"));
+    PD_EXPECT_NEAR(item(j, "interval_m_s", 0), vcr_of(35), 1.0, "interval from the 35 um corner");
+    PD_EXPECT_NEAR(item(j, "interval_m_s", 1), vcr_of(30), 1.0, "interval to the 30 um corner");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+
+    /* nothing cached around 12 um: 404 naming what to precompute; a velocity is refused */
+    st = svc_post(&d, "/v1/critical-velocity",
+                  "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":12}", 0, &r, &j);
+    PD_EXPECT(st == 404 && strstr(r.body, "POST /v1/maps"), "uncached: %ld %s", st, r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    st = svc_post(&d, "/v1/critical-velocity",
+                  "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":300}", 0,
+                  &r, &j);
+    PD_EXPECT(st == 422 && strstr(r.body, "velocity_m_s"), "velocity given: %ld %s", st, r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+
+    /* the window over the paper's diameters: 25, 30, 35 um known, the others missing */
+    st = svc_get(&d, "/v1/window/pa6?density_g_cm3=9.95", &r, &j);
+    PD_EXPECT(st == 200 && j, "GET /v1/window: %ld %s", st, r.body);
+    const cJSON *rows = cJSON_GetObjectItemCaseSensitive(j, "window");
+    int known = 0;
+    for (const cJSON *row = rows ? rows->child : NULL; row; row = row->next) {
+        double dd = svc_num(row, "diameter_um"), v = svc_num(row, "critical_velocity_m_s");
+        if (dd == 25 || dd == 30 || dd == 35) {
+            PD_EXPECT_NEAR(v, vcr_of(dd), 1.0, "window v_cr");
+            const cJSON *up = cJSON_GetObjectItemCaseSensitive(row, "upper_limit");
+            PD_EXPECT_NEAR(svc_num(up, "velocity_m_s"), 375.0, 1.0, "crater as deep as the diameter at 375 m/s");
+            known++;
+        } else {
+            PD_EXPECT(!strcmp(svc_str(row, "outcome"), "missing"), "%g um is not cached: %s", dd, svc_str(row, "outcome"));
+        }
+    }
+    PD_EXPECT_INT(known, 3, "three diameters cached");
+    PD_EXPECT_INT((int)svc_num(j, "missing"), 6, "six diameters missing");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+
+    st = svc_get(&d, "/v1/window/pa6?density_g_cm3=9.95&format=csv", &r, NULL);
+    PD_EXPECT(st == 200 && strstr(r.content_type, "text/csv") && strstr(r.body, "\n30.0,333.") &&
+                  strstr(r.body, ",375."),
+              "CSV: %s", r.body);
+    pd_http_reply_free(&r);
+    st = svc_get(&d, "/v1/window/pa6?density_g_cm3=9.95&format=svg", &r, NULL);
+    PD_EXPECT(st == 200 && strstr(r.content_type, "image/svg+xml") && strstr(r.body, "<svg") &&
+                  strstr(r.body, "class=\"window\"") && strstr(r.body, "30.0 um: v_cr 33") && strstr(r.body, "upper limit 375 m/s"),
+              "SVG: %.300s", r.body);
+    pd_http_reply_free(&r);
+    st = svc_get(&d, "/v1/window/pa6?material=Xx", &r, NULL);
+    PD_EXPECT_INT(st, 422, "unknown material");
+    pd_http_reply_free(&r);
+    st = svc_get(&d, "/v1/window/nope?material=Cu", &r, NULL);
+    PD_EXPECT_INT(st, 404, "unknown substrate");
+    pd_http_reply_free(&r);
+    pd_daemon_stop(&d, 0);
+    pd_daemon_cleanup(&d);
+}
