@@ -4,8 +4,8 @@
 #include <unistd.h>
 #include "cli_solve.h"
 
-pd_status pd_cli_solve_impact(const pd_material_set *mat, pd_mesh_level mesh, double density_kg_m3,
-                              double diameter_m, double velocity_m_s, pd_impact_result *out, pd_error *err)
+pd_status pd_cli_solve_impact(const pd_material_set *mat, pd_mesh_level mesh, double density_kg_m3, double diameter_m,
+                              double velocity_m_s, pd_impact_result *out, pd_error *err)
 {
     pd_impact_input in;
     pd_impact_input_defaults(&in);
@@ -55,8 +55,8 @@ pd_status pd_cli_eta_interval(const pd_material_set *mat, const char *ensemble_d
     pd_status rc = eta_of(mat, mesh, density_kg_m3, diameter_m, velocity_m_s, &out->eta, err);
     if (rc) return rc;
     if (mesh != PD_MESH_FINE) {
-        if ((rc = eta_of(mat, (pd_mesh_level)(mesh + 1), density_kg_m3, diameter_m, velocity_m_s, &out->eta_finer,
-                         err)))
+        if ((rc =
+                 eta_of(mat, (pd_mesh_level)(mesh + 1), density_kg_m3, diameter_m, velocity_m_s, &out->eta_finer, err)))
             return rc;
         out->has_finer = 1;
         out->parts.has_discretisation = 1;

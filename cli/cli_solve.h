@@ -15,19 +15,19 @@ pd_status pd_cli_solve_eta(const char *substrate, const char *mesh, double densi
 
 /* One impact on a loaded set (defaults of impact.h, the set's failure strain), no history. out is to be
  * freed with pd_impact_result_free. */
-pd_status pd_cli_solve_impact(const pd_material_set *mat, pd_mesh_level mesh, double density_kg_m3,
-                              double diameter_m, double velocity_m_s, pd_impact_result *out, pd_error *err);
+pd_status pd_cli_solve_impact(const pd_material_set *mat, pd_mesh_level mesh, double density_kg_m3, double diameter_m,
+                              double velocity_m_s, pd_impact_result *out, pd_error *err);
 
 #define PD_CLI_MAX_MEMBERS 99
 
 typedef struct pd_cli_interval {
-    double eta;                /* on the requested mesh level */
+    double eta; /* on the requested mesh level */
     int has_finer;
-    double eta_finer;          /* on the next finer level (not when the level is fine) */
+    double eta_finer; /* on the next finer level (not when the level is fine) */
     int n_members;
     double member_eta[PD_CLI_MAX_MEMBERS];
     pd_eta_parts parts;
-    double lo, hi;             /* pd_eta_interval of eta and the parts */
+    double lo, hi; /* pd_eta_interval of eta and the parts */
 } pd_cli_interval;
 
 /* eta and its interval at one point: the discretisation part from the next finer level, the material

@@ -19,30 +19,29 @@
 
 static void usage(FILE *o)
 {
-    fprintf(o,
-            "usage: polydep calibrate --start ID|FILE.json --data FILE.csv [--data FILE.csv ...]\n"
-            "                         --fit NAME[,NAME...] --out FILE.json [options]\n"
-            "  Fits the named TNM parameters (mu_a lambda_lock kappa tau_hat_a a m_a mu_bi mu_bf beta tau_hat_b\n"
-            "  m_b mu_c q) of the start set to uniaxial stress-strain data with GSL nonlinear least squares,\n"
-            "  honouring bounds (mu_bf <= mu_bi, tau_hat_a <= tau_hat_b), and writes the fitted set with its\n"
-            "  provenance. Data CSV: a header line, then rows 'strain_rate_per_s,true_strain,true_stress_MPa'\n"
-            "  (more columns are ignored; '#' lines are comments); true_strain may be 'peak(A-B)': the largest\n"
-            "  stress between true strains A and B. Tension > 0, compression < 0 unless --compression.\n"
-            "options:\n"
-            "  --compression        the data give compression as positive strain and stress\n"
-            "  --engineering        the data are engineering strain and stress; converted to true values\n"
-            "                       assuming constant volume: true strain ln(1+e), true stress s(1+e)\n"
-            "  --bound NAME=LO:HI   bounds in SI units (default start/20..start*20; m 1..100;\n"
-            "                       lambda_lock 1.05..20; a, q 0..2)\n"
-            "  --kappa-total PA     set kappa so that the total bulk modulus is PA (not fitted)\n"
-            "  --modulus PA         also fit the small-strain Young's modulus to PA (--modulus-weight W, 1)\n"
-            "  --density KG_M3      density of the written set (default: the start set's)\n"
-            "  --id ID --name TEXT --version V    identity of the written set (default: the start set's)\n"
-            "  --summary TEXT       provenance summary (what the data are)\n"
-            "  --note KEY=TEXT      an extra provenance entry (repeatable)\n"
-            "  --step DE            simulation strain step (1e-3)   --max-iter N (200)\n"
-            "  --ensemble N --ensemble-dir DIR   also write N parameter sets drawn from the fit's covariance\n"
-            "                       (DIR/ID_mNN.json, version V+mNN; docs/tnm.md sec. 6; 19 gives a 90 %% range)\n");
+    fprintf(o, "usage: polydep calibrate --start ID|FILE.json --data FILE.csv [--data FILE.csv ...]\n"
+               "                         --fit NAME[,NAME...] --out FILE.json [options]\n"
+               "  Fits the named TNM parameters (mu_a lambda_lock kappa tau_hat_a a m_a mu_bi mu_bf beta tau_hat_b\n"
+               "  m_b mu_c q) of the start set to uniaxial stress-strain data with GSL nonlinear least squares,\n"
+               "  honouring bounds (mu_bf <= mu_bi, tau_hat_a <= tau_hat_b), and writes the fitted set with its\n"
+               "  provenance. Data CSV: a header line, then rows 'strain_rate_per_s,true_strain,true_stress_MPa'\n"
+               "  (more columns are ignored; '#' lines are comments); true_strain may be 'peak(A-B)': the largest\n"
+               "  stress between true strains A and B. Tension > 0, compression < 0 unless --compression.\n"
+               "options:\n"
+               "  --compression        the data give compression as positive strain and stress\n"
+               "  --engineering        the data are engineering strain and stress; converted to true values\n"
+               "                       assuming constant volume: true strain ln(1+e), true stress s(1+e)\n"
+               "  --bound NAME=LO:HI   bounds in SI units (default start/20..start*20; m 1..100;\n"
+               "                       lambda_lock 1.05..20; a, q 0..2)\n"
+               "  --kappa-total PA     set kappa so that the total bulk modulus is PA (not fitted)\n"
+               "  --modulus PA         also fit the small-strain Young's modulus to PA (--modulus-weight W, 1)\n"
+               "  --density KG_M3      density of the written set (default: the start set's)\n"
+               "  --id ID --name TEXT --version V    identity of the written set (default: the start set's)\n"
+               "  --summary TEXT       provenance summary (what the data are)\n"
+               "  --note KEY=TEXT      an extra provenance entry (repeatable)\n"
+               "  --step DE            simulation strain step (1e-3)   --max-iter N (200)\n"
+               "  --ensemble N --ensemble-dir DIR   also write N parameter sets drawn from the fit's covariance\n"
+               "                       (DIR/ID_mNN.json, version V+mNN; docs/tnm.md sec. 6; 19 gives a 90 %% range)\n");
 }
 
 typedef struct {
@@ -157,8 +156,10 @@ static int write_ensemble(const pd_material_set *start, const pd_material_set *f
     printf("%-12s %s\n", "parameter", "sd/value");
     for (int k = 0; k < PD_CAL_N_PARAMS; k++) {
         if (!opt->fit[k]) continue;
-        if (cv.on_bound[k]) printf("%-12s on its bound (held)\n", pd_calib_param_name((pd_calib_param)k));
-        else printf("%-12s %.4g\n", pd_calib_param_name((pd_calib_param)k), cv.rel_sd[k]);
+        if (cv.on_bound[k])
+            printf("%-12s on its bound (held)\n", pd_calib_param_name((pd_calib_param)k));
+        else
+            printf("%-12s %.4g\n", pd_calib_param_name((pd_calib_param)k), cv.rel_sd[k]);
     }
     pd_tnm_params *members = malloc((size_t)n_members * sizeof *members);
     if (!members) {
@@ -175,8 +176,9 @@ static int write_ensemble(const pd_material_set *start, const pd_material_set *f
         mm.tnm = members[i];
         snprintf(mm.version, sizeof mm.version, "%.*s+m%02d", (int)sizeof mm.version - 6, fitted->version, i + 1);
         cJSON *prov = cJSON_CreateObject();
-        cJSON_AddStringToObject(prov, "summary", "ensemble member: a parameter set drawn from the covariance of the fit "
-                                                 "of the set with the same id (docs/tnm.md sec. 6)");
+        cJSON_AddStringToObject(prov, "summary",
+                                "ensemble member: a parameter set drawn from the covariance of the fit "
+                                "of the set with the same id (docs/tnm.md sec. 6)");
         cJSON_AddNumberToObject(prov, "member", i + 1);
         cJSON_AddNumberToObject(prov, "members", n_members);
         cJSON_AddNumberToObject(prov, "seed", (double)PD_ETA_ENSEMBLE_SEED);
@@ -270,24 +272,42 @@ int pd_cmd_calibrate(int argc, char **argv)
         }
         const char *v = argv[++i];
         char *end = NULL;
-        if (!strcmp(a, "--start")) start_s = v;
-        else if (!strcmp(a, "--out")) out = v;
-        else if (!strcmp(a, "--fit")) fit_s = v;
-        else if (!strcmp(a, "--id")) id = v;
-        else if (!strcmp(a, "--name")) name = v;
-        else if (!strcmp(a, "--version")) version = v;
-        else if (!strcmp(a, "--summary")) summary = v;
-        else if (!strcmp(a, "--note") && n_notes < MAX_NOTES && strchr(v, '=')) notes[n_notes++] = v;
-        else if (!strcmp(a, "--data") && d.n_files < MAX_FILES) d.files[d.n_files++] = v;
-        else if (!strcmp(a, "--bound") && n_bounds < PD_CAL_N_PARAMS) bounds[n_bounds++].spec = v;
-        else if (!strcmp(a, "--kappa-total")) kappa_total = strtod(v, &end);
-        else if (!strcmp(a, "--modulus")) opt.modulus_target_pa = strtod(v, &end);
-        else if (!strcmp(a, "--modulus-weight")) opt.modulus_weight = strtod(v, &end);
-        else if (!strcmp(a, "--density")) density = strtod(v, &end);
-        else if (!strcmp(a, "--step")) opt.max_dstrain = strtod(v, &end);
-        else if (!strcmp(a, "--max-iter")) opt.max_iter = (int)strtol(v, &end, 10);
-        else if (!strcmp(a, "--ensemble")) n_members = (int)strtol(v, &end, 10);
-        else if (!strcmp(a, "--ensemble-dir")) ensemble_dir = v;
+        if (!strcmp(a, "--start"))
+            start_s = v;
+        else if (!strcmp(a, "--out"))
+            out = v;
+        else if (!strcmp(a, "--fit"))
+            fit_s = v;
+        else if (!strcmp(a, "--id"))
+            id = v;
+        else if (!strcmp(a, "--name"))
+            name = v;
+        else if (!strcmp(a, "--version"))
+            version = v;
+        else if (!strcmp(a, "--summary"))
+            summary = v;
+        else if (!strcmp(a, "--note") && n_notes < MAX_NOTES && strchr(v, '='))
+            notes[n_notes++] = v;
+        else if (!strcmp(a, "--data") && d.n_files < MAX_FILES)
+            d.files[d.n_files++] = v;
+        else if (!strcmp(a, "--bound") && n_bounds < PD_CAL_N_PARAMS)
+            bounds[n_bounds++].spec = v;
+        else if (!strcmp(a, "--kappa-total"))
+            kappa_total = strtod(v, &end);
+        else if (!strcmp(a, "--modulus"))
+            opt.modulus_target_pa = strtod(v, &end);
+        else if (!strcmp(a, "--modulus-weight"))
+            opt.modulus_weight = strtod(v, &end);
+        else if (!strcmp(a, "--density"))
+            density = strtod(v, &end);
+        else if (!strcmp(a, "--step"))
+            opt.max_dstrain = strtod(v, &end);
+        else if (!strcmp(a, "--max-iter"))
+            opt.max_iter = (int)strtol(v, &end, 10);
+        else if (!strcmp(a, "--ensemble"))
+            n_members = (int)strtol(v, &end, 10);
+        else if (!strcmp(a, "--ensemble-dir"))
+            ensemble_dir = v;
         else {
             fprintf(stderr, "polydep calibrate: unknown option '%s' (or too many of it)\n", a);
             usage(stderr);

@@ -29,8 +29,10 @@ static const pd_cmd commands[] = {
     {"merge", pd_cmd_merge, "merge shard files into one cache database (idempotent)"},
     {"stress-strain", pd_cmd_stress_strain, "TNM material point: uniaxial stress-strain curve as CSV"},
     {"calibrate", pd_cmd_calibrate, "fit TNM parameters to stress-strain curves, write a material set"},
-    {"critical-velocity", pd_cmd_critical_velocity, "velocity (and inlet pressure) at which eta reaches the threshold; window"},
-    {"eta-interval", pd_cmd_eta_interval, "eta at one point with its interval (finer mesh, material ensemble) and verdict"},
+    {"critical-velocity", pd_cmd_critical_velocity,
+     "velocity (and inlet pressure) at which eta reaches the threshold; window"},
+    {"eta-interval", pd_cmd_eta_interval,
+     "eta at one point with its interval (finer mesh, material ensemble) and verdict"},
 };
 
 static void usage(FILE *out)

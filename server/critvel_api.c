@@ -4,8 +4,8 @@
  * interpolation of predict.c. The search (critvel.h) samples the velocities the paper measured, 200 to
  * 400 m/s, every 50 m/s, then narrows the bracket with Brent's method to the cache's 1 m/s resolution.
  * The interval of the critical velocity spans the critical velocities at the cached density x diameter
- * corners around the query (corner_interval), so it holds what any of its neighbours would give. The window's upper limit is the lowest
- * velocity at which the crater gets deeper than the particle diameter (the particle sinks below the
+ * corners around the query (corner_interval), so it holds what any of its neighbours would give. The window's upper
+ * limit is the lowest velocity at which the crater gets deeper than the particle diameter (the particle sinks below the
  * original surface), searched the same way over the cached penetrations. */
 #include <math.h>
 #include <stdio.h>
@@ -30,8 +30,8 @@ typedef struct lookup {
     pd_cache *c;
     const pd_substrate *sub;
     double density_kg_m3, diameter_m;
-    int depth;                             /* 0: eta; 1: max penetration / diameter */
-    int n, interpolated;                   /* evaluations, of which interpolated */
+    int depth;           /* 0: eta; 1: max penetration / diameter */
+    int n, interpolated; /* evaluations, of which interpolated */
     int db_failed;
 } lookup;
 
@@ -115,8 +115,8 @@ static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, double r
                   unsigned *status, pd_error *err)
 {
     lookup l = {.srv = srv, .c = c, .sub = sub, .density_kg_m3 = rho_kg_m3, .diameter_m = d_m};
-    pd_critvel_options o = {.x_lo = SEARCH_LO_M_S, .x_hi = SEARCH_HI_M_S, .step = SEARCH_STEP_M_S,
-                            .tol = SEARCH_TOL_M_S};
+    pd_critvel_options o = {
+        .x_lo = SEARCH_LO_M_S, .x_hi = SEARCH_HI_M_S, .step = SEARCH_STEP_M_S, .tol = SEARCH_TOL_M_S};
     pd_critvel_result r;
     pd_status rc = pd_critvel_find(cached_response, &l, sub->eta_threshold, &o, &r, err);
     if (rc) {
@@ -141,11 +141,12 @@ static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, double r
         cJSON_AddStringToObject(ip, "not_computed", "discretisation, material (polydep critical-velocity --interval)");
     } else {
         cJSON_AddNullToObject(j, "critical_velocity_m_s");
-        snprintf(msg, sizeof msg,
-                 r.outcome == PD_CRITVEL_BELOW_RANGE
-                     ? "eta already exceeds the threshold at %.0f m/s: the critical velocity lies below the validated range"
-                     : "eta stays below the threshold up to %.0f m/s: no crossing in the validated range",
-                 r.outcome == PD_CRITVEL_BELOW_RANGE ? SEARCH_LO_M_S : SEARCH_HI_M_S);
+        snprintf(
+            msg, sizeof msg,
+            r.outcome == PD_CRITVEL_BELOW_RANGE
+                ? "eta already exceeds the threshold at %.0f m/s: the critical velocity lies below the validated range"
+                : "eta stays below the threshold up to %.0f m/s: no crossing in the validated range",
+            r.outcome == PD_CRITVEL_BELOW_RANGE ? SEARCH_LO_M_S : SEARCH_HI_M_S);
         pd_json_add(w, NULL, cJSON_CreateString(msg));
     }
     cJSON_AddStringToObject(j, "source", l.interpolated ? "interpolated" : "cache");
@@ -164,7 +165,8 @@ static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, double r
         if (r.outcome == PD_CRITVEL_FOUND) uo.x_lo = fmin(r.bracket_hi, SEARCH_HI_M_S - SEARCH_TOL_M_S);
         pd_critvel_result ur;
         cJSON *k = cJSON_AddObjectToObject(j, "upper_limit");
-        cJSON_AddStringToObject(k, "criterion", "crater deeper than the particle diameter (particle below the surface)");
+        cJSON_AddStringToObject(k, "criterion",
+                                "crater deeper than the particle diameter (particle below the surface)");
         if (r.outcome == PD_CRITVEL_ABOVE_RANGE) {
             cJSON_AddStringToObject(k, "outcome", "not_searched");
             cJSON_AddNullToObject(k, "velocity_m_s");
@@ -175,9 +177,12 @@ static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, double r
             return NULL;
         } else {
             cJSON_AddStringToObject(k, "outcome", outcome_str(ur.outcome));
-            if (ur.outcome == PD_CRITVEL_FOUND) cJSON_AddNumberToObject(k, "velocity_m_s", ur.x_crit);
-            else if (ur.outcome == PD_CRITVEL_BELOW_RANGE) cJSON_AddNumberToObject(k, "velocity_m_s", uo.x_lo);
-            else cJSON_AddNullToObject(k, "velocity_m_s");
+            if (ur.outcome == PD_CRITVEL_FOUND)
+                cJSON_AddNumberToObject(k, "velocity_m_s", ur.x_crit);
+            else if (ur.outcome == PD_CRITVEL_BELOW_RANGE)
+                cJSON_AddNumberToObject(k, "velocity_m_s", uo.x_lo);
+            else
+                cJSON_AddNullToObject(k, "velocity_m_s");
         }
     }
     pd_json_add(j, "warnings", w);
@@ -206,7 +211,8 @@ enum MHD_Result pd_critvel_post(pd_request *req)
 {
     pd_problem p;
     memset(&p, 0, sizeof p);
-    if (!req->body) return pd_http_problem(req, 400, NULL, "body", "expected a JSON object: {substrate, particle, diameter_um}");
+    if (!req->body)
+        return pd_http_problem(req, 400, NULL, "body", "expected a JSON object: {substrate, particle, diameter_um}");
     cJSON *root = pd_validate_parse(req->body, req->body_len, &p);
     if (!root) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     static const char *const not_here[] = {"velocity_m_s", "process", "psd", "spray", "powder_mass_g_m2", NULL};
@@ -266,7 +272,7 @@ enum MHD_Result pd_critvel_post(pd_request *req)
 typedef struct window {
     size_t n;
     double d_um[WIN_MAX], vcr[WIN_MAX], lo[WIN_MAX], hi[WIN_MAX], up[WIN_MAX]; /* NAN: none */
-    int below[WIN_MAX];                                                       /* v_cr below the range */
+    int below[WIN_MAX];                                                        /* v_cr below the range */
 } window;
 
 static double num_or_nan(const cJSON *o, const char *name)
@@ -299,8 +305,10 @@ static void window_csv(FILE *f, const window *w)
         fprintf(f, "%.1f", w->d_um[i]);
         const double cell[4] = {w->vcr[i], w->lo[i], w->hi[i], w->up[i]};
         for (int k = 0; k < 4; k++)
-            if (isnan(cell[k])) fprintf(f, ",");
-            else fprintf(f, ",%.1f", cell[k]);
+            if (isnan(cell[k]))
+                fprintf(f, ",");
+            else
+                fprintf(f, ",%.1f", cell[k]);
         fprintf(f, "\n");
     }
 }
@@ -310,8 +318,8 @@ static void window_csv(FILE *f, const window *w)
 static void window_svg(FILE *f, const window *w, const char *title)
 {
     const double X0 = 80, Y0 = 50, W = 480, H = 360, VLO = 150, VHI = 450, DLO = 5, DHI = 55;
-#define SX(d) (X0 + ((d) - DLO) / (DHI - DLO) * W)
-#define SY(v) (Y0 + H - ((v) - VLO) / (VHI - VLO) * H)
+#define SX(d) (X0 + ((d)-DLO) / (DHI - DLO) * W)
+#define SY(v) (Y0 + H - ((v)-VLO) / (VHI - VLO) * H)
     fprintf(f,
             "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"640\" height=\"480\" viewBox=\"0 0 640 480\" "
             "font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n"
@@ -372,8 +380,10 @@ enum MHD_Result pd_window_get(pd_request *req)
     const char *bad = NULL, *id = req->url + strlen("/v1/window/");
     if (pd_http_args_check(req, allowed, &bad)) {
         char detail[200];
-        snprintf(detail, sizeof detail, "unknown or repeated query parameter '%.60s'; allowed: material or "
-                                        "density_g_cm3, format", bad);
+        snprintf(detail, sizeof detail,
+                 "unknown or repeated query parameter '%.60s'; allowed: material or "
+                 "density_g_cm3, format",
+                 bad);
         return pd_http_problem(req, 400, NULL, bad, detail);
     }
     const pd_substrate *sub = pd_substrates_find(&req->srv->substrates, id);
@@ -388,7 +398,8 @@ enum MHD_Result pd_window_get(pd_request *req)
     if (strcmp(format, "json") && strcmp(format, "csv") && strcmp(format, "svg"))
         return pd_http_problem(req, 400, NULL, "format", "expected json, csv or svg");
     if (!!mat == !!dens)
-        return pd_http_problem(req, 422, NULL, "material", "give the particle as material (Cu, Sn, ...) or density_g_cm3");
+        return pd_http_problem(req, 422, NULL, "material",
+                               "give the particle as material (Cu, Sn, ...) or density_g_cm3");
     double rho_g_cm3 = 0;
     const pd_particle *part = mat ? pd_particle_find(mat) : NULL;
     pd_problem p;
@@ -397,7 +408,8 @@ enum MHD_Result pd_window_get(pd_request *req)
         snprintf(detail, sizeof detail, "unknown particle material '%.40s'; GET /v1/materials lists the presets", mat);
         return pd_http_problem(req, 422, NULL, "material", detail);
     }
-    if (part) rho_g_cm3 = part->density_g_cm3;
+    if (part)
+        rho_g_cm3 = part->density_g_cm3;
     else if (pd_validate_number_arg("density_g_cm3", dens, PD_DENSITY_MIN_G_CM3, PD_DENSITY_MAX_G_CM3, &rho_g_cm3, &p))
         return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     pd_map_request grid;
@@ -440,15 +452,17 @@ enum MHD_Result pd_window_get(pd_request *req)
     window w;
     window_from_json(rows, &w);
     char title[160];
-    snprintf(title, sizeof title, "window of deposition: %s%s%.2f g/cm3 on %s", part ? part->id : "",
-             part ? ", " : "", rho_g_cm3, sub->id);
+    snprintf(title, sizeof title, "window of deposition: %s%s%.2f g/cm3 on %s", part ? part->id : "", part ? ", " : "",
+             rho_g_cm3, sub->id);
     cJSON_Delete(doc);
     char *body = NULL;
     size_t len = 0;
     FILE *f = open_memstream(&body, &len);
     if (!f) return pd_http_problem(req, 500, NULL, NULL, "out of memory");
-    if (!strcmp(format, "csv")) window_csv(f, &w);
-    else window_svg(f, &w, title);
+    if (!strcmp(format, "csv"))
+        window_csv(f, &w);
+    else
+        window_svg(f, &w, title);
     if (fclose(f) != 0 || !body) {
         free(body);
         return pd_http_problem(req, 500, NULL, NULL, "out of memory");

@@ -340,7 +340,8 @@ static pd_status ctx_init(fit_ctx *cp, const pd_tnm_params *start, const pd_cali
     for (int k = 0; k < PD_CAL_N_PARAMS; k++) {
         if (!opt->fit[k]) continue;
         c.idx[c.np++] = k;
-        if (opt->lo[k] == 0 && opt->hi[k] == 0) default_bounds(start, k, &c.lo[k], &c.hi[k]);
+        if (opt->lo[k] == 0 && opt->hi[k] == 0)
+            default_bounds(start, k, &c.lo[k], &c.hi[k]);
         else {
             c.lo[k] = opt->lo[k];
             c.hi[k] = opt->hi[k];
@@ -356,8 +357,8 @@ static pd_status ctx_init(fit_ctx *cp, const pd_tnm_params *start, const pd_cali
     return PD_OK;
 }
 
-pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, size_t n,
-                       const pd_calib_options *opt, pd_calib_result *res, double *model_pa, pd_error *err)
+pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, size_t n, const pd_calib_options *opt,
+                       pd_calib_result *res, double *model_pa, pd_error *err)
 {
     memset(res, 0, sizeof *res);
     pd_status rc = pd_tnm_params_check(start, err);
@@ -443,15 +444,16 @@ static double bound_fraction(double v, double lo, double hi)
 
 /* A fit context over the free unknowns only: bounds from the start set (as in the fit), parameters held
  * at their fitted values (on_bound[k] marks the fitted ones held on a bound). */
-static pd_status covar_ctx(fit_ctx *c, pd_calib_options *opt2, const pd_tnm_params *start,
-                           const pd_tnm_params *fitted, const pd_calib_point *pts, size_t n,
-                           const pd_calib_options *opt, const int *on_bound, pd_error *err)
+static pd_status covar_ctx(fit_ctx *c, pd_calib_options *opt2, const pd_tnm_params *start, const pd_tnm_params *fitted,
+                           const pd_calib_point *pts, size_t n, const pd_calib_options *opt, const int *on_bound,
+                           pd_error *err)
 {
     *opt2 = *opt;
     for (int k = 0; k < PD_CAL_N_PARAMS; k++)
         if (on_bound[k]) opt2->fit[k] = 0;
     int any = 0;
-    for (int k = 0; k < PD_CAL_N_PARAMS; k++) any |= opt2->fit[k];
+    for (int k = 0; k < PD_CAL_N_PARAMS; k++)
+        any |= opt2->fit[k];
     if (!any) return pd_fail(err, PD_EINVAL, "calibration covariance: every fitted parameter sits on a bound");
     pd_status rc = ctx_init(c, start, pts, n, opt2, err);
     if (rc) return rc;
@@ -517,7 +519,8 @@ pd_status pd_calib_covariance(const pd_tnm_params *start, const pd_tnm_params *f
     pd_tnm_params p0;
     params_of(&c, x, &p0);
     for (int i = 0; i < c.np; i++) {
-        for (int j = 0; j < c.np; j++) cv->cov[i][j] = cv->s2 * gsl_matrix_get(C, i, j);
+        for (int j = 0; j < c.np; j++)
+            cv->cov[i][j] = cv->s2 * gsl_matrix_get(C, i, j);
         /* delta method: sd(p) = |dp/dz| sd(z), dp/dz by central differences of the map */
         double h = 1e-4, zi = gsl_vector_get(x, i);
         pd_tnm_params pa, pb;
@@ -528,7 +531,8 @@ pd_status pd_calib_covariance(const pd_tnm_params *start, const pd_tnm_params *f
         gsl_vector_set(x, i, zi);
         int k = c.idx[i];
         double v = pd_calib_param_get(&p0, (pd_calib_param)k);
-        double dpdz = (pd_calib_param_get(&pa, (pd_calib_param)k) - pd_calib_param_get(&pb, (pd_calib_param)k)) / (2 * h);
+        double dpdz =
+            (pd_calib_param_get(&pa, (pd_calib_param)k) - pd_calib_param_get(&pb, (pd_calib_param)k)) / (2 * h);
         cv->rel_sd[k] = v != 0 ? fabs(dpdz) * sqrt(fmax(cv->cov[i][i], 0.0)) / fabs(v) : 0.0;
     }
 out:
@@ -556,7 +560,8 @@ pd_status pd_calib_draw_z(const pd_calib_covar *cv, int n_members, unsigned long
         goto out;
     }
     for (int i = 0; i < np; i++)
-        for (int j = 0; j < np; j++) gsl_matrix_set(A, i, j, 0.5 * (cv->cov[i][j] + cv->cov[j][i]));
+        for (int j = 0; j < np; j++)
+            gsl_matrix_set(A, i, j, 0.5 * (cv->cov[i][j] + cv->cov[j][i]));
     /* C = V diag(lambda) V^T; z = z_hat + V diag(sqrt(max(lambda, 0))) u, u ~ N(0, I): a normal law with
      * covariance C, also when C is only semi-definite */
     if (gsl_eigen_symmv(A, lam, V, w) != GSL_SUCCESS) {
@@ -566,10 +571,12 @@ pd_status pd_calib_draw_z(const pd_calib_covar *cv, int n_members, unsigned long
     gsl_rng_set(rng, seed);
     for (int m = 0; m < n_members; m++) {
         double u[PD_CAL_N_PARAMS];
-        for (int j = 0; j < np; j++) u[j] = gsl_ran_gaussian(rng, 1.0) * sqrt(fmax(gsl_vector_get(lam, j), 0.0));
+        for (int j = 0; j < np; j++)
+            u[j] = gsl_ran_gaussian(rng, 1.0) * sqrt(fmax(gsl_vector_get(lam, j), 0.0));
         for (int i = 0; i < np; i++) {
             double z = cv->z[i];
-            for (int j = 0; j < np; j++) z += gsl_matrix_get(V, i, j) * u[j];
+            for (int j = 0; j < np; j++)
+                z += gsl_matrix_get(V, i, j) * u[j];
             z_out[(size_t)m * np + i] = z;
         }
     }

@@ -67,9 +67,9 @@ pd_status pd_critvel_find(pd_critvel_fn fn, void *ctx, double threshold, const p
     memset(res, 0, sizeof *res);
     res->x_crit = res->bracket_lo = res->bracket_hi = res->y_lo = res->y_hi = NAN;
     if (!fn || !opt || !isfinite(threshold))
-        return pd_fail(err, PD_EINVAL, "critical value: a response function, options and a finite threshold are needed");
-    if (!(opt->x_hi > opt->x_lo) || !isfinite(opt->x_lo) || !isfinite(opt->x_hi) || !(opt->step > 0) ||
-        !(opt->tol > 0))
+        return pd_fail(err, PD_EINVAL,
+                       "critical value: a response function, options and a finite threshold are needed");
+    if (!(opt->x_hi > opt->x_lo) || !isfinite(opt->x_lo) || !isfinite(opt->x_hi) || !(opt->step > 0) || !(opt->tol > 0))
         return pd_fail(err, PD_EINVAL, "critical value: need x_lo < x_hi, step > 0 and tol > 0 (got %g..%g, %g, %g)",
                        opt->x_lo, opt->x_hi, opt->step, opt->tol);
     int cap = opt->max_evals > 0 && opt->max_evals < PD_CRITVEL_MAX_EVALS ? opt->max_evals : PD_CRITVEL_MAX_EVALS;
@@ -117,9 +117,9 @@ pd_status pd_critvel_find(pd_critvel_fn fn, void *ctx, double threshold, const p
             if (s.rc || st != GSL_SUCCESS) break;
             res->x_crit = gsl_root_fsolver_root(solver);
             lowest_bracket(res, threshold, res->sample_lo, res->sample_hi, &lo, &y_lo, &hi, &y_hi);
-            if (hi - lo <= opt->tol || gsl_root_test_interval(gsl_root_fsolver_x_lower(solver),
-                                                              gsl_root_fsolver_x_upper(solver), opt->tol,
-                                                              0) == GSL_SUCCESS)
+            if (hi - lo <= opt->tol ||
+                gsl_root_test_interval(gsl_root_fsolver_x_lower(solver), gsl_root_fsolver_x_upper(solver), opt->tol,
+                                       0) == GSL_SUCCESS)
                 break;
         }
         gsl_root_fsolver_free(solver);
@@ -132,8 +132,10 @@ pd_status pd_critvel_find(pd_critvel_fn fn, void *ctx, double threshold, const p
     while (hi - lo > opt->tol) {
         double mid = 0.5 * (lo + hi), y;
         if ((rc = eval(&s, mid, &y))) return rc;
-        if (y >= threshold) hi = mid, y_hi = y;
-        else lo = mid, y_lo = y;
+        if (y >= threshold)
+            hi = mid, y_hi = y;
+        else
+            lo = mid, y_lo = y;
         if (!(y > threshold) && !(y < threshold)) res->x_crit = mid;
     }
     if (!isfinite(res->x_crit)) res->x_crit = hi;

@@ -46,9 +46,12 @@ pd_eta_verdict pd_eta_verdict_of(double lo, double hi, double threshold)
 const char *pd_eta_verdict_str(pd_eta_verdict v)
 {
     switch (v) {
-    case PD_VERDICT_DEPOSIT: return "deposit";
-    case PD_VERDICT_REBOUND: return "rebound";
-    default: return "borderline";
+    case PD_VERDICT_DEPOSIT:
+        return "deposit";
+    case PD_VERDICT_REBOUND:
+        return "rebound";
+    default:
+        return "borderline";
     }
 }
 

@@ -100,14 +100,14 @@ pd_status pd_calibrate(const pd_tnm_params *start, const pd_calib_point *pts, si
 #define PD_CALIB_ON_BOUND 1e-3
 
 typedef struct pd_calib_covar {
-    int np;                                         /* free unknowns (fitted, not on a bound) */
-    int idx[PD_CAL_N_PARAMS];                       /* the parameter of each free unknown */
-    int on_bound[PD_CAL_N_PARAMS];                  /* per parameter: 1 fitted but held on its bound */
-    double z[PD_CAL_N_PARAMS];                      /* the free unknowns at the fitted set */
-    double cov[PD_CAL_N_PARAMS][PD_CAL_N_PARAMS];   /* covariance of z (np x np) */
-    double s2;                                      /* residual variance */
-    int dof;                                        /* residuals - free unknowns */
-    double rel_sd[PD_CAL_N_PARAMS];                 /* per parameter: sd of p / p (delta method), 0 if held */
+    int np;                                       /* free unknowns (fitted, not on a bound) */
+    int idx[PD_CAL_N_PARAMS];                     /* the parameter of each free unknown */
+    int on_bound[PD_CAL_N_PARAMS];                /* per parameter: 1 fitted but held on its bound */
+    double z[PD_CAL_N_PARAMS];                    /* the free unknowns at the fitted set */
+    double cov[PD_CAL_N_PARAMS][PD_CAL_N_PARAMS]; /* covariance of z (np x np) */
+    double s2;                                    /* residual variance */
+    int dof;                                      /* residuals - free unknowns */
+    double rel_sd[PD_CAL_N_PARAMS];               /* per parameter: sd of p / p (delta method), 0 if held */
 } pd_calib_covar;
 
 /* Covariance of the fit of `opt` (same start, points and options as pd_calibrate) at `fitted`. */
@@ -116,8 +116,7 @@ pd_status pd_calib_covariance(const pd_tnm_params *start, const pd_tnm_params *f
 
 /* n_members draws z ~ N(cv->z, cv->cov) (gsl_rng mt19937 seeded with seed, so the same seed gives the same
  * members), into z_out[n_members * cv->np]. */
-pd_status pd_calib_draw_z(const pd_calib_covar *cv, int n_members, unsigned long seed, double *z_out,
-                          pd_error *err);
+pd_status pd_calib_draw_z(const pd_calib_covar *cv, int n_members, unsigned long seed, double *z_out, pd_error *err);
 
 /* The parameter sets of those draws (members[n_members]): `fitted` with each free unknown replaced,
  * through the same bounded map as the fit (so every member honours the bounds and mu_Bf <= mu_Bi,

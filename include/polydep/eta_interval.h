@@ -24,11 +24,11 @@
 
 typedef struct pd_eta_parts {
     int has_discretisation;
-    double discretisation;             /* |eta_finer - eta| >= 0 */
+    double discretisation; /* |eta_finer - eta| >= 0 */
     int has_material;
-    double material_lo, material_hi;   /* min and max eta of the members */
+    double material_lo, material_hi; /* min and max eta of the members */
     int has_interpolation;
-    double interpolation;              /* half-width >= 0 */
+    double interpolation; /* half-width >= 0 */
 } pd_eta_parts;
 
 typedef enum pd_eta_verdict { PD_VERDICT_REBOUND, PD_VERDICT_DEPOSIT, PD_VERDICT_BORDERLINE } pd_eta_verdict;

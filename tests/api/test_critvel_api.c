@@ -12,8 +12,14 @@
 #include "polydep/version.h"
 #include "svc.h"
 
-static double eta_of(double v, double d_um) { return 0.6 + 0.0015 * (v - 200) + 0.002 * (d_um - 30); }
-static double vcr_of(double d_um) { return 200 + (0.2 - 0.002 * (d_um - 30)) / 0.0015; }
+static double eta_of(double v, double d_um)
+{
+    return 0.6 + 0.0015 * (v - 200) + 0.002 * (d_um - 30);
+}
+static double vcr_of(double d_um)
+{
+    return 200 + (0.2 - 0.002 * (d_um - 30)) / 0.0015;
+}
 
 static int seed(const char *db, pd_error *err)
 {
@@ -89,8 +95,8 @@ PD_TEST(api_critvel, critical_velocity_and_window_from_the_cache)
     PD_EXPECT(st == 404 && strstr(r.body, "POST /v1/maps"), "uncached: %ld %s", st, r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
     st = svc_post(&d, "/v1/critical-velocity",
-                  "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":300}", 0,
-                  &r, &j);
+                  "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30,\"velocity_m_s\":300}",
+                  0, &r, &j);
     PD_EXPECT(st == 422 && strstr(r.body, "velocity_m_s"), "velocity given: %ld %s", st, r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
 
@@ -107,7 +113,8 @@ PD_TEST(api_critvel, critical_velocity_and_window_from_the_cache)
             PD_EXPECT_NEAR(svc_num(up, "velocity_m_s"), 375.0, 1.0, "crater as deep as the diameter at 375 m/s");
             known++;
         } else {
-            PD_EXPECT(!strcmp(svc_str(row, "outcome"), "missing"), "%g um is not cached: %s", dd, svc_str(row, "outcome"));
+            PD_EXPECT(!strcmp(svc_str(row, "outcome"), "missing"), "%g um is not cached: %s", dd,
+                      svc_str(row, "outcome"));
         }
     }
     PD_EXPECT_INT(known, 3, "three diameters cached");
@@ -121,7 +128,8 @@ PD_TEST(api_critvel, critical_velocity_and_window_from_the_cache)
     pd_http_reply_free(&r);
     st = svc_get(&d, "/v1/window/pa6?density_g_cm3=9.95&format=svg", &r, NULL);
     PD_EXPECT(st == 200 && strstr(r.content_type, "image/svg+xml") && strstr(r.body, "<svg") &&
-                  strstr(r.body, "class=\"window\"") && strstr(r.body, "30.0 um: v_cr 33") && strstr(r.body, "upper limit 375 m/s"),
+                  strstr(r.body, "class=\"window\"") && strstr(r.body, "30.0 um: v_cr 33") &&
+                  strstr(r.body, "upper limit 375 m/s"),
               "SVG: %.300s", r.body);
     pd_http_reply_free(&r);
     st = svc_get(&d, "/v1/window/pa6?material=Xx", &r, NULL);

@@ -213,7 +213,8 @@ static size_t noisy_points(const pd_tnm_params *truth, pd_calib_point *pts, doub
             pts[n++] = (pd_calib_point){.rate_per_s = rates[r], .strain_lo = strains[k], .strain_hi = strains[k]};
     double model[10];
     if (pd_calib_predict(truth, pts, n, 2e-3, model, err)) return 0;
-    for (size_t i = 0; i < n; i++) pts[i].stress_pa = model[i] * (1.0 + (i % 2 ? noise : -noise));
+    for (size_t i = 0; i < n; i++)
+        pts[i].stress_pa = model[i] * (1.0 + (i % 2 ? noise : -noise));
     return n;
 }
 
@@ -242,20 +243,24 @@ PD_TEST(calibrate, covariance_scales_as_least_squares)
     PD_EXPECT_REL(a.s2, ss / 7, 1e-6, "residual variance");
     for (int i = 0; i < 3; i++) {
         PD_EXPECT(a.cov[i][i] > 0, "variance %d positive: %g", i, a.cov[i][i]);
-        for (int j = 0; j < 3; j++) PD_EXPECT_NEAR(a.cov[i][j], a.cov[j][i], 1e-12 * fabs(a.cov[i][i]), "symmetric");
+        for (int j = 0; j < 3; j++)
+            PD_EXPECT_NEAR(a.cov[i][j], a.cov[j][i], 1e-12 * fabs(a.cov[i][i]), "symmetric");
     }
     /* all weights doubled: s^2 x 4, (J^T J)^-1 / 4, the covariance unchanged */
-    for (size_t i = 0; i < n; i++) pts[i].weight = 2;
+    for (size_t i = 0; i < n; i++)
+        pts[i].weight = 2;
     PD_EXPECT(pd_calib_covariance(&truth, &truth, pts, n, &opt, &b, &err) == PD_OK, "%s", err.msg);
     PD_EXPECT_REL(b.s2, 4 * a.s2, 1e-9, "s^2 with doubled weights");
-    for (int i = 0; i < 3; i++) PD_EXPECT_REL(b.cov[i][i], a.cov[i][i], 1e-6, "covariance independent of weights");
+    for (int i = 0; i < 3; i++)
+        PD_EXPECT_REL(b.cov[i][i], a.cov[i][i], 1e-6, "covariance independent of weights");
     /* every point twice: J^T J doubles, s^2 = 2 S / (2n - p): covariance x (n - p) / (2n - p) = 7/17 */
     for (size_t i = 0; i < n; i++) {
         pts[i].weight = 1;
         pts[n + i] = pts[i];
     }
     PD_EXPECT(pd_calib_covariance(&truth, &truth, pts, 2 * n, &opt, &d, &err) == PD_OK, "%s", err.msg);
-    for (int i = 0; i < 3; i++) PD_EXPECT_REL(d.cov[i][i], a.cov[i][i] * 7.0 / 17.0, 1e-6, "duplicated data");
+    for (int i = 0; i < 3; i++)
+        PD_EXPECT_REL(d.cov[i][i], a.cov[i][i] * 7.0 / 17.0, 1e-6, "duplicated data");
     pd_test_note(t, "relative sd: tau_hat_a %.3g, tau_hat_b %.3g, mu_c %.3g", a.rel_sd[PD_CAL_TAU_HAT_A],
                  a.rel_sd[PD_CAL_TAU_HAT_B], a.rel_sd[PD_CAL_MU_C]);
 }
@@ -271,7 +276,7 @@ PD_TEST(calibrate, covariance_holds_parameters_on_bounds)
     PD_EXPECT(n == 10, "%s", err.msg);
     pd_calib_options opt = {.max_dstrain = 2e-3};
     opt.fit[PD_CAL_MU_C] = opt.fit[PD_CAL_M_B] = 1;
-    opt.lo[PD_CAL_M_B] = truth.m_b;       /* m_b exactly on its lower bound */
+    opt.lo[PD_CAL_M_B] = truth.m_b; /* m_b exactly on its lower bound */
     opt.hi[PD_CAL_M_B] = 10 * truth.m_b;
     pd_calib_covar cv;
     PD_EXPECT(pd_calib_covariance(&truth, &truth, pts, n, &opt, &cv, &err) == PD_OK, "%s", err.msg);
@@ -292,7 +297,8 @@ PD_TEST(calibrate, ensemble_draws_the_covariance)
     pd_error err;
     PD_EXPECT(pd_calib_draw_z(&cv, N, 16, z, &err) == PD_OK, "%s", err.msg);
     double m0 = 0, m1 = 0, c00 = 0, c01 = 0, c11 = 0;
-    for (int i = 0; i < N; i++) m0 += z[2 * i] / N, m1 += z[2 * i + 1] / N;
+    for (int i = 0; i < N; i++)
+        m0 += z[2 * i] / N, m1 += z[2 * i + 1] / N;
     for (int i = 0; i < N; i++) {
         double a = z[2 * i] - m0, b = z[2 * i + 1] - m1;
         c00 += a * a / (N - 1), c01 += a * b / (N - 1), c11 += b * b / (N - 1);
@@ -320,7 +326,8 @@ PD_TEST(calibrate, ensemble_members_honour_bounds)
     memset(&cv, 0, sizeof cv);
     cv.np = 3; /* mu_bi, mu_bf, mu_c in the fit's order, very wide in z */
     cv.idx[0] = PD_CAL_MU_BI, cv.idx[1] = PD_CAL_MU_BF, cv.idx[2] = PD_CAL_MU_C;
-    for (int i = 0; i < 3; i++) cv.cov[i][i] = 25.0;
+    for (int i = 0; i < 3; i++)
+        cv.cov[i][i] = 25.0;
     pd_tnm_params m[64];
     pd_error err;
     PD_EXPECT(pd_calib_ensemble(&truth, &truth, &opt, &cv, 64, 7, m, &err) == PD_OK, "%s", err.msg);

@@ -62,7 +62,8 @@ PD_TEST(critvel, smooth_root_matches_closed_form)
     PD_EXPECT(r.sample_lo == 250 && r.sample_hi == 300, "sampling bracket %g..%g", r.sample_lo, r.sample_hi);
     /* 5 samples (100..300) and a few Brent steps; never a sample above the first crossing */
     PD_EXPECT(r.n_evals <= 14, "%d evaluations", r.n_evals);
-    for (int i = 0; i < r.n_evals; i++) PD_EXPECT(r.x[i] <= 300, "evaluated %g above the sampling bracket", r.x[i]);
+    for (int i = 0; i < r.n_evals; i++)
+        PD_EXPECT(r.x[i] <= 300, "evaluated %g above the sampling bracket", r.x[i]);
 }
 
 PD_TEST(critvel, step_is_bracketed_to_tolerance)

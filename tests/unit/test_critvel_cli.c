@@ -20,7 +20,8 @@ static cJSON *run_json(const char *args, int *status)
     if (!p) return NULL;
     size_t cap = 1 << 20, n = 0, got;
     char *buf = malloc(cap);
-    while (buf && (got = fread(buf + n, 1, cap - n - 1, p)) > 0) n += got;
+    while (buf && (got = fread(buf + n, 1, cap - n - 1, p)) > 0)
+        n += got;
     if (buf) buf[n] = 0;
     *status = pclose(p);
     cJSON *j = buf ? cJSON_Parse(buf) : NULL;
@@ -48,7 +49,8 @@ PD_TEST(critvel_cli, cu30_against_direct_impacts)
     double p_mpa = lp ? num(lp, "pressure_mpa") : NAN;
     int n_evals = cJSON_GetArraySize(cJSON_GetObjectItem(j, "evaluations"));
     cJSON_Delete(j);
-    pd_test_note(t, "Cu 30 um on PA6, coarse: v_cr %.1f m/s (bracket %.2f..%.2f, %d solves); lowest air pressure %.3f MPa",
+    pd_test_note(t,
+                 "Cu 30 um on PA6, coarse: v_cr %.1f m/s (bracket %.2f..%.2f, %d solves); lowest air pressure %.3f MPa",
                  vc, blo, bhi, n_evals, p_mpa);
     PD_EXPECT(thr == 0.8, "PA6 threshold 0.8, got %g", thr);
     PD_EXPECT(vc >= 150 && vc <= 400, "v_cr %g in the paper's bracket region", vc);
@@ -75,7 +77,8 @@ PD_TEST(critvel_cli, cu30_against_direct_impacts)
 PD_TEST(critvel_cli, interval_contains_the_finer_mesh)
 {
     int status = -1;
-    cJSON *j = run_json("eta-interval --substrate pa6 --material Cu --diameter 30 --velocity 300 --mesh coarse", &status);
+    cJSON *j =
+        run_json("eta-interval --substrate pa6 --material Cu --diameter 30 --velocity 300 --mesh coarse", &status);
     PD_EXPECT(j && status == 0, "polydep eta-interval exit status %d", status);
     const cJSON *iv = cJSON_GetObjectItem(j, "eta_interval"), *parts = cJSON_GetObjectItem(j, "interval_parts");
     const cJSON *d = parts ? cJSON_GetObjectItem(parts, "discretisation") : NULL;
@@ -94,7 +97,8 @@ PD_TEST(critvel_cli, interval_contains_the_finer_mesh)
 PD_TEST(critvel_cli, usage_errors)
 {
     char bin[4096], cmd[8192];
-    snprintf(cmd, sizeof cmd, "%s critical-velocity --density 8.96 2>/dev/null", pd_test_bin("polydep", bin, sizeof bin));
+    snprintf(cmd, sizeof cmd, "%s critical-velocity --density 8.96 2>/dev/null",
+             pd_test_bin("polydep", bin, sizeof bin));
     int st = system(cmd);
     PD_EXPECT(WIFEXITED(st) && WEXITSTATUS(st) == 2, "no diameter: usage error 2, got %d", st);
     snprintf(cmd, sizeof cmd, "%s critical-velocity --material Xx --diameter 30 2>/dev/null",

@@ -7,8 +7,13 @@
 
 PD_TEST(eta_interval, parts_add_in_quadrature)
 {
-    pd_eta_parts p = {.has_discretisation = 1, .discretisation = 0.03, .has_material = 1, .material_lo = 0.81,
-                      .material_hi = 0.89, .has_interpolation = 1, .interpolation = 0.0};
+    pd_eta_parts p = {.has_discretisation = 1,
+                      .discretisation = 0.03,
+                      .has_material = 1,
+                      .material_lo = 0.81,
+                      .material_hi = 0.89,
+                      .has_interpolation = 1,
+                      .interpolation = 0.0};
     double lo, hi;
     pd_error e;
     PD_EXPECT(pd_eta_interval(0.85, &p, &lo, &hi, &e) == PD_OK, "%s", e.msg);
@@ -29,8 +34,11 @@ PD_TEST(eta_interval, contains_the_finer_answer)
     /* the discretisation part is |eta_finer - eta|: whatever the other parts, the finer eta is inside */
     static const double eta[3] = {0.741, 0.923, 0.987}, finer[3] = {0.739, 0.896, 0.977};
     for (int i = 0; i < 3; i++) {
-        pd_eta_parts p = {.has_discretisation = 1, .discretisation = fabs(finer[i] - eta[i]), .has_material = 1,
-                          .material_lo = eta[i] - 0.01, .material_hi = eta[i] + 0.005};
+        pd_eta_parts p = {.has_discretisation = 1,
+                          .discretisation = fabs(finer[i] - eta[i]),
+                          .has_material = 1,
+                          .material_lo = eta[i] - 0.01,
+                          .material_hi = eta[i] + 0.005};
         double lo, hi;
         pd_error e;
         PD_EXPECT(pd_eta_interval(eta[i], &p, &lo, &hi, &e) == PD_OK, "%s", e.msg);
@@ -45,8 +53,13 @@ PD_TEST(eta_interval, verdicts)
     PD_EXPECT(pd_eta_verdict_of(0.78, 0.83, 0.8) == PD_VERDICT_BORDERLINE, "straddles: borderline");
     PD_EXPECT(pd_eta_verdict_of(0.8, 0.8, 0.8) == PD_VERDICT_REBOUND, "a point at the threshold: as eta > 0.8");
     /* far from the threshold with the widest parts seen (0.05 each): never borderline */
-    pd_eta_parts p = {.has_discretisation = 1, .discretisation = 0.05, .has_material = 1, .material_lo = 0.45,
-                      .material_hi = 0.55, .has_interpolation = 1, .interpolation = 0.05};
+    pd_eta_parts p = {.has_discretisation = 1,
+                      .discretisation = 0.05,
+                      .has_material = 1,
+                      .material_lo = 0.45,
+                      .material_hi = 0.55,
+                      .has_interpolation = 1,
+                      .interpolation = 0.05};
     double lo, hi;
     pd_error e;
     PD_EXPECT(pd_eta_interval(0.5, &p, &lo, &hi, &e) == PD_OK, "%s", e.msg);

@@ -92,8 +92,7 @@ typedef struct run_opts {
 
 /* One diameter: the critical velocity and what was asked about it, as a JSON object (NULL on failure,
  * message printed). */
-static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, double rho, double d_um,
-                           const run_opts *ro)
+static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, double rho, double d_um, const run_opts *ro)
 {
     pd_error err;
     double thr = mat->eta_threshold > 0 ? mat->eta_threshold : 0.8;
@@ -122,7 +121,9 @@ static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, doubl
         if (r.outcome == PD_CRITVEL_BELOW_RANGE)
             snprintf(msg, sizeof msg, "eta already reaches %g at %g m/s: the critical velocity lies below the range",
                      thr, ro->search.x_lo);
-        else snprintf(msg, sizeof msg, "eta stays below %g up to %g m/s: no crossing in the range", thr, ro->search.x_hi);
+        else
+            snprintf(msg, sizeof msg, "eta stays below %g up to %g m/s: no crossing in the range", thr,
+                     ro->search.x_hi);
         cJSON_AddItemToArray(w, cJSON_CreateString(msg));
     }
     cJSON_AddItemToObject(o, "evaluations", evals_json(&r, "eta"));
@@ -136,7 +137,8 @@ static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, doubl
         double vlo, vhi;
         if (pd_critvel_interval(&r, iv.eta - iv.lo, iv.hi - iv.eta, &vlo, &vhi, &err) == PD_OK)
             add_pair(o, "interval_m_s", vlo, vhi);
-        else cJSON_AddItemToArray(w, cJSON_CreateString(err.msg));
+        else
+            cJSON_AddItemToArray(w, cJSON_CreateString(err.msg));
         cJSON *p = cJSON_AddObjectToObject(o, "interval_parts");
         cJSON_AddNumberToObject(p, "eta_at_critical_velocity", iv.eta);
         add_pair(p, "eta_interval", iv.lo, iv.hi);
@@ -178,7 +180,8 @@ static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, doubl
         if (ur.outcome == PD_CRITVEL_FOUND) {
             cJSON_AddNumberToObject(k, "velocity_m_s", ur.x_crit);
             add_pair(k, "bracket_m_s", ur.bracket_lo, ur.bracket_hi);
-        } else cJSON_AddNullToObject(k, "velocity_m_s");
+        } else
+            cJSON_AddNullToObject(k, "velocity_m_s");
         cJSON_AddItemToObject(k, "evaluations", evals_json(&ur, "penetration_over_diameter"));
     }
     if (r.outcome == PD_CRITVEL_FOUND && ro->has_process) {
@@ -200,9 +203,12 @@ static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, doubl
         cJSON_AddNumberToObject(k, "standoff_mm", 1e3 * in.standoff_m);
         cJSON_AddStringToObject(k, "outcome", outcome_str(pr.outcome));
         add_pair(k, "searched_mpa", plo / 1e6, phi / 1e6);
-        if (pr.outcome == PD_CRITVEL_FOUND) cJSON_AddNumberToObject(k, "pressure_mpa", pr.x_crit / 1e6);
-        else if (pr.outcome == PD_CRITVEL_BELOW_RANGE) cJSON_AddNumberToObject(k, "pressure_mpa", plo / 1e6);
-        else cJSON_AddNullToObject(k, "pressure_mpa");
+        if (pr.outcome == PD_CRITVEL_FOUND)
+            cJSON_AddNumberToObject(k, "pressure_mpa", pr.x_crit / 1e6);
+        else if (pr.outcome == PD_CRITVEL_BELOW_RANGE)
+            cJSON_AddNumberToObject(k, "pressure_mpa", plo / 1e6);
+        else
+            cJSON_AddNullToObject(k, "pressure_mpa");
     }
     return o;
 }
@@ -235,10 +241,14 @@ int pd_cmd_critical_velocity(int argc, char **argv)
             return 2;
         }
         int bad = 0;
-        if (!strcmp(o, "--substrate")) substrate = v;
-        else if (!strcmp(o, "--format")) format = v;
-        else if (!strcmp(o, "--interval")) ro.interval_dir = v;
-        else if (!strcmp(o, "--density")) bad = pd_cli_number(cmd, o, v, 0.1, 30, &density);
+        if (!strcmp(o, "--substrate"))
+            substrate = v;
+        else if (!strcmp(o, "--format"))
+            format = v;
+        else if (!strcmp(o, "--interval"))
+            ro.interval_dir = v;
+        else if (!strcmp(o, "--density"))
+            bad = pd_cli_number(cmd, o, v, 0.1, 30, &density);
         else if (!strcmp(o, "--material")) {
             const pd_particle *p = pd_particle_find(v);
             if (!p) {
@@ -257,11 +267,16 @@ int pd_cmd_critical_velocity(int argc, char **argv)
                 fprintf(stderr, "polydep %s: --mesh must be coarse, standard or fine, got '%s'\n", cmd, v);
                 return 2;
             }
-        } else if (!strcmp(o, "--from")) bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.search.x_lo);
-        else if (!strcmp(o, "--to")) bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.search.x_hi);
-        else if (!strcmp(o, "--step")) bad = pd_cli_number(cmd, o, v, 1, 1000, &ro.search.step);
-        else if (!strcmp(o, "--tol")) bad = pd_cli_number(cmd, o, v, 0.01, 100, &ro.search.tol);
-        else if (!strcmp(o, "--upper-to")) bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.upper_to);
+        } else if (!strcmp(o, "--from"))
+            bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.search.x_lo);
+        else if (!strcmp(o, "--to"))
+            bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.search.x_hi);
+        else if (!strcmp(o, "--step"))
+            bad = pd_cli_number(cmd, o, v, 1, 1000, &ro.search.step);
+        else if (!strcmp(o, "--tol"))
+            bad = pd_cli_number(cmd, o, v, 0.01, 100, &ro.search.tol);
+        else if (!strcmp(o, "--upper-to"))
+            bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.upper_to);
         else {
             int p = pd_cli_process_option(cmd, o, v, &ro.process);
             if (p < 0) return 2;
@@ -310,7 +325,8 @@ int pd_cmd_critical_velocity(int argc, char **argv)
             rc = 1;
             break;
         }
-        if (rows) cJSON_AddItemToArray(rows, one);
+        if (rows)
+            cJSON_AddItemToArray(rows, one);
         else {
             /* one diameter: its fields at the top level */
             cJSON *it = one->child;
@@ -328,7 +344,8 @@ int pd_cmd_critical_velocity(int argc, char **argv)
         for (int k = 0; k < n_diam; k++) {
             cJSON *row = rows ? cJSON_GetArrayItem(rows, k) : doc;
             cJSON *b = cJSON_GetObjectItem(row, "bracket_m_s"), *iv = cJSON_GetObjectItem(row, "interval_m_s");
-            cJSON *vc = cJSON_GetObjectItem(row, "critical_velocity_m_s"), *up = cJSON_GetObjectItem(row, "upper_limit");
+            cJSON *vc = cJSON_GetObjectItem(row, "critical_velocity_m_s"),
+                  *up = cJSON_GetObjectItem(row, "upper_limit");
             cJSON *uv = up ? cJSON_GetObjectItem(up, "velocity_m_s") : NULL;
             printf("%g", diam[k]);
             const cJSON *cells[6] = {vc,
@@ -338,13 +355,17 @@ int pd_cmd_critical_velocity(int argc, char **argv)
                                      iv ? cJSON_GetArrayItem(iv, 1) : NULL,
                                      uv};
             for (int j = 0; j < 6; j++)
-                if (cells[j] && cJSON_IsNumber(cells[j])) printf(",%.1f", cells[j]->valuedouble);
-                else printf(",");
+                if (cells[j] && cJSON_IsNumber(cells[j]))
+                    printf(",%.1f", cells[j]->valuedouble);
+                else
+                    printf(",");
             printf("\n");
         }
         cJSON_Delete(doc);
-    } else if (!rc) rc = pd_cli_print_json(doc);
-    else cJSON_Delete(doc);
+    } else if (!rc)
+        rc = pd_cli_print_json(doc);
+    else
+        cJSON_Delete(doc);
     pd_material_free(&mat);
     return rc;
 }

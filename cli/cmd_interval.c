@@ -35,11 +35,16 @@ int pd_cmd_eta_interval(int argc, char **argv)
             return 2;
         }
         int bad = 0;
-        if (!strcmp(o, "--substrate")) substrate = v;
-        else if (!strcmp(o, "--ensemble")) dir = v;
-        else if (!strcmp(o, "--density")) bad = pd_cli_number(cmd, o, v, 0.1, 30, &density);
-        else if (!strcmp(o, "--diameter")) bad = pd_cli_number(cmd, o, v, 1, 200, &diameter);
-        else if (!strcmp(o, "--velocity")) bad = pd_cli_number(cmd, o, v, 10, 3000, &velocity);
+        if (!strcmp(o, "--substrate"))
+            substrate = v;
+        else if (!strcmp(o, "--ensemble"))
+            dir = v;
+        else if (!strcmp(o, "--density"))
+            bad = pd_cli_number(cmd, o, v, 0.1, 30, &density);
+        else if (!strcmp(o, "--diameter"))
+            bad = pd_cli_number(cmd, o, v, 1, 200, &diameter);
+        else if (!strcmp(o, "--velocity"))
+            bad = pd_cli_number(cmd, o, v, 10, 3000, &velocity);
         else if (!strcmp(o, "--material")) {
             const pd_particle *p = pd_particle_find(v);
             if (!p) {
@@ -113,7 +118,8 @@ int pd_cmd_eta_interval(int argc, char **argv)
         cJSON_AddNumberToObject(m, "eta_min", iv.parts.material_lo);
         cJSON_AddNumberToObject(m, "eta_max", iv.parts.material_hi);
         cJSON *e = cJSON_AddArrayToObject(m, "member_eta");
-        for (int i = 0; i < iv.n_members; i++) cJSON_AddItemToArray(e, cJSON_CreateNumber(iv.member_eta[i]));
+        for (int i = 0; i < iv.n_members; i++)
+            cJSON_AddItemToArray(e, cJSON_CreateNumber(iv.member_eta[i]));
     }
     pd_material_free(&mat);
     return pd_cli_print_json(o);
