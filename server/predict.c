@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "answer_interval.h"
 #include "polydep/coverage.h"
 #include "polydep/version.h"
 #include "answer.h"
@@ -54,6 +55,14 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     pd_coverage_model cm;
     pd_coverage_model_default(&cm);
     cm.eta_threshold = sub->eta_threshold;
+    /* the interval widens the probability's width (answer_interval.h; unchanged without a part) */
+    cJSON *ivj = cJSON_CreateObject();
+    if (!ivj || pd_answer_add_interval(ivj, eta, sub->eta_threshold, ip ? ip->error_estimate : -1.0, &cm)) {
+        cJSON_Delete(ivj);
+        cJSON_Delete(j);
+        cJSON_Delete(warnings);
+        return NULL;
+    }
     double p_dep = pd_coverage_probability(&cm, eta);
     double mass_kg_m2 = 0;
     pd_error err;
@@ -72,6 +81,11 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     cJSON_AddNumberToObject(j, "eta", eta);
     cJSON_AddStringToObject(j, "verdict", eta > sub->eta_threshold ? "deposit" : "rebound");
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
+    while (ivj->child) {
+        cJSON *it = ivj->child;
+        cJSON_AddItemToObject(j, it->string, cJSON_DetachItemViaPointer(ivj, it));
+    }
+    cJSON_Delete(ivj);
     cJSON_AddNumberToObject(j, "deposition_probability", p_dep);
     if (have_cov)
         cJSON_AddNumberToObject(j, "coverage_pct", 100 * cov.coverage);

@@ -9,6 +9,7 @@
 #include "cache.h"
 #include "harness.h"
 #include "materials.h"
+#include "polydep/coverage.h"
 #include "polydep/version.h"
 #include "svc.h"
 
@@ -138,6 +139,54 @@ PD_TEST(api_critvel, critical_velocity_and_window_from_the_cache)
     st = svc_get(&d, "/v1/window/nope?material=Cu", &r, NULL);
     PD_EXPECT_INT(st, 404, "unknown substrate");
     pd_http_reply_free(&r);
+    pd_daemon_stop(&d, 0);
+    pd_daemon_cleanup(&d);
+}
+
+/* Every prediction answer carries eta_interval and interval_verdict: a cached point has a point interval and
+ * the point verdict and probability; an interpolated one the interpolation's error estimate (half the spread
+ * of its corners), borderline when that straddles the threshold, and a probability pulled towards 0.5. */
+PD_TEST(api_critvel, prediction_interval_and_borderline)
+{
+    pd_test_daemon d;
+    memset(&d, 0, sizeof d);
+    pd_error err;
+    PD_EXPECT(pd_daemon_scratch(&d, 0) == 0, "scratch folder");
+    PD_EXPECT(seed(d.db_path, &err) == 0, "seeding the cache: %s", err.msg);
+    PD_EXPECT(svc_start(&d, 1, NULL) == 0, "daemon did not start");
+    pd_coverage_model cm;
+    pd_coverage_model_default(&cm);
+    static const struct {
+        double v, eta, lo, hi;
+        const char *verdict, *interval_verdict;
+    } cases[] = {
+        {400, 0.9, 0.9, 0.9, "deposit", "deposit"},         /* a cached point */
+        {250, 0.675, 0.6, 0.75, "rebound", "rebound"},      /* interpolated, far below */
+        {320, 0.78, 0.705, 0.855, "rebound", "borderline"}, /* interpolated, straddles 0.8 */
+    };
+    for (int i = 0; i < 3; i++) {
+        char body[256];
+        snprintf(body, sizeof body,
+                 "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":9.95},\"diameter_um\":30,"
+                 "\"velocity_m_s\":%g,\"mode\":\"cached\"}",
+                 cases[i].v);
+        pd_http_reply r;
+        cJSON *j = NULL;
+        long st = svc_post(&d, "/v1/predict", body, 0, &r, &j);
+        PD_EXPECT(st == 200 && j, "predict at %g m/s: %ld %s", cases[i].v, st, r.body);
+        PD_EXPECT_NEAR(svc_num(j, "eta"), cases[i].eta, 1e-9, "eta");
+        PD_EXPECT_NEAR(item(j, "eta_interval", 0), cases[i].lo, 1e-9, "interval low end");
+        PD_EXPECT_NEAR(item(j, "eta_interval", 1), cases[i].hi, 1e-9, "interval high end");
+        PD_EXPECT(!strcmp(svc_str(j, "verdict"), cases[i].verdict), "verdict %s", svc_str(j, "verdict"));
+        PD_EXPECT(!strcmp(svc_str(j, "interval_verdict"), cases[i].interval_verdict), "interval_verdict %s at %g m/s",
+                  svc_str(j, "interval_verdict"), cases[i].v);
+        double p = svc_num(j, "deposition_probability"), p_point = pd_coverage_probability(&cm, cases[i].eta);
+        if (i == 0)
+            PD_EXPECT_NEAR(p, p_point, 1e-12, "a point interval keeps the point probability");
+        else
+            PD_EXPECT(fabs(p - 0.5) < fabs(p_point - 0.5), "P %g nearer 0.5 than the point P %g", p, p_point);
+        cJSON_Delete(j), pd_http_reply_free(&r);
+    }
     pd_daemon_stop(&d, 0);
     pd_daemon_cleanup(&d);
 }
