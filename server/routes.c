@@ -73,6 +73,7 @@ static const pd_route routes[] = {
     {"GET", "/", pd_web_get, 0},
     {"GET", "/index.html", pd_web_get, 0},
     {"GET", "/app.js", pd_web_get, 0},
+    {"GET", "/critvel.js", pd_web_get, 0},
     {"GET", "/style.css", pd_web_get, 0},
 };
 

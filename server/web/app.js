@@ -488,6 +488,7 @@ function renderResult(r, q) {
   const rect = $('result').getBoundingClientRect();
   if (rect.top < 0 || rect.top > window.innerHeight * 0.6) $('result').scrollIntoView({ block: 'start' });
   loadMap(q, r, vin);
+  if (typeof loadCritical === 'function') loadCritical(q).catch(() => { document.body.dataset.crit = 'none'; });
 }
 function impactVelocity(r, q) {
   const v = pick(r, 'velocity_m_s', 'inputs.velocity_m_s', 'canonical.velocity_m_s', 'process.velocity_m_s',

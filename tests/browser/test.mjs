@@ -258,6 +258,64 @@ test('map: cells, the missing cell, the 0.8 contour, the query marker and hover,
   await page.close();
 });
 
+// eta rises 0.1 per 50 m/s from 0.6 at 200 m/s, so it reaches 0.8 at 300 m/s; the plot maps velocity over
+// [200, 350] onto x = 50..450 and eta over [0.4, 1.0] onto y = 220..20 (critvel.js CV_PLOT).
+function fakeCritical() {
+  return {
+    substrate: 'pa6', particle: { material: 'Cu', density_g_cm3: 8.96 }, eta_threshold: 0.8, diameter_um: 30,
+    outcome: 'found', critical_velocity_m_s: 300, bracket_m_s: [299.5, 300], interval_m_s: [295, 305], source: 'interpolated',
+    evaluations: [{ velocity_m_s: 200, eta: 0.6 }, { velocity_m_s: 250, eta: 0.7 }, { velocity_m_s: 300, eta: 0.8 },
+      { velocity_m_s: 350, eta: 0.9 }, { velocity_m_s: 320, eta: 0.84 }],
+    warnings: [],
+  };
+}
+
+test('critical velocity: eta against velocity with the threshold and v_cr marked, and the window image from the API', async () => {
+  const page = await freshPage();
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeResult(0.86)) }));
+  await page.route('**/v1/maps/**', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeMap()) }));
+  await page.route('**/v1/critical-velocity', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeCritical()) }));
+  await ready(page);
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.crit === 'drawn');
+  const g = await page.evaluate(() => {
+    const line = document.querySelector('#crit-plot .eta-line').getAttribute('points').trim().split(/\s+/).map((p) => p.split(',').map(Number));
+    const thr = document.querySelector('#crit-plot .threshold'), vcr = document.querySelector('#crit-plot .vcr');
+    return { line, thrY: +thr.getAttribute('y1'), vcrX: +vcr.getAttribute('x1'), status: document.getElementById('crit-status').textContent };
+  });
+  expect(g.line.length === 5, `polyline has ${g.line.length} points, want 5`);
+  const xs = g.line.map((p) => p[0]);
+  expect(xs.every((x, i) => i === 0 || x > xs[i - 1]), `points not in velocity order: ${xs}`);
+  near(g.line[0][0], 50, 0.01, 'x of 200 m/s');
+  near(g.line[0][1], 220 - (0.2 / 0.6) * 200, 0.01, 'y of eta 0.6');
+  near(g.thrY, 220 - (0.4 / 0.6) * 200, 0.01, 'threshold line at eta 0.8');
+  near(g.vcrX, 50 + (100 / 150) * 400, 0.01, 'v_cr line at 300 m/s');
+  expect(/Critical velocity 300 m\/s \(between 295 and 305 m\/s\)/.test(g.status), `status: ${g.status}`);
+  // The window is the daemon's own SVG (its empty cache gives missing rows, still an image).
+  await page.waitForFunction(() => { const i = document.getElementById('window-img'); return i.complete && i.naturalWidth > 0; });
+  const img = await page.evaluate(() => { const i = document.getElementById('window-img'); return { src: i.getAttribute('src'), w: i.naturalWidth, hidden: i.hidden }; });
+  expect(img.src === '/v1/window/pa6?material=Cu&format=svg' && img.w === 640 && !img.hidden, `window image: ${JSON.stringify(img)}`);
+  expect(page.problems.length === 0, page.problems.join('; '));
+  await page.close();
+});
+
+test('critical velocity (real API): on an empty cache the page says what is missing, and nothing breaks', async () => {
+  const page = await freshPage();
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeResult(0.86)) }));
+  await page.route('**/v1/maps/**', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeMap()) }));
+  await ready(page);
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.crit === 'none' || document.body.dataset.crit === 'drawn');
+  const st = await page.textContent('#crit-status');
+  const drawn = await page.evaluate(() => document.body.dataset.crit);
+  // a fresh daemon precomputes in the background: either nothing is cached around 30 um yet (404 naming POST
+  // /v1/maps), or the map has filled enough to answer
+  expect((drawn === 'none' && /No critical velocity: .*POST \/v1\/maps/.test(st)) || (drawn === 'drawn' && /m\/s/.test(st)),
+    `status: ${st} (${drawn})`);
+  expect(page.problems.length === 0, page.problems.join('; '));
+  await page.close();
+});
+
 test('job: a 202 shows progress from polling /v1/jobs/{id}, the page stays usable, then the result appears', async () => {
   const page = await freshPage();
   let polls = 0;
