@@ -174,7 +174,7 @@ static int write_ensemble(const pd_material_set *start, const pd_material_set *f
     for (int i = 0; i < n_members; i++) {
         pd_material_set mm = *fitted;
         mm.tnm = members[i];
-        snprintf(mm.version, sizeof mm.version, "%.*s+m%02d", (int)sizeof mm.version - 6, fitted->version, i + 1);
+        snprintf(mm.version, sizeof mm.version, "%.26s+m%02u", fitted->version, (unsigned)(i + 1) % 1000u);
         cJSON *prov = cJSON_CreateObject();
         cJSON_AddStringToObject(prov, "summary",
                                 "ensemble member: a parameter set drawn from the covariance of the fit "
