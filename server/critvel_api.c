@@ -16,6 +16,7 @@
 #include "maps.h"
 #include "particles.h"
 #include "polydep/critvel.h"
+#include "pool.h"
 #include "predict.h"
 #include "server.h"
 #include "validate.h"
@@ -200,9 +201,58 @@ static void model_json(cJSON *j, pd_server *srv, const pd_substrate *sub)
         cJSON_AddStringToObject(m, "solver_version", k.solver_version);
         cJSON_AddStringToObject(m, "mesh", k.mesh);
     }
-    cJSON_AddStringToObject(m, "eta_from", "cache and map interpolation (mode cached); no solve is queued");
+    cJSON_AddStringToObject(m, "eta_from", "cache and map interpolation");
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
     add_pair(j, "searched_m_s", SEARCH_LO_M_S, SEARCH_HI_M_S);
+}
+
+/* Mode auto, eta(v) not available: queue the search's samples at the query's own density and diameter
+ * (SEARCH_LO_M_S..SEARCH_HI_M_S every SEARCH_STEP_M_S) as one interactive group job, like a powder's points
+ * (pd_pool_submit_group: shared with every other query and map), and answer 202 + the job; once it is done
+ * the same POST answers from the cache (the points between the samples by interpolation along velocity). */
+static enum MHD_Result solve_samples(pd_request *req, pd_cache *c, const pd_substrate *sub, const pd_query *q)
+{
+    enum { N = 5 }; /* SEARCH_LO_M_S..SEARCH_HI_M_S every SEARCH_STEP_M_S: 200, 250, 300, 350, 400 */
+    pd_cache_key keys[N];
+    pd_error err = {{0}};
+    for (int i = 0; i < N; i++)
+        if (pd_server_key(req->srv, sub, 1e3 * q->density_g_cm3, 1e-6 * q->diameter_um,
+                          SEARCH_LO_M_S + i * SEARCH_STEP_M_S, &keys[i], &err)) {
+            pd_server_cache_return(req->srv, c);
+            return pd_http_problem(req, 422, NULL, "body", err.msg);
+        }
+    cJSON *spec = cJSON_CreateObject(), *key = cJSON_AddObjectToObject(spec, "key");
+    cJSON_AddStringToObject(spec, "kind", "critical-velocity");
+    cJSON_AddStringToObject(key, "substrate", keys[0].substrate);
+    cJSON_AddStringToObject(key, "material_version", keys[0].material_version);
+    cJSON_AddStringToObject(key, "solver_version", keys[0].solver_version);
+    cJSON_AddStringToObject(key, "mesh", keys[0].mesh);
+    cJSON *pts = cJSON_AddArrayToObject(spec, "points");
+    for (int i = 0; i < N; i++) {
+        cJSON *pt = cJSON_CreateArray();
+        cJSON_AddItemToArray(pt, cJSON_CreateNumber((double)keys[i].velocity_m_s));
+        cJSON_AddItemToArray(pt, cJSON_CreateNumber((double)keys[i].density_kg_m3));
+        cJSON_AddItemToArray(pt, cJSON_CreateNumber((double)keys[i].diameter_nm));
+        cJSON_AddItemToArray(pts, pt);
+    }
+    char *text = cJSON_PrintUnformatted(spec);
+    cJSON_Delete(spec);
+    char job_id[PD_JOB_ID_LEN + 1] = "";
+    int full = 0;
+    pd_status rc = text ? pd_pool_submit_group(req->srv->pool, c, keys, N, text, job_id, &full, &err)
+                        : pd_fail(&err, PD_ENOMEM, "out of memory");
+    cJSON_free(text);
+    pd_server_cache_return(req->srv, c);
+    req->source = "miss";
+    if (rc) {
+        if (full) return pd_predict_send_full(req);
+        if (rc == PD_ECANCELED) {
+            snprintf(req->retry_after, sizeof req->retry_after, "5");
+            return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
+        }
+        return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    }
+    return pd_predict_send_accepted(req, job_id, "queued", 0.0);
 }
 
 /* ---- POST /v1/critical-velocity ---- */
@@ -247,6 +297,7 @@ enum MHD_Result pd_critvel_post(pd_request *req)
     if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
     unsigned status = 0;
     cJSON *j = one(req->srv, c, sub, 1e3 * q.density_g_cm3, 1e-6 * q.diameter_um, 0, &status, &err);
+    if (!j && status == 404 && q.mode == PD_MODE_AUTO) return solve_samples(req, c, sub, &q);
     pd_server_cache_return(req->srv, c);
     if (!j) return pd_http_problem(req, status, NULL, status == 404 ? "diameter_um" : NULL, err.msg);
     cJSON *doc = cJSON_CreateObject();

@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "cache.h"
+#include "cli_solve.h"
 #include "harness.h"
 #include "materials.h"
 #include "polydep/coverage.h"
@@ -90,9 +91,10 @@ PD_TEST(api_critvel, critical_velocity_and_window_from_the_cache)
     PD_EXPECT_NEAR(item(j, "interval_m_s", 1), vcr_of(30), 1.0, "interval to the 30 um corner");
     cJSON_Delete(j), pd_http_reply_free(&r);
 
-    /* nothing cached around 12 um: 404 naming what to precompute; a velocity is refused */
+    /* nothing cached around 12 um: mode cached answers 404 naming what to precompute */
     st = svc_post(&d, "/v1/critical-velocity",
-                  "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":12}", 0, &r, &j);
+                  "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":12,\"mode\":\"cached\"}",
+                  0, &r, &j);
     PD_EXPECT(st == 404 && strstr(r.body, "POST /v1/maps"), "uncached: %ld %s", st, r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
     st = svc_post(&d, "/v1/critical-velocity",
@@ -187,6 +189,39 @@ PD_TEST(api_critvel, prediction_interval_and_borderline)
             PD_EXPECT(fabs(p - 0.5) < fabs(p_point - 0.5), "P %g nearer 0.5 than the point P %g", p, p_point);
         cJSON_Delete(j), pd_http_reply_free(&r);
     }
+    pd_daemon_stop(&d, 0);
+    pd_daemon_cleanup(&d);
+}
+
+/* Mode auto on an empty cache: the search's five samples (200..400 m/s at the query's own density and
+ * diameter) are queued as one job (202 + Location); once it is done the same POST answers, and direct
+ * impacts at v_cr -+ 10 m/s lie on either side of the threshold. Real solves, coarse mesh. */
+PD_TEST(api_critvel, misses_are_solved_through_a_job)
+{
+    pd_test_daemon d;
+    PD_EXPECT(svc_start(&d, 0, NULL) == 0, "daemon did not start");
+    static const char body[] = "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30}";
+    pd_http_reply r;
+    cJSON *j = NULL;
+    long st = svc_post(&d, "/v1/critical-velocity", body, 0, &r, &j);
+    char loc[256];
+    snprintf(loc, sizeof loc, "%s", r.location);
+    PD_EXPECT(st == 202 && !strncmp(loc, "/v1/jobs/", 9), "miss: %ld, Location %s, %s", st, loc, r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    cJSON *job = svc_poll_job(&d, loc, 120 * svc_slow());
+    PD_EXPECT(job && !strcmp(svc_str(job, "state"), "done"), "job state %s", job ? svc_str(job, "state") : "?");
+    cJSON_Delete(job);
+    st = svc_post(&d, "/v1/critical-velocity", body, 0, &r, &j);
+    PD_EXPECT(st == 200 && j, "after the job: %ld %s", st, r.body);
+    double vc = svc_num(j, "critical_velocity_m_s");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    pd_test_note(t, "Cu 30 um, coarse, from 5 cached samples: v_cr %.1f m/s", vc);
+    PD_EXPECT(vc > 200 && vc < 400, "v_cr %g inside the searched range", vc);
+    double e_lo, e_hi;
+    pd_error err;
+    PD_EXPECT(pd_cli_solve_eta("pa6", "coarse", 8960, 30e-6, vc - 10, &e_lo, &err) == PD_OK, "%s", err.msg);
+    PD_EXPECT(pd_cli_solve_eta("pa6", "coarse", 8960, 30e-6, vc + 10, &e_hi, &err) == PD_OK, "%s", err.msg);
+    PD_EXPECT(e_lo < 0.8 && e_hi > 0.8, "direct eta %.4f at v_cr - 10 and %.4f at v_cr + 10", e_lo, e_hi);
     pd_daemon_stop(&d, 0);
     pd_daemon_cleanup(&d);
 }
