@@ -62,9 +62,12 @@ function drawCritical(doc) {
   box.hidden = false;
 }
 
-// After a result: the critical velocity of the query's particle and its substrate's window.
-async function loadCritical(q) {
-  const status = $('crit-status'), run = state.run;
+// After a result: the critical velocity of the query's particle and its substrate's window, from the cache
+// (mode cached); when it is not cached, a button queues the five velocities it needs (mode auto, 202 + job),
+// follows the job and asks again. Nothing is solved without the click.
+async function loadCritical(q, solve = false) {
+  const status = $('crit-status'), run = state.run, btn = $('crit-solve');
+  btn.hidden = true;
   const particle = q.particle_by === 'density' ? { density_g_cm3: Number(q.density) } : { material: q.material };
   const win = $('window-img');
   if (q.size_by === 'psd') {
@@ -78,14 +81,34 @@ async function loadCritical(q) {
   win.src = `/v1/window/${encodeURIComponent(q.substrate)}?${wq}&format=svg`;
   win.hidden = false;
   status.textContent = 'Looking up the critical velocity…';
-  const { resp, body } = await fetchJson('/v1/critical-velocity', {
+  const post = (mode) => fetchJson('/v1/critical-velocity', {
     method: 'POST', headers: { 'Content-Type': 'application/json', Accept: 'application/json' },
-    body: JSON.stringify({ substrate: q.substrate, particle, diameter_um: Number(q.diameter) }),
+    body: JSON.stringify({ substrate: q.substrate, particle, diameter_um: Number(q.diameter), mode }),
   });
+  let { resp, body } = await post(solve ? 'auto' : 'cached');
   if (run !== state.run) return;
-  if (!resp.ok || !body) {
+  if (resp.status === 202 && body && body.location) {
+    document.body.dataset.crit = 'solving';
+    for (let i = 0; ; i++) {
+      status.textContent = `Solving the velocities this needs… ${Math.round(100 * (body.progress || 0))} %`;
+      await new Promise((res) => setTimeout(res, POLL_MS[Math.min(i, POLL_MS.length - 1)]));
+      if (run !== state.run) return;
+      const job = await fetchJson(body.location);
+      if (run !== state.run) return;
+      if (!job.resp.ok || !job.body) break;
+      body.progress = job.body.progress;
+      if (!['queued', 'running'].includes(job.body.state)) break;
+    }
+    ({ resp, body } = await post('cached'));
+    if (run !== state.run) return;
+  }
+  if (!resp.ok || resp.status === 202 || !body) {
     status.textContent = `No critical velocity: ${(body && (body.detail || body.title)) || `HTTP ${resp.status}`}`;
     $('crit-plot').hidden = true;
+    if (resp.status === 404 && !solve) {
+      btn.hidden = false;
+      btn.onclick = () => { loadCritical(q, true).catch(() => { document.body.dataset.crit = 'none'; }); };
+    }
     document.body.dataset.crit = 'none';
     return;
   }

@@ -299,19 +299,31 @@ test('critical velocity: eta against velocity with the threshold and v_cr marked
   await page.close();
 });
 
-test('critical velocity (real API): on an empty cache the page says what is missing, and nothing breaks', async () => {
+test('critical velocity (real API): not cached, the page offers to solve; the click follows the job, then draws', async () => {
   const page = await freshPage();
   await page.route('**/v1/predict', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeResult(0.86)) }));
   await page.route('**/v1/maps/**', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeMap()) }));
   await ready(page);
+  // Sn 25 um, so its samples do not pre-fill the point the real predict test below expects to miss (Cu 30 um)
+  await page.selectOption('#material', 'Sn');
+  await page.fill('#diameter', '25');
+  const posted = [];
+  page.on('request', (req) => { if (req.url().endsWith('/v1/critical-velocity')) posted.push(req.postData()); });
   await page.click('#submit');
-  await page.waitForFunction(() => document.body.dataset.crit === 'none' || document.body.dataset.crit === 'drawn');
+  await page.waitForFunction(() => document.body.dataset.crit === 'none');
+  const before = await page.textContent('#crit-status');
+  expect(/No critical velocity: .*POST \/v1\/maps/.test(before) && await page.isVisible('#crit-solve'), `before: ${before}`);
+  await page.click('#crit-solve');
+  await page.waitForFunction(() => document.body.dataset.crit === 'drawn', null, { timeout: SOLVE_TIMEOUT_MS });
   const st = await page.textContent('#crit-status');
   const drawn = await page.evaluate(() => document.body.dataset.crit);
-  // a fresh daemon precomputes in the background: either nothing is cached around 30 um yet (404 naming POST
-  // /v1/maps), or the map has filled enough to answer
-  expect((drawn === 'none' && /No critical velocity: .*POST \/v1\/maps/.test(st)) || (drawn === 'drawn' && /m\/s/.test(st)),
-    `status: ${st} (${drawn})`);
+  const pts = await page.$$eval('#crit-plot .eta-point', (c) => c.length);
+  // five solved samples (200..400 m/s) and the Brent points between them
+  const modes = posted.map((b) => JSON.parse(b || '{}').mode).join(',');
+  const first = JSON.parse(posted[0] || '{}');
+  expect(first.diameter_um === 25 && first.particle && first.particle.material === 'Sn', `posted ${posted[0]}`);
+  expect(modes === 'cached,auto,cached', `POST modes: ${modes} (want cached, then auto on the click, then cached)`);
+  expect(drawn === 'drawn' && /Critical velocity \d+ m\/s/.test(st) && pts >= 4, `status: ${st} (${drawn}, ${pts} points)`);
   expect(page.problems.length === 0, page.problems.join('; '));
   await page.close();
 });
