@@ -1,4 +1,4 @@
-/* test_critvel_api.c — POST /v1/critical-velocity and GET /v1/window/{substrate} against a real daemon
+/* test_critvel.c — POST /v1/critical-velocity and GET /v1/window/{substrate} against a real daemon
  * over a cache seeded with a closed-form eta(v, d) = 0.6 + 0.0015 (v - 200) + 0.002 (d_um - 30) and
  * penetration / diameter = 0.3 + 0.004 (v - 200), so the critical velocity is 200 + (0.2 - 0.002 (d - 30))
  * / 0.0015 m/s (333.3 at 30 um) and the crater passes the diameter at 375 m/s; both are linear in v, so
