@@ -1,5 +1,6 @@
 /* cli_args.c — option helpers for the polydep subcommands (cli_args.h). */
 #include "cli_args.h"
+#include "particles.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -170,4 +171,17 @@ int pd_cli_print_json(cJSON *json)
     puts(text);
     cJSON_free(text);
     return 0;
+}
+
+int pd_cli_particle_option(const char *cmd, const char *opt, const char *val, double *density_g_cm3)
+{
+    if (!strcmp(opt, "--density")) return pd_cli_number(cmd, opt, val, 0.1, 30, density_g_cm3) ? -1 : 1;
+    if (strcmp(opt, "--material")) return 0;
+    const pd_particle *p = pd_particle_find(val);
+    if (!p) {
+        fprintf(stderr, "polydep %s: unknown particle material '%s' (Cu, Sn, Al, ...; or --density)\n", cmd, val);
+        return -1;
+    }
+    *density_g_cm3 = p->density_g_cm3;
+    return 1;
 }

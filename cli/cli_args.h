@@ -16,6 +16,10 @@ int pd_cli_number_list(const char *cmd, const char *opt, const char *val, double
  * return 1; return 0 if it is not one, -1 on a bad value (message printed). */
 int pd_cli_process_option(const char *cmd, const char *opt, const char *val, pd_nozzle_input *in);
 
+/* If opt is --density G_CM3 or --material ID (a particle preset: Cu, Sn, ...), set *density_g_cm3 and return
+ * 1; 0 if it is neither; -1 on a bad value (message printed). */
+int pd_cli_particle_option(const char *cmd, const char *opt, const char *val, double *density_g_cm3);
+
 /* Usage lines for the process options. */
 extern const char pd_cli_process_usage[];
 

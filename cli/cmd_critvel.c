@@ -12,7 +12,7 @@
 #include "cli_args.h"
 #include "cli_solve.h"
 #include "commands.h"
-#include "particles.h"
+#include "jsonutil.h"
 #include "polydep/critvel.h"
 
 #define MAX_DIAMETERS 16
@@ -70,18 +70,6 @@ static cJSON *evals_json(const pd_critvel_result *r, const char *name)
     return a;
 }
 
-static void add_pair(cJSON *o, const char *name, double a, double b)
-{
-    cJSON *p = cJSON_AddArrayToObject(o, name);
-    cJSON_AddItemToArray(p, cJSON_CreateNumber(a));
-    cJSON_AddItemToArray(p, cJSON_CreateNumber(b));
-}
-
-static const char *outcome_str(pd_critvel_outcome o)
-{
-    return o == PD_CRITVEL_FOUND ? "found" : o == PD_CRITVEL_BELOW_RANGE ? "below_range" : "above_range";
-}
-
 typedef struct run_opts {
     pd_critvel_options search;
     int upper, check, has_process;
@@ -104,13 +92,13 @@ static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, doubl
     }
     cJSON *o = cJSON_CreateObject(), *w = NULL;
     cJSON_AddNumberToObject(o, "diameter_um", d_um);
-    cJSON_AddStringToObject(o, "outcome", outcome_str(r.outcome));
+    cJSON_AddStringToObject(o, "outcome", pd_critvel_outcome_str(r.outcome));
     w = cJSON_AddArrayToObject(o, "warnings");
     char msg[256];
     if (r.outcome == PD_CRITVEL_FOUND) {
         cJSON_AddNumberToObject(o, "critical_velocity_m_s", r.x_crit);
-        add_pair(o, "bracket_m_s", r.bracket_lo, r.bracket_hi);
-        add_pair(o, "bracket_eta", r.y_lo, r.y_hi);
+        pd_json_add_pair(o, "bracket_m_s", r.bracket_lo, r.bracket_hi);
+        pd_json_add_pair(o, "bracket_eta", r.y_lo, r.y_hi);
         if (r.x_crit < VALIDATED_LO_M_S || r.x_crit > VALIDATED_HI_M_S) {
             snprintf(msg, sizeof msg, "the critical velocity %.0f m/s lies outside the 200-400 m/s the paper measured",
                      r.x_crit);
@@ -136,15 +124,15 @@ static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, doubl
         }
         double vlo, vhi;
         if (pd_critvel_interval(&r, iv.eta - iv.lo, iv.hi - iv.eta, &vlo, &vhi, &err) == PD_OK)
-            add_pair(o, "interval_m_s", vlo, vhi);
+            pd_json_add_pair(o, "interval_m_s", vlo, vhi);
         else
             cJSON_AddItemToArray(w, cJSON_CreateString(err.msg));
         cJSON *p = cJSON_AddObjectToObject(o, "interval_parts");
         cJSON_AddNumberToObject(p, "eta_at_critical_velocity", iv.eta);
-        add_pair(p, "eta_interval", iv.lo, iv.hi);
+        pd_json_add_pair(p, "eta_interval", iv.lo, iv.hi);
         if (iv.has_finer) cJSON_AddNumberToObject(p, "eta_finer_mesh", iv.eta_finer);
         cJSON_AddNumberToObject(p, "members", iv.n_members);
-        if (iv.n_members) add_pair(p, "member_eta_range", iv.parts.material_lo, iv.parts.material_hi);
+        if (iv.n_members) pd_json_add_pair(p, "member_eta_range", iv.parts.material_lo, iv.parts.material_hi);
         cJSON_AddNumberToObject(p, "slope_per_m_s", (r.sample_y_hi - r.sample_y_lo) / (r.sample_hi - r.sample_lo));
     }
     if (r.outcome == PD_CRITVEL_FOUND && ro->check) {
@@ -176,10 +164,10 @@ static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, doubl
         }
         cJSON *k = cJSON_AddObjectToObject(o, "upper_limit");
         cJSON_AddStringToObject(k, "criterion", "crater deeper than the particle diameter");
-        cJSON_AddStringToObject(k, "outcome", outcome_str(ur.outcome));
+        cJSON_AddStringToObject(k, "outcome", pd_critvel_outcome_str(ur.outcome));
         if (ur.outcome == PD_CRITVEL_FOUND) {
             cJSON_AddNumberToObject(k, "velocity_m_s", ur.x_crit);
-            add_pair(k, "bracket_m_s", ur.bracket_lo, ur.bracket_hi);
+            pd_json_add_pair(k, "bracket_m_s", ur.bracket_lo, ur.bracket_hi);
         } else
             cJSON_AddNullToObject(k, "velocity_m_s");
         cJSON_AddItemToObject(k, "evaluations", evals_json(&ur, "penetration_over_diameter"));
@@ -201,8 +189,8 @@ static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, doubl
         cJSON_AddStringToObject(k, "nozzle", in.geometry.name);
         cJSON_AddNumberToObject(k, "temperature_c", in.t0_k - 273.15);
         cJSON_AddNumberToObject(k, "standoff_mm", 1e3 * in.standoff_m);
-        cJSON_AddStringToObject(k, "outcome", outcome_str(pr.outcome));
-        add_pair(k, "searched_mpa", plo / 1e6, phi / 1e6);
+        cJSON_AddStringToObject(k, "outcome", pd_critvel_outcome_str(pr.outcome));
+        pd_json_add_pair(k, "searched_mpa", plo / 1e6, phi / 1e6);
         if (pr.outcome == PD_CRITVEL_FOUND)
             cJSON_AddNumberToObject(k, "pressure_mpa", pr.x_crit / 1e6);
         else if (pr.outcome == PD_CRITVEL_BELOW_RANGE)
@@ -247,16 +235,9 @@ int pd_cmd_critical_velocity(int argc, char **argv)
             format = v;
         else if (!strcmp(o, "--interval"))
             ro.interval_dir = v;
-        else if (!strcmp(o, "--density"))
-            bad = pd_cli_number(cmd, o, v, 0.1, 30, &density);
-        else if (!strcmp(o, "--material")) {
-            const pd_particle *p = pd_particle_find(v);
-            if (!p) {
-                fprintf(stderr, "polydep %s: unknown particle material '%s' (Cu, Sn, Al, ...; or --density)\n", cmd, v);
-                return 2;
-            }
-            density = p->density_g_cm3;
-        } else if (!strcmp(o, "--diameter")) {
+        else if ((bad = pd_cli_particle_option(cmd, o, v, &density)) != 0)
+            bad = bad < 0;
+        else if (!strcmp(o, "--diameter")) {
             bad = pd_cli_number(cmd, o, v, 1, 200, &diam[0]);
             n_diam = 1;
         } else if (!strcmp(o, "--diameters")) {
@@ -316,7 +297,7 @@ int pd_cmd_critical_velocity(int argc, char **argv)
     cJSON_AddNumberToObject(doc, "density_g_cm3", density);
     cJSON_AddStringToObject(doc, "mesh", pd_mesh_level_str(mesh));
     cJSON_AddNumberToObject(doc, "eta_threshold", mat.eta_threshold > 0 ? mat.eta_threshold : 0.8);
-    add_pair(doc, "searched_m_s", ro.search.x_lo, ro.search.x_hi);
+    pd_json_add_pair(doc, "searched_m_s", ro.search.x_lo, ro.search.x_hi);
     if (n_diam > 1) rows = cJSON_AddArrayToObject(doc, "window");
     int rc = 0;
     for (int k = 0; k < n_diam && !rc; k++) {

@@ -8,7 +8,6 @@
 #include "cli_args.h"
 #include "cli_solve.h"
 #include "commands.h"
-#include "particles.h"
 #include "polydep/coverage.h"
 
 static void usage(FILE *o)
@@ -39,20 +38,13 @@ int pd_cmd_eta_interval(int argc, char **argv)
             substrate = v;
         else if (!strcmp(o, "--ensemble"))
             dir = v;
-        else if (!strcmp(o, "--density"))
-            bad = pd_cli_number(cmd, o, v, 0.1, 30, &density);
+        else if ((bad = pd_cli_particle_option(cmd, o, v, &density)) != 0)
+            bad = bad < 0;
         else if (!strcmp(o, "--diameter"))
             bad = pd_cli_number(cmd, o, v, 1, 200, &diameter);
         else if (!strcmp(o, "--velocity"))
             bad = pd_cli_number(cmd, o, v, 10, 3000, &velocity);
-        else if (!strcmp(o, "--material")) {
-            const pd_particle *p = pd_particle_find(v);
-            if (!p) {
-                fprintf(stderr, "polydep %s: unknown particle material '%s' (Cu, Sn, Al, ...; or --density)\n", cmd, v);
-                return 2;
-            }
-            density = p->density_g_cm3;
-        } else if (!strcmp(o, "--mesh")) {
+        else if (!strcmp(o, "--mesh")) {
             if (pd_mesh_level_parse(v, &mesh)) {
                 fprintf(stderr, "polydep %s: --mesh must be coarse, standard or fine, got '%s'\n", cmd, v);
                 return 2;

@@ -26,3 +26,13 @@ cJSON *pd_json_impact_energy(const pd_impact_energy *e)
     cJSON_AddNumberToObject(o, "total_j", e->total_j);
     return o;
 }
+
+int pd_json_add_pair(cJSON *obj, const char *name, double a, double b)
+{
+    cJSON *p = cJSON_CreateArray();
+    if (!p || pd_json_add(p, NULL, cJSON_CreateNumber(a)) || pd_json_add(p, NULL, cJSON_CreateNumber(b))) {
+        cJSON_Delete(p);
+        return -1;
+    }
+    return pd_json_add(obj, name, p);
+}

@@ -11,6 +11,9 @@
  * 0 when added, -1 when not (item is gone either way). */
 int pd_json_add(cJSON *container, const char *name, cJSON *item);
 
+/* Add name: [a, b] to obj (an interval, a bracket). 0, or -1 when out of memory. */
+int pd_json_add_pair(cJSON *obj, const char *name, double a, double b);
+
 /* The energies of an impact (J, whole 360 degree model) as one object, the same field names everywhere:
  * the CLI summary, the cache's energy_json column and the API's details. NULL when out of memory. */
 cJSON *pd_json_impact_energy(const pd_impact_energy *e);

@@ -66,18 +66,6 @@ static pd_status cached_response(void *ctx, double v, double *y, pd_error *err)
     return PD_OK;
 }
 
-static void add_pair(cJSON *o, const char *name, double a, double b)
-{
-    cJSON *p = cJSON_AddArrayToObject(o, name);
-    cJSON_AddItemToArray(p, cJSON_CreateNumber(a));
-    cJSON_AddItemToArray(p, cJSON_CreateNumber(b));
-}
-
-static const char *outcome_str(pd_critvel_outcome o)
-{
-    return o == PD_CRITVEL_FOUND ? "found" : o == PD_CRITVEL_BELOW_RANGE ? "below_range" : "above_range";
-}
-
 /* The interpolation part of the critical velocity's interval: the critical velocities at the cached
  * (density, diameter) corners of the cell around the query (each searched along velocity alone), with
  * the query's own bracket. On a grid point the corners are the point and the interval is the bracket. */
@@ -126,15 +114,15 @@ static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, double r
     }
     cJSON *j = cJSON_CreateObject(), *w = cJSON_CreateArray();
     cJSON_AddNumberToObject(j, "diameter_um", 1e6 * d_m);
-    cJSON_AddStringToObject(j, "outcome", outcome_str(r.outcome));
+    cJSON_AddStringToObject(j, "outcome", pd_critvel_outcome_str(r.outcome));
     char msg[200];
     if (r.outcome == PD_CRITVEL_FOUND) {
         cJSON_AddNumberToObject(j, "critical_velocity_m_s", r.x_crit);
-        add_pair(j, "bracket_m_s", r.bracket_lo, r.bracket_hi);
+        pd_json_add_pair(j, "bracket_m_s", r.bracket_lo, r.bracket_hi);
         double lo, hi;
         int corners;
         corner_interval(&l, &o, &r, &lo, &hi, &corners);
-        add_pair(j, "interval_m_s", lo, hi);
+        pd_json_add_pair(j, "interval_m_s", lo, hi);
         cJSON *ip = cJSON_AddObjectToObject(j, "interval_parts");
         cJSON_AddStringToObject(ip, "interpolation",
                                 "critical velocities at the cached density x diameter corners around the query");
@@ -177,7 +165,7 @@ static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, double r
             *status = u.db_failed ? 500 : rc == PD_ENOTFOUND ? 404 : 422;
             return NULL;
         } else {
-            cJSON_AddStringToObject(k, "outcome", outcome_str(ur.outcome));
+            cJSON_AddStringToObject(k, "outcome", pd_critvel_outcome_str(ur.outcome));
             if (ur.outcome == PD_CRITVEL_FOUND)
                 cJSON_AddNumberToObject(k, "velocity_m_s", ur.x_crit);
             else if (ur.outcome == PD_CRITVEL_BELOW_RANGE)
@@ -203,7 +191,7 @@ static void model_json(cJSON *j, pd_server *srv, const pd_substrate *sub)
     }
     cJSON_AddStringToObject(m, "eta_from", "cache and map interpolation");
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
-    add_pair(j, "searched_m_s", SEARCH_LO_M_S, SEARCH_HI_M_S);
+    pd_json_add_pair(j, "searched_m_s", SEARCH_LO_M_S, SEARCH_HI_M_S);
 }
 
 /* Mode auto, eta(v) not available: queue the search's samples at the query's own density and diameter

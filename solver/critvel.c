@@ -148,6 +148,11 @@ pd_status pd_critvel_find(pd_critvel_fn fn, void *ctx, double threshold, const p
     return PD_OK;
 }
 
+const char *pd_critvel_outcome_str(pd_critvel_outcome o)
+{
+    return o == PD_CRITVEL_FOUND ? "found" : o == PD_CRITVEL_BELOW_RANGE ? "below_range" : "above_range";
+}
+
 pd_status pd_critvel_interval(const pd_critvel_result *res, double y_half_lo, double y_half_hi, double *x_lo_out,
                               double *x_hi_out, pd_error *err)
 {

@@ -51,6 +51,9 @@ typedef struct pd_critvel_result {
     double x[PD_CRITVEL_MAX_EVALS], y[PD_CRITVEL_MAX_EVALS]; /* every evaluation in call order */
 } pd_critvel_result;
 
+/* "found", "below_range", "above_range". */
+const char *pd_critvel_outcome_str(pd_critvel_outcome o);
+
 /* Lowest x in [x_lo, x_hi] at which fn(x) >= threshold. PD_EINVAL for a bad range, step or tol;
  * the callback's status when it fails. */
 pd_status pd_critvel_find(pd_critvel_fn fn, void *ctx, double threshold, const pd_critvel_options *opt,
