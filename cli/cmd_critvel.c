@@ -53,7 +53,13 @@ static pd_status response(void *ctx, double v, double *y, pd_error *err)
     point_ctx *c = ctx;
     pd_impact_result r;
     pd_status rc = pd_cli_solve_impact(c->mat, c->mesh, c->density_kg_m3, c->diameter_m, v, &r, err);
-    if (rc == PD_OK) *y = c->depth ? r.max_penetration_m / c->diameter_m : r.eta;
+    if (rc == PD_OK && c->depth) /* a perforated block counts as past the upper limit */
+        *y = r.end == PD_END_PERFORATED ? fmax(1.0, r.max_penetration_m / c->diameter_m)
+                                        : r.max_penetration_m / c->diameter_m;
+    else if (rc == PD_OK && !isfinite(r.eta))
+        rc = pd_fail(err, PD_ENUMERIC, "no eta at %.1f m/s: the impact ended %s", v, pd_impact_end_str(r.end));
+    else if (rc == PD_OK)
+        *y = r.eta;
     pd_impact_result_free(&r);
     return rc;
 }
@@ -163,7 +169,7 @@ static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, doubl
             return NULL;
         }
         cJSON *k = cJSON_AddObjectToObject(o, "upper_limit");
-        cJSON_AddStringToObject(k, "criterion", "crater deeper than the particle diameter");
+        cJSON_AddStringToObject(k, "criterion", "crater deeper than the particle diameter, or the block perforated");
         cJSON_AddStringToObject(k, "outcome", pd_critvel_outcome_str(ur.outcome));
         if (ur.outcome == PD_CRITVEL_FOUND) {
             cJSON_AddNumberToObject(k, "velocity_m_s", ur.x_crit);
@@ -308,16 +314,8 @@ int pd_cmd_critical_velocity(int argc, char **argv)
         }
         if (rows)
             cJSON_AddItemToArray(rows, one);
-        else {
-            /* one diameter: its fields at the top level */
-            cJSON *it = one->child;
-            while (it) {
-                cJSON *next = it->next;
-                cJSON_AddItemToObject(doc, it->string, cJSON_DetachItemViaPointer(one, it));
-                it = next;
-            }
-            cJSON_Delete(one);
-        }
+        else /* one diameter: its fields at the top level */
+            pd_json_move_members(doc, one);
     }
     if (!rc && !strcmp(format, "csv")) {
         printf("diameter_um,critical_velocity_m_s,bracket_lo_m_s,bracket_hi_m_s,interval_lo_m_s,interval_hi_m_s,"

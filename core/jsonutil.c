@@ -36,3 +36,17 @@ int pd_json_add_pair(cJSON *obj, const char *name, double a, double b)
     }
     return pd_json_add(obj, name, p);
 }
+
+int pd_json_move_members(cJSON *dst, cJSON *src)
+{
+    int lost = 0;
+    while (src && src->child) {
+        cJSON *it = cJSON_DetachItemViaPointer(src, src->child);
+        if (!dst || !cJSON_AddItemToObject(dst, it->string, it)) {
+            cJSON_Delete(it);
+            lost = 1;
+        }
+    }
+    cJSON_Delete(src);
+    return lost ? -1 : 0;
+}

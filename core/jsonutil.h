@@ -11,6 +11,10 @@
  * 0 when added, -1 when not (item is gone either way). */
 int pd_json_add(cJSON *container, const char *name, cJSON *item);
 
+/* Move every member of the object src into dst (in order) and delete src. A member that cannot be added
+ * (out of memory) is deleted. 0, or -1 when one was lost. */
+int pd_json_move_members(cJSON *dst, cJSON *src);
+
 /* Add name: [a, b] to obj (an interval, a bracket). 0, or -1 when out of memory. */
 int pd_json_add_pair(cJSON *obj, const char *name, double a, double b);
 

@@ -294,12 +294,7 @@ enum MHD_Result pd_critvel_post(pd_request *req)
     if (q.particle[0]) cJSON_AddStringToObject(part, "material", q.particle);
     cJSON_AddNumberToObject(part, "density_g_cm3", q.density_g_cm3);
     model_json(doc, req->srv, sub);
-    for (cJSON *it = j->child; it;) {
-        cJSON *next = it->next;
-        cJSON_AddItemToObject(doc, it->string, cJSON_DetachItemViaPointer(j, it));
-        it = next;
-    }
-    cJSON_Delete(j);
+    pd_json_move_members(doc, j);
     req->source = "cache";
     return pd_http_send_json(req, 200, doc);
 }

@@ -81,11 +81,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     cJSON_AddNumberToObject(j, "eta", eta);
     cJSON_AddStringToObject(j, "verdict", eta > sub->eta_threshold ? "deposit" : "rebound");
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
-    while (ivj->child) {
-        cJSON *it = ivj->child;
-        cJSON_AddItemToObject(j, it->string, cJSON_DetachItemViaPointer(ivj, it));
-    }
-    cJSON_Delete(ivj);
+    pd_json_move_members(j, ivj);
     cJSON_AddNumberToObject(j, "deposition_probability", p_dep);
     if (have_cov)
         cJSON_AddNumberToObject(j, "coverage_pct", 100 * cov.coverage);
