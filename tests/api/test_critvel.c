@@ -53,6 +53,16 @@ static int seed(const char *db, pd_error *err)
     return rc;
 }
 
+/* A daemon over a fresh database seeded by seed(); NULL, or what failed. */
+static const char *start_seeded(pd_test_daemon *d, pd_error *err)
+{
+    memset(d, 0, sizeof *d);
+    err->msg[0] = '\0';
+    if (pd_daemon_scratch(d, 0)) return "scratch folder";
+    if (seed(d->db_path, err)) return "seeding the cache";
+    return svc_start(d, 1, NULL) ? "daemon did not start" : NULL;
+}
+
 static double item(const cJSON *o, const char *name, int i)
 {
     const cJSON *a = cJSON_GetObjectItemCaseSensitive(o, name), *x = a ? cJSON_GetArrayItem(a, i) : NULL;
@@ -62,11 +72,9 @@ static double item(const cJSON *o, const char *name, int i)
 PD_TEST(api_critvel, critical_velocity_and_window_from_the_cache)
 {
     pd_test_daemon d;
-    memset(&d, 0, sizeof d);
     pd_error err;
-    PD_EXPECT(pd_daemon_scratch(&d, 0) == 0, "scratch folder");
-    PD_EXPECT(seed(d.db_path, &err) == 0, "seeding the cache: %s", err.msg);
-    PD_EXPECT(svc_start(&d, 1, NULL) == 0, "daemon did not start");
+    const char *why = start_seeded(&d, &err);
+    PD_EXPECT(!why, "%s: %s", why, err.msg);
     pd_http_reply r;
     cJSON *j = NULL;
 
@@ -151,11 +159,9 @@ PD_TEST(api_critvel, critical_velocity_and_window_from_the_cache)
 PD_TEST(api_critvel, prediction_interval_and_borderline)
 {
     pd_test_daemon d;
-    memset(&d, 0, sizeof d);
     pd_error err;
-    PD_EXPECT(pd_daemon_scratch(&d, 0) == 0, "scratch folder");
-    PD_EXPECT(seed(d.db_path, &err) == 0, "seeding the cache: %s", err.msg);
-    PD_EXPECT(svc_start(&d, 1, NULL) == 0, "daemon did not start");
+    const char *why = start_seeded(&d, &err);
+    PD_EXPECT(!why, "%s: %s", why, err.msg);
     pd_coverage_model cm;
     pd_coverage_model_default(&cm);
     static const struct {
