@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "answer.h"
 #include "critvel_api.h"
 #include "jsonutil.h"
 #include "maps.h"
@@ -42,23 +43,19 @@ static pd_status cached_response(void *ctx, double v, double *y, pd_error *err)
     pd_cache_key k;
     pd_status rc = pd_server_key(l->srv, l->sub, l->density_kg_m3, l->diameter_m, v, &k, err);
     if (rc) return rc;
-    pd_query q;
-    memset(&q, 0, sizeof q);
-    q.mode = PD_MODE_CACHED;
     pd_cache_result r;
     pd_interp ip;
-    const char *source = NULL;
-    int hit = pd_predict_lookup(l->srv, l->c, &q, &k, &r, &source, &ip, err);
-    if (hit < 0) {
+    pd_source source = PD_SOURCE_NONE;
+    if (pd_server_lookup(l->srv, l->c, &k, 1, &r, &source, &ip, err)) {
         l->db_failed = 1;
         return PD_EIO;
     }
-    if (!hit)
+    if (source == PD_SOURCE_NONE)
         return pd_fail(err, PD_ENOTFOUND,
                        "eta at %ld m/s, %.2f g/cm3, %.1f um is neither cached nor interpolable on the %s mesh; "
                        "precompute the map (POST /v1/maps, velocities 200, 300, 400) or use polydep critical-velocity",
                        k.velocity_m_s, 1e-3 * l->density_kg_m3, 1e6 * l->diameter_m, k.mesh);
-    int interp = strcmp(source, "interpolated") == 0;
+    int interp = source == PD_SOURCE_INTERPOLATED;
     *y = l->depth ? r.max_penetration_m / l->diameter_m : r.eta;
     l->n++;
     l->interpolated += interp;
@@ -230,17 +227,19 @@ static enum MHD_Result solve_samples(pd_request *req, pd_cache *c, const pd_subs
     pd_status rc = text ? pd_pool_submit_group(req->srv->pool, c, keys, N, text, job_id, &full, &err)
                         : pd_fail(&err, PD_ENOMEM, "out of memory");
     cJSON_free(text);
+    int disk_full = rc ? pd_cache_disk_full(c) : 0;
     pd_server_cache_return(req->srv, c);
     req->source = "miss";
     if (rc) {
-        if (full) return pd_predict_send_full(req);
+        if (full) return pd_answer_full(req);
         if (rc == PD_ECANCELED) {
             snprintf(req->retry_after, sizeof req->retry_after, "5");
             return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
         }
+        if (rc == PD_EIO) return pd_answer_unstored(req, disk_full, err.msg);
         return pd_http_problem(req, 500, NULL, NULL, err.msg);
     }
-    return pd_predict_send_accepted(req, job_id, "queued", 0.0);
+    return pd_answer_accepted(req, job_id, "queued", 0.0);
 }
 
 /* ---- POST /v1/critical-velocity ---- */
