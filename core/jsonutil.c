@@ -26,3 +26,27 @@ cJSON *pd_json_impact_energy(const pd_impact_energy *e)
     cJSON_AddNumberToObject(o, "total_j", e->total_j);
     return o;
 }
+
+int pd_json_add_pair(cJSON *obj, const char *name, double a, double b)
+{
+    cJSON *p = cJSON_CreateArray();
+    if (!p || pd_json_add(p, NULL, cJSON_CreateNumber(a)) || pd_json_add(p, NULL, cJSON_CreateNumber(b))) {
+        cJSON_Delete(p);
+        return -1;
+    }
+    return pd_json_add(obj, name, p);
+}
+
+int pd_json_move_members(cJSON *dst, cJSON *src)
+{
+    int lost = 0;
+    while (src && src->child) {
+        cJSON *it = cJSON_DetachItemViaPointer(src, src->child);
+        if (!dst || !cJSON_AddItemToObject(dst, it->string, it)) {
+            cJSON_Delete(it);
+            lost = 1;
+        }
+    }
+    cJSON_Delete(src);
+    return lost ? -1 : 0;
+}
