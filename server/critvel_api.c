@@ -73,10 +73,17 @@ static void corner_interval(const lookup *l, const pd_critvel_options *o, const 
     *hi = r->bracket_hi;
     *corners = 0;
     pd_cache_key k;
-    pd_cache_bracket b;
+    pd_cache_result at;
+    pd_source source = PD_SOURCE_NONE;
+    pd_interp ip;
     pd_error err;
+    /* the cell comes from the precomputed grid around the crossing (pd_lookup_point's box), as for a query */
     if (pd_server_key(l->srv, l->sub, l->density_kg_m3, l->diameter_m, r->x_crit, &k, &err) ||
-        pd_cache_bracket_find(l->c, &k, &b, &err) || b.density_lo < 0 || b.density_hi < 0 || b.diameter_lo < 0 ||
+        pd_lookup_point(l->c, &k, 1, &at, &source, &ip, &err))
+        return;
+    if (source != PD_SOURCE_NONE) pd_cache_result_free(&at);
+    pd_cache_bracket b = ip.box;
+    if (source != PD_SOURCE_INTERPOLATED || b.density_lo < 0 || b.density_hi < 0 || b.diameter_lo < 0 ||
         b.diameter_hi < 0)
         return;
     for (int ir = 0; ir < 2; ir++)
