@@ -1,7 +1,8 @@
 /* critvel_api.c — critical velocity and window of deposition from the cache (critvel_api.h).
  *
  * eta(v) at a velocity is what a point query in mode "cached" answers: an exact hit or the trilinear
- * interpolation of predict.c. The search (critvel.h) samples the velocities the paper measured, 200 to
+ * interpolation of predict.c, or off every precomputed grid the linear interpolant along velocity between
+ * the search's own cached samples (between_samples). The search (critvel.h) samples the velocities the paper measured, 200 to
  * 400 m/s, every 50 m/s, then narrows the bracket with Brent's method to the cache's 1 m/s resolution.
  * The interval of the critical velocity spans the critical velocities at the cached density x diameter
  * corners around the query (corner_interval), so it holds what any of its neighbours would give. The window's upper
@@ -37,6 +38,38 @@ typedef struct lookup {
     int db_failed;
 } lookup;
 
+/* The response at v from the exact cache entry only: 1 and *y, 0 on a miss, -1 on a database failure. */
+static int exact_response(lookup *l, double v, double *y, pd_error *err)
+{
+    pd_cache_key k;
+    pd_cache_result r;
+    pd_interp ip;
+    pd_source source = PD_SOURCE_NONE;
+    if (pd_server_key(l->srv, l->sub, l->density_kg_m3, l->diameter_m, v, &k, err)) return 0;
+    if (pd_server_lookup(l->srv, l->c, &k, 0, &r, &source, &ip, err)) return -1;
+    if (source == PD_SOURCE_NONE) return 0;
+    *y = l->depth ? r.max_penetration_m / l->diameter_m : r.eta;
+    pd_cache_result_free(&r);
+    return 1;
+}
+
+/* Off every precomputed grid: the linear interpolant along velocity between the search's own samples
+ * (SEARCH_LO_M_S..SEARCH_HI_M_S every SEARCH_STEP_M_S, what solve_samples queues), when both are cached
+ * exactly at the query's density and diameter. 1 and *y, 0 when not both are there, -1 on a database failure. */
+static int between_samples(lookup *l, double v, double *y, pd_error *err)
+{
+    if (v < SEARCH_LO_M_S || v > SEARCH_HI_M_S) return 0;
+    double v0 = SEARCH_LO_M_S + SEARCH_STEP_M_S * floor((v - SEARCH_LO_M_S) / SEARCH_STEP_M_S);
+    if (v0 >= SEARCH_HI_M_S) v0 = SEARCH_HI_M_S - SEARCH_STEP_M_S;
+    double v1 = v0 + SEARCH_STEP_M_S, y0, y1;
+    int a = exact_response(l, v0, &y0, err);
+    if (a <= 0) return a;
+    int b = exact_response(l, v1, &y1, err);
+    if (b <= 0) return b;
+    *y = y0 + (y1 - y0) * (v - v0) / (v1 - v0);
+    return 1;
+}
+
 static pd_status cached_response(void *ctx, double v, double *y, pd_error *err)
 {
     lookup *l = ctx;
@@ -49,6 +82,18 @@ static pd_status cached_response(void *ctx, double v, double *y, pd_error *err)
     if (pd_server_lookup(l->srv, l->c, &k, 1, &r, &source, &ip, err)) {
         l->db_failed = 1;
         return PD_EIO;
+    }
+    if (source == PD_SOURCE_NONE) {
+        int got = between_samples(l, v, y, err);
+        if (got < 0) {
+            l->db_failed = 1;
+            return PD_EIO;
+        }
+        if (got) {
+            l->n++;
+            l->interpolated++;
+            return PD_OK;
+        }
     }
     if (source == PD_SOURCE_NONE)
         return pd_fail(err, PD_ENOTFOUND,
