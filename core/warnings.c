@@ -1,6 +1,7 @@
 /* warnings.c — the warnings table (warnings.h). */
 #include <stdio.h>
 #include <string.h>
+#include "jsonutil.h"
 #include "warnings.h"
 
 static const char *const texts[PD_WARN_COUNT] = {
@@ -31,7 +32,7 @@ void pd_warnings_add_text(cJSON *warnings, const char *text)
 {
     cJSON *it;
     cJSON_ArrayForEach(it, warnings) if (cJSON_IsString(it) && strcmp(it->valuestring, text) == 0) return;
-    cJSON_AddItemToArray(warnings, cJSON_CreateString(text));
+    pd_json_add(warnings, NULL, cJSON_CreateString(text)); /* freed when warnings is NULL (out of memory) */
 }
 
 void pd_warnings_add(cJSON *warnings, pd_warning w)

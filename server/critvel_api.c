@@ -2,12 +2,12 @@
  *
  * eta(v) at a velocity is what a point query in mode "cached" answers: an exact hit or the trilinear
  * interpolation of predict.c, or off every precomputed grid the linear interpolant along velocity between
- * the search's own cached samples (between_samples). The search (critvel.h) samples the velocities the paper measured, 200 to
- * 400 m/s, every 50 m/s, then narrows the bracket with Brent's method to the cache's 1 m/s resolution.
- * The interval of the critical velocity spans the critical velocities at the cached density x diameter
- * corners around the query (corner_interval), so it holds what any of its neighbours would give. The window's upper
- * limit is the lowest velocity at which the crater gets deeper than the particle diameter (the particle sinks below the
- * original surface), searched the same way over the cached penetrations. */
+ * the search's own cached samples (between_samples). The search (critvel.h) samples the velocities the paper measured,
+ * 200 to 400 m/s, every 50 m/s, then narrows the bracket with Brent's method to the cache's 1 m/s resolution. The
+ * interval of the critical velocity spans the critical velocities at the cached density x diameter corners around the
+ * query (corner_interval), so it holds what any of its neighbours would give. The window's upper limit is the lowest
+ * velocity at which the crater gets deeper than the particle diameter (the particle sinks below the original surface),
+ * searched the same way over the cached penetrations. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -193,7 +193,7 @@ static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, double r
         cJSON *e = cJSON_CreateObject();
         cJSON_AddNumberToObject(e, "velocity_m_s", r.x[i]);
         cJSON_AddNumberToObject(e, "eta", r.y[i]);
-        cJSON_AddItemToArray(ev, e);
+        pd_json_add(ev, NULL, e);
     }
     if (upper) {
         lookup u = l;
@@ -265,14 +265,15 @@ static enum MHD_Result solve_samples(pd_request *req, pd_cache *c, const pd_subs
     cJSON_AddStringToObject(key, "solver_version", keys[0].solver_version);
     cJSON_AddStringToObject(key, "mesh", keys[0].mesh);
     cJSON *pts = cJSON_AddArrayToObject(spec, "points");
+    int lost = !pts; /* out of memory: no spec rather than one with points missing */
     for (int i = 0; i < N; i++) {
         cJSON *pt = cJSON_CreateArray();
-        cJSON_AddItemToArray(pt, cJSON_CreateNumber((double)keys[i].velocity_m_s));
-        cJSON_AddItemToArray(pt, cJSON_CreateNumber((double)keys[i].density_kg_m3));
-        cJSON_AddItemToArray(pt, cJSON_CreateNumber((double)keys[i].diameter_nm));
-        cJSON_AddItemToArray(pts, pt);
+        lost |= pd_json_add(pt, NULL, cJSON_CreateNumber((double)keys[i].velocity_m_s)) |
+                pd_json_add(pt, NULL, cJSON_CreateNumber((double)keys[i].density_kg_m3)) |
+                pd_json_add(pt, NULL, cJSON_CreateNumber((double)keys[i].diameter_nm));
+        lost |= pd_json_add(pts, NULL, pt);
     }
-    char *text = cJSON_PrintUnformatted(spec);
+    char *text = lost ? NULL : cJSON_PrintUnformatted(spec);
     cJSON_Delete(spec);
     char job_id[PD_JOB_ID_LEN + 1] = "";
     int full = 0;
@@ -526,9 +527,9 @@ enum MHD_Result pd_window_get(pd_request *req)
             cJSON_AddStringToObject(row, "outcome", "missing");
             cJSON_AddNullToObject(row, "critical_velocity_m_s");
             cJSON *w = cJSON_AddArrayToObject(row, "warnings");
-            cJSON_AddItemToArray(w, cJSON_CreateString(err.msg));
+            pd_json_add(w, NULL, cJSON_CreateString(err.msg));
         }
-        cJSON_AddItemToArray(rows, row);
+        pd_json_add(rows, NULL, row);
     }
     pd_server_cache_return(req->srv, c);
     cJSON_AddNumberToObject(doc, "missing", (double)missing);
