@@ -11,6 +11,7 @@
 #include "commands.h"
 #include "materials.h"
 #include "polydep/calibrate.h"
+#include "polydep/eta_interval.h"
 #include "polydep/version.h"
 
 #define MAX_POINTS 4096
@@ -39,7 +40,9 @@ static void usage(FILE *o)
                "  --id ID --name TEXT --version V    identity of the written set (default: the start set's)\n"
                "  --summary TEXT       provenance summary (what the data are)\n"
                "  --note KEY=TEXT      an extra provenance entry (repeatable)\n"
-               "  --step DE            simulation strain step (1e-3)   --max-iter N (200)\n");
+               "  --step DE            simulation strain step (1e-3)   --max-iter N (200)\n"
+               "  --ensemble N --ensemble-dir DIR   also write N parameter sets drawn from the fit's covariance\n"
+               "                       (DIR/ID_mNN.json, version V+mNN; docs/tnm.md sec. 6; 19 gives a 90 %% range)\n");
 }
 
 typedef struct {
@@ -139,6 +142,70 @@ static int read_data(const data_opts *d, pd_calib_point *pts, size_t *n)
     return 0;
 }
 
+/* The fit's covariance at the fitted set and n_members sets drawn from it, each written as a material
+ * file DIR/ID_mNN.json (version V+mNN) with the covariance summary in its provenance. */
+static int write_ensemble(const pd_material_set *start, const pd_material_set *fitted, const pd_calib_point *pts,
+                          size_t n, const pd_calib_options *opt, int n_members, const char *dir)
+{
+    pd_error err;
+    pd_calib_covar cv;
+    if (pd_calib_covariance(&start->tnm, &fitted->tnm, pts, n, opt, &cv, &err)) {
+        fprintf(stderr, "polydep calibrate: %s\n", err.msg);
+        return -1;
+    }
+    printf("covariance: %d free parameters, %d degrees of freedom, residual sd %.4g\n", cv.np, cv.dof, sqrt(cv.s2));
+    printf("%-12s %s\n", "parameter", "sd/value");
+    for (int k = 0; k < PD_CAL_N_PARAMS; k++) {
+        if (!opt->fit[k]) continue;
+        if (cv.on_bound[k])
+            printf("%-12s on its bound (held)\n", pd_calib_param_name((pd_calib_param)k));
+        else
+            printf("%-12s %.4g\n", pd_calib_param_name((pd_calib_param)k), cv.rel_sd[k]);
+    }
+    pd_tnm_params *members = malloc((size_t)n_members * sizeof *members);
+    if (!members) {
+        fprintf(stderr, "polydep calibrate: out of memory\n");
+        return -1;
+    }
+    int rc = -1;
+    if (pd_calib_ensemble(&start->tnm, &fitted->tnm, opt, &cv, n_members, PD_ETA_ENSEMBLE_SEED, members, &err)) {
+        fprintf(stderr, "polydep calibrate: %s\n", err.msg);
+        goto out;
+    }
+    for (int i = 0; i < n_members; i++) {
+        pd_material_set mm = *fitted;
+        mm.tnm = members[i];
+        snprintf(mm.version, sizeof mm.version, "%.26s+m%02u", fitted->version, (unsigned)(i + 1) % 1000u);
+        cJSON *prov = cJSON_CreateObject();
+        cJSON_AddStringToObject(prov, "summary",
+                                "ensemble member: a parameter set drawn from the covariance of the fit "
+                                "of the set with the same id (docs/tnm.md sec. 6)");
+        cJSON_AddNumberToObject(prov, "member", i + 1);
+        cJSON_AddNumberToObject(prov, "members", n_members);
+        cJSON_AddNumberToObject(prov, "seed", (double)PD_ETA_ENSEMBLE_SEED);
+        cJSON_AddNumberToObject(prov, "residual_sd", sqrt(cv.s2));
+        cJSON_AddStringToObject(prov, "polydep_version", PD_VERSION);
+        char *pt = cJSON_PrintUnformatted(prov), *text = pt ? pd_material_format(&mm, pt, &err) : NULL;
+        cJSON_Delete(prov);
+        cJSON_free(pt);
+        char path[1024];
+        snprintf(path, sizeof path, "%s/%s_m%02d.json", dir, fitted->id, i + 1);
+        FILE *fo = text ? fopen(path, "w") : NULL;
+        int ok = fo && fputs(text, fo) >= 0;
+        if (fo && fclose(fo) != 0) ok = 0;
+        free(text);
+        if (!ok) {
+            fprintf(stderr, "polydep calibrate: cannot write %s\n", path);
+            goto out;
+        }
+    }
+    printf("wrote %d ensemble members to %s\n", n_members, dir);
+    rc = 0;
+out:
+    free(members);
+    return rc;
+}
+
 /* The command line, each argument shell-quoted where needed (' written as '\''). */
 static char *join_args(int argc, char **argv)
 {
@@ -180,6 +247,8 @@ int pd_cmd_calibrate(int argc, char **argv)
     data_opts d = {0};
     pd_calib_options opt = {0};
     double kappa_total = 0, density = 0;
+    int n_members = 0;
+    const char *ensemble_dir = NULL;
     struct {
         const char *spec;
     } bounds[PD_CAL_N_PARAMS];
@@ -237,6 +306,10 @@ int pd_cmd_calibrate(int argc, char **argv)
             opt.max_dstrain = strtod(v, &end);
         else if (!strcmp(a, "--max-iter"))
             opt.max_iter = (int)strtol(v, &end, 10);
+        else if (!strcmp(a, "--ensemble"))
+            n_members = (int)strtol(v, &end, 10);
+        else if (!strcmp(a, "--ensemble-dir"))
+            ensemble_dir = v;
         else {
             fprintf(stderr, "polydep calibrate: unknown option '%s' (or too many of it)\n", a);
             usage(stderr);
@@ -246,6 +319,10 @@ int pd_cmd_calibrate(int argc, char **argv)
             fprintf(stderr, "polydep calibrate: %s needs a number, got '%s'\n", a, v);
             return 2;
         }
+    }
+    if ((n_members != 0) != (ensemble_dir != NULL) || n_members < 0 || n_members > 999) {
+        fprintf(stderr, "polydep calibrate: --ensemble N (1..999) and --ensemble-dir DIR go together\n");
+        return 2;
     }
     if (!start_s || !out || !fit_s || d.n_files == 0) {
         fprintf(stderr, "polydep calibrate: --start, --data, --fit and --out are required\n");
@@ -413,6 +490,7 @@ int pd_cmd_calibrate(int argc, char **argv)
         goto done;
     }
     printf("wrote %s\n", out);
+    if (n_members > 0 && write_ensemble(&m, &outm, pts, n, &opt, n_members, ensemble_dir)) goto done;
     rc = 0;
     goto done;
 nomem:

@@ -489,6 +489,7 @@ function renderResult(r, q) {
   const rect = $('result').getBoundingClientRect();
   if (rect.top < 0 || rect.top > window.innerHeight * 0.6) $('result').scrollIntoView({ block: 'start' });
   loadMap(q, r, vin);
+  if (typeof loadCritical === 'function') loadCritical(q).catch(() => { document.body.dataset.crit = 'none'; });
 }
 // A powder's answer on the main card: what share of the mass and of the particles deposits, which sizes do,
 // and per size slice its velocity, eta, probability and verdict.
