@@ -202,7 +202,11 @@ int pd_cmd_impact(int argc, char **argv)
     cJSON_AddNumberToObject(o, "density_g_cm3", density);
     cJSON_AddNumberToObject(o, "diameter_um", diameter);
     cJSON_AddNumberToObject(o, "velocity_m_s", velocity);
-    cJSON_AddNumberToObject(o, "failure_strain", in.failure_strain);
+    /* what the run used: element deletion is erosion's only (ALE deletes nothing, impact.h) */
+    if (in.method == PD_METHOD_EROSION && in.failure_strain > 0)
+        cJSON_AddNumberToObject(o, "failure_strain", in.failure_strain);
+    else
+        cJSON_AddNullToObject(o, "failure_strain");
     cJSON_AddNumberToObject(o, "friction", in.friction);
     cJSON_AddStringToObject(o, "mesh", pd_mesh_level_str(in.mesh));
     cJSON_AddStringToObject(o, "method", pd_impact_method_str(in.method));

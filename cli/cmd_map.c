@@ -1,6 +1,6 @@
 /* cmd_map.c — `polydep map`: solve the points of a map's grid, or every Nth of them (--shard i/N), into a
  * SQLite cache file, with a progress bar on stderr (docs/deploy.md section 4). The keys are the daemon's
- * (pd_solve_key: the substrate's material version, this solver's version, the mesh level), so a merged
+ * (pd_solve_key: the substrate's material version, the method's solver version, the mesh level), so a merged
  * file is a cache polydepd serves from directly. Points already in --out are skipped: a preempted or
  * retried shard resumes. Keys and solving are the daemon's own (solve.h); rows go through the cache
  * (cache.h). The points are solved by a pool of worker threads (one per online processor unless --threads):
@@ -90,6 +90,7 @@ typedef struct map_run {
     const pd_substrates *subs;
     const pd_substrate *sub;
     const char *mesh_name;
+    pd_impact_method method;
     pd_cache *cache;
     long next, total, count; /* next point index to claim; the shard's stride */
     int stop;                /* the file failed: claim no more points */
@@ -134,7 +135,8 @@ static void *map_worker_main(void *arg)
         int found = 0;
         memset(&key, 0, sizeof key);
         pd_grid_point_at(r->g, k, &pt);
-        pd_status rc = pd_solve_key(r->sub, r->mesh_name, pt.density_kg_m3, pt.diameter_m, pt.velocity_m_s, &key, &err);
+        pd_status rc =
+            pd_solve_key(r->sub, r->method, r->mesh_name, pt.density_kg_m3, pt.diameter_m, pt.velocity_m_s, &key, &err);
         if (!rc) rc = pd_cache_get(r->cache, &key, &res, &found, &err);
         pthread_mutex_unlock(&r->lock);
         int solved = 0;
@@ -181,13 +183,14 @@ static double preset_density_kg_m3(const char *id)
 static void usage(FILE *out)
 {
     fprintf(out,
-            "usage: polydep map --substrate ID --grid SPEC --out FILE.db [--mesh LEVEL] [--shard i/N]\n"
-            "                   [--threads N] [--dry-run] [--quiet]\n"
+            "usage: polydep map --substrate ID --grid SPEC --out FILE.db [--mesh LEVEL] [--method M]\n"
+            "                   [--shard i/N] [--threads N] [--dry-run] [--quiet]\n"
             "  --grid SPEC   axes separated by ';': v= velocities (m/s), d= diameters (um), and p= particle\n"
             "                presets (Cu,Al,...) or rho= densities (g/cm3); each a list a,b,c or a range\n"
             "                start:stop:step (stop included). Example: 'v=200:1000:25;d=10:50:5;p=Cu,Sn'\n"
             "  --shard i/N   solve only the points k with k %% N == i (default 0/1: all)\n"
             "  --mesh LEVEL  coarse, standard (default) or fine; use the daemon's level\n"
+            "  --method M    ale (default) or erosion (the seed paper's element deletion); part of the key\n"
             "  --out FILE    SQLite cache file (created; points already in it are skipped)\n"
             "  --threads N   solve N points at a time (default: one per online processor, here %d)\n"
             "  --dry-run     print how many points this shard has and exit\n"
@@ -200,6 +203,7 @@ int pd_cmd_map(int argc, char **argv)
     static const struct option opts[] = {{"substrate", required_argument, NULL, 's'},
                                          {"grid", required_argument, NULL, 'g'},
                                          {"mesh", required_argument, NULL, 'm'},
+                                         {"method", required_argument, NULL, 'e'},
                                          {"shard", required_argument, NULL, 'n'},
                                          {"out", required_argument, NULL, 'o'},
                                          {"dry-run", no_argument, NULL, 'd'},
@@ -208,6 +212,7 @@ int pd_cmd_map(int argc, char **argv)
                                          {"help", no_argument, NULL, 'h'},
                                          {NULL, 0, NULL, 0}};
     const char *substrate = NULL, *spec = NULL, *mesh = "standard", *shard = "0/1", *out = NULL;
+    pd_impact_method method = PD_METHOD_ALE;
     int dry = 0, quiet = 0, threads = default_threads(), c;
     char *end = NULL;
     long tl;
@@ -222,6 +227,12 @@ int pd_cmd_map(int argc, char **argv)
             break;
         case 'm':
             mesh = optarg;
+            break;
+        case 'e':
+            if (pd_impact_method_parse(optarg, &method)) {
+                fprintf(stderr, "polydep map: --method wants ale or erosion, got '%s'\n", optarg);
+                return 2;
+            }
             break;
         case 'n':
             shard = optarg;
@@ -291,8 +302,8 @@ int pd_cmd_map(int argc, char **argv)
         goto done;
     }
     if (dry) {
-        printf("shard %ld/%ld: %ld of %ld points, substrate %s (material set %s), mesh %s\n", index, count, mine, total,
-               sub->id, sub->version, mesh_name);
+        printf("shard %ld/%ld: %ld of %ld points, substrate %s (material set %s), mesh %s, method %s\n", index, count,
+               mine, total, sub->id, sub->version, mesh_name, pd_impact_method_str(method));
         status = 0;
         goto done;
     }
@@ -307,6 +318,7 @@ int pd_cmd_map(int argc, char **argv)
     run.subs = &subs;
     run.sub = sub;
     run.mesh_name = mesh_name;
+    run.method = method;
     run.cache = cache;
     run.next = index;
     run.total = total;

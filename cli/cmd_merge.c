@@ -8,8 +8,8 @@
 #include <string.h>
 #include "cache.h"
 #include "commands.h"
-#include "polydep/version.h"
 #include "shard.h"
+#include "solve.h"
 #include "substrates.h"
 
 static const char *material_version(void *ctx, const char *substrate)
@@ -23,9 +23,9 @@ static void usage(FILE *out)
     fprintf(out,
             "usage: polydep merge SHARD.db... --into DB\n"
             "  Merge the shard files written by 'polydep map --shard i/N' into DB (created if missing).\n"
-            "  Shards from another solver model version (this binary: %s) or another version of a\n"
+            "  Shards from another solver model version (this binary: %s or %s) or another version of a\n"
             "  material set are refused; keys already in DB are kept. All shards are merged, or none.\n",
-            PD_SOLVER_MODEL_VERSION);
+            pd_solve_model_version(PD_METHOD_ALE), pd_solve_model_version(PD_METHOD_EROSION));
 }
 
 int pd_cmd_merge(int argc, char **argv)
@@ -72,10 +72,12 @@ int pd_cmd_merge(int argc, char **argv)
         fprintf(stderr, "polydep merge: %s\n", err.msg);
         goto done;
     }
+    /* this binary's solver versions, one per method (solve.h) */
+    const char *const ours[] = {pd_solve_model_version(PD_METHOD_ALE), pd_solve_model_version(PD_METHOD_EROSION), NULL};
     /* Refuse before the target is created or touched. */
     for (int i = 0; i < n; i++) {
         long rows = 0;
-        if (pd_shard_verify(shards[i], PD_SOLVER_MODEL_VERSION, material_version, &subs, &rows, &err)) {
+        if (pd_shard_verify(shards[i], ours, material_version, &subs, &rows, &err)) {
             fprintf(stderr, "polydep merge: %s (nothing merged)\n", err.msg);
             goto done;
         }
@@ -84,7 +86,7 @@ int pd_cmd_merge(int argc, char **argv)
         fprintf(stderr, "polydep merge: %s\n", err.msg);
         goto done;
     }
-    if (pd_shard_merge(db, shards, n, PD_SOLVER_MODEL_VERSION, material_version, &subs, &st, &err)) {
+    if (pd_shard_merge(db, shards, n, ours, material_version, &subs, &st, &err)) {
         fprintf(stderr, "polydep merge: %s (nothing merged)\n", err.msg);
         goto done;
     }

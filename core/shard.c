@@ -66,15 +66,19 @@ static pd_status list_combos(pd_cache *c, const char *path, combo **out, size_t 
     return rc;
 }
 
-static pd_status check_combos(const char *path, const combo *k, size_t n, const char *solver_version,
+static pd_status check_combos(const char *path, const combo *k, size_t n, const char *const *solver_versions,
                               pd_material_version_fn mv, void *mv_ctx, long *rows, pd_error *err)
 {
     *rows = 0;
     for (size_t i = 0; i < n; i++) {
-        if (strcmp(k[i].like.solver_version, solver_version) != 0)
+        int ours = 0;
+        for (size_t j = 0; solver_versions[j]; j++)
+            ours |= strcmp(k[i].like.solver_version, solver_versions[j]) == 0;
+        if (!ours)
             return pd_fail(err, PD_EINVAL,
-                           "%s: %ld rows from solver model %s, this binary is %s; merge them with that version", path,
-                           k[i].rows, k[i].like.solver_version, solver_version);
+                           "%s: %ld rows from solver model %s, this binary is %s%s; merge them with that version", path,
+                           k[i].rows, k[i].like.solver_version, solver_versions[0],
+                           solver_versions[0] && solver_versions[1] ? " (and its other methods)" : "");
         const char *want = mv(mv_ctx, k[i].like.substrate);
         if (!want)
             return pd_fail(err, PD_EINVAL, "%s: substrate '%s' is not a material set of this binary", path,
@@ -87,7 +91,7 @@ static pd_status check_combos(const char *path, const combo *k, size_t n, const 
     return PD_OK;
 }
 
-pd_status pd_shard_verify(const char *path, const char *solver_version, pd_material_version_fn mv, void *mv_ctx,
+pd_status pd_shard_verify(const char *path, const char *const *solver_versions, pd_material_version_fn mv, void *mv_ctx,
                           long *rows, pd_error *err)
 {
     if (access(path, R_OK) != 0)
@@ -97,7 +101,7 @@ pd_status pd_shard_verify(const char *path, const char *solver_version, pd_mater
     size_t n = 0;
     pd_status rc = pd_cache_open(path, &c, err);
     if (!rc) rc = list_combos(c, path, &k, &n, err);
-    if (!rc) rc = check_combos(path, k, n, solver_version, mv, mv_ctx, rows, err);
+    if (!rc) rc = check_combos(path, k, n, solver_versions, mv, mv_ctx, rows, err);
     free(k);
     pd_cache_close(c);
     return rc;
@@ -162,13 +166,13 @@ static pd_status merge_all(void *ctx, pd_error *err)
     return PD_OK;
 }
 
-pd_status pd_shard_merge(pd_cache *into, char *const *paths, int n, const char *solver_version,
+pd_status pd_shard_merge(pd_cache *into, char *const *paths, int n, const char *const *solver_versions,
                          pd_material_version_fn mv, void *mv_ctx, pd_merge_stats *stats, pd_error *err)
 {
     memset(stats, 0, sizeof *stats);
     for (int i = 0; i < n; i++) {
         long rows = 0;
-        pd_status rc = pd_shard_verify(paths[i], solver_version, mv, mv_ctx, &rows, err);
+        pd_status rc = pd_shard_verify(paths[i], solver_versions, mv, mv_ctx, &rows, err);
         if (rc) return rc;
     }
     merge_ctx m = {into, paths, n, stats};

@@ -23,12 +23,13 @@ typedef struct pd_merge_stats {
     long conflicts; /* keys already there with a different result (kept as they were) */
 } pd_merge_stats;
 
-/* Check one shard file (it must exist; it is not created). *rows gets its number of rows. */
-pd_status pd_shard_verify(const char *path, const char *solver_version, pd_material_version_fn mv, void *mv_ctx,
+/* Check one shard file (it must exist; it is not created): every row of one of solver_versions (a NULL-terminated
+ * list: this binary's, one per method), of a material set version mv gives. *rows gets its number of rows. */
+pd_status pd_shard_verify(const char *path, const char *const *solver_versions, pd_material_version_fn mv, void *mv_ctx,
                           long *rows, pd_error *err);
 
 /* Verify every shard, then merge them all into into in one transaction. */
-pd_status pd_shard_merge(pd_cache *into, char *const *paths, int n, const char *solver_version,
+pd_status pd_shard_merge(pd_cache *into, char *const *paths, int n, const char *const *solver_versions,
                          pd_material_version_fn mv, void *mv_ctx, pd_merge_stats *stats, pd_error *err);
 
 /* Same result, apart from the wall time it took. */

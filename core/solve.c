@@ -10,10 +10,33 @@
 #include "jsonutil.h"
 #include "solve.h"
 
-pd_status pd_solve_key(const pd_substrate *sub, const char *mesh, double density_kg_m3, double diameter_m,
-                       double velocity_m_s, pd_cache_key *k, pd_error *err)
+const char *pd_solve_model_version(pd_impact_method m)
 {
-    return pd_cache_key_make(sub->id, sub->version, PD_SOLVER_MODEL_VERSION, mesh, density_kg_m3, diameter_m,
+    return m == PD_METHOD_EROSION ? PD_SOLVER_MODEL_BASE "-erosion" : PD_SOLVER_MODEL_BASE "-ale";
+}
+
+pd_status pd_solve_version_method(const char *solver_version, pd_impact_method *m, pd_error *err)
+{
+    static const pd_impact_method all[] = {PD_METHOD_ALE, PD_METHOD_EROSION};
+    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
+        if (solver_version && strcmp(solver_version, pd_solve_model_version(all[i])) == 0) {
+            *m = all[i];
+            return PD_OK;
+        }
+    return pd_fail(err, PD_ENOTFOUND, "solver version '%s' is not this build's (%s or %s)",
+                   solver_version ? solver_version : "", pd_solve_model_version(PD_METHOD_ALE),
+                   pd_solve_model_version(PD_METHOD_EROSION));
+}
+
+double pd_solve_failure_strain(const pd_substrate *sub, pd_impact_method m)
+{
+    return m == PD_METHOD_EROSION ? sub->failure_strain : 0.0;
+}
+
+pd_status pd_solve_key(const pd_substrate *sub, pd_impact_method m, const char *mesh, double density_kg_m3,
+                       double diameter_m, double velocity_m_s, pd_cache_key *k, pd_error *err)
+{
+    return pd_cache_key_make(sub->id, sub->version, pd_solve_model_version(m), mesh, density_kg_m3, diameter_m,
                              velocity_m_s, k, err);
 }
 
@@ -35,14 +58,16 @@ pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress
         return pd_fail(err, PD_ENOTFOUND, "substrate %s version %s is not loaded", k->substrate, k->material_version);
     pd_impact_input in;
     pd_impact_input_defaults(&in);
-    pd_status rc = pd_mesh_level_parse(k->mesh, &in.mesh);
+    pd_status rc = pd_solve_version_method(k->solver_version, &in.method, err);
+    if (rc) return rc;
+    rc = pd_mesh_level_parse(k->mesh, &in.mesh);
     if (rc) return pd_fail(err, rc, "unknown mesh level '%s'", k->mesh);
     in.particle_density_kg_m3 = pd_cache_key_density_kg_m3(k);
     in.particle_diameter_m = pd_cache_key_diameter_m(k);
     in.velocity_m_s = (double)k->velocity_m_s;
     in.tnm = sub->tnm;
     in.substrate_density_kg_m3 = sub->density_kg_m3;
-    in.failure_strain = sub->failure_strain;
+    in.failure_strain = pd_solve_failure_strain(sub, in.method);
     in.progress = progress;
     in.progress_ctx = progress_ctx;
     pd_impact_result r;

@@ -4,6 +4,28 @@
 #include "answer.h"
 #include "jsonutil.h"
 #include "server.h"
+#include "solve.h"
+
+cJSON *pd_answer_model(const pd_substrate *sub, const char *solver_version, const char *mesh)
+{
+    cJSON *model = cJSON_CreateObject();
+    pd_impact_method m = PD_METHOD_ALE;
+    pd_error err;
+    int known = pd_solve_version_method(solver_version, &m, &err) == PD_OK;
+    cJSON_AddStringToObject(model, "solver_version", solver_version);
+    if (known) cJSON_AddStringToObject(model, "method", pd_impact_method_str(m));
+    cJSON_AddStringToObject(model, "material_set", sub->id);
+    cJSON_AddStringToObject(model, "material_set_version", sub->version);
+    double fs = pd_solve_failure_strain(sub, m);
+    if (known && fs > 0)
+        cJSON_AddNumberToObject(model, "failure_strain", fs);
+    else
+        cJSON_AddNullToObject(model, "failure_strain");
+    cJSON_AddNumberToObject(model, "friction", pd_solve_friction());
+    cJSON_AddStringToObject(model, "mesh", mesh);
+    cJSON_AddStringToObject(model, "coverage_model", "include/polydep/coverage.h, Table 4 fit");
+    return model;
+}
 
 int pd_answer_retry_after_s(const pd_server *srv)
 {

@@ -5,6 +5,7 @@
 #define PD_ANSWER_H
 #include <cjson/cJSON.h>
 #include "http.h"
+#include "substrates.h"
 
 struct pd_server;
 
@@ -18,6 +19,10 @@ enum MHD_Result pd_answer_full(pd_request *req);
 enum MHD_Result pd_answer_unstored(pd_request *req, int disk_full, const char *why);
 /* One failed item of a batch: {"status": s, "problem": {...}}. */
 cJSON *pd_answer_item_problem(unsigned status, const char *field, const char *detail);
+/* The "model" object of an answer on sub solved under solver_version (a key's: it names the method,
+ * core/solve.h) on mesh: solver_version, method, material set and version, the failure strain the solves use
+ * (null under ALE: no element deletion), friction, mesh, the coverage model. NULL when out of memory. */
+cJSON *pd_answer_model(const pd_substrate *sub, const char *solver_version, const char *mesh);
 /* Seconds a client should wait before retrying, from queue depth and mean solve time. */
 int pd_answer_retry_after_s(const struct pd_server *srv);
 

@@ -21,6 +21,7 @@
 #include "pool.h"
 #include "predict.h"
 #include "server.h"
+#include "solve.h"
 #include "validate.h"
 
 #define SEARCH_LO_M_S 200.0 /* the velocities of the paper's maps and Table 4 */
@@ -32,6 +33,7 @@ typedef struct lookup {
     pd_server *srv;
     pd_cache *c;
     const pd_substrate *sub;
+    int method; /* pd_impact_method (resolved) */
     double density_kg_m3, diameter_m;
     int depth;           /* 0: eta; 1: max penetration / diameter */
     int n, interpolated; /* evaluations, of which interpolated */
@@ -45,7 +47,7 @@ static int exact_response(lookup *l, double v, double *y, pd_error *err)
     pd_cache_result r;
     pd_interp ip;
     pd_source source = PD_SOURCE_NONE;
-    if (pd_server_key(l->srv, l->sub, l->density_kg_m3, l->diameter_m, v, &k, err)) return 0;
+    if (pd_server_key(l->srv, l->sub, l->method, l->density_kg_m3, l->diameter_m, v, &k, err)) return 0;
     if (pd_server_lookup(l->srv, l->c, &k, 0, &r, &source, &ip, err)) return -1;
     if (source == PD_SOURCE_NONE) return 0;
     *y = l->depth ? r.max_penetration_m / l->diameter_m : r.eta;
@@ -74,7 +76,7 @@ static pd_status cached_response(void *ctx, double v, double *y, pd_error *err)
 {
     lookup *l = ctx;
     pd_cache_key k;
-    pd_status rc = pd_server_key(l->srv, l->sub, l->density_kg_m3, l->diameter_m, v, &k, err);
+    pd_status rc = pd_server_key(l->srv, l->sub, l->method, l->density_kg_m3, l->diameter_m, v, &k, err);
     if (rc) return rc;
     pd_cache_result r;
     pd_interp ip;
@@ -123,7 +125,7 @@ static void corner_interval(const lookup *l, const pd_critvel_options *o, const 
     pd_interp ip;
     pd_error err;
     /* the cell comes from the precomputed grid around the crossing (pd_lookup_point's box), as for a query */
-    if (pd_server_key(l->srv, l->sub, l->density_kg_m3, l->diameter_m, r->x_crit, &k, &err) ||
+    if (pd_server_key(l->srv, l->sub, l->method, l->density_kg_m3, l->diameter_m, r->x_crit, &k, &err) ||
         pd_lookup_point(l->c, &k, 1, &at, &source, &ip, &err))
         return;
     if (source != PD_SOURCE_NONE) pd_cache_result_free(&at);
@@ -149,10 +151,10 @@ static void corner_interval(const lookup *l, const pd_critvel_options *o, const 
 
 /* One diameter: critical velocity (and with upper, the window's upper limit) as JSON, or NULL with *status
  * and err set (404: eta(v) not available; 500: database). */
-static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, double rho_kg_m3, double d_m, int upper,
-                  unsigned *status, pd_error *err)
+static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, int method, double rho_kg_m3, double d_m,
+                  int upper, unsigned *status, pd_error *err)
 {
-    lookup l = {.srv = srv, .c = c, .sub = sub, .density_kg_m3 = rho_kg_m3, .diameter_m = d_m};
+    lookup l = {.srv = srv, .c = c, .sub = sub, .method = method, .density_kg_m3 = rho_kg_m3, .diameter_m = d_m};
     pd_critvel_options o = {
         .x_lo = SEARCH_LO_M_S, .x_hi = SEARCH_HI_M_S, .step = SEARCH_STEP_M_S, .tol = SEARCH_TOL_M_S};
     pd_critvel_result r;
@@ -227,17 +229,10 @@ static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, double r
     return j;
 }
 
-static void model_json(cJSON *j, pd_server *srv, const pd_substrate *sub)
+static void model_json(cJSON *j, pd_server *srv, const pd_substrate *sub, int method)
 {
-    pd_cache_key k;
-    pd_error err;
-    cJSON *m = cJSON_AddObjectToObject(j, "model");
-    cJSON_AddStringToObject(m, "material_set", sub->id);
-    cJSON_AddStringToObject(m, "material_set_version", sub->version);
-    if (pd_server_key(srv, sub, 1e3, 1e-6, 300, &k, &err) == PD_OK) {
-        cJSON_AddStringToObject(m, "solver_version", k.solver_version);
-        cJSON_AddStringToObject(m, "mesh", k.mesh);
-    }
+    cJSON *m = pd_answer_model(sub, pd_solve_model_version((pd_impact_method)method), srv->cfg.mesh);
+    pd_json_add(j, "model", m);
     cJSON_AddStringToObject(m, "eta_from", "cache and map interpolation");
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
     pd_json_add_pair(j, "searched_m_s", SEARCH_LO_M_S, SEARCH_HI_M_S);
@@ -253,7 +248,7 @@ static enum MHD_Result solve_samples(pd_request *req, pd_cache *c, const pd_subs
     pd_cache_key keys[N];
     pd_error err = {{0}};
     for (int i = 0; i < N; i++)
-        if (pd_server_key(req->srv, sub, 1e3 * q->density_g_cm3, 1e-6 * q->diameter_um,
+        if (pd_server_key(req->srv, sub, q->method, 1e3 * q->density_g_cm3, 1e-6 * q->diameter_um,
                           SEARCH_LO_M_S + i * SEARCH_STEP_M_S, &keys[i], &err)) {
             pd_server_cache_return(req->srv, c);
             return pd_http_problem(req, 422, NULL, "body", err.msg);
@@ -321,6 +316,11 @@ enum MHD_Result pd_critvel_post(pd_request *req)
     pd_query q;
     int bad = pd_validate_query(root, "", &q, &p);
     cJSON_Delete(root);
+    if (!bad && q.failure_strain >= 0)
+        return pd_http_problem(
+            req, 422, NULL, "failure_strain",
+            "failure_strain is not an input here: the search reads the cache, whose erosion rows use "
+            "the substrate's failure strain (give method \"erosion\")");
     if (bad) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     if (q.mode == PD_MODE_EXACT)
         return pd_http_problem(req, 422, NULL, "mode",
@@ -332,11 +332,12 @@ enum MHD_Result pd_critvel_post(pd_request *req)
         snprintf(detail, sizeof detail, "unknown substrate '%.60s'; GET /v1/materials lists them", q.substrate);
         return pd_http_problem(req, 422, NULL, "substrate", detail);
     }
+    if (q.method < 0) q.method = req->srv->cfg.method;
     pd_error err = {{0}};
     pd_cache *c = pd_server_cache(req->srv, &err);
     if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
     unsigned status = 0;
-    cJSON *j = one(req->srv, c, sub, 1e3 * q.density_g_cm3, 1e-6 * q.diameter_um, 0, &status, &err);
+    cJSON *j = one(req->srv, c, sub, q.method, 1e3 * q.density_g_cm3, 1e-6 * q.diameter_um, 0, &status, &err);
     if (!j && status == 404 && q.mode == PD_MODE_AUTO) return solve_samples(req, c, sub, &q);
     pd_server_cache_return(req->srv, c);
     if (!j) return pd_http_problem(req, status, NULL, status == 404 ? "diameter_um" : NULL, err.msg);
@@ -345,7 +346,7 @@ enum MHD_Result pd_critvel_post(pd_request *req)
     cJSON *part = cJSON_AddObjectToObject(doc, "particle");
     if (q.particle[0]) cJSON_AddStringToObject(part, "material", q.particle);
     cJSON_AddNumberToObject(part, "density_g_cm3", q.density_g_cm3);
-    model_json(doc, req->srv, sub);
+    model_json(doc, req->srv, sub, q.method);
     pd_json_move_members(doc, j);
     req->source = "cache";
     return pd_http_send_json(req, 200, doc);
@@ -462,13 +463,13 @@ static void window_svg(FILE *f, const window *w, const char *title)
 
 enum MHD_Result pd_window_get(pd_request *req)
 {
-    static const char *const allowed[] = {"material", "density_g_cm3", "format", NULL};
+    static const char *const allowed[] = {"material", "density_g_cm3", "method", "format", NULL};
     const char *bad = NULL, *id = req->url + strlen("/v1/window/");
     if (pd_http_args_check(req, allowed, &bad)) {
         char detail[200];
         snprintf(detail, sizeof detail,
                  "unknown or repeated query parameter '%.60s'; allowed: material or "
-                 "density_g_cm3, format",
+                 "density_g_cm3, method, format",
                  bad);
         return pd_http_problem(req, 400, NULL, bad, detail);
     }
@@ -498,6 +499,9 @@ enum MHD_Result pd_window_get(pd_request *req)
         rho_g_cm3 = part->density_g_cm3;
     else if (pd_validate_number_arg("density_g_cm3", dens, PD_DENSITY_MIN_G_CM3, PD_DENSITY_MAX_G_CM3, &rho_g_cm3, &p))
         return pd_http_problem(req, p.status, NULL, p.field, p.detail);
+    int method = req->srv->cfg.method;
+    if (pd_validate_method_arg(pd_http_arg(req, "method"), &method, &p))
+        return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     pd_map_request grid;
     pd_maps_paper_grid(sub->id, &grid);
     pd_error err = {{0}};
@@ -508,12 +512,12 @@ enum MHD_Result pd_window_get(pd_request *req)
     cJSON *pj = cJSON_AddObjectToObject(doc, "particle");
     if (part) cJSON_AddStringToObject(pj, "material", part->id);
     cJSON_AddNumberToObject(pj, "density_g_cm3", rho_g_cm3);
-    model_json(doc, req->srv, sub);
+    model_json(doc, req->srv, sub, method);
     cJSON *rows = cJSON_AddArrayToObject(doc, "window");
     size_t missing = 0;
     for (size_t i = 0; i < grid.n_diameter && i < WIN_MAX; i++) {
         unsigned status = 0;
-        cJSON *row = one(req->srv, c, sub, 1e3 * rho_g_cm3, 1e-6 * grid.diameter_um[i], 1, &status, &err);
+        cJSON *row = one(req->srv, c, sub, method, 1e3 * rho_g_cm3, 1e-6 * grid.diameter_um[i], 1, &status, &err);
         if (!row && status == 500) {
             pd_server_cache_return(req->srv, c);
             cJSON_Delete(doc);

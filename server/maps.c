@@ -30,6 +30,7 @@ void pd_maps_paper_grid(const char *substrate, pd_map_request *m)
     m->n_density = m->n_diameter = 9;
     m->velocity_m_s[0] = 200, m->velocity_m_s[1] = 300, m->velocity_m_s[2] = 400;
     m->n_velocity = 3;
+    m->method = -1; /* the daemon's */
 }
 
 /* Round an axis to the cache's integer units, dropping values that round together. */
@@ -74,12 +75,12 @@ static cJSON *long_json(const long *x, size_t n)
 
 /* A process map job: one point per cell at the cell's own velocity; the spec keeps the process tag (so a
  * GET with the same settings finds the grid) and the points (pd_job_spec_keys). */
-static pd_status submit_process(pd_server *srv, pd_cache *c, const pd_substrate *sub, const pd_powder_query *proc,
-                                const long *r, size_t nr, const long *d, size_t nd, char job_id[PD_JOB_ID_LEN + 1],
-                                size_t *total, pd_error *err)
+static pd_status submit_process(pd_server *srv, pd_cache *c, const pd_substrate *sub, int method,
+                                const pd_powder_query *proc, const long *r, size_t nr, const long *d, size_t nd,
+                                char job_id[PD_JOB_ID_LEN + 1], size_t *total, pd_error *err)
 {
     pd_cache_key like;
-    pd_status rc = pd_server_key(srv, sub, 1e3, 1e-6, 1, &like, err);
+    pd_status rc = pd_server_key(srv, sub, method, 1e3, 1e-6, 1, &like, err);
     if (rc) return rc;
     char tag[256];
     pd_powder_process_tag(proc, tag, sizeof tag);
@@ -105,7 +106,7 @@ static pd_status submit_process(pd_server *srv, pd_cache *c, const pd_substrate 
             double v = 0;
             if ((rc = cell_velocity(srv, proc, r[i], d[j], &v, &warnings, err))) break;
             if (v < PD_VELOCITY_MIN_M_S) continue; /* no impact worth solving: eta 0 (docs/service.md) */
-            if ((rc = pd_server_key(srv, sub, (double)r[i], 1e-9 * (double)d[j], v, &keys[k], err))) break;
+            if ((rc = pd_server_key(srv, sub, method, (double)r[i], 1e-9 * (double)d[j], v, &keys[k], err))) break;
             long pt[3] = {keys[k].velocity_m_s, r[i], d[j]};
             pd_json_add(pts, NULL, long_json(pt, 3));
             k++;
@@ -131,10 +132,11 @@ pd_status pd_maps_submit(pd_server *srv, pd_cache *c, const pd_map_request *m, c
     long v[MAX_AXIS], r[MAX_AXIS], d[MAX_AXIS];
     size_t nr = canonical_axis(m->density_g_cm3, m->n_density, 1e3, PD_CACHE_DENSITY_STEP_KG_M3, r);
     size_t nd = canonical_axis(m->diameter_um, m->n_diameter, 1e3, PD_CACHE_DIAMETER_STEP_NM, d);
-    if (proc) return submit_process(srv, c, sub, proc, r, nr, d, nd, job_id, total, err);
+    int method = m->method;
+    if (proc) return submit_process(srv, c, sub, method, proc, r, nr, d, nd, job_id, total, err);
     size_t nv = canonical_axis(m->velocity_m_s, m->n_velocity, 1, PD_CACHE_VELOCITY_STEP_M_S, v);
     pd_cache_key like;
-    pd_status rc = pd_server_key(srv, sub, 1e3, 1e-6, 1, &like, err);
+    pd_status rc = pd_server_key(srv, sub, method, 1e3, 1e-6, 1, &like, err);
     if (rc) return rc;
     *total = nv * nr * nd;
     pd_cache_key *keys = malloc(*total * sizeof *keys);
@@ -225,6 +227,7 @@ enum MHD_Result pd_maps_post(pd_request *req)
 
 typedef struct grid {
     const pd_substrate *sub;
+    int method; /* pd_impact_method: the query's, else the daemon's */
     pd_cache_key like;
     long velocity_m_s;
     /* process maps: the settings, their tag, each cell's velocity from the nozzle model, its warnings */
@@ -293,7 +296,9 @@ static pd_status grid_fill_process(pd_server *srv, pd_cache *c, grid *g, pd_erro
                 continue;
             }
             pd_cache_key k;
-            if ((rc = pd_server_key(srv, g->sub, (double)g->r[i], 1e-9 * (double)g->d[j], g->v[i][j], &k, err))) break;
+            if ((rc = pd_server_key(srv, g->sub, g->method, (double)g->r[i], 1e-9 * (double)g->d[j], g->v[i][j], &k,
+                                    err)))
+                break;
             pd_cache_result r;
             pd_interp ip;
             pd_source source;
@@ -346,6 +351,7 @@ static cJSON *grid_json(const grid *g)
     cJSON_AddStringToObject(j, "substrate", g->sub->id);
     cJSON_AddStringToObject(j, "material_set_version", g->like.material_version);
     cJSON_AddStringToObject(j, "solver_version", g->like.solver_version);
+    cJSON_AddStringToObject(j, "method", pd_impact_method_str((pd_impact_method)g->method));
     cJSON_AddStringToObject(j, "mesh", g->like.mesh);
     if (!g->has_process) cJSON_AddNumberToObject(j, "velocity_m_s", (double)g->velocity_m_s);
     cJSON_AddNumberToObject(j, "eta_threshold", g->sub->eta_threshold);
@@ -583,8 +589,8 @@ static int process_from_args(pd_request *req, pd_powder_query *pq, pd_problem *p
 
 enum MHD_Result pd_maps_get(pd_request *req)
 {
-    static const char *const allowed[] = {"velocity_m_s",  "format", "gas",         "pressure_mpa",
-                                          "temperature_c", "nozzle", "standoff_mm", NULL};
+    static const char *const allowed[] = {"velocity_m_s", "format", "gas", "pressure_mpa", "temperature_c", "nozzle",
+                                          "standoff_mm",  "method", NULL};
     const char *bad = NULL;
     pd_problem p;
     pd_error err = {{0}};
@@ -593,7 +599,7 @@ enum MHD_Result pd_maps_get(pd_request *req)
         char detail[320];
         snprintf(detail, sizeof detail,
                  "unknown or repeated query parameter '%.60s'; allowed: velocity_m_s or the process parameters gas, "
-                 "pressure_mpa, temperature_c, nozzle, standoff_mm; format",
+                 "pressure_mpa, temperature_c, nozzle, standoff_mm; method; format",
                  bad);
         return pd_http_problem(req, 400, NULL, bad, detail);
     }
@@ -632,7 +638,12 @@ enum MHD_Result pd_maps_get(pd_request *req)
         answer = pd_http_problem(req, 400, NULL, "format", "expected json, csv or svg");
         goto out;
     }
-    if (pd_server_key(req->srv, g->sub, 1e3, 1e-6, v, &g->like, &err)) {
+    g->method = req->srv->cfg.method;
+    if (pd_validate_method_arg(pd_http_arg(req, "method"), &g->method, &p)) {
+        answer = pd_http_problem(req, p.status, NULL, p.field, p.detail);
+        goto out;
+    }
+    if (pd_server_key(req->srv, g->sub, g->method, 1e3, 1e-6, v, &g->like, &err)) {
         answer = pd_http_problem(req, 422, NULL, "velocity_m_s", err.msg);
         goto out;
     }

@@ -11,6 +11,7 @@
 #include "db.h"
 #include "maps.h"
 #include "notify.h"
+#include "polydep/impact.h"
 #include "polydep/version.h"
 #include "routes.h"
 #include "server.h"
@@ -19,7 +20,7 @@ static void usage(FILE *out)
 {
     fprintf(out,
             "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
-            "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--queue-limit N]\n"
+            "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--method M] [--queue-limit N]\n"
             "                [--wait-s S] [--token-file PATH] [--no-precompute] [--per-ip-limit N]\n"
             "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
             "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
@@ -28,6 +29,8 @@ static void usage(FILE *out)
             "  --port-file PATH    write the bound port there once listening (for tests)\n"
             "  --migrate-only      create/migrate the database and exit\n"
             "  --mesh LEVEL        solver mesh: coarse, standard (default) or fine; part of every cache key\n"
+            "  --method M          method of a query that names none: ale (default) or erosion; part of every\n"
+            "                      cache key (a query's \"method\" overrides it)\n"
             "  --queue-limit N     interactive solves waiting at most, beyond that 503 (default 256)\n"
             "  --wait-s S          how long POST /v1/predict waits for a solve by default (10; 0..60)\n"
             "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
@@ -126,6 +129,7 @@ int main(int argc, char **argv)
                                          {"port-file", required_argument, NULL, 'p'},
                                          {"migrate-only", no_argument, NULL, 'm'},
                                          {"mesh", required_argument, NULL, 'M'},
+                                         {"method", required_argument, NULL, 'e'},
                                          {"queue-limit", required_argument, NULL, 'q'},
                                          {"wait-s", required_argument, NULL, 'W'},
                                          {"token-file", required_argument, NULL, 'T'},
@@ -183,6 +187,15 @@ int main(int argc, char **argv)
             }
             snprintf(cfg.mesh, sizeof cfg.mesh, "%s", optarg);
             break;
+        case 'e': {
+            pd_impact_method m;
+            if (pd_impact_method_parse(optarg, &m)) {
+                fprintf(stderr, "polydepd: --method wants ale or erosion, got '%s'\n", optarg);
+                return 2;
+            }
+            cfg.method = (int)m;
+            break;
+        }
         case 'q': {
             int q = 0;
             if (parse_count(optarg, 1, 100000, &q)) {

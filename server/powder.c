@@ -24,6 +24,7 @@
 #include "server.h"
 #include "solve.h"
 #include "warnings.h"
+#include "jsonutil.h"
 
 /* What the API accepts (outside: 422); the solver's velocity range is validate.h's. */
 #define PRESSURE_MAX_MPA 10.0
@@ -327,6 +328,7 @@ static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *pref
         snprintf(p->detail, sizeof p->detail, "unknown substrate '%s'; GET /v1/materials lists them", pq->q.substrate);
         return -1;
     }
+    if (pd_validate_model(&pl->pq.q, srv->cfg.method, pl->sub->failure_strain, prefix, p)) return -1;
     pl->rho_kg_m3 = 1e3 * pq->q.density_g_cm3;
     pd_error err = {{0}};
     pd_status rc = PD_OK;
@@ -375,7 +377,8 @@ static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *pref
         pl->solvable[i] = pl->v_m_s[i] >= PD_VELOCITY_MIN_M_S;
         pl->source[i] = PD_SOURCE_NONE;
         if (!pl->solvable[i]) continue;
-        if (pd_server_key(srv, pl->sub, pl->rho_kg_m3, pl->d_key_m[i], pl->v_m_s[i], &pl->key[i], &err))
+        if (pd_server_key(srv, pl->sub, pl->pq.q.method, pl->rho_kg_m3, pl->d_key_m[i], pl->v_m_s[i], &pl->key[i],
+                          &err))
             return plan_fail(p, prefix, "body", err.msg);
     }
     return 0;
@@ -448,8 +451,10 @@ static char *plan_spec(const plan *pl, const cJSON *obj, const pd_cache_key *key
     }
     cJSON *q = cJSON_Duplicate(obj, 1);
     if (q) cJSON_DeleteItemFromObjectCaseSensitive(q, "wait_s");
+    /* the method the keys were made with, so the job's result is read back under it whatever the default */
+    if (q && !cJSON_GetObjectItemCaseSensitive(q, "method"))
+        cJSON_AddStringToObject(q, "method", pd_impact_method_str((pd_impact_method)pl->pq.q.method));
     cJSON_AddItemToObject(spec, "query", q ? q : cJSON_CreateNull());
-    (void)pl;
     char *text = cJSON_PrintUnformatted(spec);
     cJSON_Delete(spec);
     return text;
@@ -646,14 +651,8 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     if (!pq->q.has_process) cJSON_AddNumberToObject(in, "velocity_m_s", pq->q.velocity_m_s);
     cJSON_AddStringToObject(in, "mode", pd_mode_str(pq->q.mode));
 
-    cJSON *model = cJSON_AddObjectToObject(j, "model");
-    cJSON_AddStringToObject(model, "solver_version", PD_SOLVER_MODEL_VERSION);
-    cJSON_AddStringToObject(model, "material_set", sub->id);
-    cJSON_AddStringToObject(model, "material_set_version", sub->version);
-    cJSON_AddNumberToObject(model, "failure_strain", sub->failure_strain);
-    cJSON_AddNumberToObject(model, "friction", pd_solve_friction());
-    cJSON_AddStringToObject(model, "mesh", srv->cfg.mesh);
-    cJSON_AddStringToObject(model, "coverage_model", "include/polydep/coverage.h, Table 4 fit");
+    cJSON *model = pd_answer_model(sub, pd_solve_model_version((pd_impact_method)pq->q.method), srv->cfg.mesh);
+    pd_json_add(j, "model", model);
     cJSON_AddStringToObject(model, "velocity_model",
                             pq->q.has_process ? "include/polydep/nozzle.h (quasi-1-D isentropic, Henderson drag)"
                                               : "given velocity_m_s, the same for every size");

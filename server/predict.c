@@ -35,6 +35,8 @@ cJSON *pd_predict_query_json(const pd_query *q)
     cJSON_AddNumberToObject(j, "diameter_um", q->diameter_um);
     cJSON_AddNumberToObject(j, "velocity_m_s", q->velocity_m_s);
     cJSON_AddStringToObject(j, "mode", pd_mode_str(q->mode));
+    if (q->method >= 0) cJSON_AddStringToObject(j, "method", pd_impact_method_str((pd_impact_method)q->method));
+    if (q->failure_strain > 0) cJSON_AddNumberToObject(j, "failure_strain", q->failure_strain);
     if (q->powder_mass_g_m2 > 0) cJSON_AddNumberToObject(j, "powder_mass_g_m2", q->powder_mass_g_m2);
     return j;
 }
@@ -103,14 +105,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     pd_cache_key_str(k, key, sizeof key);
     cJSON_AddStringToObject(in, "cache_key", key);
 
-    cJSON *model = cJSON_AddObjectToObject(j, "model");
-    cJSON_AddStringToObject(model, "solver_version", k->solver_version);
-    cJSON_AddStringToObject(model, "material_set", sub->id);
-    cJSON_AddStringToObject(model, "material_set_version", sub->version);
-    cJSON_AddNumberToObject(model, "failure_strain", sub->failure_strain);
-    cJSON_AddNumberToObject(model, "friction", pd_solve_friction());
-    cJSON_AddStringToObject(model, "mesh", k->mesh);
-    cJSON_AddStringToObject(model, "coverage_model", "include/polydep/coverage.h, Table 4 fit");
+    pd_json_add(j, "model", pd_answer_model(sub, k->solver_version, k->mesh));
 
     if (ip) {
         cJSON *ij = cJSON_AddObjectToObject(j, "interpolation");
@@ -166,9 +161,10 @@ static void predict_cleanup(pd_request *req)
     req->ctx = NULL;
 }
 
-/* A validated query to its substrate and key, or a problem. */
-static int resolve(const pd_server *srv, const pd_query *q, const char *prefix, const pd_substrate **sub,
-                   pd_cache_key *k, pd_problem *p)
+/* A validated query to its substrate, its method (q->method resolved: the daemon's when not given) and key,
+ * or a problem. */
+static int resolve(const pd_server *srv, pd_query *q, const char *prefix, const pd_substrate **sub, pd_cache_key *k,
+                   pd_problem *p)
 {
     *sub = pd_substrates_find(&srv->substrates, q->substrate);
     if (!*sub) {
@@ -177,8 +173,9 @@ static int resolve(const pd_server *srv, const pd_query *q, const char *prefix, 
         snprintf(p->detail, sizeof p->detail, "unknown substrate '%s'; GET /v1/materials lists them", q->substrate);
         return -1;
     }
+    if (pd_validate_model(q, srv->cfg.method, (*sub)->failure_strain, prefix, p)) return -1;
     pd_error err;
-    if (pd_server_key(srv, *sub, 1e3 * q->density_g_cm3, 1e-6 * q->diameter_um, q->velocity_m_s, k, &err)) {
+    if (pd_server_key(srv, *sub, q->method, 1e3 * q->density_g_cm3, 1e-6 * q->diameter_um, q->velocity_m_s, k, &err)) {
         p->status = 422;
         snprintf(p->field, sizeof p->field, "%sbody", prefix);
         snprintf(p->detail, sizeof p->detail, "%s", err.msg);
@@ -442,18 +439,23 @@ enum MHD_Result pd_predict_batch(pd_request *req)
             nk = 1;
         }
         int same_set = !m.n_keys || (strcmp(m.keys[0].substrate, k[0].substrate) == 0 &&
-                                     strcmp(m.keys[0].material_version, k[0].material_version) == 0);
+                                     strcmp(m.keys[0].material_version, k[0].material_version) == 0 &&
+                                     strcmp(m.keys[0].solver_version, k[0].solver_version) == 0);
         if ((long)nk > room || !same_set) {
             items[i] = pd_answer_item_problem(503, NULL,
                                               same_set ? "the solver queue is full; send this query again later"
-                                                       : "a batch's solves share one substrate: send this query "
-                                                         "again in a batch of its own");
+                                                       : "a batch's solves share one substrate and method: send this "
+                                                         "query again in a batch of its own");
             cJSON_AddNumberToObject(items[i], "retry_after_s", pd_answer_retry_after_s(srv));
             continue;
         }
         cJSON *it = cJSON_CreateObject();
         cJSON *qd = cJSON_Duplicate(e, 1);
         if (qd) cJSON_DeleteItemFromObjectCaseSensitive(qd, "wait_s");
+        /* the method the key was made with, so the job's result is read back under it whatever the default */
+        if (qd && !cJSON_GetObjectItemCaseSensitive(qd, "method"))
+            cJSON_AddStringToObject(
+                qd, "method", pd_impact_method_str((pd_impact_method)(q.method >= 0 ? q.method : srv->cfg.method)));
         if (!it || !qd || misses_add(&m, k, nk)) {
             cJSON_Delete(it), cJSON_Delete(qd);
             items[i] = pd_answer_item_problem(500, NULL, "out of memory");

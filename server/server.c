@@ -45,6 +45,7 @@ void pd_server_config_defaults(pd_server_config *cfg)
     cfg->job_retention_s = 86400;
     cfg->job_retention_max = 100000;
     snprintf(cfg->mesh, sizeof cfg->mesh, "standard");
+    cfg->method = PD_METHOD_ALE;
 }
 
 pd_cache *pd_server_cache(pd_server *srv, pd_error *err)
@@ -85,10 +86,11 @@ pd_status pd_server_data_generation(pd_server *srv, pd_cache *c, uint64_t *gen, 
     return rc;
 }
 
-pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double density_kg_m3, double diameter_m,
-                        double velocity_m_s, pd_cache_key *k, pd_error *err)
+pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, int method, double density_kg_m3,
+                        double diameter_m, double velocity_m_s, pd_cache_key *k, pd_error *err)
 {
-    return pd_solve_key(sub, srv->cfg.mesh, density_kg_m3, diameter_m, velocity_m_s, k, err);
+    pd_impact_method m = (pd_impact_method)(method < 0 ? srv->cfg.method : method);
+    return pd_solve_key(sub, m, srv->cfg.mesh, density_kg_m3, diameter_m, velocity_m_s, k, err);
 }
 
 pd_status pd_server_lookup(pd_server *srv, pd_cache *c, const pd_cache_key *k, int allow_interpolation,

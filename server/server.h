@@ -31,6 +31,7 @@ typedef struct pd_server_config {
     unsigned queue_limit;       /* interactive solves waiting at most; beyond: 503 */
     double default_wait_s;      /* how long POST /v1/predict waits for a solve when wait_s is not given */
     char mesh[16];              /* mesh level of the solves and of the cache keys: coarse, standard, fine */
+    int method;                 /* pd_impact_method of a query that does not name one (PD_METHOD_ALE) */
     int no_precompute;          /* 1: do not queue the default PA6 map on first start */
     char token[256];            /* bearer token for write endpoints; "" = none configured (they refuse) */
     double probe_interval_s;    /* storage probes (health.h), default 1 s */
@@ -97,9 +98,10 @@ void pd_server_cache_return(pd_server *srv, pd_cache *c);
  * once any later call returns another. Fails (and *gen is useless) when the check cannot run. */
 pd_status pd_server_data_generation(pd_server *srv, pd_cache *c, uint64_t *gen, pd_error *err);
 
-/* The key of a query for this server (its mesh, the substrate's version, the solver's version). */
-pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, double density_kg_m3, double diameter_m,
-                        double velocity_m_s, pd_cache_key *k, pd_error *err);
+/* The key of a query for this server: its mesh, the substrate's version, the solver version of method (a
+ * pd_impact_method; < 0: the daemon's default, cfg.method). */
+pd_status pd_server_key(const pd_server *srv, const pd_substrate *sub, int method, double density_kg_m3,
+                        double diameter_m, double velocity_m_s, pd_cache_key *k, pd_error *err);
 
 /* 1 (and why) while the storage probes fail (health.h): no new job is acknowledged then. */
 int pd_server_storage_refuses(pd_server *srv, char *why, size_t n);

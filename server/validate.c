@@ -8,6 +8,7 @@
 #include <string.h>
 #include "logfmt.h"
 #include "particles.h"
+#include "polydep/impact.h"
 #include "validate.h"
 
 static int fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
@@ -264,12 +265,56 @@ const char *pd_validate_type_name(const cJSON *v)
     return type_name(v);
 }
 
+int pd_validate_method(const cJSON *v, const char *prefix, const char *field, int *method, pd_problem *p)
+{
+    pd_impact_method m;
+    if (!cJSON_IsString(v)) return fail(p, 422, prefix, field, "expected a string, got %s", type_name(v));
+    if (pd_impact_method_parse(v->valuestring, &m))
+        return fail(p, 422, prefix, field,
+                    "expected \"ale\" (the default: remapped mesh, no element deletion) or \"erosion\" (the seed "
+                    "paper's element deletion)");
+    *method = (int)m;
+    return 0;
+}
+
+int pd_validate_method_arg(const char *text, int *method, pd_problem *p)
+{
+    pd_impact_method m;
+    if (!text) return 0;
+    if (pd_impact_method_parse(text, &m))
+        return fail(p, 422, NULL, "method", "expected ale or erosion, got '%.40s'", text);
+    *method = (int)m;
+    return 0;
+}
+
+int pd_validate_model(pd_query *q, int default_method, double substrate_failure_strain, const char *prefix,
+                      pd_problem *p)
+{
+    if (q->method < 0) q->method = default_method;
+    if (q->failure_strain < 0) return 0;
+    if (q->method == PD_METHOD_ALE)
+        return fail(p, 422, prefix, "failure_strain",
+                    "method ale has no element deletion, and the regularised damage a failure strain would switch on "
+                    "is not in this build; leave failure_strain out, or ask method \"erosion\" (deletion at the "
+                    "substrate's failure strain %g)",
+                    substrate_failure_strain);
+    if (fabs(q->failure_strain - substrate_failure_strain) > 1e-9 * substrate_failure_strain)
+        return fail(p, 422, prefix, "failure_strain",
+                    "method erosion deletes at the substrate's failure strain, %g (part of its material set and cache "
+                    "key), got %g; leave failure_strain out or give that value",
+                    substrate_failure_strain, q->failure_strain);
+    return 0;
+}
+
 int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_problem *p)
 {
-    static const char *const known[] = {"substrate",        "particle", "diameter_um", "velocity_m_s", "mode", "wait_s",
-                                        "powder_mass_g_m2", "psd",      "process",     "spray",        NULL};
+    static const char *const known[] = {
+        "substrate",      "particle",         "diameter_um", "velocity_m_s", "mode",  "wait_s", "method",
+        "failure_strain", "powder_mass_g_m2", "psd",         "process",      "spray", NULL};
     memset(q, 0, sizeof *q);
     q->wait_s = -1;
+    q->method = -1;
+    q->failure_strain = -1;
     if (!prefix) prefix = "";
     if (!cJSON_IsObject(obj)) return fail(p, 422, prefix, "", "expected a JSON object, got %s", type_name(obj));
     if (check_members(obj, prefix, known, p)) return -1;
@@ -313,6 +358,11 @@ int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_prob
     }
     if ((v = cJSON_GetObjectItemCaseSensitive(obj, "wait_s")) &&
         number_in(v, prefix, "wait_s", 0, PD_WAIT_MAX_S, 0, &q->wait_s, p))
+        return -1;
+    if ((v = cJSON_GetObjectItemCaseSensitive(obj, "method")) && pd_validate_method(v, prefix, "method", &q->method, p))
+        return -1;
+    if ((v = cJSON_GetObjectItemCaseSensitive(obj, "failure_strain")) &&
+        number_in(v, prefix, "failure_strain", 0, PD_FAILURE_STRAIN_MAX, 1, &q->failure_strain, p))
         return -1;
     if ((v = cJSON_GetObjectItemCaseSensitive(obj, "powder_mass_g_m2")) &&
         number_in(v, prefix, "powder_mass_g_m2", 0, PD_POWDER_MASS_MAX_G_M2, 1, &q->powder_mass_g_m2, p))
@@ -368,8 +418,9 @@ static int axis(const cJSON *root, const char *field, double lo, double hi, doub
 int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p)
 {
     static const char *const known[] = {"substrate",       "velocities_m_s", "process", "psd",
-                                        "densities_g_cm3", "diameters_um",   NULL};
+                                        "densities_g_cm3", "diameters_um",   "method",  NULL};
     memset(m, 0, sizeof *m);
+    m->method = -1;
     if (!cJSON_IsObject(root)) return fail(p, 422, NULL, "body", "expected a JSON object, got %s", type_name(root));
     if (check_members(root, "", known, p)) return -1;
     const cJSON *v = cJSON_GetObjectItemCaseSensitive(root, "substrate");
@@ -379,6 +430,8 @@ int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p)
         return fail(p, 422, NULL, "psd",
                     "a map is over single particle sizes (its diameter axis): a size distribution has no place in "
                     "it; ask POST /v1/predict with psd for one powder");
+    if ((v = cJSON_GetObjectItemCaseSensitive(root, "method")) && pd_validate_method(v, "", "method", &m->method, p))
+        return -1;
     m->has_process = cJSON_GetObjectItemCaseSensitive(root, "process") != NULL;
     if (m->has_process && cJSON_GetObjectItemCaseSensitive(root, "velocities_m_s"))
         return fail(

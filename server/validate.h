@@ -28,6 +28,7 @@ typedef enum pd_mode { PD_MODE_AUTO, PD_MODE_CACHED, PD_MODE_EXACT } pd_mode;
 #define PD_VELOCITY_MAX_M_S 1500.0
 #define PD_WAIT_MAX_S 60.0
 #define PD_POWDER_MASS_MAX_G_M2 1e6 /* above the default dose, 33 333 g/m2 (powder.h) */
+#define PD_FAILURE_STRAIN_MAX 10.0  /* von Mises log strain; the paper's range is 0.6-1.4 */
 #define PD_BATCH_MAX 1000
 #define PD_MAP_AXIS_MAX 64
 #define PD_MAP_POINTS_MAX 4096
@@ -41,6 +42,8 @@ typedef struct pd_query {
     pd_mode mode;
     double wait_s;           /* < 0: not given (the server's default applies) */
     double powder_mass_g_m2; /* <= 0: not given (the coverage model's default applies) */
+    int method;              /* pd_impact_method; -1: not given (the daemon's default, polydepd --method) */
+    double failure_strain;   /* < 0: not given (erosion: the substrate's; ALE: none) */
     /* Present in place of diameter_um / velocity_m_s, or for the dose: validated by pd_powder_validate
      * (powder.h), which the caller runs when any is set. */
     unsigned char has_psd, has_process, has_spray;
@@ -55,6 +58,7 @@ typedef struct pd_map_request {
     /* "process" given in place of velocities_m_s (then n_velocity is 1): maps.c validates it with
      * pd_powder_process_validate, as the settings need the nozzle presets */
     unsigned char has_process;
+    int method; /* pd_impact_method; -1: not given (the daemon's default) */
 } pd_map_request;
 
 /* Parse body (len bytes, body[len] == '\0') as JSON. NULL with *p filled when it is not exactly one JSON
@@ -69,6 +73,20 @@ const cJSON *pd_validate_batch(const cJSON *root, size_t *n, pd_problem *p);
 
 /* A map precompute request (POST /v1/maps). 0 or -1. */
 int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p);
+
+/* The model a query asks for, once its substrate is known: q->method resolved (-1: default_method) and
+ * q->failure_strain checked against it. Erosion deletes at the substrate's failure strain (substrate_failure
+ * _strain), so a given one must be that; ALE has no element deletion, and the regularised damage a failure
+ * strain would switch on is not in this build: refused. 0 or -1 (422 naming prefix "failure_strain"). */
+int pd_validate_model(pd_query *q, int default_method, double substrate_failure_strain, const char *prefix,
+                      pd_problem *p);
+
+/* "ale" or "erosion" at v (a JSON string) into *method: 0, or -1 with *p filled (422 naming field). */
+int pd_validate_method(const cJSON *v, const char *prefix, const char *field, int *method, pd_problem *p);
+
+/* A query-string method ("ale", "erosion"); NULL text leaves *method as it is. 0 or -1 (422 naming
+ * "method"). */
+int pd_validate_method_arg(const char *text, int *method, pd_problem *p);
 
 /* A query-string number: strict decimal, finite, in [lo, hi]. 0 or -1 with *p filled. */
 int pd_validate_number_arg(const char *name, const char *text, double lo, double hi, double *out, pd_problem *p);

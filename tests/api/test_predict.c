@@ -65,7 +65,8 @@ PD_TEST(api_predict, miss_then_hit_and_the_three_modes)
     double eta = svc_num(j, "eta");
     const cJSON *model = cJSON_GetObjectItemCaseSensitive(j, "model");
     PD_EXPECT(!strcmp(svc_str(model, "mesh"), "coarse") && !strcmp(svc_str(model, "material_set"), "pa6") &&
-                  svc_num(model, "friction") == 0.25 && svc_num(model, "failure_strain") == 1.0,
+                  svc_num(model, "friction") == 0.25 && !strcmp(svc_str(model, "method"), "ale") &&
+                  cJSON_IsNull(cJSON_GetObjectItemCaseSensitive(model, "failure_strain")),
               "model: %s", r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
 

@@ -10,6 +10,10 @@
 #include "harness.h"
 #include "polydep/version.h"
 #include "shard.h"
+#include "solve.h"
+
+/* This binary's solver versions: one per method (core/solve.h). */
+#define OURS ((const char *const[]){PD_SOLVER_MODEL_VERSION, pd_solve_model_version(PD_METHOD_EROSION), NULL})
 
 static const char *versions(void *ctx, const char *substrate)
 {
@@ -108,7 +112,7 @@ static void merge_rules(pd_test_ctx *t, const char *dir)
     }
     pd_cache *c = NULL;
     PD_EXPECT(pd_cache_open(into, &c, &err) == PD_OK, "%s", err.msg);
-    pd_status rc = pd_shard_merge(c, paths, 3, PD_SOLVER_MODEL_VERSION, versions, NULL, &st, &err);
+    pd_status rc = pd_shard_merge(c, paths, 3, OURS, versions, NULL, &st, &err);
     PD_EXPECT(rc == PD_OK, "merge: %s", err.msg);
     PD_EXPECT(st.rows == n && st.added == n && st.kept == 0 && st.conflicts == 0,
               "first merge: rows %ld added %ld kept %ld conflicts %ld", st.rows, st.added, st.kept, st.conflicts);
@@ -119,7 +123,7 @@ static void merge_rules(pd_test_ctx *t, const char *dir)
               "3 merged shards differ from one database:\n%s---\n%s", a.text, b.text);
 
     /* Again: nothing new. */
-    rc = pd_shard_merge(c, paths, 3, PD_SOLVER_MODEL_VERSION, versions, NULL, &st, &err);
+    rc = pd_shard_merge(c, paths, 3, OURS, versions, NULL, &st, &err);
     PD_EXPECT(rc == PD_OK && st.added == 0 && st.kept == n, "second merge: %s added %ld kept %ld", err.msg, st.added,
               st.kept);
     PD_EXPECT(dump_db(into, &b) == 0 && a.len == b.len && memcmp(a.text, b.text, a.len) == 0,
@@ -131,16 +135,16 @@ static void merge_rules(pd_test_ctx *t, const char *dir)
     PD_EXPECT(write_shard(bad, 30, 1, 27, "pd-impact-other", "m1") == 0, "write other-solver shard");
     paths[0] = s[0];
     paths[1] = bad;
-    rc = pd_shard_merge(c, paths, 2, PD_SOLVER_MODEL_VERSION, versions, NULL, &st, &err);
+    rc = pd_shard_merge(c, paths, 2, OURS, versions, NULL, &st, &err);
     PD_EXPECT(rc == PD_EINVAL && strstr(err.msg, "pd-impact-other"), "other solver version: %d %s", rc, err.msg);
     snprintf(bad, sizeof bad, "%s/other-material.db", dir);
     PD_EXPECT(write_shard(bad, 30, 1, 27, PD_SOLVER_MODEL_VERSION, "m0") == 0, "write other-material shard");
     paths[1] = bad;
-    rc = pd_shard_merge(c, paths, 2, PD_SOLVER_MODEL_VERSION, versions, NULL, &st, &err);
+    rc = pd_shard_merge(c, paths, 2, OURS, versions, NULL, &st, &err);
     PD_EXPECT(rc == PD_EINVAL && strstr(err.msg, "version m0"), "other material version: %d %s", rc, err.msg);
     snprintf(bad, sizeof bad, "%s/missing.db", dir);
     paths[1] = bad;
-    rc = pd_shard_merge(c, paths, 2, PD_SOLVER_MODEL_VERSION, versions, NULL, &st, &err);
+    rc = pd_shard_merge(c, paths, 2, OURS, versions, NULL, &st, &err);
     PD_EXPECT(rc == PD_ENOTFOUND && access(bad, F_OK) != 0, "missing shard: %d %s", rc, err.msg);
     PD_EXPECT(dump_db(into, &b) == 0 && a.len == b.len && memcmp(a.text, b.text, a.len) == 0,
               "a refused merge changed rows");
@@ -158,10 +162,19 @@ static void merge_rules(pd_test_ctx *t, const char *dir)
     pd_cache_close(cc);
     PD_EXPECT(rc == PD_OK, "%s", err.msg);
     paths[0] = bad;
-    rc = pd_shard_merge(c, paths, 1, PD_SOLVER_MODEL_VERSION, versions, NULL, &st, &err);
+    rc = pd_shard_merge(c, paths, 1, OURS, versions, NULL, &st, &err);
     PD_EXPECT(rc == PD_OK && st.conflicts == 1 && st.added == 0, "conflict: %s conflicts %ld", err.msg, st.conflicts);
     PD_EXPECT(dump_db(into, &b) == 0 && a.len == b.len && memcmp(a.text, b.text, a.len) == 0,
               "a conflicting shard changed the stored row");
+
+    /* The same points solved by the other method: their own keys, added next to the ALE rows. */
+    snprintf(bad, sizeof bad, "%s/erosion.db", dir);
+    PD_EXPECT(write_shard(bad, n, 1, 0, pd_solve_model_version(PD_METHOD_EROSION), "m1") == 0, "write erosion shard");
+    paths[0] = bad;
+    rc = pd_shard_merge(c, paths, 1, OURS, versions, NULL, &st, &err);
+    PD_EXPECT(rc == PD_OK && st.added == n && st.kept == 0 && st.conflicts == 0,
+              "erosion shard: %s added %ld kept %ld conflicts %ld (want %ld new keys)", err.msg, st.added, st.kept,
+              st.conflicts, n);
     pd_cache_close(c);
 }
 
