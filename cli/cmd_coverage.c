@@ -267,7 +267,7 @@ int pd_cmd_coverage(int argc, char **argv)
         powder = "custom";
         if (gsd == 1) nodes_n = 1;
     }
-    eta_table table;
+    eta_table table = {0};
     if (table_path) {
         if (read_eta_table(table_path, &table)) return 2;
     } else if (isnan(eta_all) && !solve_mesh) {
