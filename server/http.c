@@ -20,6 +20,27 @@
  * whole body before reading gets the answer instead of a reset; longer bodies are cut off at once. */
 #define PD_HTTP_DISCARD_MAX (4u * 1024u * 1024u)
 
+/* The pool's waiter callbacks (waiter.h). The daemon runs with MHD_ALLOW_SUSPEND_RESUME; MHD_resume_connection
+ * may be called from any thread, and the pool wakes without holding its own lock, so it never inverts lock
+ * order with libmicrohttpd's. */
+static void waiter_suspend(void *conn)
+{
+    MHD_suspend_connection(conn);
+}
+
+static void waiter_wake(void *conn)
+{
+    MHD_resume_connection(conn);
+}
+
+pd_waiter *pd_http_waiter(pd_request *req, pd_waiter *w)
+{
+    w->suspend = waiter_suspend;
+    w->wake = waiter_wake;
+    w->ctx = req->conn;
+    return w;
+}
+
 enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *content_type, const char *body, size_t len)
 {
     struct MHD_Response *resp = MHD_create_response_from_buffer(len, (void *)body, MHD_RESPMEM_MUST_COPY);

@@ -5,6 +5,7 @@
 #include <stddef.h>
 #include <cjson/cJSON.h>
 #include <microhttpd.h>
+#include "waiter.h"
 
 struct pd_server;
 
@@ -70,5 +71,9 @@ const char *pd_http_arg(pd_request *req, const char *name);
 /* 0 when every query-string argument is in allowed (NULL-terminated) and given once; else -1 with
  * *bad_name set (static storage per request is not needed: it points into MHD's copy). */
 int pd_http_args_check(pd_request *req, const char *const *allowed, const char **bad_name);
+
+/* w made the pool's handle on req (waiter.h): its suspend and wake suspend and resume req's connection; the
+ * handler sets req->on_resume first, which answers once the connection is resumed. Returns w. */
+pd_waiter *pd_http_waiter(pd_request *req, pd_waiter *w);
 
 #endif

@@ -1,18 +1,18 @@
-/* pool.c — the solver worker pool (pool.h).
+/* pool.c — the solver worker pool (pool.h): threads, queues and live jobs; the single-flight table is
+ * flight.c, the list of waiting requests waiter.c.
  *
  * State, all under p->mu:
- *   table     flights by key string (single-flight), while queued or running;
+ *   table     flights by key string (single-flight, flight.h), while queued or running;
  *   q[]       the interactive and background FIFO queues of queued flights;
  *   jobs      jobs with flights still outstanding (the database holds every job; this is the live part);
- *   waiters   suspended requests with a deadline (one list; the timer thread scans it).
+ *   waiters   suspended requests with a deadline (one list, waiter.h; the timer thread scans it).
  * A flight is referenced by the table, by a running worker and by each waiter; it is freed at zero.
  * A job is referenced by its flight links; when the last link goes it has finished (or was canceled).
  *
  * Order of a finished solve: result into the cache (worker's own connection, committed), then under the
  * lock the flight leaves the table and its jobs count it, then the jobs' rows are written, then the
- * waiting connections are resumed. So a done count in the jobs table never runs ahead of the cache. */
+ * waiters are woken. So a done count in the jobs table never runs ahead of the cache. */
 #include <math.h>
-#include <microhttpd.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -21,19 +21,14 @@
 #include <time.h>
 #include "clock.h"
 #include "db.h"
-#include "http.h"
+#include "flight.h"
 #include "logfmt.h"
 #include "pool.h"
 
-#define TABLE_SIZE 4096
 #define PD_POOL_WRITE_WAIT_MS 2000 /* an HTTP thread waits this long for the daemon's own writers at most */
 enum { Q_NONE, Q_INTERACTIVE, Q_BACKGROUND };
 
 typedef struct pd_job pd_job;
-typedef struct job_link {
-    pd_job *job;
-    struct job_link *next;
-} job_link;
 
 struct pd_job {
     pd_job *prev, *next; /* active list */
@@ -42,24 +37,6 @@ struct pd_job {
     pd_job_state state;
     long total, done, failed;
     int links; /* flights that still count towards this job */
-    char error[256];
-};
-
-struct pd_flight {
-    pd_flight *hnext; /* table chain */
-    pd_flight *qprev, *qnext;
-    int queue; /* Q_* while queued */
-    char key_str[PD_CACHE_KEY_MAX];
-    pd_cache_key key;
-    pd_job_state state;
-    int refs;
-    int in_table;
-    job_link *jobs;
-    int n_waiters; /* pending waiters linked to this flight */
-    atomic_int cancel;
-    atomic_int progress_pm; /* permille of the solve done */
-    int aborted;            /* stopped by shutdown: its jobs stay queued */
-    pd_cache_result result; /* when done */
     char error[256];
 };
 
@@ -80,7 +57,7 @@ struct pd_pool {
     pd_pool_config cfg;
     pthread_mutex_t mu;
     pthread_cond_t work_cv, timer_cv;
-    pd_flight *table[TABLE_SIZE];
+    pd_flight_table table;
     queue q[3];
     pd_job *jobs;
     pd_waiter *waiters;
@@ -107,58 +84,9 @@ static double now_s(void)
     return pd_clock_monotonic_s();
 }
 
-static unsigned hash(const char *s)
-{
-    unsigned h = 2166136261u; /* FNV-1a */
-    for (; *s; s++)
-        h = (h ^ (unsigned char)*s) * 16777619u;
-    return h % TABLE_SIZE;
-}
-
-static pd_flight *flight_find(pd_pool *p, const char *key_str)
-{
-    for (pd_flight *f = p->table[hash(key_str)]; f; f = f->hnext)
-        if (strcmp(f->key_str, key_str) == 0) return f;
-    return NULL;
-}
-
-static pd_flight *flight_new(pd_pool *p, const pd_cache_key *k)
-{
-    pd_flight *f = calloc(1, sizeof *f);
-    if (!f) return NULL;
-    f->key = *k;
-    pd_cache_key_str(k, f->key_str, sizeof f->key_str);
-    f->state = PD_JOB_QUEUED;
-    f->refs = 1; /* the table's */
-    f->in_table = 1;
-    unsigned h = hash(f->key_str);
-    f->hnext = p->table[h];
-    p->table[h] = f;
-    return f;
-}
-
-static void flight_unref(pd_flight *f)
-{
-    if (--f->refs > 0) return;
-    for (job_link *l = f->jobs, *n; l; l = n) {
-        n = l->next;
-        free(l);
-    }
-    pd_cache_result_free(&f->result);
-    free(f);
-}
-
-/* Take f out of the single-flight table (new submits make a new flight) and drop the table's reference. */
 static void table_remove(pd_pool *p, pd_flight *f)
 {
-    if (!f->in_table) return;
-    for (pd_flight **pp = &p->table[hash(f->key_str)]; *pp; pp = &(*pp)->hnext)
-        if (*pp == f) {
-            *pp = f->hnext;
-            break;
-        }
-    f->in_table = 0;
-    flight_unref(f);
+    pd_flight_remove(&p->table, f);
 }
 
 static void gauges(pd_pool *p)
@@ -236,7 +164,7 @@ static void job_release_link(pd_pool *p, pd_job *j)
 
 static int link_job(pd_flight *f, pd_job *j)
 {
-    job_link *l = malloc(sizeof *l);
+    pd_flight_job *l = malloc(sizeof *l);
     if (!l) return -1;
     l->job = j;
     l->next = f->jobs;
@@ -245,53 +173,11 @@ static int link_job(pd_flight *f, pd_job *j)
     return 0;
 }
 
-static int flight_has_job(const pd_flight *f, const pd_job *j)
+/* Take up to PD_WAKE_BATCH pending waiters of f (any when NULL) or of job job_id (any when NULL) with state
+ * st; their wakes into out, to run once the lock is released. */
+static size_t take_waiters(pd_pool *p, const pd_flight *f, const char *job_id, pd_wait_state st, pd_wake *out)
 {
-    for (const job_link *l = f->jobs; l; l = l->next)
-        if (l->job == j) return 1;
-    return 0;
-}
-
-static void waiter_unlink(pd_pool *p, pd_waiter *w)
-{
-    if (w->flight) w->flight->n_waiters--;
-    if (w->prev)
-        w->prev->next = w->next;
-    else
-        p->waiters = w->next;
-    if (w->next) w->next->prev = w->prev;
-    w->prev = w->next = NULL;
-}
-
-/* Resume a batch of connections; called without the lock (libmicrohttpd manual: resume is safe from
- * any thread; holding our lock across it would invert lock order with MHD's own). */
-static void resume_all(struct MHD_Connection **conns, size_t n)
-{
-    for (size_t i = 0; i < n; i++)
-        MHD_resume_connection(conns[i]);
-}
-
-/* Collect up to max pending waiters of f (all when f is NULL) or of the job job_id (when not NULL), setting
- * their state. */
-static size_t take_waiters_of(pd_pool *p, const pd_flight *f, const char *job_id, pd_wait_state st,
-                              struct MHD_Connection **conns, size_t max)
-{
-    size_t n = 0;
-    for (pd_waiter *w = p->waiters, *nx; w && n < max; w = nx) {
-        nx = w->next;
-        if (f && w->flight != f) continue;
-        if (job_id && strcmp(w->job_id, job_id) != 0) continue;
-        if (job_id) w->canceled = 1;
-        w->state = st;
-        waiter_unlink(p, w);
-        conns[n++] = w->conn;
-    }
-    return n;
-}
-
-static size_t take_waiters(pd_pool *p, const pd_flight *f, pd_wait_state st, struct MHD_Connection **conns, size_t max)
-{
-    return take_waiters_of(p, f, NULL, st, conns, max);
+    return pd_waiter_take(&p->waiters, f, job_id, st, out, PD_WAKE_BATCH);
 }
 
 /* ---- job rows written after a flight finishes ---- */
@@ -330,10 +216,10 @@ static snapshot *flight_finish(pd_pool *p, pd_flight *f, pd_status rc, pd_cache_
         snprintf(f->error, sizeof f->error, "%s", rc == PD_ECANCELED ? "canceled" : msg);
     }
     size_t cnt = 0;
-    for (job_link *l = f->jobs; l; l = l->next)
+    for (pd_flight_job *l = f->jobs; l; l = l->next)
         cnt++;
     snapshot *s = cnt ? calloc(cnt, sizeof *s) : NULL;
-    for (job_link *l = f->jobs; l; l = l->next) {
+    for (pd_flight_job *l = f->jobs; l; l = l->next) {
         pd_job *j = l->job;
         if (j->state == PD_JOB_CANCELED) continue;
         if (f->state == PD_JOB_DONE)
@@ -356,7 +242,7 @@ static snapshot *flight_finish(pd_pool *p, pd_flight *f, pd_status rc, pd_cache_
 
 static void drop_links(pd_pool *p, pd_flight *f)
 {
-    for (job_link *l = f->jobs, *nx; l; l = nx) {
+    for (pd_flight_job *l = f->jobs, *nx; l; l = nx) {
         nx = l->next;
         job_release_link(p, l->job);
         free(l);
@@ -494,8 +380,8 @@ static void *worker_main(void *arg)
         pthread_mutex_lock(&p->mu);
         size_t n_snap = 0;
         snapshot *snap = flight_finish(p, f, rc, &res, err.msg, &n_snap);
-        struct MHD_Connection *conns[64];
-        size_t n_conns = f->aborted ? 0 : take_waiters(p, f, PD_WAIT_DONE, conns, 64);
+        pd_wake wakes[PD_WAKE_BATCH];
+        size_t n_wakes = f->aborted ? 0 : take_waiters(p, f, NULL, PD_WAIT_DONE, wakes);
         pthread_mutex_unlock(&p->mu);
 
         /* one transaction for the rows of every job this point counts in (a popular point has many) */
@@ -508,16 +394,16 @@ static void *worker_main(void *arg)
             pd_db_write_unlock();
         }
         free(snap);
-        resume_all(conns, n_conns);
+        pd_waiter_wake_all(wakes, n_wakes);
 
         pthread_mutex_lock(&p->mu);
-        while (!f->aborted && (n_conns = take_waiters(p, f, PD_WAIT_DONE, conns, 64)) > 0) { /* > 64 waiters */
+        while (!f->aborted && (n_wakes = take_waiters(p, f, NULL, PD_WAIT_DONE, wakes)) > 0) { /* a full batch */
             pthread_mutex_unlock(&p->mu);
-            resume_all(conns, n_conns);
+            pd_waiter_wake_all(wakes, n_wakes);
             pthread_mutex_lock(&p->mu);
         }
         drop_links(p, f);
-        flight_unref(f);
+        pd_flight_unref(f);
     }
     pthread_mutex_unlock(&p->mu);
     return NULL;
@@ -529,21 +415,11 @@ static void *timer_main(void *arg)
     pthread_mutex_lock(&p->mu);
     while (!atomic_load(&p->stopping)) {
         double now = now_s(), next = now + 1.0;
-        struct MHD_Connection *conns[64];
-        size_t n = 0;
-        for (pd_waiter *w = p->waiters, *nx; w && n < 64; w = nx) {
-            nx = w->next;
-            if (w->deadline_s <= now) {
-                w->state = PD_WAIT_TIMEOUT;
-                waiter_unlink(p, w);
-                conns[n++] = w->conn;
-            } else if (w->deadline_s < next) {
-                next = w->deadline_s;
-            }
-        }
+        pd_wake wakes[PD_WAKE_BATCH];
+        size_t n = pd_waiter_expire(&p->waiters, now, wakes, PD_WAKE_BATCH, &next);
         if (n) {
             pthread_mutex_unlock(&p->mu);
-            resume_all(conns, n);
+            pd_waiter_wake_all(wakes, n);
             pthread_mutex_lock(&p->mu);
             continue;
         }
@@ -611,14 +487,14 @@ void pd_pool_shutdown(pd_pool *p)
     if (!p || p->joined) return;
     pthread_mutex_lock(&p->mu);
     atomic_store(&p->stopping, 1);
-    struct MHD_Connection *conns[64];
+    pd_wake wakes[PD_WAKE_BATCH];
     size_t n;
     pthread_cond_broadcast(&p->work_cv);
     pthread_cond_broadcast(&p->timer_cv);
     pthread_cond_broadcast(&p->lease_cv);
-    while ((n = take_waiters(p, NULL, PD_WAIT_SHUTDOWN, conns, 64)) > 0) {
+    while ((n = take_waiters(p, NULL, NULL, PD_WAIT_SHUTDOWN, wakes)) > 0) {
         pthread_mutex_unlock(&p->mu);
-        resume_all(conns, n);
+        pd_waiter_wake_all(wakes, n);
         pthread_mutex_lock(&p->mu);
     }
     pthread_mutex_unlock(&p->mu);
@@ -644,9 +520,9 @@ void pd_pool_free(pd_pool *p)
     for (int q = Q_INTERACTIVE; q <= Q_BACKGROUND; q++)
         while (p->q[q].head)
             dequeue(p, p->q[q].head);
-    for (int i = 0; i < TABLE_SIZE; i++)
-        while (p->table[i]) {
-            pd_flight *f = p->table[i];
+    for (int i = 0; i < PD_FLIGHT_TABLE_SIZE; i++)
+        while (p->table.slot[i]) {
+            pd_flight *f = p->table.slot[i];
             drop_links(p, f);
             table_remove(p, f);
         }
@@ -751,28 +627,18 @@ static void store_points(pd_cache *c, pd_point_submit *pts, size_t n, const char
     }
 }
 
-/* Link w to flight f (lock held) and suspend conn before the lock is released, so no worker can resume
- * it first. */
-static void link_waiter(pd_pool *p, pd_flight *f, pd_waiter *w, struct MHD_Connection *conn, double wait_s)
+/* Link w to flight f (lock held) and suspend it before the lock is released, so no worker can wake it
+ * first. The flight is referenced until pd_pool_waiter_finish. */
+static void link_waiter(pd_pool *p, pd_flight *f, pd_waiter *w, double wait_s)
 {
-    w->flight = f;
     f->refs++;
-    f->n_waiters++;
-    w->conn = conn;
-    w->state = PD_WAIT_PENDING;
-    w->canceled = 0;
-    w->deadline_s = now_s() + wait_s;
-    w->prev = NULL;
-    w->next = p->waiters;
-    if (p->waiters) p->waiters->prev = w;
-    p->waiters = w;
     p->waiter_refs++;
-    MHD_suspend_connection(conn);
+    pd_waiter_link(&p->waiters, w, f, now_s() + wait_s);
     pthread_cond_signal(&p->timer_cv);
 }
 
-pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n, pd_waiter *w,
-                         struct MHD_Connection *conn, double wait_s, pd_error *err)
+pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n, pd_waiter *w, double wait_s,
+                         pd_error *err)
 {
     pd_metrics *m = p->cfg.metrics;
     /* 1. Under the lock, no I/O: what each point would do (join a flight, queue a new one, or be refused). */
@@ -787,7 +653,7 @@ pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n
         pd_cache_key_str(&s->key, ks, sizeof ks);
         if (atomic_load(&p->stopping)) {
             s->outcome = PD_SUBMIT_STOPPING;
-        } else if (flight_find(p, ks)) {
+        } else if (pd_flight_find(&p->table, ks)) {
             s->outcome = PD_SUBMIT_JOINED;
         } else if (p->q[Q_INTERACTIVE].n + fresh >= p->cfg.queue_limit) {
             s->outcome = PD_SUBMIT_FULL;
@@ -815,7 +681,7 @@ pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n
             continue;
         }
         pd_cache_key_str(&s->key, ks, sizeof ks);
-        pd_flight *f = flight_find(p, ks);
+        pd_flight *f = pd_flight_find(&p->table, ks);
         if (f) {
             if (f->queue == Q_BACKGROUND && p->q[Q_INTERACTIVE].n < p->cfg.queue_limit) {
                 dequeue(p, f); /* a person asked: ahead of the map */
@@ -823,7 +689,7 @@ pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n
             }
             s->outcome = PD_SUBMIT_JOINED;
             if (m) atomic_fetch_add(&m->singleflight_joins, 1);
-        } else if (!(f = flight_new(p, &s->key))) {
+        } else if (!(f = pd_flight_new(&p->table, &s->key))) {
             s->outcome = PD_SUBMIT_ERROR;
             pd_fail(err, PD_ENOMEM, "out of memory queueing a solve");
             continue;
@@ -851,7 +717,7 @@ pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n
     if (queued_any) pthread_cond_broadcast(&p->work_cv);
     if (w && n == 1 && last && wait_s > 0) {
         snprintf(w->job_id, sizeof w->job_id, "%s", pts[0].job_id);
-        link_waiter(p, last, w, conn, wait_s);
+        link_waiter(p, last, w, wait_s);
     }
     pthread_mutex_unlock(&p->mu);
     return PD_OK;
@@ -862,7 +728,7 @@ void pd_pool_waiter_finish(pd_pool *p, pd_waiter *w, pd_flight_outcome *out)
     memset(out, 0, sizeof *out);
     pthread_mutex_lock(&p->mu);
     pd_flight *f = w->flight;
-    if (w->state == PD_WAIT_PENDING) waiter_unlink(p, w);
+    if (w->state == PD_WAIT_PENDING) pd_waiter_unlink(&p->waiters, w);
     if (f) {
         snprintf(out->job_id, sizeof out->job_id, "%s", w->job_id);
         out->state = w->canceled ? PD_JOB_CANCELED : f->state;
@@ -876,7 +742,7 @@ void pd_pool_waiter_finish(pd_pool *p, pd_waiter *w, pd_flight_outcome *out)
             out->state = PD_JOB_QUEUED;
             snprintf(out->error, sizeof out->error, "the server is shutting down");
         }
-        flight_unref(f);
+        pd_flight_unref(f);
         p->waiter_refs--;
     }
     w->flight = NULL;
@@ -900,10 +766,11 @@ static pd_status map_link(pd_pool *p, pd_job *j, const pd_cache_key *keys, const
         if (cached[i]) continue;
         char ks[PD_CACHE_KEY_MAX];
         pd_cache_key_str(&keys[i], ks, sizeof ks);
-        pd_flight *f = flight_find(p, ks);
-        if (f && flight_has_job(f, j)) continue; /* the same key twice in one grid */
+        pd_flight *f = pd_flight_find(&p->table, ks);
+        if (f && pd_flight_has_job(f, j)) continue; /* the same key twice in one grid */
         if (!f) {
-            if (!(f = flight_new(p, &keys[i]))) return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
+            if (!(f = pd_flight_new(&p->table, &keys[i])))
+                return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
             enqueue(p, f, which);
         } else if (which == Q_INTERACTIVE && f->queue == Q_BACKGROUND) {
             dequeue(p, f);
@@ -951,7 +818,7 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
     for (size_t i = 0; i < n; i++) {
         char ks[PD_CACHE_KEY_MAX];
         pd_cache_key_str(&keys[i], ks, sizeof ks);
-        if (!cached[i] && !flight_find(p, ks)) fresh++;
+        if (!cached[i] && !pd_flight_find(&p->table, ks)) fresh++;
     }
     if (atomic_load(&p->stopping)) {
         rc = pd_fail(err, PD_ECANCELED, "the server is shutting down");
@@ -1014,13 +881,13 @@ pd_status pd_pool_submit_group(pd_pool *p, pd_cache *c, const pd_cache_key *keys
     return submit_job(p, c, keys, n, spec_json, 0, job_id, full, err);
 }
 
-int pd_pool_wait_key(pd_pool *p, const pd_cache_key *k, pd_waiter *w, struct MHD_Connection *conn, double wait_s)
+int pd_pool_wait_key(pd_pool *p, const pd_cache_key *k, pd_waiter *w, double wait_s)
 {
     char ks[PD_CACHE_KEY_MAX];
     pd_cache_key_str(k, ks, sizeof ks);
     pthread_mutex_lock(&p->mu);
-    pd_flight *f = atomic_load(&p->stopping) || wait_s <= 0 ? NULL : flight_find(p, ks);
-    if (f) link_waiter(p, f, w, conn, wait_s);
+    pd_flight *f = atomic_load(&p->stopping) || wait_s <= 0 ? NULL : pd_flight_find(&p->table, ks);
+    if (f) link_waiter(p, f, w, wait_s);
     pthread_mutex_unlock(&p->mu);
     return f != NULL;
 }
@@ -1058,8 +925,8 @@ static pd_status resume_rows(pd_pool *p, pd_cache *c, pd_job_row *rows, size_t n
             else if (rows[i].kind == PD_JOB_POINT) {
                 char ks[PD_CACHE_KEY_MAX];
                 pd_cache_key_str(&keys[0], ks, sizeof ks);
-                pd_flight *f = flight_find(p, ks);
-                if (!f && (f = flight_new(p, &keys[0]))) enqueue(p, f, Q_INTERACTIVE);
+                pd_flight *f = pd_flight_find(&p->table, ks);
+                if (!f && (f = pd_flight_new(&p->table, &keys[0]))) enqueue(p, f, Q_INTERACTIVE);
                 if (!f || link_job(f, j)) rc = pd_fail(err, PD_ENOMEM, "out of memory resuming jobs");
 
                 pthread_cond_broadcast(&p->work_cv);
@@ -1153,9 +1020,9 @@ int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progre
         row->total = j->total;
         *progress = j->total ? (double)(j->done + j->failed) / (double)j->total : 0;
         if (j->kind == PD_JOB_POINT && j->state == PD_JOB_QUEUED) *progress = 0;
-        for (int h = 0; j->kind == PD_JOB_POINT && h < TABLE_SIZE; h++)
-            for (pd_flight *f = p->table[h]; f; f = f->hnext)
-                if (flight_has_job(f, j)) {
+        for (int h = 0; j->kind == PD_JOB_POINT && h < PD_FLIGHT_TABLE_SIZE; h++)
+            for (pd_flight *f = p->table.slot[h]; f; f = f->hnext)
+                if (pd_flight_has_job(f, j)) {
                     *progress = 1e-3 * atomic_load(&f->progress_pm);
                     if (f->state == PD_JOB_RUNNING) row->state = PD_JOB_RUNNING;
                 }
@@ -1167,8 +1034,8 @@ int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progre
 
 pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
 {
-    struct MHD_Connection *conns[64];
-    size_t n_conns;
+    pd_wake wakes[PD_WAKE_BATCH];
+    size_t n_wakes;
     pthread_mutex_lock(&p->mu);
     pd_job *j = job_find(p, id);
     if (!j) {
@@ -1176,11 +1043,11 @@ pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
         return pd_fail(err, PD_ENOTFOUND, "job %s is not queued or running", id);
     }
     j->state = PD_JOB_CANCELED;
-    /* The waiters that asked through this job get their answer now, all of them (64 at a time, resumed
+    /* The waiters that asked through this job get their answer now, all of them (a batch at a time, woken
      * outside the lock); waiters of other jobs on the same flights keep waiting. */
-    while ((n_conns = take_waiters_of(p, NULL, id, PD_WAIT_DONE, conns, 64)) > 0) {
+    while ((n_wakes = take_waiters(p, NULL, id, PD_WAIT_DONE, wakes)) > 0) {
         pthread_mutex_unlock(&p->mu);
-        resume_all(conns, n_conns);
+        pd_waiter_wake_all(wakes, n_wakes);
         pthread_mutex_lock(&p->mu);
         if (!(j = job_find(p, id))) { /* finished meanwhile */
             pthread_mutex_unlock(&p->mu);
@@ -1189,13 +1056,13 @@ pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
     }
     /* Hold the job while its links go, so it is freed once, at the end. */
     j->links++;
-    for (int h = 0; h < TABLE_SIZE; h++) {
-        for (pd_flight *f = p->table[h], *nx; f; f = nx) {
+    for (int h = 0; h < PD_FLIGHT_TABLE_SIZE; h++) {
+        for (pd_flight *f = p->table.slot[h], *nx; f; f = nx) {
             nx = f->hnext;
-            if (!flight_has_job(f, j)) continue;
-            for (job_link **pl = &f->jobs; *pl; pl = &(*pl)->next)
+            if (!pd_flight_has_job(f, j)) continue;
+            for (pd_flight_job **pl = &f->jobs; *pl; pl = &(*pl)->next)
                 if ((*pl)->job == j) {
-                    job_link *dead = *pl;
+                    pd_flight_job *dead = *pl;
                     *pl = dead->next;
                     free(dead);
                     j->links--;

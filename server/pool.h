@@ -8,8 +8,11 @@
  * to it (its point job, the map jobs whose grid holds it); a job's progress is written to the jobs table
  * after the result is in the cache, so a job never reports a point done that is not stored.
  *
- * HTTP threads never block on a solve: a request that wants to wait registers a pd_waiter and suspends
- * its connection; the worker (on completion) or the timer thread (at the wait limit) resumes it.
+ * HTTP threads never block on a solve: a request that wants to wait registers a pd_waiter (waiter.h), whose
+ * suspend and wake callbacks the HTTP layer implements; the pool suspends it when it links it, and the
+ * worker (on completion), the timer thread (at the wait limit), a cancel or shutdown wakes it. The pool
+ * knows no HTTP. The pieces: single-flight (flight.h), the waiters (waiter.h), and the threads, queues and
+ * live jobs (pool.c).
  * One mutex guards all of this, and no SQLite call is made under it (issue 15: D1): job rows are written
  * before the lock is taken, on the caller's connection, whose busy timeout bounds the wait (short on HTTP
  * threads), and a point is acknowledged only once its row is committed (D2).
@@ -23,10 +26,9 @@
 #include "cache.h"
 #include "jobs.h"
 #include "metrics.h"
+#include "waiter.h"
 
-struct MHD_Connection;
 typedef struct pd_pool pd_pool;
-typedef struct pd_flight pd_flight;
 
 /* The solve: fill out for key k. progress(ctx, fraction) returns non-zero to cancel. */
 typedef pd_status (*pd_solve_fn)(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double),
@@ -46,19 +48,6 @@ typedef struct pd_pool_config {
     const char *owner;
     double lease_s;
 } pd_pool_config;
-
-typedef enum pd_wait_state { PD_WAIT_PENDING, PD_WAIT_DONE, PD_WAIT_TIMEOUT, PD_WAIT_SHUTDOWN } pd_wait_state;
-
-/* A suspended request waiting for a flight. Lives inside the request; the pool links it while pending. */
-typedef struct pd_waiter {
-    struct pd_waiter *prev, *next;
-    pd_flight *flight;              /* referenced until pd_pool_waiter_finish */
-    char job_id[PD_JOB_ID_LEN + 1]; /* the requester's own job ("" when waiting on a key) */
-    int canceled;                   /* resumed because that job was canceled */
-    struct MHD_Connection *conn;
-    double deadline_s;
-    pd_wait_state state;
-} pd_waiter;
 
 /* What a finished (or timed-out) wait saw. */
 typedef struct pd_flight_outcome {
@@ -88,20 +77,20 @@ typedef struct pd_point_submit {
 } pd_point_submit;
 
 pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err);
-/* Refuse new work, resume every waiter with PD_WAIT_SHUTDOWN, cancel running solves (their jobs stay
+/* Refuse new work, wake every waiter with PD_WAIT_SHUTDOWN, cancel running solves (their jobs stay
  * queued in the database and resume on the next start), join the threads. Safe to call twice. */
 void pd_pool_shutdown(pd_pool *p);
-/* Number of waiters still suspended (shutdown waits for them to be answered). */
+/* Number of waiters linked and not yet finished (shutdown waits for them to be answered). */
 int pd_pool_waiters(pd_pool *p);
 void pd_pool_free(pd_pool *p);
 
 /* Queue misses (HTTP thread). Writes a point job per point (one transaction on c, outside the lock), then
- * creates flights or joins flights already in flight. When w is non-NULL (n must be 1) and the point is
- * queued or joined, the waiter is linked and conn suspended before the pool lock is released; wait_s
- * bounds the wait. */
-pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n, pd_waiter *w,
-                         struct MHD_Connection *conn, double wait_s, pd_error *err);
-/* After the connection was resumed: what happened, and drop the waiter's reference. */
+ * creates flights or joins flights already in flight. When w is non-NULL (n must be 1; its suspend and wake
+ * set) and the point is queued or joined, the waiter is linked and suspended before the pool lock is
+ * released; wait_s bounds the wait. */
+pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n, pd_waiter *w, double wait_s,
+                         pd_error *err);
+/* After the waiter was woken: what happened, and drop the waiter's reference. */
 void pd_pool_waiter_finish(pd_pool *p, pd_waiter *w, pd_flight_outcome *out);
 /* Drop a waiter that never got to finish (request torn down). */
 void pd_pool_waiter_abandon(pd_pool *p, pd_waiter *w);
@@ -118,9 +107,9 @@ pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, 
  * Flights already in flight are shared (single-flight); cached keys count as done at once. */
 pd_status pd_pool_submit_group(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
                                char job_id[PD_JOB_ID_LEN + 1], int *full, pd_error *err);
-/* Wait (suspending conn, up to wait_s) for the flight of key k, if one is queued or running: 1 when the
- * waiter was linked (finish it with pd_pool_waiter_finish after the resume), 0 when there is none. */
-int pd_pool_wait_key(pd_pool *p, const pd_cache_key *k, pd_waiter *w, struct MHD_Connection *conn, double wait_s);
+/* Wait (suspending w, up to wait_s) for the flight of key k, if one is queued or running: 1 when the
+ * waiter was linked (finish it with pd_pool_waiter_finish after the wake), 0 when there is none. */
+int pd_pool_wait_key(pd_pool *p, const pd_cache_key *k, pd_waiter *w, double wait_s);
 
 /* Requeue the unfinished jobs found in the database (at start, before serving). */
 pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error *err);

@@ -729,7 +729,7 @@ static enum MHD_Result answer_or_wait(pd_request *req, pd_cache *c)
     for (size_t i = 0; i < ctx->pl.n; i++) {
         if (ctx->pl.have[i]) continue;
         req->on_resume = powder_resumed; /* before the pool may suspend the connection */
-        if (pd_pool_wait_key(srv->pool, &ctx->pl.key[i], &ctx->waiter, req->conn, left)) return MHD_YES;
+        if (pd_pool_wait_key(srv->pool, &ctx->pl.key[i], pd_http_waiter(req, &ctx->waiter), left)) return MHD_YES;
         req->on_resume = NULL;
     }
     /* No missing point is in flight: it finished after the lookup, or the job ended without it. */

@@ -293,7 +293,7 @@ enum MHD_Result pd_predict_post(pd_request *req)
         return pd_http_problem(req, 500, NULL, NULL, err.msg);
     }
     if (wait_s > 0) req->on_resume = predict_resumed; /* set before the pool may suspend the connection */
-    pd_pool_submit(srv->pool, wc, &s, 1, wait_s > 0 ? &ctx->waiter : NULL, req->conn, wait_s, &err);
+    pd_pool_submit(srv->pool, wc, &s, 1, wait_s > 0 ? pd_http_waiter(req, &ctx->waiter) : NULL, wait_s, &err);
     pd_server_cache_return(srv, wc);
     cJSON_free(query_json);
     req->source = "miss";

@@ -7,6 +7,8 @@
 #           (solver: include/; core: + core/; server: + server/; cli: + cli/), never with "../"
 #   sqlite  sqlite3_*, the sqlite3 type and <sqlite3.h> only in the store (STORE below)
 #   mhd     MHD_ and <microhttpd.h> only in server/
+#   pool    the worker pool (POOL below) knows no HTTP: no MHD_, no <microhttpd.h>, no "http.h"; a waiting
+#           request reaches it only through the waiter's callbacks (server/waiter.h)
 #   suites  tests/unit/test_X.c registers suite X only, tests/api/test_X.c suite api_X only
 set -u
 ROOT=${1:-.}
@@ -14,6 +16,8 @@ cd "$ROOT" || exit 2
 CLANG_FORMAT=${CLANG_FORMAT:-clang-format}
 # The store: the only files that speak SQL (cache.h and db.h name the sqlite3 type for the store's files).
 STORE="core/cache.c core/cache.h core/db.c core/db.h core/jobs.c core/meta.c core/shard.c"
+# The worker pool: single-flight table, waiters, threads and queues.
+POOL="server/pool.c server/pool.h server/flight.c server/flight.h server/waiter.c server/waiter.h"
 BAD=0
 say() {
     echo "$1"
@@ -87,6 +91,11 @@ for f in $(echo "$CODE" | grep -a 'MHD_\|microhttpd\.h' | cut -d: -f1 | sort -u)
     case $f in server/*) ;; *) say "mhd: $f uses libmicrohttpd; only server/ may" ;; esac
 done
 
+# shellcheck disable=SC2086
+for f in $(echo "$CODE" | grep -a 'MHD_\|microhttpd\.h\|#[[:space:]]*include[[:space:]]*"http\.h"' | cut -d: -f1 | sort -u); do
+    in_list "$f" $POOL && say "pool: $f speaks HTTP; the pool knows a request only through its waiter (server/waiter.h)"
+done
+
 # suites
 for f in tests/unit/test_*.c tests/api/test_*.c; do
     [ -f "$f" ] || continue
@@ -102,4 +111,4 @@ if [ $BAD -gt 0 ]; then
     echo "check: $BAD problem(s)"
     exit 1
 fi
-echo "check: clean (format, layers, sqlite, mhd, suites)"
+echo "check: clean (format, layers, sqlite, mhd, pool, suites)"

@@ -45,6 +45,12 @@ static int selftest_mhd(void)
 {
     return MHD_YES;
 }'
+expect_refused mhd_in_pool "^pool: server/pool.c" server/pool.c '
+static void selftest_resume(struct MHD_Connection *c)
+{
+    MHD_resume_connection(c);
+}'
+expect_refused http_include_in_waiter "^pool: server/waiter.c" server/waiter.c '#include "http.h"'
 expect_refused server_include_in_cli "^layers: cli/cmd_merge.c:.*server.h" cli/cmd_merge.c '#include "server.h"'
 expect_refused core_include_in_solver "^layers: solver/psd.c:.*cache.h" solver/psd.c '#include "cache.h"'
 expect_refused climbing_include "^layers: core/grid.c:.*climbs" core/grid.c '#include "../server/http.h"'

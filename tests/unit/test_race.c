@@ -101,7 +101,7 @@ static void *submit_main(void *arg)
         pd_error err = {{0}};
         memset(&pt, 0, sizeof pt);
         key_of((n * 7 + s->id * 3) % N_KEYS, &pt.key); /* every key twice, in a different order per thread */
-        if (pd_pool_submit(s->pool, c, &pt, 1, NULL, NULL, 0, &err) != PD_OK)
+        if (pd_pool_submit(s->pool, c, &pt, 1, NULL, 0, &err) != PD_OK)
             s->other++;
         else if (pt.outcome == PD_SUBMIT_QUEUED)
             s->queued++;
@@ -250,7 +250,7 @@ PD_TEST(race, cancel_finish_and_shutdown_at_once)
         pd_point_submit pt;
         memset(&pt, 0, sizeof pt);
         key_of(k, &pt.key);
-        if (pd_pool_submit(pool, wc, &pt, 1, NULL, NULL, 0, &err) != PD_OK || pt.outcome != PD_SUBMIT_QUEUED)
+        if (pd_pool_submit(pool, wc, &pt, 1, NULL, 0, &err) != PD_OK || pt.outcome != PD_SUBMIT_QUEUED)
             pd_cache_close(wc);
         PD_EXPECT(pt.outcome == PD_SUBMIT_QUEUED, "submit %d", k);
         snprintf(ids[k], sizeof ids[k], "%s", pt.job_id);
