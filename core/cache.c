@@ -10,7 +10,7 @@
 #include "cache.h"
 #include "db.h"
 
-enum { ST_GET, ST_PUT, ST_LIST_V, ST_LIST_ALL, ST_DATA_VERSION, ST_COUNT };
+enum { ST_GET, ST_PUT, ST_LIST_V, ST_LIST_ALL, ST_DATA_VERSION, ST_HIST_PUT, ST_HIST_GET, ST_COUNT };
 
 #define KEY_WHERE "substrate=?1 AND material_version=?2 AND solver_version=?3 AND mesh=?4"
 #define RESULT_COLS                                                                                                    \
@@ -34,6 +34,11 @@ static const char *const sql[ST_COUNT] = {
     [ST_LIST_ALL] = "SELECT velocity_m_s, density_kg_m3, diameter_nm, " RESULT_COLS " FROM results WHERE " KEY_WHERE
                     " ORDER BY velocity_m_s, density_kg_m3, diameter_nm",
     [ST_DATA_VERSION] = "PRAGMA data_version",
+    [ST_HIST_PUT] = "INSERT INTO result_history(substrate, material_version, solver_version, mesh, velocity_m_s, "
+                    "density_kg_m3, diameter_nm, result_id, history_json) VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9) "
+                    "ON CONFLICT DO UPDATE SET result_id=excluded.result_id, history_json=excluded.history_json",
+    [ST_HIST_GET] = "SELECT substrate, material_version, solver_version, mesh, velocity_m_s, density_kg_m3, "
+                    "diameter_nm, history_json FROM result_history WHERE result_id=?1",
 };
 
 struct pd_cache {
@@ -137,6 +142,19 @@ int pd_cache_key_str(const pd_cache_key *k, char *buf, size_t n)
     return w < 0 ? 0 : (w >= (int)n ? (int)n - 1 : w);
 }
 
+void pd_cache_result_id(const pd_cache_key *k, char id[PD_CACHE_RESULT_ID_LEN])
+{
+    char ks[PD_CACHE_KEY_MAX];
+    int n = pd_cache_key_str(k, ks, sizeof ks);
+    /* FNV-1a, 64 bit (Fowler, Noll, Vo; IETF draft-eastlake-fnv) */
+    unsigned long long h = 14695981039346656037ull;
+    for (int i = 0; i < n; i++) {
+        h ^= (unsigned char)ks[i];
+        h *= 1099511628211ull;
+    }
+    snprintf(id, PD_CACHE_RESULT_ID_LEN, "%016llx", h);
+}
+
 double pd_cache_key_density_kg_m3(const pd_cache_key *k)
 {
     return (double)k->density_kg_m3;
@@ -187,7 +205,8 @@ void pd_cache_result_free(pd_cache_result *r)
 {
     if (!r) return;
     free(r->energy_json);
-    r->energy_json = NULL;
+    free(r->history_json);
+    r->energy_json = r->history_json = NULL;
 }
 
 pd_status pd_cache_get(pd_cache *c, const pd_cache_key *k, pd_cache_result *out, int *found, pd_error *err)
@@ -243,12 +262,54 @@ pd_status pd_cache_put(pd_cache *c, const pd_cache_key *k, const pd_cache_result
     sqlite3_bind_text(st, 19, r->energy_json ? r->energy_json : "{}", -1, SQLITE_STATIC);
     int s = sqlite3_step(st);
     done_with(st);
+    if (s == SQLITE_DONE && r->history_json) { /* the history in the same transaction as its result */
+        char id[PD_CACHE_RESULT_ID_LEN];
+        pd_cache_result_id(k, id);
+        st = c->st[ST_HIST_PUT];
+        bind_ids(st, k);
+        sqlite3_bind_int64(st, 5, k->velocity_m_s);
+        sqlite3_bind_int64(st, 6, k->density_kg_m3);
+        sqlite3_bind_int64(st, 7, k->diameter_nm);
+        sqlite3_bind_text(st, 8, id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 9, r->history_json, -1, SQLITE_STATIC);
+        s = sqlite3_step(st);
+        done_with(st);
+    }
     if (s != SQLITE_DONE) {
         rc = pd_fail(err, PD_EIO, "cache write failed: %s", sqlite3_errmsg(c->db));
         if (own_tx) sqlite3_exec(c->db, "ROLLBACK", NULL, NULL, NULL);
         return rc;
     }
     return own_tx ? exec(c, "COMMIT", err) : PD_OK;
+}
+
+pd_status pd_cache_history_get(pd_cache *c, const char *result_id, pd_cache_key *key, char **history_json, int *found,
+                               pd_error *err)
+{
+    sqlite3_stmt *st = c->st[ST_HIST_GET];
+    pd_status rc = PD_OK;
+    *found = 0;
+    *history_json = NULL;
+    memset(key, 0, sizeof *key);
+    sqlite3_bind_text(st, 1, result_id, -1, SQLITE_STATIC);
+    int s = sqlite3_step(st);
+    if (s == SQLITE_ROW) {
+        const char *ids[4];
+        for (int i = 0; i < 4; i++)
+            ids[i] = (const char *)sqlite3_column_text(st, i);
+        rc = pd_cache_key_make(ids[0], ids[1], ids[2], ids[3], 1000, 1e-6, 1, key, err); /* numbers set below */
+        key->velocity_m_s = (long)sqlite3_column_int64(st, 4);
+        key->density_kg_m3 = (long)sqlite3_column_int64(st, 5);
+        key->diameter_nm = (long)sqlite3_column_int64(st, 6);
+        const unsigned char *h = sqlite3_column_text(st, 7);
+        if (rc == PD_OK && !(*history_json = strdup(h ? (const char *)h : "{}")))
+            rc = pd_fail(err, PD_ENOMEM, "out of memory reading a result history");
+        *found = rc == PD_OK;
+    } else if (s != SQLITE_DONE) {
+        rc = pd_fail(err, PD_EIO, "history lookup failed: %s", sqlite3_errmsg(c->db));
+    }
+    done_with(st);
+    return rc;
 }
 
 pd_status pd_cache_list(pd_cache *c, const pd_cache_key *like, long velocity_m_s, pd_cache_row_fn fn, void *ctx,

@@ -34,7 +34,10 @@ typedef struct pd_cache_key {
     long diameter_nm;
 } pd_cache_key;
 
-/* One solved point. energy_json is a JSON object (owned by the caller on put, malloc'd on get). */
+/* One solved point. energy_json is a JSON object (owned by the caller on put, malloc'd on get).
+ * history_json (may be NULL) is the solve's energy history and final crater profile (core/solve.c writes it,
+ * docs/service.md gives its form): pd_cache_put stores it in result_history in the same transaction as the
+ * row; pd_cache_get and pd_cache_list leave it NULL (pd_cache_history_get reads it). */
 typedef struct pd_cache_result {
     double eta;
     double rebound_velocity_m_s;
@@ -48,6 +51,7 @@ typedef struct pd_cache_result {
     double wall_time_s;
     long steps;
     char *energy_json;
+    char *history_json;
 } pd_cache_result;
 
 /* Open (creating and migrating if needed) the cache database at path, WAL, busy timeout, statements
@@ -78,6 +82,14 @@ pd_status pd_cache_key_make(const char *substrate, const char *material_version,
 /* The key as one string, "pa6@1|pd-impact-0.1|coarse|v=300|rho=8960|d=30000": the single-flight map's
  * key and the form shown to users. Returns the length written (truncated at n - 1). */
 int pd_cache_key_str(const pd_cache_key *k, char *buf, size_t n);
+/* The stable id of the result of k: the 64-bit FNV-1a hash of pd_cache_key_str as 16 lower-case hex digits
+ * (the predict answer's result_id, GET /v1/results/{id}/history). */
+#define PD_CACHE_RESULT_ID_LEN 17
+void pd_cache_result_id(const pd_cache_key *k, char id[PD_CACHE_RESULT_ID_LEN]);
+/* *found = 1, *key and *history_json (malloc'd, the caller frees) set when a history is stored under the id;
+ * *found = 0 for an unknown id and for a result solved before histories were stored (schema 8). */
+pd_status pd_cache_history_get(pd_cache *c, const char *result_id, pd_cache_key *key, char **history_json, int *found,
+                               pd_error *err);
 /* The key's inputs back in SI units. */
 double pd_cache_key_density_kg_m3(const pd_cache_key *k);
 double pd_cache_key_diameter_m(const pd_cache_key *k);

@@ -26,6 +26,63 @@ static char *energy_json(const pd_impact_energy *e)
     return text;
 }
 
+/* x to 6 significant digits: the stored history's precision (plots, not restarts) */
+static double sig6(double x)
+{
+    char b[32];
+    snprintf(b, sizeof b, "%.6g", x);
+    return strtod(b, NULL);
+}
+
+/* Append x (6 digits) to the array named name in obj, creating it. */
+static int add_sample(cJSON *obj, const char *name, double x)
+{
+    cJSON *a = cJSON_GetObjectItemCaseSensitive(obj, name);
+    if (!a && pd_json_add(obj, name, a = cJSON_CreateArray())) return -1;
+    return pd_json_add(a, NULL, cJSON_CreateNumber(sig6(x)));
+}
+
+/* The solve's history as stored (cache.h history_json, docs/service.md "Result histories"): the energy
+ * account at at most PD_SOLVE_HISTORY_SAMPLES instants (every k-th sample of the solver's 1/2000 of the time
+ * limit, and the last) as columns, and the final crater profile. NULL when out of memory. */
+static char *history_json(const pd_impact_result *r)
+{
+    cJSON *j = cJSON_CreateObject();
+    cJSON *en = j ? cJSON_AddObjectToObject(j, "energy") : NULL;
+    cJSON *cr = j ? cJSON_AddObjectToObject(j, "crater_profile") : NULL;
+    int bad = !en || !cr;
+    size_t stride = (r->n_history + PD_SOLVE_HISTORY_SAMPLES - 2) / (PD_SOLVE_HISTORY_SAMPLES - 1);
+    if (stride < 1) stride = 1;
+    double t_last = -1;
+    for (size_t i = 0; !bad && i < r->n_history; i++) {
+        if (i % stride && i + 1 != r->n_history) continue;
+        const pd_impact_energy *e = &r->history[i];
+        if (sig6(e->t_s) <= t_last) continue; /* the end's sample can repeat the last step's */
+        t_last = sig6(e->t_s);
+        const struct {
+            const char *name;
+            double v;
+        } col[] = {{"t_s", e->t_s},
+                   {"kinetic_particle_j", e->kinetic_particle_j},
+                   {"kinetic_substrate_j", e->kinetic_substrate_j},
+                   {"strain_j", e->strain_j},
+                   {"plastic_j", e->plastic_j},
+                   {"artificial_j", e->artificial_j},
+                   {"viscous_j", e->viscous_j},
+                   {"friction_j", e->friction_j},
+                   {"contact_j", e->contact_j},
+                   {"remap_j", e->remap_j},
+                   {"total_j", e->total_j}};
+        for (size_t c = 0; !bad && c < sizeof col / sizeof col[0]; c++)
+            bad = add_sample(en, col[c].name, col[c].v);
+    }
+    for (size_t i = 0; !bad && i < r->n_crater; i++)
+        bad = add_sample(cr, "r_m", r->crater_r_m[i]) || add_sample(cr, "z_m", r->crater_z_m[i]);
+    char *text = bad ? NULL : cJSON_PrintUnformatted(j);
+    cJSON_Delete(j);
+    return text;
+}
+
 pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double), void *progress_ctx,
                          pd_cache_result *out, pd_error *err)
 {
@@ -45,6 +102,7 @@ pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress
     in.failure_strain = sub->failure_strain;
     in.progress = progress;
     in.progress_ctx = progress_ctx;
+    in.keep_history = 1; /* stored with the result (history_json) */
     pd_impact_result r;
     memset(&r, 0, sizeof r);
     if ((rc = pd_impact_run(&in, &r, err))) {
@@ -72,11 +130,16 @@ pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress
     out->artificial_over_internal = r.artificial_over_internal;
     out->wall_time_s = r.wall_time_s;
     out->steps = r.steps;
-    char *ej = energy_json(&r.energy_final);
+    char *ej = energy_json(&r.energy_final), *hj = history_json(&r);
     out->energy_json = ej ? strdup(ej) : NULL;
+    out->history_json = hj ? strdup(hj) : NULL;
     cJSON_free(ej);
+    cJSON_free(hj);
     pd_impact_result_free(&r);
-    if (!out->energy_json) return pd_fail(err, PD_ENOMEM, "out of memory storing a result");
+    if (!out->energy_json || !out->history_json) {
+        pd_cache_result_free(out);
+        return pd_fail(err, PD_ENOMEM, "out of memory storing a result");
+    }
     return PD_OK;
 }
 

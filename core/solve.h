@@ -11,8 +11,12 @@
 pd_status pd_solve_key(const pd_substrate *sub, const char *mesh, double density_kg_m3, double diameter_m,
                        double velocity_m_s, pd_cache_key *k, pd_error *err);
 
+/* Samples of the energy history stored with a solved result (cache.h history_json). */
+#define PD_SOLVE_HISTORY_SAMPLES 250
+
 /* A pd_solve_fn (the daemon's pool); solver_ctx is the const pd_substrates * the key's substrate is found
- * in. Uses the key's canonical (rounded) inputs, so the stored result belongs exactly to its key. */
+ * in. Uses the key's canonical (rounded) inputs, so the stored result belongs exactly to its key. Fills
+ * out->history_json too (the energy history and the final crater profile). */
 pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double), void *progress_ctx,
                          pd_cache_result *out, pd_error *err);
 

@@ -483,6 +483,8 @@ static void *worker_main(void *arg)
             }
             pd_db_write_lock(-1);
             if (rc == PD_OK) rc = pd_cache_put(w->cache, &f->key, &res, &err);
+            free(res.history_json); /* stored with the row; the flight's waiters need only the result */
+            res.history_json = NULL;
             pd_error e3;
             if (claimed) pd_job_release_point(w->cache, f->key_str, p->owner, &e3);
             pd_db_write_unlock();

@@ -90,6 +90,11 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
         cJSON_AddNullToObject(j, "coverage_pct");
     cJSON_AddNumberToObject(j, "rebound_velocity_m_s", r->rebound_velocity_m_s);
     cJSON_AddStringToObject(j, "source", pd_source_str(source));
+    if (!ip) { /* a solved result: its stored history is at /v1/results/{result_id}/history */
+        char rid[PD_CACHE_RESULT_ID_LEN];
+        pd_cache_result_id(k, rid);
+        cJSON_AddStringToObject(j, "result_id", rid);
+    }
 
     cJSON *in = cJSON_AddObjectToObject(j, "inputs");
     cJSON_AddStringToObject(in, "substrate", sub->id);

@@ -5,6 +5,7 @@
 #include "api.h"
 #include "critvel_api.h"
 #include "db.h"
+#include "history_api.h"
 #include "maps.h"
 #include "predict.h"
 #include "polydep/version.h"
@@ -17,7 +18,7 @@ typedef enum MHD_Result (*pd_handler)(pd_request *req);
 
 typedef struct {
     const char *method;
-    const char *path; /* exact match, or with prefix set: path + one non-empty segment ("{id}") */
+    const char *path; /* exact match; prefix 1: path + one non-empty segment ("{id}"); 2: path + "{id}/history" */
     pd_handler fn;
     int prefix;
 } pd_route;
@@ -70,6 +71,7 @@ static const pd_route routes[] = {
     {"POST", "/v1/maps", pd_maps_post, 0},
     {"POST", "/v1/critical-velocity", pd_critvel_post, 0},
     {"GET", "/v1/window/", pd_window_get, 1},
+    {"GET", "/v1/results/", pd_history_get, 2},
     {"GET", "/", pd_web_get, 0},
     {"GET", "/index.html", pd_web_get, 0},
     {"GET", "/app.js", pd_web_get, 0},
@@ -81,7 +83,9 @@ static int path_matches(const pd_route *r, const char *url)
 {
     if (!r->prefix) return strcmp(r->path, url) == 0;
     size_t n = strlen(r->path);
-    return strncmp(r->path, url, n) == 0 && url[n] && !strchr(url + n, '/');
+    if (strncmp(r->path, url, n) != 0 || !url[n] || url[n] == '/') return 0;
+    const char *slash = strchr(url + n, '/');
+    return r->prefix == 1 ? !slash : slash && strcmp(slash, "/history") == 0;
 }
 
 enum MHD_Result pd_routes_dispatch(pd_request *req)

@@ -89,8 +89,29 @@ void pd_impact_result_free(pd_impact_result *r)
 {
     if (!r) return;
     free(r->history);
+    free(r->crater_r_m);
+    free(r->crater_z_m);
     r->history = NULL;
-    r->n_history = 0;
+    r->crater_r_m = r->crater_z_m = NULL;
+    r->n_history = r->n_crater = 0;
+}
+
+/* The top row of the structured mesh (node k = j nr + i, j = nz - 1 is z = 0) at the current positions. */
+static pd_status keep_crater(pd_fe *fe, const pd_mesh *mesh, pd_impact_result *out, pd_error *err)
+{
+    pd_fe_nodes nodes;
+    pd_fe_nodes_view(fe, &nodes);
+    size_t nr = (size_t)mesh->nr, top = (size_t)(mesh->nz - 1) * nr;
+    out->crater_r_m = malloc(nr * sizeof *out->crater_r_m);
+    out->crater_z_m = malloc(nr * sizeof *out->crater_z_m);
+    if (!out->crater_r_m || !out->crater_z_m)
+        return pd_fail(err, PD_ENOMEM, "impact: out of memory for the crater profile");
+    for (size_t i = 0; i < nr; i++) {
+        out->crater_r_m[i] = nodes.x[2 * (top + i)];
+        out->crater_z_m[i] = nodes.x[2 * (top + i) + 1];
+    }
+    out->n_crater = nr;
+    return PD_OK;
 }
 
 static double now_s(void)
@@ -350,6 +371,7 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
     }
     if (in->keep_history) {
         rc = push_history(out, &hist_cap, &e, err);
+        if (!rc) rc = keep_crater(fe, &mesh, out, err);
         if (rc) goto done;
     }
     out->end = end;

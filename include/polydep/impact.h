@@ -47,7 +47,7 @@ typedef struct pd_impact_input {
                                                * ALE with the hourglass stiffness 0.05 switched on */
     pd_impact_method method;                  /* PD_METHOD_ALE (0, the default) or PD_METHOD_EROSION */
     const struct pd_ale_controls *ale; /* NULL: the defaults of ale.h and a zone of 4 R x (4 R + depth estimate) */
-    int keep_history;                  /* 1: fill pd_impact_result.history */
+    int keep_history;                  /* 1: fill pd_impact_result.history and .crater_r_m / .crater_z_m */
     /* Called now and then with the fraction of the time limit done; non-zero return cancels the run
      * (pd_impact_run returns PD_ECANCELED). May be NULL. */
     int (*progress)(void *ctx, double fraction);
@@ -96,6 +96,11 @@ typedef struct pd_impact_result {
     double remap_over_ke0;     /* ALE: energy_final.remap_j / initial kinetic energy */
     double final_velocity_m_s; /* the sphere's v_z at the end (negative: still moving into the block) */
     double depth_radii;        /* block depth used (the default grows with the expected penetration) */
+    /* keep_history: the final crater profile, the substrate's top-surface nodes (the row z = 0 of the
+     * reference mesh) at their positions at the end, from the axis outwards: n_crater (r, z) pairs in m, z <= 0
+     * into the block (an eroded element's nodes stay where they were left). Else NULL, 0. */
+    double *crater_r_m, *crater_z_m;
+    size_t n_crater;
 } pd_impact_result;
 
 /* The paper's defaults: friction 0.25, failure strain 1.0, 5R x 5R, standard mesh. */

@@ -40,7 +40,7 @@ PD_TEST(cache, keys_round_to_resolutions_and_upsert_replaces)
     PD_EXPECT(pd_cache_key_make("pa6", "1", "s1", "coarse", NAN, 30e-6, 300, &k2, &err) == PD_EINVAL,
               "NaN density refused");
 
-    pd_cache_result r = {0.5, 100, "separated", 1e-5, 2e-5, 0, 1e-7, 0.01, 0.02, 1.5, 700, "{\"a\":1}"};
+    pd_cache_result r = {0.5, 100, "separated", 1e-5, 2e-5, 0, 1e-7, 0.01, 0.02, 1.5, 700, "{\"a\":1}", NULL};
     PD_EXPECT(pd_cache_put(c, &k, &r, &err) == PD_OK, "put: %s", err.msg);
     r.eta = 0.6;
     PD_EXPECT(pd_cache_put(c, &k, &r, &err) == PD_OK, "put again: %s", err.msg);
@@ -75,6 +75,54 @@ PD_TEST(cache, keys_round_to_resolutions_and_upsert_replaces)
     seen[0] = 0, seen[1] = -1;
     PD_EXPECT(pd_cache_list(c, &k, -1, count_row, seen, &err) == PD_OK && seen[0] == 6, "list all: %ld", seen[0]);
 
+    pd_cache_close(c);
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    PD_EXPECT(system(cmd) == 0, "cleanup");
+}
+
+/* A result's history is stored with it under the key's stable id (FNV-1a of the key string); a put without
+ * one leaves no history; the id is the same for the same key and differs for another. */
+PD_TEST(cache, history_is_stored_with_its_result_under_a_stable_id)
+{
+    char dir[] = "/tmp/pd-cache-XXXXXX", path[64];
+    PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp");
+    snprintf(path, sizeof path, "%s/c.db", dir);
+    pd_cache *c = NULL;
+    pd_error err = {{0}};
+    PD_EXPECT(pd_cache_open(path, &c, &err) == PD_OK, "open: %s", err.msg);
+    pd_cache_key k, k2, got_key;
+    PD_EXPECT(pd_cache_key_make("pa6", "1", "s1", "coarse", 8960, 30e-6, 300, &k, &err) == PD_OK, "key");
+    k2 = k;
+    k2.velocity_m_s = 301;
+    char id[PD_CACHE_RESULT_ID_LEN], id_again[PD_CACHE_RESULT_ID_LEN], id2[PD_CACHE_RESULT_ID_LEN];
+    pd_cache_result_id(&k, id);
+    pd_cache_result_id(&k, id_again);
+    pd_cache_result_id(&k2, id2);
+    PD_EXPECT(strlen(id) == 16 && strspn(id, "0123456789abcdef") == 16, "16 hex digits: %s", id);
+    PD_EXPECT(!strcmp(id, id_again) && strcmp(id, id2), "stable per key, distinct across keys: %s %s", id, id2);
+
+    pd_cache_result r = {0};
+    snprintf(r.end_reason, sizeof r.end_reason, "separated");
+    r.energy_json = "{}";
+    r.history_json = "{\"energy\":{\"t_s\":[0,1]},\"crater_profile\":{}}";
+    PD_EXPECT(pd_cache_put(c, &k, &r, &err) == PD_OK, "put with a history: %s", err.msg);
+    r.history_json = NULL;
+    PD_EXPECT(pd_cache_put(c, &k2, &r, &err) == PD_OK, "put without: %s", err.msg);
+    char *h = NULL;
+    int found = 0;
+    PD_EXPECT(pd_cache_history_get(c, id, &got_key, &h, &found, &err) == PD_OK && found, "history found: %s", err.msg);
+    PD_EXPECT(h && strstr(h, "\"t_s\":[0,1]"), "history text round-trips: %s", h ? h : "(null)");
+    PD_EXPECT(got_key.velocity_m_s == 300 && got_key.density_kg_m3 == 8960 && got_key.diameter_nm == 30000 &&
+                  !strcmp(got_key.mesh, "coarse"),
+              "the key comes back");
+    free(h);
+    PD_EXPECT(pd_cache_history_get(c, id2, &got_key, &h, &found, &err) == PD_OK && !found && !h,
+              "no history for a result put without one");
+    pd_cache_result got;
+    PD_EXPECT(pd_cache_get(c, &k, &got, &found, &err) == PD_OK && found && !got.history_json,
+              "a get does not read the history");
+    pd_cache_result_free(&got);
     pd_cache_close(c);
     char cmd[128];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
