@@ -76,6 +76,7 @@ static const pd_route routes[] = {
     {"GET", "/index.html", pd_web_get, 0},
     {"GET", "/app.js", pd_web_get, 0},
     {"GET", "/critvel.js", pd_web_get, 0},
+    {"GET", "/history.js", pd_web_get, 0},
     {"GET", "/style.css", pd_web_get, 0},
 };
 

@@ -17,6 +17,7 @@ static const pd_web_asset assets[] = {
     {"/index.html", "server/web/index.html", "text/html; charset=utf-8"},
     {"/app.js", "server/web/app.js", "text/javascript; charset=utf-8"},
     {"/critvel.js", "server/web/critvel.js", "text/javascript; charset=utf-8"},
+    {"/history.js", "server/web/history.js", "text/javascript; charset=utf-8"},
     {"/style.css", "server/web/style.css", "text/css; charset=utf-8"},
 };
 

@@ -370,7 +370,7 @@ function failRun(problem, status) {
 }
 // Clears the panel so an earlier answer is never taken for this query's.
 function noResult(message) {
-  for (const id of ['verdict', 'numbers', 'powder', 'warnings', 'details', 'map', 'map-links', 'map-keys']) $(id).hidden = true;
+  for (const id of ['verdict', 'numbers', 'powder', 'warnings', 'details', 'hist', 'map', 'map-links', 'map-keys']) $(id).hidden = true;
   $('map-readout').textContent = '';
   $('map-status').textContent = 'No map without a result.';
   $('result-empty').textContent = message;
@@ -490,6 +490,7 @@ function renderResult(r, q) {
   if (rect.top < 0 || rect.top > window.innerHeight * 0.6) $('result').scrollIntoView({ block: 'start' });
   loadMap(q, r, vin);
   if (typeof loadCritical === 'function') loadCritical(q).catch(() => { document.body.dataset.crit = 'none'; });
+  if (typeof loadHistory === 'function') loadHistory(r).catch(() => { document.body.dataset.hist = 'none'; });
 }
 // A powder's answer on the main card: what share of the mass and of the particles deposits, which sizes do,
 // and per size slice its velocity, eta, probability and verdict.

@@ -195,6 +195,24 @@ test('firefox: Cu on PA6, 30 um, 300 m/s: verdict, numbers and map as the API an
   expect(errs.length === 0, `script errors: ${errs.join('; ')}`);
 });
 
+test('firefox: a solved point (Cu 30 um, 300 m/s) draws its five energy curves and its crater from the stored history', async () => {
+  const r = await api('POST', '/v1/predict', { substrate: 'pa6', particle: { material: 'Cu' }, diameter_um: 30, velocity_m_s: 300, mode: 'exact', wait_s: 60 });
+  expect(r.status === 200 && /^[0-9a-f]{16}$/.test(r.json.result_id || ''), `API: ${r.status} ${r.text.slice(0, 200)}`);
+  const h = (await api('GET', `/v1/results/${r.json.result_id}/history`)).json;
+  await open('/?substrate=pa6&material=Cu&diameter_um=30&velocity_m_s=300&mode=exact');
+  await waitFor("['drawn', 'none'].includes(document.body.dataset.hist)", SOLVE_TIMEOUT_MS, 'the history');
+  expect(await evaluate('document.body.dataset.hist') === 'drawn', `not drawn: ${await text('#hist-status')}`);
+  const names = await evaluate("[...document.querySelectorAll('#hist-energy .energy-curve')].map((c) => c.dataset.name).join()");
+  expect(names === 'kinetic,plastic,strain,friction,artificial', `curves: ${names}`);
+  const n = await evaluate("document.querySelector('#hist-energy .energy-curve').getAttribute('points').trim().split(/\\s+/).length");
+  expect(n === h.energy.t_s.length, `${n} points, API ${h.energy.t_s.length} instants`);
+  const depth = Number(await evaluate("document.querySelector('#hist-crater .crater-deepest').dataset.depthUm"));
+  const pen = 1e6 * r.json.details.max_penetration_m;
+  expect(depth > 0 && depth <= pen * 1.001, `crater depth ${depth} µm vs max penetration ${pen} µm`);
+  const errs = scriptErrors();
+  expect(errs.length === 0, `script errors: ${errs.join('; ')}`);
+});
+
 test('firefox: a 5000 um diameter shows the API\'s detail next to the diameter field', async () => {
   const r = await api('POST', '/v1/predict', { substrate: 'pa6', particle: { material: 'Cu' }, diameter_um: 5000, velocity_m_s: 300 });
   expect(r.status >= 400 && r.json && r.json.field === 'diameter_um', `API: ${r.status} ${r.text.slice(0, 200)}`);

@@ -519,6 +519,95 @@ test('predict (real API): fill the form (Cu, PA6, 30 um, 300 m/s), submit, follo
   await page.close();
 });
 
+// A history worked out by hand: five instants over 40 ns, the particle's kinetic energy the largest (1 µJ at
+// t = 0), so the energy plot maps t over [0, 40 ns] onto x = 60..360 and energy over [0, 1 µJ] onto y = 216..16
+// (history.js H_PLOT); the crater's deepest node is 8 µm deep on the axis, the answer's max penetration 10 µm.
+function fakeHistory() {
+  const z = [0, 0, 0, 0, 0];
+  return {
+    result_id: '0123456789abcdef', inputs: { substrate: 'pa6', density_g_cm3: 8.96, diameter_um: 30, velocity_m_s: 300, mesh: 'coarse', cache_key: 'k' },
+    energy: { t_s: [0, 10e-9, 20e-9, 30e-9, 40e-9], kinetic_particle_j: [1e-6, 0.5e-6, 0.1e-6, 0.2e-6, 0.3e-6], kinetic_substrate_j: z,
+      strain_j: [0, 0.2e-6, 0.3e-6, 0.1e-6, 0.05e-6], plastic_j: [0, 0.3e-6, 0.6e-6, 0.6e-6, 0.6e-6], artificial_j: [0, 1e-9, 2e-9, 2e-9, 2e-9],
+      viscous_j: z, friction_j: [0, 1e-8, 2e-8, 3e-8, 3e-8], contact_j: z, remap_j: z, total_j: [1e-6, 1e-6, 1e-6, 1e-6, 1e-6] },
+    crater_profile: { r_m: [0, 5e-6, 10e-6, 15e-6, 20e-6, 60e-6], z_m: [-8e-6, -7e-6, -4e-6, -1e-6, 0.5e-6, 0] },
+  };
+}
+
+test('history: the energy curves and the crater of a solved result, from its stored history', async () => {
+  const page = await freshPage();
+  const res = Object.assign(fakeResult(0.86), { result_id: '0123456789abcdef' });
+  res.details = Object.assign({}, res.details, { max_penetration_m: 10e-6 });
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(res) }));
+  await page.route('**/v1/maps/**', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeMap()) }));
+  const asked = [];
+  await page.route('**/v1/results/*/history', (route) => { asked.push(new URL(route.request().url()).pathname); route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeHistory()) }); });
+  await ready(page);
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.hist === 'drawn');
+  expect(asked.join() === '/v1/results/0123456789abcdef/history', `asked for ${asked.join()}`);
+  const g = await page.evaluate(() => {
+    const curves = [...document.querySelectorAll('#hist-energy .energy-curve')].map((c) => ({ name: c.dataset.name,
+      pts: c.getAttribute('points').trim().split(/\s+/).map((p) => p.split(',').map(Number)) }));
+    const labels = [...document.querySelectorAll('#hist-energy .energy-label')].map((t) => t.textContent);
+    const deep = document.querySelector('#hist-crater .crater-deepest');
+    return { curves, labels, deepX: +deep.getAttribute('cx'), deepY: +deep.getAttribute('cy'),
+      deepLabel: document.querySelector('#hist-crater .crater-deepest-label').textContent,
+      penLabel: document.querySelector('#hist-crater .max-pen-label').textContent,
+      craterPts: document.querySelector('#hist-crater .crater-line').getAttribute('points').trim().split(/\s+/).length };
+  });
+  expect(g.curves.map((c) => c.name).join() === 'kinetic,plastic,strain,friction,artificial', `curves: ${g.curves.map((c) => c.name)}`);
+  expect(g.labels.join() === 'kinetic,plastic,strain,friction,artificial', `labels: ${g.labels}`);
+  expect(g.curves.every((c) => c.pts.length === 5), 'five instants per curve');
+  near(g.curves[0].pts[0][0], 60, 0.01, 'x of t = 0');
+  near(g.curves[0].pts[0][1], 16, 0.01, 'y of the initial kinetic energy (the largest)');
+  near(g.curves[0].pts[4][0], 360, 0.01, 'x of t = 40 ns');
+  near(g.curves[1].pts[2][1], 216 - 0.6 * 200, 0.01, 'y of plastic 0.6 µJ at 20 ns');
+  // r up to 1.5 diameters (45 µm): five of the six nodes; z over [-11.5, 1.725] µm onto y = 216..16
+  expect(g.craterPts === 5, `crater polyline has ${g.craterPts} points, want 5`);
+  near(g.deepX, 60, 0.01, 'deepest point on the axis');
+  near(g.deepY, 16 + ((1.725 + 8) / 13.225) * 200, 0.01, 'deepest point at z = -8 µm');
+  expect(g.deepLabel === 'deepest 8.00 µm' && g.penLabel === 'max penetration 10.00 µm', `labels: ${g.deepLabel} / ${g.penLabel}`);
+  // an interpolated answer names no result: the section hides
+  await page.unroute('**/v1/predict');
+  await page.route('**/v1/predict', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(Object.assign(fakeResult(0.7), { source: 'interpolated' })) }));
+  await page.click('#submit');
+  await page.waitForFunction(() => document.body.dataset.hist === 'none');
+  expect(await page.isHidden('#hist'), 'the history section stays for an answer without result_id');
+  expect(page.problems.length === 0, page.problems.join('; '));
+  await page.close();
+});
+
+test('history (real API): a solved Cu 30 um point draws its five energy curves and a crater no deeper than its max penetration', async () => {
+  const page = await freshPage();
+  await page.route('**/v1/maps/**', (route) => route.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(fakeMap()) }));
+  const r = await api('POST', '/v1/predict', Object.assign({ mode: 'exact', wait_s: 60 }, QUERY));
+  expect(r.status === 200 && /^[0-9a-f]{16}$/.test(r.json.result_id || ''), `API answered ${r.status}: ${r.text.slice(0, 200)}`);
+  const h = (await api('GET', `/v1/results/${r.json.result_id}/history`)).json;
+  await ready(page, '/?substrate=pa6&material=Cu&diameter_um=30&velocity_m_s=300&mode=exact');
+  await page.waitForFunction(() => ['drawn', 'none'].includes(document.body.dataset.hist), null, { timeout: SOLVE_TIMEOUT_MS });
+  expect(await page.evaluate(() => document.body.dataset.hist) === 'drawn', `not drawn: ${await page.textContent('#hist-status')}`);
+  const g = await page.evaluate(() => ({
+    names: [...document.querySelectorAll('#hist-energy .energy-curve')].map((c) => c.dataset.name),
+    n: [...document.querySelectorAll('#hist-energy .energy-curve')].map((c) => c.getAttribute('points').trim().split(/\s+/).length),
+    depth: +document.querySelector('#hist-crater .crater-deepest').dataset.depthUm,
+    deepLabel: document.querySelector('#hist-crater .crater-deepest-label').textContent,
+    penLabel: document.querySelector('#hist-crater .max-pen-label').textContent,
+  }));
+  expect(g.names.join() === 'kinetic,plastic,strain,friction,artificial', `curves: ${g.names}`);
+  expect(g.n.every((k) => k === h.energy.t_s.length), `points per curve ${g.n}, API instants ${h.energy.t_s.length}`);
+  // the deepest node of the API's profile (r <= 1.5 D) is the one marked; it lies at or above the deepest the
+  // particle reached during the impact (the crater recovers elastically after it)
+  let zmin = 0;
+  h.crater_profile.r_m.forEach((rr, i) => { if (rr <= 45e-6) zmin = Math.min(zmin, h.crater_profile.z_m[i]); });
+  near(g.depth, -1e6 * zmin, 1e-3, 'deepest point of the drawn crater vs the API profile');
+  const pen = 1e6 * r.json.details.max_penetration_m;
+  expect(g.depth > 0 && g.depth <= pen * 1.001, `crater depth ${g.depth} µm vs max penetration ${pen} µm`);
+  expect(g.deepLabel === `deepest ${g.depth.toFixed(2)} µm` && g.penLabel === `max penetration ${pen.toFixed(2)} µm`,
+    `labels: ${g.deepLabel} / ${g.penLabel}`);
+  expect(page.problems.length === 0, page.problems.join('; '));
+  await page.close();
+});
+
 test('invalid (real API): a diameter of 5000 um shows the API\'s problem detail next to the diameter field', async () => {
   const bad = Object.assign({}, QUERY, { diameter_um: 5000, mode: 'cached' });
   if (!(await hasRoute('POST', '/v1/predict', bad))) return 'skip: this build has no POST /v1/predict';
@@ -679,7 +768,8 @@ async function main() {
   });
   ctx.setDefaultTimeout(15000);
   let passed = 0, failed = 0, skipped = 0;
-  for (const t of tests) {
+  const only = process.env.PD_BROWSER_ONLY || ''; // a name's substring: run just those (while working on them)
+  for (const t of tests.filter((x) => x.name.includes(only))) {
     const t0 = Date.now();
     try {
       const r = await t.fn();
