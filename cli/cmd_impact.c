@@ -11,6 +11,7 @@
 #include "jsonutil.h"
 #include "materials.h"
 #include "polydep/impact.h"
+#include "polydep/team.h"
 #include "warnings.h"
 
 /* A progress line on stderr for an impact that takes longer than a second and a half: "impact: 42 %",
@@ -45,7 +46,9 @@ static void impact_usage(FILE *out)
                  "  --mesh coarse|standard|fine fidelity level (standard)\n"
                  "  --width-radii W --depth-radii D   substrate size in particle radii (5; depth 0: automatic)\n"
                  "  --time-limit T              simulated time limit in diameters / velocity (8)\n"
-                 "  --history FILE.csv          write the energy history (J, full ring) as CSV\n");
+                 "  --history FILE.csv          write the energy history (J, full ring) as CSV\n"
+                 "  --threads N                 threads for this impact's element loop, 1..16 (1); the answer is\n"
+                 "                              bit-identical for any N\n");
 }
 
 static int parse_num(const char *opt, const char *s, double *out)
@@ -97,10 +100,23 @@ int pd_cmd_impact(int argc, char **argv)
             impact_usage(stdout);
             return 0;
         }
-        static const char *const known[] = {"--substrate",      "--density",    "--diameter",    "--velocity",
-                                            "--failure-strain", "--friction",   "--width-radii", "--depth-radii",
-                                            "--time-limit",     "--youngs-gpa", "--poisson",     "--substrate-density",
-                                            "--history",        "--mesh",       "--method",      NULL};
+        static const char *const known[] = {"--substrate",
+                                            "--density",
+                                            "--diameter",
+                                            "--velocity",
+                                            "--failure-strain",
+                                            "--friction",
+                                            "--width-radii",
+                                            "--depth-radii",
+                                            "--time-limit",
+                                            "--youngs-gpa",
+                                            "--poisson",
+                                            "--substrate-density",
+                                            "--history",
+                                            "--mesh",
+                                            "--method",
+                                            "--threads",
+                                            NULL};
         if (pd_cli_option_value("impact", o, val, known, NULL)) {
             if (val) impact_usage(stderr);
             return 2;
@@ -132,7 +148,15 @@ int pd_cmd_impact(int argc, char **argv)
             rc = parse_num(o, val, &sub_density);
         else if (strcmp(o, "--history") == 0)
             history = val;
-        else if (strcmp(o, "--method") == 0) {
+        else if (strcmp(o, "--threads") == 0) {
+            double n = 0;
+            rc = parse_num(o, val, &n);
+            if (!rc && !(n >= 1 && n <= PD_TEAM_MAX && n == floor(n))) {
+                fprintf(stderr, "polydep impact: --threads must be a whole number 1..%d, got '%s'\n", PD_TEAM_MAX, val);
+                return 2;
+            }
+            in.threads = (int)n;
+        } else if (strcmp(o, "--method") == 0) {
             if (pd_impact_method_parse(val, &in.method)) {
                 fprintf(stderr, "polydep impact: --method must be ale or erosion, got '%s'\n", val);
                 return 2;

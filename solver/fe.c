@@ -5,11 +5,13 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include "polydep/team.h"
 
 #define PD_TWO_PI 6.283185307179586
 #define PD_FE_C_EVERY 4
 #define PD_FE_DT_FLOOR 0.1
 #define PD_FE_LOCK_FRACTION 0.97
+#define PD_FE_CHUNK 32 /* elements per chunk of the element loop on a team (team.h) */
 
 typedef struct fe_elem {
     int n[4];
@@ -49,6 +51,13 @@ struct pd_fe {
     double e_ale; /* remap energy booked (per radian): -(dKE + dPsi) of every remap */
     double *ale_w, *xn, *m_old, *flux_r, *flux_z, *emass, *q, *psi, *size_ref;
     unsigned char *movable, *active;
+    /* the element loop: per-element outputs of one evaluation (elem_evaluate), gathered per node through
+     * n2e (4 e + i of each element e around node k, ascending in e, from n2e_start[k]) */
+    double *eo_f, *eo_bv, *eo_hg, *eo_work, *eo_dt; /* 8, 8, 8, 1, 1 per element */
+    unsigned char *eo_kind;
+    unsigned *n2e_start, *n2e;
+    double *im, *keep; /* per degree of freedom (2 per node): 1 / m (refreshed when m changes); 1, 0 where fixed */
+    pd_team *team;     /* NULL: the caller's thread alone (pd_fe_set_threads) */
 };
 
 void pd_fe_controls_defaults(pd_fe_controls *c)
@@ -70,8 +79,22 @@ void pd_fe_destroy(pd_fe *fe)
     free(fe->ale_w);
     free(fe->q);
     free(fe->movable);
+    free(fe->eo_f);
+    free(fe->eo_kind);
+    free(fe->n2e_start);
+    pd_team_destroy(fe->team);
     pd_contact_out_free(&fe->co);
     free(fe);
+}
+
+/* im = 1 / m per degree of freedom; keep 0 where it is fixed, else 1 */
+static void inverse_mass(pd_fe *fe)
+{
+    for (size_t k = 0; k < fe->nn; k++) {
+        fe->im[2 * k] = fe->im[2 * k + 1] = 1.0 / fe->m[k];
+        fe->keep[2 * k] = (fe->bc[k] & PD_MESH_FIX_R) ? 0.0 : 1.0;
+        fe->keep[2 * k + 1] = (fe->bc[k] & PD_MESH_FIX_Z) ? 0.0 : 1.0;
+    }
 }
 
 pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_fe_controls *ctl, pd_fe **out,
@@ -100,10 +123,20 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
     fe->ne = ne;
     fe->grid.nr = mesh->nr;
     fe->grid.nz = mesh->nz;
-    fe->x = calloc(15 * nn, sizeof(double)); /* x v v_old f fhg fbv (2 each), x0 (2), m */
+    fe->x = calloc(19 * nn, sizeof(double)); /* x v v_old f fhg fbv (2 each), x0 (2), m, im keep (2 each) */
     fe->el = calloc(ne, sizeof *fe->el);
     fe->bc = calloc(2 * nn, 1);
-    if (!fe->x || !fe->el || !fe->bc) goto nomem;
+    fe->eo_f = malloc(26 * ne * sizeof(double));
+    fe->eo_kind = calloc(ne, 1);
+    fe->n2e_start = calloc(nn + 1 + 4 * ne, sizeof *fe->n2e_start);
+    if (!fe->x || !fe->el || !fe->bc || !fe->eo_f || !fe->eo_kind || !fe->n2e_start) goto nomem;
+    fe->eo_bv = fe->eo_f + 8 * ne;
+    fe->eo_hg = fe->eo_bv + 8 * ne;
+    fe->eo_work = fe->eo_hg + 8 * ne;
+    fe->eo_dt = fe->eo_work + ne;
+    fe->n2e = fe->n2e_start + nn + 1;
+    fe->im = fe->x + 15 * nn;
+    fe->keep = fe->x + 17 * nn;
     fe->v = fe->x + 2 * nn;
     fe->v_old = fe->x + 4 * nn;
     fe->f = fe->x + 6 * nn;
@@ -159,6 +192,21 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
         for (int i = 0; i < 4; i++)
             fe->m[el->n[i]] += 0.25 * mat->density_kg_m3 * el->vol0;
     }
+    /* node -> element incidence, in ascending element order */
+    for (size_t e = 0; e < ne; e++)
+        for (int i = 0; i < 4; i++)
+            fe->n2e_start[fe->el[e].n[i] + 1]++;
+    for (size_t k = 0; k < nn; k++)
+        fe->n2e_start[k + 1] += fe->n2e_start[k];
+    for (size_t e = 0; e < ne; e++)
+        for (int i = 0; i < 4; i++) {
+            unsigned *fill = &fe->n2e_start[fe->el[e].n[i]];
+            fe->n2e[(*fill)++] = (unsigned)(4 * e + (size_t)i);
+        }
+    for (size_t k = nn; k > 0; k--) /* the fill moved each start to the next one's */
+        fe->n2e_start[k] = fe->n2e_start[k - 1];
+    fe->n2e_start[0] = 0;
+    inverse_mass(fe);
     if (mat->law == PD_FE_TNM) {
         fe->tnm_state = calloc(ne, sizeof *fe->tnm_state);
         if (!fe->tnm_state) goto nomem;
@@ -175,6 +223,16 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
 nomem:
     pd_fe_destroy(fe);
     return pd_fail(err, PD_ENOMEM, "fe: out of memory for %zu nodes, %zu elements", nn, ne);
+}
+
+pd_status pd_fe_set_threads(pd_fe *fe, int threads, pd_error *err)
+{
+    if (threads < 1 || threads > PD_TEAM_MAX)
+        return pd_fail(err, PD_EINVAL, "fe: threads must be 1..%d, got %d", PD_TEAM_MAX, threads);
+    pd_team_destroy(fe->team);
+    fe->team = NULL;
+    if (threads == 1) return PD_OK;
+    return pd_team_create(threads, &fe->team, err);
 }
 
 void pd_fe_nodes_view(pd_fe *fe, pd_fe_nodes *nd)
@@ -261,157 +319,272 @@ static pd_status material_stress(pd_fe *fe, size_t e, const double f9[9], double
     return PD_OK;
 }
 
-pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
+/* What one element's evaluation leaves for the assembly (fe->eo_kind). */
+enum {
+    FE_OUT_NONE = 0,   /* dead: nothing */
+    FE_OUT_FORCES,     /* nodal forces, stress work and a stable step */
+    FE_OUT_ERODE,      /* delete by the strain criterion or locking; stress work unless inverted */
+    FE_OUT_ERODE_DIST, /* delete as distorted (inverted, locked or collapsed) */
+    FE_OUT_WORK = 8    /* flag: eo_work holds stress work to add */
+};
+
+/* Element e at the current x, v (docs/impact.md): stress, hourglass, viscosity; writes only element e's own
+ * state and its row of the per-element outputs (eo_*), so elements may run in any order or in parallel. */
+static pd_status elem_evaluate(pd_fe *fe, size_t e, double dt, int *inverted_ale)
 {
     const pd_fe_controls *ctl = &fe->ctl;
-    double *x = fe->x, *v = fe->v, *f = fe->f, *fhg = fe->fhg, *fbv = fe->fbv;
-    memset(f, 0, 6 * fe->nn * sizeof(double)); /* f, fhg, fbv are contiguous */
-    double dt_min = INFINITY, e_mat = 0;
+    const double *x = fe->x, *v = fe->v;
     const double rho0 = fe->mat.density_kg_m3, fail = fe->mat.failure_strain;
     static const double hv[4] = {1, -1, 1, -1};
+    fe_elem *el = &fe->el[e];
+    unsigned char *kind = &fe->eo_kind[e];
+    *kind = FE_OUT_NONE;
+    if (!el->alive) return PD_OK;
+    double r[4], z[4], vr[4], vz[4];
+    for (int i = 0; i < 4; i++) {
+        int k = el->n[i];
+        r[i] = x[2 * k];
+        z[i] = x[2 * k + 1];
+        vr[i] = v[2 * k];
+        vz[i] = v[2 * k + 1];
+    }
+    /* deformation gradient at the centroid, docs/impact.md: F = sum x_I (x) dN_I/dX, F_tt = r / R */
+    double f9[9] = {0};
+    double rc = 0.25 * (r[0] + r[1] + r[2] + r[3]);
+    for (int i = 0; i < 4; i++) {
+        f9[0] += r[i] * el->dn0[i];
+        f9[1] += r[i] * el->dn0[4 + i];
+        f9[3] += z[i] * el->dn0[i];
+        f9[4] += z[i] * el->dn0[4 + i];
+    }
+    f9[8] = rc / el->r0;
+    if (el->rebased) rebase_product(f9, el->f0);
+    double A = 0.5 * ((r[2] - r[0]) * (z[3] - z[1]) + (r[1] - r[3]) * (z[2] - z[0]));
+    double det2 = f9[0] * f9[4] - f9[1] * f9[3];
+    /* rate of deformation on the mid-step geometry (docs/impact.md) */
+    double rm[4], zm[4];
+    for (int i = 0; i < 4; i++) {
+        rm[i] = r[i] - 0.5 * dt * vr[i];
+        zm[i] = z[i] - 0.5 * dt * vz[i];
+    }
+    double Am = 0.5 * ((rm[2] - rm[0]) * (zm[3] - zm[1]) + (rm[1] - rm[3]) * (zm[2] - zm[0]));
+    double drr = 0, dzz = 0, drz2 = 0, sum_vr = 0, sum_rm = 0;
+    for (int i = 0; i < 4; i++) {
+        double br = 0.5 * (zm[(i + 1) & 3] - zm[(i + 3) & 3]), bz = 0.5 * (rm[(i + 3) & 3] - rm[(i + 1) & 3]);
+        drr += br * vr[i];
+        dzz += bz * vz[i];
+        drz2 += bz * vr[i] + br * vz[i];
+        sum_vr += vr[i];
+        sum_rm += rm[i];
+    }
+    drr /= Am;
+    dzz /= Am;
+    drz2 /= Am;
+    double dtt = sum_vr / sum_rm;
+    double vol_m = 0.25 * sum_rm * Am;
+    int inverted = !(A > 0) || !(det2 > 0) || !(rc > 0) || !(Am > 0);
+    if (inverted && fe->ale_on) {
+        *inverted_ale = 1; /* the caller names the element */
+        return PD_ENUMERIC;
+    }
+    int failed = 0;
+    if (!inverted && fail > 0 && !fe->ale_on) {
+        double brr = f9[0] * f9[0] + f9[1] * f9[1], bzz = f9[3] * f9[3] + f9[4] * f9[4];
+        double brz = f9[0] * f9[3] + f9[1] * f9[4];
+        failed = mises_log_strain(brr, bzz, brz, f9[8] * f9[8]) >= fail;
+    }
+    int locked = 0;
+    if (!inverted && fe->mat.law == PD_FE_TNM && !fe->ale_on) {
+        /* the eight-chain network C sees the total F: chain stretch sqrt(tr(J^-2/3 B)/3); at lambda_L its
+         * stiffness and wave speed have no bound. Such an element is deleted (counted as distorted). */
+        double J = det2 * f9[8];
+        double tr = f9[0] * f9[0] + f9[1] * f9[1] + f9[3] * f9[3] + f9[4] * f9[4] + f9[8] * f9[8];
+        double cj = cbrt(J), lam_ch = sqrt(tr / (3.0 * cj * cj));
+        locked = lam_ch >= PD_FE_LOCK_FRACTION * fe->mat.tnm->lambda_lock;
+    }
+    if (inverted || failed || locked) {
+        /* docs/impact.md: delete; the work of the old stress over this last step stays in ALLIE */
+        *kind = inverted || locked ? FE_OUT_ERODE_DIST : FE_OUT_ERODE;
+        if (!inverted) {
+            fe->eo_work[e] =
+                dt * vol_m * 0.5 * (el->sig[0] * drr + el->sig[1] * dzz + el->sig[2] * dtt + el->sig[3] * drz2);
+            *kind |= FE_OUT_WORK;
+        }
+        return PD_OK;
+    }
+    double sig[4], c;
+    pd_status rc_m = material_stress(fe, e, f9, dt, sig, &c);
+    if (rc_m) return rc_m;
+    /* docs/impact.md: ALLIE increment, trapezoidal stress power on the mid-step volume */
+    fe->eo_work[e] = dt * vol_m * 0.5 *
+                     ((el->sig[0] + sig[0]) * drr + (el->sig[1] + sig[1]) * dzz + (el->sig[2] + sig[2]) * dtt +
+                      (el->sig[3] + sig[3]) * drz2);
+    memcpy(el->sig, sig, sizeof sig);
+    /* current geometry: b-vectors, characteristic length */
+    double br[4], bz[4], bb = 0;
+    for (int i = 0; i < 4; i++) {
+        br[i] = 0.5 * (z[(i + 1) & 3] - z[(i + 3) & 3]);
+        bz[i] = 0.5 * (r[(i + 3) & 3] - r[(i + 1) & 3]);
+        bb += br[i] * br[i] + bz[i] * bz[i];
+    }
+    double d02 = hypot(r[2] - r[0], z[2] - z[0]), d13 = hypot(r[3] - r[1], z[3] - z[1]);
+    double le = A / fmax(d02, d13);
+    /* bulk viscosity, docs/impact.md: sigma_bv = rho L eps_v (b1 c + b2^2 L |min(0, eps_v)|) */
+    double ev = drr + dzz + dtt, evc = fmin(0.0, ev);
+    double rho = rho0 / (det2 * f9[8]);
+    double sbv = rho * le * ev * (ctl->bulk_linear * c - ctl->bulk_quadratic * ctl->bulk_quadratic * le * evc);
+    /* hourglass, docs/impact.md: gamma_I = (h_I - (h.r) b_rI/A - (h.z) b_zI/A)/4 */
+    double hr = r[0] - r[1] + r[2] - r[3], hz = z[0] - z[1] + z[2] - z[3];
+    double g[4], qr = 0, qz = 0;
+    for (int i = 0; i < 4; i++) {
+        g[i] = 0.25 * (hv[i] - (hr * br[i] + hz * bz[i]) / A);
+        qr += g[i] * vr[i];
+        qz += g[i] * vz[i];
+    }
+    el->q[0] += dt * qr;
+    el->q[1] += dt * qz;
+    double cv = ctl->hourglass_viscous * rho0 * c * sqrt(A) * rc;
+    if (!(el->ks > 0)) el->ks = ctl->hourglass_stiffness * rho0 * c * c * rc * bb / A;
+    double ks = el->ks;
+    double Qr = cv * qr + ks * el->q[0], Qz = cv * qz + ks * el->q[1];
+    /* stable step, docs/impact.md: L_e / c reduced by the bulk-viscosity damping */
+    double xi = ctl->bulk_linear - ctl->bulk_quadratic * ctl->bulk_quadratic * (le / c) * evc;
+    double dte = le / c * (sqrt(1 + xi * xi) - xi);
+    /* an element whose own step fell below PD_FE_DT_FLOOR of the initial smallest one is collapsing (for
+     * the TNM: chain locking, wave speed without bound); it is deleted like LS-DYNA's ERODE=1 at TSMIN and
+     * counted as distorted. Its work so far stays in the totals. */
+    if (fe->dt_floor > 0 && dte < fe->dt_floor && !fe->ale_on) {
+        *kind = FE_OUT_ERODE_DIST | FE_OUT_WORK;
+        return PD_OK;
+    }
+    /* nodal forces, volume weighted (docs/impact.md): f_rI = r (s_rr b_r + s_rz b_z) + s_tt A/4; row e of
+     * eo_f (resultant), eo_bv (viscosity), eo_hg (hourglass), 2 per node */
+    double *ef = fe->eo_f + 8 * e, *ebv = fe->eo_bv + 8 * e, *ehg = fe->eo_hg + 8 * e;
+    for (int i = 0; i < 4; i++) {
+        double fr = rc * (sig[0] * br[i] + sig[3] * bz[i]) + sig[2] * 0.25 * A;
+        double fz = rc * (sig[3] * br[i] + sig[1] * bz[i]);
+        double fbr = sbv * (rc * br[i] + 0.25 * A), fbz = sbv * rc * bz[i];
+        double hgr = -g[i] * Qr, hgz = -g[i] * Qz;
+        ef[2 * i] = fr + fbr - hgr;
+        ef[2 * i + 1] = fz + fbz - hgz;
+        ebv[2 * i] = fbr;
+        ebv[2 * i + 1] = fbz;
+        ehg[2 * i] = hgr;
+        ehg[2 * i + 1] = hgz;
+    }
+    fe->eo_dt[e] = dte;
+    *kind = FE_OUT_FORCES | FE_OUT_WORK;
+    return PD_OK;
+}
+
+/* the first failure of each worker slot (chunks come in ascending order, so it is the slot's lowest) */
+typedef struct fe_fail {
+    size_t e;
+    pd_status rc;
+    int inverted; /* an element inverted under ALE (else the material update failed) */
+} fe_fail;
+
+typedef struct fe_eval_job {
+    pd_fe *fe;
+    double dt;
+    fe_fail fail[PD_TEAM_MAX];
+} fe_eval_job;
+
+static void eval_chunk(void *ctx, size_t b, size_t end, int slot)
+{
+    fe_eval_job *j = ctx;
+    for (size_t e = b; e < end; e++) {
+        int inverted = 0;
+        pd_status rc = elem_evaluate(j->fe, e, j->dt, &inverted);
+        if (rc && !j->fail[slot].rc) {
+            j->fail[slot].e = e;
+            j->fail[slot].rc = rc;
+            j->fail[slot].inverted = inverted;
+        }
+    }
+}
+
+/* the lowest failing element over the slots (NULL when none failed) */
+static const fe_fail *first_failure(const fe_fail *fail)
+{
+    const fe_fail *f = NULL;
+    for (int s = 0; s < PD_TEAM_MAX; s++)
+        if (fail[s].rc && (!f || fail[s].e < f->e)) f = &fail[s];
+    return f;
+}
+
+pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
+{
+    fe_eval_job job = {fe, dt, {{0, PD_OK, 0}}};
+    pd_team_run(fe->team, fe->ne, PD_FE_CHUNK, eval_chunk, &job);
+    const fe_fail *bad = first_failure(job.fail);
+    if (bad && bad->inverted)
+        return pd_fail(err, PD_ENUMERIC,
+                       "fe: element %zu inverted at t = %g s under ALE (no deletion); the mesh tangled: try "
+                       "--method erosion, a finer mesh or a smaller remap interval",
+                       bad->e, fe->t_s);
+    if (bad) return pd_fail(err, bad->rc, "fe: material update failed in element %zu at t = %g s", bad->e, fe->t_s);
+    /* in element order (the same sums for any number of threads): deletions, stress work, stable step */
+    double dt_min = INFINITY, e_mat = 0;
     for (size_t e = 0; e < fe->ne; e++) {
-        fe_elem *el = &fe->el[e];
-        if (!el->alive) continue;
-        double r[4], z[4], vr[4], vz[4];
-        for (int i = 0; i < 4; i++) {
-            int k = el->n[i];
-            r[i] = x[2 * k];
-            z[i] = x[2 * k + 1];
-            vr[i] = v[2 * k];
-            vz[i] = v[2 * k + 1];
+        unsigned char k = fe->eo_kind[e];
+        if (k & FE_OUT_WORK) e_mat += fe->eo_work[e];
+        k &= (unsigned char)~FE_OUT_WORK;
+        if (k == FE_OUT_FORCES) {
+            if (fe->eo_dt[e] < dt_min) dt_min = fe->eo_dt[e];
+        } else if (k == FE_OUT_ERODE || k == FE_OUT_ERODE_DIST) {
+            erode(fe, &fe->el[e], k == FE_OUT_ERODE_DIST);
         }
-        /* deformation gradient at the centroid, docs/impact.md: F = sum x_I (x) dN_I/dX, F_tt = r / R */
-        double f9[9] = {0};
-        double rc = 0.25 * (r[0] + r[1] + r[2] + r[3]);
-        for (int i = 0; i < 4; i++) {
-            f9[0] += r[i] * el->dn0[i];
-            f9[1] += r[i] * el->dn0[4 + i];
-            f9[3] += z[i] * el->dn0[i];
-            f9[4] += z[i] * el->dn0[4 + i];
+    }
+    /* nodal forces gathered per node over its elements in ascending order: the sums of a scatter loop over
+     * the elements, bit for bit */
+    const size_t nn = fe->nn;
+    double *f = fe->f, *fhg = fe->fhg, *fbv = fe->fbv;
+    for (size_t k = 0; k < nn; k++) {
+        double a0 = 0, a1 = 0, b0 = 0, b1 = 0, h0 = 0, h1 = 0;
+        for (unsigned j = fe->n2e_start[k]; j < fe->n2e_start[k + 1]; j++) {
+            unsigned slot = fe->n2e[j]; /* 4 e + i */
+            if ((fe->eo_kind[slot >> 2] & (unsigned char)~FE_OUT_WORK) != FE_OUT_FORCES) continue;
+            size_t o = 2 * (size_t)slot;
+            a0 -= fe->eo_f[o];
+            a1 -= fe->eo_f[o + 1];
+            b0 -= fe->eo_bv[o];
+            b1 -= fe->eo_bv[o + 1];
+            h0 += fe->eo_hg[o];
+            h1 += fe->eo_hg[o + 1];
         }
-        f9[8] = rc / el->r0;
-        if (el->rebased) rebase_product(f9, el->f0);
-        double A = 0.5 * ((r[2] - r[0]) * (z[3] - z[1]) + (r[1] - r[3]) * (z[2] - z[0]));
-        double det2 = f9[0] * f9[4] - f9[1] * f9[3];
-        /* rate of deformation on the mid-step geometry (docs/impact.md) */
-        double rm[4], zm[4];
-        for (int i = 0; i < 4; i++) {
-            rm[i] = r[i] - 0.5 * dt * vr[i];
-            zm[i] = z[i] - 0.5 * dt * vz[i];
-        }
-        double Am = 0.5 * ((rm[2] - rm[0]) * (zm[3] - zm[1]) + (rm[1] - rm[3]) * (zm[2] - zm[0]));
-        double drr = 0, dzz = 0, drz2 = 0, sum_vr = 0, sum_rm = 0;
-        for (int i = 0; i < 4; i++) {
-            double br = 0.5 * (zm[(i + 1) & 3] - zm[(i + 3) & 3]), bz = 0.5 * (rm[(i + 3) & 3] - rm[(i + 1) & 3]);
-            drr += br * vr[i];
-            dzz += bz * vz[i];
-            drz2 += bz * vr[i] + br * vz[i];
-            sum_vr += vr[i];
-            sum_rm += rm[i];
-        }
-        drr /= Am;
-        dzz /= Am;
-        drz2 /= Am;
-        double dtt = sum_vr / sum_rm;
-        double vol_m = 0.25 * sum_rm * Am;
-        int inverted = !(A > 0) || !(det2 > 0) || !(rc > 0) || !(Am > 0);
-        int failed = 0;
-        if (!inverted && fail > 0 && !fe->ale_on) {
-            double brr = f9[0] * f9[0] + f9[1] * f9[1], bzz = f9[3] * f9[3] + f9[4] * f9[4];
-            double brz = f9[0] * f9[3] + f9[1] * f9[4];
-            failed = mises_log_strain(brr, bzz, brz, f9[8] * f9[8]) >= fail;
-        }
-        int locked = 0;
-        if (!inverted && fe->mat.law == PD_FE_TNM && !fe->ale_on) {
-            /* the eight-chain network C sees the total F: chain stretch sqrt(tr(J^-2/3 B)/3); at lambda_L its
-             * stiffness and wave speed have no bound. Such an element is deleted (counted as distorted). */
-            double J = det2 * f9[8];
-            double tr = f9[0] * f9[0] + f9[1] * f9[1] + f9[3] * f9[3] + f9[4] * f9[4] + f9[8] * f9[8];
-            double cj = cbrt(J), lam_ch = sqrt(tr / (3.0 * cj * cj));
-            locked = lam_ch >= PD_FE_LOCK_FRACTION * fe->mat.tnm->lambda_lock;
-        }
-        if (inverted && fe->ale_on)
-            return pd_fail(err, PD_ENUMERIC,
-                           "fe: element %zu inverted at t = %g s under ALE (no deletion); the mesh tangled: try "
-                           "--method erosion, a finer mesh or a smaller remap interval",
-                           e, fe->t_s);
-        if (inverted || failed || locked) {
-            /* docs/impact.md: delete; the work of the old stress over this last step stays in ALLIE */
-            if (!inverted)
-                e_mat +=
-                    dt * vol_m * 0.5 * (el->sig[0] * drr + el->sig[1] * dzz + el->sig[2] * dtt + el->sig[3] * drz2);
-            erode(fe, el, inverted || locked);
-            continue;
-        }
-        double sig[4], c;
-        pd_status rc_m = material_stress(fe, e, f9, dt, sig, &c);
-        if (rc_m) return pd_fail(err, rc_m, "fe: material update failed in element %zu at t = %g s", e, fe->t_s);
-        /* docs/impact.md: ALLIE increment, trapezoidal stress power on the mid-step volume */
-        e_mat += dt * vol_m * 0.5 *
-                 ((el->sig[0] + sig[0]) * drr + (el->sig[1] + sig[1]) * dzz + (el->sig[2] + sig[2]) * dtt +
-                  (el->sig[3] + sig[3]) * drz2);
-        memcpy(el->sig, sig, sizeof sig);
-        /* current geometry: b-vectors, characteristic length */
-        double br[4], bz[4], bb = 0;
-        for (int i = 0; i < 4; i++) {
-            br[i] = 0.5 * (z[(i + 1) & 3] - z[(i + 3) & 3]);
-            bz[i] = 0.5 * (r[(i + 3) & 3] - r[(i + 1) & 3]);
-            bb += br[i] * br[i] + bz[i] * bz[i];
-        }
-        double d02 = hypot(r[2] - r[0], z[2] - z[0]), d13 = hypot(r[3] - r[1], z[3] - z[1]);
-        double le = A / fmax(d02, d13);
-        /* bulk viscosity, docs/impact.md: sigma_bv = rho L eps_v (b1 c + b2^2 L |min(0, eps_v)|) */
-        double ev = drr + dzz + dtt, evc = fmin(0.0, ev);
-        double rho = rho0 / (det2 * f9[8]);
-        double sbv = rho * le * ev * (ctl->bulk_linear * c - ctl->bulk_quadratic * ctl->bulk_quadratic * le * evc);
-        /* hourglass, docs/impact.md: gamma_I = (h_I - (h.r) b_rI/A - (h.z) b_zI/A)/4 */
-        double hr = r[0] - r[1] + r[2] - r[3], hz = z[0] - z[1] + z[2] - z[3];
-        double g[4], qr = 0, qz = 0;
-        for (int i = 0; i < 4; i++) {
-            g[i] = 0.25 * (hv[i] - (hr * br[i] + hz * bz[i]) / A);
-            qr += g[i] * vr[i];
-            qz += g[i] * vz[i];
-        }
-        el->q[0] += dt * qr;
-        el->q[1] += dt * qz;
-        double cv = ctl->hourglass_viscous * rho0 * c * sqrt(A) * rc;
-        if (!(el->ks > 0)) el->ks = ctl->hourglass_stiffness * rho0 * c * c * rc * bb / A;
-        double ks = el->ks;
-        double Qr = cv * qr + ks * el->q[0], Qz = cv * qz + ks * el->q[1];
-        /* stable step, docs/impact.md: L_e / c reduced by the bulk-viscosity damping */
-        double xi = ctl->bulk_linear - ctl->bulk_quadratic * ctl->bulk_quadratic * (le / c) * evc;
-        double dte = le / c * (sqrt(1 + xi * xi) - xi);
-        /* an element whose own step fell below PD_FE_DT_FLOOR of the initial smallest one is collapsing (for
-         * the TNM: chain locking, wave speed without bound); it is deleted like LS-DYNA's ERODE=1 at TSMIN and
-         * counted as distorted. Its work so far stays in the totals. */
-        if (fe->dt_floor > 0 && dte < fe->dt_floor && !fe->ale_on) {
-            erode(fe, el, 1);
-            continue;
-        }
-        /* nodal forces, volume weighted (docs/impact.md): f_rI = r (s_rr b_r + s_rz b_z) + s_tt A/4 */
-        for (int i = 0; i < 4; i++) {
-            int k = el->n[i];
-            double fr = rc * (sig[0] * br[i] + sig[3] * bz[i]) + sig[2] * 0.25 * A;
-            double fz = rc * (sig[3] * br[i] + sig[1] * bz[i]);
-            double fbr = sbv * (rc * br[i] + 0.25 * A), fbz = sbv * rc * bz[i];
-            double hgr = -g[i] * Qr, hgz = -g[i] * Qz;
-            f[2 * k] -= fr + fbr - hgr;
-            f[2 * k + 1] -= fz + fbz - hgz;
-            fbv[2 * k] -= fbr;
-            fbv[2 * k + 1] -= fbz;
-            fhg[2 * k] += hgr;
-            fhg[2 * k + 1] += hgz;
-        }
-        if (dte < dt_min) dt_min = dte;
+        f[2 * k] = a0;
+        f[2 * k + 1] = a1;
+        fbv[2 * k] = b0;
+        fbv[2 * k + 1] = b1;
+        fhg[2 * k] = h0;
+        fhg[2 * k + 1] = h1;
     }
     fe->e_mat += e_mat;
     if (!(fe->dt_floor > 0) && isfinite(dt_min)) fe->dt_floor = PD_FE_DT_FLOOR * dt_min;
-    fe->dt_next = ctl->dt_safety * dt_min;
+    fe->dt_next = fe->ctl.dt_safety * dt_min;
     if (!isfinite(fe->dt_next) || !(fe->dt_next > 0)) {
         if (fe->eroded == fe->ne) return pd_fail(err, PD_ENUMERIC, "fe: every element was deleted");
         return pd_fail(err, PD_ENUMERIC, "fe: no finite stable time step at t = %g s", fe->t_s);
     }
     return PD_OK;
+}
+
+/* docs/impact.md: v^{n+1/2} = v^{n-1/2} + dt_avg a^n, x^{n+1} = x^n + dt v^{n+1/2}, and vo = v^{n-1/2}; one
+ * pass over the degrees of freedom (keep = 0 zeroes a fixed one). The inner pair is one SSE2 vector at -O2
+ * (gcc's very-cheap vectoriser takes it; a flat loop over 2 nn it does not). */
+static void advance_nodes(size_t nn, const double *restrict f, const double *restrict im, const double *restrict keep,
+                          double dt, double dt_avg, double *restrict x, double *restrict v, double *restrict vo)
+{
+    for (size_t k = 0; k < nn; k++)
+        for (int c = 0; c < 2; c++) {
+            size_t i = 2 * k + (size_t)c;
+            double vi = v[i];
+            vo[i] = vi;
+            vi = (vi + dt_avg * f[i] * im[i]) * keep[i];
+            v[i] = vi;
+            x[i] += dt * vi;
+        }
 }
 
 pd_status pd_fe_step(pd_fe *fe, pd_sphere *s, double mu, pd_fe_step_info *info, pd_error *err)
@@ -421,23 +594,8 @@ pd_status pd_fe_step(pd_fe *fe, pd_sphere *s, double mu, pd_fe_step_info *info, 
     /* avoid abrupt growth of the step (Abaqus limits it too) */
     if (fe->dt_prev > 0 && dt > 1.1 * fe->dt_prev) dt = 1.1 * fe->dt_prev;
     double dt_avg = fe->steps == 0 ? 0.5 * dt : 0.5 * (fe->dt_prev + dt);
-    double *x = fe->x, *v = fe->v, *vo = fe->v_old, *f = fe->f;
-    memcpy(vo, v, 2 * nn * sizeof *v);
-    /* docs/impact.md: v^{n+1/2} = v^{n-1/2} + dt_avg a^n, x^{n+1} = x^n + dt v^{n+1/2} */
-    for (size_t k = 0; k < nn; k++) {
-        double im = 1.0 / fe->m[k];
-        unsigned char b = fe->bc[k];
-        if (b & PD_MESH_FIX_R)
-            v[2 * k] = 0;
-        else
-            v[2 * k] += dt_avg * f[2 * k] * im;
-        if (b & PD_MESH_FIX_Z)
-            v[2 * k + 1] = 0;
-        else
-            v[2 * k + 1] += dt_avg * f[2 * k + 1] * im;
-        x[2 * k] += dt * v[2 * k];
-        x[2 * k + 1] += dt * v[2 * k + 1];
-    }
+    double *x = fe->x, *v = fe->v, *vo = fe->v_old;
+    advance_nodes(nn, fe->f, fe->im, fe->keep, dt, dt_avg, x, v, vo);
     info->contact_nodes = 0;
     info->sphere_force_n = 0;
     info->max_contact_radius_m = 0;
@@ -704,14 +862,14 @@ int pd_fe_element_tnm_state(const pd_fe *fe, size_t e, pd_tnm_state *s)
     return 1;
 }
 
-/* pack the state of element e (at positions x) into q: log-stretches, mu_B, dissipation per kg, stress */
-static pd_status pack_state(pd_fe *fe, size_t e, double *q, pd_error *err)
+/* pack the state of element e (at positions x) into q: log-stretches, mu_B, dissipation per kg, stress; its
+ * free energy (per radian) into psi[e]. Returns 0, 1 (inverted) or 2 (a singular elastic part). */
+static int pack_state(pd_fe *fe, size_t e, double *q)
 {
     fe_elem *el = &fe->el[e];
     double f9[9];
     elem_deformation(el, fe->x, f9);
-    if (iso_log(f9[0], f9[1], f9[3], f9[4], f9[8], q))
-        return pd_fail(err, PD_ENUMERIC, "fe: element %zu is inverted at the remap (t = %g s)", e, fe->t_s);
+    if (iso_log(f9[0], f9[1], f9[3], f9[4], f9[8], q)) return 1;
     fe->psi[e] = free_energy_j_m3(fe, e, f9) * fe->emass[e] / fe->mat.density_kg_m3;
     double *sig = q + (fe->mat.law == PD_FE_TNM ? 14 : 4);
     sig[0] = el->sig[0];
@@ -720,17 +878,17 @@ static pd_status pack_state(pd_fe *fe, size_t e, double *q, pd_error *err)
     sig[3] = el->sig[3];
     /* J per unit mass is the specific volume: its mass-weighted remap conserves the current volume */
     sig[4] = (f9[0] * f9[4] - f9[1] * f9[3]) * f9[8];
-    if (fe->mat.law != PD_FE_TNM) return PD_OK;
+    if (fe->mat.law != PD_FE_TNM) return 0;
     const pd_tnm_state *s = &fe->tnm_state[e];
     double a5[5];
     elastic_part(f9, s->fv_a, a5);
     int bad = iso_log(a5[0], a5[1], a5[2], a5[3], a5[4], q + 4);
     elastic_part(f9, s->fv_b, a5);
     bad |= iso_log(a5[0], a5[1], a5[2], a5[3], a5[4], q + 8);
-    if (bad) return pd_fail(err, PD_ENUMERIC, "fe: element %zu has a singular elastic part at the remap", e);
+    if (bad) return 2;
     q[12] = s->mu_b_pa;
     q[13] = s->dissipated_j_m3 / fe->mat.density_kg_m3;
-    return PD_OK;
+    return 0;
 }
 
 /* re-base element e on the new positions (fe->x) with the remapped q and mass */
@@ -785,6 +943,50 @@ static void unpack_state(pd_fe *fe, size_t e, double *q)
     s->f_prev[8] = el->f0[4];
 }
 
+typedef struct fe_remap_job {
+    pd_fe *fe;
+    size_t nq;
+    fe_fail fail[PD_TEAM_MAX];
+} fe_remap_job;
+
+/* active[e]: a node of e moved (x -> xn); then its state packed into q and its free energy into psi */
+static void pack_chunk(void *ctx, size_t b, size_t end, int slot)
+{
+    fe_remap_job *j = ctx;
+    pd_fe *fe = j->fe;
+    for (size_t e = b; e < end; e++) {
+        const int *n = fe->el[e].n;
+        unsigned char a = 0;
+        for (int i = 0; i < 4; i++) {
+            size_t k = (size_t)n[i];
+            a |= fe->xn[2 * k] != fe->x[2 * k] || fe->xn[2 * k + 1] != fe->x[2 * k + 1];
+        }
+        fe->active[e] = a;
+        if (!a) continue;
+        int bad = pack_state(fe, e, fe->q + e * j->nq);
+        if (bad && !j->fail[slot].rc) {
+            j->fail[slot].e = e;
+            j->fail[slot].rc = PD_ENUMERIC;
+            j->fail[slot].inverted = bad == 1;
+        }
+    }
+}
+
+/* the active elements re-based on the new mesh, their free energy after the remap into psi */
+static void unpack_chunk(void *ctx, size_t b, size_t end, int slot)
+{
+    fe_remap_job *j = ctx;
+    pd_fe *fe = j->fe;
+    (void)slot;
+    for (size_t e = b; e < end; e++) {
+        if (!fe->active[e]) continue;
+        unpack_state(fe, e, fe->q + e * j->nq);
+        double f9[9];
+        elem_deformation(&fe->el[e], fe->x, f9);
+        fe->psi[e] = free_energy_j_m3(fe, e, f9) * fe->emass[e] / fe->mat.density_kg_m3;
+    }
+}
+
 pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved_out, pd_error *err)
 {
     if (!fe->ale_on) return pd_fail(err, PD_EINVAL, "fe: ALE is not enabled (pd_fe_set_ale)");
@@ -800,22 +1002,15 @@ pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved_out, pd_e
     }
     if (moved_out) *moved_out = moved;
     if (!moved) return PD_OK;
-    /* the elements with a moved node; only they change */
+    /* the elements with a moved node (only they change), packed on the team */
     static const int grp_tnm[PD_FE_NQ_TNM] = {0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 4, 5, 5, 5, 5, 6};
     static const int grp_nh[PD_FE_NQ_NH] = {0, 0, 0, 0, 1, 1, 1, 1, 2};
-    for (size_t e = 0; e < ne; e++) {
-        const int *n = fe->el[e].n;
-        unsigned char a = 0;
-        for (int i = 0; i < 4; i++) {
-            size_t k = (size_t)n[i];
-            a |= fe->xn[2 * k] != fe->x[2 * k] || fe->xn[2 * k + 1] != fe->x[2 * k + 1];
-        }
-        fe->active[e] = a;
-        if (a) {
-            pd_status rc = pack_state(fe, e, fe->q + e * nq, err);
-            if (rc) return rc;
-        }
-    }
+    fe_remap_job job = {fe, nq, {{0, PD_OK, 0}}};
+    pd_team_run(fe->team, ne, PD_FE_CHUNK, pack_chunk, &job);
+    const fe_fail *bad = first_failure(job.fail);
+    if (bad && bad->inverted)
+        return pd_fail(err, PD_ENUMERIC, "fe: element %zu is inverted at the remap (t = %g s)", bad->e, fe->t_s);
+    if (bad) return pd_fail(err, PD_ENUMERIC, "fe: element %zu has a singular elastic part at the remap", bad->e);
     double ke0 = 0, ke1 = 0, psi0 = 0, psi1 = 0;
     for (size_t k = 0; k < nn; k++)
         ke0 += 0.5 * fe->m[k] * (fe->v[2 * k] * fe->v[2 * k] + fe->v[2 * k + 1] * fe->v[2 * k + 1]);
@@ -833,20 +1028,19 @@ pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved_out, pd_e
         if (fe->active[e])
             for (int i = 0; i < 4; i++)
                 touched[fe->el[e].n[i]] = 1;
-    for (size_t k = 0; k < nn; k++)
-        if (touched[k]) fe->m[k] = 0;
-    for (size_t e = 0; e < ne; e++)
-        for (int i = 0; i < 4; i++)
-            if (touched[fe->el[e].n[i]]) fe->m[fe->el[e].n[i]] += 0.25 * fe->emass[e];
+    for (size_t k = 0; k < nn; k++) {
+        if (!touched[k]) continue;
+        double m = 0;
+        for (unsigned j = fe->n2e_start[k]; j < fe->n2e_start[k + 1]; j++)
+            m += 0.25 * fe->emass[fe->n2e[j] >> 2];
+        fe->m[k] = m;
+    }
     pd_ale_remap_nodes(&fe->grid, fe->ale.order, fe->m_old, fe->m, fe->flux_r, fe->flux_z, fe->bc, fe->v);
     memcpy(fe->x, fe->xn, 2 * nn * sizeof *fe->x);
-    for (size_t e = 0; e < ne; e++) {
-        if (!fe->active[e]) continue;
-        unpack_state(fe, e, fe->q + e * nq);
-        double f9[9];
-        elem_deformation(&fe->el[e], fe->x, f9);
-        psi1 += free_energy_j_m3(fe, e, f9) * fe->emass[e] / fe->mat.density_kg_m3;
-    }
+    inverse_mass(fe);
+    pd_team_run(fe->team, ne, PD_FE_CHUNK, unpack_chunk, &job);
+    for (size_t e = 0; e < ne; e++)
+        if (fe->active[e]) psi1 += fe->psi[e];
     for (size_t k = 0; k < nn; k++)
         ke1 += 0.5 * fe->m[k] * (fe->v[2 * k] * fe->v[2 * k] + fe->v[2 * k + 1] * fe->v[2 * k + 1]);
     /* the ledger: the strain energy is what the remapped state stores; the difference is the remap's loss */

@@ -8,6 +8,7 @@
 #include "polydep/ale.h"
 #include "polydep/fe.h"
 #include "polydep/mesh.h"
+#include "polydep/team.h"
 
 #define PD_PI 3.141592653589793
 
@@ -147,6 +148,8 @@ static pd_status validate(const pd_impact_input *in, pd_error *err)
         return pd_fail(err, PD_EINVAL, "time limit must be in (0, 1000] diameters/velocity, got %g",
                        in->time_limit_d_over_v);
     if (!isfinite(in->failure_strain)) return pd_fail(err, PD_EINVAL, "failure strain must be finite");
+    if (in->threads < 0 || in->threads > PD_TEAM_MAX)
+        return pd_fail(err, PD_EINVAL, "threads must be 0..%d (0 or 1: one), got %d", PD_TEAM_MAX, in->threads);
     return PD_OK;
 }
 
@@ -242,6 +245,10 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
     }
     rc = pd_fe_create(&mesh, &mat, ctl, &fe, err);
     if (rc) goto done;
+    if (in->threads > 1) {
+        rc = pd_fe_set_threads(fe, in->threads, err);
+        if (rc) goto done;
+    }
     if (in->method == PD_METHOD_ALE) {
         pd_ale_controls ac;
         if (in->ale) {

@@ -63,6 +63,11 @@ void pd_fe_destroy(pd_fe *fe);
 
 void pd_fe_nodes_view(pd_fe *fe, pd_fe_nodes *nodes);
 
+/* Run the element loop (stresses and forces) and the remap's per-element work on `threads` threads (1..16,
+ * the caller's included; 1, the default: the caller's alone). Every element writes only its own results and
+ * the nodal sums are taken in element order, so the run is bit-identical for any number of threads. */
+pd_status pd_fe_set_threads(pd_fe *fe, int threads, pd_error *err);
+
 /* Stresses, internal forces and the next stable step at the current x (velocities v at the half step, over the
  * step dt_s just taken; 0 at the start). Called by pd_fe_step; tests call it after setting x. */
 pd_status pd_fe_evaluate(pd_fe *fe, double dt_s, pd_error *err);

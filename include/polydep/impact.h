@@ -52,6 +52,8 @@ typedef struct pd_impact_input {
      * (pd_impact_run returns PD_ECANCELED). May be NULL. */
     int (*progress)(void *ctx, double fraction);
     void *progress_ctx;
+    int threads; /* threads for this one impact's element loop (0 or 1: the caller's alone; at most 16); the
+                  * result is bit-identical for any number (pd_fe_set_threads) */
 } pd_impact_input;
 
 /* Energies of the whole (360 degree) model, in J, at time t_s. Like Abaqus ALLKE, ALLSE, ALLPD, ALLAE,

@@ -158,3 +158,41 @@ PD_TEST(impact_tnm, chain_locking_elements_are_deleted_as_distorted)
     PD_EXPECT_NEAR(r.energy_drift_frac, 0, 0.01, "total energy drift / KE0");
     pd_impact_result_free(&r);
 }
+
+/* pd_impact_input.threads: the element loop on two threads (fe.h, pd_fe_set_threads) must give the one-thread
+ * run bit for bit, under ALE (the remap's packing on the team too) and with element deletion */
+static void expect_same_run(pd_test_ctx *t, pd_impact_input *in, const char *what)
+{
+    pd_impact_result r1, r2;
+    pd_error err;
+    in->threads = 1;
+    PD_EXPECT(pd_impact_run(in, &r1, &err) == PD_OK, "%s, one thread: %s", what, err.msg);
+    in->threads = 2;
+    PD_EXPECT(pd_impact_run(in, &r2, &err) == PD_OK, "%s, two threads: %s", what, err.msg);
+    pd_test_note(t, "%s: eta %.9f, %ld steps, %ld remaps, %ld deleted", what, r1.eta, r1.steps, r1.remaps,
+                 r1.eroded_elements);
+    PD_EXPECT_INT(r2.steps, r1.steps, "steps");
+    PD_EXPECT_INT(r2.eroded_elements, r1.eroded_elements, "deleted elements");
+    PD_EXPECT(memcmp(&r1.energy_final, &r2.energy_final, sizeof r1.energy_final) == 0 &&
+                  memcmp(&r1.eta, &r2.eta, sizeof r1.eta) == 0,
+              "%s: bit-identical energies and eta (eta %.17g vs %.17g, total %.17g vs %.17g J)", what, r1.eta, r2.eta,
+              r1.energy_final.total_j, r2.energy_final.total_j);
+    pd_impact_result_free(&r1);
+    pd_impact_result_free(&r2);
+}
+
+PD_TEST(impact_tnm, two_threads_give_the_one_thread_run_bit_for_bit)
+{
+    pd_impact_input in;
+    pd_tnm_params p;
+    cu30_on_pa6(&in, &p, 300, 1.0, PD_MESH_COARSE);
+    in.method = PD_METHOD_ALE;
+    expect_same_run(t, &in, "ALE, coarse, 300 m/s");
+    cu30_on_pa6(&in, &p, 300, 0.6, PD_MESH_COARSE);
+    in.time_limit_d_over_v = 1.5; /* deletions start early under the sphere */
+    expect_same_run(t, &in, "erosion at 0.6, coarse, 300 m/s");
+    in.threads = 17;
+    pd_impact_result r;
+    pd_error err;
+    PD_EXPECT(pd_impact_run(&in, &r, &err) == PD_EINVAL, "17 threads are refused");
+}
