@@ -36,6 +36,19 @@ double pd_ale_polygon_volume(const double *r, const double *z, int n)
     return s / 6.0;
 }
 
+/* fmax without the libm call (the smoother's spread takes it some 50 000 times a remap); the same result,
+ * NaN included: a NaN b gives a */
+static double max2(double a, double b)
+{
+    return (a > b || b != b) ? a : b;
+}
+
+/* |(a, b)| for the mesh's lengths and the log-stretch's radius, which neither overflow nor underflow */
+static double norm2(double a, double b)
+{
+    return sqrt(a * a + b * b);
+}
+
 static double quad_volume(const double *x, const int nd[4])
 {
     double r[4], z[4];
@@ -107,7 +120,9 @@ double pd_ale_element_size(const double *x, const int nd[4])
         z[i] = x[2 * nd[i] + 1];
     }
     double A = 0.5 * ((r[2] - r[0]) * (z[3] - z[1]) + (r[1] - r[3]) * (z[2] - z[0]));
-    return A / fmax(hypot(r[2] - r[0], z[2] - z[0]), hypot(r[3] - r[1], z[3] - z[1]));
+    double d02 = (r[2] - r[0]) * (r[2] - r[0]) + (z[2] - z[0]) * (z[2] - z[0]);
+    double d13 = (r[3] - r[1]) * (r[3] - r[1]) + (z[3] - z[1]) * (z[3] - z[1]);
+    return A / sqrt(max2(d02, d13));
 }
 
 void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref, const unsigned char *movable,
@@ -143,7 +158,7 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
             double a = (PD_ALE_QUAL_OK - qual[e]) / (PD_ALE_QUAL_OK - PD_ALE_QUAL_BAD);
             a = fmin(1.0, fmax(0.0, a));
             for (int c = 0; c < 4; c++)
-                need[nd[c]] = fmax(need[nd[c]], a);
+                need[nd[c]] = max2(need[nd[c]], a);
         }
     /* spread it a few nodes out with a decay, so that a compressed zone can hand its deformation to the
      * healthier mesh around it (the nodes there must move too) */
@@ -152,11 +167,11 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
             for (int i = 0; i < nr; i++) {
                 int k = j * nr + i;
                 double mx = 0;
-                if (i > 0) mx = fmax(mx, need[k - 1]);
-                if (i + 1 < nr) mx = fmax(mx, need[k + 1]);
-                if (j > 0) mx = fmax(mx, need[k - nr]);
-                if (j + 1 < nz) mx = fmax(mx, need[k + nr]);
-                need[k] = fmax(need[k], PD_ALE_SPREAD_DECAY * mx);
+                if (i > 0) mx = max2(mx, need[k - 1]);
+                if (i + 1 < nr) mx = max2(mx, need[k + 1]);
+                if (j > 0) mx = max2(mx, need[k - nr]);
+                if (j + 1 < nz) mx = max2(mx, need[k + nr]);
+                need[k] = max2(need[k], PD_ALE_SPREAD_DECAY * mx);
             }
     for (int j = 0; j < nz; j++)
         for (int i = 0; i < nr; i++) {
@@ -174,7 +189,7 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
                 if (i0 < 0 || j0 < 0 || i1 >= nr || j1 >= nz) continue;
                 int l0 = j0 * nr + i0, l1 = j1 * nr + i1;
                 double w0 = w[4 * k + s0], w1 = w[4 * k + s1];
-                double tr = x[2 * l1] - x[2 * l0], tz = x[2 * l1 + 1] - x[2 * l0 + 1], tl = hypot(tr, tz);
+                double tr = x[2 * l1] - x[2 * l0], tz = x[2 * l1 + 1] - x[2 * l0 + 1], tl = norm2(tr, tz);
                 if (!(tl > 0)) continue;
                 tr /= tl;
                 tz /= tl;
@@ -183,13 +198,13 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
                 double along = gr * tr + gz * tz;
                 dr += along * tr;
                 dz += along * tz;
-                hsum += hypot(x[2 * l0] - x[2 * k], x[2 * l0 + 1] - x[2 * k + 1]) +
-                        hypot(x[2 * l1] - x[2 * k], x[2 * l1 + 1] - x[2 * k + 1]);
+                hsum += norm2(x[2 * l0] - x[2 * k], x[2 * l0 + 1] - x[2 * k + 1]) +
+                        norm2(x[2 * l1] - x[2 * k], x[2 * l1 + 1] - x[2 * k + 1]);
                 nh += 2;
             }
             if (!nh) continue;
             if (movable[k] == 2) dr = 0;
-            double hmean = hsum / nh, d = hypot(dr, dz), cap = move_cap * hmean;
+            double hmean = hsum / nh, d = norm2(dr, dz), cap = move_cap * hmean;
             if (!(d > 1e-3 * hmean)) continue; /* already smooth: the node stays, its elements stay bit-identical */
             if (d > cap) {
                 dr *= cap / d;
@@ -469,7 +484,7 @@ void pd_ale_remap_nodes(const pd_ale_grid *g, int order, const double *m_old, co
 /* f(A) = (f1 + f2)/2 I + (f1 - f2)/(l1 - l2) (A - m I) on the 2 x 2 block, eigenvalues l = m +- rad */
 void pd_ale_sym_log(const double a[4], double out[4])
 {
-    double m = 0.5 * (a[0] + a[1]), d = 0.5 * (a[0] - a[1]), rad = hypot(d, a[2]);
+    double m = 0.5 * (a[0] + a[1]), d = 0.5 * (a[0] - a[1]), rad = norm2(d, a[2]);
     double x = rad / m;
     double mean = 0.5 * log((m - rad) * (m + rad));
     /* (log l1 - log l2) / (l1 - l2) = atanh(rad / m) / rad */
@@ -482,11 +497,13 @@ void pd_ale_sym_log(const double a[4], double out[4])
 
 void pd_ale_sym_exp(const double h[4], double out[4])
 {
-    double m = 0.5 * (h[0] + h[1]), d = 0.5 * (h[0] - h[1]), rad = hypot(d, h[2]);
+    double m = 0.5 * (h[0] + h[1]), d = 0.5 * (h[0] - h[1]), rad = norm2(d, h[2]);
     double em = exp(m);
-    /* (exp l1 - exp l2) / (l1 - l2) = exp(m) sinh(rad) / rad */
-    double beta = rad < 1e-8 ? em : em * sinh(rad) / rad;
-    double mean = em * cosh(rad);
+    /* (exp l1 - exp l2) / (l1 - l2) = exp(m) sinh(rad) / rad; sinh and cosh from one u = e^rad - 1:
+     * sinh = u (u + 2) / (2 (u + 1)), cosh = 1 + u^2 / (2 (u + 1)), both without cancellation */
+    double u = expm1(rad), w = 0.5 / (u + 1);
+    double beta = rad < 1e-8 ? em : em * (u * (u + 2) * w) / rad;
+    double mean = em * (1 + u * u * w);
     out[0] = mean + beta * d;
     out[1] = mean - beta * d;
     out[2] = beta * h[2];

@@ -427,8 +427,10 @@ static pd_status elem_evaluate(pd_fe *fe, size_t e, double dt, int *inverted_ale
         bz[i] = 0.5 * (r[(i + 3) & 3] - r[(i + 1) & 3]);
         bb += br[i] * br[i] + bz[i] * bz[i];
     }
-    double d02 = hypot(r[2] - r[0], z[2] - z[0]), d13 = hypot(r[3] - r[1], z[3] - z[1]);
-    double le = A / fmax(d02, d13);
+    /* L_e = A / longest diagonal (pd_ale_element_size), by one sqrt of the larger square */
+    double d02 = (r[2] - r[0]) * (r[2] - r[0]) + (z[2] - z[0]) * (z[2] - z[0]);
+    double d13 = (r[3] - r[1]) * (r[3] - r[1]) + (z[3] - z[1]) * (z[3] - z[1]);
+    double le = A / sqrt(d02 > d13 ? d02 : d13);
     /* bulk viscosity, docs/impact.md: sigma_bv = rho L eps_v (b1 c + b2^2 L |min(0, eps_v)|) */
     double ev = drr + dzz + dtt, evc = fmin(0.0, ev);
     double rho = rho0 / (det2 * f9[8]);
@@ -746,7 +748,7 @@ static int iso_log(double arr, double arz, double azr, double azz, double att, d
 {
     double J = (arr * azz - arz * azr) * att;
     if (!(J > 0)) return -1;
-    double s = pow(J, -2.0 / 3.0);
+    double cj = cbrt(J), s = 1.0 / (cj * cj); /* J^-2/3, a cbrt being cheaper than a pow */
     double b[4] = {s * (arr * arr + arz * arz), s * (azr * azr + azz * azz), s * (arr * azr + arz * azz),
                    s * att * att};
     pd_ale_sym_log(b, h);
@@ -774,14 +776,12 @@ static void project_deviatoric(double h[4])
     h[3] -= m;
 }
 
-/* Fv = exp(-h_N / 2) exp(h_C / 2) as a 9-array (det 1 when both h are trace free) */
-static void viscous_part(const double hn[4], const double hc[4], double fv[9])
+/* Fv = exp(-h_N / 2) Q, Q = exp(h_C / 2), as a 9-array (det 1 when both h are trace free) */
+static void viscous_part(const double hn[4], const double Q[4], double fv[9])
 {
     double a[4] = {-0.5 * hn[0], -0.5 * hn[1], -0.5 * hn[2], -0.5 * hn[3]};
-    double b[4] = {0.5 * hc[0], 0.5 * hc[1], 0.5 * hc[2], 0.5 * hc[3]};
-    double P[4], Q[4];
+    double P[4];
     pd_ale_sym_exp(a, P);
-    pd_ale_sym_exp(b, Q);
     memset(fv, 0, 9 * sizeof *fv);
     fv[0] = P[0] * Q[0] + P[2] * Q[2];
     fv[1] = P[0] * Q[2] + P[2] * Q[1];
@@ -931,8 +931,8 @@ static void unpack_state(pd_fe *fe, size_t e, double *q)
     pd_tnm_state_init(p, s);
     project_deviatoric(q + 4);
     project_deviatoric(q + 8);
-    viscous_part(q + 4, hc, s->fv_a);
-    viscous_part(q + 8, hc, s->fv_b);
+    viscous_part(q + 4, v0, s->fv_a);
+    viscous_part(q + 8, v0, s->fv_b);
     s->mu_b_pa = fmin(p->mu_bi_pa, fmax(p->mu_bf_pa, q[12]));
     s->dissipated_j_m3 = dis;
     memset(s->f_prev, 0, sizeof s->f_prev);
