@@ -137,11 +137,13 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
     double *target = malloc(2 * nn * sizeof *target);
     double *alpha = malloc(nn * sizeof *alpha);
     double *qual = malloc(ne * sizeof *qual), *need = malloc(nn * sizeof *need);
-    if (!target || !alpha || !qual || !need) { /* no relaxation this time: the mesh stays Lagrangian */
+    int *halved = malloc(nn * sizeof *halved);            /* the last guard pass that changed the node's move */
+    if (!target || !alpha || !qual || !need || !halved) { /* no relaxation this time: the mesh stays Lagrangian */
         free(target);
         free(alpha);
         free(qual);
         free(need);
+        free(halved);
         return;
     }
     /* how much each node needs to move: elements that kept PD_ALE_QUAL_OK of their reference size (the stable
@@ -217,7 +219,11 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
             alpha[k] = 1;
         }
     /* quality guard (LaGriT-like): halve the moves around an element whose corner would be worse than 0.2 of its
-     * mean and worse than before, up to 4 times, then undo them */
+     * mean and worse than before, up to 4 times, then undo them. After the first pass only the elements with a
+     * node changed in this pass or the one before are checked: the others have the positions they passed with
+     * (the same moves as the full check, bit for bit). */
+    for (size_t k = 0; k < nn; k++)
+        halved[k] = -1;
     for (int it = 0; it <= 5; it++) {
         for (size_t k = 0; k < nn; k++) {
             xn[2 * k] = x[2 * k] + alpha[k] * (alpha[k] > 0 ? target[2 * k] : 0);
@@ -230,6 +236,9 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
                 int nd[4];
                 elem_nodes(g, i, j, nd);
                 if (alpha[nd[0]] == 0 && alpha[nd[1]] == 0 && alpha[nd[2]] == 0 && alpha[nd[3]] == 0) continue;
+                if (it > 0 && halved[nd[0]] < it - 1 && halved[nd[1]] < it - 1 && halved[nd[2]] < it - 1 &&
+                    halved[nd[3]] < it - 1)
+                    continue;
                 double jn, mn, jo, mo;
                 corner_quality(xn, nd, &jn, &mn);
                 corner_quality(x, nd, &jo, &mo);
@@ -242,7 +251,10 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
                 if (ok) continue;
                 bad = 1;
                 for (int c = 0; c < 4; c++)
-                    if (alpha[nd[c]] > 0) alpha[nd[c]] = it == 4 ? 0 : -0.5 * alpha[nd[c]];
+                    if (alpha[nd[c]] > 0) {
+                        alpha[nd[c]] = it == 4 ? 0 : -0.5 * alpha[nd[c]];
+                        halved[nd[c]] = it;
+                    }
             }
         if (!bad) break;
         for (size_t k = 0; k < nn; k++)
@@ -254,6 +266,7 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
     free(alpha);
     free(qual);
     free(need);
+    free(halved);
 }
 
 /* van Leer limiter as a fraction of the downwind difference: phi = 2 r / (1 + r), r = upwind / downwind
