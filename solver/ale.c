@@ -36,11 +36,17 @@ double pd_ale_polygon_volume(const double *r, const double *z, int n)
     return s / 6.0;
 }
 
-/* fmax without the libm call (the smoother's spread takes it some 50 000 times a remap); the same result,
- * NaN included: a NaN b gives a */
+/* fmax without the libm call (the smoother's spread takes it some 50 000 times a remap, the limiter's fmin
+ * 20 times a face); the same result, NaN included: a NaN b gives a */
 static double max2(double a, double b)
 {
     return (a > b || b != b) ? a : b;
+}
+
+/* fmin the same way: a NaN b gives a */
+static double min2(double a, double b)
+{
+    return (a < b || b != b) ? a : b;
 }
 
 /* |(a, b)| for the mesh's lengths and the log-stretch's radius, which neither overflow nor underflow */
@@ -299,7 +305,7 @@ static void face_values(size_t nq, const int *group, const double *qd, const dou
             double down = qr[m] - qd[m];
             if (down == 0) continue;
             any = 1;
-            phi = fmin(phi, vl_phi(qd[m] - qu[m], down));
+            phi = min2(phi, vl_phi(qd[m] - qu[m], down));
         }
         if (!any) phi = 0;
         for (size_t m = c; m < e; m++)

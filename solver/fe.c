@@ -377,9 +377,10 @@ static pd_status elem_evaluate(pd_fe *fe, size_t e, double dt, int *inverted_ale
         sum_vr += vr[i];
         sum_rm += rm[i];
     }
-    drr /= Am;
-    dzz /= Am;
-    drz2 /= Am;
+    double iAm = 1.0 / Am; /* one division for three (they cost more than the rest of the kinematics) */
+    drr *= iAm;
+    dzz *= iAm;
+    drz2 *= iAm;
     double dtt = sum_vr / sum_rm;
     double vol_m = 0.25 * sum_rm * Am;
     int inverted = !(A > 0) || !(det2 > 0) || !(rc > 0) || !(Am > 0);
@@ -432,14 +433,14 @@ static pd_status elem_evaluate(pd_fe *fe, size_t e, double dt, int *inverted_ale
     double d13 = (r[3] - r[1]) * (r[3] - r[1]) + (z[3] - z[1]) * (z[3] - z[1]);
     double le = A / sqrt(d02 > d13 ? d02 : d13);
     /* bulk viscosity, docs/impact.md: sigma_bv = rho L eps_v (b1 c + b2^2 L |min(0, eps_v)|) */
-    double ev = drr + dzz + dtt, evc = fmin(0.0, ev);
+    double ev = drr + dzz + dtt, evc = ev < 0 ? ev : 0.0; /* fmin(0, ev), NaN included, without the call */
     double rho = rho0 / (det2 * f9[8]);
     double sbv = rho * le * ev * (ctl->bulk_linear * c - ctl->bulk_quadratic * ctl->bulk_quadratic * le * evc);
     /* hourglass, docs/impact.md: gamma_I = (h_I - (h.r) b_rI/A - (h.z) b_zI/A)/4 */
     double hr = r[0] - r[1] + r[2] - r[3], hz = z[0] - z[1] + z[2] - z[3];
-    double g[4], qr = 0, qz = 0;
+    double g[4], qr = 0, qz = 0, iA = 1.0 / A;
     for (int i = 0; i < 4; i++) {
-        g[i] = 0.25 * (hv[i] - (hr * br[i] + hz * bz[i]) / A);
+        g[i] = 0.25 * (hv[i] - (hr * br[i] + hz * bz[i]) * iA);
         qr += g[i] * vr[i];
         qz += g[i] * vz[i];
     }
@@ -450,8 +451,9 @@ static pd_status elem_evaluate(pd_fe *fe, size_t e, double dt, int *inverted_ale
     double ks = el->ks;
     double Qr = cv * qr + ks * el->q[0], Qz = cv * qz + ks * el->q[1];
     /* stable step, docs/impact.md: L_e / c reduced by the bulk-viscosity damping */
-    double xi = ctl->bulk_linear - ctl->bulk_quadratic * ctl->bulk_quadratic * (le / c) * evc;
-    double dte = le / c * (sqrt(1 + xi * xi) - xi);
+    double lc = le / c;
+    double xi = ctl->bulk_linear - ctl->bulk_quadratic * ctl->bulk_quadratic * lc * evc;
+    double dte = lc * (sqrt(1 + xi * xi) - xi);
     /* an element whose own step fell below PD_FE_DT_FLOOR of the initial smallest one is collapsing (for
      * the TNM: chain locking, wave speed without bound); it is deleted like LS-DYNA's ERODE=1 at TSMIN and
      * counted as distorted. Its work so far stays in the totals. */

@@ -18,6 +18,8 @@ if [ -x "$B/bench_impact" ]; then
 else
     echo "=== bench_impact: not built (make all)"
 fi
+# issue 17: one impact on 2 threads against 1 (wall ratio, eta bit-identical)
+run impact_threads || echo "=== bench_impact_threads: failed, or eta differs between 1 and 2 threads"
 # issue 17: TNM update and standard impact against the solver before the fast TNM (built here from git), and
 # eta at the 27 points of the 3 x 3 x 3 sub-grid against it
 echo "=== vs baseline (tests/bench/vs_baseline.sh)"
