@@ -488,15 +488,17 @@ typedef struct fe_fail {
     int inverted; /* an element inverted under ALE (else the material update failed) */
 } fe_fail;
 
-typedef struct fe_eval_job {
+/* one run of the team over the elements: the evaluation (dt) or the remap's packing (nq) */
+typedef struct fe_job {
     pd_fe *fe;
     double dt;
+    size_t nq;
     fe_fail fail[PD_TEAM_MAX];
-} fe_eval_job;
+} fe_job;
 
 static void eval_chunk(void *ctx, size_t b, size_t end, int slot)
 {
-    fe_eval_job *j = ctx;
+    fe_job *j = ctx;
     for (size_t e = b; e < end; e++) {
         int inverted = 0;
         pd_status rc = elem_evaluate(j->fe, e, j->dt, &inverted);
@@ -519,7 +521,7 @@ static const fe_fail *first_failure(const fe_fail *fail)
 
 pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
 {
-    fe_eval_job job = {fe, dt, {{0, PD_OK, 0}}};
+    fe_job job = {fe, dt, 0, {{0, PD_OK, 0}}};
     pd_team_run(fe->team, fe->ne, PD_FE_CHUNK, eval_chunk, &job);
     const fe_fail *bad = first_failure(job.fail);
     if (bad && bad->inverted)
@@ -945,16 +947,10 @@ static void unpack_state(pd_fe *fe, size_t e, double *q)
     s->f_prev[8] = el->f0[4];
 }
 
-typedef struct fe_remap_job {
-    pd_fe *fe;
-    size_t nq;
-    fe_fail fail[PD_TEAM_MAX];
-} fe_remap_job;
-
 /* active[e]: a node of e moved (x -> xn); then its state packed into q and its free energy into psi */
 static void pack_chunk(void *ctx, size_t b, size_t end, int slot)
 {
-    fe_remap_job *j = ctx;
+    fe_job *j = ctx;
     pd_fe *fe = j->fe;
     for (size_t e = b; e < end; e++) {
         const int *n = fe->el[e].n;
@@ -977,7 +973,7 @@ static void pack_chunk(void *ctx, size_t b, size_t end, int slot)
 /* the active elements re-based on the new mesh, their free energy after the remap into psi */
 static void unpack_chunk(void *ctx, size_t b, size_t end, int slot)
 {
-    fe_remap_job *j = ctx;
+    fe_job *j = ctx;
     pd_fe *fe = j->fe;
     (void)slot;
     for (size_t e = b; e < end; e++) {
@@ -1007,7 +1003,7 @@ pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved_out, pd_e
     /* the elements with a moved node (only they change), packed on the team */
     static const int grp_tnm[PD_FE_NQ_TNM] = {0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 4, 5, 5, 5, 5, 6};
     static const int grp_nh[PD_FE_NQ_NH] = {0, 0, 0, 0, 1, 1, 1, 1, 2};
-    fe_remap_job job = {fe, nq, {{0, PD_OK, 0}}};
+    fe_job job = {fe, 0, nq, {{0, PD_OK, 0}}};
     pd_team_run(fe->team, ne, PD_FE_CHUNK, pack_chunk, &job);
     const fe_fail *bad = first_failure(job.fail);
     if (bad && bad->inverted)
