@@ -306,6 +306,7 @@ static void face_values(size_t nq, const int *group, const double *qd, const dou
             if (down == 0) continue;
             any = 1;
             phi = min2(phi, vl_phi(qd[m] - qu[m], down));
+            if (phi == 0) break; /* an extremum in one component: the group is first order; the rest cannot lower it */
         }
         if (!any) phi = 0;
         for (size_t m = c; m < e; m++)
