@@ -169,6 +169,7 @@ static pd_status read_result(sqlite3_stmt *st, int first, pd_cache_result *r, pd
     r->rebound_velocity_m_s = sqlite3_column_double(st, first + 1);
     const unsigned char *end = sqlite3_column_text(st, first + 2);
     snprintf(r->end_reason, sizeof r->end_reason, "%s", end ? (const char *)end : "");
+    if (pd_cache_end_has_no_eta(r->end_reason)) r->eta = NAN; /* the column holds PD_CACHE_ETA_NONE */
     r->max_penetration_m = sqlite3_column_double(st, first + 3);
     r->crater_radius_m = sqlite3_column_double(st, first + 4);
     r->eroded_volume_m3 = sqlite3_column_double(st, first + 5);
@@ -181,6 +182,16 @@ static pd_status read_result(sqlite3_stmt *st, int first, pd_cache_result *r, pd
     r->energy_json = strdup(ej ? (const char *)ej : "{}");
     if (!r->energy_json) return pd_fail(err, PD_ENOMEM, "out of memory reading the cache");
     return PD_OK;
+}
+
+int pd_cache_end_has_no_eta(const char *end_reason)
+{
+    return strcmp(end_reason, "perforated") == 0 || strcmp(end_reason, "unfinished") == 0;
+}
+
+int pd_cache_result_has_eta(const pd_cache_result *r)
+{
+    return !isnan(r->eta);
 }
 
 void pd_cache_result_free(pd_cache_result *r)
@@ -224,12 +235,17 @@ pd_status pd_cache_put(pd_cache *c, const pd_cache_key *k, const pd_cache_result
     sqlite3_stmt *st = c->st[ST_PUT];
     int own_tx = sqlite3_get_autocommit(c->db);
     pd_status rc;
+    int no_eta = pd_cache_end_has_no_eta(r->end_reason);
+    if (isnan(r->eta) != no_eta)
+        return pd_fail(err, PD_EINVAL,
+                       "cache write: eta %g with end '%s' (only perforated and unfinished runs have none)", r->eta,
+                       r->end_reason);
     if (own_tx && (rc = exec(c, "BEGIN IMMEDIATE", err))) return rc;
     bind_ids(st, k);
     sqlite3_bind_int64(st, 5, k->velocity_m_s);
     sqlite3_bind_int64(st, 6, k->density_kg_m3);
     sqlite3_bind_int64(st, 7, k->diameter_nm);
-    sqlite3_bind_double(st, 8, r->eta);
+    sqlite3_bind_double(st, 8, no_eta ? PD_CACHE_ETA_NONE : r->eta);
     sqlite3_bind_double(st, 9, r->rebound_velocity_m_s);
     sqlite3_bind_text(st, 10, r->end_reason, -1, SQLITE_STATIC);
     sqlite3_bind_double(st, 11, r->max_penetration_m);

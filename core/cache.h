@@ -34,11 +34,17 @@ typedef struct pd_cache_key {
     long diameter_nm;
 } pd_cache_key;
 
-/* One solved point. energy_json is a JSON object (owned by the caller on put, malloc'd on get). */
+/* One solved point. energy_json is a JSON object (owned by the caller on put, malloc'd on get).
+ *
+ * A run without an honest end (end_reason "perforated" or "unfinished", docs/impact.md section 5) has no eta:
+ * eta is NaN in the struct and PD_CACHE_ETA_NONE in the column (eta REAL NOT NULL), and every read turns such a
+ * row back into NaN by its end_reason, so the sentinel never reaches a caller; pd_cache_result_has_eta says
+ * which. Such a row is stored so the point is not solved again, and is never interpolated through (lookup.h). */
+#define PD_CACHE_ETA_NONE (-1.0)
 typedef struct pd_cache_result {
-    double eta;
+    double eta; /* NaN: no eta (perforated, unfinished) */
     double rebound_velocity_m_s;
-    char end_reason[16]; /* pd_impact_end_str: "separated", "embedded", "time_limit" (no eta: not stored) */
+    char end_reason[16]; /* pd_impact_end_str: "separated", "embedded", "time_limit", "perforated", "unfinished" */
     double max_penetration_m;
     double crater_radius_m;
     double eroded_volume_m3;
@@ -84,9 +90,14 @@ double pd_cache_key_diameter_m(const pd_cache_key *k);
 
 /* *found = 1 and *out filled when the key is cached (free out with pd_cache_result_free). */
 pd_status pd_cache_get(pd_cache *c, const pd_cache_key *k, pd_cache_result *out, int *found, pd_error *err);
-/* Store one result (UPSERT in its own BEGIN IMMEDIATE transaction; an existing row is replaced). */
+/* Store one result (UPSERT in its own BEGIN IMMEDIATE transaction; an existing row is replaced). A NaN eta
+ * is stored only with an end_reason that has none (else PD_EINVAL). */
 pd_status pd_cache_put(pd_cache *c, const pd_cache_key *k, const pd_cache_result *r, pd_error *err);
 void pd_cache_result_free(pd_cache_result *r);
+/* 1 when r has an eta (its run ended honestly: separated, embedded, time_limit; or it is interpolated). */
+int pd_cache_result_has_eta(const pd_cache_result *r);
+/* 1 when an end_reason is one without an eta ("perforated", "unfinished"). */
+int pd_cache_end_has_no_eta(const char *end_reason);
 
 /* Call fn for every cached row with the same substrate, versions and mesh as like (its numbers are
  * ignored), at velocity_m_s when >= 0 (else all velocities), ordered by velocity, density, diameter.

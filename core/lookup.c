@@ -37,7 +37,7 @@ static int bracket_axis(const long *a, size_t n, long x, long *lo, long *hi)
 }
 
 /* Trilinear interpolation in (velocity, density, diameter) over box b around k: *done = 1 with out and ip
- * filled, 0 when a corner is not cached or the box is too large. */
+ * filled, 0 when a corner is not cached, has no eta (perforated, unfinished) or the box is too large. */
 static pd_status interpolate_box(pd_cache *c, const pd_cache_key *k, pd_cache_bracket b, pd_cache_result *out,
                                  pd_interp *ip, int *done, pd_error *err)
 {
@@ -68,6 +68,10 @@ static pd_status interpolate_box(pd_cache *c, const pd_cache_key *k, pd_cache_br
                 int found = 0;
                 if ((rc = pd_cache_get(c, &ck, &r, &found, err))) return rc;
                 if (!found) return PD_OK;
+                if (!pd_cache_result_has_eta(&r)) { /* a perforated or unfinished corner: nothing to interpolate */
+                    pd_cache_result_free(&r);
+                    return PD_OK;
+                }
                 eta += w * r.eta;
                 pen += w * r.max_penetration_m;
                 crater += w * r.crater_radius_m;

@@ -3,7 +3,9 @@
  * the cache (point and powder queries, maps) goes through pd_lookup_point, so they agree on what is known.
  *
  * Interpolation is used only inside a precomputed velocity grid (a map job, jobs.h pd_job_map_grids): the
- * cell of its axes around the key, every corner cached, no larger than a map cell (PD_LOOKUP_INTERP_MAX_*).
+ * cell of its axes around the key, every corner cached with an eta (a perforated or unfinished corner is
+ * never interpolated through), no larger than a map cell (PD_LOOKUP_INTERP_MAX_*). An exact hit on such a
+ * point is returned as it is: eta NaN (cache.h), which the answers render as verdict "invalid".
  * A sparse cache is solved, not guessed, and an unrelated cached point never changes the corners used. */
 #ifndef PD_LOOKUP_H
 #define PD_LOOKUP_H

@@ -1,4 +1,5 @@
 /* shard.c — check shard files and merge them into one cache database (shard.h). */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -8,11 +9,12 @@
 
 int pd_shard_same_result(const pd_cache_result *a, const pd_cache_result *b)
 {
-    return a->eta == b->eta && a->rebound_velocity_m_s == b->rebound_velocity_m_s &&
-           strcmp(a->end_reason, b->end_reason) == 0 && a->max_penetration_m == b->max_penetration_m &&
-           a->crater_radius_m == b->crater_radius_m && a->eroded_volume_m3 == b->eroded_volume_m3 &&
-           a->contact_time_s == b->contact_time_s && a->energy_drift_frac == b->energy_drift_frac &&
-           a->artificial_over_internal == b->artificial_over_internal && a->steps == b->steps &&
+    return (a->eta == b->eta || (isnan(a->eta) && isnan(b->eta))) &&
+           a->rebound_velocity_m_s == b->rebound_velocity_m_s && strcmp(a->end_reason, b->end_reason) == 0 &&
+           a->max_penetration_m == b->max_penetration_m && a->crater_radius_m == b->crater_radius_m &&
+           a->eroded_volume_m3 == b->eroded_volume_m3 && a->contact_time_s == b->contact_time_s &&
+           a->energy_drift_frac == b->energy_drift_frac && a->artificial_over_internal == b->artificial_over_internal &&
+           a->steps == b->steps &&
            strcmp(a->energy_json ? a->energy_json : "", b->energy_json ? b->energy_json : "") == 0;
 }
 

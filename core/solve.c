@@ -49,6 +49,30 @@ static char *energy_json(const pd_impact_energy *e)
     return text;
 }
 
+/* The solver input of key k on sub: the key's canonical inputs, method and mesh, the substrate's set. */
+static pd_status solve_input(const pd_substrate *sub, const pd_cache_key *k, pd_impact_input *in, pd_error *err)
+{
+    pd_impact_input_defaults(in);
+    pd_status rc = pd_solve_version_method(k->solver_version, &in->method, err);
+    if (rc) return rc;
+    rc = pd_mesh_level_parse(k->mesh, &in->mesh);
+    if (rc) return pd_fail(err, rc, "unknown mesh level '%s'", k->mesh);
+    in->particle_density_kg_m3 = pd_cache_key_density_kg_m3(k);
+    in->particle_diameter_m = pd_cache_key_diameter_m(k);
+    in->velocity_m_s = (double)k->velocity_m_s;
+    in->tnm = sub->tnm;
+    in->substrate_density_kg_m3 = sub->density_kg_m3;
+    in->failure_strain = pd_solve_failure_strain(sub, in->method);
+    return PD_OK;
+}
+
+double pd_solve_depth_radii(const pd_substrate *sub, const pd_cache_key *k)
+{
+    pd_impact_input in;
+    pd_error err;
+    return solve_input(sub, k, &in, &err) ? NAN : pd_impact_default_depth_radii(&in);
+}
+
 pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double), void *progress_ctx,
                          pd_cache_result *out, pd_error *err)
 {
@@ -57,17 +81,8 @@ pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress
     if (!sub || strcmp(sub->version, k->material_version) != 0)
         return pd_fail(err, PD_ENOTFOUND, "substrate %s version %s is not loaded", k->substrate, k->material_version);
     pd_impact_input in;
-    pd_impact_input_defaults(&in);
-    pd_status rc = pd_solve_version_method(k->solver_version, &in.method, err);
+    pd_status rc = solve_input(sub, k, &in, err);
     if (rc) return rc;
-    rc = pd_mesh_level_parse(k->mesh, &in.mesh);
-    if (rc) return pd_fail(err, rc, "unknown mesh level '%s'", k->mesh);
-    in.particle_density_kg_m3 = pd_cache_key_density_kg_m3(k);
-    in.particle_diameter_m = pd_cache_key_diameter_m(k);
-    in.velocity_m_s = (double)k->velocity_m_s;
-    in.tnm = sub->tnm;
-    in.substrate_density_kg_m3 = sub->density_kg_m3;
-    in.failure_strain = pd_solve_failure_strain(sub, in.method);
     in.progress = progress;
     in.progress_ctx = progress_ctx;
     pd_impact_result r;
@@ -76,15 +91,8 @@ pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress
         pd_impact_result_free(&r);
         return rc;
     }
-    if (isnan(r.eta)) { /* perforated or unfinished: no eta to store or to interpolate (docs/impact.md section 5) */
-        pd_status st = pd_fail(err, PD_ENUMERIC,
-                               "the impact ended %s (%.2f radii deep, still at %.0f m/s): no eta; the block of %.1f "
-                               "radii is too shallow or the time limit too short for this point",
-                               pd_impact_end_str(r.end), r.max_penetration_m / (0.5 * in.particle_diameter_m),
-                               r.final_velocity_m_s, r.depth_radii);
-        pd_impact_result_free(&r);
-        return st;
-    }
+    /* perforated or unfinished: eta NaN, stored as such (cache.h) and answered with verdict "invalid", never
+     * interpolated through (docs/impact.md section 5, docs/service.md) */
     memset(out, 0, sizeof *out);
     out->eta = r.eta;
     out->rebound_velocity_m_s = r.rebound_velocity_m_s;

@@ -26,9 +26,14 @@ pd_status pd_solve_key(const pd_substrate *sub, pd_impact_method m, const char *
 
 /* A pd_solve_fn (the daemon's pool); solver_ctx is the const pd_substrates * the key's substrate is found
  * in. Uses the key's canonical (rounded) inputs and the method its solver version names, so the stored
- * result belongs exactly to its key. */
+ * result belongs exactly to its key. A run that ends perforated or unfinished is a result (PD_OK) with eta
+ * NaN and that end_reason (cache.h), not an error. */
 pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double), void *progress_ctx,
                          pd_cache_result *out, pd_error *err);
+
+/* The substrate block depth, in particle radii, that a solve of k on sub uses (the solver's automatic depth,
+ * pd_impact_default_depth_radii: the daemon never sets one); NaN when k is not this build's. */
+double pd_solve_depth_radii(const pd_substrate *sub, const pd_cache_key *k);
 
 /* The Coulomb friction coefficient the solves use (reported in every prediction's model). */
 double pd_solve_friction(void);

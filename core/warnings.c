@@ -21,6 +21,8 @@ static const char *const texts[PD_WARN_COUNT] = {
     [PD_WARN_FEW_NODES] =
         "the share of particles (by count) that deposit is dominated by the finest size slice; ask for 9 or more size "
         "slices when it matters",
+    [PD_WARN_TIME_LIMIT] = "the particle was still in contact with the substrate, moving out, at the time limit: eta "
+                           "(from its velocity then) is an upper bound",
 };
 
 const char *pd_warning_text(pd_warning w)

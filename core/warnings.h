@@ -25,6 +25,7 @@ typedef enum pd_warning {
     PD_WARN_PSD_WIDE,               /* a log-normal powder wider than GSD 3 */
     PD_WARN_PSD_OTHER_METAL,        /* a Table 1 powder of another metal than the particle */
     PD_WARN_FEW_NODES,              /* few PSD nodes: the finest slice dominates a fraction */
+    PD_WARN_TIME_LIMIT,             /* the run ended at the time limit still in contact: eta an upper bound */
     PD_WARN_COUNT
 } pd_warning;
 

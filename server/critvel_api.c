@@ -50,9 +50,10 @@ static int exact_response(lookup *l, double v, double *y, pd_error *err)
     if (pd_server_key(l->srv, l->sub, l->method, l->density_kg_m3, l->diameter_m, v, &k, err)) return 0;
     if (pd_server_lookup(l->srv, l->c, &k, 0, &r, &source, &ip, err)) return -1;
     if (source == PD_SOURCE_NONE) return 0;
+    int has_eta = pd_cache_result_has_eta(&r);
     *y = l->depth ? r.max_penetration_m / l->diameter_m : r.eta;
     pd_cache_result_free(&r);
-    return 1;
+    return has_eta; /* a run without an eta is no sample to interpolate between */
 }
 
 /* Off every precomputed grid: the linear interpolant along velocity between the search's own samples
@@ -103,6 +104,15 @@ static pd_status cached_response(void *ctx, double v, double *y, pd_error *err)
                        "precompute the map (POST /v1/maps, velocities 200, 300, 400) or use polydep critical-velocity",
                        k.velocity_m_s, 1e-3 * l->density_kg_m3, 1e6 * l->diameter_m, k.mesh);
     int interp = source == PD_SOURCE_INTERPOLATED;
+    if (!pd_cache_result_has_eta(&r)) {
+        char end[16];
+        snprintf(end, sizeof end, "%s", r.end_reason);
+        pd_cache_result_free(&r);
+        return pd_fail(err, PD_ENUMERIC,
+                       "the run at %ld m/s, %.2f g/cm3, %.1f um ended %s: no eta there, so no critical velocity can be "
+                       "searched through it (the point is outside what the model answers on its block)",
+                       k.velocity_m_s, 1e-3 * l->density_kg_m3, 1e6 * l->diameter_m, end);
+    }
     *y = l->depth ? r.max_penetration_m / l->diameter_m : r.eta;
     l->n++;
     l->interpolated += interp;

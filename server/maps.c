@@ -1,6 +1,8 @@
 /* maps.c — eta maps (maps.h). A map's grid is the one its newest map job asked for (the jobs table), or
  * the paper's 9 x 9 grid when no job covered that velocity; each cell is looked up in the cache and
- * cells not (yet) computed are marked missing: null in JSON, "missing" in CSV, grey and crossed in SVG.
+ * cells not (yet) computed are marked missing: null in JSON, "missing" in CSV, grey and crossed in SVG; cells
+ * whose run ended without an eta (perforated, unfinished) are invalid: null in JSON and listed in invalid_cells,
+ * "invalid" in CSV, grey and crossed with their end in SVG.
  * Rendered bodies are memoised on the server (memo.h) under the data generation read before the cells, so
  * a repeat GET costs one connection borrow and a PRAGMA data_version; any commit makes the next GET render. */
 #include <math.h>
@@ -238,9 +240,10 @@ typedef struct grid {
     unsigned noz_warn;
     size_t interpolated;
     size_t nr, nd;
-    long r[MAX_AXIS], d[MAX_AXIS];  /* kg/m3, nm */
-    double eta[MAX_AXIS][MAX_AXIS]; /* [density][diameter]; NAN = missing */
-    size_t missing;
+    long r[MAX_AXIS], d[MAX_AXIS];       /* kg/m3, nm */
+    double eta[MAX_AXIS][MAX_AXIS];      /* [density][diameter]; NAN = missing, or invalid when end[][] is set */
+    const char *end[MAX_AXIS][MAX_AXIS]; /* a cached run without an eta: "perforated", "unfinished"; else NULL */
+    size_t missing, invalid;
 } grid;
 
 static pd_status grid_axes(pd_cache *c, grid *g, pd_error *err)
@@ -282,6 +285,16 @@ static pd_status grid_axes(pd_cache *c, grid *g, pd_error *err)
     return PD_OK;
 }
 
+/* Cell (i, j) from a found result: its eta, or (a run without one) its end, counted invalid. */
+static void grid_cell(grid *g, size_t i, size_t j, const pd_cache_result *r)
+{
+    g->eta[i][j] = r->eta;
+    g->end[i][j] = NULL;
+    if (pd_cache_result_has_eta(r)) return;
+    g->end[i][j] = strcmp(r->end_reason, "perforated") == 0 ? "perforated" : "unfinished";
+    g->invalid++;
+}
+
 /* A process map's cells: each at its own velocity (the nozzle model), looked up like a point query in
  * mode auto (exact hit, else the point API's interpolation); below PD_VELOCITY_MIN_M_S eta is 0, as in a
  * powder query. PD_EINVAL when the nozzle model fails (err says why). */
@@ -304,12 +317,12 @@ static pd_status grid_fill_process(pd_server *srv, pd_cache *c, grid *g, pd_erro
             pd_source source;
             if (pd_server_lookup(srv, c, &k, 1 /* mode auto */, &r, &source, &ip, err))
                 return pd_fail(err, PD_EIO, "%s", err->msg);
-            int hit = source != PD_SOURCE_NONE;
-            g->eta[i][j] = hit ? r.eta : NAN;
-            if (hit) {
+            if (source != PD_SOURCE_NONE) {
+                grid_cell(g, i, j, &r);
                 g->interpolated += source == PD_SOURCE_INTERPOLATED;
                 pd_cache_result_free(&r);
             } else {
+                g->eta[i][j] = NAN;
                 g->missing++;
             }
         }
@@ -321,7 +334,7 @@ static pd_status grid_fill_process(pd_server *srv, pd_cache *c, grid *g, pd_erro
 static pd_status grid_fill(pd_server *srv, pd_cache *c, grid *g, pd_error *err)
 {
     pd_status rc = grid_axes(c, g, err);
-    g->missing = 0;
+    g->missing = g->invalid = 0;
     g->interpolated = 0;
     if (rc == PD_OK && g->has_process) return grid_fill_process(srv, c, g, err);
     for (size_t i = 0; rc == PD_OK && i < g->nr; i++)
@@ -336,11 +349,13 @@ static pd_status grid_fill(pd_server *srv, pd_cache *c, grid *g, pd_error *err)
             rc = pd_server_lookup(srv, c, &k, 1, &r, &source, &ip, err);
             int found = rc == PD_OK && source != PD_SOURCE_NONE;
             g->interpolated += source == PD_SOURCE_INTERPOLATED;
-            g->eta[i][j] = found ? r.eta : NAN;
-            if (found)
+            g->eta[i][j] = NAN;
+            if (found) {
+                grid_cell(g, i, j, &r);
                 pd_cache_result_free(&r);
-            else
+            } else {
                 g->missing++;
+            }
         }
     return rc;
 }
@@ -367,9 +382,22 @@ static cJSON *grid_json(const grid *g)
             pd_json_add(row, NULL, isnan(g->eta[ir][jd]) ? cJSON_CreateNull() : cJSON_CreateNumber(g->eta[ir][jd]));
         pd_json_add(eta, NULL, row);
     }
-    cJSON_AddStringToObject(j, "layout", "eta[i_diameter][i_density]; null = not computed yet");
+    cJSON_AddStringToObject(
+        j, "layout", "eta[i_diameter][i_density]; null = not computed yet, or invalid (listed in invalid_cells)");
     cJSON_AddNumberToObject(j, "points", (double)(g->nr * g->nd));
     cJSON_AddNumberToObject(j, "missing", (double)g->missing);
+    /* runs without an eta (perforated, unfinished): computed, and never interpolated through (lookup.h) */
+    cJSON_AddNumberToObject(j, "invalid", (double)g->invalid);
+    cJSON *inv = cJSON_AddArrayToObject(j, "invalid_cells");
+    for (size_t jd = 0; inv && jd < g->nd; jd++)
+        for (size_t ir = 0; ir < g->nr; ir++) {
+            if (!g->end[ir][jd]) continue;
+            cJSON *cell = cJSON_CreateObject();
+            cJSON_AddNumberToObject(cell, "density_g_cm3", 1e-3 * (double)g->r[ir]);
+            cJSON_AddNumberToObject(cell, "diameter_um", 1e-3 * (double)g->d[jd]);
+            cJSON_AddStringToObject(cell, "end", g->end[ir][jd]);
+            pd_json_add(inv, NULL, cell);
+        }
     cJSON_AddNumberToObject(j, "interpolated", (double)g->interpolated);
     if (g->has_process) {
         cJSON *vs = cJSON_AddArrayToObject(j, "velocity_m_s"); /* velocity_m_s[diameter][density] */
@@ -441,7 +469,8 @@ static void grid_csv(const grid *g, sbuf *b)
             else
                 snprintf(v, sizeof v, "%ld", g->velocity_m_s);
             if (isnan(e))
-                sb_put(b, "%.2f,%.1f,%s,,missing\n", 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], v);
+                sb_put(b, "%.2f,%.1f,%s,,%s\n", 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], v,
+                       g->end[i][j] ? "invalid" : "missing");
             else
                 sb_put(b, "%.2f,%.1f,%s,%.6f,%s\n", 1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], v, e,
                        e > g->sub->eta_threshold ? "deposit" : "rebound");
@@ -485,11 +514,11 @@ static void grid_svg(const grid *g, sbuf *b)
             double x = PX0 + cw * (double)i, y = PY0 + PH - ch * (double)(j + 1), e = g->eta[i][j];
             if (isnan(e)) {
                 sb_put(b,
-                       "<g><title>%.2f g/cm3, %.1f um: missing</title><rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" "
+                       "<g><title>%.2f g/cm3, %.1f um: %s</title><rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" "
                        "height=\"%.1f\" fill=\"#dddddd\" stroke=\"white\"/><path d=\"M%.1f %.1fL%.1f %.1fM%.1f %.1f"
                        "L%.1f %.1f\" stroke=\"#999999\"/></g>\n",
-                       1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], x, y, cw, ch, x + 4, y + 4, x + cw - 4,
-                       y + ch - 4, x + cw - 4, y + 4, x + 4, y + ch - 4);
+                       1e-3 * (double)g->r[i], 1e-3 * (double)g->d[j], g->end[i][j] ? g->end[i][j] : "missing", x, y,
+                       cw, ch, x + 4, y + 4, x + cw - 4, y + ch - 4, x + cw - 4, y + 4, x + 4, y + ch - 4);
             } else {
                 int c[3];
                 color(e, c);

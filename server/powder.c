@@ -492,8 +492,11 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     pd_coverage_model_default(&cm);
     cm.eta_threshold = sub->eta_threshold;
     double p[PD_POWDER_NODES_MAX];
-    for (size_t i = 0; i < pl->n; i++)
-        p[i] = pd_coverage_probability(&cm, pl->eta[i]);
+    size_t no_eta = 0; /* slices whose run ended perforated or unfinished: no eta, counted as not depositing */
+    for (size_t i = 0; i < pl->n; i++) {
+        no_eta += isnan(pl->eta[i]);
+        p[i] = isnan(pl->eta[i]) ? 0 : pd_coverage_probability(&cm, pl->eta[i]);
+    }
     pd_psd_deposit dep;
     memset(&dep, 0, sizeof dep);
     pd_psd_integrate(pl->nodes, pl->n, p, &dep, &err);
@@ -518,15 +521,26 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     if (!have_cov) snprintf(why_no_cov, sizeof why_no_cov, "coverage not computed: %s", err.msg);
 
     double eta50 = eta_at(pl, pl->d50_m), v50 = pl->v_d50_m_s;
-    cJSON_AddNumberToObject(j, "eta", eta50);
-    cJSON_AddStringToObject(j, "verdict", eta50 > sub->eta_threshold ? "deposit" : "rebound");
+    pd_json_add(j, "eta", isnan(eta50) ? cJSON_CreateNull() : cJSON_CreateNumber(eta50));
+    /* a powder with a slice of unknown eta has no honest verdict (docs/service.md) */
+    cJSON_AddStringToObject(j, "verdict", no_eta ? "invalid" : eta50 > sub->eta_threshold ? "deposit" : "rebound");
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
-    cJSON_AddNumberToObject(j, "deposition_probability", pd_coverage_probability(&cm, eta50));
+    pd_json_add(j, "deposition_probability",
+                isnan(eta50) ? cJSON_CreateNull() : cJSON_CreateNumber(pd_coverage_probability(&cm, eta50)));
+    if (no_eta) {
+        char t[300];
+        snprintf(t, sizeof t,
+                 "%zu of %zu size slices have no eta (their runs ended perforated or unfinished: outside what the "
+                 "model answers on its block, see their cache_key with POST /v1/predict): the verdict is invalid, "
+                 "and the fractions deposited and the coverage count those slices as not depositing",
+                 no_eta, pl->n);
+        pd_warnings_add_text(warnings, t);
+    }
     if (have_cov)
         cJSON_AddNumberToObject(j, "coverage_pct", 100 * cr.coverage);
     else
         cJSON_AddNullToObject(j, "coverage_pct");
-    cJSON_AddNumberToObject(j, "rebound_velocity_m_s", v50 * sqrt(fmax(0, 1 - eta50)));
+    cJSON_AddNumberToObject(j, "rebound_velocity_m_s", isnan(eta50) ? 0 : v50 * sqrt(fmax(0, 1 - eta50)));
     cJSON_AddNumberToObject(j, "velocity_m_s", v50);
     int solved = 0, interp = 0, cached = 0;
     for (size_t i = 0; i < pl->n; i++) {
@@ -576,9 +590,13 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
         cJSON_AddNumberToObject(s, "number_fraction", nd->number_fraction);
         cJSON_AddNumberToObject(s, "area_fraction", nd->area_fraction);
         cJSON_AddNumberToObject(s, "velocity_m_s", pl->v_m_s[i]);
-        cJSON_AddNumberToObject(s, "eta", pl->eta[i]);
-        cJSON_AddNumberToObject(s, "deposition_probability", p[i]);
-        cJSON_AddStringToObject(s, "verdict", pl->eta[i] > sub->eta_threshold ? "deposit" : "rebound");
+        int slice_eta = !isnan(pl->eta[i]);
+        pd_json_add(s, "eta", slice_eta ? cJSON_CreateNumber(pl->eta[i]) : cJSON_CreateNull());
+        pd_json_add(s, "deposition_probability", slice_eta ? cJSON_CreateNumber(p[i]) : cJSON_CreateNull());
+        cJSON_AddStringToObject(s, "verdict",
+                                !slice_eta                        ? "invalid"
+                                : pl->eta[i] > sub->eta_threshold ? "deposit"
+                                                                  : "rebound");
         cJSON_AddStringToObject(s, "source", pd_source_str(pl->source[i]));
         if (pl->solvable[i]) {
             char key[PD_CACHE_KEY_MAX];

@@ -48,10 +48,12 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     (void)srv;
     if (!j) return NULL;
     double eta = r->eta;
+    int has_eta = pd_cache_result_has_eta(r); /* 0: perforated or unfinished, verdict "invalid" */
     double rho = pd_cache_key_density_kg_m3(k), d = pd_cache_key_diameter_m(k);
     double v = (double)k->velocity_m_s;
     cJSON *warnings = cJSON_CreateArray();
     if (sub->trust_warning[0]) pd_warnings_add_text(warnings, sub->trust_warning);
+    if (!has_eta) pd_answer_add_no_eta_warning(warnings, sub, k, r);
 
     /* Deposition probability and coverage: include/polydep/coverage.h (branch coating), the paper's
      * Table 4 calibration, one particle size. */
@@ -60,13 +62,14 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     cm.eta_threshold = sub->eta_threshold;
     /* the interval widens the probability's width (answer_interval.h; unchanged without a part) */
     cJSON *ivj = cJSON_CreateObject();
-    if (!ivj || pd_answer_add_interval(ivj, eta, sub->eta_threshold, ip ? ip->error_estimate : -1.0, &cm)) {
+    if (!ivj ||
+        (has_eta && pd_answer_add_interval(ivj, eta, sub->eta_threshold, ip ? ip->error_estimate : -1.0, &cm))) {
         cJSON_Delete(ivj);
         cJSON_Delete(j);
         cJSON_Delete(warnings);
         return NULL;
     }
-    double p_dep = pd_coverage_probability(&cm, eta);
+    double p_dep = has_eta ? pd_coverage_probability(&cm, eta) : 0;
     double mass_kg_m2 = 0;
     pd_error err;
     if (q->powder_mass_g_m2 > 0) {
@@ -79,13 +82,13 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     pd_psd_node node = {d, d, d, 1, 1, 1};
     pd_coverage_input cin = {rho, d, &node, 1, &p_dep, &v, mass_kg_m2};
     pd_coverage_result cov;
-    int have_cov = pd_coverage_predict(&cm, &cin, &cov, &err) == PD_OK;
+    int have_cov = has_eta && pd_coverage_predict(&cm, &cin, &cov, &err) == PD_OK;
 
-    cJSON_AddNumberToObject(j, "eta", eta);
-    cJSON_AddStringToObject(j, "verdict", eta > sub->eta_threshold ? "deposit" : "rebound");
+    pd_json_add(j, "eta", has_eta ? cJSON_CreateNumber(eta) : cJSON_CreateNull());
+    cJSON_AddStringToObject(j, "verdict", !has_eta ? "invalid" : eta > sub->eta_threshold ? "deposit" : "rebound");
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
     pd_json_move_members(j, ivj);
-    cJSON_AddNumberToObject(j, "deposition_probability", p_dep);
+    pd_json_add(j, "deposition_probability", has_eta ? cJSON_CreateNumber(p_dep) : cJSON_CreateNull());
     if (have_cov)
         cJSON_AddNumberToObject(j, "coverage_pct", 100 * cov.coverage);
     else
@@ -123,6 +126,7 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     }
     pd_warnings_add_map_range(warnings, 1e-3 * rho, 1e6 * d, 1e6 * d, v, v, 0);
     if (r->energy_drift_frac > 0.05) pd_warnings_add(warnings, PD_WARN_ENERGY_DRIFT);
+    if (strcmp(r->end_reason, "time_limit") == 0) pd_warnings_add(warnings, PD_WARN_TIME_LIMIT);
     if (have_cov) pd_warnings_add_bits(warnings, "coverage", cov.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
     pd_json_add(j, "warnings", warnings);
 

@@ -10,6 +10,7 @@
 #include <string.h>
 #include "cache.h"
 #include "harness.h"
+#include "jobs.h"
 #include "materials.h"
 #include "polydep/impact.h"
 #include "polydep/version.h"
@@ -258,6 +259,119 @@ PD_TEST(api_method, an_erosion_solve_is_stored_under_its_own_key)
     cJSON_Delete(j), pd_http_reply_free(&r);
     st = svc_post(&d, "/v1/predict", CU30 ",\"velocity_m_s\":320,\"mode\":\"cached\"}", 0, &r, &j);
     PD_EXPECT_INT(st, 404, "the erosion row is not served to ALE");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    svc_finish(t, &d);
+}
+
+/* A perforated run at 400 m/s and an honest one at 300 m/s (8.95 g/cm3, 30 um, ALE), inside a done map job
+ * over both velocities: the 400 m/s point answers verdict invalid with eta null, its end and a warning; 350
+ * m/s is not interpolated through it; the map lists the cell as invalid. */
+static int seed_perforated(const char *db, pd_error *err)
+{
+    pd_material_set m;
+    memset(&m, 0, sizeof m);
+    if (pd_material_load_embedded("pa6", &m, err)) return -1;
+    pd_cache *c = NULL;
+    int rc = pd_cache_open(db, &c, err) || put_row(c, m.version, PD_METHOD_ALE, 8950, 300, ETA_ALE, err) ? -1 : 0;
+    pd_cache_key k, like;
+    pd_cache_result r;
+    memset(&r, 0, sizeof r);
+    r.eta = NAN;
+    snprintf(r.end_reason, sizeof r.end_reason, "perforated");
+    r.max_penetration_m = 4 * 15e-6; /* 4 radii */
+    r.energy_json = "{}";
+    static const long vs[2] = {300, 400}, rs[1] = {8950}, ds[1] = {30000};
+    char *spec = NULL;
+    if (!rc && (pd_cache_key_make("pa6", m.version, PD_SOLVER_MODEL_VERSION, "coarse", 8950, 30e-6, 400, &k, err) ||
+                pd_cache_put(c, &k, &r, err) ||
+                pd_cache_key_make("pa6", m.version, PD_SOLVER_MODEL_VERSION, "coarse", 8950, 30e-6, 300, &like, err) ||
+                !(spec = pd_job_map_spec(&like, vs, 2, rs, 1, ds, 1))))
+        rc = -1;
+    pd_job_row row;
+    memset(&row, 0, sizeof row);
+    if (!rc && pd_job_new_id(row.id, err)) rc = -1;
+    row.kind = PD_JOB_MAP;
+    row.priority = 1;
+    row.state = PD_JOB_DONE;
+    row.spec = spec;
+    row.total = row.done = 2;
+    if (!rc && pd_job_insert(c, &row, err)) rc = -1;
+    cJSON_free(spec);
+    pd_cache_close(c);
+    pd_material_free(&m);
+    return rc;
+}
+
+#define RHO895 "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":8.95},\"diameter_um\":30"
+
+PD_TEST(api_method, a_perforated_run_is_answered_invalid_and_never_interpolated)
+{
+    pd_test_daemon d;
+    pd_error err = {{0}};
+    memset(&d, 0, sizeof d);
+    PD_EXPECT(pd_daemon_scratch(&d, 0) == 0 && seed_perforated(d.db_path, &err) == 0, "seeding: %s", err.msg);
+    PD_EXPECT(svc_start(&d, 1, NULL) == 0, "daemon did not start");
+    pd_http_reply r;
+    cJSON *j = NULL;
+    long st = svc_post(&d, "/v1/predict", RHO895 ",\"velocity_m_s\":400,\"mode\":\"cached\"}", 0, &r, &j);
+    PD_EXPECT(st == 200 && j, "perforated point: %ld %s", st, r.body);
+    PD_EXPECT(cJSON_IsNull(cJSON_GetObjectItemCaseSensitive(j, "eta")) && !strcmp(svc_str(j, "verdict"), "invalid") &&
+                  cJSON_IsNull(cJSON_GetObjectItemCaseSensitive(j, "deposition_probability")),
+              "eta null, verdict invalid: %s", r.body);
+    PD_EXPECT(!strcmp(svc_str(cJSON_GetObjectItemCaseSensitive(j, "details"), "end"), "perforated"),
+              "the end named: %s", r.body);
+    PD_EXPECT(strstr(r.body, "no eta: the run ended perforated") && strstr(r.body, "4.0 particle radii deep") &&
+                  strstr(r.body, "--depth-radii"),
+              "the warning says why, how deep and what to do: %s", r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+
+    /* between the honest 300 m/s corner and the perforated one: not interpolated */
+    st = svc_post(&d, "/v1/predict", RHO895 ",\"velocity_m_s\":350,\"mode\":\"cached\"}", 0, &r, &j);
+    PD_EXPECT_INT(st, 404, "350 m/s is not interpolated through the perforated corner");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    st = svc_post(&d, "/v1/predict", RHO895 ",\"velocity_m_s\":300,\"mode\":\"cached\"}", 0, &r, &j);
+    PD_EXPECT(st == 200 && !strcmp(svc_str(j, "verdict"), "deposit"), "the honest corner: %ld %s", st, r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+
+    /* the map: the cell is invalid at 400 m/s, missing (not interpolated) at 350 m/s */
+    st = svc_get(&d, "/v1/maps/pa6?velocity_m_s=400", &r, &j);
+    const cJSON *cells = cJSON_GetObjectItemCaseSensitive(j, "invalid_cells");
+    PD_EXPECT(
+        st == 200 && svc_num(j, "invalid") == 1 && svc_num(j, "missing") == 0 &&
+            !strcmp(svc_str(cJSON_GetArrayItem(cells, 0), "end"), "perforated") &&
+            cJSON_IsNull(cJSON_GetArrayItem(cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(j, "eta"), 0), 0)),
+        "map at 400 m/s: %ld %s", st, r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    st = svc_get(&d, "/v1/maps/pa6?velocity_m_s=350", &r, &j);
+    PD_EXPECT(st == 200 && svc_num(j, "missing") == 1 && svc_num(j, "interpolated") == 0, "map at 350 m/s: %ld %s", st,
+              r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    st = svc_get(&d, "/v1/maps/pa6?velocity_m_s=400&format=csv", &r, NULL);
+    PD_EXPECT(st == 200 && strstr(r.body, "8.95,30.0,400,,invalid"), "CSV: %s", r.body);
+    pd_http_reply_free(&r);
+    svc_finish(t, &d);
+}
+
+/* A real perforating run (erosion, coarse mesh, Cu 30 um at 1200 m/s through the 5 R block; about a second):
+ * solved, stored and answered invalid, then the same from the cache. */
+PD_TEST(api_method, a_real_perforation_is_stored_and_answered_invalid)
+{
+    pd_test_daemon d;
+    PD_EXPECT(svc_start(&d, 0, NULL) == 0, "daemon did not start");
+    pd_http_reply r;
+    cJSON *j = NULL;
+    const char *q = CU30 ",\"velocity_m_s\":1200,\"method\":\"erosion\",\"mode\":\"exact\",\"wait_s\":60}";
+    long st = svc_post(&d, "/v1/predict", q, 0, &r, &j);
+    PD_EXPECT(st == 200 && !strcmp(svc_str(j, "source"), "solver") && !strcmp(svc_str(j, "verdict"), "invalid") &&
+                  !strcmp(svc_str(cJSON_GetObjectItemCaseSensitive(j, "details"), "end"), "perforated") &&
+                  strstr(r.body, "block 5.0 radii deep"),
+              "perforating solve: %ld %s", st, r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    PD_EXPECT_INT(rows_of(d.db_path, pd_solve_model_version(PD_METHOD_EROSION)), 1, "the run is stored");
+    st = svc_post(&d, "/v1/predict", CU30 ",\"velocity_m_s\":1200,\"method\":\"erosion\",\"mode\":\"cached\"}", 0, &r,
+                  &j);
+    PD_EXPECT(st == 200 && !strcmp(svc_str(j, "source"), "cache") && !strcmp(svc_str(j, "verdict"), "invalid"),
+              "from the cache: %ld %s", st, r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
     svc_finish(t, &d);
 }

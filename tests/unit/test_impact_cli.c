@@ -50,7 +50,10 @@ PD_TEST(impact_cli, elastic_case_prints_json_and_history)
     int ok = cJSON_IsNumber(eta) && cJSON_IsString(end) && cJSON_IsNumber(pen);
     double e = ok ? eta->valuedouble : -1, d = ok ? pen->valuedouble : -1;
     int separated = ok && strcmp(end->valuestring, "separated") == 0;
+    /* ALE (the default) deletes nothing: the failure strain it used is none */
+    int no_deletion = cJSON_IsNull(cJSON_GetObjectItem(j, "failure_strain"));
     cJSON_Delete(j);
+    PD_EXPECT(no_deletion, "failure_strain is null under ALE");
     PD_EXPECT(ok, "eta, end and max_penetration_um present");
     PD_EXPECT(separated, "an elastic impact ends separated");
     PD_EXPECT(e >= 0 && e < 0.1, "elastic eta %.4f is small", e);
@@ -89,7 +92,8 @@ PD_TEST(impact_cli, perforated_block_is_invalid_not_deposit)
     PD_EXPECT(j != NULL, "polydep impact prints JSON and exits 0 (status %d)", status);
     const cJSON *eta = cJSON_GetObjectItem(j, "eta"), *verdict = cJSON_GetObjectItem(j, "verdict");
     const cJSON *end = cJSON_GetObjectItem(j, "end"), *warn = cJSON_GetObjectItem(j, "warning");
-    const cJSON *method = cJSON_GetObjectItem(j, "method");
+    const cJSON *method = cJSON_GetObjectItem(j, "method"), *fs = cJSON_GetObjectItem(j, "failure_strain");
+    PD_EXPECT(cJSON_IsNumber(fs) && fs->valuedouble == 1.0, "erosion prints the deletion strain it used (pa6: 1.0)");
     int ok = cJSON_IsNull(eta) && cJSON_IsString(verdict) && strcmp(verdict->valuestring, "invalid") == 0 &&
              cJSON_IsString(end) && strcmp(end->valuestring, "perforated") == 0 && cJSON_IsString(warn) &&
              strstr(warn->valuestring, "--depth-radii") != NULL && cJSON_IsString(method) &&

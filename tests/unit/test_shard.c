@@ -2,6 +2,7 @@
  * N shards give the rows of one database, merging twice changes nothing, shards of another solver or
  * material version are refused without writing anything, a differing stored result is kept. The end-to-end
  * test with the real solver is api_map.map_shards_merge_to_one_run (tests/api/test_map.c). */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -184,4 +185,22 @@ PD_TEST(shard, shard_merge_rules)
     PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp");
     merge_rules(t, dir);
     rm_dir(dir);
+}
+
+/* A run without an eta (NaN, cache.h) merged twice is kept, not a conflict: NaN == NaN for the merge. */
+PD_TEST(shard, a_run_without_eta_is_the_same_result_as_itself)
+{
+    pd_cache_result a, b;
+    memset(&a, 0, sizeof a);
+    a.eta = NAN;
+    snprintf(a.end_reason, sizeof a.end_reason, "perforated");
+    a.energy_json = "{}";
+    b = a;
+    PD_EXPECT(pd_shard_same_result(&a, &b), "two perforated rows with the same numbers differ");
+    b.max_penetration_m = 1e-6;
+    PD_EXPECT(!pd_shard_same_result(&a, &b), "rows with another penetration are the same");
+    b = a;
+    b.eta = 0.5;
+    snprintf(b.end_reason, sizeof b.end_reason, "separated");
+    PD_EXPECT(!pd_shard_same_result(&a, &b), "a perforated row equals a separated one");
 }
