@@ -242,8 +242,8 @@ static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, int meth
 static void model_json(cJSON *j, pd_server *srv, const pd_substrate *sub, int method)
 {
     cJSON *m = pd_answer_model(sub, pd_solve_model_version((pd_impact_method)method), srv->cfg.mesh);
-    pd_json_add(j, "model", m);
     cJSON_AddStringToObject(m, "eta_from", "cache and map interpolation");
+    pd_json_add(j, "model", m); /* last: a failed add deletes m */
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
     pd_json_add_pair(j, "searched_m_s", SEARCH_LO_M_S, SEARCH_HI_M_S);
 }

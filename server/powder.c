@@ -670,10 +670,10 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     cJSON_AddStringToObject(in, "mode", pd_mode_str(pq->q.mode));
 
     cJSON *model = pd_answer_model(sub, pd_solve_model_version((pd_impact_method)pq->q.method), srv->cfg.mesh);
-    pd_json_add(j, "model", model);
     cJSON_AddStringToObject(model, "velocity_model",
                             pq->q.has_process ? "include/polydep/nozzle.h (quasi-1-D isentropic, Henderson drag)"
                                               : "given velocity_m_s, the same for every size");
+    pd_json_add(j, "model", model); /* last: a failed add deletes model */
 
     /* everything outside a validated range says so */
     if (pl->fit.warnings) pd_warnings_add_bits(warnings, "powder", pl->fit.warnings, 2, psd_warning_str);
