@@ -10,6 +10,7 @@
 #define PD_FE_C_EVERY 4
 #define PD_FE_DT_FLOOR 0.1
 #define PD_FE_LOCK_FRACTION 0.97
+#define PD_FE_DMG 3 /* damage state per element */
 
 typedef struct fe_elem {
     int n[4];
@@ -49,7 +50,12 @@ struct pd_fe {
     double e_ale; /* remap energy booked (per radian): -(dKE + dPsi) of every remap */
     double *ale_w, *xn, *m_old, *flux_r, *flux_z, *emass, *q, *psi, *size_ref;
     unsigned char *movable, *active;
+    /* damage (pd_fe_material.damage_strain > 0): PD_FE_DMG per element, D, the damage dissipation sum psi dD and
+     * the part D dW_p of the TNM dissipation that the damaged stress did not do (both J per m3 of reference) */
+    double *dmg;
 };
+
+static double free_energy_j_m3(const pd_fe *fe, size_t e, const double f9[9]);
 
 void pd_fe_controls_defaults(pd_fe_controls *c)
 {
@@ -70,6 +76,7 @@ void pd_fe_destroy(pd_fe *fe)
     free(fe->ale_w);
     free(fe->q);
     free(fe->movable);
+    free(fe->dmg);
     pd_contact_out_free(&fe->co);
     free(fe);
 }
@@ -87,6 +94,10 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
         pd_status rc = pd_tnm_params_check(mat->tnm, err);
         if (rc) return rc;
     }
+    if (!isfinite(mat->damage_strain) || (mat->damage_strain > 0 && !(mat->damage_energy_j_m2 > 0)))
+        return pd_fail(err, PD_EINVAL,
+                       "fe: damage needs a finite onset strain and a fracture energy G_f > 0 J/m2 (got %g, %g)",
+                       mat->damage_strain, mat->damage_energy_j_m2);
     if (mesh->n_nodes == 0 || mesh->n_elems == 0) return pd_fail(err, PD_EINVAL, "fe: empty mesh");
     pd_fe *fe = calloc(1, sizeof *fe);
     if (!fe) return pd_fail(err, PD_ENOMEM, "fe: out of memory");
@@ -158,6 +169,10 @@ pd_status pd_fe_create(const pd_mesh *mesh, const pd_fe_material *mat, const pd_
         /* docs/impact.md: equal split of the element mass rho r A / 4 per radian */
         for (int i = 0; i < 4; i++)
             fe->m[el->n[i]] += 0.25 * mat->density_kg_m3 * el->vol0;
+    }
+    if (mat->damage_strain > 0) {
+        fe->dmg = calloc(PD_FE_DMG * ne, sizeof *fe->dmg);
+        if (!fe->dmg) goto nomem;
     }
     if (mat->law == PD_FE_TNM) {
         fe->tnm_state = calloc(ne, sizeof *fe->tnm_state);
@@ -261,6 +276,48 @@ static pd_status material_stress(pd_fe *fe, size_t e, const double f9[9], double
     return PD_OK;
 }
 
+/* Damage of element e over this step (sig: the undamaged stress on entry, the damaged one on return; d4 the
+ * rate of deformation rr, zz, tt, 2 rz). Hillerborg, Modeer & Petersson, Cem. Concr. Res. 6 (1976) 773: a band
+ * one element wide takes the fracture energy G_f per unit area, smeared over the element length L = sqrt(A_ref)
+ * (Bazant & Oh, Mater. Struct. 16 (1983) 155), as Abaqus/Explicit's damage evolution by displacement
+ * (dD = du / u_f, u_f = 2 G_f / sigma_y0, linear softening), with the opening counted by the undamaged work
+ * per unit area, dD = L J <sigma_bar : d> dt / (2 G_f) after the onset, so that the softening's work,
+ * integral of (1 - D) dg from D = 0 to 1, is G_f per unit area for any hardening and any element size. */
+static void damage_update(pd_fe *fe, size_t e, const double f9[9], double dt, const double d4[4], double pd_before_j_m3,
+                          double sig[4])
+{
+    double *dm = fe->dmg + PD_FE_DMG * e, d_old = dm[0], d_new = d_old;
+    /* a compressive mean stress is kept (crushed material still carries pressure, as the failed cells of
+     * hydrocodes: Wilkins, Computer Simulation of Dynamic Phenomena (1999) 4.4); shear and tension soften */
+    const double mean = (sig[0] + sig[1] + sig[2]) / 3.0, keep = mean < 0 ? mean : 0;
+    const double J = (f9[0] * f9[4] - f9[1] * f9[3]) * f9[8];
+    int on = d_old > 0;
+    if (!on && d_old < 1) {
+        double brr = f9[0] * f9[0] + f9[1] * f9[1], bzz = f9[3] * f9[3] + f9[4] * f9[4];
+        double brz = f9[0] * f9[3] + f9[1] * f9[4];
+        on = mises_log_strain(brr, bzz, brz, f9[8] * f9[8]) >= fe->mat.damage_strain;
+    }
+    if (on && d_old < 1) {
+        double power = sig[0] * d4[0] + sig[1] * d4[1] + sig[2] * d4[2] + sig[3] * d4[3];
+        power -= keep * (d4[0] + d4[1] + d4[2]); /* the work of the part that softens */
+        const fe_elem *el = &fe->el[e];
+        if (power > 0)
+            d_new = fmin(1.0, d_old + sqrt(el->vol0 / el->r0) * J * power * dt / (2 * fe->mat.damage_energy_j_m2));
+    }
+    /* the damage dissipation psi dD (the energy release rate of an elastic-damage law, Lemaitre, A Course on
+     * Damage Mechanics (1996) ch. 2) less the pressure's share p^2 / 2K (per reference volume: times J), and
+     * the TNM dissipation the damaged stress did not do */
+    if (d_new > d_old) {
+        double K = fe->mat.law == PD_FE_TNM ? pd_tnm_bulk_modulus_pa(fe->mat.tnm) : fe->lambda_pa + 2 * fe->mu_pa / 3;
+        dm[1] += fmax(0.0, free_energy_j_m3(fe, e, f9) - J * keep * keep / (2 * K)) * (d_new - d_old);
+    }
+    if (fe->tnm_state) dm[2] += 0.5 * (d_old + d_new) * (fe->tnm_state[e].dissipated_j_m3 - pd_before_j_m3);
+    dm[0] = d_new;
+    for (int k = 0; k < 3; k++)
+        sig[k] = keep + (1 - d_new) * (sig[k] - keep);
+    sig[3] *= 1 - d_new;
+}
+
 pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
 {
     const pd_fe_controls *ctl = &fe->ctl;
@@ -344,8 +401,13 @@ pd_status pd_fe_evaluate(pd_fe *fe, double dt, pd_error *err)
             continue;
         }
         double sig[4], c;
+        double pd_before = fe->dmg && fe->tnm_state ? fe->tnm_state[e].dissipated_j_m3 : 0;
         pd_status rc_m = material_stress(fe, e, f9, dt, sig, &c);
         if (rc_m) return pd_fail(err, rc_m, "fe: material update failed in element %zu at t = %g s", e, fe->t_s);
+        if (fe->dmg) {
+            const double d4[4] = {drr, dzz, dtt, drz2};
+            damage_update(fe, e, f9, dt, d4, pd_before, sig);
+        }
         /* docs/impact.md: ALLIE increment, trapezoidal stress power on the mid-step volume */
         e_mat += dt * vol_m * 0.5 *
                  ((el->sig[0] + sig[0]) * drr + (el->sig[1] + sig[1]) * dzz + (el->sig[2] + sig[2]) * dtt +
@@ -509,22 +571,28 @@ void pd_fe_energy(const pd_fe *fe, const pd_sphere *s, pd_impact_energy *e)
     double ke = 0;
     for (size_t k = 0; k < fe->nn; k++)
         ke += 0.5 * fe->m[k] * (fe->v[2 * k] * fe->v[2 * k] + fe->v[2 * k + 1] * fe->v[2 * k + 1]);
-    double pd = 0;
+    double pd = 0, wd = 0;
     if (fe->tnm_state)
         for (size_t el = 0; el < fe->ne; el++)
             pd += fe->el[el].vol0 * fe->tnm_state[el].dissipated_j_m3;
+    if (fe->dmg)
+        for (size_t el = 0; el < fe->ne; el++) {
+            wd += fe->el[el].vol0 * fe->dmg[PD_FE_DMG * el + 1];
+            pd -= fe->el[el].vol0 * fe->dmg[PD_FE_DMG * el + 2];
+        }
     e->t_s = fe->t_s;
     e->kinetic_substrate_j = PD_TWO_PI * ke;
     e->kinetic_particle_j = (s && s->mass_kg > 0) ? PD_TWO_PI * 0.5 * s->mass_kg * s->v_m_s * s->v_m_s : 0;
     e->plastic_j = PD_TWO_PI * pd;
-    e->strain_j = PD_TWO_PI * (fe->e_mat - pd);
+    e->strain_j = PD_TWO_PI * (fe->e_mat - pd - wd);
     e->artificial_j = PD_TWO_PI * fe->e_hg;
     e->viscous_j = PD_TWO_PI * fe->e_bv;
     e->friction_j = PD_TWO_PI * fe->e_ct;
     e->contact_j = PD_TWO_PI * fe->e_cn;
     e->remap_j = PD_TWO_PI * fe->e_ale;
+    e->damage_j = PD_TWO_PI * wd;
     e->total_j = e->kinetic_particle_j + e->kinetic_substrate_j + e->strain_j + e->plastic_j + e->artificial_j +
-                 e->viscous_j + e->friction_j + e->contact_j + e->remap_j;
+                 e->viscous_j + e->friction_j + e->contact_j + e->remap_j + e->damage_j;
 }
 
 double pd_fe_time_s(const pd_fe *fe)
@@ -549,6 +617,26 @@ size_t pd_fe_eroded(const pd_fe *fe, size_t *distorted, double *vol)
 
 #define PD_FE_NQ_TNM 19 /* h_C (4), h_A (4), h_B (4), mu_B, dissipation per kg, stress (4), J */
 #define PD_FE_NQ_NH 9   /* h_C (4), stress (4), J */
+#define PD_FE_NQ_DMG 3  /* with damage, after those: D, damage and undone TNM dissipation per kg */
+
+/* remapped quantities per element */
+static size_t fe_nq(const pd_fe *fe)
+{
+    return (fe->mat.law == PD_FE_TNM ? PD_FE_NQ_TNM : PD_FE_NQ_NH) + (fe->dmg ? PD_FE_NQ_DMG : 0);
+}
+
+double pd_fe_element_damage(const pd_fe *fe, size_t e)
+{
+    return fe->dmg && e < fe->ne ? fe->dmg[PD_FE_DMG * e] : 0;
+}
+
+size_t pd_fe_damaged(const pd_fe *fe)
+{
+    size_t n = 0;
+    for (size_t e = 0; fe->dmg && e < fe->ne; e++)
+        n += fe->dmg[PD_FE_DMG * e] >= 1;
+    return n;
+}
 
 /* total F of element el at positions x (as in pd_fe_evaluate) */
 static void elem_deformation(const fe_elem *el, const double *x, double f9[9])
@@ -647,7 +735,7 @@ pd_status pd_fe_set_ale(pd_fe *fe, const pd_ale_controls *ctl, pd_error *err)
                        "fe: ALE controls need every_n >= 1, 0 < move_cap <= 0.5, order 1 or 2 (got %d, %g, %d)",
                        c.every_n, c.move_cap, c.order);
     if (!fe->ale_w) {
-        size_t nn = fe->nn, ne = fe->ne, nq = fe->mat.law == PD_FE_TNM ? PD_FE_NQ_TNM : PD_FE_NQ_NH;
+        size_t nn = fe->nn, ne = fe->ne, nq = fe_nq(fe);
         size_t nfr = (size_t)(nz - 1) * (size_t)nr, nfz = (size_t)nz * (size_t)(nr - 1);
         fe->ale_w = malloc((4 * nn + 2 * nn + nn + nfr + nfz) * sizeof(double));
         fe->q = malloc((ne * nq + 3 * ne) * sizeof(double));
@@ -713,6 +801,14 @@ static pd_status pack_state(pd_fe *fe, size_t e, double *q, pd_error *err)
     if (iso_log(f9[0], f9[1], f9[3], f9[4], f9[8], q))
         return pd_fail(err, PD_ENUMERIC, "fe: element %zu is inverted at the remap (t = %g s)", e, fe->t_s);
     fe->psi[e] = free_energy_j_m3(fe, e, f9) * fe->emass[e] / fe->mat.density_kg_m3;
+    if (fe->dmg) {
+        const double *dm = fe->dmg + PD_FE_DMG * e;
+        double *qd = q + (fe->mat.law == PD_FE_TNM ? PD_FE_NQ_TNM : PD_FE_NQ_NH);
+        fe->psi[e] *= 1 - dm[0]; /* what a damaged element stores */
+        qd[0] = dm[0];
+        qd[1] = dm[1] / fe->mat.density_kg_m3;
+        qd[2] = dm[2] / fe->mat.density_kg_m3;
+    }
     double *sig = q + (fe->mat.law == PD_FE_TNM ? 14 : 4);
     sig[0] = el->sig[0];
     sig[1] = el->sig[1];
@@ -763,7 +859,14 @@ static void unpack_state(pd_fe *fe, size_t e, double *q)
     el->f0[4] = j3 * v0[3];
     el->rebased = 1;
     el->q[0] = el->q[1] = 0;
-    el->c = 0; /* refresh the wave speed at the next evaluation */
+    el->c = 0;     /* refresh the wave speed at the next evaluation */
+    if (fe->dmg) { /* D clipped to [0, 1] (a limited face value keeps it there but for round-off) */
+        const double *qd = q + (fe->mat.law == PD_FE_TNM ? PD_FE_NQ_TNM : PD_FE_NQ_NH);
+        double *dm = fe->dmg + PD_FE_DMG * e;
+        dm[0] = fmin(1.0, fmax(0.0, qd[0]));
+        dm[1] = qd[1] * rho0;
+        dm[2] = qd[2] * rho0;
+    }
     const double *sig = q + (fe->mat.law == PD_FE_TNM ? 14 : 4);
     memcpy(el->sig, sig, 4 * sizeof *sig);
     if (fe->mat.law != PD_FE_TNM) return;
@@ -789,7 +892,7 @@ pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved_out, pd_e
 {
     if (!fe->ale_on) return pd_fail(err, PD_EINVAL, "fe: ALE is not enabled (pd_fe_set_ale)");
     const size_t nn = fe->nn, ne = fe->ne;
-    const size_t nq = fe->mat.law == PD_FE_TNM ? PD_FE_NQ_TNM : PD_FE_NQ_NH;
+    const size_t nq = fe_nq(fe);
     size_t moved = 0;
     if (x_target) {
         memcpy(fe->xn, x_target, 2 * nn * sizeof *fe->xn);
@@ -801,8 +904,9 @@ pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved_out, pd_e
     if (moved_out) *moved_out = moved;
     if (!moved) return PD_OK;
     /* the elements with a moved node; only they change */
-    static const int grp_tnm[PD_FE_NQ_TNM] = {0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 4, 5, 5, 5, 5, 6};
-    static const int grp_nh[PD_FE_NQ_NH] = {0, 0, 0, 0, 1, 1, 1, 1, 2};
+    static const int grp_tnm[PD_FE_NQ_TNM + PD_FE_NQ_DMG] = {0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2,
+                                                             2, 3, 4, 5, 5, 5, 5, 6, 7, 8, 9};
+    static const int grp_nh[PD_FE_NQ_NH + PD_FE_NQ_DMG] = {0, 0, 0, 0, 1, 1, 1, 1, 2, 3, 4, 5};
     for (size_t e = 0; e < ne; e++) {
         const int *n = fe->el[e].n;
         unsigned char a = 0;
@@ -845,7 +949,8 @@ pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved_out, pd_e
         unpack_state(fe, e, fe->q + e * nq);
         double f9[9];
         elem_deformation(&fe->el[e], fe->x, f9);
-        psi1 += free_energy_j_m3(fe, e, f9) * fe->emass[e] / fe->mat.density_kg_m3;
+        psi1 += free_energy_j_m3(fe, e, f9) * fe->emass[e] / fe->mat.density_kg_m3 *
+                (fe->dmg ? 1 - fe->dmg[PD_FE_DMG * e] : 1);
     }
     for (size_t k = 0; k < nn; k++)
         ke1 += 0.5 * fe->m[k] * (fe->v[2 * k] * fe->v[2 * k] + fe->v[2 * k + 1] * fe->v[2 * k + 1]);

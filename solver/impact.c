@@ -15,6 +15,9 @@ void pd_impact_input_defaults(pd_impact_input *in)
 {
     memset(in, 0, sizeof *in);
     in->failure_strain = 1.0;
+    in->damage_strain = 0; /* ALE: no damage unless asked for */
+    /* Irwin: G = K_IC^2 / E; nylon 6 with K_IC about 3 MPa m^1/2 and E about 3 GPa gives about 3 kJ/m2 */
+    in->damage_energy_j_m2 = 3e3;
     in->friction = 0.25;
     in->width_radii = 5;
     in->depth_radii = 0; /* automatic: 5 R or deeper with the expected penetration */
@@ -126,6 +129,11 @@ static pd_status validate(const pd_impact_input *in, pd_error *err)
         return pd_fail(err, PD_EINVAL, "time limit must be in (0, 1000] diameters/velocity, got %g",
                        in->time_limit_d_over_v);
     if (!isfinite(in->failure_strain)) return pd_fail(err, PD_EINVAL, "failure strain must be finite");
+    if (!(in->damage_strain >= 0 && in->damage_strain < 100))
+        return pd_fail(err, PD_EINVAL, "damage strain must be in [0, 100) (0: no damage), got %g", in->damage_strain);
+    if (in->damage_strain > 0 && !(in->damage_energy_j_m2 > 0 && in->damage_energy_j_m2 < 1e9))
+        return pd_fail(err, PD_EINVAL, "damage needs a fracture energy G_f in (0, 1e9) J/m2, got %g",
+                       in->damage_energy_j_m2);
     return PD_OK;
 }
 
@@ -150,11 +158,9 @@ static pd_status energy_guard(const pd_impact_energy *e, double ke0, double t, p
     const struct {
         const char *name;
         double v;
-    } terms[] = {{"contact", e->contact_j},
-                 {"artificial (hourglass)", e->artificial_j},
-                 {"friction", e->friction_j},
-                 {"viscous", e->viscous_j},
-                 {"remap", e->remap_j}};
+    } terms[] = {{"contact", e->contact_j},   {"artificial (hourglass)", e->artificial_j},
+                 {"friction", e->friction_j}, {"viscous", e->viscous_j},
+                 {"remap", e->remap_j},       {"damage", e->damage_j}};
     for (size_t i = 0; i < sizeof terms / sizeof terms[0]; i++)
         if (!(terms[i].v >= -neg_tol * ke0))
             return pd_fail(err, PD_ENUMERIC,
@@ -210,6 +216,10 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
     mat.poisson = in->elastic_poisson;
     mat.tnm = in->tnm;
     mat.failure_strain = in->failure_strain;
+    if (in->method == PD_METHOD_ALE) { /* erosion deletes at failure_strain instead */
+        mat.damage_strain = in->damage_strain;
+        mat.damage_energy_j_m2 = in->damage_energy_j_m2;
+    }
     pd_fe_controls ctl_ale;
     const pd_fe_controls *ctl = in->fe_controls;
     if (!ctl && in->method == PD_METHOD_ALE) {
@@ -365,6 +375,9 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
     size_t distorted = 0;
     out->eroded_elements = (long)pd_fe_eroded(fe, &distorted, &out->eroded_volume_m3);
     out->distorted_elements = (long)distorted;
+    out->damaged_elements = (long)pd_fe_damaged(fe);
+    for (size_t k = 0; k < pd_fe_n_elements(fe); k++)
+        out->max_damage = fmax(out->max_damage, pd_fe_element_damage(fe, k));
     out->energy_final = e;
     out->energy_drift_frac = drift;
     double internal = e.strain_j + e.plastic_j + e.artificial_j;

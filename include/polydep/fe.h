@@ -29,6 +29,12 @@ typedef struct pd_fe_material {
     double youngs_pa, poisson; /* PD_FE_NEO_HOOKE: small-strain E and nu */
     const pd_tnm_params *tnm;  /* PD_FE_TNM */
     double failure_strain;     /* von Mises log strain for deletion; <= 0: no deletion */
+    /* Regularised damage (docs/impact.md section 3, "Damage"): from the von Mises log strain damage_strain on, a
+     * damage variable D in [0, 1] grows with the undamaged work per unit area of the element,
+     * dD = sqrt(A_ref) J <sigma_bar : d> dt / (2 G_f); shear and tension are scaled by (1 - D), a compressive
+     * mean stress is kept; the element stays in the mesh. <= 0: no damage (the default). */
+    double damage_strain;
+    double damage_energy_j_m2; /* G_f, the energy per unit area of a fully damaged band (> 0 when damage is on) */
 } pd_fe_material;
 
 typedef struct pd_fe_controls {
@@ -87,9 +93,10 @@ size_t pd_fe_eroded(const pd_fe *fe, size_t *distorted, double *eroded_volume_m3
  * relaxed and mass, momentum and the material state are remapped conservatively. The state of an element is
  * carried as logarithmic stretches: h_C = ln(J^-2/3 F F^T) for the total deformation and, for the TNM,
  * h_N = ln(J^-2/3 Fe_N Fe_N^T) for networks A and B, plus mu_B, the dissipation per unit mass and the stress
- * (only for the energy integral of the next step); after the remap the element is re-based on its new
- * geometry with F0 = J^1/3 exp(h_C / 2) and Fv_N = exp(-h_N / 2) exp(h_C / 2) (det Fv_N = 1). Element
- * deletion is off under ALE. The mesh must be structured (pd_mesh.nr, nz). ctl NULL: the defaults. */
+ * (only for the energy integral of the next step), and with damage on D, the damage dissipation and the
+ * undamaged part of the TNM dissipation per unit mass (D clipped to [0, 1]); after the remap the element is re-based on
+ * its new geometry with F0 = J^1/3 exp(h_C / 2) and Fv_N = exp(-h_N / 2) exp(h_C / 2) (det Fv_N = 1). Element deletion
+ * is off under ALE. The mesh must be structured (pd_mesh.nr, nz). ctl NULL: the defaults. */
 pd_status pd_fe_set_ale(pd_fe *fe, const pd_ale_controls *ctl, pd_error *err);
 /* Remaps done so far (those in which a node moved). */
 long pd_fe_remaps(const pd_fe *fe);
@@ -100,6 +107,9 @@ pd_status pd_fe_remap(pd_fe *fe, const double *x_target, size_t *moved, pd_error
 double pd_fe_element_mass(const pd_fe *fe, size_t e);
 /* A copy of the TNM state of element e (returns 0, *s untouched, for a non-TNM substrate). */
 int pd_fe_element_tnm_state(const pd_fe *fe, size_t e, pd_tnm_state *s);
+/* Damage D of element e (0 without damage); the number of fully damaged elements (D = 1). */
+double pd_fe_element_damage(const pd_fe *fe, size_t e);
+size_t pd_fe_damaged(const pd_fe *fe);
 /* Total deformation gradient (9, row-major, axes r z theta) of element e at the current positions. */
 void pd_fe_element_deformation(const pd_fe *fe, size_t e, double f9[9]);
 

@@ -24,7 +24,8 @@ typedef enum pd_impact_end {
 /* How the substrate mesh follows the material (docs/impact.md sections 3, 4). */
 typedef enum pd_impact_method {
     PD_METHOD_ALE = 0,    /* default: Lagrangian steps + mesh relaxation + conservative remap, no element deletion
-                           * (failure_strain unused), stiffness hourglass control (docs/impact.md section 3) */
+                           * (failure_strain unused; damage_strain > 0: regularised damage), stiffness hourglass
+                           * control (docs/impact.md section 3) */
     PD_METHOD_EROSION = 1 /* the seed paper's: Lagrangian mesh, elements deleted at failure_strain, 5 R block */
 } pd_impact_method;
 
@@ -34,9 +35,13 @@ typedef struct pd_impact_input {
     double velocity_m_s;      /* impact velocity, normal to the surface */
     const pd_tnm_params *tnm; /* substrate TNM set; NULL: linear-elastic substrate (verification) */
     double substrate_density_kg_m3;
-    double elastic_youngs_pa;        /* used only when tnm == NULL */
-    double elastic_poisson;          /* used only when tnm == NULL */
-    double failure_strain;           /* von Mises log strain for element deletion (1.0); <= 0: none */
+    double elastic_youngs_pa; /* used only when tnm == NULL */
+    double elastic_poisson;   /* used only when tnm == NULL */
+    double failure_strain;    /* erosion: von Mises log strain for element deletion (1.0); <= 0: none */
+    /* ALE only: von Mises log strain at which regularised damage starts (docs/impact.md section 3, "Damage");
+     * 0 (the default): no damage. Erosion ignores it (it deletes at failure_strain). */
+    double damage_strain;
+    double damage_energy_j_m2;       /* G_f of the damage band, J/m2 (3e3, a stand-in for PA6: see docs/impact.md) */
     double friction;                 /* Coulomb coefficient (0.25) */
     double width_radii, depth_radii; /* substrate size in particle radii (5; depth 0: automatic, see below) */
     double time_limit_d_over_v;      /* simulated time limit in units of diameter / velocity */
@@ -66,8 +71,9 @@ typedef struct pd_impact_energy {
     double viscous_j;    /* bulk viscosity */
     double friction_j;
     double contact_j; /* work of the contact enforcement not counted above (penalty storage) */
-    double total_j;   /* kinetic + internal + viscous + friction + contact + remap; constant ideally */
+    double total_j;   /* kinetic + internal + viscous + friction + contact + remap + damage; constant ideally */
     double remap_j;   /* ALE: kinetic and strain energy lost in the remaps, -(dKE + dPsi) summed */
+    double damage_j;  /* ALE damage: the stored energy the damage released, sum of psi dD (in total_j too) */
 } pd_impact_energy;
 
 typedef struct pd_impact_result {
@@ -96,6 +102,8 @@ typedef struct pd_impact_result {
     double remap_over_ke0;     /* ALE: energy_final.remap_j / initial kinetic energy */
     double final_velocity_m_s; /* the sphere's v_z at the end (negative: still moving into the block) */
     double depth_radii;        /* block depth used (the default grows with the expected penetration) */
+    long damaged_elements;     /* ALE damage: elements with D = 1 (they stay in the mesh) */
+    double max_damage;         /* ALE damage: the largest D at the end */
 } pd_impact_result;
 
 /* The paper's defaults: friction 0.25, failure strain 1.0, 5R x 5R, standard mesh. */

@@ -108,7 +108,7 @@ PD_TEST(impact_ale, remap_keeps_a_uniform_state_and_conserves)
     pd_mesh m;
     pd_error err;
     PD_EXPECT(pd_mesh_rect(8, 6, 0, 8e-3, 0, 6e-3, &m, &err) == PD_OK, "mesh");
-    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0};
+    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0, 0, 0};
     pd_fe *fe = NULL;
     PD_EXPECT(pd_fe_create(&m, &mat, NULL, &fe, &err) == PD_OK, "fe");
     PD_EXPECT(pd_fe_set_ale(fe, NULL, &err) == PD_OK, "ale: %s", err.msg);
@@ -174,7 +174,7 @@ PD_TEST(impact_ale, linear_velocity_survives_a_shift_exactly)
     pd_mesh m;
     pd_error err;
     PD_EXPECT(pd_mesh_rect(nr, nz, 0, nr * h, 0, nz * h, &m, &err) == PD_OK, "mesh");
-    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0};
+    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0, 0, 0};
     pd_fe *fe = NULL;
     PD_EXPECT(pd_fe_create(&m, &mat, NULL, &fe, &err) == PD_OK, "fe");
     PD_EXPECT(pd_fe_set_ale(fe, NULL, &err) == PD_OK, "ale");
@@ -210,7 +210,7 @@ static double tnm_remap_change(double move_m, double *det_err)
     if (pd_mesh_rect(6, 5, 1e-3, 6e-3, 0, 5e-3, &m, &err)) return INFINITY;
     pd_tnm_params p;
     pd_tnm_params_pa6_provisional(&p);
-    pd_fe_material mat = {PD_FE_TNM, 1140, 0, 0, &p, 0};
+    pd_fe_material mat = {PD_FE_TNM, 1140, 0, 0, &p, 0, 0, 0};
     pd_fe *fe = NULL;
     double change = INFINITY;
     if (pd_fe_create(&m, &mat, NULL, &fe, &err) || pd_fe_set_ale(fe, NULL, &err)) goto out;

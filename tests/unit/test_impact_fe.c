@@ -17,7 +17,7 @@ static pd_fe *one_element(pd_mesh *m)
     m->r_m[2] += 0.3e-3; /* distort node 2 */
     m->z_m[2] += 0.2e-3;
     m->r_m[3] -= 0.1e-3;
-    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0};
+    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0, 0, 0};
     pd_fe *fe = NULL;
     if (pd_fe_create(m, &mat, NULL, &fe, &err)) return NULL;
     return fe;
@@ -102,7 +102,7 @@ PD_TEST(impact_fe, patch_radial_expansion_is_in_equilibrium)
     pd_mesh m;
     pd_error err;
     PD_EXPECT(pd_mesh_rect(4, 3, 0, 4e-3, 0, 3e-3, &m, &err) == PD_OK, "mesh");
-    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0};
+    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0, 0, 0};
     pd_fe *fe = NULL;
     PD_EXPECT(pd_fe_create(&m, &mat, NULL, &fe, &err) == PD_OK, "fe");
     pd_fe_nodes nd;
@@ -140,7 +140,7 @@ PD_TEST(impact_fe, elastic_rod_rebounds_from_rigid_wall)
     pd_mesh m;
     pd_error err;
     PD_EXPECT(pd_mesh_rect(4, 200, 0, a, 1e-12, L, &m, &err) == PD_OK, "mesh");
-    pd_fe_material mat = {PD_FE_NEO_HOOKE, rho, E, 0.0, NULL, 0};
+    pd_fe_material mat = {PD_FE_NEO_HOOKE, rho, E, 0.0, NULL, 0, 0, 0};
     /* bulk viscosity off: this test isolates the contact enforcement and the integrator (with the default
      * b1 = 0.06, b2 = 1.2 the plane wave front dissipates ~4 % of KE0; see docs/impact.md) */
     pd_fe_controls ctl;
@@ -264,7 +264,7 @@ PD_TEST(impact_fe, contact_conserves_momentum_with_friction)
     pd_mesh m;
     pd_error err;
     PD_EXPECT(pd_mesh_rect(12, 8, 0, 30e-6, -20e-6, 20e-6, &m, &err) == PD_OK, "mesh");
-    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1140, 3e9, 0.4, NULL, 0.8};
+    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1140, 3e9, 0.4, NULL, 0.8, 0, 0};
     pd_fe *fe = NULL;
     PD_EXPECT(pd_fe_create(&m, &mat, NULL, &fe, &err) == PD_OK, "fe");
     const double R = 10e-6, V = 200;
