@@ -3,7 +3,9 @@
  * set, for both methods (ALE, the default, and the paper's erosion). Measured figures are printed as notes;
  * the paper's statements are compared, not tuned to. */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
+#include <string.h>
 #include "harness.h"
 #include "polydep/impact.h"
 #include "polydep/tnm.h"
@@ -261,4 +263,121 @@ PD_VERIFY_TEST(impact_verify, paper_fig5_trends)
                  bad_d, bad_rho);
     PD_EXPECT(bad_v == 0, "eta rises with velocity everywhere (%d exceptions)", bad_v);
     PD_EXPECT(bad_d == 0, "eta rises with diameter everywhere (%d exceptions)", bad_d);
+}
+
+/* issue 12, the paper's full map under ALE (9 densities 2.95..10.95 g/cm3 x 9 diameters 10..50 um x 200 / 300 /
+ * 400 m/s) on the standard and the fine mesh, 2 threads: the largest |standard - fine| (<= 0.01 asserted), every
+ * pair of neighbours where eta does not rise with velocity or size (asserted none) or density (reported), and
+ * the ends by kind (only separated or embedded asserted). tests/bench/map_compare.py does the same from two
+ * `polydep map` databases (docs/impact.md section 6). */
+enum { MAP_NV = 3, MAP_NRHO = 9, MAP_ND = 9, MAP_N = MAP_NV * MAP_NRHO * MAP_ND };
+
+typedef struct map_job {
+    pthread_mutex_t lock;
+    int next;             /* next of the 2 MAP_N runs (standard first, then fine) */
+    double eta[2][MAP_N]; /* NaN where a run failed */
+    pd_impact_end end[2][MAP_N];
+    int failed;
+} map_job;
+
+static void map_point(int i, double *rho_g_cm3, double *d_um, double *v)
+{
+    *v = 200 + 100 * (i % MAP_NV);
+    *d_um = 10 + 5 * ((i / MAP_NV) % MAP_ND);
+    *rho_g_cm3 = 2.95 + (i / (MAP_NV * MAP_ND));
+}
+
+static void *map_worker(void *arg)
+{
+    map_job *j = arg;
+    pd_tnm_params p;
+    pd_tnm_params_pa6_provisional(&p);
+    for (;;) {
+        pthread_mutex_lock(&j->lock);
+        int k = j->next++;
+        pthread_mutex_unlock(&j->lock);
+        if (k >= 2 * MAP_N) return NULL;
+        int level = k / MAP_N, i = k % MAP_N;
+        double rho, d, v;
+        map_point(i, &rho, &d, &v);
+        pd_impact_input in;
+        pd_impact_input_defaults(&in);
+        in.particle_density_kg_m3 = 1000 * rho;
+        in.particle_diameter_m = 1e-6 * d;
+        in.velocity_m_s = v;
+        in.tnm = &p;
+        in.substrate_density_kg_m3 = 1140;
+        in.mesh = level ? PD_MESH_FINE : PD_MESH_STANDARD;
+        pd_impact_result r;
+        pd_error err;
+        pd_status rc = pd_impact_run(&in, &r, &err);
+        pthread_mutex_lock(&j->lock);
+        j->eta[level][i] = rc ? NAN : r.eta;
+        j->end[level][i] = rc ? PD_END_UNFINISHED : r.end;
+        if (rc) {
+            j->failed++;
+            printf("    %s %.2f g/cm3 %.0f um %.0f m/s failed: %s\n", pd_mesh_level_str(in.mesh), rho, d, v, err.msg);
+        }
+        pthread_mutex_unlock(&j->lock);
+        if (!rc) pd_impact_result_free(&r);
+    }
+}
+
+PD_VERIFY_TEST(impact_verify, ale_paper_map_standard_versus_fine)
+{
+    static map_job j; /* 8 kB of results: not on the stack */
+    memset(&j, 0, sizeof j);
+    pthread_mutex_init(&j.lock, NULL);
+    pthread_t th[2];
+    int started = 0;
+    for (int k = 0; k < 2; k++)
+        started += pthread_create(&th[k], NULL, map_worker, &j) == 0;
+    PD_EXPECT(started == 2, "2 threads");
+    for (int k = 0; k < started; k++)
+        pthread_join(th[k], NULL);
+    pthread_mutex_destroy(&j.lock);
+    PD_EXPECT_INT(j.failed, 0, "failed runs");
+    static const char *lv[2] = {"standard", "fine"};
+    double worst = 0;
+    int worst_i = 0;
+    for (int i = 0; i < MAP_N; i++) {
+        double dd = fabs(j.eta[0][i] - j.eta[1][i]);
+        if (dd > worst) {
+            worst = dd;
+            worst_i = i;
+        }
+    }
+    double rho, d, v;
+    map_point(worst_i, &rho, &d, &v);
+    pd_test_note(t, "largest |standard - fine| %.4f at %.2f g/cm3 %.0f um %.0f m/s (%.4f / %.4f)", worst, rho, d, v,
+                 j.eta[0][worst_i], j.eta[1][worst_i]);
+    PD_EXPECT(worst <= 0.01, "|standard - fine| <= 0.01 over the map (got %.4f)", worst);
+    for (int level = 0; level < 2; level++) {
+        int ends[5] = {0}, bad[3] = {0}, pairs[3] = {0};
+        static const int stride[3] = {1, MAP_NV, MAP_NV * MAP_ND}, count[3] = {MAP_NV, MAP_ND, MAP_NRHO};
+        static const char *axis[3] = {"velocity", "diameter", "density"};
+        for (int i = 0; i < MAP_N; i++) {
+            ends[j.end[level][i]]++;
+            for (int a = 0; a < 3; a++) {
+                if ((i / stride[a]) % count[a] == count[a] - 1) continue;
+                pairs[a]++;
+                if (j.eta[level][i + stride[a]] > j.eta[level][i]) continue;
+                bad[a]++;
+                map_point(i, &rho, &d, &v);
+                if (a < 2)
+                    pd_test_note(t, "%s: eta does not rise with %s at %.2f g/cm3 %.0f um %.0f m/s: %.4f -> %.4f",
+                                 lv[level], axis[a], rho, d, v, j.eta[level][i], j.eta[level][i + stride[a]]);
+            }
+        }
+        pd_test_note(t,
+                     "%s: ends separated %d, embedded %d, time_limit %d, perforated %d, unfinished %d (failures "
+                     "counted as unfinished); eta not rising in %d of %d velocity, %d of %d diameter, %d of %d "
+                     "density neighbour pairs",
+                     lv[level], ends[PD_END_SEPARATED], ends[PD_END_EMBEDDED], ends[PD_END_TIME_LIMIT],
+                     ends[PD_END_PERFORATED], ends[PD_END_UNFINISHED], bad[0], pairs[0], bad[1], pairs[1], bad[2],
+                     pairs[2]);
+        PD_EXPECT(bad[0] == 0 && bad[1] == 0, "%s: eta rises with velocity and size everywhere", lv[level]);
+        PD_EXPECT(ends[PD_END_SEPARATED] + ends[PD_END_EMBEDDED] == MAP_N, "%s: every run ends separated or embedded",
+                  lv[level]);
+    }
 }
