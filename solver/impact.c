@@ -275,10 +275,10 @@ pd_status pd_impact_run(const pd_impact_input *in, pd_impact_result *out, pd_err
         if (info.dt_s < 1e-2 * dt_first) {
             if (in->method == PD_METHOD_ALE)
                 rc = pd_fail(err, PD_ENUMERIC,
-                             "impact: the ALE mesh failed at t = %.3g s, %.2f R deep: the stable step fell to %.3g s "
-                             "(1/100 of the initial %.3g s); a fixed-topology mesh cannot follow this impact, so "
-                             "there is no answer (try a finer mesh, or --method erosion)",
-                             t, (R - sph.z_m) / R, info.dt_s, dt_first);
+                             "impact: the ALE mesh collapsed %.2f R deep at %.0f m/s (t = %.3g s, stable step down to "
+                             "1/100): a fixed-topology mesh cannot follow so deep an impact, so ALE has no answer; use "
+                             "--method erosion (if it ends perforated, deepen the block: --depth-radii)",
+                             (R - sph.z_m) / R, V, t);
             else
                 rc = pd_fail(err, PD_ENUMERIC,
                              "impact: the stable time step fell to %.3g s (1/100 of the initial %.3g s) at t = %.3g s: "

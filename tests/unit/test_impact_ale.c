@@ -270,8 +270,9 @@ PD_TEST(impact_ale, remapped_tnm_state_is_consistent_and_keeps_det_fv_one)
 }
 
 /* issue 12: Cu 30 um at 1200 m/s used to pass through the 5 R block and come back as eta 1.0, "deposit". Now
- * erosion ends perforated (no eta) on the default block and unfinished or perforated on a 15 R one; ALE
- * either ends honestly or fails with PD_ENUMERIC saying why; neither ever answers a deposit. */
+ * erosion ends perforated (no eta) on the default block and unfinished or perforated on a 15 R one; ALE, on the
+ * default block and on a 15 R one, either ends honestly or fails with PD_ENUMERIC and a message that says what
+ * to use instead; none ever answers a deposit. */
 PD_TEST(impact_ale, perforation_is_an_honest_end)
 {
     pd_tnm_params p;
@@ -279,13 +280,16 @@ PD_TEST(impact_ale, perforation_is_an_honest_end)
     on_pa6(&in, &p, 8.96, 30, 1200, PD_MESH_COARSE);
     pd_impact_result r;
     pd_error err;
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < 4; k++) {
         in.method = k < 2 ? PD_METHOD_EROSION : PD_METHOD_ALE;
-        in.depth_radii = k == 1 ? 15 : 0;
+        in.depth_radii = k % 2 ? 15 : 0;
         pd_status rc = pd_impact_run(&in, &r, &err);
         if (rc) {
-            pd_test_note(t, "1200 m/s %s: status %d, \"%s\"", pd_impact_method_str(in.method), (int)rc, err.msg);
+            pd_test_note(t, "1200 m/s %s, depth %g R (0: default): status %d, \"%s\"", pd_impact_method_str(in.method),
+                         in.depth_radii, (int)rc, err.msg);
             PD_EXPECT(in.method == PD_METHOD_ALE && rc == PD_ENUMERIC, "only ALE may fail, with PD_ENUMERIC");
+            PD_EXPECT(strstr(err.msg, "--method erosion") != NULL, "the message says what to use instead (%s)",
+                      err.msg);
             continue;
         }
         pd_test_note(t, "1200 m/s %s, %.1f R block: end %s, eta %g, v_z %.0f m/s, %.2f R deep",
