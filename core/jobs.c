@@ -23,9 +23,18 @@ const char *pd_job_state_str(pd_job_state s)
     return (unsigned)s < 5 ? state_names[s] : "unknown";
 }
 
+static const char *const kind_names[PD_JOB_KINDS] = {"point", "map", "query"};
+
 const char *pd_job_kind_str(pd_job_kind k)
 {
-    return k == PD_JOB_MAP ? "map" : "point";
+    return (unsigned)k < PD_JOB_KINDS ? kind_names[k] : "unknown";
+}
+
+static pd_job_kind kind_parse(const char *s)
+{
+    for (int i = 0; i < PD_JOB_KINDS; i++)
+        if (s && strcmp(s, kind_names[i]) == 0) return (pd_job_kind)i;
+    return PD_JOB_POINT; /* the table's CHECK allows no other */
 }
 
 static pd_job_state state_parse(const char *s)
@@ -81,8 +90,8 @@ pd_status pd_job_insert(pd_cache *c, const pd_job_row *row, pd_error *err)
                 "INSERT INTO jobs(id, kind, priority, state, spec, total, done, failed, owner, lease_until, grid) "
                 "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, NULLIF(?9, ''), "
                 "(julianday('now') - 2440587.5) * 86400.0 + ?10, "
-                /* the grid of a map job (migration 006), NULL for point and powder jobs */
-                "CASE WHEN ?2 = 'map' AND json_extract(?5, '$.kind') IS NOT 'powder' "
+                /* the grid of a map job (migration 006), NULL for point and query jobs */
+                "CASE WHEN ?2 = 'map' "
                 "AND (json_type(?5, '$.velocities_m_s') = 'array' OR json_extract(?5, '$.process') IS NOT NULL) "
                 "THEN json_array(json_extract(?5, '$.key.substrate'), json_extract(?5, '$.key.material_version'), "
                 "json_extract(?5, '$.key.solver_version'), json_extract(?5, '$.key.mesh'), "
@@ -144,8 +153,7 @@ static pd_status read_row(sqlite3_stmt *st, pd_job_row *r, pd_error *err)
 {
     memset(r, 0, sizeof *r);
     snprintf(r->id, sizeof r->id, "%s", (const char *)sqlite3_column_text(st, 0));
-    const char *kind = (const char *)sqlite3_column_text(st, 1);
-    r->kind = kind && strcmp(kind, "map") == 0 ? PD_JOB_MAP : PD_JOB_POINT;
+    r->kind = kind_parse((const char *)sqlite3_column_text(st, 1));
     r->priority = sqlite3_column_int(st, 2);
     r->state = state_parse((const char *)sqlite3_column_text(st, 3));
     const char *spec = (const char *)sqlite3_column_text(st, 4);
@@ -277,20 +285,22 @@ pd_status pd_job_map_grids(pd_cache *c, const pd_cache_key *like, pd_map_axes **
     return rc;
 }
 
-pd_status pd_job_counts(pd_cache *c, long queued[2], long running[2], pd_error *err)
+pd_status pd_job_counts(pd_cache *c, long queued[PD_JOB_KINDS], long running[PD_JOB_KINDS], pd_error *err)
 {
     sqlite3 *db = pd_cache_db(c);
     sqlite3_stmt *st;
-    queued[0] = queued[1] = running[0] = running[1] = 0;
+    for (int k = 0; k < PD_JOB_KINDS; k++)
+        queued[k] = running[k] = 0;
     pd_status rc = prepare(db,
-                           "SELECT kind = 'map', state = 'running', count(*) FROM jobs "
+                           "SELECT kind, state = 'running', count(*) FROM jobs "
                            "WHERE state IN ('queued', 'running') GROUP BY 1, 2",
                            &st, err);
     if (rc) return rc;
     int s;
     while ((s = sqlite3_step(st)) == SQLITE_ROW) {
-        int map = sqlite3_column_int(st, 0) != 0, run = sqlite3_column_int(st, 1) != 0;
-        (run ? running : queued)[map] = (long)sqlite3_column_int64(st, 2);
+        pd_job_kind kind = kind_parse((const char *)sqlite3_column_text(st, 0));
+        int run = sqlite3_column_int(st, 1) != 0;
+        (run ? running : queued)[kind] = (long)sqlite3_column_int64(st, 2);
     }
     if (s != SQLITE_DONE) rc = pd_fail(err, PD_EIO, "job count failed: %s", sqlite3_errmsg(db));
     sqlite3_finalize(st);
@@ -340,7 +350,8 @@ pd_status pd_job_spec_keys(const char *spec_json, pd_cache_key **keys, size_t *n
     if ((rc = key_ids(key, &k, err))) goto out;
     const cJSON *vs = cJSON_GetObjectItemCaseSensitive(spec, "velocities_m_s");
     const cJSON *pts = cJSON_GetObjectItemCaseSensitive(spec, "points");
-    if (cJSON_IsArray(pts)) { /* a group (one powder query): [[velocity_m_s, density_kg_m3, diameter_nm], ...] */
+    if (cJSON_IsArray(
+            pts)) { /* a query job (one interactive query): [[velocity_m_s, density_kg_m3, diameter_nm], ...] */
         size_t np = (size_t)cJSON_GetArraySize(pts);
         if (!np || !(*keys = malloc(np * sizeof **keys))) {
             rc = pd_fail(err, np ? PD_ENOMEM : PD_EINVAL, np ? "out of memory" : "job spec: no points");
@@ -477,7 +488,7 @@ pd_status pd_job_sweep(pd_cache *c, double max_age_s, long max_final, long *dele
     sqlite3 *db = pd_cache_db(c);
     sqlite3_stmt *st;
     *deleted = 0;
-    /* Final point and powder jobs (grid NULL: map grids stay, GET /v1/maps reads them) older than max_age_s,
+    /* Final point and query jobs (grid NULL: map grids stay, GET /v1/maps reads them) older than max_age_s,
      * or beyond the max_final newest; at most 5000 rows a statement, so a write lock is held briefly. */
     pd_status rc =
         prepare(db,

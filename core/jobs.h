@@ -1,5 +1,7 @@
-/* jobs.h — job records in the jobs table (schema/migrations/003_jobs.sql): accepted work that survives a
- * restart. A 'point' job is one solve behind a 202; a 'map' job precomputes a grid. The in-memory side
+/* jobs.h — job records in the jobs table (schema/migrations/003_jobs.sql, 008): accepted work that survives a
+ * restart. A 'point' job is one solve behind a 202; a 'map' job precomputes a grid (background priority); a
+ * 'query' job holds the points of one interactive query (a powder query, a batch's misses, a critical-velocity
+ * search; its spec names which in "kind" and lists "points"). The in-memory side
  * (queues, single-flight, progress) is pool.c; this file only reads and writes rows, with bound
  * parameters on the caller's connection. */
 #ifndef PD_JOBS_H
@@ -9,7 +11,8 @@
 
 #define PD_JOB_ID_LEN 32 /* hex characters; 128 random bits, so an id is also a capability */
 
-typedef enum pd_job_kind { PD_JOB_POINT, PD_JOB_MAP } pd_job_kind;
+typedef enum pd_job_kind { PD_JOB_POINT, PD_JOB_MAP, PD_JOB_QUERY } pd_job_kind;
+#define PD_JOB_KINDS 3
 typedef enum pd_job_state { PD_JOB_QUEUED, PD_JOB_RUNNING, PD_JOB_DONE, PD_JOB_FAILED, PD_JOB_CANCELED } pd_job_state;
 
 typedef struct pd_job_row {
@@ -44,7 +47,8 @@ void pd_job_row_free(pd_job_row *row);
 
 /* The cache keys a job's spec names: one for a point job ({"key":{...}}), the grid for a map job
  * ({"key":{substrate, versions, mesh}, "velocities_m_s":[..], "densities_kg_m3":[..], "diameters_nm":[..]},
- * velocity outermost, diameter innermost). *keys malloc'd. */
+ * velocity outermost, diameter innermost), the points of a query job ({"key":{substrate, versions, mesh},
+ * "points":[[velocity_m_s, density_kg_m3, diameter_nm], ..]}). *keys malloc'd. */
 pd_status pd_job_spec_keys(const char *spec_json, pd_cache_key **keys, size_t *n, pd_error *err);
 /* The spec of a map job over the grid (integers in the cache's units); malloc'd JSON text. */
 char *pd_job_map_spec(const pd_cache_key *like, const long *velocity_m_s, size_t nv, const long *density_kg_m3,
@@ -69,9 +73,8 @@ typedef struct pd_map_axes {
  * when *n > 0. */
 pd_status pd_job_map_grids(pd_cache *c, const pd_cache_key *like, pd_map_axes **grids, size_t *n, pd_error *err);
 
-/* Jobs still to finish, for /metrics: queued[kind] and running[kind], kind PD_JOB_POINT or PD_JOB_MAP (a
- * powder query's job is stored as a map row). */
-pd_status pd_job_counts(pd_cache *c, long queued[2], long running[2], pd_error *err);
+/* Jobs still to finish, for /metrics: queued[kind] and running[kind] for each pd_job_kind. */
+pd_status pd_job_counts(pd_cache *c, long queued[PD_JOB_KINDS], long running[PD_JOB_KINDS], pd_error *err);
 /* ---- several daemons on one file (migration 007, issue 15: D6) ---- */
 
 /* This process's instance id, "host:pid:random" (fixed for the life of the process). */
@@ -92,7 +95,7 @@ pd_status pd_job_claim_point(pd_cache *c, const char *key, const char *owner, do
 /* Give the claim back (the result is stored, or the solve stopped). */
 pd_status pd_job_release_point(pd_cache *c, const char *key, const char *owner, pd_error *err);
 
-/* Retention: delete final point and powder jobs (not map grids) created more than max_age_s ago or beyond the
+/* Retention: delete final point and query jobs (not map grids) created more than max_age_s ago or beyond the
  * max_final newest final ones; *deleted rows. */
 pd_status pd_job_sweep(pd_cache *c, double max_age_s, long max_final, long *deleted, pd_error *err);
 

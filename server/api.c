@@ -48,9 +48,13 @@ static cJSON *job_doc(pd_server *srv, pd_cache *c, pd_job_row *row)
     char loc[96];
     snprintf(loc, sizeof loc, "/v1/jobs/%s", row->id);
     cJSON_AddStringToObject(j, "job_id", row->id);
-    int powder = row->kind == PD_JOB_MAP && row->priority == 0 && pd_powder_spec_kind_is(row->spec, "powder");
-    int batch = row->kind == PD_JOB_MAP && row->priority == 0 && pd_powder_spec_kind_is(row->spec, "batch");
-    cJSON_AddStringToObject(j, "kind", powder ? "powder" : batch ? "batch" : pd_job_kind_str(row->kind));
+    /* A query job says which query it answers in its spec (powder.c, predict.c's batch, critvel_api.c). */
+    cJSON *spec = cJSON_Parse(row->spec);
+    const cJSON *what = cJSON_GetObjectItemCaseSensitive(spec, "kind");
+    const char *kind =
+        row->kind == PD_JOB_QUERY && cJSON_IsString(what) ? what->valuestring : pd_job_kind_str(row->kind);
+    int powder = strcmp(kind, "powder") == 0, batch = strcmp(kind, "batch") == 0;
+    cJSON_AddStringToObject(j, "kind", kind);
     cJSON_AddStringToObject(j, "state", pd_job_state_str(row->state));
     cJSON_AddNumberToObject(j, "progress", progress);
     cJSON_AddNumberToObject(j, "total", (double)row->total);
@@ -61,7 +65,6 @@ static cJSON *job_doc(pd_server *srv, pd_cache *c, pd_job_row *row)
     cJSON_AddStringToObject(j, "updated_at", row->updated_at);
     cJSON_AddStringToObject(j, "location", loc);
     if (row->error[0]) cJSON_AddStringToObject(j, "error", row->error);
-    cJSON *spec = cJSON_Parse(row->spec);
     if (spec) pd_json_add(j, "spec", spec);
     if (batch && (row->state == PD_JOB_DONE || row->state == PD_JOB_FAILED)) {
         cJSON *r = pd_predict_batch_job_result(srv, c, row->spec);
@@ -118,9 +121,9 @@ enum MHD_Result pd_api_job_delete(pd_request *req)
     enum MHD_Result answer;
     if (!find_job(req, &c, &row, &answer)) return answer;
     /* A point job's id is its capability (128 random bits, known only to who queued it); a map job is
-     * shared work started with the token, so canceling one needs the token too. A powder query's job
-     * (interactive, powder.c) is a capability like a point job. */
-    if (row.kind == PD_JOB_MAP && row.priority != 0 && !pd_auth_require(req, &answer)) goto out;
+     * shared work started with the token, so canceling one needs the token too. A query job (a powder
+     * query's, a batch's) is a capability like a point job. */
+    if (row.kind == PD_JOB_MAP && !pd_auth_require(req, &answer)) goto out;
     if (row.state == PD_JOB_DONE || row.state == PD_JOB_FAILED || row.state == PD_JOB_CANCELED) {
         char detail[96];
         snprintf(detail, sizeof detail, "the job is already %s", pd_job_state_str(row.state));
@@ -259,20 +262,21 @@ static char *add_memo_metrics(pd_server *srv, char *text, size_t *len)
 static char *add_job_metrics(pd_server *srv, char *text, size_t *len)
 {
     pd_error err = {{0}};
-    long q[2], r[2];
+    long q[PD_JOB_KINDS], r[PD_JOB_KINDS];
     pd_cache *c = pd_server_cache(srv, &err);
     if (!c) return text;
     pd_status rc = pd_job_counts(c, q, r, &err);
     pd_server_cache_return(srv, c);
     if (rc) return text;
-    char extra[640];
+    char extra[800];
     int n = snprintf(
         extra, sizeof extra,
-        "# HELP polydep_jobs Jobs not yet finished, by kind (point: one solve; map: a grid or a "
-        "powder query's points) and state.\n# TYPE polydep_jobs gauge\n"
+        "# HELP polydep_jobs Jobs not yet finished, by kind (point: one solve; map: a grid; query: the points "
+        "of one powder, batch or critical-velocity query) and state.\n# TYPE polydep_jobs gauge\n"
         "polydep_jobs{kind=\"point\",state=\"queued\"} %ld\npolydep_jobs{kind=\"point\",state=\"running\"} %ld\n"
-        "polydep_jobs{kind=\"map\",state=\"queued\"} %ld\npolydep_jobs{kind=\"map\",state=\"running\"} %ld\n",
-        q[0], r[0], q[1], r[1]);
+        "polydep_jobs{kind=\"map\",state=\"queued\"} %ld\npolydep_jobs{kind=\"map\",state=\"running\"} %ld\n"
+        "polydep_jobs{kind=\"query\",state=\"queued\"} %ld\npolydep_jobs{kind=\"query\",state=\"running\"} %ld\n",
+        q[PD_JOB_POINT], r[PD_JOB_POINT], q[PD_JOB_MAP], r[PD_JOB_MAP], q[PD_JOB_QUERY], r[PD_JOB_QUERY]);
     return n < 0 || (size_t)n >= sizeof extra ? text : append_text(text, len, extra, (size_t)n);
 }
 

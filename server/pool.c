@@ -803,7 +803,8 @@ static pd_status plan(pd_cache *c, const pd_cache_key *keys, size_t n, unsigned 
     return PD_OK;
 }
 
-/* A job over keys: background (a map) or interactive (a group answering one query, bounded by the queue). */
+/* A job over keys: background (a map job) or interactive (a query job: the points answering one query,
+ * bounded by the queue). */
 static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
                             int background, char job_id[PD_JOB_ID_LEN + 1], int *full, pd_error *err)
 {
@@ -834,7 +835,7 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
     pd_job_row row;
     memset(&row, 0, sizeof row);
     snprintf(row.id, sizeof row.id, "%s", job_id);
-    row.kind = PD_JOB_MAP;
+    row.kind = background ? PD_JOB_MAP : PD_JOB_QUERY;
     row.priority = background;
     row.state = (size_t)n_cached == n ? PD_JOB_DONE : PD_JOB_QUEUED;
     row.spec = (char *)spec_json;
@@ -854,7 +855,7 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
     }
     if ((size_t)n_cached < n) {
         pthread_mutex_lock(&p->mu);
-        pd_job *j = job_new(p, job_id, PD_JOB_MAP, (long)n, n_cached);
+        pd_job *j = job_new(p, job_id, row.kind, (long)n, n_cached);
         if (!j)
             rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
         else {
@@ -1026,7 +1027,7 @@ int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progre
                     *progress = 1e-3 * atomic_load(&f->progress_pm);
                     if (f->state == PD_JOB_RUNNING) row->state = PD_JOB_RUNNING;
                 }
-        if (j->kind == PD_JOB_MAP && row->state == PD_JOB_QUEUED && j->done > 0) row->state = PD_JOB_RUNNING;
+        if (j->kind != PD_JOB_POINT && row->state == PD_JOB_QUEUED && j->done > 0) row->state = PD_JOB_RUNNING;
     }
     pthread_mutex_unlock(&p->mu);
     return j != NULL;

@@ -101,10 +101,10 @@ void pd_pool_waiter_abandon(pd_pool *p, pd_waiter *w);
 pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
                              char job_id[PD_JOB_ID_LEN + 1], pd_error *err);
 
-/* A job over a group of points answering one interactive query (a powder: several diameters and
- * velocities): like a map job (kind 'map' in the table, spec_json names the keys) but at interactive
- * priority, bounded by the interactive queue (*full = 1 and an error when the new flights do not fit).
- * Flights already in flight are shared (single-flight); cached keys count as done at once. */
+/* A query job: the points answering one interactive query (a powder: several diameters and velocities; a
+ * batch's misses; a critical-velocity search): like a map job (spec_json names the keys, as "points") but of
+ * kind 'query' and at interactive priority, bounded by the interactive queue (*full = 1 and an error when the new
+ * flights do not fit). Flights already in flight are shared (single-flight); cached keys count as done at once. */
 pd_status pd_pool_submit_group(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
                                char job_id[PD_JOB_ID_LEN + 1], int *full, pd_error *err);
 /* Wait (suspending w, up to wait_s) for the flight of key k, if one is queued or running: 1 when the

@@ -882,15 +882,6 @@ cJSON *pd_powder_query_result(pd_server *srv, pd_cache *c, const cJSON *obj)
     return out;
 }
 
-int pd_powder_spec_kind_is(const char *spec_json, const char *kind_name)
-{
-    cJSON *spec = cJSON_Parse(spec_json ? spec_json : "");
-    const cJSON *kind = cJSON_GetObjectItemCaseSensitive(spec, "kind");
-    int is = cJSON_IsString(kind) && strcmp(kind->valuestring, kind_name) == 0;
-    cJSON_Delete(spec);
-    return is;
-}
-
 cJSON *pd_powder_job_result(pd_server *srv, pd_cache *c, const char *spec_json)
 {
     cJSON *spec = cJSON_Parse(spec_json ? spec_json : "");

@@ -63,9 +63,6 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
 cJSON *pd_powder_batch_item(struct pd_server *srv, pd_cache *c, const cJSON *obj, const pd_query *q, const char *prefix,
                             pd_cache_key *keys, size_t *n_keys);
 
-/* 1 when a job spec's "kind" is kind_name (a powder query's job: "powder"; a batch's: "batch"; both are kind
- * 'map' rows at interactive priority). */
-int pd_powder_spec_kind_is(const char *spec_json, const char *kind_name);
 /* The rendered answer of a finished powder job, from the cache; NULL if a point is missing. */
 cJSON *pd_powder_job_result(struct pd_server *srv, pd_cache *c, const char *spec_json);
 /* The answer to one powder query (a request body's object) from the cache, as a finished job gives it; NULL if
