@@ -6,7 +6,8 @@
 #include "jsonutil.h"
 #include "polydep/eta_interval.h"
 
-int pd_answer_add_interval(cJSON *answer, double eta, double threshold, double interp_error, pd_coverage_model *cm)
+pd_status pd_answer_add_interval(cJSON *answer, double eta, double threshold, double interp_error,
+                                 pd_coverage_model *cm)
 {
     pd_eta_parts parts = {0};
     if (interp_error >= 0) {
@@ -32,5 +33,5 @@ int pd_answer_add_interval(cJSON *answer, double eta, double threshold, double i
     bad |= pd_json_add(answer, "interval_verdict",
                        cJSON_CreateString(pd_eta_verdict_str(pd_eta_verdict_of(lo, hi, threshold))));
     bad |= pd_json_add(answer, "eta_interval_parts", p);
-    return bad ? -1 : 0;
+    return bad ? PD_ENOMEM : PD_OK;
 }

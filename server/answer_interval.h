@@ -4,12 +4,14 @@
 #define PD_ANSWER_INTERVAL_H
 #include <cjson/cJSON.h>
 #include "polydep/coverage.h"
+#include "polydep/status.h"
 
 /* Add "eta_interval" [lo, hi], "interval_verdict" (deposit, rebound, borderline) and "eta_interval_parts"
  * (each computed part by name, and "not_computed": the parts this answer lacks) to answer. interp_error >= 0
  * is the interpolation's error estimate (< 0: not interpolated). Widens cm->eta_width to sqrt(w^2 + s^2) with
  * s from pd_eta_interval_sd, so the deposition probability follows the interval (unchanged for an answer
- * with no part). 0, or -1 when out of memory. */
-int pd_answer_add_interval(cJSON *answer, double eta, double threshold, double interp_error, pd_coverage_model *cm);
+ * with no part). PD_OK, or PD_ENOMEM when out of memory. */
+pd_status pd_answer_add_interval(cJSON *answer, double eta, double threshold, double interp_error,
+                                 pd_coverage_model *cm);
 
 #endif

@@ -192,12 +192,12 @@ static enum MHD_Result check_arg(void *cls, enum MHD_ValueKind kind, const char 
     return MHD_YES;
 }
 
-int pd_http_args_check(pd_request *req, const char *const *allowed, const char **bad_name)
+pd_status pd_http_args_check(pd_request *req, const char *const *allowed, const char **bad_name)
 {
     args_walk w = {allowed, NULL, {0}, 0};
     MHD_get_connection_values(req->conn, MHD_GET_ARGUMENT_KIND, check_arg, &w);
     *bad_name = w.bad;
-    return w.bad ? -1 : 0;
+    return w.bad ? PD_EINVAL : PD_OK;
 }
 
 /* The body limit of a route: a batch carries up to PD_BATCH_MAX queries, everything else one document. */

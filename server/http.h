@@ -68,9 +68,9 @@ int pd_http_is_json(pd_request *req);
 
 /* The value of query-string argument name, or NULL. */
 const char *pd_http_arg(pd_request *req, const char *name);
-/* 0 when every query-string argument is in allowed (NULL-terminated) and given once; else -1 with
+/* PD_OK when every query-string argument is in allowed (NULL-terminated) and given once; else PD_EINVAL with
  * *bad_name set (static storage per request is not needed: it points into MHD's copy). */
-int pd_http_args_check(pd_request *req, const char *const *allowed, const char **bad_name);
+pd_status pd_http_args_check(pd_request *req, const char *const *allowed, const char **bad_name);
 
 /* w made the pool's handle on req (waiter.h): its suspend and wake suspend and resume req's connection; the
  * handler sets req->on_resume first, which answers once the connection is resumed. Returns w. */

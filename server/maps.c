@@ -550,35 +550,34 @@ static enum MHD_Result map_send(pd_request *req, int partial, const char *ctype,
 
 static const char *const process_args[] = {"gas", "pressure_mpa", "temperature_c", "nozzle", "standoff_mm", NULL};
 
-/* The process query parameters as a "process" object, validated like POST's; 1 when any is given, 0 when
- * none, -1 with *p naming the parameter (without the "process." prefix). */
-static int process_from_args(pd_request *req, pd_powder_query *pq, pd_problem *p)
+/* The process query parameters as a "process" object, validated like POST's; *any = 1 when any is given.
+ * PD_OK, or PD_EINVAL with *p naming the parameter (without the "process." prefix). */
+static pd_status process_from_args(pd_request *req, pd_powder_query *pq, int *any, pd_problem *p)
 {
+    *any = 0;
     cJSON *o = cJSON_CreateObject();
     if (!o) return pd_validate_fail(p, 500, "", "", "out of memory");
-    int any = 0;
     for (int i = 0; process_args[i]; i++) {
         const char *text = pd_http_arg(req, process_args[i]);
         if (!text) continue;
-        any = 1;
+        *any = 1;
         double x = 0;
         if (strcmp(process_args[i], "gas") == 0 || strcmp(process_args[i], "nozzle") == 0) {
             pd_json_add(o, process_args[i], cJSON_CreateString(text));
         } else if (pd_validate_number_arg(process_args[i], text, -HUGE_VAL, HUGE_VAL, &x, p)) {
             cJSON_Delete(o);
-            return -1;
+            return PD_EINVAL;
         } else {
             pd_json_add(o, process_args[i], cJSON_CreateNumber(x));
         }
     }
-    int rc = any ? pd_powder_process_validate(o, "", pq, p) : 0;
+    pd_status rc = *any ? pd_powder_process_validate(o, "", pq, p) : PD_OK;
     cJSON_Delete(o);
     if (rc) {
         size_t pre = strlen("process.");
         if (strncmp(p->field, "process.", pre) == 0) memmove(p->field, p->field + pre, strlen(p->field + pre) + 1);
-        return -1;
     }
-    return any;
+    return rc;
 }
 
 enum MHD_Result pd_maps_get(pd_request *req)
@@ -609,8 +608,8 @@ enum MHD_Result pd_maps_get(pd_request *req)
         answer = pd_http_problem(req, 404, NULL, "substrate", detail);
         goto out;
     }
-    int proc = process_from_args(req, &g->proc, &p);
-    if (proc < 0) {
+    int proc = 0;
+    if (process_from_args(req, &g->proc, &proc, &p)) {
         answer = pd_http_problem(req, p.status, NULL, p.field, p.detail);
         goto out;
     }

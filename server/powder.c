@@ -50,13 +50,13 @@ static double quantise(double x, double step)
 
 /* ---- validation ---- */
 
-static int integer_in(const cJSON *v, const char *pre, const char *field, int lo, int hi, int *out, pd_problem *p)
+static pd_status integer_in(const cJSON *v, const char *pre, const char *field, int lo, int hi, int *out, pd_problem *p)
 {
     double x;
-    if (pd_validate_number(v, pre, field, lo, hi, 0, &x, p)) return -1;
+    if (pd_validate_number(v, pre, field, lo, hi, 0, &x, p)) return PD_EINVAL;
     if (x != floor(x)) return pd_validate_fail(p, 422, pre, field, "expected an integer, got %g", x);
     *out = (int)x;
-    return 0;
+    return PD_OK;
 }
 
 static const cJSON *member(const cJSON *o, const char *name)
@@ -64,58 +64,59 @@ static const cJSON *member(const cJSON *o, const char *name)
     return cJSON_GetObjectItemCaseSensitive(o, name);
 }
 
-static int validate_psd(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
+static pd_status validate_psd(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
 {
     static const char *const known[] = {"d10_um", "d50_um", "d90_um", "gsd", "powder", "nodes", NULL};
     char pre[96];
     snprintf(pre, sizeof pre, "%spsd.", prefix);
     if (!cJSON_IsObject(v))
         return pd_validate_fail(p, 422, prefix, "psd", "expected an object, got %s", pd_validate_type_name(v));
-    if (pd_validate_members(v, pre, known, p)) return -1;
+    if (pd_validate_members(v, pre, known, p)) return PD_EINVAL;
     const cJSON *d10 = member(v, "d10_um"), *d50 = member(v, "d50_um"), *d90 = member(v, "d90_um");
     const cJSON *gsd = member(v, "gsd"), *powder = member(v, "powder"), *nodes = member(v, "nodes");
     pq->nodes = PD_POWDER_NODES_DEFAULT;
-    if (nodes && integer_in(nodes, pre, "nodes", 1, PD_POWDER_NODES_MAX, &pq->nodes, p)) return -1;
+    if (nodes && integer_in(nodes, pre, "nodes", 1, PD_POWDER_NODES_MAX, &pq->nodes, p)) return PD_EINVAL;
     if (powder) {
         if (d10 || d50 || d90 || gsd)
             return pd_validate_fail(p, 422, pre, "powder", "give a Table 1 powder or its sizes, not both");
-        if (pd_validate_id(powder, pre, "powder", pq->powder, sizeof pq->powder, p)) return -1;
+        if (pd_validate_id(powder, pre, "powder", pq->powder, sizeof pq->powder, p)) return PD_EINVAL;
         pd_error err;
         if (pd_psd_paper_powder(pq->powder, NULL, NULL, NULL, &err))
             return pd_validate_fail(p, 422, pre, "powder",
                                     "unknown powder '%s'; the paper's Table 1 has \"Sn\" and \"Cu\"", pq->powder);
         pq->size = PD_POWDER_PAPER;
-        return 0;
+        return PD_OK;
     }
     if (!d50) return pd_validate_fail(p, 422, pre, "d50_um", "required: the mass median diameter in micrometres");
-    if (pd_validate_number(d50, pre, "d50_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &pq->d50_um, p)) return -1;
+    if (pd_validate_number(d50, pre, "d50_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &pq->d50_um, p))
+        return PD_EINVAL;
     if (gsd) {
         if (d10 || d90) return pd_validate_fail(p, 422, pre, "gsd", "give d10_um and d90_um, or gsd, not both");
-        if (pd_validate_number(gsd, pre, "gsd", 1.0, GSD_MAX, 0, &pq->gsd, p)) return -1;
+        if (pd_validate_number(gsd, pre, "gsd", 1.0, GSD_MAX, 0, &pq->gsd, p)) return PD_EINVAL;
         pq->size = PD_POWDER_GSD;
-        return 0;
+        return PD_OK;
     }
     if (!d10) return pd_validate_fail(p, 422, pre, "d10_um", "required with d50_um and d90_um (or give gsd)");
     if (!d90) return pd_validate_fail(p, 422, pre, "d90_um", "required with d10_um and d50_um (or give gsd)");
     if (pd_validate_number(d10, pre, "d10_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &pq->d10_um, p) ||
         pd_validate_number(d90, pre, "d90_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &pq->d90_um, p))
-        return -1;
+        return PD_EINVAL;
     if (!(pq->d10_um < pq->d50_um))
         return pd_validate_fail(p, 422, pre, "d50_um", "must be above d10_um (%g), got %g", pq->d10_um, pq->d50_um);
     if (!(pq->d50_um < pq->d90_um))
         return pd_validate_fail(p, 422, pre, "d90_um", "must be above d50_um (%g), got %g", pq->d50_um, pq->d90_um);
     pq->size = PD_POWDER_QUANTILES;
-    return 0;
+    return PD_OK;
 }
 
-static int validate_process(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
+static pd_status validate_process(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
 {
     static const char *const known[] = {"gas", "pressure_mpa", "temperature_c", "nozzle", "standoff_mm", NULL};
     char pre[96];
     snprintf(pre, sizeof pre, "%sprocess.", prefix);
     if (!cJSON_IsObject(v))
         return pd_validate_fail(p, 422, prefix, "process", "expected an object, got %s", pd_validate_type_name(v));
-    if (pd_validate_members(v, pre, known, p)) return -1;
+    if (pd_validate_members(v, pre, known, p)) return PD_EINVAL;
     pd_nozzle_input def;
     pd_nozzle_input_default(&def);
     snprintf(pq->gas, sizeof pq->gas, "%s", pd_nozzle_gas_name(def.gas));
@@ -127,13 +128,13 @@ static int validate_process(const cJSON *v, const char *prefix, pd_powder_query 
     pd_error err;
     if ((m = member(v, "gas"))) {
         pd_gas g;
-        if (pd_validate_id(m, pre, "gas", pq->gas, sizeof pq->gas, p)) return -1;
+        if (pd_validate_id(m, pre, "gas", pq->gas, sizeof pq->gas, p)) return PD_EINVAL;
         if (pd_nozzle_gas_from_name(pq->gas, &g, &err))
             return pd_validate_fail(p, 422, pre, "gas", "unknown gas '%s'; known: air, nitrogen, helium", pq->gas);
     }
     if ((m = member(v, "nozzle"))) {
         pd_nozzle_geometry g;
-        if (pd_validate_id(m, pre, "nozzle", pq->nozzle, sizeof pq->nozzle, p)) return -1;
+        if (pd_validate_id(m, pre, "nozzle", pq->nozzle, sizeof pq->nozzle, p)) return PD_EINVAL;
         if (pd_nozzle_preset(pq->nozzle, &g, &err))
             return pd_validate_fail(p, 422, pre, "nozzle",
                                     "unknown nozzle '%s'; presets: generic-low-pressure, generic-high-pressure",
@@ -141,40 +142,40 @@ static int validate_process(const cJSON *v, const char *prefix, pd_powder_query 
     }
     if ((m = member(v, "pressure_mpa")) &&
         pd_validate_number(m, pre, "pressure_mpa", 0, PRESSURE_MAX_MPA, 1, &pq->pressure_mpa, p))
-        return -1;
+        return PD_EINVAL;
     if ((m = member(v, "temperature_c")) &&
         pd_validate_number(m, pre, "temperature_c", TEMPERATURE_MIN_C, TEMPERATURE_MAX_C, 0, &pq->temperature_c, p))
-        return -1;
+        return PD_EINVAL;
     if ((m = member(v, "standoff_mm")) &&
         pd_validate_number(m, pre, "standoff_mm", 0, STANDOFF_MAX_MM, 0, &pq->standoff_mm, p))
-        return -1;
+        return PD_EINVAL;
     /* Settings are taken at 1 kPa, 0.1 C and 0.1 mm (finer than any gauge on a spray cell): settings closer
      * than that share one nozzle solve through the memo (issue 15: D3), and the answer echoes what was used. */
     pq->pressure_mpa = fmax(PRESSURE_STEP_MPA, quantise(pq->pressure_mpa, PRESSURE_STEP_MPA));
     pq->temperature_c = quantise(pq->temperature_c, TEMPERATURE_STEP_C);
     pq->standoff_mm = quantise(pq->standoff_mm, STANDOFF_STEP_MM);
-    return 0;
+    return PD_OK;
 }
 
-static int validate_spray(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
+static pd_status validate_spray(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
 {
     static const char *const known[] = {"feed_g_min", "traverse_mm_s", "spot_width_mm", "passes", NULL};
     char pre[96];
     snprintf(pre, sizeof pre, "%sspray.", prefix);
     if (!cJSON_IsObject(v))
         return pd_validate_fail(p, 422, prefix, "spray", "expected an object, got %s", pd_validate_type_name(v));
-    if (pd_validate_members(v, pre, known, p)) return -1;
+    if (pd_validate_members(v, pre, known, p)) return PD_EINVAL;
     const cJSON *m;
     if ((m = member(v, "feed_g_min")) &&
         pd_validate_number(m, pre, "feed_g_min", 0, FEED_MAX_G_MIN, 1, &pq->feed_g_min, p))
-        return -1;
+        return PD_EINVAL;
     if ((m = member(v, "traverse_mm_s")) &&
         pd_validate_number(m, pre, "traverse_mm_s", TRAVERSE_MIN_MM_S, TRAVERSE_MAX_MM_S, 0, &pq->traverse_mm_s, p))
-        return -1;
+        return PD_EINVAL;
     if ((m = member(v, "spot_width_mm")) &&
         pd_validate_number(m, pre, "spot_width_mm", SPOT_MIN_MM, SPOT_MAX_MM, 0, &pq->spot_width_mm, p))
-        return -1;
-    if ((m = member(v, "passes")) && integer_in(m, pre, "passes", 1, PASSES_MAX, &pq->passes, p)) return -1;
+        return PD_EINVAL;
+    if ((m = member(v, "passes")) && integer_in(m, pre, "passes", 1, PASSES_MAX, &pq->passes, p)) return PD_EINVAL;
     /* the dose these settings give (docs/coverage.md: passes x feed / (traverse x spot width)), bounded at
      * 10 t/m2 (a metre of copper; coverage saturates at grams per m2): the paper's own settings give 33 kg/m2 */
     double g_m2 = (double)pq->passes * (pq->feed_g_min / 60.0) / (1e-3 * pq->traverse_mm_s * 1e-3 * pq->spot_width_mm);
@@ -183,10 +184,11 @@ static int validate_spray(const cJSON *v, const char *prefix, pd_powder_query *p
                                 "these settings put %.3g g/m2 of powder on the track, above the %g g/m2 accepted; "
                                 "fewer passes, less feed, a faster traverse or a wider spot",
                                 g_m2, SPRAY_DOSE_MAX_G_M2);
-    return 0;
+    return PD_OK;
 }
 
-int pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, pd_powder_query *pq, pd_problem *p)
+pd_status pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, pd_powder_query *pq,
+                             pd_problem *p)
 {
     memset(pq, 0, sizeof *pq);
     pq->q = *q;
@@ -199,10 +201,10 @@ int pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, 
     pq->spot_width_mm = 1e3 * sp.spot_width_m;
     pq->passes = sp.passes;
     if (!prefix) prefix = "";
-    if (q->has_psd && validate_psd(member(obj, "psd"), prefix, pq, p)) return -1;
-    if (q->has_process && validate_process(member(obj, "process"), prefix, pq, p)) return -1;
-    if (q->has_spray && validate_spray(member(obj, "spray"), prefix, pq, p)) return -1;
-    return 0;
+    if (q->has_psd && validate_psd(member(obj, "psd"), prefix, pq, p)) return PD_EINVAL;
+    if (q->has_process && validate_process(member(obj, "process"), prefix, pq, p)) return PD_EINVAL;
+    if (q->has_spray && validate_spray(member(obj, "spray"), prefix, pq, p)) return PD_EINVAL;
+    return PD_OK;
 }
 
 /* ---- the plan: nodes, velocities, keys ---- */
@@ -230,8 +232,8 @@ typedef struct plan {
     pd_source source[PD_POWDER_NODES_MAX];
 } plan;
 
-/* 422 naming field; 0/-1 like the validators. */
-static int plan_fail(pd_problem *p, const char *prefix, const char *field, const char *msg)
+/* 422 (429 when the client's budget refused) naming field; PD_EINVAL like the validators. */
+static pd_status plan_fail(pd_problem *p, const char *prefix, const char *field, const char *msg)
 {
     return pd_validate_fail(p, pd_budget_refused(NULL) ? 429 : 422, prefix, field, "%s", msg);
 }
@@ -294,7 +296,7 @@ pd_status pd_powder_nozzle(pd_server *srv, const pd_powder_query *pq, double rho
     return nozzle_solve(srv, &in, out, err);
 }
 
-int pd_powder_process_validate(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
+pd_status pd_powder_process_validate(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p)
 {
     return validate_process(v, prefix ? prefix : "", pq, p);
 }
@@ -316,7 +318,7 @@ void pd_powder_process_settings_json(cJSON *pr, const pd_powder_query *pq)
     cJSON_AddNumberToObject(pr, "standoff_mm", pq->standoff_mm);
 }
 
-static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *prefix, plan *pl, pd_problem *p)
+static pd_status plan_make(pd_server *srv, const pd_powder_query *pq, const char *prefix, plan *pl, pd_problem *p)
 {
     memset(pl, 0, sizeof *pl);
     pl->pq = *pq;
@@ -325,7 +327,7 @@ static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *pref
         p->status = 422;
         snprintf(p->field, sizeof p->field, "%ssubstrate", prefix);
         snprintf(p->detail, sizeof p->detail, "unknown substrate '%s'; GET /v1/materials lists them", pq->q.substrate);
-        return -1;
+        return PD_EINVAL;
     }
     pl->rho_kg_m3 = 1e3 * pq->q.density_g_cm3;
     pd_error err = {{0}};
@@ -378,7 +380,7 @@ static int plan_make(pd_server *srv, const pd_powder_query *pq, const char *pref
         if (pd_server_key(srv, pl->sub, pl->rho_kg_m3, pl->d_key_m[i], pl->v_m_s[i], &pl->key[i], &err))
             return plan_fail(p, prefix, "body", err.msg);
     }
-    return 0;
+    return PD_OK;
 }
 
 /* Look up every point not yet had; the number still missing. */

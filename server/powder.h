@@ -41,11 +41,12 @@ typedef struct pd_powder_query {
 } pd_powder_query;
 
 /* Check the psd, process and spray members of obj (the base query q already validated by
- * pd_validate_query); prefix as there. 0, or -1 with *p naming the field ("psd.d90_um"). Pure. */
-int pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, pd_powder_query *pq, pd_problem *p);
+ * pd_validate_query); prefix as there. PD_OK, or PD_EINVAL with *p naming the field ("psd.d90_um"). Pure. */
+pd_status pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, pd_powder_query *pq,
+                             pd_problem *p);
 
-/* The "process" object alone (maps.c): 0, or -1 with *p naming "PREFIXprocess.FIELD". */
-int pd_powder_process_validate(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p);
+/* The "process" object alone (maps.c): PD_OK, or PD_EINVAL with *p naming "PREFIXprocess.FIELD". */
+pd_status pd_powder_process_validate(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p);
 /* The nozzle model for pq's process at one (density, diameter), through the server's nozzle memo. */
 pd_status pd_powder_nozzle(struct pd_server *srv, const pd_powder_query *pq, double rho_kg_m3, double d_m,
                            pd_nozzle_result *out, pd_error *err);

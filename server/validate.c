@@ -10,12 +10,13 @@
 #include "particles.h"
 #include "validate.h"
 
-static int fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
+static pd_status fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
     __attribute__((format(printf, 5, 6)));
-static int vfail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, va_list ap)
-    __attribute__((format(printf, 5, 0)));
+static pd_status vfail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt,
+                       va_list ap) __attribute__((format(printf, 5, 0)));
 
-static int vfail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, va_list ap)
+static pd_status vfail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt,
+                       va_list ap)
 {
     p->status = status;
     snprintf(p->field, sizeof p->field, "%s%s", prefix ? prefix : "", field ? field : "");
@@ -23,25 +24,25 @@ static int vfail(pd_problem *p, unsigned status, const char *prefix, const char 
     size_t n = strlen(p->field);
     if (n && p->field[n - 1] == '.') p->field[n - 1] = '\0';
     vsnprintf(p->detail, sizeof p->detail, fmt, ap);
-    return -1;
+    return PD_EINVAL;
 }
 
-static int fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
+static pd_status fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
     vfail(p, status, prefix, field, fmt, ap);
     va_end(ap);
-    return -1;
+    return PD_EINVAL;
 }
 
-int pd_validate_fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
+pd_status pd_validate_fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
     vfail(p, status, prefix, field, fmt, ap);
     va_end(ap);
-    return -1;
+    return PD_EINVAL;
 }
 
 const char *pd_mode_str(pd_mode m)
@@ -81,8 +82,8 @@ static size_t json_number_len(const char *s, size_t n)
 
 /* What cJSON accepts beyond RFC 8259 and we refuse: numbers with leading zeros or a bare dot ("030", "30.")
  * and the escape \u0000, which cJSON turns into a NUL that silently cuts the string ("pa6\u0000evil" would
- * be "pa6"). 0 when s is clean, else -1 with *at the offset and *what the reason. */
-static int strict_scan(const char *s, size_t n, size_t *at, const char **what)
+ * be "pa6"). PD_OK when s is clean, else PD_EINVAL with *at the offset and *what the reason. */
+static pd_status strict_scan(const char *s, size_t n, size_t *at, const char **what)
 {
     int in_string = 0;
     for (size_t i = 0; i < n; i++) {
@@ -94,7 +95,7 @@ static int strict_scan(const char *s, size_t n, size_t *at, const char **what)
                 if (i + 5 < n && s[i + 1] == 'u' && memcmp(s + i + 2, "0000", 4) == 0) {
                     *at = i;
                     *what = "the escape \\u0000 (a NUL character) is not accepted in strings";
-                    return -1;
+                    return PD_EINVAL;
                 }
                 i++; /* the escaped character, whatever it is */
             }
@@ -109,12 +110,12 @@ static int strict_scan(const char *s, size_t n, size_t *at, const char **what)
             if (json_number_len(s + i, n - i) != end - i) {
                 *at = i;
                 *what = "a number that is not in JSON's form (no leading zeros, digits after the point)";
-                return -1;
+                return PD_EINVAL;
             }
             i = end - 1;
         }
     }
-    return 0;
+    return PD_OK;
 }
 
 cJSON *pd_validate_parse(const char *body, size_t len, pd_problem *p)
@@ -154,7 +155,7 @@ cJSON *pd_validate_parse(const char *body, size_t len, pd_problem *p)
 }
 
 /* Every member of obj must be one of the names in known (NULL-terminated) and appear once. */
-static int check_members(const cJSON *obj, const char *prefix, const char *const *known, pd_problem *p)
+static pd_status check_members(const cJSON *obj, const char *prefix, const char *const *known, pd_problem *p)
 {
     for (const cJSON *m = obj->child; m; m = m->next) {
         int ok = 0;
@@ -171,7 +172,7 @@ static int check_members(const cJSON *obj, const char *prefix, const char *const
         for (const cJSON *o = obj->child; o != m; o = o->next)
             if (strcmp(o->string, m->string) == 0) return fail(p, 422, prefix, m->string, "member given twice");
     }
-    return 0;
+    return PD_OK;
 }
 
 static const char *type_name(const cJSON *v)
@@ -185,8 +186,8 @@ static const char *type_name(const cJSON *v)
     return "something else";
 }
 
-static int number_in(const cJSON *v, const char *prefix, const char *field, double lo, double hi, int lo_open,
-                     double *out, pd_problem *p)
+static pd_status number_in(const cJSON *v, const char *prefix, const char *field, double lo, double hi, int lo_open,
+                           double *out, pd_problem *p)
 {
     if (!cJSON_IsNumber(v)) return fail(p, 422, prefix, field, "expected a number, got %s", type_name(v));
     double x = v->valuedouble;
@@ -194,10 +195,10 @@ static int number_in(const cJSON *v, const char *prefix, const char *field, doub
     if ((lo_open ? x <= lo : x < lo) || x > hi)
         return fail(p, 422, prefix, field, "must be in %s%g, %g], got %g", lo_open ? "(" : "[", lo, hi, x);
     *out = x;
-    return 0;
+    return PD_OK;
 }
 
-static int string_id(const cJSON *v, const char *prefix, const char *field, char *dst, size_t n, pd_problem *p)
+static pd_status string_id(const cJSON *v, const char *prefix, const char *field, char *dst, size_t n, pd_problem *p)
 {
     if (!cJSON_IsString(v)) return fail(p, 422, prefix, field, "expected a string, got %s", type_name(v));
     size_t len = strlen(v->valuestring);
@@ -208,16 +209,16 @@ static int string_id(const cJSON *v, const char *prefix, const char *field, char
             return fail(p, 422, prefix, field, "expected letters, digits, '_' or '-'");
     }
     memcpy(dst, v->valuestring, len + 1);
-    return 0;
+    return PD_OK;
 }
 
-static int particle(const cJSON *v, const char *prefix, pd_query *q, pd_problem *p)
+static pd_status particle(const cJSON *v, const char *prefix, pd_query *q, pd_problem *p)
 {
     static const char *const known[] = {"material", "density_g_cm3", NULL};
     char pre[96];
     snprintf(pre, sizeof pre, "%sparticle.", prefix);
     if (!cJSON_IsObject(v)) return fail(p, 422, prefix, "particle", "expected an object, got %s", type_name(v));
-    if (check_members(v, pre, known, p)) return -1;
+    if (check_members(v, pre, known, p)) return PD_EINVAL;
     const cJSON *mat = cJSON_GetObjectItemCaseSensitive(v, "material");
     const cJSON *rho = cJSON_GetObjectItemCaseSensitive(v, "density_g_cm3");
     if (mat && rho) return fail(p, 422, prefix, "particle", "give either material or density_g_cm3, not both");
@@ -227,7 +228,7 @@ static int particle(const cJSON *v, const char *prefix, pd_query *q, pd_problem 
         return number_in(rho, pre, "density_g_cm3", PD_DENSITY_MIN_G_CM3, PD_DENSITY_MAX_G_CM3, 0, &q->density_g_cm3,
                          p);
     }
-    if (string_id(mat, pre, "material", q->particle, sizeof q->particle, p)) return -1;
+    if (string_id(mat, pre, "material", q->particle, sizeof q->particle, p)) return PD_EINVAL;
     const pd_particle *pp = pd_particle_find(q->particle);
     if (!pp) {
         size_t n;
@@ -240,21 +241,21 @@ static int particle(const cJSON *v, const char *prefix, pd_query *q, pd_problem 
         return fail(p, 422, pre, "material", "unknown particle material '%s'; known: %s", q->particle, list);
     }
     q->density_g_cm3 = pp->density_g_cm3;
-    return 0;
+    return PD_OK;
 }
 
-int pd_validate_members(const cJSON *obj, const char *prefix, const char *const *known, pd_problem *p)
+pd_status pd_validate_members(const cJSON *obj, const char *prefix, const char *const *known, pd_problem *p)
 {
     return check_members(obj, prefix, known, p);
 }
 
-int pd_validate_number(const cJSON *v, const char *prefix, const char *field, double lo, double hi, int lo_open,
-                       double *out, pd_problem *p)
+pd_status pd_validate_number(const cJSON *v, const char *prefix, const char *field, double lo, double hi, int lo_open,
+                             double *out, pd_problem *p)
 {
     return number_in(v, prefix, field, lo, hi, lo_open, out, p);
 }
 
-int pd_validate_id(const cJSON *v, const char *prefix, const char *field, char *dst, size_t n, pd_problem *p)
+pd_status pd_validate_id(const cJSON *v, const char *prefix, const char *field, char *dst, size_t n, pd_problem *p)
 {
     return string_id(v, prefix, field, dst, n, p);
 }
@@ -264,7 +265,7 @@ const char *pd_validate_type_name(const cJSON *v)
     return type_name(v);
 }
 
-int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_problem *p)
+pd_status pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_problem *p)
 {
     static const char *const known[] = {"substrate",        "particle", "diameter_um", "velocity_m_s", "mode", "wait_s",
                                         "powder_mass_g_m2", "psd",      "process",     "spray",        NULL};
@@ -272,14 +273,14 @@ int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_prob
     q->wait_s = -1;
     if (!prefix) prefix = "";
     if (!cJSON_IsObject(obj)) return fail(p, 422, prefix, "", "expected a JSON object, got %s", type_name(obj));
-    if (check_members(obj, prefix, known, p)) return -1;
+    if (check_members(obj, prefix, known, p)) return PD_EINVAL;
     const cJSON *v;
     if (!(v = cJSON_GetObjectItemCaseSensitive(obj, "substrate")))
         return fail(p, 422, prefix, "substrate", "required (for example \"pa6\")");
-    if (string_id(v, prefix, "substrate", q->substrate, sizeof q->substrate, p)) return -1;
+    if (string_id(v, prefix, "substrate", q->substrate, sizeof q->substrate, p)) return PD_EINVAL;
     if (!(v = cJSON_GetObjectItemCaseSensitive(obj, "particle")))
         return fail(p, 422, prefix, "particle", "required: {\"material\":\"Cu\"} or {\"density_g_cm3\":8.96}");
-    if (particle(v, prefix, q, p)) return -1;
+    if (particle(v, prefix, q, p)) return PD_EINVAL;
     /* psd / process / spray: present here, their members checked by pd_powder_validate (powder.h) */
     q->has_psd = cJSON_GetObjectItemCaseSensitive(obj, "psd") != NULL;
     q->has_process = cJSON_GetObjectItemCaseSensitive(obj, "process") != NULL;
@@ -290,14 +291,14 @@ int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_prob
         return fail(p, 422, prefix, "diameter_um",
                     "required: the particle diameter in micrometres (or a powder: psd {d10_um, d50_um, d90_um})");
     if (v && number_in(v, prefix, "diameter_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, 0, &q->diameter_um, p))
-        return -1;
+        return PD_EINVAL;
     v = cJSON_GetObjectItemCaseSensitive(obj, "velocity_m_s");
     if (v && q->has_process) return fail(p, 422, prefix, "process", "give either velocity_m_s or process, not both");
     if (!v && !q->has_process)
         return fail(p, 422, prefix, "velocity_m_s",
                     "required: the impact velocity in m/s (or the spray settings: process {gas, pressure_mpa, ...})");
     if (v && number_in(v, prefix, "velocity_m_s", PD_VELOCITY_MIN_M_S, PD_VELOCITY_MAX_M_S, 0, &q->velocity_m_s, p))
-        return -1;
+        return PD_EINVAL;
     if (q->has_spray && cJSON_GetObjectItemCaseSensitive(obj, "powder_mass_g_m2"))
         return fail(p, 422, prefix, "spray", "give either spray or powder_mass_g_m2 (the dose), not both");
     if ((v = cJSON_GetObjectItemCaseSensitive(obj, "mode"))) {
@@ -313,11 +314,11 @@ int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_prob
     }
     if ((v = cJSON_GetObjectItemCaseSensitive(obj, "wait_s")) &&
         number_in(v, prefix, "wait_s", 0, PD_WAIT_MAX_S, 0, &q->wait_s, p))
-        return -1;
+        return PD_EINVAL;
     if ((v = cJSON_GetObjectItemCaseSensitive(obj, "powder_mass_g_m2")) &&
         number_in(v, prefix, "powder_mass_g_m2", 0, PD_POWDER_MASS_MAX_G_M2, 1, &q->powder_mass_g_m2, p))
-        return -1;
-    return 0;
+        return PD_EINVAL;
+    return PD_OK;
 }
 
 const cJSON *pd_validate_batch(const cJSON *root, size_t *n, pd_problem *p)
@@ -345,7 +346,7 @@ const cJSON *pd_validate_batch(const cJSON *root, size_t *n, pd_problem *p)
     return a;
 }
 
-static int axis(const cJSON *root, const char *field, double lo, double hi, double *out, size_t *n, pd_problem *p)
+static pd_status axis(const cJSON *root, const char *field, double lo, double hi, double *out, size_t *n, pd_problem *p)
 {
     const cJSON *a = cJSON_GetObjectItemCaseSensitive(root, field);
     if (!a) return fail(p, 422, NULL, field, "required: an array of values");
@@ -357,24 +358,24 @@ static int axis(const cJSON *root, const char *field, double lo, double hi, doub
     for (const cJSON *v = a->child; v; v = v->next) {
         char name[64];
         snprintf(name, sizeof name, "%s[%zu]", field, *n);
-        if (number_in(v, NULL, name, lo, hi, 0, &out[*n], p)) return -1;
+        if (number_in(v, NULL, name, lo, hi, 0, &out[*n], p)) return PD_EINVAL;
         for (size_t i = 0; i < *n; i++)
             if (out[i] == out[*n]) return fail(p, 422, NULL, name, "value %g given twice", out[*n]);
         (*n)++;
     }
-    return 0;
+    return PD_OK;
 }
 
-int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p)
+pd_status pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p)
 {
     static const char *const known[] = {"substrate",       "velocities_m_s", "process", "psd",
                                         "densities_g_cm3", "diameters_um",   NULL};
     memset(m, 0, sizeof *m);
     if (!cJSON_IsObject(root)) return fail(p, 422, NULL, "body", "expected a JSON object, got %s", type_name(root));
-    if (check_members(root, "", known, p)) return -1;
+    if (check_members(root, "", known, p)) return PD_EINVAL;
     const cJSON *v = cJSON_GetObjectItemCaseSensitive(root, "substrate");
     if (!v) return fail(p, 422, NULL, "substrate", "required (for example \"pa6\")");
-    if (string_id(v, "", "substrate", m->substrate, sizeof m->substrate, p)) return -1;
+    if (string_id(v, "", "substrate", m->substrate, sizeof m->substrate, p)) return PD_EINVAL;
     if (cJSON_GetObjectItemCaseSensitive(root, "psd"))
         return fail(p, 422, NULL, "psd",
                     "a map is over single particle sizes (its diameter axis): a size distribution has no place in "
@@ -389,14 +390,14 @@ int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p)
          axis(root, "velocities_m_s", PD_VELOCITY_MIN_M_S, PD_VELOCITY_MAX_M_S, m->velocity_m_s, &m->n_velocity, p)) ||
         axis(root, "densities_g_cm3", PD_DENSITY_MIN_G_CM3, PD_DENSITY_MAX_G_CM3, m->density_g_cm3, &m->n_density, p) ||
         axis(root, "diameters_um", PD_DIAMETER_MIN_UM, PD_DIAMETER_MAX_UM, m->diameter_um, &m->n_diameter, p))
-        return -1;
+        return PD_EINVAL;
     size_t total = m->n_velocity * m->n_density * m->n_diameter;
     if (total > PD_MAP_POINTS_MAX)
         return fail(p, 422, NULL, "body", "the grid has %zu points; at most %d per map", total, PD_MAP_POINTS_MAX);
-    return 0;
+    return PD_OK;
 }
 
-int pd_validate_number_arg(const char *name, const char *text, double lo, double hi, double *out, pd_problem *p)
+pd_status pd_validate_number_arg(const char *name, const char *text, double lo, double hi, double *out, pd_problem *p)
 {
     if (!text || !*text) return fail(p, 400, NULL, name, "required query parameter");
     for (const char *c = text; *c; c++)
@@ -408,5 +409,5 @@ int pd_validate_number_arg(const char *name, const char *text, double lo, double
     if (*end || errno || !isfinite(x)) return fail(p, 400, NULL, name, "expected a decimal number, got '%.40s'", text);
     if (x < lo || x > hi) return fail(p, 422, NULL, name, "must be in [%g, %g], got %g", lo, hi, x);
     *out = x;
-    return 0;
+    return PD_OK;
 }

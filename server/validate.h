@@ -7,9 +7,12 @@
 #define PD_VALIDATE_H
 #include <stddef.h>
 #include <cjson/cJSON.h>
+#include "polydep/status.h"
 
 /* What went wrong, for an RFC 9457 problem document: status 400 (not JSON), 422 (JSON, but not a valid
- * query), field the JSON path of the offending member ("particle.density_g_cm3", "queries[3]"). */
+ * query), field the JSON path of the offending member ("particle.density_g_cm3", "queries[3]"). The
+ * validators return pd_status like every layer: PD_OK, or PD_EINVAL with *p filled; the route turns *p into
+ * the problem document (pd_http_problem), the one place an HTTP status is made. */
 typedef struct pd_problem {
     unsigned status;
     char field[96];
@@ -61,31 +64,31 @@ typedef struct pd_map_request {
  * value (400), or when memory ran out while parsing (500). The caller deletes the result. */
 cJSON *pd_validate_parse(const char *body, size_t len, pd_problem *p);
 
-/* One prediction query object; prefix is prepended to field names ("queries[3]." or ""). 0 or -1. */
-int pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_problem *p);
+/* One prediction query object; prefix is prepended to field names ("queries[3]." or ""). */
+pd_status pd_validate_query(const cJSON *obj, const char *prefix, pd_query *q, pd_problem *p);
 
 /* {"queries": [ ... ]}: the array (borrowed from root) and its size, or NULL with *p filled. */
 const cJSON *pd_validate_batch(const cJSON *root, size_t *n, pd_problem *p);
 
-/* A map precompute request (POST /v1/maps). 0 or -1. */
-int pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p);
+/* A map precompute request (POST /v1/maps). */
+pd_status pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_problem *p);
 
-/* A query-string number: strict decimal, finite, in [lo, hi]. 0 or -1 with *p filled. */
-int pd_validate_number_arg(const char *name, const char *text, double lo, double hi, double *out, pd_problem *p);
+/* A query-string number: strict decimal, finite, in [lo, hi]. */
+pd_status pd_validate_number_arg(const char *name, const char *text, double lo, double hi, double *out, pd_problem *p);
 
 const char *pd_mode_str(pd_mode m);
 
 /* The building blocks, for other strict validators (powder.c). prefix is prepended to field ("psd.").
- * Each returns 0, or -1 with *p filled (status 422). */
-int pd_validate_fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
+ * Each returns PD_OK, or PD_EINVAL with *p filled (status 422; pd_validate_fail: the status given). */
+pd_status pd_validate_fail(pd_problem *p, unsigned status, const char *prefix, const char *field, const char *fmt, ...)
     __attribute__((format(printf, 5, 6)));
 /* Every member of obj is one of known (NULL-terminated) and appears once. */
-int pd_validate_members(const cJSON *obj, const char *prefix, const char *const *known, pd_problem *p);
+pd_status pd_validate_members(const cJSON *obj, const char *prefix, const char *const *known, pd_problem *p);
 /* A finite number in [lo, hi] ((lo, hi] when lo_open). */
-int pd_validate_number(const cJSON *v, const char *prefix, const char *field, double lo, double hi, int lo_open,
-                       double *out, pd_problem *p);
+pd_status pd_validate_number(const cJSON *v, const char *prefix, const char *field, double lo, double hi, int lo_open,
+                             double *out, pd_problem *p);
 /* An identifier: 1..n-1 letters, digits, '_' or '-'. */
-int pd_validate_id(const cJSON *v, const char *prefix, const char *field, char *dst, size_t n, pd_problem *p);
+pd_status pd_validate_id(const cJSON *v, const char *prefix, const char *field, char *dst, size_t n, pd_problem *p);
 const char *pd_validate_type_name(const cJSON *v);
 
 #endif
