@@ -41,11 +41,12 @@ typedef struct pd_powder_query {
 } pd_powder_query;
 
 /* Check the psd, process and spray members of obj (the base query q already validated by
- * pd_validate_query); prefix as there. 0, or -1 with *p naming the field ("psd.d90_um"). Pure. */
-int pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, pd_powder_query *pq, pd_problem *p);
+ * pd_validate_query); prefix as there. PD_OK, or PD_EINVAL with *p naming the field ("psd.d90_um"). Pure. */
+pd_status pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, pd_powder_query *pq,
+                             pd_problem *p);
 
-/* The "process" object alone (maps.c): 0, or -1 with *p naming "PREFIXprocess.FIELD". */
-int pd_powder_process_validate(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p);
+/* The "process" object alone (maps.c): PD_OK, or PD_EINVAL with *p naming "PREFIXprocess.FIELD". */
+pd_status pd_powder_process_validate(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p);
 /* The nozzle model for pq's process at one (density, diameter), through the server's nozzle memo. */
 pd_status pd_powder_nozzle(struct pd_server *srv, const pd_powder_query *pq, double rho_kg_m3, double d_m,
                            pd_nozzle_result *out, pd_error *err);
@@ -63,9 +64,6 @@ enum MHD_Result pd_powder_post(pd_request *req, const cJSON *obj, const pd_query
 cJSON *pd_powder_batch_item(struct pd_server *srv, pd_cache *c, const cJSON *obj, const pd_query *q, const char *prefix,
                             pd_cache_key *keys, size_t *n_keys);
 
-/* 1 when a job spec's "kind" is kind_name (a powder query's job: "powder"; a batch's: "batch"; both are kind
- * 'map' rows at interactive priority). */
-int pd_powder_spec_kind_is(const char *spec_json, const char *kind_name);
 /* The rendered answer of a finished powder job, from the cache; NULL if a point is missing. */
 cJSON *pd_powder_job_result(struct pd_server *srv, pd_cache *c, const char *spec_json);
 /* The answer to one powder query (a request body's object) from the cache, as a finished job gives it; NULL if
