@@ -1,4 +1,4 @@
-/* test_jobs.c — the jobs table (core/jobs.h): migration 008 gives the points of one interactive query a job
+/* test_jobs.c — the jobs table (core/jobs.h): migration 009 gives the points of one interactive query a job
  * kind of its own ('query'), moving the powder, batch and critical-velocity rows that earlier schemas stored
  * as 'map' at interactive priority; map grids and point jobs stay what they were. */
 #include <sqlite3.h>
@@ -65,7 +65,7 @@ static const char *stored(const char *path, const char *what, const char *id, ch
 #define KEY_IDS                                                                                                        \
     "\"key\":{\"substrate\":\"pa6\",\"material_version\":\"1\",\"solver_version\":\"s1\",\"mesh\":\"coarse\"}"
 
-PD_TEST(jobs, migration_008_moves_interactive_point_groups_to_kind_query)
+PD_TEST(jobs, migration_009_moves_interactive_point_groups_to_kind_query)
 {
     char dir[] = "/tmp/pd-jobs-XXXXXX", path[64];
     PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp");
@@ -117,7 +117,7 @@ PD_TEST(jobs, migration_008_moves_interactive_point_groups_to_kind_query)
     PD_EXPECT(pd_cache_key_make("pa6", "1", "s1", "coarse", 8960, 30e-6, 300, &like, &err) == PD_OK, "key");
     pd_map_axes *grids = NULL;
     size_t ng = 0;
-    PD_EXPECT(pd_job_map_grids(c, &like, &grids, &ng, &err) == PD_OK && ng == 1, "map grids after 008: %zu", ng);
+    PD_EXPECT(pd_job_map_grids(c, &like, &grids, &ng, &err) == PD_OK && ng == 1, "map grids after 009: %zu", ng);
     free(grids);
 
     /* Unfinished jobs by kind, as /metrics shows them: the batch queued, the critical-velocity search running
