@@ -108,7 +108,7 @@ PD_TEST(impact_ale, remap_keeps_a_uniform_state_and_conserves)
     pd_mesh m;
     pd_error err;
     PD_EXPECT(pd_mesh_rect(8, 6, 0, 8e-3, 0, 6e-3, &m, &err) == PD_OK, "mesh");
-    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0};
+    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0, 0, 0};
     pd_fe *fe = NULL;
     PD_EXPECT(pd_fe_create(&m, &mat, NULL, &fe, &err) == PD_OK, "fe");
     PD_EXPECT(pd_fe_set_ale(fe, NULL, &err) == PD_OK, "ale: %s", err.msg);
@@ -174,7 +174,7 @@ PD_TEST(impact_ale, linear_velocity_survives_a_shift_exactly)
     pd_mesh m;
     pd_error err;
     PD_EXPECT(pd_mesh_rect(nr, nz, 0, nr * h, 0, nz * h, &m, &err) == PD_OK, "mesh");
-    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0};
+    pd_fe_material mat = {PD_FE_NEO_HOOKE, 1000, 1e9, 0.3, NULL, 0, 0, 0};
     pd_fe *fe = NULL;
     PD_EXPECT(pd_fe_create(&m, &mat, NULL, &fe, &err) == PD_OK, "fe");
     PD_EXPECT(pd_fe_set_ale(fe, NULL, &err) == PD_OK, "ale");
@@ -210,7 +210,7 @@ static double tnm_remap_change(double move_m, double *det_err)
     if (pd_mesh_rect(6, 5, 1e-3, 6e-3, 0, 5e-3, &m, &err)) return INFINITY;
     pd_tnm_params p;
     pd_tnm_params_pa6_provisional(&p);
-    pd_fe_material mat = {PD_FE_TNM, 1140, 0, 0, &p, 0};
+    pd_fe_material mat = {PD_FE_TNM, 1140, 0, 0, &p, 0, 0, 0};
     pd_fe *fe = NULL;
     double change = INFINITY;
     if (pd_fe_create(&m, &mat, NULL, &fe, &err) || pd_fe_set_ale(fe, NULL, &err)) goto out;
@@ -270,8 +270,9 @@ PD_TEST(impact_ale, remapped_tnm_state_is_consistent_and_keeps_det_fv_one)
 }
 
 /* issue 12: Cu 30 um at 1200 m/s used to pass through the 5 R block and come back as eta 1.0, "deposit". Now
- * erosion ends perforated (no eta) on the default block and unfinished or perforated on a 15 R one; ALE
- * either ends honestly or fails with PD_ENUMERIC saying why; neither ever answers a deposit. */
+ * erosion ends perforated (no eta) on the default block and unfinished or perforated on a 15 R one; ALE, on the
+ * default block and on a 15 R one, either ends honestly or fails with PD_ENUMERIC and a message that says what
+ * to use instead; none ever answers a deposit. */
 PD_TEST(impact_ale, perforation_is_an_honest_end)
 {
     pd_tnm_params p;
@@ -279,13 +280,16 @@ PD_TEST(impact_ale, perforation_is_an_honest_end)
     on_pa6(&in, &p, 8.96, 30, 1200, PD_MESH_COARSE);
     pd_impact_result r;
     pd_error err;
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < 4; k++) {
         in.method = k < 2 ? PD_METHOD_EROSION : PD_METHOD_ALE;
-        in.depth_radii = k == 1 ? 15 : 0;
+        in.depth_radii = k % 2 ? 15 : 0;
         pd_status rc = pd_impact_run(&in, &r, &err);
         if (rc) {
-            pd_test_note(t, "1200 m/s %s: status %d, \"%s\"", pd_impact_method_str(in.method), (int)rc, err.msg);
+            pd_test_note(t, "1200 m/s %s, depth %g R (0: default): status %d, \"%s\"", pd_impact_method_str(in.method),
+                         in.depth_radii, (int)rc, err.msg);
             PD_EXPECT(in.method == PD_METHOD_ALE && rc == PD_ENUMERIC, "only ALE may fail, with PD_ENUMERIC");
+            PD_EXPECT(strstr(err.msg, "--method erosion") != NULL, "the message says what to use instead (%s)",
+                      err.msg);
             continue;
         }
         pd_test_note(t, "1200 m/s %s, %.1f R block: end %s, eta %g, v_z %.0f m/s, %.2f R deep",

@@ -160,7 +160,7 @@ PD_TEST(impact_tnm, chain_locking_elements_are_deleted_as_distorted)
 }
 
 /* pd_impact_input.threads: the element loop on two threads (fe.h, pd_fe_set_threads) must give the one-thread
- * run bit for bit, under ALE (the remap's packing on the team too) and with element deletion */
+ * run bit for bit, under ALE (the remap's packing on the team too), with damage and with element deletion */
 static void expect_same_run(pd_test_ctx *t, pd_impact_input *in, const char *what)
 {
     pd_impact_result r1, r2;
@@ -188,6 +188,8 @@ PD_TEST(impact_tnm, two_threads_give_the_one_thread_run_bit_for_bit)
     cu30_on_pa6(&in, &p, 300, 1.0, PD_MESH_COARSE);
     in.method = PD_METHOD_ALE;
     expect_same_run(t, &in, "ALE, coarse, 300 m/s");
+    in.damage_strain = 0.5; /* the damage variable is per element too */
+    expect_same_run(t, &in, "ALE with damage from 0.5, coarse, 300 m/s");
     cu30_on_pa6(&in, &p, 300, 0.6, PD_MESH_COARSE);
     in.time_limit_d_over_v = 1.5; /* deletions start early under the sphere */
     expect_same_run(t, &in, "erosion at 0.6, coarse, 300 m/s");
