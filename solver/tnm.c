@@ -27,7 +27,10 @@
 /* The return is explicit (one series step, no Newton) where C = ln(tau/(k dgamma_tr)) exceeds this:
  * flow fraction x < 1.0e-4; with exact_functions, x < 8e-7 as before. */
 #define SMALL_C 9.2
+#define SMALL_X 1.0104e-4 /* e^-SMALL_C */
 #define SMALL_C_EXACT 14.0
+/* The scalar stage solves x = X (1 - x)^m from a series start where m X is at most this (fast path). */
+#define MODERATE_MX 0.2
 
 /* ------------------------------------------------------------------------------------------------ */
 /* Parameter sets                                                                                   */
@@ -445,6 +448,8 @@ typedef struct step_const {
     double g0;    /* integral of L^-1 from 0 to 1 / lambda_L */
     double ld[3]; /* 1st, 2nd, 3rd derivative of L^-1 at 1 / lambda_L (lambda_L >= 1.5; else NAN) */
     double jm23;  /* J^(-2/3) of the step */
+    double il_l;  /* 1 / lambda_L */
+    double ijl;   /* 1 / (J L^-1(1 / lambda_L)) */
     int ex;
 } step_const;
 
@@ -452,10 +457,11 @@ typedef struct step_const {
  * from the previous update and recomputed when the value they depend on changes (an impact calls the
  * update millions of times with the same material and a slowly changing dt). Fast path only. */
 typedef struct derived_cache {
-    double lam_l, linv0, g0; /* lambda_L and its L^-1(1/lambda_L), G(1/lambda_L) */
-    double ld[3];            /* derivatives of L^-1 there */
-    double rate, ln_rate;    /* dt gamma_dot0 g_theta and its log */
-    double s[2], ln_s[2];    /* the last two flow resistances and their logs */
+    double lam_l, il_l;   /* lambda_L and 1 / lambda_L */
+    double linv0, g0;     /* L^-1(1/lambda_L), G(1/lambda_L) */
+    double ld[3];         /* derivatives of L^-1 there */
+    double rate, ln_rate; /* dt gamma_dot0 g_theta and its log */
+    double s[2], ln_s[2]; /* the last two flow resistances and their logs */
 } derived_cache;
 static _Thread_local derived_cache dcache;
 
@@ -518,13 +524,16 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
             c->ld[1] = 2.0 * IL_C1 * IL_C2 * IL_C2 * t * q;
             c->ld[2] = 2.0 * IL_C1 * IL_C2 * IL_C2 * IL_C2 * q * (1.0 + 3.0 * t * t);
         }
+        c->il_l = 1.0 / lam_l;
         if (!ex) {
             dcache.lam_l = lam_l;
+            dcache.il_l = c->il_l;
             dcache.linv0 = c->linv0;
             dcache.g0 = c->g0;
             memcpy(dcache.ld, c->ld, sizeof c->ld);
         }
     } else {
+        c->il_l = dcache.il_l;
         c->linv0 = dcache.linv0;
         c->g0 = dcache.g0;
         memcpy(c->ld, dcache.ld, sizeof c->ld);
@@ -542,6 +551,7 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
         c->ln_rate = dcache.ln_rate;
     }
     c->jm23 = jm23_of(J, ex);
+    c->ijl = 1.0 / (J * c->linv0);
 }
 
 static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, double kap, double tau_hat, double m,
@@ -550,7 +560,7 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
     np->mu = mu * c->f_theta;
     np->kap = kap;
     np->lam_l = p->lambda_lock;
-    np->il_l = 1.0 / p->lambda_lock;
+    np->il_l = c->il_l;
     np->linv0 = c->linv0;
     /* sec. 1.5: s = tau_hat + a R(p), p = -kappa_N (J - 1) is the network's own pressure */
     double pr = -kap * (J - 1.0);
@@ -560,15 +570,22 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
     np->ln_s = cached_ln_s(np->s, c->ex);
     np->jm23 = c->jm23;
     np->ex = c->ex;
-    np->cj = np->mu / (J * np->linv0);
+    np->cj = np->mu * c->ijl;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
 /* Principal eight-chain deviatoric stress of a network and its derivative (sec. 1.2)               */
 
 /* B: isochoric principal stretches squared, B_i = exp(2 e_i) with e the deviatoric principal log
- * strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j (optional). */
-static inline void dev_stress_pre(const net_par *np, const double B[3], double S[3], double *dS, const double *pre)
+ * strains; S: deviatoric principal Cauchy stress S_i = c D_i, D = B - I1/3, c = mu L^-1(lam/lam_L)/(J lam
+ * L^-1(1/lam_L)). Its derivative dS_i/de_j = dc3 D_i B_j + c (2 B_i delta_ij - (2/3) B_j) (dc3 = (dc/dlam)
+ * lam / (3 lam^2)... below) is kept in this factored form, applied to vectors without forming the matrix. */
+typedef struct dev_terms {
+    double c, dc3; /* c and (dc/dlam) / (3 lam), as dS above */
+    double B[3], D[3];
+} dev_terms;
+
+static inline void dev_stress_pre(const net_par *np, const double B[3], double S[3], dev_terms *t, const double *pre)
 {
     double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0, lam = sqrt(m3);
     double dli, li;
@@ -580,18 +597,31 @@ static inline void dev_stress_pre(const net_par *np, const double B[3], double S
     }
     double cj = np->cj, il = 1.0 / lam;
     double c = cj * li * il;
-    for (int i = 0; i < 3; i++)
-        S[i] = c * (B[i] - m3);
-    if (!dS) return;
-    double dc = cj * il * (dli * np->il_l - li * il), dc3 = dc * il * (1.0 / 3.0);
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            dS[3 * i + j] = dc3 * B[j] * (B[i] - m3) + c * ((i == j ? 2.0 * B[i] : 0.0) - (2.0 / 3.0) * B[j]);
+    t->c = c;
+    t->dc3 = cj * il * (dli * np->il_l - li * il) * il * (1.0 / 3.0);
+    for (int i = 0; i < 3; i++) {
+        t->B[i] = B[i];
+        t->D[i] = B[i] - m3;
+        S[i] = c * t->D[i];
+    }
 }
 
-static void dev_stress(const net_par *np, const double B[3], double S[3], double *dS)
+/* r = dS v */
+static inline void dev_apply(const dev_terms *t, const double v[3], double r[3])
 {
-    dev_stress_pre(np, B, S, dS, NULL);
+    double bv = t->B[0] * v[0] + t->B[1] * v[1] + t->B[2] * v[2];
+    double a = t->dc3 * bv, g = (2.0 / 3.0) * t->c * bv, c2 = 2.0 * t->c;
+    for (int i = 0; i < 3; i++)
+        r[i] = a * t->D[i] + c2 * t->B[i] * v[i] - g;
+}
+
+/* r = v^T dS, i.e. r_j = sum_i v_i dS_i/de_j */
+static inline void dev_tapply(const dev_terms *t, const double v[3], double r[3])
+{
+    double vd = v[0] * t->D[0] + v[1] * t->D[1] + v[2] * t->D[2], sv = v[0] + v[1] + v[2];
+    double a = t->dc3 * vd - (2.0 / 3.0) * t->c * sv, c2 = 2.0 * t->c;
+    for (int j = 0; j < 3; j++)
+        r[j] = t->B[j] * (a + c2 * v[j]);
 }
 
 static double norm3(const double v[3])
@@ -620,10 +650,13 @@ static inline void move(double e[3], double B[3], const double de[3], int ex)
     }
 }
 
-static void lin_stress(double S[3], const double dS[9], const double de[3])
+/* S += dS de (the stress linearised about the point of t) */
+static inline void lin_stress(double S[3], const dev_terms *t, const double de[3])
 {
+    double r[3];
+    dev_apply(t, de, r);
     for (int i = 0; i < 3; i++)
-        S[i] += dS[3 * i] * de[0] + dS[3 * i + 1] * de[1] + dS[3 * i + 2] * de[2];
+        S[i] += r[i];
 }
 
 /* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
@@ -634,10 +667,10 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
                       double *tau_out, double *dg_out)
 {
     const int ex = np->ex;
-    double dS[9];
+    dev_terms dS;
     e[0] = e[1] = e[2] = 0.0;
     memcpy(B, btr, 3 * sizeof *B);
-    dev_stress_pre(np, B, S, dS, pre);
+    dev_stress_pre(np, B, S, &dS, pre);
     double tau = norm3(S);
     *dg_out = 0.0;
     *tau_out = tau;
@@ -647,19 +680,19 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
     double ln_tau = pre ? pre[2] : log(tau);
     double ln_dg_tr = np->ln_a + np->m * (ln_tau - ln_s);
     /* stiffness along N, linearised at the trial state */
-    double k = 0;
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            k += N[i] * dS[3 * i + j] * N[j];
+    double dtau[3];
+    dev_tapply(&dS, N, dtau);
+    double k = dtau[0] * N[0] + dtau[1] * N[1] + dtau[2] * N[2];
     if (!(k > 0)) k = 2.0 * np->mu;
     /* scalar stage: tau(dg) = tau (1 - k dg / tau) =: tau u, solve m ln u - ln(1 - u) = C for
      * u in (0, 1), C = ln(tau / k) - ln dg_tr, by Newton on w = logit(u) (phi(w) concave, increasing) */
-    /* C = ln(tau/k) - ln dg_tr; where the log-free bounds of ln k already put C above SMALL_C, X = e^-C is
-     * taken as k e^(ln dg_tr - ln tau) and ln k is not needed */
-    double dg, de[3], C, ln_tk = 0, X = -1;
-    if (!ex && ln_tau - ln_upper(k) - ln_dg_tr > SMALL_C) {
-        X = k * exp(ln_dg_tr - ln_tau);
-        C = SMALL_C + 1.0;
+    /* C = ln(tau/k) - ln dg_tr = -ln X, X = k dg_tr / tau. Where the log-free bound of ln k keeps X below 1,
+     * X is taken as k e^(ln dg_tr - ln tau) and ln k is not needed. */
+    double dg, de[3], C, ln_tk = 0, X = -1, y = 0, tau_ref = 0, ln_ref = 0;
+    double lx = ln_dg_tr - ln_tau;
+    if (!ex && lx + ln_upper(k) < 0.0) {
+        X = k * exp(lx);
+        C = X < SMALL_X ? SMALL_C + 1.0 : SMALL_C - 1.0; /* only its side of SMALL_C is used below */
     } else {
         ln_tk = ln_tau - log(k);
         C = ln_tk - ln_dg_tr;
@@ -674,67 +707,96 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
         for (int i = 0; i < 3; i++)
             de[i] = -dg * N[i];
         move(e, B, de, ex);
-        lin_stress(S, dS, de);
+        lin_stress(S, &dS, de);
         *tau_out = norm3(S);
         *dg_out = dg;
         return 0;
     }
-    /* phi(w) = w - (m - 1) softplus(-w), phi' = u + m (1 - u), 1 - u = 1 / (1 + e^w); after a Newton
-     * step below 1e-3, e^w and softplus(-w) are carried along by series instead of exp and log1p */
-    double w = C < 0 ? C / np->m : C, ew = exp(w);
-    double sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
-    for (int it = 0; it < 60; it++) {
-        double omu = 1.0 / (1.0 + ew);
-        double phi = w - (np->m - 1.0) * sp;
-        double fp = (1.0 - omu) + np->m * omu, dw = (phi - C) / fp;
-        if (!ex) {
-            /* Halley's correction (cubic convergence), phi'' = (1 - m) u (1 - u); kept within [1/2, 2] of the
-             * Newton step */
-            double h = 1.0 - 0.5 * dw * (1.0 - np->m) * omu * (1.0 - omu) / fp;
-            if (h > 0.5 && h < 2.0) dw /= h;
+    if (X >= 0 && np->m * X <= MODERATE_MX) {
+        /* moderate flow: x = X (1 - x)^m as v = ln(x / X) = m ln(1 - x), F(v) = v - m ln(1 - X e^v) = 0
+         * (increasing, convex), by Halley's method from the Lagrange series above (relative error
+         * ~ (8/3) (m X)^3 <= 2e-2); E = e^v is carried by the series exp of the steps. ln dg = ln dg_tr + v. */
+        double m = np->m, E = 1.0 - m * X * (1.0 - 0.5 * (3.0 * m - 1.0) * X), x = X * E;
+        double v = log_near1(E, 0), L = log_near1(1.0 - x, 0);
+        for (int it = 0; it < 8; it++) {
+            double omx = 1.0 / (1.0 - x), fp = 1.0 + m * x * omx, fpp = m * x * omx * omx;
+            double dv = (v - m * L) / fp;
+            dv /= 1.0 - 0.5 * dv * fpp / fp;
+            v -= dv;
+            E *= expx(-dv, 0);
+            x = X * E;
+            L = log_near1(1.0 - x, 0);
+            if (fabs(dv) < 1e-4) break; /* cubic convergence: the error left is ~dv^3 < 1e-12 */
         }
-        w -= dw;
-        if (ex || !(fabs(dw) < 1e-3)) {
-            ew = exp(w);
-            sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
-        } else {
-            /* softplus(-(w - dw)) by its Taylor series to dw^3 (error < dw^4 / 24 < 5e-14) */
-            double v = omu * (1.0 - omu);
-            ew *= expx(-dw, 0);
-            sp += dw * (omu + dw * (0.5 * v + dw * v * (1.0 - 2.0 * omu) / 6.0));
+        dg = x * tau / k;
+        y = ln_dg_tr + v;
+        tau_ref = tau * (1.0 - x);
+        ln_ref = ln_tau + L;
+    } else {
+        if (X >= 0) {
+            ln_tk = ln_tau - log(k);
+            C = ln_tk - ln_dg_tr;
         }
-        if (fabs(dw) < 1e-5) break;
+        /* phi(w) = w - (m - 1) softplus(-w), phi' = u + m (1 - u), 1 - u = 1 / (1 + e^w); after a Newton
+         * step below 1e-3, e^w and softplus(-w) are carried along by series instead of exp and log1p */
+        double w = C < 0 ? C / np->m : C, ew = exp(w);
+        double sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
+        for (int it = 0; it < 60; it++) {
+            double omu = 1.0 / (1.0 + ew);
+            double phi = w - (np->m - 1.0) * sp;
+            double fp = (1.0 - omu) + np->m * omu, dw = (phi - C) / fp;
+            if (!ex) {
+                /* Halley's correction (cubic convergence), phi'' = (1 - m) u (1 - u); kept within [1/2, 2] of
+                 * the Newton step */
+                double h = 1.0 - 0.5 * dw * (1.0 - np->m) * omu * (1.0 - omu) / fp;
+                if (h > 0.5 && h < 2.0) dw /= h;
+            }
+            w -= dw;
+            if (ex || !(fabs(dw) < 1e-3)) {
+                ew = exp(w);
+                sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
+            } else {
+                /* softplus(-(w - dw)) by its Taylor series to dw^3 (error < dw^4 / 24 < 5e-14) */
+                double v = omu * (1.0 - omu);
+                ew *= expx(-dw, 0);
+                sp += dw * (omu + dw * (0.5 * v + dw * v * (1.0 - 2.0 * omu) / 6.0));
+            }
+            if (fabs(dw) < 1e-5) break;
+        }
+        dg = tau / (k * (1.0 + ew));
+        /* ln dg = ln(tau/k) - softplus(w) = ln(tau/k) - w - softplus(-w); the linearised stress after the
+         * scalar stage is tau u, ln u = -softplus(-w) */
+        y = ex ? log(dg) : ln_tk - w - sp;
+        tau_ref = tau * ew / (1.0 + ew);
+        ln_ref = ln_tau - sp;
     }
-    dg = tau / (k * (1.0 + ew));
     for (int i = 0; i < 3; i++)
         de[i] = -dg * N[i];
     move(e, B, de, ex);
-    /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y.
-     * ln dg = ln(tau/k) - softplus(w) = ln(tau/k) - w - softplus(-w); the linearised stress after the
-     * scalar stage is tau u, ln u = -softplus(-w): ln tau is carried as ln of the ratio to it. */
-    double y = ex ? log(dg) : ln_tk - w - sp;
-    double tau_ref = tau * ew / (1.0 + ew), ln_ref = ln_tau - sp;
+    /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y; ln tau is
+     * carried as ln of the ratio to the last stress (tau_ref, ln_ref). */
     for (int it = 0; it < 40; it++) {
-        dev_stress(np, B, S, dS);
+        dev_stress_pre(np, B, S, &dS, NULL);
         tau = norm3(S);
         if (!(tau > 1e-300)) tau = 1e-300;
         double it_ = 1.0 / tau, mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
         for (int i = 0; i < 3; i++)
             N[i] = S[i] * it_;
-        double dtau[3], jm[9], r[3];
-        for (int j = 0; j < 3; j++)
-            dtau[j] = N[0] * dS[j] + N[1] * dS[3 + j] + N[2] * dS[6 + j];
+        double jm[9], r[3];
+        dev_tapply(&dS, N, dtau);
         double ln_t = ex || !(tau_ref > 1e-300) ? log(tau) : ln_ref + log_near1(tau / tau_ref, 0);
         tau_ref = tau;
         ln_ref = ln_t;
         double r2 = np->ln_a + np->m * (ln_t - ln_s) - y;
-        /* J = I + dg dN/de + dg N (m/tau) dtau/de = I + (dg/tau) [dS + (m - 1) N dtau] */
+        /* J = I + dg dN/de + dg N (m/tau) dtau/de = I + (dg/tau) [dS + (m - 1) N dtau], with
+         * dS = 2 c diag(B) + (dc3 D - 2c/3) B^T (dev_terms) */
+        double c2 = 2.0 * dS.c * g1, c3 = (2.0 / 3.0) * dS.c;
         for (int i = 0; i < 3; i++) {
             r[i] = -(e[i] + dg * N[i]) - dg * N[i] * r2;
-            double mn = m1 * N[i];
+            double mn = g1 * m1 * N[i], ai = g1 * (dS.dc3 * dS.D[i] - c3);
             for (int j = 0; j < 3; j++)
-                jm[3 * i + j] = g1 * (dS[3 * i + j] + mn * dtau[j]);
-            jm[4 * i] += 1.0;
+                jm[3 * i + j] = ai * dS.B[j] + mn * dtau[j];
+            jm[4 * i] += 1.0 + c2 * dS.B[i];
         }
         if (solve3(jm, r, de)) return -1;
         double dy = r2 + mt * (dtau[0] * de[0] + dtau[1] * de[1] + dtau[2] * de[2]);
@@ -751,7 +813,7 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
         dg = ex ? exp(y) : dg * expx(damp * dy, 0);
         /* quadratic convergence: after a step this small the remaining error is ~1e-12 relative */
         if (damp == 1.0 && demax <= 1e-6 * (emax + 1e-8) && fabs(dy) < 1e-5) {
-            lin_stress(S, dS, de);
+            lin_stress(S, &dS, de);
             *tau_out = norm3(S);
             *dg_out = dg;
             return 0;
@@ -959,9 +1021,10 @@ static int net_update3(const net_par *np, const double f[9], double J, double fv
 
 static pd_status check_f(const double f[9], double dt_s, double J)
 {
+    double z = 0; /* f_i * 0 is 0 for a finite f_i and NaN otherwise: one test for all nine */
     for (int i = 0; i < 9; i++)
-        if (!isfinite(f[i])) return PD_ENUMERIC;
-    if (!(J > 0) || !isfinite(J) || !(dt_s >= 0) || !isfinite(dt_s)) return PD_ENUMERIC;
+        z += f[i] * 0.0;
+    if (z != 0.0 || !(J > 0) || !isfinite(J) || !(dt_s >= 0) || !isfinite(dt_s)) return PD_ENUMERIC;
     return PD_OK;
 }
 
@@ -1092,8 +1155,9 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
 
 static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9])
 {
+    /* f is pd_tnm_update_axi's (checked there) or an interpolated sub-step U = exp(L/2) (finite, J > 0) */
     double J = (f[0] * f[4] - f[1] * f[3]) * f[8];
-    if (check_f(f, dt_s, J)) return PD_ENUMERIC;
+    if (!(J > 0)) return PD_ENUMERIC;
     step_const c;
     step_init(p, dt_s, J, &c);
     net_par na, nb;
@@ -1355,5 +1419,15 @@ pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt
     c1[1] = c1[3] = f[0] * f[1] + f[3] * f[4];
     c1[4] = f[1] * f[1] + f[4] * f[4];
     c1[8] = f[8] * f[8];
+    /* the common case, an increment that needs no sub-steps (n_sub above), without the general driver */
+    double d0 = c1[0] - c0[0], d1 = c1[1] - c0[1], d4 = c1[4] - c0[4], d8 = c1[8] - c0[8];
+    if (d0 * d0 + 2.0 * d1 * d1 + d4 * d4 + d8 * d8 <= 4.0 * SUB_GREEN_MAX * SUB_GREEN_MAX) {
+        pd_tnm_state backup = *s;
+        if (step_axi(p, f, dt_s, s, sigma_pa) == PD_OK) {
+            memcpy(s->f_prev, f, sizeof s->f_prev);
+            return PD_OK;
+        }
+        *s = backup;
+    }
     return update_common(p, f, dt_s, s, sigma_pa, 1, c0, c1);
 }
