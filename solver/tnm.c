@@ -311,13 +311,6 @@ static double linv_int(double y, int ex)
     return g0 - log(1.0 - y) + log(1.0 - IL_SWITCH);
 }
 
-/* Eight-chain energy per unit shear modulus at chain stretch lam (sec. 1.2):
- * 3 lambda_L [G(lam/lambda_L) - G(1/lambda_L)] / L^-1(1/lambda_L). */
-static double w8_hat(double lam, double lam_l, double linv0, int ex)
-{
-    return 3.0 * lam_l * (linv_int(lam / lam_l, ex) - linv_int(1.0 / lam_l, ex)) / linv0;
-}
-
 /* ------------------------------------------------------------------------------------------------ */
 /* Small linear algebra                                                                             */
 
@@ -449,6 +442,7 @@ typedef struct step_const {
     double ld[3]; /* 1st, 2nd, 3rd derivative of L^-1 at 1 / lambda_L (lambda_L >= 1.5; else NAN) */
     double jm23;  /* J^(-2/3) of the step */
     double il_l;  /* 1 / lambda_L */
+    double iq0;   /* cos^2(C2 / lambda_L) = 1 / (1 + tan^2), for G differences (NAN past the switch point) */
     double ijl;   /* 1 / (J L^-1(1 / lambda_L)) */
     int ex;
 } step_const;
@@ -457,11 +451,11 @@ typedef struct step_const {
  * from the previous update and recomputed when the value they depend on changes (an impact calls the
  * update millions of times with the same material and a slowly changing dt). Fast path only. */
 typedef struct derived_cache {
-    double lam_l, il_l;   /* lambda_L and 1 / lambda_L */
-    double linv0, g0;     /* L^-1(1/lambda_L), G(1/lambda_L) */
-    double ld[3];         /* derivatives of L^-1 there */
-    double rate, ln_rate; /* dt gamma_dot0 g_theta and its log */
-    double s[2], ln_s[2]; /* the last two flow resistances and their logs */
+    double lam_l, il_l, iq0; /* lambda_L, 1 / lambda_L, cos^2(C2 / lambda_L) */
+    double linv0, g0;        /* L^-1(1/lambda_L), G(1/lambda_L) */
+    double ld[3];            /* derivatives of L^-1 there */
+    double rate, ln_rate;    /* dt gamma_dot0 g_theta and its log */
+    double s[2], ln_s[2];    /* the last two flow resistances and their logs */
 } derived_cache;
 static _Thread_local derived_cache dcache;
 
@@ -525,15 +519,22 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
             c->ld[2] = 2.0 * IL_C1 * IL_C2 * IL_C2 * IL_C2 * q * (1.0 + 3.0 * t * t);
         }
         c->il_l = 1.0 / lam_l;
+        c->iq0 = NAN;
+        if (c->il_l < IL_SWITCH) {
+            double t0 = tan_x(IL_C2 * c->il_l, ex);
+            c->iq0 = 1.0 / (1.0 + t0 * t0);
+        }
         if (!ex) {
             dcache.lam_l = lam_l;
             dcache.il_l = c->il_l;
+            dcache.iq0 = c->iq0;
             dcache.linv0 = c->linv0;
             dcache.g0 = c->g0;
             memcpy(dcache.ld, c->ld, sizeof c->ld);
         }
     } else {
         c->il_l = dcache.il_l;
+        c->iq0 = dcache.iq0;
         c->linv0 = dcache.linv0;
         c->g0 = dcache.g0;
         memcpy(c->ld, dcache.ld, sizeof c->ld);
@@ -856,20 +857,31 @@ static void stress_c(const pd_tnm_params *p, const step_const *c, double J, cons
     }
 }
 
-/* T9: energy released by the softening of mu_B, psi_hat_B (mu_B,n - mu_B,n+1) >= 0, at chain stretch lam. */
-static double softening_release(const pd_tnm_params *p, const step_const *c, double lam, double dmu)
+/* Eight-chain energy per unit shear modulus at chain stretch lam (sec. 1.2):
+ * 3 lambda_L [G(y) - G(y0)] / L^-1(y0), y = lam / lambda_L, y0 = 1 / lambda_L. */
+static double w8_c(const pd_tnm_params *p, const step_const *c, double lam)
 {
-    if (!(dmu > 1e-12 * p->mu_bi_pa)) return 0.0; /* skip the energy of negligible softening */
-    double h = (lam - 1.0) / p->lambda_lock, dgi; /* y - y0 */
+    double h = (lam - 1.0) * c->il_l, y = lam * c->il_l, dgi; /* h = y - y0 */
     if (!c->ex && fabs(h) < 2e-3 && isfinite(c->ld[2])) {
         /* G(y0 + h) - G(y0) by its Taylor series to h^4 (L^-1 and three derivatives at y0): truncation
          * ~ L'''' h^5 / 120, at most 2.7e-10 of the result for |h| < 2e-3 and lambda_L >= 1.5 */
         dgi = h * (c->linv0 + h * (0.5 * c->ld[0] + h * (c->ld[1] / 6.0 + h * (c->ld[2] / 24.0))));
+    } else if (!c->ex && y < IL_SWITCH && isfinite(c->iq0)) {
+        /* both below the switch point: -ln cos x = ln(1 + tan^2 x) / 2, the difference as the log of the
+         * ratio (a series near 1, log_near1) instead of two log1p */
+        double t = tan_cf(IL_C2 * y);
+        dgi = (0.5 * IL_C1 / IL_C2) * log_near1((1.0 + t * t) * c->iq0, 0) + 0.5 * IL_C3 * h * (y + c->il_l);
     } else {
-        dgi = linv_int(lam / p->lambda_lock, c->ex) - c->g0;
+        dgi = linv_int(y, c->ex) - c->g0;
     }
-    double w8 = 3.0 * p->lambda_lock * dgi / c->linv0;
-    return c->f_theta * w8 * dmu;
+    return 3.0 * p->lambda_lock * dgi / c->linv0;
+}
+
+/* T9: energy released by the softening of mu_B, psi_hat_B (mu_B,n - mu_B,n+1) >= 0, at chain stretch lam. */
+static double softening_release(const pd_tnm_params *p, const step_const *c, double lam, double dmu)
+{
+    if (!(dmu > 1e-12 * p->mu_bi_pa)) return 0.0; /* skip the energy of negligible softening */
+    return c->f_theta * w8_c(p, c, lam) * dmu;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -1189,16 +1201,12 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     return PD_OK;
 }
 
+static double net_i1(const double f[9], const double fv[9], int ex);
+
 /* Elastic energy of network N from its Fv (per unit reference volume; volumetric part added by caller). */
-static double net_energy(const pd_tnm_params *p, double mu, const double f[9], const double fv[9], double linv0, int ex)
+static double net_energy(const pd_tnm_params *p, const step_const *c, double mu, const double f[9], const double fv[9])
 {
-    double fvi[9], fe[9], be[9];
-    inv3(fv, det3(fv), fvi);
-    mul3(f, fvi, fe);
-    aat3(fe, be);
-    double J = det3(fe);
-    double i1 = pow(J, -2.0 / 3.0) * (be[0] + be[4] + be[8]);
-    return mu * w8_hat(sqrt(i1 / 3.0), p->lambda_lock, linv0, ex);
+    return mu * w8_c(p, c, sqrt(net_i1(f, fv, c->ex) / 3.0));
 }
 
 double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9])
@@ -1206,17 +1214,17 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
     step_const c;
     double J = det3(f), b[9], bb[9];
     step_init(p, 0.0, J, &c);
-    double wa = net_energy(p, p->mu_a_pa * c.f_theta, f, s->fv_a, c.linv0, c.ex);
-    double wb = net_energy(p, s->mu_b_pa * c.f_theta, f, s->fv_b, c.linv0, c.ex);
+    double wa = net_energy(p, &c, p->mu_a_pa * c.f_theta, f, s->fv_a);
+    double wb = net_energy(p, &c, s->mu_b_pa * c.f_theta, f, s->fv_b);
     aat3(f, b);
-    double jm23 = pow(J, -2.0 / 3.0);
+    double jm23 = c.jm23;
     for (int i = 0; i < 9; i++)
         b[i] *= jm23;
     mul3(b, b, bb);
     double i1 = b[0] + b[4] + b[8], i2 = 0.5 * (i1 * i1 - (bb[0] + bb[4] + bb[8]));
     double muc = p->mu_c_pa * c.f_theta / (1.0 + p->q);
     /* sec. 1.3: W_C = mu_C/(1+q) [W8 + (q/2)(I2* - 3)] */
-    double wc = muc * (w8_hat(sqrt(i1 / 3.0), p->lambda_lock, c.linv0, c.ex) + 0.5 * p->q * (i2 - 3.0));
+    double wc = muc * (w8_c(p, &c, sqrt(i1 / 3.0)) + 0.5 * p->q * (i2 - 3.0));
     double wv = 0.5 * (c.kap_a + c.kap_b + c.kap_c) * (J - 1.0) * (J - 1.0);
     return wa + wb + wc + wv;
 }

@@ -120,6 +120,32 @@ PD_TEST(tnm_fast, update_matches_the_reference_path)
 }
 
 /* The same through the full 3x3 path (rotated out of the block form). */
+/* The free energy on the fast path (G differences by a Taylor series near the rest stretch, else as the log
+ * of a ratio of cos^2, docs/tnm.md sec. 2.1) against the libm form on the same states, from rest to near
+ * locking (chain stretch up to ~1.5 of lambda_L 1.7): relative agreement 1e-9 or better. */
+PD_TEST(tnm_fast, free_energy_matches_the_reference)
+{
+    pd_tnm_params p, q;
+    pd_tnm_params_pa6_provisional(&p);
+    q = p;
+    q.exact_functions = 1;
+    pd_tnm_state s;
+    pd_tnm_state_init(&p, &s);
+    double worst = 0, wmax = 0;
+    for (long i = 1; i <= 1600; i++) {
+        double f[9], sig[9];
+        cycle_f(i, 3.0, f);
+        PD_EXPECT(pd_tnm_update_axi(&p, f, 1e-9, &s, sig) == PD_OK, "update");
+        double a = pd_tnm_free_energy_j_m3(&p, &s, f), b = pd_tnm_free_energy_j_m3(&q, &s, f);
+        if (b > wmax) wmax = b;
+        double e = fabs(a - b) / (fabs(b) + 1.0);
+        if (e > worst) worst = e;
+    }
+    pd_test_note(t, "free energy fast vs reference: %.2e relative (largest %.3g J/m^3)", worst, wmax);
+    PD_EXPECT(wmax > 1e6, "the path reached %g J/m^3 only", wmax);
+    PD_EXPECT(worst < 1e-9, "free energy off by %.2e relative", worst);
+}
+
 PD_TEST(tnm_fast, full_path_matches_the_reference_path)
 {
     pd_tnm_params p, q;
