@@ -630,15 +630,18 @@ static double norm3(const double v[3])
     return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-/* Solve the 3x3 system m x = r by Cramer's rule. */
-static int solve3(const double m[9], const double r[3], double x[3])
+/* Solve the 3x3 system m x = r by Cramer's rule (cofactors, one division). */
+static inline int solve3(const double m[9], const double r[3], double x[3])
 {
-    double d = det3(m);
+    double c0 = m[4] * m[8] - m[5] * m[7], c1 = m[5] * m[6] - m[3] * m[8], c2 = m[3] * m[7] - m[4] * m[6];
+    double d = m[0] * c0 + m[1] * c1 + m[2] * c2;
     if (!(fabs(d) > 0) || !isfinite(d)) return -1;
-    double inv[9];
-    inv3(m, d, inv);
-    for (int i = 0; i < 3; i++)
-        x[i] = inv[3 * i] * r[0] + inv[3 * i + 1] * r[1] + inv[3 * i + 2] * r[2];
+    double id = 1.0 / d;
+    double c3 = m[2] * m[7] - m[1] * m[8], c4 = m[0] * m[8] - m[2] * m[6], c5 = m[1] * m[6] - m[0] * m[7];
+    double c6 = m[1] * m[5] - m[2] * m[4], c7 = m[2] * m[3] - m[0] * m[5], c8 = m[0] * m[4] - m[1] * m[3];
+    x[0] = (c0 * r[0] + c3 * r[1] + c6 * r[2]) * id;
+    x[1] = (c1 * r[0] + c4 * r[1] + c7 * r[2]) * id;
+    x[2] = (c2 * r[0] + c5 * r[1] + c8 * r[2]) * id;
     return 0;
 }
 

@@ -8,6 +8,8 @@
 #      the median of the pairwise ratios;
 #   4. eta at the 27 points of the 3 x 3 x 3 sub-grid (bench_impact --grid) with both, the largest |d eta|
 #      (the goal: <= 1e-3). The two builds run side by side (two processes).
+#      Before issue 10 the baseline had only the erosion method: against d973092 this compares ALE with erosion
+#      (|d eta| ~0.1 is the method, not a change); the eta check of a change is against the revision before it.
 # Needs git, cc and the build's libraries (gsl). Takes about 3 x the time of 27 + 13 standard impacts.
 set -eu
 B=${1:-build}
@@ -20,10 +22,15 @@ mkdir -p "$W/src"
 git -C "$ROOT" archive "$REV" | tar -x -C "$W/src"
 make -s -C "$W/src" -j2 build/libpolydep.a >/dev/null
 LIBS="$(pkg-config --libs gsl) -lpthread -lm"
+# bench_impact's --sweep uses the method switch (issue 10) that an older baseline lacks: the baseline's copy
+# leaves that function and its call out (--once and --grid use the API both have)
+cp "$ROOT/tests/bench/tnm.c" "$W/tnm.c"
+awk '/^static int sweep\(/ { skip = 1 } skip && /^}/ { skip = 0; next } !skip' "$ROOT/tests/bench/impact.c" |
+    grep -v 'return sweep(argv' >"$W/impact.c"
 for b in tnm impact; do
     # shellcheck disable=SC2086
     cc -std=c11 -O2 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -I"$W/src/include" -o "$W/bench_${b}_base" \
-        "$ROOT/tests/bench/$b.c" "$W/src/build/libpolydep.a" $LIBS
+        "$W/$b.c" "$W/src/build/libpolydep.a" $LIBS
 done
 NEW_TNM="$B/bench_tnm"
 NEW_IMP="$B/bench_impact"
