@@ -165,13 +165,17 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
 /* tan x for 0 <= x <= 1.3341 (= IL_C2 IL_SWITCH) by the [9/10] convergent of Lambert's continued fraction
  * tan x = x / (1 - x^2 / (3 - x^2 / (5 - ...))) (Abramowitz & Stegun 4.3.94), truncated after 19: one
  * division, truncation error 1.9e-16 relative at x = 1.3341 and smaller below; measured 4 ulp with rounding. */
-static inline double tan_cf(double x)
+static inline double tan_cf_parts(double x, double *den)
 {
     double z = x * x;
-    double num = 1.0 + z * (-8.0 / 57.0 + z * (7.0 / 1615.0 + z * (-4.0 / 101745.0 + z * (1.0 / 11904165.0))));
-    double den =
-        1.0 +
-        z * (-9.0 / 19.0 + z * (28.0 / 969.0 + z * (-7.0 / 14535.0 + z * (1.0 / 440895.0 + z * (-1.0 / 654729075.0)))));
+    *den = 1.0 + z * (-9.0 / 19.0 +
+                      z * (28.0 / 969.0 + z * (-7.0 / 14535.0 + z * (1.0 / 440895.0 + z * (-1.0 / 654729075.0)))));
+    return 1.0 + z * (-8.0 / 57.0 + z * (7.0 / 1615.0 + z * (-4.0 / 101745.0 + z * (1.0 / 11904165.0))));
+}
+
+static inline double tan_cf(double x)
+{
+    double den, num = tan_cf_parts(x, &den);
     return x * num / den;
 }
 
@@ -586,20 +590,39 @@ typedef struct dev_terms {
     double B[3], D[3];
 } dev_terms;
 
+/* The factor c of S = c dev B* at chain stretch lam = sqrt(m3), m3 = I1* / 3, and dc3 = (dc/dlam) / (3 lam).
+ * On the fast path below the switch point of L^-1, tan x = x num / den (tan_cf) and 1 / lam share one
+ * division: q = 1 / (den lam). Returns lam. */
+static inline double chain_c(const net_par *np, double m3, double *c_out, double *dc3_out)
+{
+    double lam = sqrt(m3), y = lam * np->il_l, li, dli, il;
+    if (!np->ex && y < IL_SWITCH) {
+        double x = IL_C2 * y, den, num = tan_cf_parts(x, &den), q = 1.0 / (den * lam);
+        double t = x * num * lam * q;
+        il = den * q;
+        li = IL_C1 * t + IL_C3 * y;
+        dli = IL_C1 * IL_C2 * (1.0 + t * t) + IL_C3;
+    } else {
+        li = linv_d(y, &dli, np->ex);
+        il = 1.0 / lam;
+    }
+    double cj = np->cj;
+    *c_out = cj * li * il;
+    *dc3_out = cj * il * (dli * np->il_l - li * il) * il * (1.0 / 3.0);
+    return lam;
+}
+
+/* pre (optional): c and dc3 at these B (chain_c), from the caller */
 static inline void dev_stress_pre(const net_par *np, const double B[3], double S[3], dev_terms *t, const double *pre)
 {
-    double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0, lam = sqrt(m3);
-    double dli, li;
+    double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0;
     if (pre) {
-        li = pre[0];
-        dli = pre[1];
+        t->c = pre[0];
+        t->dc3 = pre[1];
     } else {
-        li = linv_d(lam * np->il_l, &dli, np->ex);
+        chain_c(np, m3, &t->c, &t->dc3);
     }
-    double cj = np->cj, il = 1.0 / lam;
-    double c = cj * li * il;
-    t->c = c;
-    t->dc3 = cj * il * (dli * np->il_l - li * il) * il * (1.0 / 3.0);
+    double c = t->c;
     for (int i = 0; i < 3; i++) {
         t->B[i] = B[i];
         t->D[i] = B[i] - m3;
@@ -664,7 +687,7 @@ static inline void lin_stress(double S[3], const dev_terms *t, const double de[3
 }
 
 /* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
- * trial stretches squared; pre (optional): L^-1 and its derivative at the trial chain stretch and ln tau_tr.
+ * trial stretches squared; pre (optional): c, dc3 (chain_c) and ln tau at the trial.
  * Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), B = exp(2 e), S (deviatoric stress at e),
  * tau, dgamma. Returns 0, or -1 if Newton failed. */
 static int net_return(const net_par *np, const double btr[3], const double *pre, double e[3], double B[3], double S[3],
@@ -1087,11 +1110,10 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     if (np->ln_a != -INFINITY) {
         /* the fast path of fast_step (see there) on the block form */
         double j = np->jm23, s00 = j * b00, s01 = j * b01, s11 = j * b11, s22 = j * e8 * e8;
-        double m3 = (s00 + s11 + s22) / 3.0, lam = sqrt(m3);
+        double m3 = (s00 + s11 + s22) / 3.0, lam = chain_c(np, m3, &pre[0], &pre[1]);
         double d00 = s00 - m3, d11 = s11 - m3, d22 = s22 - m3;
         double nd = sqrt(d00 * d00 + 2.0 * s01 * s01 + d11 * d11 + d22 * d22);
-        pre[0] = linv_d(lam * np->il_l, &pre[1], np->ex);
-        double c = np->cj * pre[0] / lam, t = c * nd;
+        double c = pre[0], t = c * nd;
         if (t > 1e-300 && nd > 1e-300 && ln_flow_fraction_upper(np, t, nd, m3) < ELASTIC_LN_X) {
             /* elastic to double precision: Fv unchanged */
             double vol = np->kap * (J - 1.0);
