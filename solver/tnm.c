@@ -1059,10 +1059,9 @@ static int net_update3(const net_par *np, const double f[9], double J, double fv
 
 static pd_status check_f(const double f[9], double dt_s, double J)
 {
-    double z = 0; /* f_i * 0 is 0 for a finite f_i and NaN otherwise: one test for all nine */
-    for (int i = 0; i < 9; i++)
-        z += f[i] * 0.0;
-    if (z != 0.0 || !(J > 0) || !isfinite(J) || !(dt_s >= 0) || !isfinite(dt_s)) return PD_ENUMERIC;
+    /* one test for all nine: a sum with an infinite or NaN term is not finite (nor is one past DBL_MAX) */
+    double z = ((f[0] + f[1]) + (f[2] + f[3])) + ((f[4] + f[5]) + (f[6] + f[7])) + f[8];
+    if (!isfinite(z) || !(J > 0) || !isfinite(J) || !(dt_s >= 0) || !isfinite(dt_s)) return PD_ENUMERIC;
     return PD_OK;
 }
 
@@ -1081,6 +1080,7 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
     n->mu_b_pa = p->mu_bf_pa + (mu_b0 - p->mu_bf_pa) * expx(-p->beta * dg_a, c.ex);
     net_setup(p, &c, n->mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
     if (net_update3(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
+    n->i1_a = n->i1_b = 0.0; /* not kept on the full path: the wave speed computes them */
     aat3(f, b);
     stress_c(p, &c, J, b, sc);
     for (int i = 0; i < 9; i++)
@@ -1094,8 +1094,9 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
 
 /* ---- axisymmetric block form: (r, z) block [0 1; 3 4] and hoop 8 ---- */
 
+/* One network on the block form; i1_out: I1* of its elastic part after the step (kept for the wave speed). */
 static int net_update_axi(const net_par *np, const double f[9], double J, double fv[9], double sig[9], double *tau,
-                          double *dg, double *w8_trial)
+                          double *dg, double *w8_trial, double *i1_out)
 {
     /* Fe = F Fv^-1 on the block and the hoop component */
     double id2 = 1.0 / (fv[0] * fv[4] - fv[1] * fv[3]);
@@ -1125,6 +1126,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
             *tau = t;
             *dg = 0.0;
             if (w8_trial) *w8_trial = lam;
+            *i1_out = 3.0 * m3;
             return 0;
         }
         double ln_t = t > 1e-300 ? log(t) : 0.0, ln_dg = np->ln_a + np->m * (ln_t - np->ln_s), g = 0;
@@ -1159,6 +1161,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
             fv[3] = k3 * f[0] + k4 * f[3];
             fv[4] = k3 * f[1] + k4 * f[4];
             fv[8] = f[8] / (m22 * e8);
+            *i1_out = np->jm23 * (a0 * a0 + a1 * a1 + a3 * a3 + a4 * a4 + m22 * m22 * e8 * e8);
             return 0;
         }
     }
@@ -1187,6 +1190,7 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     fv[3] = k3 * f[0] + k4 * f[3];
     fv[4] = k3 * f[1] + k4 * f[4];
     fv[8] = f[8] / (x[2] * e8);
+    *i1_out = np->jm23 * (n0 * n0 + n1 * n1 + n3 * n3 + n4 * n4 + x[2] * x[2] * e8 * e8);
     return 0;
 }
 
@@ -1201,10 +1205,13 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     double sa[9], sb[9], tau_a, tau_b, dg_a, dg_b, w8b, mu_b0 = s->mu_b_pa;
     pd_tnm_state *n = s; /* updated in place: the caller works on a copy it drops on failure */
     net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, &na);
-    if (net_update_axi(&na, f, J, n->fv_a, sa, &tau_a, &dg_a, NULL)) return PD_ENUMERIC;
+    double i1a, i1b;
+    if (net_update_axi(&na, f, J, n->fv_a, sa, &tau_a, &dg_a, NULL, &i1a)) return PD_ENUMERIC;
     n->mu_b_pa = p->mu_bf_pa + (mu_b0 - p->mu_bf_pa) * expx(-p->beta * dg_a, c.ex);
     net_setup(p, &c, n->mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
-    if (net_update_axi(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
+    if (net_update_axi(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b, &i1b)) return PD_ENUMERIC;
+    n->i1_a = i1a;
+    n->i1_b = i1b;
     /* network C on the block form of b = F F^T */
     double jm23 = c.jm23;
     double b00 = jm23 * (f[0] * f[0] + f[1] * f[1]), b01 = jm23 * (f[0] * f[3] + f[1] * f[4]);
@@ -1298,11 +1305,16 @@ double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, cons
     } else {
         int ex = p->exact_functions != 0;
         double lam_l = p->lambda_lock, d0;
-        linv_d(1.0 / lam_l, &d0, ex);
+        if (!ex && lam_l == dcache.lam_l && isfinite(dcache.ld[0]))
+            d0 = dcache.ld[0]; /* L^-1'(1 / lambda_L), kept by step_init */
+        else
+            linv_d(1.0 / lam_l, &d0, ex);
         double ic = jm23_of(det3(f), ex) * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2] + f[3] * f[3] + f[4] * f[4] +
                                             f[5] * f[5] + f[6] * f[6] + f[7] * f[7] + f[8] * f[8]);
-        g = ft * (p->mu_a_pa * stiffening(net_i1(f, s->fv_a, ex), lam_l, d0, ex) +
-                  s->mu_b_pa * stiffening(net_i1(f, s->fv_b, ex), lam_l, d0, ex) +
+        /* the I1* the axisymmetric update kept, when f is the F it ended at */
+        int kept = s->i1_a > 0 && s->i1_b > 0 && memcmp(f, s->f_prev, sizeof s->f_prev) == 0;
+        double ia = kept ? s->i1_a : net_i1(f, s->fv_a, ex), ib = kept ? s->i1_b : net_i1(f, s->fv_b, ex);
+        g = ft * (p->mu_a_pa * stiffening(ia, lam_l, d0, ex) + s->mu_b_pa * stiffening(ib, lam_l, d0, ex) +
                   p->mu_c_pa * stiffening(ic, lam_l, d0, ex));
     }
     return sqrt((K + 4.0 / 3.0 * g) / density_kg_m3);

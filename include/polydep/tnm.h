@@ -66,6 +66,8 @@ typedef struct pd_tnm_state {
     double dissipated_j_m3; /* viscoplastic dissipation so far, per unit reference volume */
     double f_prev[9];       /* total F at the end of the last update (I initially): large increments
                              * are split into sub-steps interpolated in C = F^T F (objective) */
+    double i1_a, i1_b;      /* I1* of A's and B's elastic parts at f_prev, kept by the axisymmetric update
+                             * for pd_tnm_wave_speed_m_s; 0: not known (pd_tnm_state_init, the full path) */
 } pd_tnm_state;
 
 /* Stress-free virgin state: Fv = I, mu_B = mu_Bi. */

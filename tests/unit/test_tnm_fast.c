@@ -206,3 +206,34 @@ PD_TEST(tnm_fast, impact_eta_matches_the_reference_path)
     }
     pd_test_note(t, "largest |d eta| fast vs reference over 3 coarse impacts: %.2e", worst);
 }
+
+/* The wave speed from the I1* the axisymmetric update keeps in the state equals the one recomputed from Fv
+ * (kept values dropped), along a flowing cycle; a different F than the update's is recomputed. */
+PD_TEST(tnm_fast, wave_speed_from_kept_invariants)
+{
+    pd_tnm_params p;
+    pd_tnm_params_pa6_provisional(&p);
+    pd_tnm_state s;
+    pd_tnm_state_init(&p, &s);
+    double worst = 0, cmin = INFINITY, cmax = 0;
+    for (long i = 1; i <= 1600; i++) {
+        double f[9], sig[9];
+        cycle_f(i, 3.0, f);
+        PD_EXPECT(pd_tnm_update_axi(&p, f, 1e-9, &s, sig) == PD_OK, "update");
+        PD_EXPECT(s.i1_a >= 3.0 * (1 - 1e-12) && s.i1_b >= 3.0 * (1 - 1e-12), "I1* kept: %g %g", s.i1_a, s.i1_b);
+        pd_tnm_state r = s;
+        r.i1_a = r.i1_b = 0;
+        double a = pd_tnm_wave_speed_m_s(&p, &s, f, 1140), b = pd_tnm_wave_speed_m_s(&p, &r, f, 1140);
+        if (fabs(a - b) / b > worst) worst = fabs(a - b) / b;
+        if (b < cmin) cmin = b;
+        if (b > cmax) cmax = b;
+        double g[9];
+        memcpy(g, f, sizeof g);
+        g[4] *= 1.01; /* not the F of the update: the kept values must not be used */
+        double c = pd_tnm_wave_speed_m_s(&p, &s, g, 1140), d = pd_tnm_wave_speed_m_s(&p, &r, g, 1140);
+        PD_EXPECT(c == d, "another F: %.17g vs recomputed %.17g", c, d);
+    }
+    pd_test_note(t, "wave speed from kept I1*: %.2e relative (%.0f..%.0f m/s)", worst, cmin, cmax);
+    PD_EXPECT(cmax > 1.05 * cmin, "the path did not stiffen: %g..%g m/s", cmin, cmax);
+    PD_EXPECT(worst < 1e-12, "kept vs recomputed wave speed off by %.2e", worst);
+}
