@@ -448,6 +448,7 @@ typedef struct step_const {
     double il_l;  /* 1 / lambda_L */
     double iq0;   /* cos^2(C2 / lambda_L) = 1 / (1 + tan^2), for G differences (NAN past the switch point) */
     double ijl;   /* 1 / (J L^-1(1 / lambda_L)) */
+    double iq1;   /* 1 / (1 + q) */
     int ex;
 } step_const;
 
@@ -460,6 +461,7 @@ typedef struct derived_cache {
     double ld[3];            /* derivatives of L^-1 there */
     double rate, ln_rate;    /* dt gamma_dot0 g_theta and its log */
     double s[2], ln_s[2];    /* the last two flow resistances and their logs */
+    double q, iq1;           /* q of network C and 1 / (1 + q) */
 } derived_cache;
 static _Thread_local derived_cache dcache;
 
@@ -557,6 +559,15 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
     }
     c->jm23 = jm23_of(J, ex);
     c->ijl = 1.0 / (J * c->linv0);
+    if (ex || !(dcache.iq1 > 0) || p->q != dcache.q) { /* iq1 0: the cache is empty */
+        c->iq1 = 1.0 / (1.0 + p->q);
+        if (!ex) {
+            dcache.q = p->q;
+            dcache.iq1 = c->iq1;
+        }
+    } else {
+        c->iq1 = dcache.iq1;
+    }
 }
 
 static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, double kap, double tau_hat, double m,
@@ -1098,12 +1109,12 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
 static int net_update_axi(const net_par *np, const double f[9], double J, double fv[9], double sig[9], double *tau,
                           double *dg, double *w8_trial, double *i1_out)
 {
-    /* Fe = F Fv^-1 on the block and the hoop component */
-    double id2 = 1.0 / (fv[0] * fv[4] - fv[1] * fv[3]);
+    /* Fe = F Fv^-1 on the block and the hoop component (one division for both inverses) */
+    double dv2 = fv[0] * fv[4] - fv[1] * fv[3], gv = 1.0 / (dv2 * fv[8]), id2 = fv[8] * gv;
     double i0 = fv[4] * id2, i1 = -fv[1] * id2, i3 = -fv[3] * id2, i4 = fv[0] * id2;
     double e0 = f[0] * i0 + f[1] * i3, e1 = f[0] * i1 + f[1] * i4;
     double e3 = f[3] * i0 + f[4] * i3, e4 = f[3] * i1 + f[4] * i4;
-    double e8 = f[8] / fv[8];
+    double e8 = f[8] * dv2 * gv;
     double b00 = e0 * e0 + e1 * e1, b01 = e0 * e3 + e1 * e4, b11 = e3 * e3 + e4 * e4;
     double beta[3], cs, sn, btr[3], e[3], B[3], S[3], x[3];
     double pre[3];
@@ -1154,13 +1165,13 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
             double m11 = 1.0 - g * n11 + h * (n01 * n01 + n11 * n11), m22 = 1.0 - g * n22 + h * n22 * n22;
             double a0 = m00 * e0 + m01 * e3, a1 = m00 * e1 + m01 * e4, a3 = m01 * e0 + m11 * e3,
                    a4 = m01 * e1 + m11 * e4;
-            double ida = 1.0 / (a0 * a4 - a1 * a3);
+            double da = a0 * a4 - a1 * a3, h8 = m22 * e8, ga = 1.0 / (da * h8), ida = h8 * ga;
             double k0 = a4 * ida, k1 = -a1 * ida, k3 = -a3 * ida, k4 = a0 * ida;
             fv[0] = k0 * f[0] + k1 * f[3];
             fv[1] = k0 * f[1] + k1 * f[4];
             fv[3] = k3 * f[0] + k4 * f[3];
             fv[4] = k3 * f[1] + k4 * f[4];
-            fv[8] = f[8] / (m22 * e8);
+            fv[8] = f[8] * da * ga;
             *i1_out = np->jm23 * (a0 * a0 + a1 * a1 + a3 * a3 + a4 * a4 + m22 * m22 * e8 * e8);
             return 0;
         }
@@ -1183,13 +1194,13 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     /* Fe_new = Minv Fe; Fv_new = Fe_new^-1 F */
     double n0 = m00 * e0 + m01 * e3, n1 = m00 * e1 + m01 * e4;
     double n3 = m01 * e0 + m11 * e3, n4 = m01 * e1 + m11 * e4;
-    double idn = 1.0 / (n0 * n4 - n1 * n3);
+    double dn = n0 * n4 - n1 * n3, h8 = x[2] * e8, gn = 1.0 / (dn * h8), idn = h8 * gn;
     double k0 = n4 * idn, k1 = -n1 * idn, k3 = -n3 * idn, k4 = n0 * idn;
     fv[0] = k0 * f[0] + k1 * f[3];
     fv[1] = k0 * f[1] + k1 * f[4];
     fv[3] = k3 * f[0] + k4 * f[3];
     fv[4] = k3 * f[1] + k4 * f[4];
-    fv[8] = f[8] / (x[2] * e8);
+    fv[8] = f[8] * dn * gn;
     *i1_out = np->jm23 * (n0 * n0 + n1 * n1 + n3 * n3 + n4 * n4 + x[2] * x[2] * e8 * e8);
     return 0;
 }
@@ -1218,10 +1229,12 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     double b11 = jm23 * (f[3] * f[3] + f[4] * f[4]), b22 = jm23 * f[8] * f[8];
     double bb00 = b00 * b00 + b01 * b01, bb01 = b01 * (b00 + b11), bb11 = b01 * b01 + b11 * b11;
     double bb22 = b22 * b22;
-    double i1 = b00 + b11 + b22, i2 = 0.5 * (i1 * i1 - (bb00 + bb11 + bb22)), lam = sqrt(i1 / 3.0);
-    double ratio = linv(lam / p->lambda_lock, c.ex) / c.linv0;
-    double mu = p->mu_c_pa * c.f_theta / (1.0 + p->q);
-    double c8 = mu * ratio / (J * lam), cq = mu * p->q / J, vol = c.kap_c * (J - 1.0);
+    double i1 = b00 + b11 + b22, i2 = 0.5 * (i1 * i1 - (bb00 + bb11 + bb22));
+    /* c8 = mu L^-1(lam / lambda_L) / (J lam L^-1(1 / lambda_L)): the chain factor of A and B (chain_c) */
+    double mu = p->mu_c_pa * c.f_theta * c.iq1, c8, dc3;
+    net_par nc = {.cj = mu * c.ijl, .il_l = c.il_l, .ex = c.ex};
+    chain_c(&nc, i1 / 3.0, &c8, &dc3);
+    double cq = mu * p->q * c.ijl * c.linv0, vol = c.kap_c * (J - 1.0);
     double iso = -c8 * i1 / 3.0 - cq * (2.0 / 3.0) * i2 + vol;
     sigma_pa[0] = sa[0] + sb[0] + c8 * b00 + cq * (i1 * b00 - bb00) + iso;
     sigma_pa[4] = sa[4] + sb[4] + c8 * b11 + cq * (i1 * b11 - bb11) + iso;

@@ -2,6 +2,7 @@
  * functions they replace, and the fast update against the reference path (exact_functions = 1) at the
  * material point and in the impact solver, with the error bounds docs/tnm.md states. */
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 #include "harness.h"
 #include "polydep/impact.h"
@@ -236,4 +237,43 @@ PD_TEST(tnm_fast, wave_speed_from_kept_invariants)
     pd_test_note(t, "wave speed from kept I1*: %.2e relative (%.0f..%.0f m/s)", worst, cmin, cmax);
     PD_EXPECT(cmax > 1.05 * cmin, "the path did not stiffen: %g..%g m/s", cmin, cmax);
     PD_EXPECT(worst < 1e-12, "kept vs recomputed wave speed off by %.2e", worst);
+}
+
+/* The per-thread cache of parameter-derived values starts empty in a new thread: the first updates there
+ * (PA6, q = 0, a value an empty cache also holds) must match the reference path. */
+typedef struct fresh_run {
+    double worst, smax;
+    int rc;
+} fresh_run;
+
+static void *fresh_thread(void *arg)
+{
+    fresh_run *fr = arg;
+    pd_tnm_params p, q;
+    pd_tnm_params_pa6_provisional(&p);
+    q = p;
+    q.exact_functions = 1;
+    pd_tnm_state s, r;
+    pd_tnm_state_init(&p, &s);
+    pd_tnm_state_init(&q, &r);
+    for (long i = 1; i <= 50; i++) {
+        double f[9], sig[9], sig_r[9];
+        cycle_f(i, 1.0, f);
+        if (pd_tnm_update_axi(&p, f, 1e-9, &s, sig) || pd_tnm_update_axi(&q, f, 1e-9, &r, sig_r)) fr->rc = 1;
+        for (int k = 0; k < 9; k++) {
+            if (fabs(sig_r[k]) > fr->smax) fr->smax = fabs(sig_r[k]);
+            if (fabs(sig[k] - sig_r[k]) > fr->worst) fr->worst = fabs(sig[k] - sig_r[k]);
+        }
+    }
+    return NULL;
+}
+
+PD_TEST(tnm_fast, fresh_thread_matches_the_reference)
+{
+    fresh_run fr = {0, 0, 0};
+    pthread_t th;
+    PD_EXPECT(pthread_create(&th, NULL, fresh_thread, &fr) == 0, "thread");
+    pthread_join(th, NULL);
+    PD_EXPECT(fr.rc == 0, "an update failed");
+    PD_EXPECT(fr.smax > 1e6 && fr.worst < 1e-7 * fr.smax, "stress off by %.2e of max %g", fr.worst / fr.smax, fr.smax);
 }
