@@ -201,12 +201,25 @@ static inline double expx(double x, int ex)
 
 /* ln r for r near 1: 2 atanh(s), s = (r - 1)/(r + 1), by its series to s^9 where |r - 1| < 1/64
  * (|s| < 0.0079, truncation 2 s^11 / 11 = 1.4e-24 absolute). */
+static inline double atanh2_series(double s)
+{
+    double z = s * s;
+    return 2.0 * s * (1.0 + z * (1.0 / 3 + z * (1.0 / 5 + z * (1.0 / 7 + z * (1.0 / 9)))));
+}
+
 static inline double log_near1(double r, int ex)
 {
     double u = r - 1.0;
     if (ex || !(fabs(u) < 0.015625)) return log(r);
-    double s = u / (r + 1.0), z = s * s;
-    return 2.0 * s * (1.0 + z * (1.0 / 3 + z * (1.0 / 5 + z * (1.0 / 7 + z * (1.0 / 9)))));
+    return atanh2_series(u / (r + 1.0));
+}
+
+/* ln(a / b), a, b > 0: the same series with s = (a - b) / (a + b) where |a / b - 1| < 1/64 (one division). */
+static inline double log_ratio(double a, double b)
+{
+    double u = a - b;
+    if (!(fabs(u) < 0.015625 * b)) return log(a / b);
+    return atanh2_series(u / (a + b));
 }
 
 /* J^(-2/3) = (1 + u)^(-2/3), u = J - 1, by the binomial series to u^9 where |u| < 1/64 (truncation 3e-19
@@ -757,9 +770,10 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
         double m = np->m, E = 1.0 - m * X * (1.0 - 0.5 * (3.0 * m - 1.0) * X), x = X * E;
         double v = log_near1(E, 0), L = log_near1(1.0 - x, 0);
         for (int it = 0; it < 8; it++) {
-            double omx = 1.0 / (1.0 - x), fp = 1.0 + m * x * omx, fpp = m * x * omx * omx;
-            double dv = (v - m * L) / fp;
-            dv /= 1.0 - 0.5 * dv * fpp / fp;
+            /* Halley's step dv = (F / F') / (1 - F F'' / (2 F'^2)), F' = P / Q, F'' = m x / Q^2 with
+             * P = 1 - x + m x, Q = 1 - x, in one division */
+            double A = v - m * L, Q = 1.0 - x, P = Q + m * x;
+            double dv = A * Q * P / (P * P - 0.5 * A * m * x);
             v -= dv;
             E *= expx(-dv, 0);
             x = X * E;
@@ -822,7 +836,7 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
             N[i] = S[i] * it_;
         double jm[9], r[3];
         dev_tapply(&dS, N, dtau);
-        double ln_t = ex || !(tau_ref > 1e-300) ? log(tau) : ln_ref + log_near1(tau / tau_ref, 0);
+        double ln_t = ex || !(tau_ref > 1e-300) ? log(tau) : ln_ref + log_ratio(tau, tau_ref);
         tau_ref = tau;
         ln_ref = ln_t;
         double r2 = np->ln_a + np->m * (ln_t - ln_s) - y;
@@ -1212,18 +1226,7 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     if (!(J > 0)) return PD_ENUMERIC;
     step_const c;
     step_init(p, dt_s, J, &c);
-    net_par na, nb;
-    double sa[9], sb[9], tau_a, tau_b, dg_a, dg_b, w8b, mu_b0 = s->mu_b_pa;
-    pd_tnm_state *n = s; /* updated in place: the caller works on a copy it drops on failure */
-    net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, &na);
-    double i1a, i1b;
-    if (net_update_axi(&na, f, J, n->fv_a, sa, &tau_a, &dg_a, NULL, &i1a)) return PD_ENUMERIC;
-    n->mu_b_pa = p->mu_bf_pa + (mu_b0 - p->mu_bf_pa) * expx(-p->beta * dg_a, c.ex);
-    net_setup(p, &c, n->mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
-    if (net_update_axi(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b, &i1b)) return PD_ENUMERIC;
-    n->i1_a = i1a;
-    n->i1_b = i1b;
-    /* network C on the block form of b = F F^T */
+    /* network C first (no state): its square root and division overlap with the chains of A and B */
     double jm23 = c.jm23;
     double b00 = jm23 * (f[0] * f[0] + f[1] * f[1]), b01 = jm23 * (f[0] * f[3] + f[1] * f[4]);
     double b11 = jm23 * (f[3] * f[3] + f[4] * f[4]), b22 = jm23 * f[8] * f[8];
@@ -1236,10 +1239,23 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     chain_c(&nc, i1 / 3.0, &c8, &dc3);
     double cq = mu * p->q * c.ijl * c.linv0, vol = c.kap_c * (J - 1.0);
     double iso = -c8 * i1 / 3.0 - cq * (2.0 / 3.0) * i2 + vol;
-    sigma_pa[0] = sa[0] + sb[0] + c8 * b00 + cq * (i1 * b00 - bb00) + iso;
-    sigma_pa[4] = sa[4] + sb[4] + c8 * b11 + cq * (i1 * b11 - bb11) + iso;
-    sigma_pa[8] = sa[8] + sb[8] + c8 * b22 + cq * (i1 * b22 - bb22) + iso;
-    sigma_pa[1] = sigma_pa[3] = sa[1] + sb[1] + c8 * b01 + cq * (i1 * b01 - bb01);
+    double sc0 = c8 * b00 + cq * (i1 * b00 - bb00) + iso, sc4 = c8 * b11 + cq * (i1 * b11 - bb11) + iso;
+    double sc8 = c8 * b22 + cq * (i1 * b22 - bb22) + iso, sc1 = c8 * b01 + cq * (i1 * b01 - bb01);
+    net_par na, nb;
+    double sa[9], sb[9], tau_a, tau_b, dg_a, dg_b, w8b, mu_b0 = s->mu_b_pa;
+    pd_tnm_state *n = s; /* updated in place: the caller works on a copy it drops on failure */
+    net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, &na);
+    double i1a, i1b;
+    if (net_update_axi(&na, f, J, n->fv_a, sa, &tau_a, &dg_a, NULL, &i1a)) return PD_ENUMERIC;
+    n->mu_b_pa = p->mu_bf_pa + (mu_b0 - p->mu_bf_pa) * expx(-p->beta * dg_a, c.ex);
+    net_setup(p, &c, n->mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
+    if (net_update_axi(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b, &i1b)) return PD_ENUMERIC;
+    n->i1_a = i1a;
+    n->i1_b = i1b;
+    sigma_pa[0] = sa[0] + sb[0] + sc0;
+    sigma_pa[4] = sa[4] + sb[4] + sc4;
+    sigma_pa[8] = sa[8] + sb[8] + sc8;
+    sigma_pa[1] = sigma_pa[3] = sa[1] + sb[1] + sc1;
     sigma_pa[2] = sigma_pa[5] = sigma_pa[6] = sigma_pa[7] = 0.0;
     n->dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, mu_b0 - n->mu_b_pa);
     if (!isfinite(sigma_pa[0] + sigma_pa[1] + sigma_pa[4] + sigma_pa[8])) return PD_ENUMERIC;
