@@ -1119,26 +1119,60 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
 
 /* ---- axisymmetric block form: (r, z) block [0 1; 3 4] and hoop 8 ---- */
 
-/* One network on the block form; i1_out: I1* of its elastic part after the step (kept for the wave speed). */
-static int net_update_axi(const net_par *np, const double f[9], double J, double fv[9], double sig[9], double *tau,
-                          double *dg, double *w8_trial, double *i1_out)
+/* The trial of one network on the block form, which needs neither its modulus nor the other networks
+ * (network B's is computed before A's return, so that the two overlap): Fe = F Fv^-1 (block and hoop), b^e,
+ * the isochoric b* and its deviator, and the chain factor per unit cj (chain_c is linear in cj). */
+typedef struct axi_trial {
+    double e0, e1, e3, e4, e8;                /* Fe */
+    double b00, b01, b11;                     /* b^e = Fe Fe^T, block */
+    double s00, s01, s11, s22, m3, lam;       /* b* = J^(-2/3) b^e, I1* / 3, chain stretch */
+    double d00, d11, d22, nd;                 /* dev b*, |dev b*| */
+    double c1, dc31;                          /* c / cj, dc3 / cj */
+} axi_trial;
+
+static void axi_trial_of(const step_const *c, const double f[9], const double fv[9], axi_trial *t)
 {
     /* Fe = F Fv^-1 on the block and the hoop component (one division for both inverses) */
     double dv2 = fv[0] * fv[4] - fv[1] * fv[3], gv = 1.0 / (dv2 * fv[8]), id2 = fv[8] * gv;
     double i0 = fv[4] * id2, i1 = -fv[1] * id2, i3 = -fv[3] * id2, i4 = fv[0] * id2;
-    double e0 = f[0] * i0 + f[1] * i3, e1 = f[0] * i1 + f[1] * i4;
-    double e3 = f[3] * i0 + f[4] * i3, e4 = f[3] * i1 + f[4] * i4;
-    double e8 = f[8] * dv2 * gv;
-    double b00 = e0 * e0 + e1 * e1, b01 = e0 * e3 + e1 * e4, b11 = e3 * e3 + e4 * e4;
+    t->e0 = f[0] * i0 + f[1] * i3;
+    t->e1 = f[0] * i1 + f[1] * i4;
+    t->e3 = f[3] * i0 + f[4] * i3;
+    t->e4 = f[3] * i1 + f[4] * i4;
+    t->e8 = f[8] * dv2 * gv;
+    t->b00 = t->e0 * t->e0 + t->e1 * t->e1;
+    t->b01 = t->e0 * t->e3 + t->e1 * t->e4;
+    t->b11 = t->e3 * t->e3 + t->e4 * t->e4;
+    double j = c->jm23;
+    t->s00 = j * t->b00;
+    t->s01 = j * t->b01;
+    t->s11 = j * t->b11;
+    t->s22 = j * t->e8 * t->e8;
+    t->m3 = (t->s00 + t->s11 + t->s22) / 3.0;
+    net_par unit = {.cj = 1.0, .il_l = c->il_l, .ex = c->ex};
+    t->lam = chain_c(&unit, t->m3, &t->c1, &t->dc31);
+    t->d00 = t->s00 - t->m3;
+    t->d11 = t->s11 - t->m3;
+    t->d22 = t->s22 - t->m3;
+    t->nd = sqrt(t->d00 * t->d00 + 2.0 * t->s01 * t->s01 + t->d11 * t->d11 + t->d22 * t->d22);
+}
+
+/* One network on the block form from its trial; i1_out: I1* of its elastic part after the step (kept for the
+ * wave speed). */
+static int net_update_axi(const net_par *np, const axi_trial *tr, const double f[9], double J, double fv[9],
+                          double sig[9], double *tau, double *dg, double *w8_trial, double *i1_out)
+{
+    double e0 = tr->e0, e1 = tr->e1, e3 = tr->e3, e4 = tr->e4, e8 = tr->e8;
+    double b00 = tr->b00, b01 = tr->b01, b11 = tr->b11;
     double beta[3], cs, sn, btr[3], e[3], B[3], S[3], x[3];
     double pre[3];
     int have_pre = 0;
     if (np->ln_a != -INFINITY) {
         /* the fast path of fast_step (see there) on the block form */
-        double j = np->jm23, s00 = j * b00, s01 = j * b01, s11 = j * b11, s22 = j * e8 * e8;
-        double m3 = (s00 + s11 + s22) / 3.0, lam = chain_c(np, m3, &pre[0], &pre[1]);
-        double d00 = s00 - m3, d11 = s11 - m3, d22 = s22 - m3;
-        double nd = sqrt(d00 * d00 + 2.0 * s01 * s01 + d11 * d11 + d22 * d22);
+        double s00 = tr->s00, s01 = tr->s01, s11 = tr->s11, s22 = tr->s22, m3 = tr->m3, lam = tr->lam;
+        double d00 = tr->d00, d11 = tr->d11, d22 = tr->d22, nd = tr->nd;
+        pre[0] = np->cj * tr->c1;
+        pre[1] = np->cj * tr->dc31;
         double c = pre[0], t = c * nd;
         if (t > 1e-300 && nd > 1e-300 && ln_flow_fraction_upper(np, t, nd, m3) < ELASTIC_LN_X) {
             /* elastic to double precision: Fv unchanged */
@@ -1244,12 +1278,15 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     net_par na, nb;
     double sa[9], sb[9], tau_a, tau_b, dg_a, dg_b, w8b, mu_b0 = s->mu_b_pa;
     pd_tnm_state *n = s; /* updated in place: the caller works on a copy it drops on failure */
+    axi_trial ta, tb;
+    axi_trial_of(&c, f, n->fv_a, &ta);
+    axi_trial_of(&c, f, n->fv_b, &tb);
     net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, &na);
     double i1a, i1b;
-    if (net_update_axi(&na, f, J, n->fv_a, sa, &tau_a, &dg_a, NULL, &i1a)) return PD_ENUMERIC;
+    if (net_update_axi(&na, &ta, f, J, n->fv_a, sa, &tau_a, &dg_a, NULL, &i1a)) return PD_ENUMERIC;
     n->mu_b_pa = p->mu_bf_pa + (mu_b0 - p->mu_bf_pa) * expx(-p->beta * dg_a, c.ex);
     net_setup(p, &c, n->mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
-    if (net_update_axi(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b, &i1b)) return PD_ENUMERIC;
+    if (net_update_axi(&nb, &tb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b, &i1b)) return PD_ENUMERIC;
     n->i1_a = i1a;
     n->i1_b = i1b;
     sigma_pa[0] = sa[0] + sb[0] + sc0;
