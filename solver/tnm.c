@@ -167,10 +167,11 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
  * division, truncation error 1.9e-16 relative at x = 1.3341 and smaller below; measured 4 ulp with rounding. */
 static inline double tan_cf_parts(double x, double *den)
 {
-    double z = x * x;
-    *den = 1.0 + z * (-9.0 / 19.0 +
-                      z * (28.0 / 969.0 + z * (-7.0 / 14535.0 + z * (1.0 / 440895.0 + z * (-1.0 / 654729075.0)))));
-    return 1.0 + z * (-8.0 / 57.0 + z * (7.0 / 1615.0 + z * (-4.0 / 101745.0 + z * (1.0 / 11904165.0))));
+    /* both polynomials in z = x^2 by Estrin's scheme (a shorter dependency chain than Horner's) */
+    double z = x * x, z2 = z * z, z4 = z2 * z2;
+    *den = (1.0 + z * (-9.0 / 19.0)) + z2 * (28.0 / 969.0 + z * (-7.0 / 14535.0)) +
+           z4 * (1.0 / 440895.0 + z * (-1.0 / 654729075.0));
+    return (1.0 + z * (-8.0 / 57.0)) + z2 * (7.0 / 1615.0 + z * (-4.0 / 101745.0)) + z4 * (1.0 / 11904165.0);
 }
 
 static inline double tan_cf(double x)
