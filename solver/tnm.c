@@ -1374,11 +1374,11 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
  * L^-1(y)/(lambda L^-1(y0)) times the normalised local log-slope of L^-1 (1 at rest, ~1/(1-y) near
  * locking), y = lambda / lambda_L, y0 = 1 / lambda_L. The product is L^-1'(y) / L^-1'(y0). An estimate
  * for the stable time step, not an exact tangent. d0 = L^-1'(y0). */
-static double stiffening(double i1_iso, double lam_l, double d0, int ex)
+static double stiffening(double i1_iso, double il_l, double id0, int ex)
 {
     double d;
-    linv_d(sqrt(i1_iso / 3.0) / lam_l, &d, ex);
-    double h = d / d0;
+    linv_d(sqrt(i1_iso * (1.0 / 3.0)) * il_l, &d, ex);
+    double h = d * id0;
     return h > 1.0 ? h : 1.0;
 }
 
@@ -1423,8 +1423,9 @@ double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, cons
         /* the I1* the axisymmetric update kept, when f is the F it ended at */
         int kept = s->i1_a > 0 && s->i1_b > 0 && memcmp(f, s->f_prev, sizeof s->f_prev) == 0;
         double ia = kept ? s->i1_a : net_i1(f, s->fv_a, ex), ib = kept ? s->i1_b : net_i1(f, s->fv_b, ex);
-        g = ft * (p->mu_a_pa * stiffening(ia, lam_l, d0, ex) + s->mu_b_pa * stiffening(ib, lam_l, d0, ex) +
-                  p->mu_c_pa * stiffening(ic, lam_l, d0, ex));
+        double il_l = 1.0 / lam_l, id0 = 1.0 / d0; /* independent of each other: the divisions overlap */
+        g = ft * (p->mu_a_pa * stiffening(ia, il_l, id0, ex) + s->mu_b_pa * stiffening(ib, il_l, id0, ex) +
+                  p->mu_c_pa * stiffening(ic, il_l, id0, ex));
     }
     return sqrt((K + 4.0 / 3.0 * g) / density_kg_m3);
 }
