@@ -10,10 +10,33 @@
 #include "jsonutil.h"
 #include "solve.h"
 
-pd_status pd_solve_key(const pd_substrate *sub, const char *mesh, double density_kg_m3, double diameter_m,
-                       double velocity_m_s, pd_cache_key *k, pd_error *err)
+const char *pd_solve_model_version(pd_impact_method m)
 {
-    return pd_cache_key_make(sub->id, sub->version, PD_SOLVER_MODEL_VERSION, mesh, density_kg_m3, diameter_m,
+    return m == PD_METHOD_EROSION ? PD_SOLVER_MODEL_BASE "-erosion" : PD_SOLVER_MODEL_BASE "-ale";
+}
+
+pd_status pd_solve_version_method(const char *solver_version, pd_impact_method *m, pd_error *err)
+{
+    static const pd_impact_method all[] = {PD_METHOD_ALE, PD_METHOD_EROSION};
+    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
+        if (solver_version && strcmp(solver_version, pd_solve_model_version(all[i])) == 0) {
+            *m = all[i];
+            return PD_OK;
+        }
+    return pd_fail(err, PD_ENOTFOUND, "solver version '%s' is not this build's (%s or %s)",
+                   solver_version ? solver_version : "", pd_solve_model_version(PD_METHOD_ALE),
+                   pd_solve_model_version(PD_METHOD_EROSION));
+}
+
+double pd_solve_failure_strain(const pd_substrate *sub, pd_impact_method m)
+{
+    return m == PD_METHOD_EROSION ? sub->failure_strain : 0.0;
+}
+
+pd_status pd_solve_key(const pd_substrate *sub, pd_impact_method m, const char *mesh, double density_kg_m3,
+                       double diameter_m, double velocity_m_s, pd_cache_key *k, pd_error *err)
+{
+    return pd_cache_key_make(sub->id, sub->version, pd_solve_model_version(m), mesh, density_kg_m3, diameter_m,
                              velocity_m_s, k, err);
 }
 
@@ -22,6 +45,63 @@ static char *energy_json(const pd_impact_energy *e)
 {
     cJSON *j = pd_json_impact_energy(e);
     char *text = j ? cJSON_PrintUnformatted(j) : NULL;
+    cJSON_Delete(j);
+    return text;
+}
+
+/* x to 6 significant digits: the stored history's precision (plots, not restarts) */
+static double sig6(double x)
+{
+    char b[32];
+    snprintf(b, sizeof b, "%.6g", x);
+    return strtod(b, NULL);
+}
+
+/* Append x (6 digits) to the array named name in obj, creating it. */
+static int add_sample(cJSON *obj, const char *name, double x)
+{
+    cJSON *a = cJSON_GetObjectItemCaseSensitive(obj, name);
+    if (!a && pd_json_add(obj, name, a = cJSON_CreateArray())) return -1;
+    return pd_json_add(a, NULL, cJSON_CreateNumber(sig6(x)));
+}
+
+/* The solve's history as stored (cache.h history_json, docs/service.md "Result histories"): the energy
+ * account at at most PD_SOLVE_HISTORY_SAMPLES instants (every k-th sample of the solver's 1/2000 of the time
+ * limit, and the last) as columns, and the final crater profile. NULL when out of memory. */
+static char *history_json(const pd_impact_result *r)
+{
+    cJSON *j = cJSON_CreateObject();
+    cJSON *en = j ? cJSON_AddObjectToObject(j, "energy") : NULL;
+    cJSON *cr = j ? cJSON_AddObjectToObject(j, "crater_profile") : NULL;
+    int bad = !en || !cr;
+    size_t stride = (r->n_history + PD_SOLVE_HISTORY_SAMPLES - 2) / (PD_SOLVE_HISTORY_SAMPLES - 1);
+    if (stride < 1) stride = 1;
+    double t_last = -1;
+    for (size_t i = 0; !bad && i < r->n_history; i++) {
+        if (i % stride && i + 1 != r->n_history) continue;
+        const pd_impact_energy *e = &r->history[i];
+        if (sig6(e->t_s) <= t_last) continue; /* the end's sample can repeat the last step's */
+        t_last = sig6(e->t_s);
+        const struct {
+            const char *name;
+            double v;
+        } col[] = {{"t_s", e->t_s},
+                   {"kinetic_particle_j", e->kinetic_particle_j},
+                   {"kinetic_substrate_j", e->kinetic_substrate_j},
+                   {"strain_j", e->strain_j},
+                   {"plastic_j", e->plastic_j},
+                   {"artificial_j", e->artificial_j},
+                   {"viscous_j", e->viscous_j},
+                   {"friction_j", e->friction_j},
+                   {"contact_j", e->contact_j},
+                   {"remap_j", e->remap_j},
+                   {"total_j", e->total_j}};
+        for (size_t c = 0; !bad && c < sizeof col / sizeof col[0]; c++)
+            bad = add_sample(en, col[c].name, col[c].v);
+    }
+    for (size_t i = 0; !bad && i < r->n_crater; i++)
+        bad = add_sample(cr, "r_m", r->crater_r_m[i]) || add_sample(cr, "z_m", r->crater_z_m[i]);
+    char *text = bad ? NULL : cJSON_PrintUnformatted(j);
     cJSON_Delete(j);
     return text;
 }
@@ -35,16 +115,19 @@ pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress
         return pd_fail(err, PD_ENOTFOUND, "substrate %s version %s is not loaded", k->substrate, k->material_version);
     pd_impact_input in;
     pd_impact_input_defaults(&in);
-    pd_status rc = pd_mesh_level_parse(k->mesh, &in.mesh);
+    pd_status rc = pd_solve_version_method(k->solver_version, &in.method, err);
+    if (rc) return rc;
+    rc = pd_mesh_level_parse(k->mesh, &in.mesh);
     if (rc) return pd_fail(err, rc, "unknown mesh level '%s'", k->mesh);
     in.particle_density_kg_m3 = pd_cache_key_density_kg_m3(k);
     in.particle_diameter_m = pd_cache_key_diameter_m(k);
     in.velocity_m_s = (double)k->velocity_m_s;
     in.tnm = sub->tnm;
     in.substrate_density_kg_m3 = sub->density_kg_m3;
-    in.failure_strain = sub->failure_strain;
+    in.failure_strain = pd_solve_failure_strain(sub, in.method);
     in.progress = progress;
     in.progress_ctx = progress_ctx;
+    in.keep_history = 1; /* stored with the result (history_json) */
     pd_impact_result r;
     memset(&r, 0, sizeof r);
     if ((rc = pd_impact_run(&in, &r, err))) {
@@ -72,11 +155,16 @@ pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress
     out->artificial_over_internal = r.artificial_over_internal;
     out->wall_time_s = r.wall_time_s;
     out->steps = r.steps;
-    char *ej = energy_json(&r.energy_final);
+    char *ej = energy_json(&r.energy_final), *hj = history_json(&r);
     out->energy_json = ej ? strdup(ej) : NULL;
+    out->history_json = hj ? strdup(hj) : NULL;
     cJSON_free(ej);
+    cJSON_free(hj);
     pd_impact_result_free(&r);
-    if (!out->energy_json) return pd_fail(err, PD_ENOMEM, "out of memory storing a result");
+    if (!out->energy_json || !out->history_json) {
+        pd_cache_result_free(out);
+        return pd_fail(err, PD_ENOMEM, "out of memory storing a result");
+    }
     return PD_OK;
 }
 
