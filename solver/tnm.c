@@ -1199,56 +1199,35 @@ static int net_update_axi(const net_par *np, const axi_trial *tr, const double f
          * stress is linearised about the trial, S = c dev b* - dg (dc3 |dev b*| dev b* + 2 c dev q), and
          * tau = tau_tr - k dg (both O(x^2) of tau from the implicit solution, x < 1e-4); Fe <- exp(-dg N) Fe by
          * its series to dg^2 (dg < 1e-5 here: the dg^3 term is below 1e-15). */
+        /* the exact_functions reference keeps the forward-dgamma form of fast_step (see there) below x = 1e-7 */
         double dc3 = pre[1];
-        if (t > 1e-300 && nd > 1e-300 && !np->ex && ln_dg - ln_t + ln_upper(dc3 * nd * nd + 6.0 * c * m3) < -SMALL_C) {
+        int small = 0;
+        if (t > 1e-300 && nd > 1e-300)
+            small = !np->ex ? ln_dg - ln_t + ln_upper(dc3 * nd * nd + 6.0 * c * m3) < -SMALL_C
+                            : ln_dg < FAST_LN_DG_MAX && 18.0 * m3 * (g = exp(ln_dg)) < FAST_X * nd;
+        if (small) {
             double in = 1.0 / nd;
             double n00 = d00 * in, n01 = s01 * in, n11 = d11 * in, n22 = d22 * in;
             double q00 = n00 * s00 + n01 * s01, q01 = n00 * s01 + n01 * s11, q11 = n01 * s01 + n11 * s11;
             double q22 = n22 * s22, tq = (q00 + q11 + q22) / 3.0;
             double nq = q00 * n00 + 2.0 * q01 * n01 + q11 * n11 + q22 * n22; /* tr(N^2 b*) */
-            double k = dc3 * nd * nd + 2.0 * c * nq, m = np->m;
-            if (!(k > 0)) k = 2.0 * np->mu;
-            double X = k * exp(ln_dg) / t, x = X * (1.0 - m * X * (1.0 - 0.5 * (3.0 * m - 1.0) * X));
-            g = x * t / k;
-            double vol = np->kap * (J - 1.0), cd = c - g * dc3 * nd, c2g = 2.0 * c * g;
+            double cd = c;
+            if (!np->ex) {
+                double k = dc3 * nd * nd + 2.0 * c * nq, m = np->m;
+                if (!(k > 0)) k = 2.0 * np->mu;
+                double X = k * exp(ln_dg) / t, x = X * (1.0 - m * X * (1.0 - 0.5 * (3.0 * m - 1.0) * X));
+                g = x * t / k;
+                cd = c - g * dc3 * nd;
+                *tau = t - k * g;
+            } else {
+                *tau = t * (1.0 - 2.0 * g * nq / nd);
+            }
+            double vol = np->kap * (J - 1.0), c2g = 2.0 * c * g;
             sig[0] = cd * d00 - c2g * (q00 - tq) + vol;
             sig[4] = cd * d11 - c2g * (q11 - tq) + vol;
             sig[8] = cd * d22 - c2g * (q22 - tq) + vol;
             sig[1] = sig[3] = cd * s01 - c2g * q01;
             sig[2] = sig[5] = sig[6] = sig[7] = 0.0;
-            *tau = t - k * g;
-            *dg = g;
-            if (w8_trial) *w8_trial = lam;
-            double h = 0.5 * g * g;
-            double m00 = 1.0 - g * n00 + h * (n00 * n00 + n01 * n01), m01 = -g * n01 + h * n01 * (n00 + n11);
-            double m11 = 1.0 - g * n11 + h * (n01 * n01 + n11 * n11), m22 = 1.0 - g * n22 + h * n22 * n22;
-            double a0 = m00 * e0 + m01 * e3, a1 = m00 * e1 + m01 * e4, a3 = m01 * e0 + m11 * e3,
-                   a4 = m01 * e1 + m11 * e4;
-            double da = a0 * a4 - a1 * a3, h8 = m22 * e8, ga = 1.0 / (da * h8), ida = h8 * ga;
-            double k0 = a4 * ida, k1 = -a1 * ida, k3 = -a3 * ida, k4 = a0 * ida;
-            fv[0] = k0 * f[0] + k1 * f[3];
-            fv[1] = k0 * f[1] + k1 * f[4];
-            fv[3] = k3 * f[0] + k4 * f[3];
-            fv[4] = k3 * f[1] + k4 * f[4];
-            fv[8] = f[8] * da * ga;
-            *i1_out = np->jm23 * (a0 * a0 + a1 * a1 + a3 * a3 + a4 * a4 + m22 * m22 * e8 * e8);
-            return 0;
-        }
-        /* the exact_functions reference: the fast path of fast_step (see there) on the block form */
-        if (np->ex && t > 1e-300 && ln_dg < FAST_LN_DG_MAX && 18.0 * m3 * (g = exp(ln_dg)) < FAST_X * nd) {
-            double in = 1.0 / nd;
-            double n00 = d00 * in, n01 = s01 * in, n11 = d11 * in, n22 = d22 * in;
-            /* N b* (symmetric: N and b* commute) and N^2 */
-            double q00 = n00 * s00 + n01 * s01, q01 = n00 * s01 + n01 * s11, q11 = n01 * s01 + n11 * s11;
-            double q22 = n22 * s22, tq = (q00 + q11 + q22) / 3.0;
-            double vol = np->kap * (J - 1.0);
-            sig[0] = c * (d00 - 2.0 * g * (q00 - tq)) + vol;
-            sig[4] = c * (d11 - 2.0 * g * (q11 - tq)) + vol;
-            sig[8] = c * (d22 - 2.0 * g * (q22 - tq)) + vol;
-            sig[1] = sig[3] = c * (s01 - 2.0 * g * q01);
-            sig[2] = sig[5] = sig[6] = sig[7] = 0.0;
-            double nq = q00 * n00 + 2.0 * q01 * n01 + q11 * n11 + q22 * n22;
-            *tau = t * (1.0 - 2.0 * g * nq / nd);
             *dg = g;
             if (w8_trial) *w8_trial = lam;
             double h = 0.5 * g * g;
