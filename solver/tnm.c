@@ -27,7 +27,10 @@
 /* The return is explicit (one series step, no Newton) where C = ln(tau/(k dgamma_tr)) exceeds this:
  * flow fraction x < 1.0e-4; with exact_functions, x < 8e-7 as before. */
 #define SMALL_C 9.2
+#define SMALL_X 1.0104e-4 /* e^-SMALL_C */
 #define SMALL_C_EXACT 14.0
+/* The scalar stage solves x = X (1 - x)^m from a series start where m X is at most this (fast path). */
+#define MODERATE_MX 0.2
 
 /* ------------------------------------------------------------------------------------------------ */
 /* Parameter sets                                                                                   */
@@ -162,13 +165,18 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
 /* tan x for 0 <= x <= 1.3341 (= IL_C2 IL_SWITCH) by the [9/10] convergent of Lambert's continued fraction
  * tan x = x / (1 - x^2 / (3 - x^2 / (5 - ...))) (Abramowitz & Stegun 4.3.94), truncated after 19: one
  * division, truncation error 1.9e-16 relative at x = 1.3341 and smaller below; measured 4 ulp with rounding. */
+static inline double tan_cf_parts(double x, double *den)
+{
+    /* both polynomials in z = x^2 by Estrin's scheme (a shorter dependency chain than Horner's) */
+    double z = x * x, z2 = z * z, z4 = z2 * z2;
+    *den = (1.0 + z * (-9.0 / 19.0)) + z2 * (28.0 / 969.0 + z * (-7.0 / 14535.0)) +
+           z4 * (1.0 / 440895.0 + z * (-1.0 / 654729075.0));
+    return (1.0 + z * (-8.0 / 57.0)) + z2 * (7.0 / 1615.0 + z * (-4.0 / 101745.0)) + z4 * (1.0 / 11904165.0);
+}
+
 static inline double tan_cf(double x)
 {
-    double z = x * x;
-    double num = 1.0 + z * (-8.0 / 57.0 + z * (7.0 / 1615.0 + z * (-4.0 / 101745.0 + z * (1.0 / 11904165.0))));
-    double den =
-        1.0 +
-        z * (-9.0 / 19.0 + z * (28.0 / 969.0 + z * (-7.0 / 14535.0 + z * (1.0 / 440895.0 + z * (-1.0 / 654729075.0)))));
+    double den, num = tan_cf_parts(x, &den);
     return x * num / den;
 }
 
@@ -194,12 +202,25 @@ static inline double expx(double x, int ex)
 
 /* ln r for r near 1: 2 atanh(s), s = (r - 1)/(r + 1), by its series to s^9 where |r - 1| < 1/64
  * (|s| < 0.0079, truncation 2 s^11 / 11 = 1.4e-24 absolute). */
+static inline double atanh2_series(double s)
+{
+    double z = s * s;
+    return 2.0 * s * (1.0 + z * (1.0 / 3 + z * (1.0 / 5 + z * (1.0 / 7 + z * (1.0 / 9)))));
+}
+
 static inline double log_near1(double r, int ex)
 {
     double u = r - 1.0;
     if (ex || !(fabs(u) < 0.015625)) return log(r);
-    double s = u / (r + 1.0), z = s * s;
-    return 2.0 * s * (1.0 + z * (1.0 / 3 + z * (1.0 / 5 + z * (1.0 / 7 + z * (1.0 / 9)))));
+    return atanh2_series(u / (r + 1.0));
+}
+
+/* ln(a / b), a, b > 0: the same series with s = (a - b) / (a + b) where |a / b - 1| < 1/64 (one division). */
+static inline double log_ratio(double a, double b)
+{
+    double u = a - b;
+    if (!(fabs(u) < 0.015625 * b)) return log(a / b);
+    return atanh2_series(u / (a + b));
 }
 
 /* J^(-2/3) = (1 + u)^(-2/3), u = J - 1, by the binomial series to u^9 where |u| < 1/64 (truncation 3e-19
@@ -306,13 +327,6 @@ static double linv_int(double y, int ex)
     }
     double g0 = -(IL_C1 / IL_C2) * log(cos(IL_C2 * IL_SWITCH)) + 0.5 * IL_C3 * IL_SWITCH * IL_SWITCH;
     return g0 - log(1.0 - y) + log(1.0 - IL_SWITCH);
-}
-
-/* Eight-chain energy per unit shear modulus at chain stretch lam (sec. 1.2):
- * 3 lambda_L [G(lam/lambda_L) - G(1/lambda_L)] / L^-1(1/lambda_L). */
-static double w8_hat(double lam, double lam_l, double linv0, int ex)
-{
-    return 3.0 * lam_l * (linv_int(lam / lam_l, ex) - linv_int(1.0 / lam_l, ex)) / linv0;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -445,6 +459,10 @@ typedef struct step_const {
     double g0;    /* integral of L^-1 from 0 to 1 / lambda_L */
     double ld[3]; /* 1st, 2nd, 3rd derivative of L^-1 at 1 / lambda_L (lambda_L >= 1.5; else NAN) */
     double jm23;  /* J^(-2/3) of the step */
+    double il_l;  /* 1 / lambda_L */
+    double iq0;   /* cos^2(C2 / lambda_L) = 1 / (1 + tan^2), for G differences (NAN past the switch point) */
+    double ijl;   /* 1 / (J L^-1(1 / lambda_L)) */
+    double iq1;   /* 1 / (1 + q) */
     int ex;
 } step_const;
 
@@ -452,10 +470,12 @@ typedef struct step_const {
  * from the previous update and recomputed when the value they depend on changes (an impact calls the
  * update millions of times with the same material and a slowly changing dt). Fast path only. */
 typedef struct derived_cache {
-    double lam_l, linv0, g0; /* lambda_L and its L^-1(1/lambda_L), G(1/lambda_L) */
+    double lam_l, il_l, iq0; /* lambda_L, 1 / lambda_L, cos^2(C2 / lambda_L) */
+    double linv0, g0;        /* L^-1(1/lambda_L), G(1/lambda_L) */
     double ld[3];            /* derivatives of L^-1 there */
     double rate, ln_rate;    /* dt gamma_dot0 g_theta and its log */
     double s[2], ln_s[2];    /* the last two flow resistances and their logs */
+    double q, iq1;           /* q of network C and 1 / (1 + q) */
 } derived_cache;
 static _Thread_local derived_cache dcache;
 
@@ -518,13 +538,23 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
             c->ld[1] = 2.0 * IL_C1 * IL_C2 * IL_C2 * t * q;
             c->ld[2] = 2.0 * IL_C1 * IL_C2 * IL_C2 * IL_C2 * q * (1.0 + 3.0 * t * t);
         }
+        c->il_l = 1.0 / lam_l;
+        c->iq0 = NAN;
+        if (c->il_l < IL_SWITCH) {
+            double t0 = tan_x(IL_C2 * c->il_l, ex);
+            c->iq0 = 1.0 / (1.0 + t0 * t0);
+        }
         if (!ex) {
             dcache.lam_l = lam_l;
+            dcache.il_l = c->il_l;
+            dcache.iq0 = c->iq0;
             dcache.linv0 = c->linv0;
             dcache.g0 = c->g0;
             memcpy(dcache.ld, c->ld, sizeof c->ld);
         }
     } else {
+        c->il_l = dcache.il_l;
+        c->iq0 = dcache.iq0;
         c->linv0 = dcache.linv0;
         c->g0 = dcache.g0;
         memcpy(c->ld, dcache.ld, sizeof c->ld);
@@ -542,6 +572,16 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
         c->ln_rate = dcache.ln_rate;
     }
     c->jm23 = jm23_of(J, ex);
+    c->ijl = 1.0 / (J * c->linv0);
+    if (ex || !(dcache.iq1 > 0) || p->q != dcache.q) { /* iq1 0: the cache is empty */
+        c->iq1 = 1.0 / (1.0 + p->q);
+        if (!ex) {
+            dcache.q = p->q;
+            dcache.iq1 = c->iq1;
+        }
+    } else {
+        c->iq1 = dcache.iq1;
+    }
 }
 
 static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, double kap, double tau_hat, double m,
@@ -550,7 +590,7 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
     np->mu = mu * c->f_theta;
     np->kap = kap;
     np->lam_l = p->lambda_lock;
-    np->il_l = 1.0 / p->lambda_lock;
+    np->il_l = c->il_l;
     np->linv0 = c->linv0;
     /* sec. 1.5: s = tau_hat + a R(p), p = -kappa_N (J - 1) is the network's own pressure */
     double pr = -kap * (J - 1.0);
@@ -560,38 +600,77 @@ static void net_setup(const pd_tnm_params *p, const step_const *c, double mu, do
     np->ln_s = cached_ln_s(np->s, c->ex);
     np->jm23 = c->jm23;
     np->ex = c->ex;
-    np->cj = np->mu / (J * np->linv0);
+    np->cj = np->mu * c->ijl;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
 /* Principal eight-chain deviatoric stress of a network and its derivative (sec. 1.2)               */
 
 /* B: isochoric principal stretches squared, B_i = exp(2 e_i) with e the deviatoric principal log
- * strains; S: deviatoric principal Cauchy stress; dS[3i+j] = dS_i/de_j (optional). */
-static inline void dev_stress_pre(const net_par *np, const double B[3], double S[3], double *dS, const double *pre)
+ * strains; S: deviatoric principal Cauchy stress S_i = c D_i, D = B - I1/3, c = mu L^-1(lam/lam_L)/(J lam
+ * L^-1(1/lam_L)). Its derivative dS_i/de_j = dc3 D_i B_j + c (2 B_i delta_ij - (2/3) B_j) (dc3 = (dc/dlam)
+ * lam / (3 lam^2)... below) is kept in this factored form, applied to vectors without forming the matrix. */
+typedef struct dev_terms {
+    double c, dc3; /* c and (dc/dlam) / (3 lam), as dS above */
+    double B[3], D[3];
+} dev_terms;
+
+/* The factor c of S = c dev B* at chain stretch lam = sqrt(m3), m3 = I1* / 3, and dc3 = (dc/dlam) / (3 lam).
+ * On the fast path below the switch point of L^-1, tan x = x num / den (tan_cf) and 1 / lam share one
+ * division: q = 1 / (den lam). Returns lam. */
+static inline double chain_c(const net_par *np, double m3, double *c_out, double *dc3_out)
 {
-    double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0, lam = sqrt(m3);
-    double dli, li;
-    if (pre) {
-        li = pre[0];
-        dli = pre[1];
+    double lam = sqrt(m3), y = lam * np->il_l, li, dli, il;
+    if (!np->ex && y < IL_SWITCH) {
+        double x = IL_C2 * y, den, num = tan_cf_parts(x, &den), q = 1.0 / (den * lam);
+        double t = x * num * lam * q;
+        il = den * q;
+        li = IL_C1 * t + IL_C3 * y;
+        dli = IL_C1 * IL_C2 * (1.0 + t * t) + IL_C3;
     } else {
-        li = linv_d(lam * np->il_l, &dli, np->ex);
+        li = linv_d(y, &dli, np->ex);
+        il = 1.0 / lam;
     }
-    double cj = np->cj, il = 1.0 / lam;
-    double c = cj * li * il;
-    for (int i = 0; i < 3; i++)
-        S[i] = c * (B[i] - m3);
-    if (!dS) return;
-    double dc = cj * il * (dli * np->il_l - li * il), dc3 = dc * il * (1.0 / 3.0);
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            dS[3 * i + j] = dc3 * B[j] * (B[i] - m3) + c * ((i == j ? 2.0 * B[i] : 0.0) - (2.0 / 3.0) * B[j]);
+    double cj = np->cj;
+    *c_out = cj * li * il;
+    *dc3_out = cj * il * (dli * np->il_l - li * il) * il * (1.0 / 3.0);
+    return lam;
 }
 
-static void dev_stress(const net_par *np, const double B[3], double S[3], double *dS)
+/* pre (optional): c and dc3 at these B (chain_c), from the caller */
+static inline void dev_stress_pre(const net_par *np, const double B[3], double S[3], dev_terms *t, const double *pre)
 {
-    dev_stress_pre(np, B, S, dS, NULL);
+    double i1 = B[0] + B[1] + B[2], m3 = i1 / 3.0;
+    if (pre) {
+        t->c = pre[0];
+        t->dc3 = pre[1];
+    } else {
+        chain_c(np, m3, &t->c, &t->dc3);
+    }
+    double c = t->c;
+    for (int i = 0; i < 3; i++) {
+        t->B[i] = B[i];
+        t->D[i] = B[i] - m3;
+        S[i] = c * t->D[i];
+    }
+}
+
+/* r = dS v */
+static inline void dev_apply(const dev_terms *t, const double v[3], double r[3])
+{
+    double bv = t->B[0] * v[0] + t->B[1] * v[1] + t->B[2] * v[2];
+    double a = t->dc3 * bv, g = (2.0 / 3.0) * t->c * bv, c2 = 2.0 * t->c;
+    for (int i = 0; i < 3; i++)
+        r[i] = a * t->D[i] + c2 * t->B[i] * v[i] - g;
+}
+
+/* r = v^T dS, i.e. r_j = sum_i v_i dS_i/de_j */
+static inline void dev_tapply(const dev_terms *t, const double v[3], double r[3])
+{
+    double vd = v[0] * t->D[0] + v[1] * t->D[1] + v[2] * t->D[2], sv = v[0] + v[1] + v[2];
+    double a = t->dc3 * vd - (2.0 / 3.0) * t->c * sv, c2 = 2.0 * t->c;
+    for (int j = 0; j < 3; j++)
+        r[j] = t->B[j] * (a + c2 * v[j]);
 }
 
 static double norm3(const double v[3])
@@ -599,15 +678,18 @@ static double norm3(const double v[3])
     return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-/* Solve the 3x3 system m x = r by Cramer's rule. */
-static int solve3(const double m[9], const double r[3], double x[3])
+/* Solve the 3x3 system m x = r by Cramer's rule (cofactors, one division). */
+static inline int solve3(const double m[9], const double r[3], double x[3])
 {
-    double d = det3(m);
+    double c0 = m[4] * m[8] - m[5] * m[7], c1 = m[5] * m[6] - m[3] * m[8], c2 = m[3] * m[7] - m[4] * m[6];
+    double d = m[0] * c0 + m[1] * c1 + m[2] * c2;
     if (!(fabs(d) > 0) || !isfinite(d)) return -1;
-    double inv[9];
-    inv3(m, d, inv);
-    for (int i = 0; i < 3; i++)
-        x[i] = inv[3 * i] * r[0] + inv[3 * i + 1] * r[1] + inv[3 * i + 2] * r[2];
+    double id = 1.0 / d;
+    double c3 = m[2] * m[7] - m[1] * m[8], c4 = m[0] * m[8] - m[2] * m[6], c5 = m[1] * m[6] - m[0] * m[7];
+    double c6 = m[1] * m[5] - m[2] * m[4], c7 = m[2] * m[3] - m[0] * m[5], c8 = m[0] * m[4] - m[1] * m[3];
+    x[0] = (c0 * r[0] + c3 * r[1] + c6 * r[2]) * id;
+    x[1] = (c1 * r[0] + c4 * r[1] + c7 * r[2]) * id;
+    x[2] = (c2 * r[0] + c5 * r[1] + c8 * r[2]) * id;
     return 0;
 }
 
@@ -620,24 +702,27 @@ static inline void move(double e[3], double B[3], const double de[3], int ex)
     }
 }
 
-static void lin_stress(double S[3], const double dS[9], const double de[3])
+/* S += dS de (the stress linearised about the point of t) */
+static inline void lin_stress(double S[3], const dev_terms *t, const double de[3])
 {
+    double r[3];
+    dev_apply(t, de, r);
     for (int i = 0; i < 3; i++)
-        S[i] += dS[3 * i] * de[0] + dS[3 * i + 1] * de[1] + dS[3 * i + 2] * de[2];
+        S[i] += r[i];
 }
 
 /* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
- * trial stretches squared; pre (optional): L^-1 and its derivative at the trial chain stretch and ln tau_tr.
+ * trial stretches squared; pre (optional): c, dc3 (chain_c) and ln tau at the trial.
  * Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), B = exp(2 e), S (deviatoric stress at e),
  * tau, dgamma. Returns 0, or -1 if Newton failed. */
 static int net_return(const net_par *np, const double btr[3], const double *pre, double e[3], double B[3], double S[3],
                       double *tau_out, double *dg_out)
 {
     const int ex = np->ex;
-    double dS[9];
+    dev_terms dS;
     e[0] = e[1] = e[2] = 0.0;
     memcpy(B, btr, 3 * sizeof *B);
-    dev_stress_pre(np, B, S, dS, pre);
+    dev_stress_pre(np, B, S, &dS, pre);
     double tau = norm3(S);
     *dg_out = 0.0;
     *tau_out = tau;
@@ -647,19 +732,19 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
     double ln_tau = pre ? pre[2] : log(tau);
     double ln_dg_tr = np->ln_a + np->m * (ln_tau - ln_s);
     /* stiffness along N, linearised at the trial state */
-    double k = 0;
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            k += N[i] * dS[3 * i + j] * N[j];
+    double dtau[3];
+    dev_tapply(&dS, N, dtau);
+    double k = dtau[0] * N[0] + dtau[1] * N[1] + dtau[2] * N[2];
     if (!(k > 0)) k = 2.0 * np->mu;
     /* scalar stage: tau(dg) = tau (1 - k dg / tau) =: tau u, solve m ln u - ln(1 - u) = C for
      * u in (0, 1), C = ln(tau / k) - ln dg_tr, by Newton on w = logit(u) (phi(w) concave, increasing) */
-    /* C = ln(tau/k) - ln dg_tr; where the log-free bounds of ln k already put C above SMALL_C, X = e^-C is
-     * taken as k e^(ln dg_tr - ln tau) and ln k is not needed */
-    double dg, de[3], C, ln_tk = 0, X = -1;
-    if (!ex && ln_tau - ln_upper(k) - ln_dg_tr > SMALL_C) {
-        X = k * exp(ln_dg_tr - ln_tau);
-        C = SMALL_C + 1.0;
+    /* C = ln(tau/k) - ln dg_tr = -ln X, X = k dg_tr / tau. Where the log-free bound of ln k keeps X below 1,
+     * X is taken as k e^(ln dg_tr - ln tau) and ln k is not needed. */
+    double dg, de[3], C, ln_tk = 0, X = -1, y = 0, tau_ref = 0, ln_ref = 0;
+    double lx = ln_dg_tr - ln_tau;
+    if (!ex && lx + ln_upper(k) < 0.0) {
+        X = k * exp(lx);
+        C = X < SMALL_X ? SMALL_C + 1.0 : SMALL_C - 1.0; /* only its side of SMALL_C is used below */
     } else {
         ln_tk = ln_tau - log(k);
         C = ln_tk - ln_dg_tr;
@@ -674,67 +759,97 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
         for (int i = 0; i < 3; i++)
             de[i] = -dg * N[i];
         move(e, B, de, ex);
-        lin_stress(S, dS, de);
+        lin_stress(S, &dS, de);
         *tau_out = norm3(S);
         *dg_out = dg;
         return 0;
     }
-    /* phi(w) = w - (m - 1) softplus(-w), phi' = u + m (1 - u), 1 - u = 1 / (1 + e^w); after a Newton
-     * step below 1e-3, e^w and softplus(-w) are carried along by series instead of exp and log1p */
-    double w = C < 0 ? C / np->m : C, ew = exp(w);
-    double sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
-    for (int it = 0; it < 60; it++) {
-        double omu = 1.0 / (1.0 + ew);
-        double phi = w - (np->m - 1.0) * sp;
-        double fp = (1.0 - omu) + np->m * omu, dw = (phi - C) / fp;
-        if (!ex) {
-            /* Halley's correction (cubic convergence), phi'' = (1 - m) u (1 - u); kept within [1/2, 2] of the
-             * Newton step */
-            double h = 1.0 - 0.5 * dw * (1.0 - np->m) * omu * (1.0 - omu) / fp;
-            if (h > 0.5 && h < 2.0) dw /= h;
+    if (X >= 0 && np->m * X <= MODERATE_MX) {
+        /* moderate flow: x = X (1 - x)^m as v = ln(x / X) = m ln(1 - x), F(v) = v - m ln(1 - X e^v) = 0
+         * (increasing, convex), by Halley's method from the Lagrange series above (relative error
+         * ~ (8/3) (m X)^3 <= 2e-2); E = e^v is carried by the series exp of the steps. ln dg = ln dg_tr + v. */
+        double m = np->m, E = 1.0 - m * X * (1.0 - 0.5 * (3.0 * m - 1.0) * X), x = X * E;
+        double v = log_near1(E, 0), L = log_near1(1.0 - x, 0);
+        for (int it = 0; it < 8; it++) {
+            /* Halley's step dv = (F / F') / (1 - F F'' / (2 F'^2)), F' = P / Q, F'' = m x / Q^2 with
+             * P = 1 - x + m x, Q = 1 - x, in one division */
+            double A = v - m * L, Q = 1.0 - x, P = Q + m * x;
+            double dv = A * Q * P / (P * P - 0.5 * A * m * x);
+            v -= dv;
+            E *= expx(-dv, 0);
+            x = X * E;
+            L = log_near1(1.0 - x, 0);
+            if (fabs(dv) < 1e-4) break; /* cubic convergence: the error left is ~dv^3 < 1e-12 */
         }
-        w -= dw;
-        if (ex || !(fabs(dw) < 1e-3)) {
-            ew = exp(w);
-            sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
-        } else {
-            /* softplus(-(w - dw)) by its Taylor series to dw^3 (error < dw^4 / 24 < 5e-14) */
-            double v = omu * (1.0 - omu);
-            ew *= expx(-dw, 0);
-            sp += dw * (omu + dw * (0.5 * v + dw * v * (1.0 - 2.0 * omu) / 6.0));
+        dg = x * tau / k;
+        y = ln_dg_tr + v;
+        tau_ref = tau * (1.0 - x);
+        ln_ref = ln_tau + L;
+    } else {
+        if (X >= 0) {
+            ln_tk = ln_tau - log(k);
+            C = ln_tk - ln_dg_tr;
         }
-        if (fabs(dw) < 1e-5) break;
+        /* phi(w) = w - (m - 1) softplus(-w), phi' = u + m (1 - u), 1 - u = 1 / (1 + e^w); after a Newton
+         * step below 1e-3, e^w and softplus(-w) are carried along by series instead of exp and log1p */
+        double w = C < 0 ? C / np->m : C, ew = exp(w);
+        double sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
+        for (int it = 0; it < 60; it++) {
+            double omu = 1.0 / (1.0 + ew);
+            double phi = w - (np->m - 1.0) * sp;
+            double fp = (1.0 - omu) + np->m * omu, dw = (phi - C) / fp;
+            if (!ex) {
+                /* Halley's correction (cubic convergence), phi'' = (1 - m) u (1 - u); kept within [1/2, 2] of
+                 * the Newton step */
+                double h = 1.0 - 0.5 * dw * (1.0 - np->m) * omu * (1.0 - omu) / fp;
+                if (h > 0.5 && h < 2.0) dw /= h;
+            }
+            w -= dw;
+            if (ex || !(fabs(dw) < 1e-3)) {
+                ew = exp(w);
+                sp = w < 0 ? -w + log1p(ew) : log1p(1.0 / ew);
+            } else {
+                /* softplus(-(w - dw)) by its Taylor series to dw^3 (error < dw^4 / 24 < 5e-14) */
+                double v = omu * (1.0 - omu);
+                ew *= expx(-dw, 0);
+                sp += dw * (omu + dw * (0.5 * v + dw * v * (1.0 - 2.0 * omu) / 6.0));
+            }
+            if (fabs(dw) < 1e-5) break;
+        }
+        dg = tau / (k * (1.0 + ew));
+        /* ln dg = ln(tau/k) - softplus(w) = ln(tau/k) - w - softplus(-w); the linearised stress after the
+         * scalar stage is tau u, ln u = -softplus(-w) */
+        y = ex ? log(dg) : ln_tk - w - sp;
+        tau_ref = tau * ew / (1.0 + ew);
+        ln_ref = ln_tau - sp;
     }
-    dg = tau / (k * (1.0 + ew));
     for (int i = 0; i < 3; i++)
         de[i] = -dg * N[i];
     move(e, B, de, ex);
-    /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y.
-     * ln dg = ln(tau/k) - softplus(w) = ln(tau/k) - w - softplus(-w); the linearised stress after the
-     * scalar stage is tau u, ln u = -softplus(-w): ln tau is carried as ln of the ratio to it. */
-    double y = ex ? log(dg) : ln_tk - w - sp;
-    double tau_ref = tau * ew / (1.0 + ew), ln_ref = ln_tau - sp;
+    /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y; ln tau is
+     * carried as ln of the ratio to the last stress (tau_ref, ln_ref). */
     for (int it = 0; it < 40; it++) {
-        dev_stress(np, B, S, dS);
+        dev_stress_pre(np, B, S, &dS, NULL);
         tau = norm3(S);
         if (!(tau > 1e-300)) tau = 1e-300;
         double it_ = 1.0 / tau, mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
         for (int i = 0; i < 3; i++)
             N[i] = S[i] * it_;
-        double dtau[3], jm[9], r[3];
-        for (int j = 0; j < 3; j++)
-            dtau[j] = N[0] * dS[j] + N[1] * dS[3 + j] + N[2] * dS[6 + j];
-        double ln_t = ex || !(tau_ref > 1e-300) ? log(tau) : ln_ref + log_near1(tau / tau_ref, 0);
+        double jm[9], r[3];
+        dev_tapply(&dS, N, dtau);
+        double ln_t = ex || !(tau_ref > 1e-300) ? log(tau) : ln_ref + log_ratio(tau, tau_ref);
         tau_ref = tau;
         ln_ref = ln_t;
         double r2 = np->ln_a + np->m * (ln_t - ln_s) - y;
-        /* J = I + dg dN/de + dg N (m/tau) dtau/de = I + (dg/tau) [dS + (m - 1) N dtau] */
+        /* J = I + dg dN/de + dg N (m/tau) dtau/de = I + (dg/tau) [dS + (m - 1) N dtau], with
+         * dS = 2 c diag(B) + (dc3 D - 2c/3) B^T (dev_terms) */
+        double c2 = 2.0 * dS.c * g1, c3 = (2.0 / 3.0) * dS.c;
         for (int i = 0; i < 3; i++) {
             r[i] = -(e[i] + dg * N[i]) - dg * N[i] * r2;
-            double mn = m1 * N[i];
+            double mn = g1 * m1 * N[i], ai = g1 * (dS.dc3 * dS.D[i] - c3);
             for (int j = 0; j < 3; j++)
-                jm[3 * i + j] = g1 * (dS[3 * i + j] + mn * dtau[j]);
-            jm[4 * i] += 1.0;
+                jm[3 * i + j] = ai * dS.B[j] + mn * dtau[j];
+            jm[4 * i] += 1.0 + c2 * dS.B[i];
         }
         if (solve3(jm, r, de)) return -1;
         double dy = r2 + mt * (dtau[0] * de[0] + dtau[1] * de[1] + dtau[2] * de[2]);
@@ -751,7 +866,7 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
         dg = ex ? exp(y) : dg * expx(damp * dy, 0);
         /* quadratic convergence: after a step this small the remaining error is ~1e-12 relative */
         if (damp == 1.0 && demax <= 1e-6 * (emax + 1e-8) && fabs(dy) < 1e-5) {
-            lin_stress(S, dS, de);
+            lin_stress(S, &dS, de);
             *tau_out = norm3(S);
             *dg_out = dg;
             return 0;
@@ -794,20 +909,31 @@ static void stress_c(const pd_tnm_params *p, const step_const *c, double J, cons
     }
 }
 
-/* T9: energy released by the softening of mu_B, psi_hat_B (mu_B,n - mu_B,n+1) >= 0, at chain stretch lam. */
-static double softening_release(const pd_tnm_params *p, const step_const *c, double lam, double dmu)
+/* Eight-chain energy per unit shear modulus at chain stretch lam (sec. 1.2):
+ * 3 lambda_L [G(y) - G(y0)] / L^-1(y0), y = lam / lambda_L, y0 = 1 / lambda_L. */
+static double w8_c(const pd_tnm_params *p, const step_const *c, double lam)
 {
-    if (!(dmu > 1e-12 * p->mu_bi_pa)) return 0.0; /* skip the energy of negligible softening */
-    double h = (lam - 1.0) / p->lambda_lock, dgi; /* y - y0 */
+    double h = (lam - 1.0) * c->il_l, y = lam * c->il_l, dgi; /* h = y - y0 */
     if (!c->ex && fabs(h) < 2e-3 && isfinite(c->ld[2])) {
         /* G(y0 + h) - G(y0) by its Taylor series to h^4 (L^-1 and three derivatives at y0): truncation
          * ~ L'''' h^5 / 120, at most 2.7e-10 of the result for |h| < 2e-3 and lambda_L >= 1.5 */
         dgi = h * (c->linv0 + h * (0.5 * c->ld[0] + h * (c->ld[1] / 6.0 + h * (c->ld[2] / 24.0))));
+    } else if (!c->ex && y < IL_SWITCH && isfinite(c->iq0)) {
+        /* both below the switch point: -ln cos x = ln(1 + tan^2 x) / 2, the difference as the log of the
+         * ratio (a series near 1, log_near1) instead of two log1p */
+        double t = tan_cf(IL_C2 * y);
+        dgi = (0.5 * IL_C1 / IL_C2) * log_near1((1.0 + t * t) * c->iq0, 0) + 0.5 * IL_C3 * h * (y + c->il_l);
     } else {
-        dgi = linv_int(lam / p->lambda_lock, c->ex) - c->g0;
+        dgi = linv_int(y, c->ex) - c->g0;
     }
-    double w8 = 3.0 * p->lambda_lock * dgi / c->linv0;
-    return c->f_theta * w8 * dmu;
+    return 3.0 * p->lambda_lock * dgi / c->linv0;
+}
+
+/* T9: energy released by the softening of mu_B, psi_hat_B (mu_B,n - mu_B,n+1) >= 0, at chain stretch lam. */
+static double softening_release(const pd_tnm_params *p, const step_const *c, double lam, double dmu)
+{
+    if (!(dmu > 1e-12 * p->mu_bi_pa)) return 0.0; /* skip the energy of negligible softening */
+    return c->f_theta * w8_c(p, c, lam) * dmu;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -959,9 +1085,9 @@ static int net_update3(const net_par *np, const double f[9], double J, double fv
 
 static pd_status check_f(const double f[9], double dt_s, double J)
 {
-    for (int i = 0; i < 9; i++)
-        if (!isfinite(f[i])) return PD_ENUMERIC;
-    if (!(J > 0) || !isfinite(J) || !(dt_s >= 0) || !isfinite(dt_s)) return PD_ENUMERIC;
+    /* one test for all nine: a sum with an infinite or NaN term is not finite (nor is one past DBL_MAX) */
+    double z = ((f[0] + f[1]) + (f[2] + f[3])) + ((f[4] + f[5]) + (f[6] + f[7])) + f[8];
+    if (!isfinite(z) || !(J > 0) || !isfinite(J) || !(dt_s >= 0) || !isfinite(dt_s)) return PD_ENUMERIC;
     return PD_OK;
 }
 
@@ -980,6 +1106,7 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
     n->mu_b_pa = p->mu_bf_pa + (mu_b0 - p->mu_bf_pa) * expx(-p->beta * dg_a, c.ex);
     net_setup(p, &c, n->mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
     if (net_update3(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
+    n->i1_a = n->i1_b = 0.0; /* not kept on the full path: the wave speed computes them */
     aat3(f, b);
     stress_c(p, &c, J, b, sc);
     for (int i = 0; i < 9; i++)
@@ -993,27 +1120,61 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
 
 /* ---- axisymmetric block form: (r, z) block [0 1; 3 4] and hoop 8 ---- */
 
-static int net_update_axi(const net_par *np, const double f[9], double J, double fv[9], double sig[9], double *tau,
-                          double *dg, double *w8_trial)
+/* The trial of one network on the block form, which needs neither its modulus nor the other networks
+ * (network B's is computed before A's return, so that the two overlap): Fe = F Fv^-1 (block and hoop), b^e,
+ * the isochoric b* and its deviator, and the chain factor per unit cj (chain_c is linear in cj). */
+typedef struct axi_trial {
+    double e0, e1, e3, e4, e8;          /* Fe */
+    double b00, b01, b11;               /* b^e = Fe Fe^T, block */
+    double s00, s01, s11, s22, m3, lam; /* b* = J^(-2/3) b^e, I1* / 3, chain stretch */
+    double d00, d11, d22, nd;           /* dev b*, |dev b*| */
+    double c1, dc31;                    /* c / cj, dc3 / cj */
+} axi_trial;
+
+static void axi_trial_of(const step_const *c, const double f[9], const double fv[9], axi_trial *t)
 {
-    /* Fe = F Fv^-1 on the block and the hoop component */
-    double id2 = 1.0 / (fv[0] * fv[4] - fv[1] * fv[3]);
+    /* Fe = F Fv^-1 on the block and the hoop component (one division for both inverses) */
+    double dv2 = fv[0] * fv[4] - fv[1] * fv[3], gv = 1.0 / (dv2 * fv[8]), id2 = fv[8] * gv;
     double i0 = fv[4] * id2, i1 = -fv[1] * id2, i3 = -fv[3] * id2, i4 = fv[0] * id2;
-    double e0 = f[0] * i0 + f[1] * i3, e1 = f[0] * i1 + f[1] * i4;
-    double e3 = f[3] * i0 + f[4] * i3, e4 = f[3] * i1 + f[4] * i4;
-    double e8 = f[8] / fv[8];
-    double b00 = e0 * e0 + e1 * e1, b01 = e0 * e3 + e1 * e4, b11 = e3 * e3 + e4 * e4;
+    t->e0 = f[0] * i0 + f[1] * i3;
+    t->e1 = f[0] * i1 + f[1] * i4;
+    t->e3 = f[3] * i0 + f[4] * i3;
+    t->e4 = f[3] * i1 + f[4] * i4;
+    t->e8 = f[8] * dv2 * gv;
+    t->b00 = t->e0 * t->e0 + t->e1 * t->e1;
+    t->b01 = t->e0 * t->e3 + t->e1 * t->e4;
+    t->b11 = t->e3 * t->e3 + t->e4 * t->e4;
+    double j = c->jm23;
+    t->s00 = j * t->b00;
+    t->s01 = j * t->b01;
+    t->s11 = j * t->b11;
+    t->s22 = j * t->e8 * t->e8;
+    t->m3 = (t->s00 + t->s11 + t->s22) / 3.0;
+    net_par unit = {.cj = 1.0, .il_l = c->il_l, .ex = c->ex};
+    t->lam = chain_c(&unit, t->m3, &t->c1, &t->dc31);
+    t->d00 = t->s00 - t->m3;
+    t->d11 = t->s11 - t->m3;
+    t->d22 = t->s22 - t->m3;
+    t->nd = sqrt(t->d00 * t->d00 + 2.0 * t->s01 * t->s01 + t->d11 * t->d11 + t->d22 * t->d22);
+}
+
+/* One network on the block form from its trial; i1_out: I1* of its elastic part after the step (kept for the
+ * wave speed). */
+static int net_update_axi(const net_par *np, const axi_trial *tr, const double f[9], double J, double fv[9],
+                          double sig[9], double *tau, double *dg, double *w8_trial, double *i1_out)
+{
+    double e0 = tr->e0, e1 = tr->e1, e3 = tr->e3, e4 = tr->e4, e8 = tr->e8;
+    double b00 = tr->b00, b01 = tr->b01, b11 = tr->b11;
     double beta[3], cs, sn, btr[3], e[3], B[3], S[3], x[3];
     double pre[3];
     int have_pre = 0;
     if (np->ln_a != -INFINITY) {
         /* the fast path of fast_step (see there) on the block form */
-        double j = np->jm23, s00 = j * b00, s01 = j * b01, s11 = j * b11, s22 = j * e8 * e8;
-        double m3 = (s00 + s11 + s22) / 3.0, lam = sqrt(m3);
-        double d00 = s00 - m3, d11 = s11 - m3, d22 = s22 - m3;
-        double nd = sqrt(d00 * d00 + 2.0 * s01 * s01 + d11 * d11 + d22 * d22);
-        pre[0] = linv_d(lam * np->il_l, &pre[1], np->ex);
-        double c = np->cj * pre[0] / lam, t = c * nd;
+        double s00 = tr->s00, s01 = tr->s01, s11 = tr->s11, s22 = tr->s22, m3 = tr->m3, lam = tr->lam;
+        double d00 = tr->d00, d11 = tr->d11, d22 = tr->d22, nd = tr->nd;
+        pre[0] = np->cj * tr->c1;
+        pre[1] = np->cj * tr->dc31;
+        double c = pre[0], t = c * nd;
         if (t > 1e-300 && nd > 1e-300 && ln_flow_fraction_upper(np, t, nd, m3) < ELASTIC_LN_X) {
             /* elastic to double precision: Fv unchanged */
             double vol = np->kap * (J - 1.0);
@@ -1025,26 +1186,48 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
             *tau = t;
             *dg = 0.0;
             if (w8_trial) *w8_trial = lam;
+            *i1_out = 3.0 * m3;
             return 0;
         }
         double ln_t = t > 1e-300 ? log(t) : 0.0, ln_dg = np->ln_a + np->m * (ln_t - np->ln_s), g = 0;
         pre[2] = ln_t;
         have_pre = t > 1e-300;
-        /* x_up = 6 I1* dg / |dev b*| < FAST_X, as in fast_step */
-        if (t > 1e-300 && ln_dg < FAST_LN_DG_MAX && 18.0 * m3 * (g = exp(ln_dg)) < FAST_X * nd) {
+        /* little flow on the block form, without the eigen-decomposition (the tensor form of net_return's
+         * small-flow branch, sec. 1.2): N = dev b* / |dev b*|, q = N b* (they commute), the stiffness along N
+         * k = dc3 |dev b*|^2 + 2 c tr(N^2 b*) <= dc3 |dev b*|^2 + 2 c I1* (dc3 >= 0: L^-1(y)/y increases), so
+         * the bound of ln X = ln(k dg_tr / tau) decides without k. x = X (1 - x)^m by the same series; the
+         * stress is linearised about the trial, S = c dev b* - dg (dc3 |dev b*| dev b* + 2 c dev q), and
+         * tau = tau_tr - k dg (both O(x^2) of tau from the implicit solution, x < 1e-4); Fe <- exp(-dg N) Fe by
+         * its series to dg^2 (dg < 1e-5 here: the dg^3 term is below 1e-15). */
+        /* the exact_functions reference keeps the forward-dgamma form of fast_step (see there) below x = 1e-7 */
+        double dc3 = pre[1];
+        int small = 0;
+        if (t > 1e-300 && nd > 1e-300)
+            small = !np->ex ? ln_dg - ln_t + ln_upper(dc3 * nd * nd + 6.0 * c * m3) < -SMALL_C
+                            : ln_dg < FAST_LN_DG_MAX && 18.0 * m3 * (g = exp(ln_dg)) < FAST_X * nd;
+        if (small) {
             double in = 1.0 / nd;
             double n00 = d00 * in, n01 = s01 * in, n11 = d11 * in, n22 = d22 * in;
-            /* N b* (symmetric: N and b* commute) and N^2 */
             double q00 = n00 * s00 + n01 * s01, q01 = n00 * s01 + n01 * s11, q11 = n01 * s01 + n11 * s11;
             double q22 = n22 * s22, tq = (q00 + q11 + q22) / 3.0;
-            double vol = np->kap * (J - 1.0);
-            sig[0] = c * (d00 - 2.0 * g * (q00 - tq)) + vol;
-            sig[4] = c * (d11 - 2.0 * g * (q11 - tq)) + vol;
-            sig[8] = c * (d22 - 2.0 * g * (q22 - tq)) + vol;
-            sig[1] = sig[3] = c * (s01 - 2.0 * g * q01);
+            double nq = q00 * n00 + 2.0 * q01 * n01 + q11 * n11 + q22 * n22; /* tr(N^2 b*) */
+            double cd = c;
+            if (!np->ex) {
+                double k = dc3 * nd * nd + 2.0 * c * nq, m = np->m;
+                if (!(k > 0)) k = 2.0 * np->mu;
+                double X = k * exp(ln_dg) / t, x = X * (1.0 - m * X * (1.0 - 0.5 * (3.0 * m - 1.0) * X));
+                g = x * t / k;
+                cd = c - g * dc3 * nd;
+                *tau = t - k * g;
+            } else {
+                *tau = t * (1.0 - 2.0 * g * nq / nd);
+            }
+            double vol = np->kap * (J - 1.0), c2g = 2.0 * c * g;
+            sig[0] = cd * d00 - c2g * (q00 - tq) + vol;
+            sig[4] = cd * d11 - c2g * (q11 - tq) + vol;
+            sig[8] = cd * d22 - c2g * (q22 - tq) + vol;
+            sig[1] = sig[3] = cd * s01 - c2g * q01;
             sig[2] = sig[5] = sig[6] = sig[7] = 0.0;
-            double nq = q00 * n00 + 2.0 * q01 * n01 + q11 * n11 + q22 * n22;
-            *tau = t * (1.0 - 2.0 * g * nq / nd);
             *dg = g;
             if (w8_trial) *w8_trial = lam;
             double h = 0.5 * g * g;
@@ -1052,13 +1235,14 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
             double m11 = 1.0 - g * n11 + h * (n01 * n01 + n11 * n11), m22 = 1.0 - g * n22 + h * n22 * n22;
             double a0 = m00 * e0 + m01 * e3, a1 = m00 * e1 + m01 * e4, a3 = m01 * e0 + m11 * e3,
                    a4 = m01 * e1 + m11 * e4;
-            double ida = 1.0 / (a0 * a4 - a1 * a3);
+            double da = a0 * a4 - a1 * a3, h8 = m22 * e8, ga = 1.0 / (da * h8), ida = h8 * ga;
             double k0 = a4 * ida, k1 = -a1 * ida, k3 = -a3 * ida, k4 = a0 * ida;
             fv[0] = k0 * f[0] + k1 * f[3];
             fv[1] = k0 * f[1] + k1 * f[4];
             fv[3] = k3 * f[0] + k4 * f[3];
             fv[4] = k3 * f[1] + k4 * f[4];
-            fv[8] = f[8] / (m22 * e8);
+            fv[8] = f[8] * da * ga;
+            *i1_out = np->jm23 * (a0 * a0 + a1 * a1 + a3 * a3 + a4 * a4 + m22 * m22 * e8 * e8);
             return 0;
         }
     }
@@ -1080,61 +1264,69 @@ static int net_update_axi(const net_par *np, const double f[9], double J, double
     /* Fe_new = Minv Fe; Fv_new = Fe_new^-1 F */
     double n0 = m00 * e0 + m01 * e3, n1 = m00 * e1 + m01 * e4;
     double n3 = m01 * e0 + m11 * e3, n4 = m01 * e1 + m11 * e4;
-    double idn = 1.0 / (n0 * n4 - n1 * n3);
+    double dn = n0 * n4 - n1 * n3, h8 = x[2] * e8, gn = 1.0 / (dn * h8), idn = h8 * gn;
     double k0 = n4 * idn, k1 = -n1 * idn, k3 = -n3 * idn, k4 = n0 * idn;
     fv[0] = k0 * f[0] + k1 * f[3];
     fv[1] = k0 * f[1] + k1 * f[4];
     fv[3] = k3 * f[0] + k4 * f[3];
     fv[4] = k3 * f[1] + k4 * f[4];
-    fv[8] = f[8] / (x[2] * e8);
+    fv[8] = f[8] * dn * gn;
+    *i1_out = np->jm23 * (n0 * n0 + n1 * n1 + n3 * n3 + n4 * n4 + x[2] * x[2] * e8 * e8);
     return 0;
 }
 
 static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s, pd_tnm_state *s, double sigma_pa[9])
 {
+    /* f is pd_tnm_update_axi's (checked there) or an interpolated sub-step U = exp(L/2) (finite, J > 0) */
     double J = (f[0] * f[4] - f[1] * f[3]) * f[8];
-    if (check_f(f, dt_s, J)) return PD_ENUMERIC;
+    if (!(J > 0)) return PD_ENUMERIC;
     step_const c;
     step_init(p, dt_s, J, &c);
-    net_par na, nb;
-    double sa[9], sb[9], tau_a, tau_b, dg_a, dg_b, w8b, mu_b0 = s->mu_b_pa;
-    pd_tnm_state *n = s; /* updated in place: the caller works on a copy it drops on failure */
-    net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, &na);
-    if (net_update_axi(&na, f, J, n->fv_a, sa, &tau_a, &dg_a, NULL)) return PD_ENUMERIC;
-    n->mu_b_pa = p->mu_bf_pa + (mu_b0 - p->mu_bf_pa) * expx(-p->beta * dg_a, c.ex);
-    net_setup(p, &c, n->mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
-    if (net_update_axi(&nb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b)) return PD_ENUMERIC;
-    /* network C on the block form of b = F F^T */
+    /* network C first (no state): its square root and division overlap with the chains of A and B */
     double jm23 = c.jm23;
     double b00 = jm23 * (f[0] * f[0] + f[1] * f[1]), b01 = jm23 * (f[0] * f[3] + f[1] * f[4]);
     double b11 = jm23 * (f[3] * f[3] + f[4] * f[4]), b22 = jm23 * f[8] * f[8];
     double bb00 = b00 * b00 + b01 * b01, bb01 = b01 * (b00 + b11), bb11 = b01 * b01 + b11 * b11;
     double bb22 = b22 * b22;
-    double i1 = b00 + b11 + b22, i2 = 0.5 * (i1 * i1 - (bb00 + bb11 + bb22)), lam = sqrt(i1 / 3.0);
-    double ratio = linv(lam / p->lambda_lock, c.ex) / c.linv0;
-    double mu = p->mu_c_pa * c.f_theta / (1.0 + p->q);
-    double c8 = mu * ratio / (J * lam), cq = mu * p->q / J, vol = c.kap_c * (J - 1.0);
+    double i1 = b00 + b11 + b22, i2 = 0.5 * (i1 * i1 - (bb00 + bb11 + bb22));
+    /* c8 = mu L^-1(lam / lambda_L) / (J lam L^-1(1 / lambda_L)): the chain factor of A and B (chain_c) */
+    double mu = p->mu_c_pa * c.f_theta * c.iq1, c8, dc3;
+    net_par nc = {.cj = mu * c.ijl, .il_l = c.il_l, .ex = c.ex};
+    chain_c(&nc, i1 / 3.0, &c8, &dc3);
+    double cq = mu * p->q * c.ijl * c.linv0, vol = c.kap_c * (J - 1.0);
     double iso = -c8 * i1 / 3.0 - cq * (2.0 / 3.0) * i2 + vol;
-    sigma_pa[0] = sa[0] + sb[0] + c8 * b00 + cq * (i1 * b00 - bb00) + iso;
-    sigma_pa[4] = sa[4] + sb[4] + c8 * b11 + cq * (i1 * b11 - bb11) + iso;
-    sigma_pa[8] = sa[8] + sb[8] + c8 * b22 + cq * (i1 * b22 - bb22) + iso;
-    sigma_pa[1] = sigma_pa[3] = sa[1] + sb[1] + c8 * b01 + cq * (i1 * b01 - bb01);
+    double sc0 = c8 * b00 + cq * (i1 * b00 - bb00) + iso, sc4 = c8 * b11 + cq * (i1 * b11 - bb11) + iso;
+    double sc8 = c8 * b22 + cq * (i1 * b22 - bb22) + iso, sc1 = c8 * b01 + cq * (i1 * b01 - bb01);
+    net_par na, nb;
+    double sa[9], sb[9], tau_a, tau_b, dg_a, dg_b, w8b, mu_b0 = s->mu_b_pa;
+    pd_tnm_state *n = s; /* updated in place: the caller works on a copy it drops on failure */
+    axi_trial ta, tb;
+    axi_trial_of(&c, f, n->fv_a, &ta);
+    axi_trial_of(&c, f, n->fv_b, &tb);
+    net_setup(p, &c, p->mu_a_pa, c.kap_a, p->tau_hat_a_pa, p->m_a, J, &na);
+    double i1a, i1b;
+    if (net_update_axi(&na, &ta, f, J, n->fv_a, sa, &tau_a, &dg_a, NULL, &i1a)) return PD_ENUMERIC;
+    n->mu_b_pa = p->mu_bf_pa + (mu_b0 - p->mu_bf_pa) * expx(-p->beta * dg_a, c.ex);
+    net_setup(p, &c, n->mu_b_pa, c.kap_b, p->tau_hat_b_pa, p->m_b, J, &nb);
+    if (net_update_axi(&nb, &tb, f, J, n->fv_b, sb, &tau_b, &dg_b, &w8b, &i1b)) return PD_ENUMERIC;
+    n->i1_a = i1a;
+    n->i1_b = i1b;
+    sigma_pa[0] = sa[0] + sb[0] + sc0;
+    sigma_pa[4] = sa[4] + sb[4] + sc4;
+    sigma_pa[8] = sa[8] + sb[8] + sc8;
+    sigma_pa[1] = sigma_pa[3] = sa[1] + sb[1] + sc1;
     sigma_pa[2] = sigma_pa[5] = sigma_pa[6] = sigma_pa[7] = 0.0;
     n->dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, mu_b0 - n->mu_b_pa);
     if (!isfinite(sigma_pa[0] + sigma_pa[1] + sigma_pa[4] + sigma_pa[8])) return PD_ENUMERIC;
     return PD_OK;
 }
 
+static double net_i1(const double f[9], const double fv[9], int ex);
+
 /* Elastic energy of network N from its Fv (per unit reference volume; volumetric part added by caller). */
-static double net_energy(const pd_tnm_params *p, double mu, const double f[9], const double fv[9], double linv0, int ex)
+static double net_energy(const pd_tnm_params *p, const step_const *c, double mu, const double f[9], const double fv[9])
 {
-    double fvi[9], fe[9], be[9];
-    inv3(fv, det3(fv), fvi);
-    mul3(f, fvi, fe);
-    aat3(fe, be);
-    double J = det3(fe);
-    double i1 = pow(J, -2.0 / 3.0) * (be[0] + be[4] + be[8]);
-    return mu * w8_hat(sqrt(i1 / 3.0), p->lambda_lock, linv0, ex);
+    return mu * w8_c(p, c, sqrt(net_i1(f, fv, c->ex) / 3.0));
 }
 
 double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9])
@@ -1142,17 +1334,17 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
     step_const c;
     double J = det3(f), b[9], bb[9];
     step_init(p, 0.0, J, &c);
-    double wa = net_energy(p, p->mu_a_pa * c.f_theta, f, s->fv_a, c.linv0, c.ex);
-    double wb = net_energy(p, s->mu_b_pa * c.f_theta, f, s->fv_b, c.linv0, c.ex);
+    double wa = net_energy(p, &c, p->mu_a_pa * c.f_theta, f, s->fv_a);
+    double wb = net_energy(p, &c, s->mu_b_pa * c.f_theta, f, s->fv_b);
     aat3(f, b);
-    double jm23 = pow(J, -2.0 / 3.0);
+    double jm23 = c.jm23;
     for (int i = 0; i < 9; i++)
         b[i] *= jm23;
     mul3(b, b, bb);
     double i1 = b[0] + b[4] + b[8], i2 = 0.5 * (i1 * i1 - (bb[0] + bb[4] + bb[8]));
     double muc = p->mu_c_pa * c.f_theta / (1.0 + p->q);
     /* sec. 1.3: W_C = mu_C/(1+q) [W8 + (q/2)(I2* - 3)] */
-    double wc = muc * (w8_hat(sqrt(i1 / 3.0), p->lambda_lock, c.linv0, c.ex) + 0.5 * p->q * (i2 - 3.0));
+    double wc = muc * (w8_c(p, &c, sqrt(i1 / 3.0)) + 0.5 * p->q * (i2 - 3.0));
     double wv = 0.5 * (c.kap_a + c.kap_b + c.kap_c) * (J - 1.0) * (J - 1.0);
     return wa + wb + wc + wv;
 }
@@ -1161,11 +1353,11 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
  * L^-1(y)/(lambda L^-1(y0)) times the normalised local log-slope of L^-1 (1 at rest, ~1/(1-y) near
  * locking), y = lambda / lambda_L, y0 = 1 / lambda_L. The product is L^-1'(y) / L^-1'(y0). An estimate
  * for the stable time step, not an exact tangent. d0 = L^-1'(y0). */
-static double stiffening(double i1_iso, double lam_l, double d0, int ex)
+static double stiffening(double i1_iso, double il_l, double id0, int ex)
 {
     double d;
-    linv_d(sqrt(i1_iso / 3.0) / lam_l, &d, ex);
-    double h = d / d0;
+    linv_d(sqrt(i1_iso * (1.0 / 3.0)) * il_l, &d, ex);
+    double h = d * id0;
     return h > 1.0 ? h : 1.0;
 }
 
@@ -1201,12 +1393,18 @@ double pd_tnm_wave_speed_m_s(const pd_tnm_params *p, const pd_tnm_state *s, cons
     } else {
         int ex = p->exact_functions != 0;
         double lam_l = p->lambda_lock, d0;
-        linv_d(1.0 / lam_l, &d0, ex);
+        if (!ex && lam_l == dcache.lam_l && isfinite(dcache.ld[0]))
+            d0 = dcache.ld[0]; /* L^-1'(1 / lambda_L), kept by step_init */
+        else
+            linv_d(1.0 / lam_l, &d0, ex);
         double ic = jm23_of(det3(f), ex) * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2] + f[3] * f[3] + f[4] * f[4] +
                                             f[5] * f[5] + f[6] * f[6] + f[7] * f[7] + f[8] * f[8]);
-        g = ft * (p->mu_a_pa * stiffening(net_i1(f, s->fv_a, ex), lam_l, d0, ex) +
-                  s->mu_b_pa * stiffening(net_i1(f, s->fv_b, ex), lam_l, d0, ex) +
-                  p->mu_c_pa * stiffening(ic, lam_l, d0, ex));
+        /* the I1* the axisymmetric update kept, when f is the F it ended at */
+        int kept = s->i1_a > 0 && s->i1_b > 0 && memcmp(f, s->f_prev, sizeof s->f_prev) == 0;
+        double ia = kept ? s->i1_a : net_i1(f, s->fv_a, ex), ib = kept ? s->i1_b : net_i1(f, s->fv_b, ex);
+        double il_l = 1.0 / lam_l, id0 = 1.0 / d0; /* independent of each other: the divisions overlap */
+        g = ft * (p->mu_a_pa * stiffening(ia, il_l, id0, ex) + s->mu_b_pa * stiffening(ib, il_l, id0, ex) +
+                  p->mu_c_pa * stiffening(ic, il_l, id0, ex));
     }
     return sqrt((K + 4.0 / 3.0 * g) / density_kg_m3);
 }
@@ -1355,5 +1553,15 @@ pd_status pd_tnm_update_axi(const pd_tnm_params *p, const double f[9], double dt
     c1[1] = c1[3] = f[0] * f[1] + f[3] * f[4];
     c1[4] = f[1] * f[1] + f[4] * f[4];
     c1[8] = f[8] * f[8];
+    /* the common case, an increment that needs no sub-steps (n_sub above), without the general driver */
+    double d0 = c1[0] - c0[0], d1 = c1[1] - c0[1], d4 = c1[4] - c0[4], d8 = c1[8] - c0[8];
+    if (d0 * d0 + 2.0 * d1 * d1 + d4 * d4 + d8 * d8 <= 4.0 * SUB_GREEN_MAX * SUB_GREEN_MAX) {
+        pd_tnm_state backup = *s;
+        if (step_axi(p, f, dt_s, s, sigma_pa) == PD_OK) {
+            memcpy(s->f_prev, f, sizeof s->f_prev);
+            return PD_OK;
+        }
+        *s = backup;
+    }
     return update_common(p, f, dt_s, s, sigma_pa, 1, c0, c1);
 }
