@@ -15,8 +15,35 @@ const char *pd_solve_model_version(pd_impact_method m)
     return m == PD_METHOD_EROSION ? PD_SOLVER_MODEL_BASE "-erosion" : PD_SOLVER_MODEL_BASE "-ale";
 }
 
+/* ALE with the regularised damage (impact.h damage_strain): PD_SOLVER_MODEL_BASE DAMAGE_TAG and the strain */
+#define DAMAGE_TAG "-ale-damage"
+
+double pd_solve_version_damage_strain(const char *solver_version)
+{
+    static const char prefix[] = PD_SOLVER_MODEL_BASE DAMAGE_TAG;
+    if (!solver_version || strncmp(solver_version, prefix, sizeof prefix - 1) != 0) return 0;
+    char *end = NULL;
+    double x = strtod(solver_version + sizeof prefix - 1, &end);
+    return end && *end == '\0' && isfinite(x) && x > 0 ? x : 0;
+}
+
+pd_status pd_solve_key_set_damage(pd_cache_key *k, double damage_strain, pd_error *err)
+{
+    double x = 0.01 * round(100 * damage_strain); /* the key's resolution: 0.01 */
+    if (!isfinite(damage_strain) || !(x > 0) || x >= 100)
+        return pd_fail(err, PD_EINVAL, "damage strain must be in (0, 100), got %g", damage_strain);
+    int w = snprintf(k->solver_version, sizeof k->solver_version, "%s%.2f", PD_SOLVER_MODEL_BASE DAMAGE_TAG, x);
+    if (w < 0 || (size_t)w >= sizeof k->solver_version)
+        return pd_fail(err, PD_EINVAL, "damage strain %g does not fit the cache key", damage_strain);
+    return PD_OK;
+}
+
 pd_status pd_solve_version_method(const char *solver_version, pd_impact_method *m, pd_error *err)
 {
+    if (pd_solve_version_damage_strain(solver_version) > 0) {
+        *m = PD_METHOD_ALE;
+        return PD_OK;
+    }
     static const pd_impact_method all[] = {PD_METHOD_ALE, PD_METHOD_EROSION};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
         if (solver_version && strcmp(solver_version, pd_solve_model_version(all[i])) == 0) {
@@ -120,6 +147,7 @@ static pd_status solve_input(const pd_substrate *sub, const pd_cache_key *k, pd_
     in->tnm = sub->tnm;
     in->substrate_density_kg_m3 = sub->density_kg_m3;
     in->failure_strain = pd_solve_failure_strain(sub, in->method);
+    in->damage_strain = pd_solve_version_damage_strain(k->solver_version); /* 0: none */
     return PD_OK;
 }
 

@@ -14,6 +14,12 @@ const char *pd_solve_model_version(pd_impact_method m);
 /* The method a solver version names; PD_ENOTFOUND (err says which versions this build knows) when it is
  * not one of this build's (a row of another solver version is never solved or served). */
 pd_status pd_solve_version_method(const char *solver_version, pd_impact_method *m, pd_error *err);
+/* ALE with the regularised damage variable (impact.h damage_strain, its default damage energy): the key's
+ * solver version becomes PD_SOLVER_MODEL_BASE "-ale-damage" and the strain to 0.01 ("...-ale-damage1.40"), a
+ * model of its own. pd_solve_key_set_damage rewrites an ALE key so (PD_EINVAL outside (0, 100));
+ * pd_solve_version_damage_strain reads the strain back (0: a version without damage). */
+pd_status pd_solve_key_set_damage(pd_cache_key *k, double damage_strain, pd_error *err);
+double pd_solve_version_damage_strain(const char *solver_version);
 /* The failure strain a solve of method m on sub uses: the substrate's (element deletion, the seed paper's
  * method) under erosion; 0 (no deletion) under ALE. */
 double pd_solve_failure_strain(const pd_substrate *sub, pd_impact_method m);

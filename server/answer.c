@@ -43,11 +43,12 @@ cJSON *pd_answer_model(const pd_substrate *sub, const char *solver_version, cons
     if (known) cJSON_AddStringToObject(model, "method", pd_impact_method_str(m));
     cJSON_AddStringToObject(model, "material_set", sub->id);
     cJSON_AddStringToObject(model, "material_set_version", sub->version);
-    double fs = pd_solve_failure_strain(sub, m);
+    double fs = pd_solve_failure_strain(sub, m), damage = pd_solve_version_damage_strain(solver_version);
     if (known && fs > 0)
         cJSON_AddNumberToObject(model, "failure_strain", fs);
     else
         cJSON_AddNullToObject(model, "failure_strain");
+    if (damage > 0) cJSON_AddNumberToObject(model, "damage_strain", damage); /* ALE's regularised damage */
     cJSON_AddNumberToObject(model, "friction", pd_solve_friction());
     cJSON_AddStringToObject(model, "mesh", mesh);
     cJSON_AddStringToObject(model, "coverage_model", "include/polydep/coverage.h, Table 4 fit");

@@ -22,7 +22,8 @@ enum MHD_Result pd_answer_unstored(pd_request *req, int disk_full, const char *w
 cJSON *pd_answer_item_problem(unsigned status, const char *field, const char *detail);
 /* The "model" object of an answer on sub solved under solver_version (a key's: it names the method,
  * core/solve.h) on mesh: solver_version, method, material set and version, the failure strain the solves use
- * (null under ALE: no element deletion), friction, mesh, the coverage model. NULL when out of memory. */
+ * (null under ALE: no element deletion), under ALE with damage the strain where it starts (damage_strain),
+ * friction, mesh, the coverage model. NULL when out of memory. */
 cJSON *pd_answer_model(const pd_substrate *sub, const char *solver_version, const char *mesh);
 /* The warning of an answer whose run on key k ended without an eta (r perforated or unfinished, cache.h):
  * what happened, the block depth used, that the point is outside what the service can answer and what

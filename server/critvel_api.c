@@ -329,8 +329,8 @@ enum MHD_Result pd_critvel_post(pd_request *req)
     if (!bad && q.failure_strain >= 0)
         return pd_http_problem(
             req, 422, NULL, "failure_strain",
-            "failure_strain is not an input here: the search reads the cache, whose erosion rows use "
-            "the substrate's failure strain (give method \"erosion\")");
+            "failure_strain is not an input here: the search reads the plain methods' rows (erosion deletes "
+            "at the substrate's failure strain; ALE with damage is for point and powder queries)");
     if (bad) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     if (q.mode == PD_MODE_EXACT)
         return pd_http_problem(req, 422, NULL, "mode",

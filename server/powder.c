@@ -379,8 +379,10 @@ static pd_status plan_make(pd_server *srv, const pd_powder_query *pq, const char
         pl->solvable[i] = pl->v_m_s[i] >= PD_VELOCITY_MIN_M_S;
         pl->source[i] = PD_SOURCE_NONE;
         if (!pl->solvable[i]) continue;
-        if (pd_server_key(srv, pl->sub, pl->pq.q.method, pl->rho_kg_m3, pl->d_key_m[i], pl->v_m_s[i], &pl->key[i],
-                          &err))
+        const pd_query *q = &pl->pq.q; /* under ALE a failure strain starts the damage: a key of its own */
+        if (pd_server_key(srv, pl->sub, q->method, pl->rho_kg_m3, pl->d_key_m[i], pl->v_m_s[i], &pl->key[i], &err) ||
+            (q->method == PD_METHOD_ALE && q->failure_strain > 0 &&
+             pd_solve_key_set_damage(&pl->key[i], q->failure_strain, &err)))
             return plan_fail(p, prefix, "body", err.msg);
     }
     return PD_OK;
@@ -671,7 +673,13 @@ static cJSON *plan_render(pd_server *srv, const plan *pl)
     if (!pq->q.has_process) cJSON_AddNumberToObject(in, "velocity_m_s", pq->q.velocity_m_s);
     cJSON_AddStringToObject(in, "mode", pd_mode_str(pq->q.mode));
 
-    cJSON *model = pd_answer_model(sub, pd_solve_model_version((pd_impact_method)pq->q.method), srv->cfg.mesh);
+    const char *version = pd_solve_model_version((pd_impact_method)pq->q.method); /* the keys' (damage too) */
+    for (size_t i = 0; i < pl->n; i++)
+        if (pl->solvable[i]) {
+            version = pl->key[i].solver_version;
+            break;
+        }
+    cJSON *model = pd_answer_model(sub, version, srv->cfg.mesh);
     cJSON_AddStringToObject(model, "velocity_model",
                             pq->q.has_process ? "include/polydep/nozzle.h (quasi-1-D isentropic, Henderson drag)"
                                               : "given velocity_m_s, the same for every size");

@@ -184,7 +184,9 @@ static int resolve(const pd_server *srv, pd_query *q, const char *prefix, const 
     }
     if (pd_validate_model(q, srv->cfg.method, (*sub)->failure_strain, prefix, p)) return -1;
     pd_error err;
-    if (pd_server_key(srv, *sub, q->method, 1e3 * q->density_g_cm3, 1e-6 * q->diameter_um, q->velocity_m_s, k, &err)) {
+    /* under ALE a failure strain is where the regularised damage starts: a model (key) of its own */
+    if (pd_server_key(srv, *sub, q->method, 1e3 * q->density_g_cm3, 1e-6 * q->diameter_um, q->velocity_m_s, k, &err) ||
+        (q->method == PD_METHOD_ALE && q->failure_strain > 0 && pd_solve_key_set_damage(k, q->failure_strain, &err))) {
         p->status = 422;
         snprintf(p->field, sizeof p->field, "%sbody", prefix);
         snprintf(p->detail, sizeof p->detail, "%s", err.msg);

@@ -293,12 +293,8 @@ pd_status pd_validate_model(pd_query *q, int default_method, double substrate_fa
 {
     if (q->method < 0) q->method = default_method;
     if (q->failure_strain < 0) return PD_OK;
-    if (q->method == PD_METHOD_ALE)
-        return fail(p, 422, prefix, "failure_strain",
-                    "method ale has no element deletion, and the regularised damage a failure strain would switch on "
-                    "is not in this build; leave failure_strain out, or ask method \"erosion\" (deletion at the "
-                    "substrate's failure strain %g)",
-                    substrate_failure_strain);
+    /* ALE deletes nothing: there it is where the regularised damage starts (core/solve.h, its own key) */
+    if (q->method == PD_METHOD_ALE) return PD_OK;
     if (fabs(q->failure_strain - substrate_failure_strain) > 1e-9 * substrate_failure_strain)
         return fail(p, 422, prefix, "failure_strain",
                     "method erosion deletes at the substrate's failure strain, %g (part of its material set and cache "

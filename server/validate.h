@@ -79,8 +79,9 @@ pd_status pd_validate_map_request(const cJSON *root, pd_map_request *m, pd_probl
 
 /* The model a query asks for, once its substrate is known: q->method resolved (-1: default_method) and
  * q->failure_strain checked against it. Erosion deletes at the substrate's failure strain (substrate_failure
- * _strain), so a given one must be that; ALE has no element deletion, and the regularised damage a failure
- * strain would switch on is not in this build: refused (PD_EINVAL, 422 naming prefix "failure_strain"). */
+ * _strain), so a given one must be that (else PD_EINVAL, 422 naming prefix "failure_strain"); ALE has no
+ * element deletion, so a given one is where its regularised damage starts (the caller's key: core/solve.h
+ * pd_solve_key_set_damage). */
 pd_status pd_validate_model(pd_query *q, int default_method, double substrate_failure_strain, const char *prefix,
                             pd_problem *p);
 

@@ -19,11 +19,13 @@
 
 #define ETA_ALE 0.9
 #define ETA_EROSION 0.7
+#define ETA_DAMAGE 0.8 /* ALE with damage from a log strain of 1.4 */
 #define CU30 "{\"substrate\":\"pa6\",\"particle\":{\"material\":\"Cu\"},\"diameter_um\":30"
 
-/* One fake row of method m at (rho, 30 um, v): eta and Vr consistent by Eq. 4. */
-static int put_row(pd_cache *c, const char *material_version, pd_impact_method m, double rho_kg_m3, double v,
-                   double eta, pd_error *err)
+/* One fake row of method m (under ALE with damage from damage_strain when > 0) at (rho, 30 um, v): eta and Vr
+ * consistent by Eq. 4. */
+static int put_row_damage(pd_cache *c, const char *material_version, pd_impact_method m, double damage_strain,
+                          double rho_kg_m3, double v, double eta, pd_error *err)
 {
     pd_cache_key k;
     pd_cache_result r;
@@ -35,9 +37,16 @@ static int put_row(pd_cache *c, const char *material_version, pd_impact_method m
     r.energy_json = "{}";
     return pd_cache_key_make("pa6", material_version, pd_solve_model_version(m), "coarse", rho_kg_m3, 30e-6, v, &k,
                              err) ||
+                   (damage_strain > 0 && pd_solve_key_set_damage(&k, damage_strain, err)) ||
                    pd_cache_put(c, &k, &r, err)
                ? -1
                : 0;
+}
+
+static int put_row(pd_cache *c, const char *material_version, pd_impact_method m, double rho_kg_m3, double v,
+                   double eta, pd_error *err)
+{
+    return put_row_damage(c, material_version, m, 0, rho_kg_m3, v, eta, err);
 }
 
 /* Cu (8.96 g/cm3) at 300 m/s under both methods, 250 m/s under ALE only; 8.95 g/cm3 (a cell of the paper's
@@ -53,6 +62,7 @@ static int seed(const char *db, double *failure_strain, pd_error *err)
                      put_row(c, m.version, PD_METHOD_ALE, 8950, 300, ETA_ALE, err) ||
                      put_row(c, m.version, PD_METHOD_EROSION, 8960, 300, ETA_EROSION, err) ||
                      put_row(c, m.version, PD_METHOD_EROSION, 8950, 300, ETA_EROSION, err) ||
+                     put_row_damage(c, m.version, PD_METHOD_ALE, 1.4, 8960, 300, ETA_DAMAGE, err) ||
                      put_row(c, m.version, PD_METHOD_ALE, 8960, 250, 0.85, err)
                  ? -1
                  : 0;
@@ -165,12 +175,20 @@ PD_TEST(api_method, each_method_is_served_its_own_rows)
     PD_EXPECT(st == 422 && !strcmp(field_of(j), "method"), "window, bad method: %ld %s", st, r.body);
     cJSON_Delete(j), pd_http_reply_free(&r);
 
-    /* failure_strain: under ALE refused (no deletion, no damage model in this build); under erosion only the
-     * substrate's own */
-    st = svc_post(&d, "/v1/predict", CU30 ",\"velocity_m_s\":300,\"mode\":\"cached\",\"failure_strain\":1.0}", 0, &r,
+    /* failure_strain: under erosion only the substrate's own */
+    /* under ALE a failure strain starts the regularised damage: a model of its own, never the plain ALE row */
+    st = svc_post(&d, "/v1/predict", CU30 ",\"velocity_m_s\":300,\"mode\":\"cached\",\"failure_strain\":1.4}", 0, &r,
                   &j);
-    PD_EXPECT(st == 422 && !strcmp(field_of(j), "failure_strain") && strstr(r.body, "erosion"),
-              "failure_strain under ALE: %ld %s", st, r.body);
+    model = cJSON_GetObjectItemCaseSensitive(j, "model");
+    PD_EXPECT(st == 200 && svc_num(j, "eta") == ETA_DAMAGE && !strcmp(svc_str(model, "method"), "ale") &&
+                  svc_num(model, "damage_strain") == 1.4 &&
+                  cJSON_IsNull(cJSON_GetObjectItemCaseSensitive(model, "failure_strain")) &&
+                  strstr(svc_str(model, "solver_version"), "-ale-damage1.40"),
+              "ALE with damage from 1.4, its own row: %ld %s", st, r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    st = svc_post(&d, "/v1/predict", CU30 ",\"velocity_m_s\":300,\"mode\":\"cached\",\"failure_strain\":1.2}", 0, &r,
+                  &j);
+    PD_EXPECT_INT(st, 404, "ALE with damage from 1.2 has no row (not the plain ALE one, not 1.4's)");
     cJSON_Delete(j), pd_http_reply_free(&r);
     char body[256];
     snprintf(body, sizeof body,
@@ -260,6 +278,14 @@ PD_TEST(api_method, an_erosion_solve_is_stored_under_its_own_key)
     st = svc_post(&d, "/v1/predict", CU30 ",\"velocity_m_s\":320,\"mode\":\"cached\"}", 0, &r, &j);
     PD_EXPECT_INT(st, 404, "the erosion row is not served to ALE");
     cJSON_Delete(j), pd_http_reply_free(&r);
+    /* ALE with damage from a log strain of 1.0 (the solver's damage_strain): solved and stored under its key */
+    st = svc_post(&d, "/v1/predict", CU30 ",\"velocity_m_s\":320,\"failure_strain\":1.0,\"wait_s\":60}", 0, &r, &j);
+    PD_EXPECT(st == 200 && !strcmp(svc_str(j, "source"), "solver") &&
+                  svc_num(cJSON_GetObjectItemCaseSensitive(j, "model"), "damage_strain") == 1.0,
+              "ALE with damage solve: %ld %s", st, r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    PD_EXPECT_INT(rows_of(d.db_path, PD_SOLVER_MODEL_BASE "-ale-damage1.00"), 1, "one ALE-with-damage row");
+    PD_EXPECT_INT(rows_of(d.db_path, PD_SOLVER_MODEL_VERSION), 0, "still no plain ALE row");
     svc_finish(t, &d);
 }
 
