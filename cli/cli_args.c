@@ -1,5 +1,6 @@
 /* cli_args.c — option helpers for the polydep subcommands (cli_args.h). */
 #include "cli_args.h"
+#include "polydep/impact.h"
 #include "particles.h"
 #include "warnings.h"
 #include <math.h>
@@ -220,4 +221,95 @@ int pd_cli_particle_option(const char *cmd, const char *opt, const char *val, do
     }
     *density_g_cm3 = p->density_g_cm3;
     return 1;
+}
+
+/* ---- the option table (cli_args.h) ---- */
+
+static int row_end(const pd_cli_opt *o)
+{
+    return o->kind == PD_CLI_NUMBER && !o->name && !o->dst;
+}
+
+const char pd_cli_particle_usage[] =
+    "  --density G_CM3             particle density\n"
+    "  --material ID               a particle preset in place of the density (Cu, Sn, Al, ...)\n";
+
+/* The row of opts that takes opt, or NULL. */
+static const pd_cli_opt *row_for(const pd_cli_opt *opts, const char *opt)
+{
+    for (const pd_cli_opt *o = opts; !row_end(o); o++) {
+        if (o->name && strcmp(o->name, opt) == 0) return o;
+        if (o->kind == PD_CLI_PROCESS)
+            for (int i = 0; pd_cli_process_options[i]; i++)
+                if (strcmp(pd_cli_process_options[i], opt) == 0) return o;
+        if (o->kind == PD_CLI_PARTICLE && (strcmp(opt, "--density") == 0 || strcmp(opt, "--material") == 0)) return o;
+    }
+    return NULL;
+}
+
+/* One value for row o: 0, or -1 with the message printed. */
+static int take(const char *cmd, const pd_cli_opt *o, const char *opt, const char *val)
+{
+    int n;
+    switch (o->kind) {
+    case PD_CLI_NUMBER:
+        return pd_cli_number(cmd, opt, val, o->lo, o->hi, o->dst);
+    case PD_CLI_LIST:
+        if ((n = pd_cli_number_list(cmd, opt, val, o->lo, o->hi, o->dst, o->max)) < 0) return -1;
+        *o->count = n;
+        return 0;
+    case PD_CLI_TEXT:
+        *(const char **)o->dst = val;
+        return 0;
+    case PD_CLI_CALL:
+        return o->parse(cmd, opt, val, o->dst);
+    case PD_CLI_PROCESS:
+        return pd_cli_process_option(cmd, opt, val, o->dst) < 0 ? -1 : 0;
+    case PD_CLI_PARTICLE:
+        return pd_cli_particle_option(cmd, opt, val, o->dst) < 0 ? -1 : 0;
+    }
+    return -1;
+}
+
+int pd_cli_parse(const char *cmd, const pd_cli_opt *opts, int argc, char **argv)
+{
+    for (int i = 1; i < argc; i++) {
+        const char *opt = argv[i];
+        if (strcmp(opt, "--help") == 0 || strcmp(opt, "-h") == 0) return -1;
+        const pd_cli_opt *o = row_for(opts, opt);
+        if (!o) {
+            fprintf(stderr, "polydep %s: unknown option '%s' (see polydep %s --help)\n", cmd, opt, cmd);
+            return 2;
+        }
+        if (i + 1 >= argc) {
+            fprintf(stderr, "polydep %s: %s needs a value\n", cmd, opt);
+            return 2;
+        }
+        if (take(cmd, o, opt, argv[++i])) return 2;
+    }
+    return 0;
+}
+
+void pd_cli_usage(FILE *out, const char *synopsis, const pd_cli_opt *opts, const char *footer)
+{
+    fputs(synopsis, out);
+    for (const pd_cli_opt *o = opts; !row_end(o); o++) {
+        if (o->kind == PD_CLI_PROCESS) {
+            fputs(pd_cli_process_usage, out);
+        } else if (o->kind == PD_CLI_PARTICLE) {
+            fputs(pd_cli_particle_usage, out);
+        } else {
+            char head[64];
+            snprintf(head, sizeof head, "%s%s%s", o->name, o->unit ? " " : "", o->unit ? o->unit : "");
+            fprintf(out, "  %-27s %s\n", head, o->help ? o->help : "");
+        }
+    }
+    if (footer) fputs(footer, out);
+}
+
+int pd_cli_mesh_option(const char *cmd, const char *opt, const char *val, void *dst)
+{
+    if (pd_mesh_level_parse(val, dst) == PD_OK) return 0;
+    fprintf(stderr, "polydep %s: %s must be coarse, standard or fine, got '%s'\n", cmd, opt, val);
+    return -1;
 }

@@ -2,6 +2,7 @@
  * (spray settings -> nozzle input) options, and printing a cJSON document. */
 #ifndef PD_CLI_ARGS_H
 #define PD_CLI_ARGS_H
+#include <stdio.h>
 #include <cjson/cJSON.h>
 #include "polydep/nozzle.h"
 
@@ -20,8 +21,9 @@ int pd_cli_process_option(const char *cmd, const char *opt, const char *val, pd_
  * 1; 0 if it is neither; -1 on a bad value (message printed). */
 int pd_cli_particle_option(const char *cmd, const char *opt, const char *val, double *density_g_cm3);
 
-/* Usage lines for the process options. */
+/* Usage lines for the process options, and for the particle options (--density, --material). */
 extern const char pd_cli_process_usage[];
+extern const char pd_cli_particle_usage[];
 
 /* Add the nozzle's gas-flow summary and its settings to obj. */
 void pd_cli_nozzle_json(cJSON *obj, const pd_nozzle_input *in, const pd_nozzle_result *r);
@@ -41,5 +43,45 @@ int pd_cli_option_value(const char *cmd, const char *opt, const char *val, const
                         const char *const *also);
 /* The options pd_cli_process_option takes (NULL-terminated). */
 extern const char *const pd_cli_process_options[];
+
+/* A PD_CLI_CALL parser for --mesh coarse|standard|fine into pd_mesh_level *dst. */
+int pd_cli_mesh_option(const char *cmd, const char *opt, const char *val, void *dst);
+
+/* ---- one option table per subcommand ----
+ *
+ * A subcommand describes its options as a table, one row an option: its name, its kind, where the value goes,
+ * the accepted range, the unit (the placeholder of its value in the usage) and a help text. pd_cli_parse
+ * walks argv against the table and pd_cli_usage prints the usage from the same rows, so an option and its
+ * help cannot drift apart. Messages, on stderr: "polydep CMD: unknown option '--x' (see polydep CMD --help)",
+ * "polydep CMD: --x needs a value", and the range messages of pd_cli_number. */
+typedef enum pd_cli_kind {
+    PD_CLI_NUMBER,   /* double *dst, a number in [lo, hi] */
+    PD_CLI_LIST,     /* double dst[max], comma-separated numbers in [lo, hi]; int *count gets how many */
+    PD_CLI_TEXT,     /* const char **dst, the value as given */
+    PD_CLI_CALL,     /* parse(cmd, opt, val, dst): 0, or -1 with its message printed */
+    PD_CLI_PROCESS,  /* the process options (pd_cli_process_option) into pd_nozzle_input *dst; no name */
+    PD_CLI_PARTICLE, /* --density G_CM3 or --material ID (pd_cli_particle_option) into double *dst; no name */
+} pd_cli_kind;
+
+typedef struct pd_cli_opt {
+    const char *name; /* "--diameter" (NULL for the PROCESS and PARTICLE groups) */
+    pd_cli_kind kind;
+    void *dst;
+    double lo, hi;                                                              /* NUMBER, LIST */
+    int max;                                                                    /* LIST */
+    int *count;                                                                 /* LIST */
+    int (*parse)(const char *cmd, const char *opt, const char *val, void *dst); /* CALL */
+    const char *unit; /* the value's placeholder in the usage: "UM[,UM...]", "G_CM3" */
+    const char *help; /* one line; the default in parentheses */
+} pd_cli_opt;
+
+/* Parse argv[1..argc-1] against opts (ended by a row whose kind is PD_CLI_NUMBER and whose name and dst are
+ * NULL: {0}). -1 when --help or -h was asked (the caller prints the usage and exits 0), 0 when every option
+ * parsed, 2 (the exit status) after a message on stderr. */
+int pd_cli_parse(const char *cmd, const pd_cli_opt *opts, int argc, char **argv);
+
+/* The usage: synopsis (whole lines), one line per row ("  --name UNIT" padded to 30 columns, then the help;
+ * the groups' own lines), then footer (may be NULL). */
+void pd_cli_usage(FILE *out, const char *synopsis, const pd_cli_opt *opts, const char *footer);
 
 #endif

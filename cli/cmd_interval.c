@@ -10,55 +10,54 @@
 #include "commands.h"
 #include "polydep/coverage.h"
 
-static void usage(FILE *o)
-{
-    fprintf(o, "usage: polydep eta-interval (--density G_CM3 | --material Cu) --diameter UM --velocity M_S\n"
-               "                            [--substrate ID|FILE (pa6)] [--mesh LEVEL (standard)]\n"
-               "                            [--ensemble DIR (members DIR/ID_mNN.json; none: no material part)]\n");
-}
+static const char synopsis[] =
+    "usage: polydep eta-interval (--density G_CM3 | --material Cu) --diameter UM --velocity M_S [options]\n";
 
 int pd_cmd_eta_interval(int argc, char **argv)
 {
     const char *cmd = "eta-interval", *substrate = "pa6", *dir = NULL;
     double density = NAN, diameter = NAN, velocity = NAN;
     pd_mesh_level mesh = PD_MESH_STANDARD;
-    for (int i = 1; i < argc; i++) {
-        const char *o = argv[i];
-        if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        const char *v = i + 1 < argc ? argv[++i] : NULL;
-        if (!v) {
-            fprintf(stderr, "polydep %s: %s needs a value (or is unknown)\n", cmd, o);
-            return 2;
-        }
-        int bad = 0;
-        if (!strcmp(o, "--substrate"))
-            substrate = v;
-        else if (!strcmp(o, "--ensemble"))
-            dir = v;
-        else if ((bad = pd_cli_particle_option(cmd, o, v, &density)) != 0)
-            bad = bad < 0;
-        else if (!strcmp(o, "--diameter"))
-            bad = pd_cli_number(cmd, o, v, 1, 200, &diameter);
-        else if (!strcmp(o, "--velocity"))
-            bad = pd_cli_number(cmd, o, v, 10, 3000, &velocity);
-        else if (!strcmp(o, "--mesh")) {
-            if (pd_mesh_level_parse(v, &mesh)) {
-                fprintf(stderr, "polydep %s: --mesh must be coarse, standard or fine, got '%s'\n", cmd, v);
-                return 2;
-            }
-        } else {
-            fprintf(stderr, "polydep %s: unknown option '%s'\n", cmd, o);
-            usage(stderr);
-            return 2;
-        }
-        if (bad) return 2;
-    }
+    const pd_cli_opt opts[] = {
+        {.kind = PD_CLI_PARTICLE, .dst = &density},
+        {.name = "--diameter",
+         .kind = PD_CLI_NUMBER,
+         .dst = &diameter,
+         .lo = 1,
+         .hi = 200,
+         .unit = "UM",
+         .help = "particle diameter in um"},
+        {.name = "--velocity",
+         .kind = PD_CLI_NUMBER,
+         .dst = &velocity,
+         .lo = 10,
+         .hi = 3000,
+         .unit = "M_S",
+         .help = "impact velocity in m/s"},
+        {.name = "--substrate",
+         .kind = PD_CLI_TEXT,
+         .dst = &substrate,
+         .unit = "ID|FILE",
+         .help = "material set or material file (pa6)"},
+        {.name = "--mesh",
+         .kind = PD_CLI_CALL,
+         .dst = &mesh,
+         .parse = pd_cli_mesh_option,
+         .unit = "LEVEL",
+         .help = "coarse, standard or fine (standard)"},
+        {.name = "--ensemble",
+         .kind = PD_CLI_TEXT,
+         .dst = &dir,
+         .unit = "DIR",
+         .help = "members DIR/ID_mNN.json (none: no material part)"},
+        {0},
+    };
+    int rc = pd_cli_parse(cmd, opts, argc, argv);
+    if (rc < 0) pd_cli_usage(stdout, synopsis, opts, NULL);
+    if (rc) return rc < 0 ? 0 : rc;
     if (isnan(density) || isnan(diameter) || isnan(velocity)) {
         fprintf(stderr, "polydep %s: --density (or --material), --diameter and --velocity are required\n", cmd);
-        usage(stderr);
+        pd_cli_usage(stderr, synopsis, opts, NULL);
         return 2;
     }
     pd_material_set mat;

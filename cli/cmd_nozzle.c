@@ -1,57 +1,48 @@
 /* cmd_nozzle.c — `polydep nozzle`: impact velocity per particle size from the spray settings
  * (solver/nozzle.c), printed as JSON. */
+#include <math.h>
 #include <stdio.h>
 #include <gsl/gsl_errno.h>
-#include <string.h>
 #include "cli_args.h"
 #include "commands.h"
 #include "polydep/nozzle.h"
 
 #define MAX_SIZES 64
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: polydep nozzle [process options] --diameter UM[,UM...] [--density G_CM3]\n"
-            "  --diameter UM[,UM...]       particle diameters in um (30)\n"
-            "  --density G_CM3             particle density (8.96, Cu)\n"
-            "%s"
-            "Pressures are absolute. The presets are generic nozzles, not a vendor's drawing.\n",
-            pd_cli_process_usage);
-}
+static const char synopsis[] = "usage: polydep nozzle [process options] --diameter UM[,UM...] [--density G_CM3]\n";
+static const char footer[] = "Pressures are absolute. The presets are generic nozzles, not a vendor's drawing.\n";
 
 int pd_cmd_nozzle(int argc, char **argv)
 {
     gsl_set_error_handler_off(); /* the solver checks GSL return codes; this is the CLI's main */
     pd_nozzle_input in;
     pd_nozzle_input_default(&in);
-    double d_um[MAX_SIZES] = {30};
+    double d_um[MAX_SIZES] = {30}, density_g_cm3 = NAN;
     int nd = 1;
-    for (int i = 1; i < argc; i++) {
-        const char *opt = argv[i];
-        if (strcmp(opt, "--help") == 0 || strcmp(opt, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        }
-        static const char *const known[] = {"--diameter", "--density", NULL};
-        if (pd_cli_option_value("nozzle", opt, i + 1 < argc ? argv[i + 1] : NULL, known, pd_cli_process_options))
-            return 2;
-        const char *val = argv[++i];
-        int r = pd_cli_process_option("nozzle", opt, val, &in);
-        if (r < 0) return 2;
-        if (r > 0) continue;
-        if (strcmp(opt, "--diameter") == 0) {
-            if ((nd = pd_cli_number_list("nozzle", opt, val, 0.1, 1000, d_um, MAX_SIZES)) < 0) return 2;
-        } else if (strcmp(opt, "--density") == 0) {
-            double rho;
-            if (pd_cli_number("nozzle", opt, val, 0.1, 30, &rho)) return 2;
-            in.particle_density_kg_m3 = rho * 1e3;
-        } else {
-            fprintf(stderr, "polydep nozzle: unknown option '%s'\n", opt);
-            usage(stderr);
-            return 2;
-        }
-    }
+    const pd_cli_opt opts[] = {
+        {.name = "--diameter",
+         .kind = PD_CLI_LIST,
+         .dst = d_um,
+         .lo = 0.1,
+         .hi = 1000,
+         .max = MAX_SIZES,
+         .count = &nd,
+         .unit = "UM[,UM...]",
+         .help = "particle diameters in um (30)"},
+        {.name = "--density",
+         .kind = PD_CLI_NUMBER,
+         .dst = &density_g_cm3,
+         .lo = 0.1,
+         .hi = 30,
+         .unit = "G_CM3",
+         .help = "particle density (8.96, Cu)"},
+        {.kind = PD_CLI_PROCESS, .dst = &in},
+        {0},
+    };
+    int rc = pd_cli_parse("nozzle", opts, argc, argv);
+    if (rc < 0) pd_cli_usage(stdout, synopsis, opts, footer);
+    if (rc) return rc < 0 ? 0 : rc;
+    if (!isnan(density_g_cm3)) in.particle_density_kg_m3 = density_g_cm3 * 1e3;
     cJSON *out = cJSON_CreateObject();
     cJSON *parts = cJSON_CreateArray();
     cJSON *warn = cJSON_CreateArray();
