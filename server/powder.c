@@ -330,7 +330,7 @@ static pd_status plan_make(pd_server *srv, const pd_powder_query *pq, const char
         snprintf(p->detail, sizeof p->detail, "unknown substrate '%s'; GET /v1/materials lists them", pq->q.substrate);
         return PD_EINVAL;
     }
-    if (pd_validate_model(&pl->pq.q, srv->cfg.method, pl->sub->failure_strain, prefix, p)) return -1;
+    if (pd_validate_model(&pl->pq.q, srv->cfg.method, pl->sub->failure_strain, prefix, p)) return PD_EINVAL;
     pl->rho_kg_m3 = 1e3 * pq->q.density_g_cm3;
     pd_error err = {{0}};
     pd_status rc = PD_OK;
