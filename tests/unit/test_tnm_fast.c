@@ -2,6 +2,7 @@
  * functions they replace, and the fast update against the reference path (exact_functions = 1) at the
  * material point and in the impact solver, with the error bounds docs/tnm.md states. */
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 #include "harness.h"
 #include "polydep/impact.h"
@@ -120,6 +121,32 @@ PD_TEST(tnm_fast, update_matches_the_reference_path)
 }
 
 /* The same through the full 3x3 path (rotated out of the block form). */
+/* The free energy on the fast path (G differences by a Taylor series near the rest stretch, else as the log
+ * of a ratio of cos^2, docs/tnm.md sec. 2.1) against the libm form on the same states, from rest to near
+ * locking (chain stretch up to ~1.5 of lambda_L 1.7): relative agreement 1e-9 or better. */
+PD_TEST(tnm_fast, free_energy_matches_the_reference)
+{
+    pd_tnm_params p, q;
+    pd_tnm_params_pa6_provisional(&p);
+    q = p;
+    q.exact_functions = 1;
+    pd_tnm_state s;
+    pd_tnm_state_init(&p, &s);
+    double worst = 0, wmax = 0;
+    for (long i = 1; i <= 1600; i++) {
+        double f[9], sig[9];
+        cycle_f(i, 3.0, f);
+        PD_EXPECT(pd_tnm_update_axi(&p, f, 1e-9, &s, sig) == PD_OK, "update");
+        double a = pd_tnm_free_energy_j_m3(&p, &s, f), b = pd_tnm_free_energy_j_m3(&q, &s, f);
+        if (b > wmax) wmax = b;
+        double e = fabs(a - b) / (fabs(b) + 1.0);
+        if (e > worst) worst = e;
+    }
+    pd_test_note(t, "free energy fast vs reference: %.2e relative (largest %.3g J/m^3)", worst, wmax);
+    PD_EXPECT(wmax > 1e6, "the path reached %g J/m^3 only", wmax);
+    PD_EXPECT(worst < 1e-9, "free energy off by %.2e relative", worst);
+}
+
 PD_TEST(tnm_fast, full_path_matches_the_reference_path)
 {
     pd_tnm_params p, q;
@@ -179,4 +206,74 @@ PD_TEST(tnm_fast, impact_eta_matches_the_reference_path)
         PD_EXPECT(d <= 1e-3, "case %d: eta %.6f fast vs %.6f reference", k, eta[0], eta[1]);
     }
     pd_test_note(t, "largest |d eta| fast vs reference over 3 coarse impacts: %.2e", worst);
+}
+
+/* The wave speed from the I1* the axisymmetric update keeps in the state equals the one recomputed from Fv
+ * (kept values dropped), along a flowing cycle; a different F than the update's is recomputed. */
+PD_TEST(tnm_fast, wave_speed_from_kept_invariants)
+{
+    pd_tnm_params p;
+    pd_tnm_params_pa6_provisional(&p);
+    pd_tnm_state s;
+    pd_tnm_state_init(&p, &s);
+    double worst = 0, cmin = INFINITY, cmax = 0;
+    for (long i = 1; i <= 1600; i++) {
+        double f[9], sig[9];
+        cycle_f(i, 3.0, f);
+        PD_EXPECT(pd_tnm_update_axi(&p, f, 1e-9, &s, sig) == PD_OK, "update");
+        PD_EXPECT(s.i1_a >= 3.0 * (1 - 1e-12) && s.i1_b >= 3.0 * (1 - 1e-12), "I1* kept: %g %g", s.i1_a, s.i1_b);
+        pd_tnm_state r = s;
+        r.i1_a = r.i1_b = 0;
+        double a = pd_tnm_wave_speed_m_s(&p, &s, f, 1140), b = pd_tnm_wave_speed_m_s(&p, &r, f, 1140);
+        if (fabs(a - b) / b > worst) worst = fabs(a - b) / b;
+        if (b < cmin) cmin = b;
+        if (b > cmax) cmax = b;
+        double g[9];
+        memcpy(g, f, sizeof g);
+        g[4] *= 1.01; /* not the F of the update: the kept values must not be used */
+        double c = pd_tnm_wave_speed_m_s(&p, &s, g, 1140), d = pd_tnm_wave_speed_m_s(&p, &r, g, 1140);
+        PD_EXPECT(c == d, "another F: %.17g vs recomputed %.17g", c, d);
+    }
+    pd_test_note(t, "wave speed from kept I1*: %.2e relative (%.0f..%.0f m/s)", worst, cmin, cmax);
+    PD_EXPECT(cmax > 1.05 * cmin, "the path did not stiffen: %g..%g m/s", cmin, cmax);
+    PD_EXPECT(worst < 1e-12, "kept vs recomputed wave speed off by %.2e", worst);
+}
+
+/* The per-thread cache of parameter-derived values starts empty in a new thread: the first updates there
+ * (PA6, q = 0, a value an empty cache also holds) must match the reference path. */
+typedef struct fresh_run {
+    double worst, smax;
+    int rc;
+} fresh_run;
+
+static void *fresh_thread(void *arg)
+{
+    fresh_run *fr = arg;
+    pd_tnm_params p, q;
+    pd_tnm_params_pa6_provisional(&p);
+    q = p;
+    q.exact_functions = 1;
+    pd_tnm_state s, r;
+    pd_tnm_state_init(&p, &s);
+    pd_tnm_state_init(&q, &r);
+    for (long i = 1; i <= 50; i++) {
+        double f[9], sig[9], sig_r[9];
+        cycle_f(i, 1.0, f);
+        if (pd_tnm_update_axi(&p, f, 1e-9, &s, sig) || pd_tnm_update_axi(&q, f, 1e-9, &r, sig_r)) fr->rc = 1;
+        for (int k = 0; k < 9; k++) {
+            if (fabs(sig_r[k]) > fr->smax) fr->smax = fabs(sig_r[k]);
+            if (fabs(sig[k] - sig_r[k]) > fr->worst) fr->worst = fabs(sig[k] - sig_r[k]);
+        }
+    }
+    return NULL;
+}
+
+PD_TEST(tnm_fast, fresh_thread_matches_the_reference)
+{
+    fresh_run fr = {0, 0, 0};
+    pthread_t th;
+    PD_EXPECT(pthread_create(&th, NULL, fresh_thread, &fr) == 0, "thread");
+    pthread_join(th, NULL);
+    PD_EXPECT(fr.rc == 0, "an update failed");
+    PD_EXPECT(fr.smax > 1e6 && fr.worst < 1e-7 * fr.smax, "stress off by %.2e of max %g", fr.worst / fr.smax, fr.smax);
 }
