@@ -183,7 +183,7 @@ static double preset_density_kg_m3(const char *id)
 static void usage(FILE *out)
 {
     fprintf(out,
-            "usage: polydep map --substrate ID --grid SPEC --out FILE.db [--mesh LEVEL] [--method M]\n"
+            "usage: polydep map --substrate ID|FILE --grid SPEC --out FILE.db [--mesh LEVEL] [--method M]\n"
             "                   [--shard i/N] [--threads N] [--dry-run] [--quiet]\n"
             "  --grid SPEC   axes separated by ';': v= velocities (m/s), d= diameters (um), and p= particle\n"
             "                presets (Cu,Al,...) or rho= densities (g/cm3); each a list a,b,c or a range\n"
@@ -291,11 +291,13 @@ int pd_cmd_map(int argc, char **argv)
         goto done;
     }
     long total = pd_grid_count(&g), mine = pd_grid_shard_size(&g, index, count);
-    if (pd_substrates_load(&subs, &err)) {
+    /* an id of a built-in set, or a set's file (an ensemble member: docs/critical-velocity.md sec. 4) */
+    int is_file = strchr(substrate, '/') || strstr(substrate, ".json");
+    if (is_file ? pd_substrates_load_file(&subs, substrate, &err) : pd_substrates_load(&subs, &err)) {
         fprintf(stderr, "polydep map: %s\n", err.msg);
         goto done;
     }
-    const pd_substrate *sub = pd_substrates_find(&subs, substrate);
+    const pd_substrate *sub = is_file ? &subs.v[0] : pd_substrates_find(&subs, substrate);
     if (!sub) {
         fprintf(stderr, "polydep map: unknown substrate '%s'\n", substrate);
         status = 2;

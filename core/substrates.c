@@ -9,6 +9,21 @@
 
 #define MAX_SETS 16
 
+/* p from the loaded set m, which p then owns. */
+static void fill(pd_substrate *p, pd_material_set *m)
+{
+    p->id = m->id;
+    p->name = m->name;
+    p->version = m->version;
+    p->density_kg_m3 = m->density_kg_m3;
+    p->failure_strain = m->failure_strain;
+    p->eta_threshold = m->eta_threshold;
+    p->tnm = &m->tnm;
+    p->json = m->json;
+    p->set = m;
+    p->provisional = pd_warnings_material(m->id, m->version, p->trust_warning, sizeof p->trust_warning)[0] != '\0';
+}
+
 pd_status pd_substrates_load(pd_substrates *s, pd_error *err)
 {
     char ids[MAX_SETS][32];
@@ -29,18 +44,31 @@ pd_status pd_substrates_load(pd_substrates *s, pd_error *err)
             pd_substrates_free(s);
             return rc;
         }
-        pd_substrate *p = &s->v[s->n++];
-        p->id = m->id;
-        p->name = m->name;
-        p->version = m->version;
-        p->density_kg_m3 = m->density_kg_m3;
-        p->failure_strain = m->failure_strain;
-        p->eta_threshold = m->eta_threshold;
-        p->tnm = &m->tnm;
-        p->json = m->json;
-        p->set = m;
-        p->provisional = pd_warnings_material(m->id, m->version, p->trust_warning, sizeof p->trust_warning)[0] != '\0';
+        fill(&s->v[s->n++], m);
     }
+    return PD_OK;
+}
+
+pd_status pd_substrates_load_file(pd_substrates *s, const char *path, pd_error *err)
+{
+    memset(s, 0, sizeof *s);
+    pd_material_set *m = calloc(1, sizeof *m);
+    s->v = calloc(1, sizeof *s->v);
+    if (!m || !s->v) {
+        free(m);
+        free(s->v);
+        s->v = NULL;
+        return pd_fail(err, PD_ENOMEM, "out of memory loading %s", path);
+    }
+    pd_status rc = pd_material_load_file(path, m, err);
+    if (rc) {
+        free(m);
+        free(s->v);
+        s->v = NULL;
+        return rc;
+    }
+    fill(&s->v[0], m);
+    s->n = 1;
     return PD_OK;
 }
 

@@ -30,6 +30,9 @@ typedef struct pd_substrates {
 } pd_substrates;
 
 pd_status pd_substrates_load(pd_substrates *s, pd_error *err);
+/* One set from a file (materials.c's format), e.g. an ensemble member schema/calibration/pa6_ensemble/pa6_m01.json
+ * for `polydep map`: its results are keyed by the file's id and version. */
+pd_status pd_substrates_load_file(pd_substrates *s, const char *path, pd_error *err);
 const pd_substrate *pd_substrates_find(const pd_substrates *s, const char *id);
 void pd_substrates_free(pd_substrates *s);
 

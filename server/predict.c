@@ -41,11 +41,10 @@ cJSON *pd_predict_query_json(const pd_query *q)
     return j;
 }
 
-cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_substrate *sub, const pd_cache_key *k,
+cJSON *pd_predict_render(pd_server *srv, const pd_query *q, const pd_substrate *sub, const pd_cache_key *k,
                          const pd_cache_result *r, pd_source source, const pd_interp *ip)
 {
     cJSON *j = cJSON_CreateObject();
-    (void)srv;
     if (!j) return NULL;
     double eta = r->eta;
     int has_eta = pd_cache_result_has_eta(r); /* 0: perforated or unfinished, verdict "invalid" */
@@ -61,9 +60,19 @@ cJSON *pd_predict_render(const pd_server *srv, const pd_query *q, const pd_subst
     pd_coverage_model_default(&cm);
     cm.eta_threshold = sub->eta_threshold;
     /* the interval widens the probability's width (answer_interval.h; unchanged without a part) */
+    pd_answer_parts cached;
+    pd_error perr = {{0}};
+    if (!ip) { /* an exact result: the finer mesh's and the ensemble members' results, when cached */
+        pd_cache *pc = pd_server_cache(srv, &perr);
+        if (!pc || pd_answer_parts_lookup(pc, k, &cached, &perr)) {
+            memset(&cached, 0, sizeof cached);
+            cached.unread = 1;
+        }
+        pd_server_cache_return(srv, pc);
+    }
     cJSON *ivj = cJSON_CreateObject();
-    if (!ivj ||
-        (has_eta && pd_answer_add_interval(ivj, eta, sub->eta_threshold, ip ? ip->error_estimate : -1.0, &cm))) {
+    if (!ivj || (has_eta && pd_answer_add_interval(ivj, eta, sub->eta_threshold, ip ? ip->error_estimate : -1.0,
+                                                   ip ? NULL : &cached, &cm))) {
         cJSON_Delete(ivj);
         cJSON_Delete(j);
         cJSON_Delete(warnings);

@@ -15,8 +15,9 @@ enum MHD_Result pd_predict_post(pd_request *req);
 enum MHD_Result pd_predict_batch(pd_request *req);
 
 /* The prediction document for query q answered by r (from the cache, interpolated or solved); ip is
- * non-NULL for PD_SOURCE_INTERPOLATED. */
-cJSON *pd_predict_render(const struct pd_server *srv, const pd_query *q, const pd_substrate *sub, const pd_cache_key *k,
+ * non-NULL for PD_SOURCE_INTERPOLATED. An exact answer reads the interval parts the cache holds for k
+ * (answer_interval.h) on a connection of srv's. */
+cJSON *pd_predict_render(struct pd_server *srv, const pd_query *q, const pd_substrate *sub, const pd_cache_key *k,
                          const pd_cache_result *r, pd_source source, const pd_interp *ip);
 
 /* The query as JSON (what the jobs table keeps to render a point job's result later). */

@@ -218,6 +218,149 @@ PD_TEST(api_critvel, prediction_interval_and_borderline)
     pd_daemon_cleanup(&d);
 }
 
+/* The discretisation offset of the standard-mesh result at seeded point i: a fixed pseudo-random draw in
+ * [-0.03, 0.03] (a linear congruential generator, Numerical Recipes' constants), the same on every run. */
+static double finer_offset(int i)
+{
+    unsigned long x = 16u + 7919u * (unsigned long)i;
+    for (int k = 0; k < 3; k++)
+        x = (1664525ul * x + 1013904223ul) & 0xfffffffful;
+    return 0.06 * ((double)x / 4294967296.0) - 0.03;
+}
+
+/* Store eta at (rho g/cm3, d um, v m/s) under the given material version and mesh. */
+static int put_eta(pd_cache *c, const char *version, const char *mesh, double rho, double d, double v, double eta,
+                   pd_error *err)
+{
+    pd_cache_key key;
+    pd_cache_result r;
+    memset(&r, 0, sizeof r);
+    r.eta = eta;
+    r.rebound_velocity_m_s = v * sqrt(1 - eta);
+    snprintf(r.end_reason, sizeof r.end_reason, "separated");
+    r.energy_json = "{}";
+    return pd_cache_key_make("pa6", version, PD_SOLVER_MODEL_VERSION, mesh, 1e3 * rho, 1e-6 * d, v, &key, err) ||
+                   pd_cache_put(c, &key, &r, err)
+               ? -1
+               : 0;
+}
+
+/* Over the closed-form cache of seed() (coarse, the daemon's mesh): the standard mesh's result at the
+ * 9.95 g/cm3 points (eta + finer_offset), all 19 ensemble members at 9.95 g/cm3, 30 um, 400 m/s (eta 0.9 +
+ * 0.01 (m - 10) / 9: 0.89..0.91) and 200 m/s (0.6 + the same), and 7 members at 300 m/s. */
+static int seed_parts(const char *db, pd_error *err)
+{
+    pd_material_set m;
+    memset(&m, 0, sizeof m);
+    if (pd_material_load_embedded("pa6", &m, err)) return -1;
+    pd_cache *c = NULL;
+    int rc = pd_cache_open(db, &c, err) ? -1 : 0;
+    static const double d[3] = {25, 30, 35}, v[3] = {200, 300, 400};
+    for (int j = 0; !rc && j < 3; j++)
+        for (int k = 0; !rc && k < 3; k++)
+            rc = put_eta(c, m.version, "standard", 9.95, d[j], v[k], eta_of(v[k], d[j]) + finer_offset(3 * j + k), err);
+    char mv[64];
+    for (int i = 1; !rc && i <= PD_ETA_ENSEMBLE_MEMBERS; i++) {
+        snprintf(mv, sizeof mv, "%s+m%02d", m.version, i);
+        double dm = 0.01 * (i - 10) / 9.0;
+        rc = put_eta(c, mv, "coarse", 9.95, 30, 400, 0.9 + dm, err) ||
+             put_eta(c, mv, "coarse", 9.95, 30, 200, 0.6 + dm, err) ||
+             (i <= 7 && put_eta(c, mv, "coarse", 9.95, 30, 300, eta_of(300, 30) + dm, err));
+    }
+    pd_cache_close(c);
+    pd_material_free(&m);
+    return rc;
+}
+
+/* predict at (9.95 g/cm3, d, v) in mode cached; the document (caller deletes) or NULL. */
+static cJSON *predict_cached(pd_test_daemon *d, double d_um, double v)
+{
+    char body[256];
+    snprintf(body, sizeof body,
+             "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":9.95},\"diameter_um\":%g,\"velocity_m_s\":%g,"
+             "\"mode\":\"cached\"}",
+             d_um, v);
+    pd_http_reply r;
+    cJSON *j = NULL;
+    long st = svc_post(d, "/v1/predict", body, 0, &r, &j);
+    pd_http_reply_free(&r);
+    if (st != 200) {
+        cJSON_Delete(j);
+        return NULL;
+    }
+    return j;
+}
+
+/* The daemon's own parts (answer_interval.h): where the standard mesh's result is cached the interval holds
+ * it and names the part; where all 19 members are cached the material part is their range, in closed form
+ * (eta_interval.h); with 7 of 19 it is left out and said so; points far from the threshold are never
+ * borderline. */
+PD_TEST(api_critvel, interval_parts_from_the_finer_mesh_and_the_members_in_the_cache)
+{
+    pd_test_daemon d;
+    pd_error err;
+    const char *why = start_seeded(&d, &err);
+    PD_EXPECT(!why, "%s: %s", why, err.msg);
+    pd_daemon_stop(&d, 0);
+    PD_EXPECT(seed_parts(d.db_path, &err) == 0, "seeding the parts: %s", err.msg);
+    PD_EXPECT(svc_start(&d, 1, NULL) == 0, "daemon did not restart");
+    static const double ds[3] = {25, 30, 35}, vs[3] = {200, 300, 400};
+    for (int j = 0; j < 3; j++)
+        for (int k = 0; k < 3; k++) {
+            cJSON *a = predict_cached(&d, ds[j], vs[k]);
+            PD_EXPECT(a != NULL, "predict at %g um, %g m/s", ds[j], vs[k]);
+            if (!a) continue;
+            double eta = eta_of(vs[k], ds[j]), fine = eta + finer_offset(3 * j + k);
+            const cJSON *dp = cJSON_GetObjectItemCaseSensitive(
+                cJSON_GetObjectItemCaseSensitive(a, "eta_interval_parts"), "discretisation");
+            PD_EXPECT(!strcmp(svc_str(dp, "finer_mesh"), "standard") && !strcmp(svc_str(dp, "mesh"), "coarse"),
+                      "the part names its meshes at %g um, %g m/s", ds[j], vs[k]);
+            PD_EXPECT_NEAR(svc_num(dp, "half_width"), fabs(fine - eta), 1e-9, "discretisation half-width");
+            PD_EXPECT(item(a, "eta_interval", 0) <= fine + 1e-12 && fine <= item(a, "eta_interval", 1) + 1e-12,
+                      "[%g, %g] holds the standard mesh's eta %g at %g um, %g m/s", item(a, "eta_interval", 0),
+                      item(a, "eta_interval", 1), fine, ds[j], vs[k]);
+            cJSON_Delete(a);
+        }
+    /* 30 um, 400 m/s: eta 0.9, finer 0.9 + f, members 0.89..0.91 -> below = above = sqrt(f^2 + 0.01^2) */
+    cJSON *a = predict_cached(&d, 30, 400);
+    double f = finer_offset(3 * 1 + 2), h = sqrt(f * f + 1e-4);
+    PD_EXPECT(a != NULL, "predict at 400 m/s");
+    const cJSON *mp =
+        cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(a, "eta_interval_parts"), "material");
+    PD_EXPECT(svc_num(mp, "members") == 19, "the material part from 19 members");
+    PD_EXPECT_NEAR(svc_num(mp, "eta_lo"), 0.89, 1e-12, "members' lowest eta");
+    PD_EXPECT_NEAR(svc_num(mp, "eta_hi"), 0.91, 1e-12, "members' highest eta");
+    PD_EXPECT_NEAR(item(a, "eta_interval", 0), 0.9 - h, 1e-9, "low end in quadrature");
+    PD_EXPECT_NEAR(item(a, "eta_interval", 1), 0.9 + h, 1e-9, "high end in quadrature");
+    PD_EXPECT(!strcmp(svc_str(a, "interval_verdict"), "deposit"), "0.1 above the threshold: deposit, not borderline");
+    cJSON_Delete(a);
+    a = predict_cached(&d, 30, 200);
+    PD_EXPECT(a && !strcmp(svc_str(a, "interval_verdict"), "rebound"), "0.2 below the threshold: rebound");
+    cJSON_Delete(a);
+    /* 7 of 19 members at 300 m/s: no material part, and the answer says how many are cached */
+    a = predict_cached(&d, 30, 300);
+    const cJSON *parts = cJSON_GetObjectItemCaseSensitive(a, "eta_interval_parts");
+    char *missing = cJSON_PrintUnformatted(cJSON_GetObjectItemCaseSensitive(parts, "not_computed"));
+    PD_EXPECT(a && !cJSON_GetObjectItemCaseSensitive(parts, "material") && missing &&
+                  strstr(missing, "7 of 19 ensemble members cached"),
+              "partial ensemble left out: %s", missing ? missing : "(none)");
+    cJSON_free(missing);
+    cJSON_Delete(a);
+    /* 8.95 g/cm3 has no standard-mesh result: the part is named as not computed */
+    char body[200];
+    snprintf(body, sizeof body,
+             "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":8.95},\"diameter_um\":30,"
+             "\"velocity_m_s\":300,\"mode\":\"cached\"}");
+    pd_http_reply r;
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict", body, 0, &r, &a), 200, "predict at 8.95 g/cm3");
+    PD_EXPECT(strstr(r.body, "no standard-mesh result cached for this point") != NULL, "the answer says why: %.600s",
+              r.body);
+    PD_EXPECT_NEAR(item(a, "eta_interval", 0), item(a, "eta_interval", 1), 0, "no part: a point interval");
+    cJSON_Delete(a), pd_http_reply_free(&r);
+    pd_daemon_stop(&d, 0);
+    pd_daemon_cleanup(&d);
+}
+
 /* Mode auto on an empty cache: the search's five samples (200..400 m/s at the query's own density and
  * diameter) are queued as one job (202 + Location); once it is done the same POST answers, and direct
  * impacts at v_cr -+ 10 m/s lie on either side of the threshold. Real solves, coarse mesh. */
