@@ -19,6 +19,7 @@
 #include "particles.h"
 #include "polydep/critvel.h"
 #include "pool.h"
+#include "powder.h"
 #include "predict.h"
 #include "server.h"
 #include "solve.h"
@@ -248,21 +249,24 @@ static void model_json(cJSON *j, pd_server *srv, const pd_substrate *sub, int me
     pd_json_add_pair(j, "searched_m_s", SEARCH_LO_M_S, SEARCH_HI_M_S);
 }
 
-/* Mode auto, eta(v) not available: queue the search's samples at the query's own density and diameter
- * (SEARCH_LO_M_S..SEARCH_HI_M_S every SEARCH_STEP_M_S) as one interactive group job, like a powder's points
- * (pd_pool_submit_group: shared with every other query and map), and answer 202 + the job; once it is done
- * the same POST answers from the cache (the points between the samples by interpolation along velocity). */
-static enum MHD_Result solve_samples(pd_request *req, pd_cache *c, const pd_substrate *sub, const pd_query *q)
+/* Mode auto, eta(v) not available: queue the search's samples at the query's own density and each of its nd
+ * diameters (SEARCH_LO_M_S..SEARCH_HI_M_S every SEARCH_STEP_M_S) as one interactive group job, like a powder's
+ * points (pd_pool_submit_group: shared with every other query and map), and answer 202 + the job; once it is
+ * done the same POST answers from the cache (the points between the samples by interpolation along velocity). */
+static enum MHD_Result solve_samples(pd_request *req, pd_cache *c, const pd_substrate *sub, int method,
+                                     double rho_kg_m3, const double *d_m, size_t nd)
 {
-    enum { N = 5 }; /* SEARCH_LO_M_S..SEARCH_HI_M_S every SEARCH_STEP_M_S: 200, 250, 300, 350, 400 */
-    pd_cache_key keys[N];
+    enum { PER = 5, MAXK = PER * PD_POWDER_NODES_MAX }; /* 200, 250, 300, 350, 400 per diameter */
+    pd_cache_key keys[MAXK];
     pd_error err = {{0}};
-    for (int i = 0; i < N; i++)
-        if (pd_server_key(req->srv, sub, q->method, 1e3 * q->density_g_cm3, 1e-6 * q->diameter_um,
-                          SEARCH_LO_M_S + i * SEARCH_STEP_M_S, &keys[i], &err)) {
-            pd_server_cache_return(req->srv, c);
-            return pd_http_problem(req, 422, NULL, "body", err.msg);
-        }
+    size_t N = 0;
+    for (size_t id = 0; id < nd && N + PER <= MAXK; id++)
+        for (int i = 0; i < PER; i++, N++)
+            if (pd_server_key(req->srv, sub, method, rho_kg_m3, d_m[id], SEARCH_LO_M_S + i * SEARCH_STEP_M_S, &keys[N],
+                              &err)) {
+                pd_server_cache_return(req->srv, c);
+                return pd_http_problem(req, 422, NULL, "body", err.msg);
+            }
     cJSON *spec = cJSON_CreateObject(), *key = cJSON_AddObjectToObject(spec, "key");
     cJSON_AddStringToObject(spec, "kind", "critical-velocity");
     cJSON_AddStringToObject(key, "substrate", keys[0].substrate);
@@ -271,7 +275,7 @@ static enum MHD_Result solve_samples(pd_request *req, pd_cache *c, const pd_subs
     cJSON_AddStringToObject(key, "mesh", keys[0].mesh);
     cJSON *pts = cJSON_AddArrayToObject(spec, "points");
     int lost = !pts; /* out of memory: no spec rather than one with points missing */
-    for (int i = 0; i < N; i++) {
+    for (size_t i = 0; i < N; i++) {
         cJSON *pt = cJSON_CreateArray();
         lost |= pd_json_add(pt, NULL, cJSON_CreateNumber((double)keys[i].velocity_m_s)) |
                 pd_json_add(pt, NULL, cJSON_CreateNumber((double)keys[i].density_kg_m3)) |
@@ -300,6 +304,116 @@ static enum MHD_Result solve_samples(pd_request *req, pd_cache *c, const pd_subs
     return pd_answer_accepted(req, job_id, "queued", 0.0);
 }
 
+/* ---- a powder: the velocities at which given mass fractions deposit ---- */
+
+#define MF_MAX 8
+#define PSD_NODES_DEFAULT 9 /* odd: the middle node is the D50, so the 50 % velocity falls on a node */
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The mass fraction that deposits at v, F(v), is the mass share of the sizes whose eta reaches the threshold
+ * at v. Each of the n equal-mass nodes (psd.h: node k is the mass median of its slice) gets its critical
+ * velocity by the lowest-crossing search of one(); with them sorted ascending, F(v_(k)) = (k - 1/2) / n
+ * exactly when the critical velocity changes monotonically with size (then the sizes that deposit at v_(k)
+ * are those on one side of node k's median), and F is taken linear between the node velocities. F is
+ * monotone, so the velocity of a fraction q is its inverse: v_q = v_(k) + (t - k)(v_(k+1) - v_(k)) with
+ * t = q n + 1/2, k = floor(t); outside [1/(2n), 1 - 1/(2n)] the end node's velocity. A node whose crossing
+ * lies outside the searched range makes the fractions that rest on it below_range / above_range. The JSON
+ * rows, or NULL with *status (404: eta(v) not available at a node; 500) and err. */
+static cJSON *powder_fractions(pd_server *srv, pd_cache *c, const pd_substrate *sub, int method, double rho_kg_m3,
+                               const pd_psd_node *nodes, size_t n, const double *q, size_t nq, int *interpolated,
+                               unsigned *status, pd_error *err)
+{
+    pd_critvel_options o = {
+        .x_lo = SEARCH_LO_M_S, .x_hi = SEARCH_HI_M_S, .step = SEARCH_STEP_M_S, .tol = SEARCH_TOL_M_S};
+    double vs[PD_POWDER_NODES_MAX];
+    cJSON *j = cJSON_CreateObject();
+    cJSON *sizes = j ? cJSON_AddArrayToObject(j, "sizes") : NULL;
+    if (!sizes) {
+        cJSON_Delete(j);
+        *status = 500;
+        pd_fail(err, PD_ENOMEM, "out of memory");
+        return NULL;
+    }
+    *interpolated = 0;
+    for (size_t i = 0; i < n; i++) {
+        lookup l = {.srv = srv,
+                    .c = c,
+                    .sub = sub,
+                    .method = method,
+                    .density_kg_m3 = rho_kg_m3,
+                    .diameter_m = nodes[i].diameter_m};
+        pd_critvel_result r;
+        pd_status rc = pd_critvel_find(cached_response, &l, sub->eta_threshold, &o, &r, err);
+        if (rc) {
+            cJSON_Delete(j);
+            *status = l.db_failed ? 500 : rc == PD_ENOTFOUND ? 404 : 422;
+            return NULL;
+        }
+        *interpolated |= l.interpolated > 0;
+        vs[i] = r.outcome == PD_CRITVEL_FOUND ? r.x_crit : r.outcome == PD_CRITVEL_BELOW_RANGE ? -INFINITY : INFINITY;
+        cJSON *row = cJSON_CreateObject();
+        pd_json_add(sizes, NULL, row);
+        cJSON_AddNumberToObject(row, "diameter_um", 1e6 * nodes[i].diameter_m);
+        cJSON_AddNumberToObject(row, "mass_fraction", nodes[i].mass_fraction);
+        cJSON_AddStringToObject(row, "outcome", pd_critvel_outcome_str(r.outcome));
+        if (r.outcome == PD_CRITVEL_FOUND)
+            cJSON_AddNumberToObject(row, "critical_velocity_m_s", r.x_crit);
+        else
+            cJSON_AddNullToObject(row, "critical_velocity_m_s");
+    }
+    qsort(vs, n, sizeof vs[0], cmp_double);
+    cJSON *fr = cJSON_AddArrayToObject(j, "mass_fraction_velocities");
+    for (size_t i = 0; i < nq; i++) {
+        double t = q[i] * (double)n + 0.5, v;
+        size_t k = (size_t)floor(t);
+        if (k < 1)
+            v = vs[0];
+        else if (k >= n)
+            v = vs[n - 1];
+        else
+            v = t == (double)k ? vs[k - 1] : vs[k - 1] + (t - (double)k) * (vs[k] - vs[k - 1]);
+        cJSON *row = cJSON_CreateObject();
+        pd_json_add(fr, NULL, row);
+        cJSON_AddNumberToObject(row, "mass_fraction", q[i]);
+        cJSON_AddStringToObject(row, "outcome", isfinite(v) ? "found" : v < 0 ? "below_range" : "above_range");
+        if (isfinite(v))
+            cJSON_AddNumberToObject(row, "velocity_m_s", v);
+        else
+            cJSON_AddNullToObject(row, "velocity_m_s");
+    }
+    return j;
+}
+
+/* "mass_fractions": [q, ...] (0 < q < 1, at most MF_MAX, increasing) into q; absent: 50 % and 90 %. Removed from
+ * root (the point-query validator does not know it). PD_OK, or PD_EINVAL with *p. */
+static pd_status take_fractions(cJSON *root, double *q, size_t *nq, pd_problem *p)
+{
+    cJSON *a = cJSON_DetachItemFromObjectCaseSensitive(root, "mass_fractions");
+    pd_status rc = PD_OK;
+    *nq = 0;
+    if (!a) {
+        q[0] = 0.5, q[1] = 0.9, *nq = 2;
+    } else if (!cJSON_IsArray(a) || cJSON_GetArraySize(a) < 1 || cJSON_GetArraySize(a) > MF_MAX) {
+        rc = pd_validate_fail(p, 422, "", "mass_fractions", "expected an array of 1 to %d fractions in (0, 1)", MF_MAX);
+    } else {
+        for (const cJSON *x = a->child; x && !rc; x = x->next) {
+            char field[48];
+            snprintf(field, sizeof field, "mass_fractions[%zu]", *nq);
+            rc = pd_validate_number(x, "", field, 0, 1, 1, &q[*nq], p);
+            if (!rc && q[*nq] >= 1)
+                rc = pd_validate_fail(p, 422, "", field, "a mass fraction below 1 (0.9: 90 %%), got %g", q[*nq]);
+            if (!rc) (*nq)++;
+        }
+    }
+    cJSON_Delete(a);
+    return rc;
+}
+
 /* ---- POST /v1/critical-velocity ---- */
 
 enum MHD_Result pd_critvel_post(pd_request *req)
@@ -310,21 +424,31 @@ enum MHD_Result pd_critvel_post(pd_request *req)
         return pd_http_problem(req, 400, NULL, "body", "expected a JSON object: {substrate, particle, diameter_um}");
     cJSON *root = pd_validate_parse(req->body, req->body_len, &p);
     if (!root) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
-    static const char *const not_here[] = {"velocity_m_s", "process", "psd", "spray", "powder_mass_g_m2", NULL};
+    static const char *const not_here[] = {"velocity_m_s", "process", "spray", "powder_mass_g_m2", NULL};
     for (int i = 0; cJSON_IsObject(root) && not_here[i]; i++)
         if (cJSON_GetObjectItemCaseSensitive(root, not_here[i])) {
             char detail[200];
             snprintf(detail, sizeof detail,
                      "%s is not an input here: the critical velocity is searched over velocity, for one diameter "
-                     "(a psd is not supported yet)",
+                     "or a psd",
                      not_here[i]);
             cJSON_Delete(root);
             return pd_http_problem(req, 422, NULL, not_here[i], detail);
         }
+    double fractions[MF_MAX];
+    size_t nq = 0;
+    const cJSON *psd_in = cJSON_IsObject(root) ? cJSON_GetObjectItemCaseSensitive(root, "psd") : NULL;
+    if (cJSON_IsObject(root) && take_fractions(root, fractions, &nq, &p)) {
+        cJSON_Delete(root);
+        return pd_http_problem(req, p.status, NULL, p.field, p.detail);
+    }
     /* the point-query validator, with a velocity that the search replaces */
     if (cJSON_IsObject(root)) cJSON_AddNumberToObject(root, "velocity_m_s", 300);
     pd_query q;
+    pd_powder_query pq;
     int bad = pd_validate_query(root, "", &q, &p);
+    if (!bad && q.has_psd) bad = pd_powder_validate(root, "", &q, &pq, &p);
+    int nodes_given = psd_in && cJSON_GetObjectItemCaseSensitive(psd_in, "nodes") != NULL;
     cJSON_Delete(root);
     if (!bad && q.failure_strain >= 0)
         return pd_http_problem(
@@ -347,16 +471,47 @@ enum MHD_Result pd_critvel_post(pd_request *req)
     pd_cache *c = pd_server_cache(req->srv, &err);
     if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
     unsigned status = 0;
-    cJSON *j = one(req->srv, c, sub, q.method, 1e3 * q.density_g_cm3, 1e-6 * q.diameter_um, 0, &status, &err);
-    if (!j && status == 404 && q.mode == PD_MODE_AUTO) return solve_samples(req, c, sub, &q);
+    const double rho = 1e3 * q.density_g_cm3;
+    double d_m[PD_POWDER_NODES_MAX] = {1e-6 * q.diameter_um};
+    size_t nd = 1;
+    pd_psd psd;
+    pd_psd_node nodes[PD_POWDER_NODES_MAX];
+    cJSON *j;
+    int interpolated = 0;
+    if (q.has_psd) {
+        nd = nodes_given ? (size_t)pq.nodes : PSD_NODES_DEFAULT;
+        if (pd_powder_psd(&pq, &psd, NULL, NULL, &err) || pd_psd_nodes(&psd, nd, nodes, &err)) {
+            pd_server_cache_return(req->srv, c);
+            return pd_http_problem(req, 422, NULL, "psd", err.msg);
+        }
+        for (size_t i = 0; i < nd; i++)
+            d_m[i] = nodes[i].diameter_m;
+        j = powder_fractions(req->srv, c, sub, q.method, rho, nodes, nd, fractions, nq, &interpolated, &status, &err);
+    } else {
+        j = one(req->srv, c, sub, q.method, rho, d_m[0], 0, &status, &err);
+    }
+    if (!j && status == 404 && q.mode == PD_MODE_AUTO) return solve_samples(req, c, sub, q.method, rho, d_m, nd);
     pd_server_cache_return(req->srv, c);
-    if (!j) return pd_http_problem(req, status, NULL, status == 404 ? "diameter_um" : NULL, err.msg);
+    if (!j)
+        return pd_http_problem(req, status, NULL, status == 404 ? (q.has_psd ? "psd" : "diameter_um") : NULL, err.msg);
     cJSON *doc = cJSON_CreateObject();
     cJSON_AddStringToObject(doc, "substrate", sub->id);
     cJSON *part = cJSON_AddObjectToObject(doc, "particle");
     if (q.particle[0]) cJSON_AddStringToObject(part, "material", q.particle);
     cJSON_AddNumberToObject(part, "density_g_cm3", q.density_g_cm3);
     model_json(doc, req->srv, sub, q.method);
+    if (q.has_psd) {
+        cJSON *ps = cJSON_AddObjectToObject(doc, "psd");
+        cJSON_AddNumberToObject(ps, "d50_um", 1e6 * pd_psd_quantile_m(&psd, 0.5));
+        cJSON_AddNumberToObject(ps, "gsd", exp(psd.sigma_ln));
+        cJSON_AddNumberToObject(ps, "nodes", (double)nd);
+        cJSON_AddStringToObject(doc, "mass_fraction_method",
+                                "each equal-mass size slice's critical velocity from the cache; the deposited mass "
+                                "fraction F(v) is (k - 1/2)/n at the k-th lowest of them and linear between "
+                                "(docs/critical-velocity.md sec. 5)");
+        cJSON_AddStringToObject(doc, "source", interpolated ? "interpolated" : "cache");
+        pd_json_add(doc, "warnings", cJSON_CreateArray());
+    }
     pd_json_move_members(doc, j);
     req->source = "cache";
     return pd_http_send_json(req, 200, doc);

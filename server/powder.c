@@ -60,6 +60,22 @@ static pd_status integer_in(const cJSON *v, const char *pre, const char *field, 
     return PD_OK;
 }
 
+pd_status pd_powder_psd(const pd_powder_query *pq, pd_psd *psd, pd_psd_fit_info *fit, double *paper_rho_kg_m3,
+                        pd_error *err)
+{
+    switch (pq->size) {
+    case PD_POWDER_ONE_SIZE:
+        return pd_psd_from_median_gsd(1e-6 * pq->q.diameter_um, 1.0, psd, err);
+    case PD_POWDER_GSD:
+        return pd_psd_from_median_gsd(1e-6 * pq->d50_um, pq->gsd, psd, err);
+    case PD_POWDER_QUANTILES:
+        return pd_psd_from_d10_d50_d90(1e-6 * pq->d10_um, 1e-6 * pq->d50_um, 1e-6 * pq->d90_um, psd, fit, err);
+    case PD_POWDER_PAPER:
+        return pd_psd_paper_powder(pq->powder, psd, paper_rho_kg_m3, fit, err);
+    }
+    return pd_fail(err, PD_EINVAL, "unknown powder size form %d", (int)pq->size);
+}
+
 static const cJSON *member(const cJSON *o, const char *name)
 {
     return cJSON_GetObjectItemCaseSensitive(o, name);
@@ -333,21 +349,7 @@ static pd_status plan_make(pd_server *srv, const pd_powder_query *pq, const char
     if (pd_validate_model(&pl->pq.q, srv->cfg.method, pl->sub->failure_strain, prefix, p)) return -1;
     pl->rho_kg_m3 = 1e3 * pq->q.density_g_cm3;
     pd_error err = {{0}};
-    pd_status rc = PD_OK;
-    switch (pq->size) {
-    case PD_POWDER_ONE_SIZE:
-        rc = pd_psd_from_median_gsd(1e-6 * pq->q.diameter_um, 1.0, &pl->psd, &err);
-        break;
-    case PD_POWDER_GSD:
-        rc = pd_psd_from_median_gsd(1e-6 * pq->d50_um, pq->gsd, &pl->psd, &err);
-        break;
-    case PD_POWDER_QUANTILES:
-        rc = pd_psd_from_d10_d50_d90(1e-6 * pq->d10_um, 1e-6 * pq->d50_um, 1e-6 * pq->d90_um, &pl->psd, &pl->fit, &err);
-        break;
-    case PD_POWDER_PAPER:
-        rc = pd_psd_paper_powder(pq->powder, &pl->psd, &pl->paper_rho_kg_m3, &pl->fit, &err);
-        break;
-    }
+    pd_status rc = pd_powder_psd(pq, &pl->psd, &pl->fit, &pl->paper_rho_kg_m3, &err);
     if (rc) return plan_fail(p, prefix, pq->size == PD_POWDER_ONE_SIZE ? "diameter_um" : "psd", err.msg);
     pl->n = pq->size == PD_POWDER_ONE_SIZE ? 1 : (size_t)pq->nodes;
     if (pd_psd_nodes(&pl->psd, pl->n, pl->nodes, &err)) return plan_fail(p, prefix, "psd.nodes", err.msg);

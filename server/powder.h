@@ -12,6 +12,7 @@
 #include "http.h"
 #include "validate.h"
 #include "polydep/nozzle.h"
+#include "polydep/psd.h"
 
 struct pd_server;
 
@@ -44,6 +45,11 @@ typedef struct pd_powder_query {
  * pd_validate_query); prefix as there. PD_OK, or PD_EINVAL with *p naming the field ("psd.d90_um"). Pure. */
 pd_status pd_powder_validate(const cJSON *obj, const char *prefix, const pd_query *q, pd_powder_query *pq,
                              pd_problem *p);
+
+/* The size distribution of pq (one size, D50 + gsd, D10/D50/D90, or a Table 1 powder); fit and paper_rho_kg_m3
+ * (the Table 1 powder's density) may be NULL and are set only where they apply. */
+pd_status pd_powder_psd(const pd_powder_query *pq, pd_psd *psd, pd_psd_fit_info *fit, double *paper_rho_kg_m3,
+                        pd_error *err);
 
 /* The "process" object alone (maps.c): PD_OK, or PD_EINVAL with *p naming "PREFIXprocess.FIELD". */
 pd_status pd_powder_process_validate(const cJSON *v, const char *prefix, pd_powder_query *pq, pd_problem *p);

@@ -361,6 +361,80 @@ PD_TEST(api_critvel, interval_parts_from_the_finer_mesh_and_the_members_in_the_c
     pd_daemon_cleanup(&d);
 }
 
+/* A powder: the velocity at which a mass fraction q deposits. With eta(v, d) of seed(), the sizes that
+ * deposit at v are those above d*(v) = 30 + (0.2 - 0.0015 (v - 200)) / 0.002 um, so for a log-normal by mass
+ * (D50 30 um, sigma_g 1.08) F(v) = 1 - Phi(ln(d*(v) / 30) / ln 1.08) and v_q = v_cr(30 * 1.08^z), z the
+ * standard-normal quantile of 1 - q (z(0.1) = -1.2815516, z(0.5) = 0, z(0.75) = 0.6744898). */
+PD_TEST(api_critvel, powder_mass_fraction_velocities_against_the_closed_form)
+{
+    pd_test_daemon d;
+    pd_error err;
+    const char *why = start_seeded(&d, &err);
+    PD_EXPECT(!why, "%s: %s", why, err.msg);
+    pd_http_reply r;
+    cJSON *j = NULL;
+    const char *powder =
+        "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":9.95},\"psd\":{\"d50_um\":30,\"gsd\":1.08}";
+    char body[320];
+    snprintf(body, sizeof body, "%s}", powder);
+    long st = svc_post(&d, "/v1/critical-velocity", body, 0, &r, &j);
+    PD_EXPECT(st == 200 && j, "POST with a psd: %ld %.400s", st, r.body);
+    const cJSON *fr = cJSON_GetObjectItemCaseSensitive(j, "mass_fraction_velocities");
+    PD_EXPECT(cJSON_GetArraySize(fr) == 2, "default fractions 50 %% and 90 %%");
+    static const double q[2] = {0.5, 0.9}, z[2] = {0, -1.2815516};
+    for (int i = 0; i < 2; i++) {
+        const cJSON *row = cJSON_GetArrayItem(fr, i);
+        double want = vcr_of(30 * pow(1.08, z[i]));
+        PD_EXPECT_NEAR(svc_num(row, "mass_fraction"), q[i], 1e-12, "the fraction asked for");
+        PD_EXPECT(!strcmp(svc_str(row, "outcome"), "found"), "outcome %s", svc_str(row, "outcome"));
+        /* 1 m/s key resolution, and F linear between the nine size slices' velocities (0.2 m/s at 90 %) */
+        PD_EXPECT_NEAR(svc_num(row, "velocity_m_s"), want, 1.5, "v at the fraction of the mass");
+    }
+    const cJSON *sizes = cJSON_GetObjectItemCaseSensitive(j, "sizes");
+    double msum = 0;
+    PD_EXPECT(cJSON_GetArraySize(sizes) == 9, "nine size slices by default");
+    for (const cJSON *s = sizes ? sizes->child : NULL; s; s = s->next) {
+        msum += svc_num(s, "mass_fraction");
+        PD_EXPECT_NEAR(svc_num(s, "critical_velocity_m_s"), vcr_of(svc_num(s, "diameter_um")), 1.5,
+                       "v_cr of a slice (keys: 1 m/s, 0.1 um)");
+    }
+    PD_EXPECT_NEAR(msum, 1, 1e-9, "the slices hold all the mass");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+
+    /* given fractions; a fraction out of (0, 1) is refused naming it */
+    snprintf(body, sizeof body, "%s,\"mass_fractions\":[0.25],\"mode\":\"cached\"}", powder);
+    st = svc_post(&d, "/v1/critical-velocity", body, 0, &r, &j);
+    PD_EXPECT(st == 200, "given fractions: %ld %.300s", st, r.body);
+    PD_EXPECT_NEAR(
+        svc_num(cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(j, "mass_fraction_velocities"), 0), "velocity_m_s"),
+        vcr_of(30 * pow(1.08, 0.6744898)), 1.5, "v at 25 %% of the mass");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    snprintf(body, sizeof body, "%s,\"mass_fractions\":[0.5,1.2]}", powder);
+    PD_EXPECT_INT(svc_post(&d, "/v1/critical-velocity", body, 0, &r, &j), 422, "a fraction of 1.2");
+    PD_EXPECT(!strcmp(svc_str(j, "field"), "mass_fractions[1]"), "field %s", svc_str(j, "field"));
+    cJSON_Delete(j), pd_http_reply_free(&r);
+
+    /* off the seeded sizes: cached is 404 naming the psd; auto queues five samples per slice as one job */
+    const char *far = "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":5},\"psd\":{\"d50_um\":12,\"gsd\":1.2,"
+                      "\"nodes\":3}";
+    snprintf(body, sizeof body, "%s,\"mode\":\"cached\"}", far);
+    PD_EXPECT_INT(svc_post(&d, "/v1/critical-velocity", body, 0, &r, &j), 404, "an uncached powder in mode cached");
+    PD_EXPECT(!strcmp(svc_str(j, "field"), "psd"), "field %s", svc_str(j, "field"));
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    snprintf(body, sizeof body, "%s}", far);
+    PD_EXPECT_INT(svc_post(&d, "/v1/critical-velocity", body, 0, &r, &j), 202, "an uncached powder in mode auto");
+    char loc[256];
+    snprintf(loc, sizeof loc, "%s", r.location);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    PD_EXPECT_INT(svc_get(&d, loc, &r, &j), 200, "the job");
+    PD_EXPECT_NEAR(svc_num(j, "total"), 15, 0, "five samples for each of three slices");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    PD_EXPECT(svc_delete(&d, loc, 0, &r, &j) >= 200, "cancel");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    pd_daemon_stop(&d, 0);
+    pd_daemon_cleanup(&d);
+}
+
 /* Mode auto on an empty cache: the search's five samples (200..400 m/s at the query's own density and
  * diameter) are queued as one job (202 + Location); once it is done the same POST answers, and direct
  * impacts at v_cr -+ 10 m/s lie on either side of the threshold. Real solves, coarse mesh. */
