@@ -37,8 +37,8 @@ static const char *const sql[ST_COUNT] = {
     [ST_HIST_PUT] = "INSERT INTO result_history(substrate, material_version, solver_version, mesh, velocity_m_s, "
                     "density_kg_m3, diameter_nm, result_id, history_json) VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9) "
                     "ON CONFLICT DO UPDATE SET result_id=excluded.result_id, history_json=excluded.history_json",
-    [ST_HIST_GET] = "SELECT substrate, material_version, solver_version, mesh, velocity_m_s, density_kg_m3, "
-                    "diameter_nm, history_json FROM result_history WHERE result_id=?1",
+    [ST_HIST_GET] = ("SELECT substrate, material_version, solver_version, mesh, velocity_m_s, density_kg_m3, "
+                     "diameter_nm, history_json FROM result_history WHERE result_id=?1"),
 };
 
 struct pd_cache {
