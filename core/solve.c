@@ -95,6 +95,7 @@ static char *history_json(const pd_impact_result *r)
                    {"friction_j", e->friction_j},
                    {"contact_j", e->contact_j},
                    {"remap_j", e->remap_j},
+                   {"damage_j", e->damage_j},
                    {"total_j", e->total_j}};
         for (size_t c = 0; !bad && c < sizeof col / sizeof col[0]; c++)
             bad = add_sample(en, col[c].name, col[c].v);

@@ -14,7 +14,8 @@
 /* The energy columns in the CSV's order (the stored names, core/solve.c). */
 static const char *const energy_cols[] = {
     "t_s",       "kinetic_particle_j", "kinetic_substrate_j", "strain_j", "plastic_j", "artificial_j",
-    "viscous_j", "friction_j",         "contact_j",           "remap_j",  "total_j",   NULL};
+    "viscous_j", "friction_j",         "contact_j",           "remap_j",  "damage_j",  "total_j",
+    NULL};
 static const char *const crater_cols[] = {"r_m", "z_m", NULL};
 
 /* 1 when id is 16 lower-case hex digits (pd_cache_result_id). */
@@ -30,11 +31,12 @@ static int id_ok(const char *id, size_t n)
 static char *table_csv(const cJSON *obj, const char *const *cols)
 {
     size_t ncol = 0, nrow = 0, cap = 4096, len = 0;
+    int seen = 0;
     const cJSON *arr[16];
-    while (cols[ncol]) {
+    while (cols[ncol]) { /* a column a stored history lacks (older than the column) is written as 0 */
         arr[ncol] = cJSON_GetObjectItemCaseSensitive(obj, cols[ncol]);
         size_t n = (size_t)cJSON_GetArraySize(arr[ncol]);
-        if (ncol == 0 || n < nrow) nrow = n;
+        if (arr[ncol] && (!seen || n < nrow)) nrow = n, seen = 1;
         ncol++;
     }
     char *s = malloc(cap);
