@@ -134,7 +134,7 @@ pd_status pd_job_progress(pd_cache *c, const char *id, long done, long failed, p
     return step_done(db, st, "job update", err);
 }
 
-pd_status pd_job_cancel(pd_cache *c, const char *id, pd_error *err)
+pd_status pd_job_cancel(pd_cache *c, const char *id, int *changed, pd_error *err)
 {
     sqlite3 *db = pd_cache_db(c);
     sqlite3_stmt *st;
@@ -144,7 +144,10 @@ pd_status pd_job_cancel(pd_cache *c, const char *id, pd_error *err)
                            &st, err);
     if (rc) return rc;
     sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-    return step_done(db, st, "job cancel", err);
+    *changed = 0;
+    if ((rc = step_done(db, st, "job cancel", err))) return rc;
+    *changed = sqlite3_changes(db) > 0;
+    return PD_OK;
 }
 
 #define ROW_COLS "id, kind, priority, state, spec, total, done, failed, error, created_at, updated_at"

@@ -37,8 +37,8 @@ pd_status pd_job_insert(pd_cache *c, const pd_job_row *row, pd_error *err);
  * (done, failed, canceled) — so out-of-order writers never move a job backwards. */
 pd_status pd_job_progress(pd_cache *c, const char *id, long done, long failed, pd_job_state state, const char *error,
                           pd_error *err);
-/* Mark canceled unless final. */
-pd_status pd_job_cancel(pd_cache *c, const char *id, pd_error *err);
+/* Mark canceled unless final; *changed = 0 when the row was final already (nothing written). */
+pd_status pd_job_cancel(pd_cache *c, const char *id, int *changed, pd_error *err);
 /* *found = 1 and *row filled (free with pd_job_row_free). */
 pd_status pd_job_get(pd_cache *c, const char *id, pd_job_row *row, int *found, pd_error *err);
 /* Unfinished jobs (queued or running), oldest first; *rows malloc'd, free each and the array. */

@@ -133,11 +133,21 @@ enum MHD_Result pd_api_job_delete(pd_request *req)
     /* The row first (bounded by this connection's short busy timeout), then the solver (issue 15: D1, D2):
      * a 200 means the cancel is stored; when it cannot be, nothing changed and the client retries. */
     pd_status crc = PD_EIO;
+    int complete = 0, changed = 0;
     if (pd_db_write_lock(2000) == 0) {
-        crc = pd_job_cancel(c, row.id, &err);
+        /* Work that finished here but whose row is not written yet is final too: the worker writes it under
+         * this lock, so refusing now keeps the row and the answer in agreement (409). So is a row that became
+         * final since it was read above (the cancel changes nothing then). */
+        complete = pd_pool_job_complete(req->srv->pool, row.id);
+        crc = complete ? PD_OK : pd_job_cancel(c, row.id, &changed, &err);
+        complete = complete || (crc == PD_OK && !changed);
         pd_db_write_unlock();
     } else {
         pd_fail(&err, PD_EIO, "the daemon's writers are backed up");
+    }
+    if (complete) {
+        answer = pd_http_problem(req, 409, NULL, NULL, "the job is already finished");
+        goto out;
     }
     if (crc) {
         snprintf(req->retry_after, sizeof req->retry_after, "2");

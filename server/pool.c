@@ -769,7 +769,9 @@ static pd_status map_link(pd_pool *p, pd_job *j, const pd_cache_key *keys, const
         char ks[PD_CACHE_KEY_MAX];
         pd_cache_key_str(&keys[i], ks, sizeof ks);
         pd_flight *f = pd_flight_find(&p->table, ks);
-        if (f && pd_flight_has_job(f, j)) continue; /* the same key twice in one grid */
+        /* The same key twice in one group (a batch's exact and auto item on one point) is linked twice: the
+         * job's total counts every entry, so each link counts one when the solve ends, or the job would stay
+         * running one short of its total. */
         if (!f) {
             if (!(f = pd_flight_new(&p->table, &keys[i])))
                 return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
@@ -1016,8 +1018,12 @@ int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progre
 {
     pthread_mutex_lock(&p->mu);
     pd_job *j = job_find(p, id);
+    /* A final row (a cancel another instance wrote) is the answer as it stands. */
+    if (j && (row->state == PD_JOB_DONE || row->state == PD_JOB_FAILED || row->state == PD_JOB_CANCELED)) j = NULL;
     if (j) {
-        row->state = j->state;
+        /* A job whose work is complete here but whose row is not written yet is still running to a client:
+         * done or failed is shown only once the row says so, so a DELETE in between is refused like one after. */
+        row->state = j->state == PD_JOB_DONE || j->state == PD_JOB_FAILED ? PD_JOB_RUNNING : j->state;
         row->done = j->done;
         row->failed = j->failed;
         row->total = j->total;
@@ -1033,6 +1039,15 @@ int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progre
     }
     pthread_mutex_unlock(&p->mu);
     return j != NULL;
+}
+
+int pd_pool_job_complete(pd_pool *p, const char *id)
+{
+    pthread_mutex_lock(&p->mu);
+    pd_job *j = job_find(p, id);
+    int complete = j && (j->state == PD_JOB_DONE || j->state == PD_JOB_FAILED);
+    pthread_mutex_unlock(&p->mu);
+    return complete;
 }
 
 pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
@@ -1063,13 +1078,14 @@ pd_status pd_pool_cancel(pd_pool *p, const char *id, pd_error *err)
         for (pd_flight *f = p->table.slot[h], *nx; f; f = nx) {
             nx = f->hnext;
             if (!pd_flight_has_job(f, j)) continue;
-            for (pd_flight_job **pl = &f->jobs; *pl; pl = &(*pl)->next)
+            for (pd_flight_job **pl = &f->jobs; *pl;) /* every link: a key twice in a group has two */
                 if ((*pl)->job == j) {
                     pd_flight_job *dead = *pl;
                     *pl = dead->next;
                     free(dead);
                     j->links--;
-                    break;
+                } else {
+                    pl = &(*pl)->next;
                 }
             /* a solve stops only when nobody needs it: no other job and no waiter on its key */
             if (f->jobs || f->n_waiters) continue;

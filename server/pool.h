@@ -116,6 +116,10 @@ pd_status pd_pool_resume_jobs(pd_pool *p, pd_cache *c, size_t *resumed, pd_error
 
 /* Live state of a job still in memory: 1 and *row overlaid (state, done, failed, progress) if active. */
 int pd_pool_job_live(pd_pool *p, const char *id, pd_job_row *row, double *progress);
+
+/* 1 when job id's work is complete here (done or failed in memory) while its row may not say so yet: a
+ * cancel then is too late (call under pd_db_write_lock, which the row's writer holds). */
+int pd_pool_job_complete(pd_pool *p, const char *id);
 /* Cancel in memory (the caller marks the row canceled first): the job's waiters are answered, queued
  * flights that no other job or waiter needs are dropped, running ones asked to stop. No SQLite I/O.
  * PD_ENOTFOUND if the job is not active in memory (it may be finished). */

@@ -168,3 +168,60 @@ PD_TEST(api_crash, sigterm_answers_waiters_and_the_job_resumes)
     PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
     pd_daemon_cleanup(&d);
 }
+
+/* A batch whose exact and auto item ask one uncached point holds that key twice in its query job (total 2):
+ * the job must count both entries and finish, when it is first run and when a new daemon takes the row
+ * over from a dead owner whose lease has run out (the row running at 0 of 2, the point's result gone). */
+#define TWICE_POINT                                                                                                    \
+    "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":5.3},\"diameter_um\":21,\"velocity_m_s\":310"
+#define TWICE_BATCH "{\"queries\":[" TWICE_POINT ",\"mode\":\"exact\"}," TWICE_POINT ",\"mode\":\"auto\"}]}"
+
+static int sql(const char *path, const char *text)
+{
+    sqlite3 *db = NULL;
+    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE, NULL);
+    if (rc == SQLITE_OK) sqlite3_busy_timeout(db, 5000), rc = sqlite3_exec(db, text, NULL, NULL, NULL);
+    sqlite3_close(db);
+    return rc;
+}
+
+PD_TEST(api_crash, query_job_with_a_key_twice_finishes_and_resumes_after_a_dead_owner)
+{
+    pd_test_daemon d;
+    pd_http_reply r;
+    cJSON *j = NULL;
+    const char *extra[] = {"--workers", "1", "--lease-s", "2", NULL};
+    PD_EXPECT(svc_start(&d, 0, extra) == 0, "daemon did not start");
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict/batch", TWICE_BATCH, 0, &r, &j), 200, "the batch");
+    const cJSON *job = cJSON_GetObjectItemCaseSensitive(j, "job");
+    char loc[128], id[64];
+    snprintf(loc, sizeof loc, "%s", svc_str(job, "location"));
+    snprintf(id, sizeof id, "%s", svc_str(job, "job_id"));
+    PD_EXPECT_NEAR(svc_num(job, "points"), 2, 0, "points of the batch's job (the key twice)");
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    j = svc_poll_job(&d, loc, 60 * svc_slow());
+    PD_EXPECT(!strcmp(svc_str(j, "state"), "done") && svc_num(j, "done") == 2 && svc_num(j, "total") == 2,
+              "the job as first run: %s", j ? cJSON_PrintUnformatted(j) : "none");
+    cJSON_Delete(j);
+    PD_EXPECT_INT(pd_daemon_stop(&d, 1), 128 + 9, "SIGKILL");
+
+    /* the row as an instance elsewhere left it, killed mid-solve: running, lease run out, result not stored */
+    char text[1024];
+    snprintf(text, sizeof text,
+             "UPDATE jobs SET state = 'running', done = 0, failed = 0, owner = 'elsewhere:1:00000000', "
+             "lease_until = 0 WHERE id = '%s'; DELETE FROM results WHERE velocity_m_s = 310 AND "
+             "density_kg_m3 = 5300 AND diameter_nm = 21000; DELETE FROM claims;",
+             id);
+    PD_EXPECT_INT(sql(d.db_path, text), SQLITE_OK, "rewind the job row");
+    PD_EXPECT(svc_start(&d, 1, extra) == 0, "restart failed");
+    j = svc_poll_job(&d, loc, 60 * svc_slow());
+    PD_EXPECT(!strcmp(svc_str(j, "state"), "done") && svc_num(j, "done") == 2 && svc_num(j, "total") == 2,
+              "the job taken over from the dead owner: %s", j ? cJSON_PrintUnformatted(j) : "none");
+    const cJSON *res = cJSON_GetObjectItemCaseSensitive(j, "result");
+    PD_EXPECT(cJSON_GetArraySize(cJSON_GetObjectItemCaseSensitive(res, "results")) == 2,
+              "the batch job lists its two items: %s", j ? cJSON_PrintUnformatted(j) : "none");
+    cJSON_Delete(j);
+    PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
+    d.pid = 0;
+    svc_finish(t, &d);
+}
