@@ -1,6 +1,7 @@
 /* test_jobs.c — the jobs table (core/jobs.h): migration 009 gives the points of one interactive query a job
  * kind of its own ('query'), moving the powder, batch and critical-velocity rows that earlier schemas stored
- * as 'map' at interactive priority; map grids and point jobs stay what they were. */
+ * as 'map' at interactive priority; map grids and point jobs stay what they were. A cancel reports
+ * whether it changed the row. */
 #include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -146,6 +147,43 @@ PD_TEST(jobs, migration_009_moves_interactive_point_groups_to_kind_query)
     PD_EXPECT_INT(deleted, 1, "final query jobs swept beyond the newest one (the powder row)");
     PD_EXPECT(!strcmp(stored(path, "kind", "grid", kind, sizeof kind), "map"), "the grid survives the sweep");
 
+    pd_cache_close(c);
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    PD_EXPECT(system(cmd) == 0, "cleanup");
+}
+
+/* A cancel changes only an unfinished row and says so: DELETE /v1/jobs/{id} answers 409 when the row turned
+ * final between reading it and canceling it (server/api.c), instead of 200 for a finished job. */
+PD_TEST(jobs, cancel_changes_only_an_unfinished_row_and_says_so)
+{
+    char dir[] = "/tmp/pd-jobs-XXXXXX", path[64];
+    PD_EXPECT(mkdtemp(dir) != NULL, "mkdtemp");
+    snprintf(path, sizeof path, "%s/j.db", dir);
+    pd_cache *c = NULL;
+    pd_error err = {{0}};
+    PD_EXPECT(pd_cache_open(path, &c, &err) == PD_OK, "open: %s", err.msg);
+    const char *ids[2] = {"running", "finished"};
+    for (int i = 0; i < 2; i++) {
+        pd_job_row r;
+        memset(&r, 0, sizeof r);
+        snprintf(r.id, sizeof r.id, "%s", ids[i]);
+        r.kind = PD_JOB_QUERY;
+        r.state = i ? PD_JOB_DONE : PD_JOB_RUNNING;
+        r.spec = "{\"kind\":\"batch\"," KEY_IDS ",\"points\":[[300,8960,30000]],\"items\":[]}";
+        r.total = 1;
+        r.done = i;
+        PD_EXPECT(pd_job_insert(c, &r, &err) == PD_OK, "insert %s: %s", ids[i], err.msg);
+    }
+    int changed = -1;
+    char state[32];
+    PD_EXPECT(pd_job_cancel(c, "running", &changed, &err) == PD_OK, "cancel the running row: %s", err.msg);
+    PD_EXPECT_INT(changed, 1, "the running row was changed");
+    PD_EXPECT(!strcmp(stored(path, "state", "running", state, sizeof state), "canceled"), "running row: %s", state);
+    PD_EXPECT(pd_job_cancel(c, "finished", &changed, &err) == PD_OK, "cancel the done row: %s", err.msg);
+    PD_EXPECT_INT(changed, 0, "the done row was left alone");
+    PD_EXPECT(!strcmp(stored(path, "state", "finished", state, sizeof state), "done"), "done row: %s", state);
+    PD_EXPECT(pd_job_cancel(c, "running", &changed, &err) == PD_OK && changed == 0, "a second cancel changes nothing");
     pd_cache_close(c);
     char cmd[128];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
