@@ -590,6 +590,22 @@ pd_status pd_job_claim_orphans(pd_cache *c, const char *owner, double lease_s, p
     return collect_rows(db, st, rows, n, "claiming jobs", err);
 }
 
+pd_status pd_job_owned_stale(pd_cache *c, const char *owner, double idle_s, pd_job_row **rows, size_t *n, pd_error *err)
+{
+    sqlite3 *db = pd_cache_db(c);
+    sqlite3_stmt *st;
+    *rows = NULL;
+    *n = 0;
+    pd_status rc = prepare(db,
+                           "SELECT " ROW_COLS " FROM jobs WHERE owner = ?1 AND state IN ('queued', 'running') "
+                           "AND updated_at < strftime('%Y-%m-%dT%H:%M:%fZ', 'now', '-' || ?2 || ' seconds')",
+                           &st, err);
+    if (rc) return rc;
+    sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 2, idle_s);
+    return collect_rows(db, st, rows, n, "listing this instance's idle jobs", err);
+}
+
 pd_status pd_job_leases_renew(pd_cache *c, const char *owner, double lease_s, pd_error *err)
 {
     sqlite3 *db = pd_cache_db(c);

@@ -79,6 +79,10 @@ pd_status pd_job_counts(pd_cache *c, long queued[PD_JOB_KINDS], long running[PD_
 
 /* This process's instance id, "host:pid:random" (fixed for the life of the process). */
 const char *pd_job_instance_id(void);
+/* This instance's unfinished rows not written for idle_s seconds (*rows as pd_job_unfinished): the lease
+ * thread requeues those no live job backs, so a row its owner forgot is not renewed forever unfinished. */
+pd_status pd_job_owned_stale(pd_cache *c, const char *owner, double idle_s, pd_job_row **rows, size_t *n,
+                             pd_error *err);
 /* Take over the unfinished jobs (queued, running) that nobody holds: no owner, a lease past its end, or an
  * owner process on this host that is gone. One statement, so two instances never both take a job. *rows
  * as pd_job_unfinished. */

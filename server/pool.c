@@ -1008,6 +1008,31 @@ static void *lease_main(void *arg)
         for (size_t i = 0; i < n; i++)
             pd_job_row_free(&rows[i]);
         free(rows);
+        /* Rows this instance holds (and renews) that no live job backs and nobody has written for a lease:
+         * a row whose last write failed, or any count that went astray, would stay unfinished for as long as
+         * this daemon lives. Requeue them: cached points count as done (resume_rows leaves live jobs alone;
+         * the idle time keeps off a row just inserted whose job is being linked). */
+        rows = NULL;
+        n = resumed = 0;
+        pd_db_write_lock(-1);
+        pd_status r4 = pd_job_owned_stale(p->lease_db, p->owner, p->cfg.lease_s, &rows, &n, &e);
+        pd_db_write_unlock();
+        size_t orphaned = 0; /* the rows no live job backs, moved to the front */
+        pthread_mutex_lock(&p->mu);
+        for (size_t i = 0; r4 == PD_OK && i < n; i++)
+            if (!job_find(p, rows[i].id)) {
+                pd_job_row tmp = rows[orphaned];
+                rows[orphaned++] = rows[i];
+                rows[i] = tmp;
+            }
+        pthread_mutex_unlock(&p->mu);
+        if (orphaned) {
+            fprintf(stderr, "level=warn msg=jobs_requeued count=%zu reason=no_live_job\n", orphaned);
+            resume_rows(p, p->lease_db, rows, orphaned, &resumed, &e);
+        }
+        for (size_t i = 0; i < n; i++)
+            pd_job_row_free(&rows[i]);
+        free(rows);
         pthread_mutex_lock(&p->mu);
     }
     pthread_mutex_unlock(&p->mu);

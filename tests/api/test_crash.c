@@ -171,7 +171,8 @@ PD_TEST(api_crash, sigterm_answers_waiters_and_the_job_resumes)
 
 /* A batch whose exact and auto item ask one uncached point holds that key twice in its query job (total 2):
  * the job must count both entries and finish, when it is first run and when a new daemon takes the row
- * over from a dead owner whose lease has run out (the row running at 0 of 2, the point's result gone). */
+ * over from a dead owner whose lease has run out (the row running at 0 of 2, the point's result gone);
+ * and a row its live owner forgot is requeued, not renewed forever. */
 #define TWICE_POINT                                                                                                    \
     "{\"substrate\":\"pa6\",\"particle\":{\"density_g_cm3\":5.3},\"diameter_um\":21,\"velocity_m_s\":310"
 #define TWICE_BATCH "{\"queries\":[" TWICE_POINT ",\"mode\":\"exact\"}," TWICE_POINT ",\"mode\":\"auto\"}]}"
@@ -220,6 +221,17 @@ PD_TEST(api_crash, query_job_with_a_key_twice_finishes_and_resumes_after_a_dead_
     const cJSON *res = cJSON_GetObjectItemCaseSensitive(j, "result");
     PD_EXPECT(cJSON_GetArraySize(cJSON_GetObjectItemCaseSensitive(res, "results")) == 2,
               "the batch job lists its two items: %s", j ? cJSON_PrintUnformatted(j) : "none");
+    cJSON_Delete(j);
+
+    /* A row its live owner has forgotten (running, no live job, not written for a lease) is requeued by
+     * the owner's lease thread, not renewed forever: every point is cached, so it is done at once. */
+    snprintf(text, sizeof text,
+             "UPDATE jobs SET state = 'running', done = 0, updated_at = '2000-01-01T00:00:00.000Z' WHERE id = '%s'",
+             id);
+    PD_EXPECT_INT(sql(d.db_path, text), SQLITE_OK, "rewind the job row under its live owner");
+    j = svc_poll_job(&d, loc, 10 * svc_slow());
+    PD_EXPECT(!strcmp(svc_str(j, "state"), "done") && svc_num(j, "done") == 2,
+              "the forgotten row after a few lease periods: %s", j ? cJSON_PrintUnformatted(j) : "none");
     cJSON_Delete(j);
     PD_EXPECT_INT(pd_daemon_stop(&d, 0), 0, "clean stop");
     d.pid = 0;
