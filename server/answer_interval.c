@@ -92,7 +92,8 @@ pd_status pd_answer_add_interval(cJSON *answer, double eta, double threshold, do
             snprintf(text, sizeof text, "discretisation (%s is the finest mesh level)", cached->mesh);
         else
             snprintf(text, sizeof text,
-                     "discretisation (no %s-mesh result cached for this point; polydep map --mesh %s fills it)",
+                     "discretisation (no %s-mesh result cached for this point; a map job over it queues that level "
+                     "below every other job, or polydep map --mesh %s fills it)",
                      cached->finer_mesh, cached->finer_mesh);
         bad |= add_missing(missing, text);
     }

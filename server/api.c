@@ -60,7 +60,10 @@ static cJSON *job_doc(pd_server *srv, pd_cache *c, pd_job_row *row)
     cJSON_AddNumberToObject(j, "total", (double)row->total);
     cJSON_AddNumberToObject(j, "done", (double)row->done);
     cJSON_AddNumberToObject(j, "failed", (double)row->failed);
-    cJSON_AddStringToObject(j, "priority", row->priority ? "background" : "interactive");
+    cJSON_AddStringToObject(j, "priority",
+                            row->priority == 0   ? "interactive"
+                            : row->priority == 1 ? "background"
+                                                 : "finer");
     cJSON_AddStringToObject(j, "created_at", row->created_at);
     cJSON_AddStringToObject(j, "updated_at", row->updated_at);
     cJSON_AddStringToObject(j, "location", loc);

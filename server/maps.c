@@ -13,6 +13,8 @@
 #include "answer.h"
 #include "auth.h"
 #include "maps.h"
+#include "logfmt.h"
+#include "polydep/impact.h"
 #include "polydep/version.h"
 #include "server.h"
 #include "warnings.h"
@@ -75,11 +77,56 @@ static cJSON *long_json(const long *x, size_t n)
     return a;
 }
 
+/* The mesh level after mesh (coarse -> standard -> fine), NULL after fine. */
+static const char *next_mesh(const char *mesh)
+{
+    pd_mesh_level level;
+    if (pd_mesh_level_parse(mesh, &level) || level == PD_MESH_FINE) return NULL;
+    return pd_mesh_level_str((pd_mesh_level)(level + 1));
+}
+
+/* Queue the grid of map job `of` again at the next finer mesh level (issue 16, 3a; docs/service.md), at
+ * priority 2: below every other job, so its solves wait until no query and no map's own point is queued.
+ * Nothing after fine, nothing with --no-finer-precompute. A failure leaves the map job as it is (logged). */
+static void queue_finer(pd_server *srv, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec,
+                        const char *of, char finer_id[PD_JOB_ID_LEN + 1])
+{
+    finer_id[0] = '\0';
+    const char *finer = n ? next_mesh(keys[0].mesh) : NULL;
+    if (srv->cfg.no_finer_precompute || !finer) return;
+    pd_cache_key *fk = malloc(n * sizeof *fk);
+    cJSON *j = cJSON_Parse(spec);
+    cJSON *key = cJSON_GetObjectItemCaseSensitive(j, "key");
+    char *text = NULL;
+    pd_error err = {{0}};
+    pd_status rc = PD_ENOMEM;
+    if (fk && key && cJSON_ReplaceItemInObjectCaseSensitive(key, "mesh", cJSON_CreateString(finer)) &&
+        cJSON_AddStringToObject(j, "finer_of", of) && (text = cJSON_PrintUnformatted(j))) {
+        for (size_t i = 0; i < n; i++) {
+            fk[i] = keys[i];
+            snprintf(fk[i].mesh, sizeof fk[i].mesh, "%s", finer);
+        }
+        rc = pd_pool_submit_finer_map(srv->pool, c, fk, n, text, finer_id, &err);
+        if (rc == PD_OK)
+            fprintf(stderr, "level=info msg=finer_queued job=%s of=%s mesh=%s points=%zu priority=finer\n", finer_id,
+                    of, finer, n);
+        else
+            finer_id[0] = '\0';
+    } else {
+        snprintf(err.msg, sizeof err.msg, "out of memory");
+    }
+    if (rc) fprintf(stderr, "level=warn msg=finer_queue of=%s error=%s\n", of, PD_LOGQ(err.msg));
+    cJSON_free(text);
+    cJSON_Delete(j);
+    free(fk);
+}
+
 /* A process map job: one point per cell at the cell's own velocity; the spec keeps the process tag (so a
  * GET with the same settings finds the grid) and the points (pd_job_spec_keys). */
 static pd_status submit_process(pd_server *srv, pd_cache *c, const pd_substrate *sub, int method,
                                 const pd_powder_query *proc, const long *r, size_t nr, const long *d, size_t nd,
-                                char job_id[PD_JOB_ID_LEN + 1], size_t *total, pd_error *err)
+                                char job_id[PD_JOB_ID_LEN + 1], char finer_id[PD_JOB_ID_LEN + 1], size_t *total,
+                                pd_error *err)
 {
     pd_cache_key like;
     pd_status rc = pd_server_key(srv, sub, method, 1e3, 1e-6, 1, &like, err);
@@ -120,6 +167,7 @@ static pd_status submit_process(pd_server *srv, pd_cache *c, const pd_substrate 
     cJSON_Delete(spec);
     if (rc == PD_OK && !text) rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
     if (rc == PD_OK) rc = pd_pool_submit_map(srv->pool, c, keys, k, text, job_id, err);
+    if (rc == PD_OK) queue_finer(srv, c, keys, k, text, job_id, finer_id);
     *total = k;
     free(keys);
     cJSON_free(text);
@@ -127,15 +175,16 @@ static pd_status submit_process(pd_server *srv, pd_cache *c, const pd_substrate 
 }
 
 pd_status pd_maps_submit(pd_server *srv, pd_cache *c, const pd_map_request *m, const pd_powder_query *proc,
-                         char job_id[PD_JOB_ID_LEN + 1], size_t *total, pd_error *err)
+                         char job_id[PD_JOB_ID_LEN + 1], char finer_id[PD_JOB_ID_LEN + 1], size_t *total, pd_error *err)
 {
+    finer_id[0] = '\0';
     const pd_substrate *sub = pd_substrates_find(&srv->substrates, m->substrate);
     if (!sub) return pd_fail(err, PD_ENOTFOUND, "unknown substrate '%s'", m->substrate);
     long v[MAX_AXIS], r[MAX_AXIS], d[MAX_AXIS];
     size_t nr = canonical_axis(m->density_g_cm3, m->n_density, 1e3, PD_CACHE_DENSITY_STEP_KG_M3, r);
     size_t nd = canonical_axis(m->diameter_um, m->n_diameter, 1e3, PD_CACHE_DIAMETER_STEP_NM, d);
     int method = m->method;
-    if (proc) return submit_process(srv, c, sub, method, proc, r, nr, d, nd, job_id, total, err);
+    if (proc) return submit_process(srv, c, sub, method, proc, r, nr, d, nd, job_id, finer_id, total, err);
     size_t nv = canonical_axis(m->velocity_m_s, m->n_velocity, 1, PD_CACHE_VELOCITY_STEP_M_S, v);
     pd_cache_key like;
     pd_status rc = pd_server_key(srv, sub, method, 1e3, 1e-6, 1, &like, err);
@@ -159,6 +208,7 @@ pd_status pd_maps_submit(pd_server *srv, pd_cache *c, const pd_map_request *m, c
                 k++;
             }
     rc = pd_pool_submit_map(srv->pool, c, keys, k, spec, job_id, err);
+    if (rc == PD_OK) queue_finer(srv, c, keys, k, spec, job_id, finer_id);
     free(keys);
     cJSON_free(spec);
     return rc;
@@ -168,10 +218,10 @@ pd_status pd_maps_first_start(pd_server *srv, pd_cache *c, pd_error *err)
 {
     if (srv->cfg.no_precompute || !pd_substrates_find(&srv->substrates, "pa6")) return PD_OK;
     pd_map_request m;
-    char id[PD_JOB_ID_LEN + 1];
+    char id[PD_JOB_ID_LEN + 1], finer[PD_JOB_ID_LEN + 1];
     size_t total = 0;
     pd_maps_paper_grid("pa6", &m);
-    pd_status rc = pd_maps_submit(srv, c, &m, NULL, id, &total, err);
+    pd_status rc = pd_maps_submit(srv, c, &m, NULL, id, finer, &total, err);
     if (rc) return rc;
     fprintf(stderr, "level=info msg=precompute_queued job=%s substrate=pa6 points=%zu priority=background\n", id,
             total);
@@ -203,9 +253,9 @@ enum MHD_Result pd_maps_post(pd_request *req)
     if (pd_server_storage_refuses(req->srv, why, sizeof why)) return pd_answer_unstored(req, 0, why);
     pd_cache *c = pd_server_cache(req->srv, &err);
     if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
-    char id[PD_JOB_ID_LEN + 1];
+    char id[PD_JOB_ID_LEN + 1], finer[PD_JOB_ID_LEN + 1];
     size_t total = 0;
-    pd_status rc = pd_maps_submit(req->srv, c, &m, m.has_process ? &proc : NULL, id, &total, &err);
+    pd_status rc = pd_maps_submit(req->srv, c, &m, m.has_process ? &proc : NULL, id, finer, &total, &err);
     int disk_full = rc == PD_EIO && pd_cache_disk_full(c);
     pd_server_cache_return(req->srv, c);
     if (rc == PD_EIO) return pd_answer_unstored(req, disk_full, err.msg);
@@ -222,6 +272,14 @@ enum MHD_Result pd_maps_post(pd_request *req)
     cJSON_AddStringToObject(j, "kind", "map");
     cJSON_AddNumberToObject(j, "total", (double)total);
     cJSON_AddStringToObject(j, "location", req->location);
+    if (finer[0]) {
+        char loc[96];
+        snprintf(loc, sizeof loc, "/v1/jobs/%s", finer);
+        cJSON *f = cJSON_AddObjectToObject(j, "finer_job");
+        cJSON_AddStringToObject(f, "job_id", finer);
+        cJSON_AddStringToObject(f, "mesh", next_mesh(req->srv->cfg.mesh));
+        cJSON_AddStringToObject(f, "location", loc);
+    }
     return pd_http_send_json(req, 202, j);
 }
 

@@ -20,11 +20,13 @@ void pd_maps_paper_grid(const char *substrate, pd_map_request *m);
  * unless --no-precompute or there is no pa6 material set. */
 pd_status pd_maps_first_start(struct pd_server *srv, pd_cache *c, pd_error *err);
 
-/* Queue a map job for m (validated). c: the caller's connection. proc: NULL for m's velocities, or the
- * validated process settings (m->has_process) that give each cell its impact velocity (the nozzle model);
- * cells the particle does not reach at PD_VELOCITY_MIN_M_S are not queued. PD_EINVAL when the nozzle model
- * fails or a cell's velocity is above the solver's range (err says which). */
+/* Queue a map job for m (validated), and (unless --no-finer-precompute or the mesh is fine) the same grid at
+ * the next finer mesh level below every other job: its id into finer_id, "" when none was queued. c: the caller's
+ * connection. proc: NULL for m's velocities, or the validated process settings (m->has_process) that give each cell its
+ * impact velocity (the nozzle model); cells the particle does not reach at PD_VELOCITY_MIN_M_S are not queued.
+ * PD_EINVAL when the nozzle model fails or a cell's velocity is above the solver's range (err says which). */
 pd_status pd_maps_submit(struct pd_server *srv, pd_cache *c, const pd_map_request *m, const pd_powder_query *proc,
-                         char job_id[PD_JOB_ID_LEN + 1], size_t *total, pd_error *err);
+                         char job_id[PD_JOB_ID_LEN + 1], char finer_id[PD_JOB_ID_LEN + 1], size_t *total,
+                         pd_error *err);
 
 #endif

@@ -21,7 +21,8 @@ static void usage(FILE *out)
     fprintf(out,
             "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
             "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--method M] [--queue-limit N]\n"
-            "                [--wait-s S] [--token-file PATH] [--no-precompute] [--per-ip-limit N]\n"
+            "                [--wait-s S] [--token-file PATH] [--no-precompute] [--no-finer-precompute]\n"
+            "                [--per-ip-limit N]\n"
             "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
             "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
             "  --workers N         solver threads (default: number of cores)\n"
@@ -36,6 +37,8 @@ static void usage(FILE *out)
             "  --token-file PATH   bearer token for POST /v1/maps and map-job cancel (or env POLYDEP_TOKEN);\n"
             "                      without one those endpoints refuse\n"
             "  --no-precompute     do not queue the paper's PA6 map on first start\n"
+            "  --no-finer-precompute  do not queue a map's grid again at the next finer mesh level (coarse to\n"
+            "                      standard, standard to fine) below every other job\n"
             "  --conn-limit N      simultaneous connections (default 2048)\n"
             "  --per-ip-limit N    simultaneous connections per client address (default 0 = no limit;\n"
             "                      set it on exposed ports; nginx and loopback load tests come from one address)\n"
@@ -134,6 +137,7 @@ int main(int argc, char **argv)
                                          {"wait-s", required_argument, NULL, 'W'},
                                          {"token-file", required_argument, NULL, 'T'},
                                          {"no-precompute", no_argument, NULL, 'n'},
+                                         {"no-finer-precompute", no_argument, NULL, 'F'},
                                          {"conn-limit", required_argument, NULL, 'C'},
                                          {"per-ip-limit", required_argument, NULL, 'I'},
                                          {"conn-timeout-s", required_argument, NULL, 'O'},
@@ -223,6 +227,9 @@ int main(int argc, char **argv)
             break;
         case 'n':
             cfg.no_precompute = 1;
+            break;
+        case 'F':
+            cfg.no_finer_precompute = 1;
             break;
         case 'L':
         case 'J':

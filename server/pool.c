@@ -3,7 +3,7 @@
  *
  * State, all under p->mu:
  *   table     flights by key string (single-flight, flight.h), while queued or running;
- *   q[]       the interactive and background FIFO queues of queued flights;
+ *   q[]       the interactive, background and finer-mesh FIFO queues of queued flights (taken in that order);
  *   jobs      jobs with flights still outstanding (the database holds every job; this is the live part);
  *   waiters   suspended requests with a deadline (one list, waiter.h; the timer thread scans it).
  * A flight is referenced by the table, by a running worker and by each waiter; it is freed at zero.
@@ -26,7 +26,8 @@
 #include "pool.h"
 
 #define PD_POOL_WRITE_WAIT_MS 2000 /* an HTTP thread waits this long for the daemon's own writers at most */
-enum { Q_NONE, Q_INTERACTIVE, Q_BACKGROUND };
+/* Q_FINER: a map's grid at the next finer mesh level (job priority 2), below every other job. */
+enum { Q_NONE, Q_INTERACTIVE, Q_BACKGROUND, Q_FINER, Q_COUNT };
 
 typedef struct pd_job pd_job;
 
@@ -58,7 +59,7 @@ struct pd_pool {
     pthread_mutex_t mu;
     pthread_cond_t work_cv, timer_cv;
     pd_flight_table table;
-    queue q[3];
+    queue q[Q_COUNT];
     pd_job *jobs;
     pd_waiter *waiters;
     int waiter_refs; /* waiters suspended or resumed but not yet finished */
@@ -93,7 +94,7 @@ static void gauges(pd_pool *p)
 {
     if (!p->cfg.metrics) return;
     atomic_store(&p->cfg.metrics->queue_interactive, (int)p->q[Q_INTERACTIVE].n);
-    atomic_store(&p->cfg.metrics->queue_background, (int)p->q[Q_BACKGROUND].n);
+    atomic_store(&p->cfg.metrics->queue_background, (int)(p->q[Q_BACKGROUND].n + p->q[Q_FINER].n));
 }
 
 static void enqueue(pd_pool *p, pd_flight *f, int which)
@@ -330,10 +331,12 @@ static void *worker_main(void *arg)
     pd_metrics *m = p->cfg.metrics;
     pthread_mutex_lock(&p->mu);
     for (;;) {
-        while (!atomic_load(&p->stopping) && !p->q[Q_INTERACTIVE].head && !p->q[Q_BACKGROUND].head)
+        pd_flight *f = NULL;
+        while (!atomic_load(&p->stopping) && !(f = p->q[Q_INTERACTIVE].head  ? p->q[Q_INTERACTIVE].head
+                                                   : p->q[Q_BACKGROUND].head ? p->q[Q_BACKGROUND].head
+                                                                             : p->q[Q_FINER].head))
             pthread_cond_wait(&p->work_cv, &p->mu);
         if (atomic_load(&p->stopping)) break;
-        pd_flight *f = p->q[Q_INTERACTIVE].head ? p->q[Q_INTERACTIVE].head : p->q[Q_BACKGROUND].head;
         dequeue(p, f);
         f->state = PD_JOB_RUNNING;
         f->refs++;
@@ -519,7 +522,7 @@ void pd_pool_free(pd_pool *p)
 {
     if (!p) return;
     pd_pool_shutdown(p);
-    for (int q = Q_INTERACTIVE; q <= Q_BACKGROUND; q++)
+    for (int q = Q_INTERACTIVE; q < Q_COUNT; q++)
         while (p->q[q].head)
             dequeue(p, p->q[q].head);
     for (int i = 0; i < PD_FLIGHT_TABLE_SIZE; i++)
@@ -685,7 +688,7 @@ pd_status pd_pool_submit(pd_pool *p, pd_cache *c, pd_point_submit *pts, size_t n
         pd_cache_key_str(&s->key, ks, sizeof ks);
         pd_flight *f = pd_flight_find(&p->table, ks);
         if (f) {
-            if (f->queue == Q_BACKGROUND && p->q[Q_INTERACTIVE].n < p->cfg.queue_limit) {
+            if ((f->queue == Q_BACKGROUND || f->queue == Q_FINER) && p->q[Q_INTERACTIVE].n < p->cfg.queue_limit) {
                 dequeue(p, f); /* a person asked: ahead of the map */
                 enqueue(p, f, Q_INTERACTIVE);
             }
@@ -774,14 +777,20 @@ static pd_status map_link(pd_pool *p, pd_job *j, const pd_cache_key *keys, const
             if (!(f = pd_flight_new(&p->table, &keys[i])))
                 return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
             enqueue(p, f, which);
-        } else if (which == Q_INTERACTIVE && f->queue == Q_BACKGROUND) {
+        } else if (f->queue != Q_NONE && which < f->queue) { /* the more urgent job pulls the shared flight up */
             dequeue(p, f);
-            enqueue(p, f, Q_INTERACTIVE);
+            enqueue(p, f, which);
         }
         if (link_job(f, j)) return pd_fail(err, PD_ENOMEM, "out of memory queueing a map");
     }
     pthread_cond_broadcast(&p->work_cv);
     return PD_OK;
+}
+
+/* The queue of a job's priority (0 interactive, 1 background, 2 the finer mesh level). */
+static int queue_of(int priority)
+{
+    return priority <= 0 ? Q_INTERACTIVE : priority == 1 ? Q_BACKGROUND : Q_FINER;
 }
 
 /* Which keys are cached already (c outside the lock). */
@@ -805,10 +814,10 @@ static pd_status plan(pd_cache *c, const pd_cache_key *keys, size_t n, unsigned 
     return PD_OK;
 }
 
-/* A job over keys: background (a map job) or interactive (a query job: the points answering one query,
- * bounded by the queue). */
+/* A job over keys: at priority 1 or 2 a map job (background; 2 the finer mesh level's grid, below it), at 0 a
+ * query job (interactive: the points answering one query, bounded by the queue). */
 static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
-                            int background, char job_id[PD_JOB_ID_LEN + 1], int *full, pd_error *err)
+                            int priority, char job_id[PD_JOB_ID_LEN + 1], int *full, pd_error *err)
 {
     unsigned char *cached = NULL;
     long n_cached = 0;
@@ -825,7 +834,7 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
     }
     if (atomic_load(&p->stopping)) {
         rc = pd_fail(err, PD_ECANCELED, "the server is shutting down");
-    } else if (!background && fresh && p->q[Q_INTERACTIVE].n + fresh > p->cfg.queue_limit) {
+    } else if (!priority && fresh && p->q[Q_INTERACTIVE].n + fresh > p->cfg.queue_limit) {
         if (full) *full = 1;
         if (p->cfg.metrics) atomic_fetch_add(&p->cfg.metrics->rejected_full, 1);
         rc = pd_fail(err, PD_ECANCELED, "the solver queue is full");
@@ -837,8 +846,8 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
     pd_job_row row;
     memset(&row, 0, sizeof row);
     snprintf(row.id, sizeof row.id, "%s", job_id);
-    row.kind = background ? PD_JOB_MAP : PD_JOB_QUERY;
-    row.priority = background;
+    row.kind = priority ? PD_JOB_MAP : PD_JOB_QUERY;
+    row.priority = priority;
     row.state = (size_t)n_cached == n ? PD_JOB_DONE : PD_JOB_QUEUED;
     row.spec = (char *)spec_json;
     row.total = (long)n;
@@ -862,7 +871,7 @@ static pd_status submit_job(pd_pool *p, pd_cache *c, const pd_cache_key *keys, s
             rc = pd_fail(err, PD_ENOMEM, "out of memory queueing a job");
         else {
             j->links = 1;
-            rc = map_link(p, j, keys, cached, n, background ? Q_BACKGROUND : Q_INTERACTIVE, err);
+            rc = map_link(p, j, keys, cached, n, queue_of(priority), err);
             job_release_link(p, j);
         }
         pthread_mutex_unlock(&p->mu);
@@ -876,6 +885,12 @@ pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, 
                              char job_id[PD_JOB_ID_LEN + 1], pd_error *err)
 {
     return submit_job(p, c, keys, n, spec_json, 1, job_id, NULL, err);
+}
+
+pd_status pd_pool_submit_finer_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
+                                   char job_id[PD_JOB_ID_LEN + 1], pd_error *err)
+{
+    return submit_job(p, c, keys, n, spec_json, 2, job_id, NULL, err);
 }
 
 pd_status pd_pool_submit_group(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
@@ -935,7 +950,7 @@ static pd_status resume_rows(pd_pool *p, pd_cache *c, pd_job_row *rows, size_t n
                 pthread_cond_broadcast(&p->work_cv);
             } else {
                 j->links = 1;
-                rc = map_link(p, j, keys, cached, nk, rows[i].priority ? Q_BACKGROUND : Q_INTERACTIVE, err);
+                rc = map_link(p, j, keys, cached, nk, queue_of(rows[i].priority), err);
                 job_release_link(p, j);
             }
             pthread_mutex_unlock(&p->mu);

@@ -1,12 +1,12 @@
 /* pool.h — the solver worker pool: bounded queues, single-flight, jobs in memory, waiting requests.
  *
  * A "flight" is one solve of one cache key. Identical in-flight keys share one flight (Go's
- * golang.org/x/sync/singleflight). Flights wait in two queues: interactive (prediction misses, bounded: a full
- * queue is refused, the caller answers 503) and background (map precomputation, bounded only by the map
- * size limit); a worker always takes an interactive flight first, and an interactive query for a key
- * that waits in the background queue moves it to the front. Each flight counts towards the jobs linked
- * to it (its point job, the map jobs whose grid holds it); a job's progress is written to the jobs table
- * after the result is in the cache, so a job never reports a point done that is not stored.
+ * golang.org/x/sync/singleflight). Flights wait in three queues: interactive (prediction misses, bounded: a full
+ * queue is refused, the caller answers 503), background (map precomputation, bounded only by the map
+ * size limit) and finer (a map's grid at the next finer mesh level); a worker takes interactive first, then
+ * background, then finer, and a more urgent job for a key that waits in a lower queue moves it up. Each flight counts
+ * towards the jobs linked to it (its point job, the map jobs whose grid holds it); a job's progress is written to the
+ * jobs table after the result is in the cache, so a job never reports a point done that is not stored.
  *
  * HTTP threads never block on a solve: a request that wants to wait registers a pd_waiter (waiter.h), whose
  * suspend and wake callbacks the HTTP layer implements; the pool suspends it when it links it, and the
@@ -100,6 +100,11 @@ void pd_pool_waiter_abandon(pd_pool *p, pd_waiter *w);
  * PD_EIO when it cannot be (busy past c's timeout, disk full): nothing is queued. */
 pd_status pd_pool_submit_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
                              char job_id[PD_JOB_ID_LEN + 1], pd_error *err);
+
+/* The same for the grid of a map job at the next finer mesh level (issue 16, 3a): job priority 2, a queue a
+ * worker takes only when the interactive and background queues are empty. */
+pd_status pd_pool_submit_finer_map(pd_pool *p, pd_cache *c, const pd_cache_key *keys, size_t n, const char *spec_json,
+                                   char job_id[PD_JOB_ID_LEN + 1], pd_error *err);
 
 /* A query job: the points answering one interactive query (a powder: several diameters and velocities; a
  * batch's misses; a critical-velocity search): like a map job (spec_json names the keys, as "points") but of

@@ -33,6 +33,7 @@ typedef struct pd_server_config {
     char mesh[16];              /* mesh level of the solves and of the cache keys: coarse, standard, fine */
     int method;                 /* pd_impact_method of a query that does not name one (PD_METHOD_ALE) */
     int no_precompute;          /* 1: do not queue the default PA6 map on first start */
+    int no_finer_precompute;    /* 1: a map job does not queue its grid at the next finer mesh level */
     char token[256];            /* bearer token for write endpoints; "" = none configured (they refuse) */
     double probe_interval_s;    /* storage probes (health.h), default 1 s */
     double lease_s;             /* job and solve leases when several daemons share the file (pool.h), 30 s */

@@ -37,15 +37,20 @@ int svc_start(pd_test_daemon *d, int keep_dir, const char *const *extra)
     args[n++] = "coarse";
     args[n++] = "--token-file";
     args[n++] = tok;
-    int precompute = 0;
+    int precompute = 0, finer = 0;
     for (int i = 0; extra && extra[i] && n < 30; i++) {
         if (strcmp(extra[i], "--precompute") == 0) {
             precompute = 1;
             continue;
         }
+        if (strcmp(extra[i], "--finer-precompute") == 0) {
+            finer = 1;
+            continue;
+        }
         args[n++] = extra[i];
     }
     if (!precompute) args[n++] = "--no-precompute";
+    if (!finer) args[n++] = "--no-finer-precompute";
     args[n] = NULL;
     return pd_daemon_start(d, 1, args);
 }

@@ -6,8 +6,9 @@
 
 #define PD_TEST_TOKEN "test-token-0123456789abcdef"
 
-/* Start a daemon for service tests: coarse mesh, no default precompute, token configured, plus extra
- * arguments (NULL-terminated, may be NULL). keep_dir as in pd_daemon_start. */
+/* Start a daemon for service tests: coarse mesh, no default precompute and no finer-level precompute
+ * (unless extra holds "--precompute" or "--finer-precompute"), token configured, plus extra arguments
+ * (NULL-terminated, may be NULL). keep_dir as in pd_daemon_start. */
 int svc_start(pd_test_daemon *d, int keep_dir, const char *const *extra);
 
 /* POST a JSON body (with the bearer token when auth is non-zero); *json gets the parsed body (NULL if

@@ -41,7 +41,7 @@ PD_TEST(api_access, token_from_the_environment_guards_maps_and_map_job_cancel)
 {
     pd_test_daemon d;
     pd_http_reply r;
-    const char *args[] = {"--mesh", "coarse", "--no-precompute", NULL};
+    const char *args[] = {"--mesh", "coarse", "--no-precompute", "--no-finer-precompute", NULL};
     setenv("POLYDEP_TOKEN", ENV_TOKEN, 1);
     int started = pd_daemon_start(&d, 0, args);
     unsetenv("POLYDEP_TOKEN");

@@ -207,7 +207,7 @@ PD_TEST(api_bad_requests, write_endpoints_refuse_without_a_configured_token)
 {
     pd_test_daemon d;
     pd_http_reply r;
-    const char *args[] = {"--mesh", "coarse", "--no-precompute", NULL};
+    const char *args[] = {"--mesh", "coarse", "--no-precompute", "--no-finer-precompute", NULL};
     PD_EXPECT(pd_daemon_start(&d, 0, args) == 0, "daemon did not start");
     const char *h[] = {"Content-Type: application/json", "Authorization: Bearer anything-at-all-12345", NULL};
     const char *grid = "{\"substrate\":\"pa6\",\"velocities_m_s\":[300],\"densities_g_cm3\":[8],\"diameters_um\":[30]}";

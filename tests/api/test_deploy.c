@@ -15,7 +15,7 @@
 #include "harness.h"
 
 /* The deployment tests need no solves: no background map on first start. */
-static const char *const quiet_daemon[] = {"--no-precompute", NULL};
+static const char *const quiet_daemon[] = {"--no-precompute", "--no-finer-precompute", NULL};
 #include "notify.h"
 
 /* The [Service] lines between the hardening markers, or NULL. */

@@ -176,7 +176,7 @@ static void rows_served(pd_test_ctx *t, pd_test_daemon *d)
     int rc = run(cmd, &out);
     PD_EXPECT(rc == 0 && strstr(out, "2 points, 2 solved"), "map: exit %d: %s", rc, out);
     free(out);
-    static const char *const args[] = {"--mesh", "coarse", "--no-precompute", NULL};
+    static const char *const args[] = {"--mesh", "coarse", "--no-precompute", "--no-finer-precompute", NULL};
     PD_EXPECT(pd_daemon_start(d, 1, args) == 0, "polydepd did not start on the map file");
     pd_http_reply r;
     PD_EXPECT(pd_http(d, "GET", "/v1/maps/pa6?velocity_m_s=300", NULL, 0, NULL, &r) == 0 && r.status == 200,

@@ -13,7 +13,7 @@
 #include "harness.h"
 
 /* The deployment tests need no solves: no background map on first start. */
-static const char *const quiet_daemon[] = {"--no-precompute", NULL};
+static const char *const quiet_daemon[] = {"--no-precompute", "--no-finer-precompute", NULL};
 
 typedef struct {
     pid_t pid;
@@ -374,8 +374,15 @@ PD_TEST(api_nginx, nginx_caches_complete_map_gets)
     snprintf(token_file, sizeof token_file, "%s/token", dir);
     const char *token = "test-token-0123456789abcdef";
     PD_EXPECT(pd_write_file(token_file, token) == 0, "write token");
-    const char *const args[] = {"--no-precompute", "--mesh",   "coarse", "--workers", "1",
-                                "--token-file",    token_file, NULL};
+    const char *const args[] = {"--no-precompute",
+                                "--no-finer-precompute",
+                                "--mesh",
+                                "coarse",
+                                "--workers",
+                                "1",
+                                "--token-file",
+                                token_file,
+                                NULL};
     char auth[80];
     snprintf(auth, sizeof auth, "Authorization: Bearer %s", token);
     pd_front f;
