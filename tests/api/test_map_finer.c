@@ -3,7 +3,8 @@
  * map, then an interactive miss; the miss is answered before the finer job has finished its points, the
  * finer (standard-mesh) points are then solved and stored, and the predict answer's eta_interval names a
  * discretisation part whose half-width is |eta_standard - eta_coarse|. With --no-finer-precompute nothing
- * finer is queued. Real daemon, 3 coarse and 2 standard solves. */
+ * finer is queued; a kill -9 after the map's own points and a restart resume the finer job. Real daemon,
+ * coarse mesh, one worker: 5 coarse and 4 standard solves in all. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -104,5 +105,50 @@ PD_TEST(api_map_finer, off_queues_nothing_finer)
     PD_EXPECT(bg >= 0 && bg <= 2, "only the map's 2 points wait in the background (the finer queue counts there): %g",
               bg);
     cJSON_Delete(j), pd_http_reply_free(&r);
+    svc_finish(t, &d);
+}
+
+PD_TEST(api_map_finer, a_restart_resumes_the_finer_job)
+{
+    pd_test_daemon d;
+    pd_http_reply r;
+    cJSON *j = NULL;
+    const char *const args[] = {"--finer-precompute", "--workers", "1", NULL};
+    PD_EXPECT(svc_start(&d, 0, args) == 0, "daemon did not start");
+    PD_EXPECT_INT(svc_post(&d, "/v1/maps", MAP_2, 1, &r, &j), 202, "POST /v1/maps");
+    char map_loc[256], finer_loc[256], finer_id[64];
+    snprintf(map_loc, sizeof map_loc, "%s", r.location);
+    const cJSON *fj = cJSON_GetObjectItemCaseSensitive(j, "finer_job");
+    snprintf(finer_loc, sizeof finer_loc, "%s", svc_str(fj, "location"));
+    snprintf(finer_id, sizeof finer_id, "%s", svc_str(fj, "job_id"));
+    PD_EXPECT(strlen(finer_id) == 32, "a finer job: %s", r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    j = svc_poll_job(&d, map_loc, 120 * svc_slow());
+    PD_EXPECT(!strcmp(svc_str(j, "state"), "done"), "map job: %s", j ? cJSON_PrintUnformatted(j) : "none");
+    cJSON_Delete(j);
+    /* the map's own points are done; its finer points (standard mesh) are solving or queued: kill -9 */
+    j = job(&d, finer_loc);
+    int unfinished = strcmp(svc_str(j, "state"), "done") != 0;
+    cJSON_Delete(j);
+    PD_EXPECT(pd_daemon_stop(&d, 1) == 128 + 9, "SIGKILL");
+    if (!unfinished) pd_test_note(t, "the finer job finished before the kill: nothing to resume");
+    PD_EXPECT(svc_start(&d, 1, args) == 0, "restart failed");
+    j = svc_poll_job(&d, finer_loc, 600 * svc_slow());
+    PD_EXPECT(!strcmp(svc_str(j, "state"), "done") && svc_num(j, "done") == 2 &&
+                  !strcmp(svc_str(j, "priority"), "finer"),
+              "finer job after the restart: %s", j ? cJSON_PrintUnformatted(j) : "none");
+    cJSON_Delete(j);
+    PD_EXPECT_INT(svc_post(&d, "/v1/predict", PT("30", ",\"mode\":\"cached\""), 0, &r, &j), 200, "cached");
+    PD_EXPECT(cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(j, "eta_interval_parts"),
+                                               "discretisation") != NULL,
+              "a discretisation part after the resume: %s", r.body);
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    FILE *f = unfinished ? fopen(d.log_path, "r") : NULL;
+    char line[1024];
+    int resumed = !unfinished;
+    while (f && fgets(line, sizeof line, f))
+        resumed |= strstr(line, "msg=job_resumed") && strstr(line, finer_id);
+    if (f) fclose(f);
+    PD_EXPECT(resumed, "the log shows the finer job resumed");
     svc_finish(t, &d);
 }
