@@ -14,7 +14,10 @@ int pd_cli_number(const char *cmd, const char *opt, const char *val, double lo, 
     char *end = NULL;
     double v = val ? strtod(val, &end) : NAN;
     if (!val || end == val || *end || !isfinite(v) || v < lo || v > hi) {
-        fprintf(stderr, "polydep %s: %s needs a number in %g..%g, got '%s'\n", cmd, opt, lo, hi, val ? val : "");
+        if (isinf(lo) && isinf(hi))
+            fprintf(stderr, "polydep %s: %s needs a number, got '%s'\n", cmd, opt, val ? val : "");
+        else
+            fprintf(stderr, "polydep %s: %s needs a number in %g..%g, got '%s'\n", cmd, opt, lo, hi, val ? val : "");
         return -1;
     }
     *out = v;
@@ -247,10 +250,26 @@ static const pd_cli_opt *row_for(const pd_cli_opt *opts, const char *opt)
     return NULL;
 }
 
+/* "a, b or c" from a NULL-terminated list, into buf. */
+static const char *choice_list(const char *const *choices, const char *sep, char *buf, size_t n)
+{
+    size_t len = 0;
+    buf[0] = '\0';
+    for (int i = 0; choices[i]; i++) {
+        const char *glue = i == 0 ? "" : choices[i + 1] ? (sep ? sep : ", ") : (sep ? sep : " or ");
+        int w = snprintf(buf + len, n - len, "%s%s", glue, choices[i]);
+        if (w < 0 || (size_t)w >= n - len) break;
+        len += (size_t)w;
+    }
+    return buf;
+}
+
 /* One value for row o: 0, or -1 with the message printed. */
 static int take(const char *cmd, const pd_cli_opt *o, const char *opt, const char *val)
 {
     int n;
+    double x;
+    char list[256];
     switch (o->kind) {
     case PD_CLI_NUMBER:
         return pd_cli_number(cmd, opt, val, o->lo, o->hi, o->dst);
@@ -267,27 +286,96 @@ static int take(const char *cmd, const pd_cli_opt *o, const char *opt, const cha
         return pd_cli_process_option(cmd, opt, val, o->dst) < 0 ? -1 : 0;
     case PD_CLI_PARTICLE:
         return pd_cli_particle_option(cmd, opt, val, o->dst) < 0 ? -1 : 0;
+    case PD_CLI_FLAG:
+        *(int *)o->dst = 1;
+        return 0;
+    case PD_CLI_INT: {
+        char *end = NULL;
+        x = strtod(val, &end);
+        if (end == val || *end || !(x >= o->lo && x <= o->hi) || x != floor(x)) {
+            fprintf(stderr, "polydep %s: %s must be a whole number %g..%g, got '%s'\n", cmd, opt, o->lo, o->hi, val);
+            return -1;
+        }
+        *(int *)o->dst = (int)x;
+        return 0;
+    }
+    case PD_CLI_CHOICE:
+        for (int i = 0; o->choices[i]; i++)
+            if (strcmp(o->choices[i], val) == 0) {
+                *(int *)o->dst = i;
+                return 0;
+            }
+        fprintf(stderr, "polydep %s: %s must be %s, got '%s'\n", cmd, opt,
+                choice_list(o->choices, NULL, list, sizeof list), val);
+        return -1;
+    case PD_CLI_ARGS:
+        break;
     }
     return -1;
 }
 
+/* The ARGS row of opts, or NULL. */
+static const pd_cli_opt *args_row(const pd_cli_opt *opts)
+{
+    for (const pd_cli_opt *o = opts; !row_end(o); o++)
+        if (o->kind == PD_CLI_ARGS) return o;
+    return NULL;
+}
+
+/* Operand arg for the ARGS row: 0, or 2 after a message. */
+static int operand(const char *cmd, const pd_cli_opt *opts, const char *arg)
+{
+    const pd_cli_opt *a = args_row(opts);
+    if (!a) {
+        fprintf(stderr, "polydep %s: unknown option '%s' (see polydep %s --help)\n", cmd, arg, cmd);
+        return 2;
+    }
+    if (*a->count >= a->max) {
+        fprintf(stderr, "polydep %s: takes at most %d operands\n", cmd, a->max);
+        return 2;
+    }
+    ((const char **)a->dst)[(*a->count)++] = arg;
+    return 0;
+}
+
 int pd_cli_parse(const char *cmd, const pd_cli_opt *opts, int argc, char **argv)
 {
+    const pd_cli_opt *a = args_row(opts);
+    if (a) *a->count = 0;
     for (int i = 1; i < argc; i++) {
         const char *opt = argv[i];
         if (strcmp(opt, "--help") == 0 || strcmp(opt, "-h") == 0) return -1;
+        if (a && strcmp(opt, "--") == 0) {
+            while (++i < argc)
+                if (operand(cmd, opts, argv[i])) return 2;
+            break;
+        }
+        if (a && (opt[0] != '-' || opt[1] == '\0')) {
+            if (operand(cmd, opts, opt)) return 2;
+            continue;
+        }
         const pd_cli_opt *o = row_for(opts, opt);
         if (!o) {
             fprintf(stderr, "polydep %s: unknown option '%s' (see polydep %s --help)\n", cmd, opt, cmd);
             return 2;
         }
-        if (i + 1 >= argc) {
+        if (o->kind != PD_CLI_FLAG && i + 1 >= argc) {
             fprintf(stderr, "polydep %s: %s needs a value\n", cmd, opt);
             return 2;
         }
-        if (take(cmd, o, opt, argv[++i])) return 2;
+        if (take(cmd, o, opt, o->kind == PD_CLI_FLAG ? NULL : argv[++i])) return 2;
+        if (o->count && o->kind != PD_CLI_LIST) *o->count = 1;
     }
     return 0;
+}
+
+/* help with its continuation lines (after each '\n') indented to column 30. */
+static void put_help(FILE *out, const char *help)
+{
+    for (const char *c = help; *c; c++) {
+        fputc(*c, out);
+        if (*c == '\n' && c[1]) fprintf(out, "%30s", "");
+    }
 }
 
 void pd_cli_usage(FILE *out, const char *synopsis, const pd_cli_opt *opts, const char *footer)
@@ -298,10 +386,14 @@ void pd_cli_usage(FILE *out, const char *synopsis, const pd_cli_opt *opts, const
             fputs(pd_cli_process_usage, out);
         } else if (o->kind == PD_CLI_PARTICLE) {
             fputs(pd_cli_particle_usage, out);
-        } else {
-            char head[64];
-            snprintf(head, sizeof head, "%s%s%s", o->name, o->unit ? " " : "", o->unit ? o->unit : "");
-            fprintf(out, "  %-27s %s\n", head, o->help ? o->help : "");
+        } else if (o->kind != PD_CLI_ARGS) {
+            char head[128], list[128];
+            const char *unit = o->unit;
+            if (!unit && o->kind == PD_CLI_CHOICE) unit = choice_list(o->choices, "|", list, sizeof list);
+            snprintf(head, sizeof head, "%s%s%s", o->name, unit ? " " : "", unit ? unit : "");
+            fprintf(out, "  %-27s ", head);
+            put_help(out, o->help ? o->help : "");
+            fputc('\n', out);
         }
     }
     if (footer) fputs(footer, out);

@@ -55,33 +55,43 @@ int pd_cli_mesh_option(const char *cmd, const char *opt, const char *val, void *
  * help cannot drift apart. Messages, on stderr: "polydep CMD: unknown option '--x' (see polydep CMD --help)",
  * "polydep CMD: --x needs a value", and the range messages of pd_cli_number. */
 typedef enum pd_cli_kind {
-    PD_CLI_NUMBER,   /* double *dst, a number in [lo, hi] */
+    PD_CLI_NUMBER,   /* double *dst, a number in [lo, hi] (both infinite: any finite number) */
     PD_CLI_LIST,     /* double dst[max], comma-separated numbers in [lo, hi]; int *count gets how many */
     PD_CLI_TEXT,     /* const char **dst, the value as given */
     PD_CLI_CALL,     /* parse(cmd, opt, val, dst): 0, or -1 with its message printed */
     PD_CLI_PROCESS,  /* the process options (pd_cli_process_option) into pd_nozzle_input *dst; no name */
     PD_CLI_PARTICLE, /* --density G_CM3 or --material ID (pd_cli_particle_option) into double *dst; no name */
+    PD_CLI_FLAG,     /* int *dst set to 1; takes no value */
+    PD_CLI_INT,      /* int *dst, a whole number in [lo, hi] */
+    PD_CLI_CHOICE,   /* int *dst, the index of the value in choices (NULL-terminated) */
+    PD_CLI_ARGS,     /* const char *dst[max], the operands (arguments not starting with '-'); no name */
 } pd_cli_kind;
 
 typedef struct pd_cli_opt {
-    const char *name; /* "--diameter" (NULL for the PROCESS and PARTICLE groups) */
+    const char *name; /* "--diameter" (NULL for the PROCESS, PARTICLE and ARGS rows) */
     pd_cli_kind kind;
     void *dst;
-    double lo, hi;                                                              /* NUMBER, LIST */
-    int max;                                                                    /* LIST */
-    int *count;                                                                 /* LIST */
+    double lo, hi; /* NUMBER, LIST, INT */
+    int max;       /* LIST, ARGS */
+    int *count;    /* LIST, ARGS: how many; others (optional): 1 once given */
     int (*parse)(const char *cmd, const char *opt, const char *val, void *dst); /* CALL */
-    const char *unit; /* the value's placeholder in the usage: "UM[,UM...]", "G_CM3" */
-    const char *help; /* one line; the default in parentheses */
+    const char *const *choices;                                                 /* CHOICE */
+    const char *unit; /* the value's placeholder in the usage: "UM[,UM...]", "G_CM3"; CHOICE: the choices */
+    const char *help; /* one line (or more, split by \n); the default in parentheses; ARGS: NULL (the synopsis names the
+                         operands) */
 } pd_cli_opt;
 
 /* Parse argv[1..argc-1] against opts (ended by a row whose kind is PD_CLI_NUMBER and whose name and dst are
  * NULL: {0}). -1 when --help or -h was asked (the caller prints the usage and exits 0), 0 when every option
- * parsed, 2 (the exit status) after a message on stderr. */
+ * parsed, 2 (the exit status) after a message on stderr. An argument not starting with '-' is an operand
+ * for the ARGS row ("unknown option" without one; "takes at most MAX" past max); after "--" every argument
+ * is an operand. Other messages: "--x must be a whole number LO..HI, got 'v'", "--x must be a, b or c, got
+ * 'v'". */
 int pd_cli_parse(const char *cmd, const pd_cli_opt *opts, int argc, char **argv);
 
 /* The usage: synopsis (whole lines), one line per row ("  --name UNIT" padded to 30 columns, then the help;
- * the groups' own lines), then footer (may be NULL). */
+ * the groups' own lines; a CHOICE row without a unit shows its choices as a|b|c; each '\\n' in a help text
+ * continues it on a line indented to column 30; no line for ARGS), then footer (may be NULL). */
 void pd_cli_usage(FILE *out, const char *synopsis, const pd_cli_opt *opts, const char *footer);
 
 #endif

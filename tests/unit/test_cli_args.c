@@ -127,3 +127,89 @@ PD_TEST(cli_args, usage_is_made_from_the_table)
     PD_EXPECT(ok, "usage: synopsis, the rows in order, padded to column 30, the footer; got:\n%s", text);
     free(text);
 }
+
+/* The kinds without a plain value: a flag, a whole number, a choice, the operands, and "given" counts. */
+typedef struct more_fixture {
+    int quiet, threads, method, n_files, threads_given;
+    const char *files[2];
+    double any;
+} more_fixture;
+
+static const char *const methods[] = {"ale", "erosion", NULL};
+
+static int parse_more(more_fixture *f, int argc, char **argv)
+{
+    memset(f, 0, sizeof *f);
+    f->threads = 1;
+    const pd_cli_opt opts[] = {
+        {.name = "--quiet", .kind = PD_CLI_FLAG, .dst = &f->quiet, .help = "no progress"},
+        {.name = "--threads",
+         .kind = PD_CLI_INT,
+         .dst = &f->threads,
+         .lo = 1,
+         .hi = 16,
+         .count = &f->threads_given,
+         .unit = "N",
+         .help = "threads (1)"},
+        {.name = "--method", .kind = PD_CLI_CHOICE, .dst = &f->method, .choices = methods, .help = "how"},
+        {.name = "--any", .kind = PD_CLI_NUMBER, .dst = &f->any, .lo = -HUGE_VAL, .hi = HUGE_VAL, .help = "x"},
+        {.kind = PD_CLI_ARGS, .dst = f->files, .max = 2, .count = &f->n_files},
+        {0},
+    };
+    return pd_cli_parse("test", opts, argc, argv);
+}
+
+PD_TEST(cli_args, flags_whole_numbers_choices_and_operands)
+{
+    more_fixture f;
+    char *ok[] = {"test", "a.db", "--quiet", "--threads", "4", "--method", "erosion", "--any", "-3e5", "b.db", NULL};
+    PD_EXPECT_INT(parse_more(&f, 10, ok), 0, "parse");
+    PD_EXPECT(f.quiet == 1 && f.threads == 4 && f.threads_given == 1 && f.method == 1 && f.any == -3e5,
+              "quiet %d threads %d (given %d) method %d any %g", f.quiet, f.threads, f.threads_given, f.method, f.any);
+    PD_EXPECT(f.n_files == 2 && !strcmp(f.files[0], "a.db") && !strcmp(f.files[1], "b.db"), "operands: %d", f.n_files);
+    char *dashdash[] = {"test", "--", "--quiet", NULL};
+    PD_EXPECT(parse_more(&f, 3, dashdash) == 0 && f.n_files == 1 && !f.quiet, "after -- an operand: %d, quiet %d",
+              f.n_files, f.quiet);
+    char *none[] = {"test", NULL};
+    PD_EXPECT(parse_more(&f, 1, none) == 0 && f.threads == 1 && f.threads_given == 0 && f.quiet == 0,
+              "defaults stay when not given");
+    struct {
+        int argc;
+        char *argv[4];
+        const char *what;
+    } bad[] = {
+        {3, {"test", "--threads", "2.5"}, "a fraction for a whole number"},
+        {3, {"test", "--threads", "17"}, "a whole number above the range"},
+        {3, {"test", "--method", "euler"}, "a choice not in the list"},
+        {3, {"test", "--any", "inf"}, "an infinite number"},
+        {4, {"test", "a", "b", "c"}, "more operands than max"},
+        {3, {"test", "--quiet", "--threads"}, "a flag, then a missing value"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+        PD_EXPECT(parse_more(&f, bad[i].argc, bad[i].argv) == 2, "%s: exit 2", bad[i].what);
+    opts_fixture g;
+    fixture(&g);
+    char *stray[] = {"test", "stray", NULL};
+    PD_EXPECT(parse(&g, 2, stray) == 2, "an operand where the table has no ARGS row is an unknown option");
+}
+
+PD_TEST(cli_args, usage_shows_choices_and_indents_continued_help)
+{
+    int m = 0, q = 0;
+    const pd_cli_opt opts[] = {
+        {.name = "--method", .kind = PD_CLI_CHOICE, .dst = &m, .choices = methods, .help = "one\ntwo"},
+        {.name = "--quiet", .kind = PD_CLI_FLAG, .dst = &q, .help = "no progress bar"},
+        {0},
+    };
+    char *text = NULL;
+    size_t len = 0;
+    FILE *out = open_memstream(&text, &len);
+    PD_EXPECT(out != NULL, "open_memstream");
+    pd_cli_usage(out, "", opts, NULL);
+    fclose(out);
+    const char *want = "  --method ale|erosion        one\n"
+                       "                              two\n"
+                       "  --quiet                     no progress bar\n";
+    PD_EXPECT(!strcmp(text, want), "got:\n%s\nwant:\n%s", text, want);
+    free(text);
+}
