@@ -323,7 +323,7 @@ static const pd_cli_opt *args_row(const pd_cli_opt *opts)
 }
 
 /* Operand arg for the ARGS row: 0, or 2 after a message. */
-static int operand(const char *cmd, const pd_cli_opt *opts, const char *arg)
+static int operand(const char *cmd, const pd_cli_opt *opts, char *arg)
 {
     const pd_cli_opt *a = args_row(opts);
     if (!a) {
@@ -334,7 +334,7 @@ static int operand(const char *cmd, const pd_cli_opt *opts, const char *arg)
         fprintf(stderr, "polydep %s: takes at most %d operands\n", cmd, a->max);
         return 2;
     }
-    ((const char **)a->dst)[(*a->count)++] = arg;
+    ((char **)a->dst)[(*a->count)++] = arg;
     return 0;
 }
 
@@ -351,7 +351,7 @@ int pd_cli_parse(const char *cmd, const pd_cli_opt *opts, int argc, char **argv)
             break;
         }
         if (a && (opt[0] != '-' || opt[1] == '\0')) {
-            if (operand(cmd, opts, opt)) return 2;
+            if (operand(cmd, opts, argv[i])) return 2;
             continue;
         }
         const pd_cli_opt *o = row_for(opts, opt);

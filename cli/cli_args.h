@@ -64,7 +64,7 @@ typedef enum pd_cli_kind {
     PD_CLI_FLAG,     /* int *dst set to 1; takes no value */
     PD_CLI_INT,      /* int *dst, a whole number in [lo, hi] */
     PD_CLI_CHOICE,   /* int *dst, the index of the value in choices (NULL-terminated) */
-    PD_CLI_ARGS,     /* const char *dst[max], the operands (arguments not starting with '-'); no name */
+    PD_CLI_ARGS,     /* char *dst[max] (pointers into argv), the operands (arguments not starting with '-'); no name */
 } pd_cli_kind;
 
 typedef struct pd_cli_opt {
@@ -90,7 +90,7 @@ typedef struct pd_cli_opt {
 int pd_cli_parse(const char *cmd, const pd_cli_opt *opts, int argc, char **argv);
 
 /* The usage: synopsis (whole lines), one line per row ("  --name UNIT" padded to 30 columns, then the help;
- * the groups' own lines; a CHOICE row without a unit shows its choices as a|b|c; each '\\n' in a help text
+ * the groups' own lines; a CHOICE row without a unit shows its choices as a|b|c; each '\n' in a help text
  * continues it on a line indented to column 30; no line for ARGS), then footer (may be NULL). */
 void pd_cli_usage(FILE *out, const char *synopsis, const pd_cli_opt *opts, const char *footer);
 

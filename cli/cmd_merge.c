@@ -1,12 +1,12 @@
 /* cmd_merge.c — `polydep merge SHARD.db... --into DB`: gather the shards written by `polydep map --shard`
  * into one cache database (docs/deploy.md section 4). The checks and the rules are shard.c's; this binary
  * supplies its solver model version and the versions of the material sets it carries. */
-#include <getopt.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "cache.h"
+#include "cli_args.h"
 #include "commands.h"
 #include "shard.h"
 #include "solve.h"
@@ -18,48 +18,50 @@ static const char *material_version(void *ctx, const char *substrate)
     return s ? s->version : NULL;
 }
 
-static void usage(FILE *out)
+static const char synopsis[] = "usage: polydep merge SHARD.db... --into DB\n";
+
+static void usage(FILE *out, const pd_cli_opt *opts)
 {
-    fprintf(out,
-            "usage: polydep merge SHARD.db... --into DB\n"
-            "  Merge the shard files written by 'polydep map --shard i/N' into DB (created if missing).\n"
-            "  Shards from another solver model version (this binary: %s or %s) or another version of a\n"
-            "  material set are refused; keys already in DB are kept. All shards are merged, or none.\n",
-            pd_solve_model_version(PD_METHOD_ALE), pd_solve_model_version(PD_METHOD_EROSION));
+    char footer[512];
+    snprintf(footer, sizeof footer,
+             "  Merge the shard files written by 'polydep map --shard i/N' into DB (created if missing).\n"
+             "  Shards from another solver model version (this binary: %s or %s) or another\n"
+             "  version of a material set are refused; keys already in DB are kept. All shards are merged, or none.\n",
+             pd_solve_model_version(PD_METHOD_ALE), pd_solve_model_version(PD_METHOD_EROSION));
+    pd_cli_usage(out, synopsis, opts, footer);
 }
 
 int pd_cmd_merge(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"into", required_argument, NULL, 'i'}, {"help", no_argument, NULL, 'h'}, {NULL, 0, NULL, 0}};
     const char *into = NULL;
-    int c;
-    optind = 1;
-    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-        switch (c) {
-        case 'i':
-            into = optarg;
-            break;
-        case 'h':
-            usage(stdout);
-            return 0;
-        default:
-            usage(stderr);
-            return 2;
-        }
+    char **shards = calloc((size_t)argc, sizeof *shards);
+    int n = 0;
+    if (!shards) {
+        fprintf(stderr, "polydep merge: out of memory\n");
+        return 1;
     }
-    if (!into || optind >= argc) {
+    const pd_cli_opt opts[] = {
+        {.name = "--into", .kind = PD_CLI_TEXT, .dst = &into, .unit = "DB", .help = "the cache database to merge into"},
+        {.kind = PD_CLI_ARGS, .dst = shards, .max = argc, .count = &n},
+        {0},
+    };
+    int rc = pd_cli_parse("merge", opts, argc, argv);
+    if (rc < 0) usage(stdout, opts);
+    if (!rc && (!into || n == 0)) {
         fprintf(stderr, "polydep merge: give one or more shard files and --into DB\n");
-        usage(stderr);
-        return 2;
+        usage(stderr, opts);
+        rc = 2;
     }
-    char **shards = argv + optind;
-    int n = argc - optind;
+    if (rc) {
+        free(shards);
+        return rc < 0 ? 0 : rc;
+    }
     char target[PATH_MAX], other[PATH_MAX];
     if (realpath(into, target))
         for (int i = 0; i < n; i++)
             if (realpath(shards[i], other) && strcmp(target, other) == 0) {
                 fprintf(stderr, "polydep merge: '%s' is the target itself\n", shards[i]);
+                free(shards);
                 return 2;
             }
 
@@ -96,5 +98,6 @@ int pd_cmd_merge(int argc, char **argv)
 done:
     pd_cache_close(db);
     pd_substrates_free(&subs);
+    free(shards);
     return status;
 }

@@ -131,7 +131,7 @@ PD_TEST(cli_args, usage_is_made_from_the_table)
 /* The kinds without a plain value: a flag, a whole number, a choice, the operands, and "given" counts. */
 typedef struct more_fixture {
     int quiet, threads, method, n_files, threads_given;
-    const char *files[2];
+    char *files[2];
     double any;
 } more_fixture;
 
