@@ -10,19 +10,15 @@
 #include "materials.h"
 #include "polydep/tnm_driver.h"
 
-static void usage(FILE *o)
-{
-    fprintf(o, "usage: polydep stress-strain --material ID|FILE.json (--rate R --strain E | --path FILE)\n"
-               "                             [--unload] [--hold S] [--recover S] [--step DE] [--out FILE]\n"
-               "  One TNM material point at room temperature, isothermal. Uniaxial stress along z (zero lateral\n"
-               "  stress): ramp at constant true strain rate R (1/s) to true strain E (compression < 0), then\n"
-               "  --hold S: hold the strain S seconds (relaxation), --unload: unload at the same rate to zero\n"
-               "  stress, --recover S: then hold at zero stress S seconds. --step: largest strain step (2e-4).\n"
-               "  --path FILE: a CSV strain path instead, header 'time_s,strain_zz' (uniaxial stress, lateral\n"
-               "  strain solved) or 'time_s,strain_rr,strain_zz,strain_tt' (all principal true strains given).\n"
-               "  Output CSV (stdout or --out): time_s, true_strain, true_stress_mpa, lateral_strain,\n"
-               "  lateral_stress_mpa, mu_b_mpa, dissipated_mj_m3, fv_a_zz, fv_b_zz.\n");
-}
+static const char synopsis[] =
+    "usage: polydep stress-strain --material ID|FILE.json (--rate R --strain E | --path FILE) [options]\n";
+static const char footer[] =
+    "  One TNM material point at room temperature, isothermal. Uniaxial stress along z (zero lateral\n"
+    "  stress): a ramp at constant true strain rate R (1/s) to true strain E, then the --hold, the --unload\n"
+    "  and the --recover, each if given. --path FILE: a CSV strain path instead, header 'time_s,strain_zz'\n"
+    "  (uniaxial stress, lateral strain solved) or 'time_s,strain_rr,strain_zz,strain_tt' (all principal\n"
+    "  true strains given). Output CSV (stdout or --out): time_s, true_strain, true_stress_mpa,\n"
+    "  lateral_strain, lateral_stress_mpa, mu_b_mpa, dissipated_mj_m3, fv_a_zz, fv_b_zz.\n";
 
 static int sample_csv(void *ctx, const pd_tnm_sample *s)
 {
@@ -30,19 +26,6 @@ static int sample_csv(void *ctx, const pd_tnm_sample *s)
     fprintf(o, "%.9g,%.9g,%.9g,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g\n", s->time_s, s->strain_zz, s->sigma_zz_pa / 1e6,
             s->strain_rr, s->sigma_rr_pa / 1e6, s->mu_b_pa / 1e6, s->dissipated_j_m3 / 1e6, s->fv_a_zz, s->fv_b_zz);
     return ferror(o) ? 1 : 0;
-}
-
-static int parse_num(const char *opt, const char *s, double *out)
-{
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !isfinite(v)) {
-        fprintf(stderr, "polydep stress-strain: %s needs a number, got '%s'\n", opt, s);
-        return -1;
-    }
-    *out = v;
-    return 0;
 }
 
 /* Read a strain-path CSV; returns the number of points or -1. *uniaxial set from the header. */
@@ -129,46 +112,67 @@ int pd_cmd_stress_strain(int argc, char **argv)
     const char *material = NULL, *out_path = NULL, *path = NULL;
     pd_tnm_program prog = {0};
     int have_rate = 0, have_strain = 0;
-    static const char *const known[] = {"--material", "--out",     "--path", "--rate", "--strain",
-                                        "--hold",     "--recover", "--step", NULL};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        int has_val = i + 1 < argc;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--unload")) {
-            prog.unload = 1;
-        } else if (pd_cli_option_value("stress-strain", a, has_val ? argv[i + 1] : NULL, known, NULL)) {
-            if (has_val) usage(stderr);
-            return 2;
-        } else if (!strcmp(a, "--material")) {
-            material = argv[++i];
-        } else if (!strcmp(a, "--out")) {
-            out_path = argv[++i];
-        } else if (!strcmp(a, "--path")) {
-            path = argv[++i];
-        } else if (!strcmp(a, "--rate")) {
-            if (parse_num(a, argv[++i], &prog.rate_per_s)) return 2;
-            have_rate = 1;
-        } else if (!strcmp(a, "--strain")) {
-            if (parse_num(a, argv[++i], &prog.strain_to)) return 2;
-            have_strain = 1;
-        } else if (!strcmp(a, "--hold")) {
-            if (parse_num(a, argv[++i], &prog.hold_s)) return 2;
-        } else if (!strcmp(a, "--recover")) {
-            if (parse_num(a, argv[++i], &prog.recover_s)) return 2;
-        } else if (!strcmp(a, "--step")) {
-            if (parse_num(a, argv[++i], &prog.max_dstrain)) return 2;
-        } else {
-            fprintf(stderr, "polydep stress-strain: unknown option '%s'\n", a);
-            usage(stderr);
-            return 2;
-        }
-    }
+    const pd_cli_opt opts[] = {
+        {.name = "--material",
+         .kind = PD_CLI_TEXT,
+         .dst = &material,
+         .unit = "ID|FILE.json",
+         .help = "material set or material file"},
+        {.name = "--rate",
+         .kind = PD_CLI_NUMBER,
+         .dst = &prog.rate_per_s,
+         .lo = -HUGE_VAL,
+         .hi = HUGE_VAL,
+         .count = &have_rate,
+         .unit = "R",
+         .help = "true strain rate of the ramp, 1/s"},
+        {.name = "--strain",
+         .kind = PD_CLI_NUMBER,
+         .dst = &prog.strain_to,
+         .lo = -HUGE_VAL,
+         .hi = HUGE_VAL,
+         .count = &have_strain,
+         .unit = "E",
+         .help = "true strain at the end of the ramp (compression < 0)"},
+        {.name = "--path", .kind = PD_CLI_TEXT, .dst = &path, .unit = "FILE", .help = "a CSV strain path instead"},
+        {.name = "--hold",
+         .kind = PD_CLI_NUMBER,
+         .dst = &prog.hold_s,
+         .lo = -HUGE_VAL,
+         .hi = HUGE_VAL,
+         .unit = "S",
+         .help = "then hold the strain S seconds (relaxation)"},
+        {.name = "--unload",
+         .kind = PD_CLI_FLAG,
+         .dst = &prog.unload,
+         .help = "then unload at the same rate to zero stress"},
+        {.name = "--recover",
+         .kind = PD_CLI_NUMBER,
+         .dst = &prog.recover_s,
+         .lo = -HUGE_VAL,
+         .hi = HUGE_VAL,
+         .unit = "S",
+         .help = "then hold at zero stress S seconds (needs --unload)"},
+        {.name = "--step",
+         .kind = PD_CLI_NUMBER,
+         .dst = &prog.max_dstrain,
+         .lo = -HUGE_VAL,
+         .hi = HUGE_VAL,
+         .unit = "DE",
+         .help = "largest strain step (2e-4)"},
+        {.name = "--out",
+         .kind = PD_CLI_TEXT,
+         .dst = &out_path,
+         .unit = "FILE",
+         .help = "write the CSV there (stdout)"},
+        {0},
+    };
+    int prc = pd_cli_parse("stress-strain", opts, argc, argv);
+    if (prc < 0) pd_cli_usage(stdout, synopsis, opts, footer);
+    if (prc) return prc < 0 ? 0 : prc;
     if (!material || (!path && (!have_rate || !have_strain))) {
         fprintf(stderr, "polydep stress-strain: --material and either --rate with --strain or --path are required\n");
-        usage(stderr);
+        pd_cli_usage(stderr, synopsis, opts, footer);
         return 2;
     }
     if (prog.recover_s > 0 && !prog.unload) {
