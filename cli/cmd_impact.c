@@ -33,36 +33,9 @@ static int show_progress(void *ctx, double fraction)
     return 0;
 }
 
-static void impact_usage(FILE *out)
-{
-    fprintf(out, "usage: polydep impact --density G_CM3 --diameter UM --velocity M_S [options]\n"
-                 "  --substrate ID|FILE|elastic material set (pa6, or a material JSON file; elastic: neo-Hookean,\n"
-                 "                              for verification) (pa6)\n"
-                 "  --youngs-gpa E --poisson NU --substrate-density G_CM3   elastic substrate constants\n"
-                 "  --method ale|erosion        ale (default): relaxed and remapped mesh, no deletion; erosion: the\n"
-                 "                              paper's Lagrangian mesh with element deletion\n"
-                 "  --failure-strain EPS        erosion: von Mises log strain for element deletion (1.0; 0: none)\n"
-                 "  --friction MU               Coulomb coefficient (0.25)\n"
-                 "  --mesh coarse|standard|fine fidelity level (standard)\n"
-                 "  --width-radii W --depth-radii D   substrate size in particle radii (5; depth 0: automatic)\n"
-                 "  --time-limit T              simulated time limit in diameters / velocity (8)\n"
-                 "  --history FILE.csv          write the energy history (J, full ring) as CSV\n"
-                 "  --threads N                 threads for this impact's element loop, 1..16 (1); the answer is\n"
-                 "                              bit-identical for any N\n");
-}
+static const char synopsis[] = "usage: polydep impact --density G_CM3 --diameter UM --velocity M_S [options]\n";
 
-static int parse_num(const char *opt, const char *s, double *out)
-{
-    char *end;
-    errno = 0;
-    double v = strtod(s ? s : "", &end);
-    if (!s || end == s || *end || errno || !isfinite(v)) {
-        fprintf(stderr, "polydep impact: %s needs a number, got '%s'\n", opt, s ? s : "");
-        return 2;
-    }
-    *out = v;
-    return 0;
-}
+static const char *const method_names[] = {"ale", "erosion", NULL};
 
 static int write_history(const char *path, const pd_impact_result *r)
 {
@@ -93,89 +66,79 @@ int pd_cmd_impact(int argc, char **argv)
     const char *substrate = "pa6", *history = NULL;
     double density = NAN, diameter = NAN, velocity = NAN, youngs = NAN, poisson = NAN, sub_density = NAN;
     double failure = NAN;
-    for (int i = 1; i < argc; i++) {
-        const char *o = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-        int rc = 0;
-        if (strcmp(o, "--help") == 0 || strcmp(o, "-h") == 0) {
-            impact_usage(stdout);
-            return 0;
-        }
-        static const char *const known[] = {"--substrate",
-                                            "--density",
-                                            "--diameter",
-                                            "--velocity",
-                                            "--failure-strain",
-                                            "--friction",
-                                            "--width-radii",
-                                            "--depth-radii",
-                                            "--time-limit",
-                                            "--youngs-gpa",
-                                            "--poisson",
-                                            "--substrate-density",
-                                            "--history",
-                                            "--mesh",
-                                            "--method",
-                                            "--threads",
-                                            NULL};
-        if (pd_cli_option_value("impact", o, val, known, NULL)) {
-            if (val) impact_usage(stderr);
-            return 2;
-        }
-        i++;
-        if (strcmp(o, "--substrate") == 0)
-            substrate = val;
-        else if (strcmp(o, "--density") == 0)
-            rc = parse_num(o, val, &density);
-        else if (strcmp(o, "--diameter") == 0)
-            rc = parse_num(o, val, &diameter);
-        else if (strcmp(o, "--velocity") == 0)
-            rc = parse_num(o, val, &velocity);
-        else if (strcmp(o, "--failure-strain") == 0)
-            rc = parse_num(o, val, &failure);
-        else if (strcmp(o, "--friction") == 0)
-            rc = parse_num(o, val, &in.friction);
-        else if (strcmp(o, "--width-radii") == 0)
-            rc = parse_num(o, val, &in.width_radii);
-        else if (strcmp(o, "--depth-radii") == 0)
-            rc = parse_num(o, val, &in.depth_radii);
-        else if (strcmp(o, "--time-limit") == 0)
-            rc = parse_num(o, val, &in.time_limit_d_over_v);
-        else if (strcmp(o, "--youngs-gpa") == 0)
-            rc = parse_num(o, val, &youngs);
-        else if (strcmp(o, "--poisson") == 0)
-            rc = parse_num(o, val, &poisson);
-        else if (strcmp(o, "--substrate-density") == 0)
-            rc = parse_num(o, val, &sub_density);
-        else if (strcmp(o, "--history") == 0)
-            history = val;
-        else if (strcmp(o, "--threads") == 0) {
-            double n = 0;
-            rc = parse_num(o, val, &n);
-            if (!rc && !(n >= 1 && n <= PD_TEAM_MAX && n == floor(n))) {
-                fprintf(stderr, "polydep impact: --threads must be a whole number 1..%d, got '%s'\n", PD_TEAM_MAX, val);
-                return 2;
-            }
-            in.threads = (int)n;
-        } else if (strcmp(o, "--method") == 0) {
-            if (pd_impact_method_parse(val, &in.method)) {
-                fprintf(stderr, "polydep impact: --method must be ale or erosion, got '%s'\n", val);
-                return 2;
-            }
-        } else if (strcmp(o, "--mesh") == 0) {
-            if (pd_mesh_level_parse(val, &in.mesh)) {
-                fprintf(stderr, "polydep impact: --mesh must be coarse, standard or fine, got '%s'\n", val);
-                return 2;
-            }
-        } else {
-            fprintf(stderr, "polydep impact: unknown option '%s'\n", o);
-            impact_usage(stderr);
-            return 2;
-        }
-        if (rc) return rc;
-    }
+    int method = 0;
+#define ANY_NUMBER .kind = PD_CLI_NUMBER, .lo = -HUGE_VAL, .hi = HUGE_VAL
+    const pd_cli_opt opts[] = {
+        {.name = "--density", ANY_NUMBER, .dst = &density, .unit = "G_CM3", .help = "particle density (required)"},
+        {.name = "--diameter", ANY_NUMBER, .dst = &diameter, .unit = "UM", .help = "particle diameter (required)"},
+        {.name = "--velocity", ANY_NUMBER, .dst = &velocity, .unit = "M_S", .help = "impact velocity (required)"},
+        {.name = "--substrate",
+         .kind = PD_CLI_TEXT,
+         .dst = &substrate,
+         .unit = "ID|FILE|elastic",
+         .help = "material set (pa6, or a material JSON file; elastic: neo-Hookean,\nfor verification) (pa6)"},
+        {.name = "--youngs-gpa", ANY_NUMBER, .dst = &youngs, .unit = "E", .help = "elastic substrate: Young's modulus"},
+        {.name = "--poisson", ANY_NUMBER, .dst = &poisson, .unit = "NU", .help = "elastic substrate: Poisson's ratio"},
+        {.name = "--substrate-density",
+         ANY_NUMBER,
+         .dst = &sub_density,
+         .unit = "G_CM3",
+         .help = "substrate density (a material set: the set's)"},
+        {.name = "--method",
+         .kind = PD_CLI_CHOICE,
+         .dst = &method,
+         .choices = method_names,
+         .help = "ale (default): relaxed and remapped mesh, no deletion; erosion: the\npaper's Lagrangian mesh with "
+                 "element deletion"},
+        {.name = "--failure-strain",
+         ANY_NUMBER,
+         .dst = &failure,
+         .unit = "EPS",
+         .help = "erosion: von Mises log strain for element deletion (1.0; 0: none)"},
+        {.name = "--friction", ANY_NUMBER, .dst = &in.friction, .unit = "MU", .help = "Coulomb coefficient (0.25)"},
+        {.name = "--mesh",
+         .kind = PD_CLI_CALL,
+         .dst = &in.mesh,
+         .parse = pd_cli_mesh_option,
+         .unit = "coarse|standard|fine",
+         .help = "fidelity level (standard)"},
+        {.name = "--width-radii",
+         ANY_NUMBER,
+         .dst = &in.width_radii,
+         .unit = "W",
+         .help = "substrate width in particle radii (5)"},
+        {.name = "--depth-radii",
+         ANY_NUMBER,
+         .dst = &in.depth_radii,
+         .unit = "D",
+         .help = "substrate depth in particle radii (0: automatic)"},
+        {.name = "--time-limit",
+         ANY_NUMBER,
+         .dst = &in.time_limit_d_over_v,
+         .unit = "T",
+         .help = "simulated time limit in diameters / velocity (8)"},
+        {.name = "--history",
+         .kind = PD_CLI_TEXT,
+         .dst = &history,
+         .unit = "FILE.csv",
+         .help = "write the energy history (J, full ring) as CSV"},
+        {.name = "--threads",
+         .kind = PD_CLI_INT,
+         .dst = &in.threads,
+         .lo = 1,
+         .hi = PD_TEAM_MAX,
+         .unit = "N",
+         .help = "threads for this impact's element loop, 1..16 (1); the answer is\nbit-identical for any N"},
+        {0},
+    };
+#undef ANY_NUMBER
+    int prc = pd_cli_parse("impact", opts, argc, argv);
+    if (prc < 0) pd_cli_usage(stdout, synopsis, opts, NULL);
+    if (prc) return prc < 0 ? 0 : prc;
+    if (pd_impact_method_parse(method_names[method], &in.method)) return 2; /* a name from the list */
     if (isnan(density) || isnan(diameter) || isnan(velocity)) {
         fprintf(stderr, "polydep impact: --density, --diameter and --velocity are required\n");
-        impact_usage(stderr);
+        pd_cli_usage(stderr, synopsis, opts, NULL);
         return 2;
     }
     pd_material_set mat;
