@@ -308,6 +308,7 @@ static int take(const char *cmd, const pd_cli_opt *o, const char *opt, const cha
         fprintf(stderr, "polydep %s: %s must be %s, got '%s'\n", cmd, opt,
                 choice_list(o->choices, NULL, list, sizeof list), val);
         return -1;
+    case PD_CLI_HEADING:
     case PD_CLI_ARGS:
         break;
     }
@@ -386,6 +387,8 @@ void pd_cli_usage(FILE *out, const char *synopsis, const pd_cli_opt *opts, const
             fputs(pd_cli_process_usage, out);
         } else if (o->kind == PD_CLI_PARTICLE) {
             fputs(pd_cli_particle_usage, out);
+        } else if (o->kind == PD_CLI_HEADING) {
+            fprintf(out, "%s\n", o->help ? o->help : "");
         } else if (o->kind != PD_CLI_ARGS) {
             char head[128], list[128];
             const char *unit = o->unit;

@@ -64,11 +64,12 @@ typedef enum pd_cli_kind {
     PD_CLI_FLAG,     /* int *dst set to 1; takes no value */
     PD_CLI_INT,      /* int *dst, a whole number in [lo, hi] */
     PD_CLI_CHOICE,   /* int *dst, the index of the value in choices (NULL-terminated) */
+    PD_CLI_HEADING,  /* no option: help is a line of the usage (a heading over the rows below it) */
     PD_CLI_ARGS,     /* char *dst[max] (pointers into argv), the operands (arguments not starting with '-'); no name */
 } pd_cli_kind;
 
 typedef struct pd_cli_opt {
-    const char *name; /* "--diameter" (NULL for the PROCESS, PARTICLE and ARGS rows) */
+    const char *name; /* "--diameter" (NULL for the PROCESS, PARTICLE, HEADING and ARGS rows) */
     pd_cli_kind kind;
     void *dst;
     double lo, hi; /* NUMBER, LIST, INT */

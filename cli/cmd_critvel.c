@@ -20,26 +20,13 @@
 #define VALIDATED_LO_M_S 200.0
 #define VALIDATED_HI_M_S 400.0
 
-static void usage(FILE *o)
-{
-    fprintf(o,
-            "usage: polydep critical-velocity (--density G_CM3 | --material Cu) (--diameter UM | --diameters LIST)\n"
-            "                                 [options]\n"
-            "  The lowest impact velocity at which eta reaches the substrate's threshold (0.8 for PA6), by\n"
-            "  sampling upward and Brent's method over direct solves; with --diameters the window of deposition.\n"
-            "  --substrate ID|FILE     material set (pa6)\n"
-            "  --mesh LEVEL            coarse, standard or fine (standard)\n"
-            "  --from V --to V --step V --tol V   search range, sampling step, tolerance in m/s (100, 1000, 50, 1)\n"
-            "  --upper                 also the window's upper limit: the lowest velocity (up to --upper-to, 1500)\n"
-            "                          at which the crater gets deeper than the particle diameter\n"
-            "  --interval DIR          the interval of v_cr: eta at v_cr on the next finer mesh and with the\n"
-            "                          ensemble members DIR/ID_mNN.json (schema/calibration/pa6_ensemble)\n"
-            "  --check                 solve at v_cr - 10 and v_cr + 10 m/s and report both etas\n"
-            "  --format json|csv       csv: one row per diameter (json)\n"
-            "  spray settings (any of them: also the lowest inlet pressure, searched over the nozzle's range):\n"
-            "%s",
-            pd_cli_process_usage);
-}
+static const char synopsis[] =
+    "usage: polydep critical-velocity (--density G_CM3 | --material Cu) (--diameter UM | --diameters LIST)\n"
+    "                                 [options]\n"
+    "  The lowest impact velocity at which eta reaches the substrate's threshold (0.8 for PA6), by\n"
+    "  sampling upward and Brent's method over direct solves; with --diameters the window of deposition.\n";
+
+static const char *const format_names[] = {"json", "csv", NULL};
 
 typedef struct point_ctx {
     const pd_material_set *mat;
@@ -215,74 +202,104 @@ int pd_cmd_critical_velocity(int argc, char **argv)
     pd_mesh_level mesh = PD_MESH_STANDARD;
     run_opts ro = {.search = {.x_lo = 100, .x_hi = 1000, .step = 50, .tol = 1}, .upper_to = 1500};
     pd_nozzle_input_default(&ro.process);
-    for (int i = 1; i < argc; i++) {
-        const char *o = argv[i];
-        if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!strcmp(o, "--upper")) {
-            ro.upper = 1;
-            continue;
-        }
-        if (!strcmp(o, "--check")) {
-            ro.check = 1;
-            continue;
-        }
-        const char *v = i + 1 < argc ? argv[++i] : NULL;
-        if (!v) {
-            fprintf(stderr, "polydep %s: %s needs a value (or is unknown)\n", cmd, o);
-            return 2;
-        }
-        int bad = 0;
-        if (!strcmp(o, "--substrate"))
-            substrate = v;
-        else if (!strcmp(o, "--format"))
-            format = v;
-        else if (!strcmp(o, "--interval"))
-            ro.interval_dir = v;
-        else if ((bad = pd_cli_particle_option(cmd, o, v, &density)) != 0)
-            bad = bad < 0;
-        else if (!strcmp(o, "--diameter")) {
-            bad = pd_cli_number(cmd, o, v, 1, 200, &diam[0]);
-            n_diam = 1;
-        } else if (!strcmp(o, "--diameters")) {
-            n_diam = pd_cli_number_list(cmd, o, v, 1, 200, diam, MAX_DIAMETERS);
-            bad = n_diam < 0;
-        } else if (!strcmp(o, "--mesh")) {
-            if (pd_mesh_level_parse(v, &mesh)) {
-                fprintf(stderr, "polydep %s: --mesh must be coarse, standard or fine, got '%s'\n", cmd, v);
-                return 2;
-            }
-        } else if (!strcmp(o, "--from"))
-            bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.search.x_lo);
-        else if (!strcmp(o, "--to"))
-            bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.search.x_hi);
-        else if (!strcmp(o, "--step"))
-            bad = pd_cli_number(cmd, o, v, 1, 1000, &ro.search.step);
-        else if (!strcmp(o, "--tol"))
-            bad = pd_cli_number(cmd, o, v, 0.01, 100, &ro.search.tol);
-        else if (!strcmp(o, "--upper-to"))
-            bad = pd_cli_number(cmd, o, v, 10, 3000, &ro.upper_to);
-        else {
-            int p = pd_cli_process_option(cmd, o, v, &ro.process);
-            if (p < 0) return 2;
-            if (p == 0) {
-                fprintf(stderr, "polydep %s: unknown option '%s'\n", cmd, o);
-                usage(stderr);
-                return 2;
-            }
-            ro.has_process = 1;
-        }
-        if (bad) return 2;
-    }
+    int format_i = 0;
+    const pd_cli_opt opts[] = {
+        {.kind = PD_CLI_PARTICLE, .dst = &density},
+        {.name = "--diameter",
+         .kind = PD_CLI_NUMBER,
+         .dst = diam,
+         .lo = 1,
+         .hi = 200,
+         .count = &n_diam,
+         .unit = "UM",
+         .help = "particle diameter in um"},
+        {.name = "--diameters",
+         .kind = PD_CLI_LIST,
+         .dst = diam,
+         .lo = 1,
+         .hi = 200,
+         .max = MAX_DIAMETERS,
+         .count = &n_diam,
+         .unit = "UM,UM...",
+         .help = "particle diameters in um, up to 16: the window per diameter"},
+        {.name = "--substrate",
+         .kind = PD_CLI_TEXT,
+         .dst = &substrate,
+         .unit = "ID|FILE",
+         .help = "material set or material file (pa6)"},
+        {.name = "--mesh",
+         .kind = PD_CLI_CALL,
+         .dst = &mesh,
+         .parse = pd_cli_mesh_option,
+         .unit = "LEVEL",
+         .help = "coarse, standard or fine (standard)"},
+        {.name = "--from",
+         .kind = PD_CLI_NUMBER,
+         .dst = &ro.search.x_lo,
+         .lo = 10,
+         .hi = 3000,
+         .unit = "V",
+         .help = "lowest velocity searched, m/s (100)"},
+        {.name = "--to",
+         .kind = PD_CLI_NUMBER,
+         .dst = &ro.search.x_hi,
+         .lo = 10,
+         .hi = 3000,
+         .unit = "V",
+         .help = "highest velocity searched, m/s (1000)"},
+        {.name = "--step",
+         .kind = PD_CLI_NUMBER,
+         .dst = &ro.search.step,
+         .lo = 1,
+         .hi = 1000,
+         .unit = "V",
+         .help = "sampling step, m/s (50)"},
+        {.name = "--tol",
+         .kind = PD_CLI_NUMBER,
+         .dst = &ro.search.tol,
+         .lo = 0.01,
+         .hi = 100,
+         .unit = "V",
+         .help = "tolerance, m/s (1)"},
+        {.name = "--upper",
+         .kind = PD_CLI_FLAG,
+         .dst = &ro.upper,
+         .help = "also the window's upper limit: the lowest velocity (up to --upper-to)\nat which the crater "
+                 "gets deeper than the particle diameter"},
+        {.name = "--upper-to",
+         .kind = PD_CLI_NUMBER,
+         .dst = &ro.upper_to,
+         .lo = 10,
+         .hi = 3000,
+         .unit = "V",
+         .help = "the upper limit's search bound, m/s (1500)"},
+        {.name = "--interval",
+         .kind = PD_CLI_TEXT,
+         .dst = &ro.interval_dir,
+         .unit = "DIR",
+         .help = "the interval of v_cr: eta at v_cr on the next finer mesh and with the\nensemble members "
+                 "DIR/ID_mNN.json (schema/calibration/pa6_ensemble)"},
+        {.name = "--check",
+         .kind = PD_CLI_FLAG,
+         .dst = &ro.check,
+         .help = "solve at v_cr - 10 and v_cr + 10 m/s and report both etas"},
+        {.name = "--format",
+         .kind = PD_CLI_CHOICE,
+         .dst = &format_i,
+         .choices = format_names,
+         .help = "csv: one row per diameter (json)"},
+        {.kind = PD_CLI_HEADING,
+         .help = "  spray settings (any of them: also the lowest inlet pressure, searched over the nozzle's range):"},
+        {.kind = PD_CLI_PROCESS, .dst = &ro.process, .count = &ro.has_process},
+        {0},
+    };
+    int prc = pd_cli_parse(cmd, opts, argc, argv);
+    if (prc < 0) pd_cli_usage(stdout, synopsis, opts, NULL);
+    if (prc) return prc < 0 ? 0 : prc;
+    format = format_names[format_i];
     if (isnan(density) || n_diam < 1) {
         fprintf(stderr, "polydep %s: --density (or --material) and --diameter (or --diameters) are required\n", cmd);
-        usage(stderr);
-        return 2;
-    }
-    if (strcmp(format, "json") && strcmp(format, "csv")) {
-        fprintf(stderr, "polydep %s: --format must be json or csv, got '%s'\n", cmd, format);
+        pd_cli_usage(stderr, synopsis, opts, NULL);
         return 2;
     }
     if (ro.upper && !(ro.upper_to > ro.search.x_lo)) {

@@ -11,7 +11,7 @@
 
 typedef struct opts_fixture {
     double speed_m_s, sizes_um[4], density_g_cm3;
-    int n_sizes;
+    int n_sizes, process_given;
     const char *name;
     pd_mesh_level mesh;
     pd_nozzle_input in;
@@ -44,7 +44,7 @@ static int parse(opts_fixture *f, int argc, char **argv)
          .unit = "LEVEL",
          .help = "coarse, standard or fine"},
         {.kind = PD_CLI_PARTICLE, .dst = &f->density_g_cm3},
-        {.kind = PD_CLI_PROCESS, .dst = &f->in},
+        {.kind = PD_CLI_PROCESS, .dst = &f->in, .count = &f->process_given},
         {0},
     };
     return pd_cli_parse("test", opts, argc, argv);
@@ -71,6 +71,9 @@ PD_TEST(cli_args, every_kind_of_row_takes_its_value)
     PD_EXPECT(f.name && !strcmp(f.name, "pa6") && f.mesh == PD_MESH_COARSE, "text and mesh");
     PD_EXPECT_NEAR(f.density_g_cm3, 8.96, 1e-12, "--material Cu is copper's density (g/cm3)");
     PD_EXPECT_NEAR(f.in.p0_pa, 3e6, 1e-6, "--pressure-mpa 3 is 3 MPa in Pa");
+    PD_EXPECT_INT(f.process_given, 1, "a process option marks the group given");
+    fixture(&f);
+    PD_EXPECT(parse(&f, 3, argv) == 0 && f.process_given == 0, "--speed alone leaves the group not given");
 }
 
 PD_TEST(cli_args, refusals_exit_2_and_help_is_minus_1)
@@ -198,6 +201,7 @@ PD_TEST(cli_args, usage_shows_choices_and_indents_continued_help)
     int m = 0, q = 0;
     const pd_cli_opt opts[] = {
         {.name = "--method", .kind = PD_CLI_CHOICE, .dst = &m, .choices = methods, .help = "one\ntwo"},
+        {.kind = PD_CLI_HEADING, .help = "output:"},
         {.name = "--quiet", .kind = PD_CLI_FLAG, .dst = &q, .help = "no progress bar"},
         {0},
     };
@@ -209,6 +213,7 @@ PD_TEST(cli_args, usage_shows_choices_and_indents_continued_help)
     fclose(out);
     const char *want = "  --method ale|erosion        one\n"
                        "                              two\n"
+                       "output:\n"
                        "  --quiet                     no progress bar\n";
     PD_EXPECT(!strcmp(text, want), "got:\n%s\nwant:\n%s", text, want);
     free(text);

@@ -31,7 +31,8 @@ static int run(const char *args, char *out, size_t out_n, char *err, size_t err_
 PD_TEST(cli_contract, an_unknown_option_is_called_unknown_in_every_subcommand)
 {
     static const char *const cmds[] = {
-        "impact", "stress-strain --material pa6", "nozzle", "coverage", "calibrate", "eta-interval", "merge"};
+        "impact",           "stress-strain --material pa6", "nozzle", "coverage", "calibrate", "eta-interval", "merge",
+        "critical-velocity"};
     char out[4096], err[4096], args[256];
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
         snprintf(args, sizeof args, "%s --no-such-option", cmds[i]); /* last: no value follows */
