@@ -15,31 +15,59 @@
 
 #define ETA_TABLE_MAX 256
 
-static void usage(FILE *out)
+static const char synopsis[] = "usage: polydep coverage [powder] [eta] [velocity | process options] [spray] [model]\n"
+                               "       polydep coverage --calibrate\n";
+
+/* The powder options act in the order given: the last of --powder, --psd, --d50/--gsd or --diameter sets the
+ * size distribution, and a --powder after --density sets the density again. */
+typedef struct powder_args {
+    pd_psd psd;
+    pd_psd_fit_info fit_info;
+    double rho_kg_m3, d50_um, gsd;
+    const char *powder;
+} powder_args;
+
+static int opt_powder(const char *cmd, const char *opt, const char *val, void *dst)
 {
-    fprintf(out,
-            "usage: polydep coverage [powder] [eta] [velocity | process options] [spray] [model]\n"
-            "       polydep coverage --calibrate\n"
-            "powder (default: --powder Cu, the paper's Table 1):\n"
-            "  --powder Sn|Cu              Table 1 powder (PSD and density)\n"
-            "  --psd D10,D50,D90           size distribution by mass, um\n"
-            "  --d50 UM --gsd G            log-normal from median and geometric std deviation\n"
-            "  --diameter UM               one size\n"
-            "  --density G_CM3             particle density (default: the --powder's, Cu)\n"
-            "  --nodes N                   equal-mass size slices to evaluate (10)\n"
-            "eta (required):\n"
-            "  --eta X                     the same eta at every size\n"
-            "  --eta-table FILE            lines 'diameter_um eta', interpolated in ln d\n"
-            "  --solve MESH                the impact solver (PA6 set) at each size and its velocity,\n"
-            "                              mesh coarse|standard|fine; below 50 m/s: eta 0\n"
-            "velocity (default: from the process options below, the paper's LPCS settings):\n"
-            "  --velocity V                impact velocity at every size, m/s\n"
-            "%s"
-            "spray (default: the paper's experiment, feed rate and spot assumed):\n"
-            "  --feed-g-min F --traverse-mm-s V --spot-mm W --passes N\n"
-            "model (default: calibrated to Table 4):\n"
-            "  --eta-threshold X --eta-width W --erosion-j-m2 G (0: no erosion)\n",
-            pd_cli_process_usage);
+    powder_args *pa = dst;
+    pd_error e;
+    (void)opt;
+    pa->powder = val;
+    if (pd_psd_paper_powder(val, &pa->psd, &pa->rho_kg_m3, &pa->fit_info, &e)) {
+        fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
+        return -1;
+    }
+    return 0;
+}
+
+static int opt_psd(const char *cmd, const char *opt, const char *val, void *dst)
+{
+    powder_args *pa = dst;
+    double q[3];
+    pd_error e;
+    if (pd_cli_number_list(cmd, opt, val, 0.01, 2000, q, 3) != 3) return -1;
+    if (pd_psd_from_d10_d50_d90(q[0] * 1e-6, q[1] * 1e-6, q[2] * 1e-6, &pa->psd, &pa->fit_info, &e)) {
+        fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
+        return -1;
+    }
+    pa->powder = "custom";
+    return 0;
+}
+
+static int opt_diameter(const char *cmd, const char *opt, const char *val, void *dst)
+{
+    powder_args *pa = dst;
+    pa->gsd = 1;
+    return pd_cli_number(cmd, opt, val, 0.01, 2000, &pa->d50_um);
+}
+
+static int opt_density(const char *cmd, const char *opt, const char *val, void *dst)
+{
+    powder_args *pa = dst;
+    double x;
+    if (pd_cli_number(cmd, opt, val, 0.1, 30, &x)) return -1;
+    pa->rho_kg_m3 = x * 1e3;
+    return 0;
 }
 
 typedef struct {
@@ -144,12 +172,9 @@ static int print_calibration(void)
 int pd_cmd_coverage(int argc, char **argv)
 {
     gsl_set_error_handler_off(); /* the solver checks GSL return codes; this is the CLI's main */
-    pd_psd psd;
-    pd_psd_fit_info fit_info = {0};
-    double rho = 0, eta_all = NAN, v_all = NAN;
-    const char *powder = "Cu", *table_path = NULL, *solve_mesh = NULL;
+    double eta_all = NAN, v_all = NAN;
+    const char *table_path = NULL, *solve_mesh = NULL;
     int nodes_n = 10, use_nozzle = 0;
-    double d50_um = NAN, gsd = NAN;
     pd_nozzle_input noz;
     pd_nozzle_input_default(&noz);
     pd_spray spray;
@@ -157,104 +182,88 @@ int pd_cmd_coverage(int argc, char **argv)
     pd_coverage_model model;
     pd_coverage_model_default(&model);
     pd_error e;
-    double x, q[3];
 
-    if (pd_psd_paper_powder(powder, &psd, &rho, &fit_info, &e)) return 1;
-    for (int i = 1; i < argc; i++) {
-        const char *opt = argv[i];
-        if (strcmp(opt, "--help") == 0 || strcmp(opt, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        }
-        if (strcmp(opt, "--calibrate") == 0) return print_calibration();
-        static const char *const known[] = {"--d50",
-                                            "--density",
-                                            "--diameter",
-                                            "--erosion-j-m2",
-                                            "--eta",
-                                            "--eta-table",
-                                            "--eta-threshold",
-                                            "--eta-width",
-                                            "--feed-g-min",
-                                            "--gsd",
-                                            "--nodes",
-                                            "--passes",
-                                            "--powder",
-                                            "--psd",
-                                            "--solve",
-                                            "--spot-mm",
-                                            "--traverse-mm-s",
-                                            "--velocity",
-                                            NULL};
-        if (pd_cli_option_value("coverage", opt, i + 1 < argc ? argv[i + 1] : NULL, known, pd_cli_process_options))
-            return 2;
-        const char *val = argv[++i];
-        int r = pd_cli_process_option("coverage", opt, val, &noz);
-        if (r < 0) return 2;
-        if (r > 0) {
-            use_nozzle = 1;
-            continue;
-        }
-        int bad = 0;
-        if (strcmp(opt, "--powder") == 0) {
-            powder = val;
-            if (pd_psd_paper_powder(val, &psd, &rho, &fit_info, &e)) {
-                fprintf(stderr, "polydep coverage: %s\n", e.msg);
-                return 2;
-            }
-        } else if (strcmp(opt, "--psd") == 0) {
-            if (pd_cli_number_list("coverage", opt, val, 0.01, 2000, q, 3) != 3) return 2;
-            if (pd_psd_from_d10_d50_d90(q[0] * 1e-6, q[1] * 1e-6, q[2] * 1e-6, &psd, &fit_info, &e)) {
-                fprintf(stderr, "polydep coverage: %s\n", e.msg);
-                return 2;
-            }
-            powder = "custom";
-        } else if (strcmp(opt, "--d50") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 0.01, 2000, &d50_um);
-        } else if (strcmp(opt, "--gsd") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 1, 19, &gsd);
-        } else if (strcmp(opt, "--diameter") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 0.01, 2000, &d50_um);
-            gsd = 1;
-        } else if (strcmp(opt, "--density") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 0.1, 30, &x);
-            rho = x * 1e3;
-        } else if (strcmp(opt, "--nodes") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 1, PD_PSD_MAX_NODES, &x);
-            nodes_n = (int)x;
-        } else if (strcmp(opt, "--eta") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 0, 1, &eta_all);
-        } else if (strcmp(opt, "--eta-table") == 0) {
-            table_path = val;
-        } else if (strcmp(opt, "--solve") == 0) {
-            solve_mesh = val;
-        } else if (strcmp(opt, "--velocity") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 1, 5000, &v_all);
-        } else if (strcmp(opt, "--feed-g-min") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 0, 10000, &x);
-            spray.feed_rate_kg_s = x * 1e-3 / 60;
-        } else if (strcmp(opt, "--traverse-mm-s") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 1e-3, 1e5, &x);
-            spray.traverse_m_s = x * 1e-3;
-        } else if (strcmp(opt, "--spot-mm") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 0.01, 999, &x);
-            spray.spot_width_m = x * 1e-3;
-        } else if (strcmp(opt, "--passes") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 1, 10000, &x);
-            spray.passes = (int)x;
-        } else if (strcmp(opt, "--eta-threshold") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 0.01, 0.99, &model.eta_threshold);
-        } else if (strcmp(opt, "--eta-width") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 1e-4, 0.99, &model.eta_width);
-        } else if (strcmp(opt, "--erosion-j-m2") == 0) {
-            bad = pd_cli_number("coverage", opt, val, 0, 1e9, &model.erosion_energy_j_m2);
-        } else {
-            fprintf(stderr, "polydep coverage: unknown option '%s'\n", opt);
-            usage(stderr);
-            return 2;
-        }
-        if (bad) return 2;
+    powder_args pa = {.rho_kg_m3 = 0, .d50_um = NAN, .gsd = NAN, .powder = "Cu"};
+    if (pd_psd_paper_powder(pa.powder, &pa.psd, &pa.rho_kg_m3, &pa.fit_info, &e)) return 1;
+    double nodes_x = nodes_n, feed_g_min = NAN, traverse_mm_s = NAN, spot_mm = NAN, passes = NAN;
+    int calibrate = 0;
+#define NUM(opt, var, l, h, u, text)                                                                                   \
+    {                                                                                                                  \
+        .name = opt, .kind = PD_CLI_NUMBER, .dst = &(var), .lo = l, .hi = h, .unit = u, .help = text                   \
     }
+    const pd_cli_opt opts[] = {
+        {.kind = PD_CLI_HEADING, .help = "powder (default: --powder Cu, the paper's Table 1):"},
+        {.name = "--powder",
+         .kind = PD_CLI_CALL,
+         .dst = &pa,
+         .parse = opt_powder,
+         .unit = "Sn|Cu",
+         .help = "Table 1 powder (PSD and density)"},
+        {.name = "--psd",
+         .kind = PD_CLI_CALL,
+         .dst = &pa,
+         .parse = opt_psd,
+         .unit = "D10,D50,D90",
+         .help = "size distribution by mass, um"},
+        NUM("--d50", pa.d50_um, 0.01, 2000, "UM", "log-normal from the median (with --gsd)"),
+        NUM("--gsd", pa.gsd, 1, 19, "G", "and the geometric standard deviation"),
+        {.name = "--diameter",
+         .kind = PD_CLI_CALL,
+         .dst = &pa,
+         .parse = opt_diameter,
+         .unit = "UM",
+         .help = "one size"},
+        {.name = "--density",
+         .kind = PD_CLI_CALL,
+         .dst = &pa,
+         .parse = opt_density,
+         .unit = "G_CM3",
+         .help = "particle density (default: the --powder's, Cu)"},
+        NUM("--nodes", nodes_x, 1, PD_PSD_MAX_NODES, "N", "equal-mass size slices to evaluate (10)"),
+        {.kind = PD_CLI_HEADING, .help = "eta (required):"},
+        NUM("--eta", eta_all, 0, 1, "X", "the same eta at every size"),
+        {.name = "--eta-table",
+         .kind = PD_CLI_TEXT,
+         .dst = &table_path,
+         .unit = "FILE",
+         .help = "lines 'diameter_um eta', interpolated in ln d"},
+        {.name = "--solve",
+         .kind = PD_CLI_TEXT,
+         .dst = &solve_mesh,
+         .unit = "MESH",
+         .help = "the impact solver (PA6 set) at each size and its velocity,\nmesh coarse|standard|fine; below 50 m/s: "
+                 "eta 0"},
+        {.kind = PD_CLI_HEADING,
+         .help = "velocity (default: from the process options below, the paper's LPCS settings):"},
+        NUM("--velocity", v_all, 1, 5000, "V", "impact velocity at every size, m/s"),
+        {.kind = PD_CLI_PROCESS, .dst = &noz, .count = &use_nozzle},
+        {.kind = PD_CLI_HEADING, .help = "spray (default: the paper's experiment, feed rate and spot assumed):"},
+        NUM("--feed-g-min", feed_g_min, 0, 10000, "F", "powder feed rate, g/min"),
+        NUM("--traverse-mm-s", traverse_mm_s, 1e-3, 1e5, "V", "traverse speed, mm/s"),
+        NUM("--spot-mm", spot_mm, 0.01, 999, "W", "width of the sprayed track, mm"),
+        NUM("--passes", passes, 1, 10000, "N", "passes"),
+        {.kind = PD_CLI_HEADING, .help = "model (default: calibrated to Table 4):"},
+        NUM("--eta-threshold", model.eta_threshold, 0.01, 0.99, "X", "eta at which half the particles deposit"),
+        NUM("--eta-width", model.eta_width, 1e-4, 0.99, "W", "scatter of eta between impacts (standard deviation)"),
+        NUM("--erosion-j-m2", model.erosion_energy_j_m2, 0, 1e9, "G",
+            "rebound energy per area of deposit knocked off, J/m2 (0: no erosion)"),
+        {.name = "--calibrate", .kind = PD_CLI_FLAG, .dst = &calibrate, .help = "print the fit to Table 4 instead"},
+        {0},
+    };
+#undef NUM
+    int prc = pd_cli_parse("coverage", opts, argc, argv);
+    if (prc < 0) pd_cli_usage(stdout, synopsis, opts, NULL);
+    if (prc) return prc < 0 ? 0 : prc;
+    if (calibrate) return print_calibration();
+    nodes_n = (int)nodes_x;
+    if (!isnan(feed_g_min)) spray.feed_rate_kg_s = feed_g_min * 1e-3 / 60;
+    if (!isnan(traverse_mm_s)) spray.traverse_m_s = traverse_mm_s * 1e-3;
+    if (!isnan(spot_mm)) spray.spot_width_m = spot_mm * 1e-3;
+    if (!isnan(passes)) spray.passes = (int)passes;
+    pd_psd psd = pa.psd;
+    pd_psd_fit_info fit_info = pa.fit_info;
+    double rho = pa.rho_kg_m3, d50_um = pa.d50_um, gsd = pa.gsd;
+    const char *powder = pa.powder;
     if (!isnan(d50_um)) {
         if (isnan(gsd)) {
             fprintf(stderr, "polydep coverage: --d50 needs --gsd (or use --diameter)\n");
