@@ -6,7 +6,6 @@
  * (cache.h). The points are solved by a pool of worker threads (one per online processor unless --threads):
  * each point is an independent, deterministic solve, so the rows are those of one thread; the cache file is
  * read and written under one lock (solving, seconds a point, runs outside it). */
-#include <getopt.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,6 +13,7 @@
 #include <time.h>
 #include <unistd.h>
 #include "cache.h"
+#include "cli_args.h"
 #include "commands.h"
 #include "grid.h"
 #include "particles.h"
@@ -180,102 +180,82 @@ static double preset_density_kg_m3(const char *id)
     return p ? 1000.0 * p->density_g_cm3 : -1.0;
 }
 
-static void usage(FILE *out)
-{
-    fprintf(out,
-            "usage: polydep map --substrate ID|FILE --grid SPEC --out FILE.db [--mesh LEVEL] [--method M]\n"
-            "                   [--shard i/N] [--threads N] [--dry-run] [--quiet]\n"
-            "  --grid SPEC   axes separated by ';': v= velocities (m/s), d= diameters (um), and p= particle\n"
-            "                presets (Cu,Al,...) or rho= densities (g/cm3); each a list a,b,c or a range\n"
-            "                start:stop:step (stop included). Example: 'v=200:1000:25;d=10:50:5;p=Cu,Sn'\n"
-            "  --shard i/N   solve only the points k with k %% N == i (default 0/1: all)\n"
-            "  --mesh LEVEL  coarse, standard (default) or fine; use the daemon's level\n"
-            "  --method M    ale (default) or erosion (the seed paper's element deletion); part of the key\n"
-            "  --out FILE    SQLite cache file (created; points already in it are skipped)\n"
-            "  --threads N   solve N points at a time (default: one per online processor, here %d)\n"
-            "  --dry-run     print how many points this shard has and exit\n"
-            "  --quiet       no progress bar\n",
-            default_threads());
-}
+static const char synopsis[] =
+    "usage: polydep map --substrate ID|FILE --grid SPEC --out FILE.db [--mesh LEVEL] [--method M]\n"
+    "                   [--shard i/N] [--threads N] [--dry-run] [--quiet]\n";
+
+static const char *const method_names[] = {"ale", "erosion", NULL};
 
 int pd_cmd_map(int argc, char **argv)
 {
-    static const struct option opts[] = {{"substrate", required_argument, NULL, 's'},
-                                         {"grid", required_argument, NULL, 'g'},
-                                         {"mesh", required_argument, NULL, 'm'},
-                                         {"method", required_argument, NULL, 'e'},
-                                         {"shard", required_argument, NULL, 'n'},
-                                         {"out", required_argument, NULL, 'o'},
-                                         {"dry-run", no_argument, NULL, 'd'},
-                                         {"quiet", no_argument, NULL, 'q'},
-                                         {"threads", required_argument, NULL, 't'},
-                                         {"help", no_argument, NULL, 'h'},
-                                         {NULL, 0, NULL, 0}};
-    const char *substrate = NULL, *spec = NULL, *mesh = "standard", *shard = "0/1", *out = NULL;
+    const char *substrate = NULL, *spec = NULL, *shard = "0/1", *out = NULL;
     pd_impact_method method = PD_METHOD_ALE;
-    int dry = 0, quiet = 0, threads = default_threads(), c;
-    char *end = NULL;
-    long tl;
-    optind = 1;
-    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-        switch (c) {
-        case 's':
-            substrate = optarg;
-            break;
-        case 'g':
-            spec = optarg;
-            break;
-        case 'm':
-            mesh = optarg;
-            break;
-        case 'e':
-            if (pd_impact_method_parse(optarg, &method)) {
-                fprintf(stderr, "polydep map: --method wants ale or erosion, got '%s'\n", optarg);
-                return 2;
-            }
-            break;
-        case 'n':
-            shard = optarg;
-            break;
-        case 'o':
-            out = optarg;
-            break;
-        case 'd':
-            dry = 1;
-            break;
-        case 'q':
-            quiet = 1;
-            break;
-        case 't':
-            tl = strtol(optarg, &end, 10);
-            if (end == optarg || *end || tl < 1 || tl > MAP_THREADS_MAX) {
-                fprintf(stderr, "polydep map: --threads wants a whole number 1..%d, got '%s'\n", MAP_THREADS_MAX,
-                        optarg);
-                return 2;
-            }
-            threads = (int)tl;
-            break;
-        case 'h':
-            usage(stdout);
-            return 0;
-        default:
-            usage(stderr);
-            return 2;
-        }
-    }
-    if (!substrate || !spec || (!out && !dry) || optind < argc) {
+    pd_mesh_level level = PD_MESH_STANDARD;
+    int dry = 0, quiet = 0, threads = default_threads(), method_i = 0;
+    char threads_help[96];
+    snprintf(threads_help, sizeof threads_help, "solve N points at a time (default: one per online processor, here %d)",
+             threads);
+    const pd_cli_opt opts[] = {
+        {.name = "--substrate",
+         .kind = PD_CLI_TEXT,
+         .dst = &substrate,
+         .unit = "ID|FILE",
+         .help = "material set, or a set's file"},
+        {.name = "--grid",
+         .kind = PD_CLI_TEXT,
+         .dst = &spec,
+         .unit = "SPEC",
+         .help = "axes separated by ';': v= velocities (m/s), d= diameters (um), and\np= particle presets "
+                 "(Cu,Al,...) or rho= densities (g/cm3); each a list\na,b,c or a range start:stop:step (stop "
+                 "included).\nExample: 'v=200:1000:25;d=10:50:5;p=Cu,Sn'"},
+        {.name = "--shard",
+         .kind = PD_CLI_TEXT,
+         .dst = &shard,
+         .unit = "i/N",
+         .help = "solve only the points k with k % N == i (default 0/1: all)"},
+        {.name = "--mesh",
+         .kind = PD_CLI_CALL,
+         .dst = &level,
+         .parse = pd_cli_mesh_option,
+         .unit = "LEVEL",
+         .help = "coarse, standard (default) or fine; use the daemon's level"},
+        {.name = "--method",
+         .kind = PD_CLI_CHOICE,
+         .dst = &method_i,
+         .choices = method_names,
+         .unit = "M",
+         .help = "ale (default) or erosion (the seed paper's element deletion);\npart of the key"},
+        {.name = "--out",
+         .kind = PD_CLI_TEXT,
+         .dst = &out,
+         .unit = "FILE",
+         .help = "SQLite cache file (created; points already in it are skipped)"},
+        {.name = "--threads",
+         .kind = PD_CLI_INT,
+         .dst = &threads,
+         .lo = 1,
+         .hi = MAP_THREADS_MAX,
+         .unit = "N",
+         .help = threads_help},
+        {.name = "--dry-run",
+         .kind = PD_CLI_FLAG,
+         .dst = &dry,
+         .help = "print how many points this shard has and exit"},
+        {.name = "--quiet", .kind = PD_CLI_FLAG, .dst = &quiet, .help = "no progress bar"},
+        {0},
+    };
+    int prc = pd_cli_parse("map", opts, argc, argv);
+    if (prc < 0) pd_cli_usage(stdout, synopsis, opts, NULL);
+    if (prc) return prc < 0 ? 0 : prc;
+    if (pd_impact_method_parse(method_names[method_i], &method)) return 2; /* a name from the list */
+    if (!substrate || !spec || (!out && !dry)) {
         fprintf(stderr, "polydep map: --substrate, --grid and --out are required\n");
-        usage(stderr);
+        pd_cli_usage(stderr, synopsis, opts, NULL);
         return 2;
     }
     pd_error err = {{0}};
     pd_grid g;
     long index = 0, count = 1;
-    pd_mesh_level level;
-    if (pd_mesh_level_parse(mesh, &level)) {
-        fprintf(stderr, "polydep map: --mesh wants coarse, standard or fine, got '%s'\n", mesh);
-        return 2;
-    }
     if (pd_grid_shard_parse(shard, &index, &count, &err) || pd_grid_parse(spec, &g, &err)) {
         fprintf(stderr, "polydep map: %s\n", err.msg);
         return 2;
