@@ -308,6 +308,13 @@ static int take(const char *cmd, const pd_cli_opt *o, const char *opt, const cha
         fprintf(stderr, "polydep %s: %s must be %s, got '%s'\n", cmd, opt,
                 choice_list(o->choices, NULL, list, sizeof list), val);
         return -1;
+    case PD_CLI_REPEAT:
+        if (*o->count >= o->max) {
+            fprintf(stderr, "polydep %s: %s is given more than %d times\n", cmd, opt, o->max);
+            return -1;
+        }
+        ((const char **)o->dst)[(*o->count)++] = val;
+        return 0;
     case PD_CLI_HEADING:
     case PD_CLI_ARGS:
         break;
@@ -365,7 +372,7 @@ int pd_cli_parse(const char *cmd, const pd_cli_opt *opts, int argc, char **argv)
             return 2;
         }
         if (take(cmd, o, opt, o->kind == PD_CLI_FLAG ? NULL : argv[++i])) return 2;
-        if (o->count && o->kind != PD_CLI_LIST) *o->count = 1;
+        if (o->count && o->kind != PD_CLI_LIST && o->kind != PD_CLI_REPEAT) *o->count = 1;
     }
     return 0;
 }

@@ -64,6 +64,7 @@ typedef enum pd_cli_kind {
     PD_CLI_FLAG,     /* int *dst set to 1; takes no value */
     PD_CLI_INT,      /* int *dst, a whole number in [lo, hi] */
     PD_CLI_CHOICE,   /* int *dst, the index of the value in choices (NULL-terminated) */
+    PD_CLI_REPEAT,   /* const char *dst[max], one value per time the option is given; int *count gets how many */
     PD_CLI_HEADING,  /* no option: help is a line of the usage (a heading over the rows below it) */
     PD_CLI_ARGS,     /* char *dst[max] (pointers into argv), the operands (arguments not starting with '-'); no name */
 } pd_cli_kind;
@@ -73,8 +74,8 @@ typedef struct pd_cli_opt {
     pd_cli_kind kind;
     void *dst;
     double lo, hi; /* NUMBER, LIST, INT */
-    int max;       /* LIST, ARGS */
-    int *count;    /* LIST, ARGS: how many; others (optional): 1 once given */
+    int max;       /* LIST, REPEAT, ARGS */
+    int *count;    /* LIST, REPEAT, ARGS: how many; others (optional): 1 once given */
     int (*parse)(const char *cmd, const char *opt, const char *val, void *dst); /* CALL */
     const char *const *choices;                                                 /* CHOICE */
     const char *unit; /* the value's placeholder in the usage: "UM[,UM...]", "G_CM3"; CHOICE: the choices */
@@ -85,7 +86,8 @@ typedef struct pd_cli_opt {
 /* Parse argv[1..argc-1] against opts (ended by a row whose kind is PD_CLI_NUMBER and whose name and dst are
  * NULL: {0}). -1 when --help or -h was asked (the caller prints the usage and exits 0), 0 when every option
  * parsed, 2 (the exit status) after a message on stderr. An argument not starting with '-' is an operand
- * for the ARGS row ("unknown option" without one; "takes at most MAX" past max); after "--" every argument
+ * for the ARGS row ("unknown option" without one; "takes at most MAX" past max); a REPEAT option given more
+ * than max times: "--x is given more than MAX times"; after "--" every argument
  * is an operand. Other messages: "--x must be a whole number LO..HI, got 'v'", "--x must be a, b or c, got
  * 'v'". */
 int pd_cli_parse(const char *cmd, const pd_cli_opt *opts, int argc, char **argv);

@@ -18,32 +18,16 @@
 #define MAX_FILES 16
 #define MAX_NOTES 16
 
-static void usage(FILE *o)
-{
-    fprintf(o, "usage: polydep calibrate --start ID|FILE.json --data FILE.csv [--data FILE.csv ...]\n"
-               "                         --fit NAME[,NAME...] --out FILE.json [options]\n"
-               "  Fits the named TNM parameters (mu_a lambda_lock kappa tau_hat_a a m_a mu_bi mu_bf beta tau_hat_b\n"
-               "  m_b mu_c q) of the start set to uniaxial stress-strain data with GSL nonlinear least squares,\n"
-               "  honouring bounds (mu_bf <= mu_bi, tau_hat_a <= tau_hat_b), and writes the fitted set with its\n"
-               "  provenance. Data CSV: a header line, then rows 'strain_rate_per_s,true_strain,true_stress_MPa'\n"
-               "  (more columns are ignored; '#' lines are comments); true_strain may be 'peak(A-B)': the largest\n"
-               "  stress between true strains A and B. Tension > 0, compression < 0 unless --compression.\n"
-               "options:\n"
-               "  --compression        the data give compression as positive strain and stress\n"
-               "  --engineering        the data are engineering strain and stress; converted to true values\n"
-               "                       assuming constant volume: true strain ln(1+e), true stress s(1+e)\n"
-               "  --bound NAME=LO:HI   bounds in SI units (default start/20..start*20; m 1..100;\n"
-               "                       lambda_lock 1.05..20; a, q 0..2)\n"
-               "  --kappa-total PA     set kappa so that the total bulk modulus is PA (not fitted)\n"
-               "  --modulus PA         also fit the small-strain Young's modulus to PA (--modulus-weight W, 1)\n"
-               "  --density KG_M3      density of the written set (default: the start set's)\n"
-               "  --id ID --name TEXT --version V    identity of the written set (default: the start set's)\n"
-               "  --summary TEXT       provenance summary (what the data are)\n"
-               "  --note KEY=TEXT      an extra provenance entry (repeatable)\n"
-               "  --step DE            simulation strain step (1e-3)   --max-iter N (200)\n"
-               "  --ensemble N --ensemble-dir DIR   also write N parameter sets drawn from the fit's covariance\n"
-               "                       (DIR/ID_mNN.json, version V+mNN; docs/tnm.md sec. 6; 19 gives a 90 %% range)\n");
-}
+static const char synopsis[] =
+    "usage: polydep calibrate --start ID|FILE.json --data FILE.csv [--data FILE.csv ...]\n"
+    "                         --fit NAME[,NAME...] --out FILE.json [options]\n"
+    "  Fits the named TNM parameters (mu_a lambda_lock kappa tau_hat_a a m_a mu_bi mu_bf beta tau_hat_b\n"
+    "  m_b mu_c q) of the start set to uniaxial stress-strain data with GSL nonlinear least squares,\n"
+    "  honouring bounds (mu_bf <= mu_bi, tau_hat_a <= tau_hat_b), and writes the fitted set with its\n"
+    "  provenance. Data CSV: a header line, then rows 'strain_rate_per_s,true_strain,true_stress_MPa'\n"
+    "  (more columns are ignored; '#' lines are comments); true_strain may be 'peak(A-B)': the largest\n"
+    "  stress between true strains A and B. Tension > 0, compression < 0 unless --compression.\n"
+    "options:\n";
 
 typedef struct {
     const char *files[MAX_FILES];
@@ -249,84 +233,94 @@ int pd_cmd_calibrate(int argc, char **argv)
     double kappa_total = 0, density = 0;
     int n_members = 0;
     const char *ensemble_dir = NULL;
-    struct {
-        const char *spec;
-    } bounds[PD_CAL_N_PARAMS];
+    const char *bounds[PD_CAL_N_PARAMS];
     int n_bounds = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        }
-        if (!strcmp(a, "--compression")) {
-            d.compression = 1;
-            continue;
-        }
-        if (!strcmp(a, "--engineering")) {
-            d.engineering = 1;
-            continue;
-        }
-        static const char *const known[] = {
-            "--bound",    "--data",    "--density",        "--fit",     "--id",   "--kappa-total",
-            "--max-iter", "--modulus", "--modulus-weight", "--name",    "--note", "--out",
-            "--start",    "--step",    "--summary",        "--version", NULL};
-        if (pd_cli_option_value("calibrate", a, i + 1 < argc ? argv[i + 1] : NULL, known, NULL)) return 2;
-        const char *v = argv[++i];
-        char *end = NULL;
-        if (!strcmp(a, "--start"))
-            start_s = v;
-        else if (!strcmp(a, "--out"))
-            out = v;
-        else if (!strcmp(a, "--fit"))
-            fit_s = v;
-        else if (!strcmp(a, "--id"))
-            id = v;
-        else if (!strcmp(a, "--name"))
-            name = v;
-        else if (!strcmp(a, "--version"))
-            version = v;
-        else if (!strcmp(a, "--summary"))
-            summary = v;
-        else if (!strcmp(a, "--note") && n_notes < MAX_NOTES && strchr(v, '='))
-            notes[n_notes++] = v;
-        else if (!strcmp(a, "--data") && d.n_files < MAX_FILES)
-            d.files[d.n_files++] = v;
-        else if (!strcmp(a, "--bound") && n_bounds < PD_CAL_N_PARAMS)
-            bounds[n_bounds++].spec = v;
-        else if (!strcmp(a, "--kappa-total"))
-            kappa_total = strtod(v, &end);
-        else if (!strcmp(a, "--modulus"))
-            opt.modulus_target_pa = strtod(v, &end);
-        else if (!strcmp(a, "--modulus-weight"))
-            opt.modulus_weight = strtod(v, &end);
-        else if (!strcmp(a, "--density"))
-            density = strtod(v, &end);
-        else if (!strcmp(a, "--step"))
-            opt.max_dstrain = strtod(v, &end);
-        else if (!strcmp(a, "--max-iter"))
-            opt.max_iter = (int)strtol(v, &end, 10);
-        else if (!strcmp(a, "--ensemble"))
-            n_members = (int)strtol(v, &end, 10);
-        else if (!strcmp(a, "--ensemble-dir"))
-            ensemble_dir = v;
-        else {
-            fprintf(stderr, "polydep calibrate: unknown option '%s' (or too many of it)\n", a);
-            usage(stderr);
-            return 2;
-        }
-        if (end && (end == v || *end)) {
-            fprintf(stderr, "polydep calibrate: %s needs a number, got '%s'\n", a, v);
-            return 2;
-        }
+#define ANY(opt, var, u, text)                                                                                         \
+    {                                                                                                                  \
+        .name = opt, .kind = PD_CLI_NUMBER, .dst = &(var), .lo = -HUGE_VAL, .hi = HUGE_VAL, .unit = u, .help = text    \
     }
+#define TEXT(opt, var, u, text)                                                                                        \
+    {                                                                                                                  \
+        .name = opt, .kind = PD_CLI_TEXT, .dst = &(var), .unit = u, .help = text                                       \
+    }
+    const pd_cli_opt opts[] = {
+        TEXT("--start", start_s, "ID|FILE.json", "the start set (required)"),
+        {.name = "--data",
+         .kind = PD_CLI_REPEAT,
+         .dst = d.files,
+         .max = MAX_FILES,
+         .count = &d.n_files,
+         .unit = "FILE.csv",
+         .help = "stress-strain data (required; repeatable, up to 16)"},
+        TEXT("--fit", fit_s, "NAME[,NAME...]", "the parameters to fit (required)"),
+        TEXT("--out", out, "FILE.json", "the fitted set (required)"),
+        {.name = "--compression",
+         .kind = PD_CLI_FLAG,
+         .dst = &d.compression,
+         .help = "the data give compression as positive strain and stress"},
+        {.name = "--engineering",
+         .kind = PD_CLI_FLAG,
+         .dst = &d.engineering,
+         .help = "the data are engineering strain and stress; converted to true values\nassuming constant volume: "
+                 "true strain ln(1+e), true stress s(1+e)"},
+        {.name = "--bound",
+         .kind = PD_CLI_REPEAT,
+         .dst = bounds,
+         .max = PD_CAL_N_PARAMS,
+         .count = &n_bounds,
+         .unit = "NAME=LO:HI",
+         .help = "bounds in SI units (default start/20..start*20; m 1..100;\nlambda_lock 1.05..20; a, q 0..2)"},
+        ANY("--kappa-total", kappa_total, "PA", "set kappa so that the total bulk modulus is PA (not fitted)"),
+        ANY("--modulus", opt.modulus_target_pa, "PA", "also fit the small-strain Young's modulus to PA"),
+        ANY("--modulus-weight", opt.modulus_weight, "W", "the weight of that modulus term (1)"),
+        ANY("--density", density, "KG_M3", "density of the written set (default: the start set's)"),
+        TEXT("--id", id, "ID", "identity of the written set (default: the start set's)"),
+        TEXT("--name", name, "TEXT", "its name (default: the start set's)"),
+        TEXT("--version", version, "V", "its version (default: the start set's)"),
+        TEXT("--summary", summary, "TEXT", "provenance summary (what the data are)"),
+        {.name = "--note",
+         .kind = PD_CLI_REPEAT,
+         .dst = notes,
+         .max = MAX_NOTES,
+         .count = &n_notes,
+         .unit = "KEY=TEXT",
+         .help = "an extra provenance entry (repeatable)"},
+        ANY("--step", opt.max_dstrain, "DE", "simulation strain step (1e-3)"),
+        {.name = "--max-iter",
+         .kind = PD_CLI_INT,
+         .dst = &opt.max_iter,
+         .lo = 0,
+         .hi = 100000,
+         .unit = "N",
+         .help = "iterations at most (200)"},
+        {.name = "--ensemble",
+         .kind = PD_CLI_INT,
+         .dst = &n_members,
+         .lo = 0,
+         .hi = 999,
+         .unit = "N",
+         .help = "also write N parameter sets drawn from the fit's covariance\n(with --ensemble-dir; 19 gives a 90 % "
+                 "range)"},
+        TEXT("--ensemble-dir", ensemble_dir, "DIR", "where: DIR/ID_mNN.json, version V+mNN; docs/tnm.md sec. 6"),
+        {0},
+    };
+#undef ANY
+#undef TEXT
+    int prc = pd_cli_parse("calibrate", opts, argc, argv);
+    if (prc < 0) pd_cli_usage(stdout, synopsis, opts, NULL);
+    if (prc) return prc < 0 ? 0 : prc;
+    for (int i = 0; i < n_notes; i++)
+        if (!strchr(notes[i], '=')) {
+            fprintf(stderr, "polydep calibrate: --note needs KEY=TEXT, got '%s'\n", notes[i]);
+            return 2;
+        }
     if ((n_members != 0) != (ensemble_dir != NULL) || n_members < 0 || n_members > 999) {
         fprintf(stderr, "polydep calibrate: --ensemble N (1..999) and --ensemble-dir DIR go together\n");
         return 2;
     }
     if (!start_s || !out || !fit_s || d.n_files == 0) {
         fprintf(stderr, "polydep calibrate: --start, --data, --fit and --out are required\n");
-        usage(stderr);
+        pd_cli_usage(stderr, synopsis, opts, NULL);
         return 2;
     }
     pd_error err;
@@ -359,15 +353,15 @@ int pd_cmd_calibrate(int argc, char **argv)
     for (int b = 0; b < n_bounds; b++) {
         char nm[32];
         double lo, hi;
-        const char *eq = strchr(bounds[b].spec, '=');
-        size_t l = eq ? (size_t)(eq - bounds[b].spec) : 0;
+        const char *eq = strchr(bounds[b], '=');
+        size_t l = eq ? (size_t)(eq - bounds[b]) : 0;
         pd_calib_param k;
         if (!eq || l >= sizeof nm || sscanf(eq + 1, "%lf:%lf", &lo, &hi) != 2) {
-            fprintf(stderr, "polydep calibrate: --bound needs NAME=LO:HI, got '%s'\n", bounds[b].spec);
+            fprintf(stderr, "polydep calibrate: --bound needs NAME=LO:HI, got '%s'\n", bounds[b]);
             rc = 2;
             goto done;
         }
-        memcpy(nm, bounds[b].spec, l);
+        memcpy(nm, bounds[b], l);
         nm[l] = 0;
         if (pd_calib_param_from_name(nm, &k, &err)) {
             fprintf(stderr, "polydep calibrate: --bound: %s\n", err.msg);

@@ -133,8 +133,9 @@ PD_TEST(cli_args, usage_is_made_from_the_table)
 
 /* The kinds without a plain value: a flag, a whole number, a choice, the operands, and "given" counts. */
 typedef struct more_fixture {
-    int quiet, threads, method, n_files, threads_given;
+    int quiet, threads, method, n_files, threads_given, n_notes;
     char *files[2];
+    const char *notes[2];
     double any;
 } more_fixture;
 
@@ -156,6 +157,7 @@ static int parse_more(more_fixture *f, int argc, char **argv)
          .help = "threads (1)"},
         {.name = "--method", .kind = PD_CLI_CHOICE, .dst = &f->method, .choices = methods, .help = "how"},
         {.name = "--any", .kind = PD_CLI_NUMBER, .dst = &f->any, .lo = -HUGE_VAL, .hi = HUGE_VAL, .help = "x"},
+        {.name = "--note", .kind = PD_CLI_REPEAT, .dst = f->notes, .max = 2, .count = &f->n_notes, .help = "a note"},
         {.kind = PD_CLI_ARGS, .dst = f->files, .max = 2, .count = &f->n_files},
         {0},
     };
@@ -170,6 +172,10 @@ PD_TEST(cli_args, flags_whole_numbers_choices_and_operands)
     PD_EXPECT(f.quiet == 1 && f.threads == 4 && f.threads_given == 1 && f.method == 1 && f.any == -3e5,
               "quiet %d threads %d (given %d) method %d any %g", f.quiet, f.threads, f.threads_given, f.method, f.any);
     PD_EXPECT(f.n_files == 2 && !strcmp(f.files[0], "a.db") && !strcmp(f.files[1], "b.db"), "operands: %d", f.n_files);
+    char *notes[] = {"test", "--note", "a=1", "--quiet", "--note", "b=2", NULL};
+    PD_EXPECT(parse_more(&f, 6, notes) == 0 && f.n_notes == 2 && !strcmp(f.notes[0], "a=1") &&
+                  !strcmp(f.notes[1], "b=2"),
+              "a repeated option keeps each value in order: %d", f.n_notes);
     char *dashdash[] = {"test", "--", "--quiet", NULL};
     PD_EXPECT(parse_more(&f, 3, dashdash) == 0 && f.n_files == 1 && !f.quiet, "after -- an operand: %d, quiet %d",
               f.n_files, f.quiet);
@@ -178,7 +184,7 @@ PD_TEST(cli_args, flags_whole_numbers_choices_and_operands)
               "defaults stay when not given");
     struct {
         int argc;
-        char *argv[4];
+        char *argv[8];
         const char *what;
     } bad[] = {
         {3, {"test", "--threads", "2.5"}, "a fraction for a whole number"},
@@ -186,6 +192,7 @@ PD_TEST(cli_args, flags_whole_numbers_choices_and_operands)
         {3, {"test", "--method", "euler"}, "a choice not in the list"},
         {3, {"test", "--any", "inf"}, "an infinite number"},
         {4, {"test", "a", "b", "c"}, "more operands than max"},
+        {7, {"test", "--note", "a", "--note", "b", "--note", "c"}, "a repeated option more often than max"},
         {3, {"test", "--quiet", "--threads"}, "a flag, then a missing value"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)

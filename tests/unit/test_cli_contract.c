@@ -74,3 +74,13 @@ PD_TEST(cli_contract, impact_json_has_the_house_style_and_the_api_warnings)
     cJSON_Delete(j);
     PD_EXPECT(provisional && velocity, "impact's warnings: the provisional set and the extrapolation: %.600s", out);
 }
+
+/* --ensemble and --ensemble-dir (docs/tnm.md) are options of calibrate: missing the others, the complaint is
+ * about those, not an unknown option. */
+PD_TEST(cli_contract, calibrate_knows_its_ensemble_options)
+{
+    char out[4096], err[8192];
+    int st = run("calibrate --ensemble 3 --ensemble-dir /nonexistent", out, sizeof out, err, sizeof err);
+    PD_EXPECT(st == 2 && strstr(err, "--start, --data, --fit and --out are required") && !strstr(err, "unknown"),
+              "exit %d, stderr: %s", st, err);
+}
