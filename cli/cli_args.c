@@ -169,7 +169,7 @@ double pd_cli_monotonic_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-const char *const pd_cli_process_options[] = {"--gas",
+static const char *const process_options[] = {"--gas",
                                               "--nozzle",
                                               "--pressure-mpa",
                                               "--temperature-c",
@@ -180,25 +180,6 @@ const char *const pd_cli_process_options[] = {"--gas",
                                               "--exit-mm",
                                               "--divergent-mm",
                                               NULL};
-
-int pd_cli_option_value(const char *cmd, const char *opt, const char *val, const char *const *known,
-                        const char *const *also)
-{
-    int is_known = 0;
-    for (int i = 0; known[i]; i++)
-        if (strcmp(opt, known[i]) == 0) is_known = 1;
-    for (int i = 0; also && also[i]; i++)
-        if (strcmp(opt, also[i]) == 0) is_known = 1;
-    if (!is_known) {
-        fprintf(stderr, "polydep %s: unknown option '%s' (see polydep %s --help)\n", cmd, opt, cmd);
-        return 2;
-    }
-    if (!val) {
-        fprintf(stderr, "polydep %s: %s needs a value\n", cmd, opt);
-        return 2;
-    }
-    return 0;
-}
 
 int pd_cli_print_json(cJSON *json)
 {
@@ -243,8 +224,8 @@ static const pd_cli_opt *row_for(const pd_cli_opt *opts, const char *opt)
     for (const pd_cli_opt *o = opts; !row_end(o); o++) {
         if (o->name && strcmp(o->name, opt) == 0) return o;
         if (o->kind == PD_CLI_PROCESS)
-            for (int i = 0; pd_cli_process_options[i]; i++)
-                if (strcmp(pd_cli_process_options[i], opt) == 0) return o;
+            for (int i = 0; process_options[i]; i++)
+                if (strcmp(process_options[i], opt) == 0) return o;
         if (o->kind == PD_CLI_PARTICLE && (strcmp(opt, "--density") == 0 || strcmp(opt, "--material") == 0)) return o;
     }
     return NULL;

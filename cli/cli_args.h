@@ -37,13 +37,6 @@ int pd_cli_print_json(cJSON *json);
 /* Seconds on the monotonic clock. */
 double pd_cli_monotonic_s(void);
 
-/* An option that takes a value: 0 when opt is one of known or of also (NULL-terminated lists; also may be
- * NULL) and val is there; else 2 after saying on stderr "unknown option" or "needs a value". */
-int pd_cli_option_value(const char *cmd, const char *opt, const char *val, const char *const *known,
-                        const char *const *also);
-/* The options pd_cli_process_option takes (NULL-terminated). */
-extern const char *const pd_cli_process_options[];
-
 /* A PD_CLI_CALL parser for --mesh coarse|standard|fine into pd_mesh_level *dst. */
 int pd_cli_mesh_option(const char *cmd, const char *opt, const char *val, void *dst);
 
