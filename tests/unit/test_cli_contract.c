@@ -30,8 +30,9 @@ static int run(const char *args, char *out, size_t out_n, char *err, size_t err_
 
 PD_TEST(cli_contract, an_unknown_option_is_called_unknown_in_every_subcommand)
 {
-    static const char *const cmds[] = {"impact",      "stress-strain --material pa6", "nozzle", "coverage", "calibrate",
-                                       "eta-interval"};
+    static const char *const cmds[] = {
+        "impact",           "stress-strain --material pa6", "nozzle", "coverage", "calibrate", "eta-interval", "merge",
+        "critical-velocity"};
     char out[4096], err[4096], args[256];
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
         snprintf(args, sizeof args, "%s --no-such-option", cmds[i]); /* last: no value follows */
@@ -72,4 +73,14 @@ PD_TEST(cli_contract, impact_json_has_the_house_style_and_the_api_warnings)
     }
     cJSON_Delete(j);
     PD_EXPECT(provisional && velocity, "impact's warnings: the provisional set and the extrapolation: %.600s", out);
+}
+
+/* --ensemble and --ensemble-dir (docs/tnm.md) are options of calibrate: missing the others, the complaint is
+ * about those, not an unknown option. */
+PD_TEST(cli_contract, calibrate_knows_its_ensemble_options)
+{
+    char out[4096], err[8192];
+    int st = run("calibrate --ensemble 3 --ensemble-dir /nonexistent", out, sizeof out, err, sizeof err);
+    PD_EXPECT(st == 2 && strstr(err, "--start, --data, --fit and --out are required") && !strstr(err, "unknown"),
+              "exit %d, stderr: %s", st, err);
 }
