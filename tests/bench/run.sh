@@ -33,3 +33,7 @@ sh "$(dirname "$0")/load.sh" "$B"
 # a cached powder + process query (nozzle memo, docs/service.md "Memos")
 echo "=== powder query (tests/bench/powder_query.sh)"
 sh tests/bench/powder_query.sh "$B" || echo "=== powder query bench failed"
+# issue 17: the paper's 243-point map with `polydep map` (default threads) against the baseline's one-thread
+# `polydep map`, wall and CPU (about 15 minutes: the baseline's map alone is ~10)
+echo "=== map vs baseline (tests/bench/map_vs_baseline.sh)"
+sh tests/bench/map_vs_baseline.sh "$B" || echo "=== map vs baseline failed"
