@@ -46,16 +46,6 @@ int pd_cli_number_list(const char *cmd, const char *opt, const char *val, double
     return n ? n : -1;
 }
 
-const char pd_cli_process_usage[] =
-    "  --gas air|nitrogen|helium   process gas (air)\n"
-    "  --pressure-mpa P            inlet pressure, absolute (0.7)\n"
-    "  --temperature-c T           inlet gas temperature (25)\n"
-    "  --nozzle NAME               generic-low-pressure | generic-high-pressure (GENERIC presets)\n"
-    "  --throat-mm D --exit-mm D --divergent-mm L   custom conical nozzle instead of a preset\n"
-    "  --standoff-mm S             nozzle exit to substrate (30)\n"
-    "  --ambient-kpa P             ambient pressure (101.325)\n"
-    "  --injection-m-s V           particle speed at the throat (30)\n";
-
 static int custom_geometry(pd_nozzle_input *in)
 {
     if (strcmp(in->geometry.name, "custom") != 0) {
@@ -68,8 +58,9 @@ static int custom_geometry(pd_nozzle_input *in)
     return 1;
 }
 
-int pd_cli_process_option(const char *cmd, const char *opt, const char *val, pd_nozzle_input *in)
+int pd_cli_process_option(const char *cmd, const char *opt, const char *val, void *dst)
 {
+    pd_nozzle_input *in = dst;
     double x;
     pd_error e;
     if (strcmp(opt, "--gas") == 0) {
@@ -77,14 +68,14 @@ int pd_cli_process_option(const char *cmd, const char *opt, const char *val, pd_
             fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
             return -1;
         }
-        return 1;
+        return 0;
     }
     if (strcmp(opt, "--nozzle") == 0) {
         if (pd_nozzle_preset(val, &in->geometry, &e)) {
             fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
             return -1;
         }
-        return 1;
+        return 0;
     }
     static const struct {
         const char *opt;
@@ -126,9 +117,10 @@ int pd_cli_process_option(const char *cmd, const char *opt, const char *val, pd_
             custom_geometry(in), in->geometry.divergent_len_m = x;
             break;
         }
-        return 1;
+        return 0;
     }
-    return 0;
+    fprintf(stderr, "polydep %s: %s is not a process option\n", cmd, opt); /* a row naming another option */
+    return -1;
 }
 
 void pd_cli_nozzle_json(cJSON *obj, const pd_nozzle_input *in, const pd_nozzle_result *r)
@@ -169,18 +161,6 @@ double pd_cli_monotonic_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static const char *const process_options[] = {"--gas",
-                                              "--nozzle",
-                                              "--pressure-mpa",
-                                              "--temperature-c",
-                                              "--standoff-mm",
-                                              "--ambient-kpa",
-                                              "--injection-m-s",
-                                              "--throat-mm",
-                                              "--exit-mm",
-                                              "--divergent-mm",
-                                              NULL};
-
 int pd_cli_print_json(cJSON *json)
 {
     char *text = json ? cJSON_Print(json) : NULL;
@@ -194,17 +174,16 @@ int pd_cli_print_json(cJSON *json)
     return 0;
 }
 
-int pd_cli_particle_option(const char *cmd, const char *opt, const char *val, double *density_g_cm3)
+int pd_cli_particle_option(const char *cmd, const char *opt, const char *val, void *dst)
 {
-    if (!strcmp(opt, "--density")) return pd_cli_number(cmd, opt, val, 0.1, 30, density_g_cm3) ? -1 : 1;
-    if (strcmp(opt, "--material")) return 0;
     const pd_particle *p = pd_particle_find(val);
     if (!p) {
-        fprintf(stderr, "polydep %s: unknown particle material '%s' (Cu, Sn, Al, ...; or --density)\n", cmd, val);
+        fprintf(stderr, "polydep %s: unknown particle material '%s' for %s (Cu, Sn, Al, ...; or --density)\n", cmd, val,
+                opt);
         return -1;
     }
-    *density_g_cm3 = p->density_g_cm3;
-    return 1;
+    *(double *)dst = p->density_g_cm3;
+    return 0;
 }
 
 /* ---- the option table (cli_args.h) ---- */
@@ -214,20 +193,11 @@ static int row_end(const pd_cli_opt *o)
     return o->kind == PD_CLI_NUMBER && !o->name && !o->dst;
 }
 
-const char pd_cli_particle_usage[] =
-    "  --density G_CM3             particle density\n"
-    "  --material ID               a particle preset in place of the density (Cu, Sn, Al, ...)\n";
-
-/* The row of opts that takes opt, or NULL. */
-static const pd_cli_opt *row_for(const pd_cli_opt *opts, const char *opt)
+/* The row of opts named by the len characters of opt, or NULL. */
+static const pd_cli_opt *row_for(const pd_cli_opt *opts, const char *opt, size_t len)
 {
-    for (const pd_cli_opt *o = opts; !row_end(o); o++) {
-        if (o->name && strcmp(o->name, opt) == 0) return o;
-        if (o->kind == PD_CLI_PROCESS)
-            for (int i = 0; process_options[i]; i++)
-                if (strcmp(process_options[i], opt) == 0) return o;
-        if (o->kind == PD_CLI_PARTICLE && (strcmp(opt, "--density") == 0 || strcmp(opt, "--material") == 0)) return o;
-    }
+    for (const pd_cli_opt *o = opts; !row_end(o); o++)
+        if (o->name && strlen(o->name) == len && strncmp(o->name, opt, len) == 0) return o;
     return NULL;
 }
 
@@ -263,10 +233,6 @@ static int take(const char *cmd, const pd_cli_opt *o, const char *opt, const cha
         return 0;
     case PD_CLI_CALL:
         return o->parse(cmd, opt, val, o->dst);
-    case PD_CLI_PROCESS:
-        return pd_cli_process_option(cmd, opt, val, o->dst) < 0 ? -1 : 0;
-    case PD_CLI_PARTICLE:
-        return pd_cli_particle_option(cmd, opt, val, o->dst) < 0 ? -1 : 0;
     case PD_CLI_FLAG:
         *(int *)o->dst = 1;
         return 0;
@@ -343,16 +309,24 @@ int pd_cli_parse(const char *cmd, const pd_cli_opt *opts, int argc, char **argv)
             if (operand(cmd, opts, argv[i])) return 2;
             continue;
         }
-        const pd_cli_opt *o = row_for(opts, opt);
+        /* --name value, or --name=value */
+        const char *eq = strncmp(opt, "--", 2) == 0 ? strchr(opt, '=') : NULL;
+        size_t len = eq ? (size_t)(eq - opt) : strlen(opt);
+        const pd_cli_opt *o = row_for(opts, opt, len);
         if (!o) {
-            fprintf(stderr, "polydep %s: unknown option '%s' (see polydep %s --help)\n", cmd, opt, cmd);
+            fprintf(stderr, "polydep %s: unknown option '%.*s' (see polydep %s --help)\n", cmd, (int)len, opt, cmd);
             return 2;
         }
-        if (o->kind != PD_CLI_FLAG && i + 1 >= argc) {
-            fprintf(stderr, "polydep %s: %s needs a value\n", cmd, opt);
+        if (o->kind == PD_CLI_FLAG && eq) {
+            fprintf(stderr, "polydep %s: %s takes no value, got '%s'\n", cmd, o->name, opt);
             return 2;
         }
-        if (take(cmd, o, opt, o->kind == PD_CLI_FLAG ? NULL : argv[++i])) return 2;
+        const char *val = o->kind == PD_CLI_FLAG ? NULL : eq ? eq + 1 : i + 1 < argc ? argv[++i] : NULL;
+        if (o->kind != PD_CLI_FLAG && (!val || (eq && !*val))) {
+            fprintf(stderr, "polydep %s: %s needs a value\n", cmd, o->name);
+            return 2;
+        }
+        if (take(cmd, o, o->name, val)) return 2;
         if (o->count && o->kind != PD_CLI_LIST && o->kind != PD_CLI_REPEAT) *o->count = 1;
     }
     return 0;
@@ -371,11 +345,7 @@ void pd_cli_usage(FILE *out, const char *synopsis, const pd_cli_opt *opts, const
 {
     fputs(synopsis, out);
     for (const pd_cli_opt *o = opts; !row_end(o); o++) {
-        if (o->kind == PD_CLI_PROCESS) {
-            fputs(pd_cli_process_usage, out);
-        } else if (o->kind == PD_CLI_PARTICLE) {
-            fputs(pd_cli_particle_usage, out);
-        } else if (o->kind == PD_CLI_HEADING) {
+        if (o->kind == PD_CLI_HEADING) {
             fprintf(out, "%s\n", o->help ? o->help : "");
         } else if (o->kind != PD_CLI_ARGS) {
             char head[128], list[128];
@@ -395,4 +365,55 @@ int pd_cli_mesh_option(const char *cmd, const char *opt, const char *val, void *
     if (pd_mesh_level_parse(val, dst) == PD_OK) return 0;
     fprintf(stderr, "polydep %s: %s must be coarse, standard or fine, got '%s'\n", cmd, opt, val);
     return -1;
+}
+
+int pd_cli_method_option(const char *cmd, const char *opt, const char *val, void *dst)
+{
+    if (pd_impact_method_parse(val, dst) == PD_OK) return 0;
+    fprintf(stderr, "polydep %s: %s must be ale or erosion, got '%s'\n", cmd, opt, val);
+    return -1;
+}
+
+/* ---- the shared rows (cli_args.h) ---- */
+
+pd_cli_opt pd_cli_row_substrate(const char **dst)
+{
+    /* the help names the default; a row can only point at static text, so the two cases the subcommands have */
+    const char *help = !*dst                      ? "material set (pa6, ...) or a material set's JSON file (required)"
+                       : strcmp(*dst, "pa6") == 0 ? "material set (pa6, ...) or a material set's JSON file (pa6)"
+                                                  : "material set (pa6, ...) or a material set's JSON file";
+    return (pd_cli_opt){.name = "--substrate", .kind = PD_CLI_TEXT, .dst = dst, .unit = "ID|FILE", .help = help};
+}
+
+pd_cli_opt pd_cli_row_mesh(pd_mesh_level *dst)
+{
+    return (pd_cli_opt){.name = "--mesh",
+                        .kind = PD_CLI_CALL,
+                        .dst = dst,
+                        .parse = pd_cli_mesh_option,
+                        .unit = "coarse|standard|fine",
+                        .help = "mesh fidelity level (standard)"};
+}
+
+pd_cli_opt pd_cli_row_method(pd_impact_method *dst)
+{
+    return (pd_cli_opt){.name = "--method",
+                        .kind = PD_CLI_CALL,
+                        .dst = dst,
+                        .parse = pd_cli_method_option,
+                        .unit = "ale|erosion",
+                        .help = "ale (default): relaxed and remapped mesh, no deletion; erosion: the\nseed paper's "
+                                "Lagrangian mesh with element deletion; part of the cache key"};
+}
+
+pd_cli_opt pd_cli_row_diameter_um(double *dst, int *count)
+{
+    return (pd_cli_opt){.name = "--diameter",
+                        .kind = PD_CLI_NUMBER,
+                        .dst = dst,
+                        .lo = 1,
+                        .hi = 200,
+                        .count = count,
+                        .unit = "UM",
+                        .help = "particle diameter in um"};
 }

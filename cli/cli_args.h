@@ -4,6 +4,7 @@
 #define PD_CLI_ARGS_H
 #include <stdio.h>
 #include <cjson/cJSON.h>
+#include "polydep/impact.h"
 #include "polydep/nozzle.h"
 
 /* Parse val as a finite number in [lo, hi]; on failure print "polydep CMD: --opt ..." and return -1. */
@@ -12,18 +13,14 @@ int pd_cli_number(const char *cmd, const char *opt, const char *val, double lo, 
 /* Parse a comma-separated list of up to max numbers in [lo, hi]; returns the count or -1. */
 int pd_cli_number_list(const char *cmd, const char *opt, const char *val, double lo, double hi, double *out, int max);
 
-/* If opt is a process option (--gas, --pressure-mpa, --temperature-c, --nozzle, --standoff-mm,
- * --ambient-kpa, --throat-mm, --exit-mm, --divergent-mm, --injection-m-s), apply val to in and
- * return 1; return 0 if it is not one, -1 on a bad value (message printed). */
-int pd_cli_process_option(const char *cmd, const char *opt, const char *val, pd_nozzle_input *in);
+/* A PD_CLI_CALL parser for the process options (--gas, --pressure-mpa, --temperature-c, --nozzle,
+ * --standoff-mm, --ambient-kpa, --throat-mm, --exit-mm, --divergent-mm, --injection-m-s, by opt) into
+ * pd_nozzle_input *dst: 0, or -1 with the message printed. The rows are PD_CLI_PROCESS_ROWS below. */
+int pd_cli_process_option(const char *cmd, const char *opt, const char *val, void *dst);
 
-/* If opt is --density G_CM3 or --material ID (a particle preset: Cu, Sn, ...), set *density_g_cm3 and return
- * 1; 0 if it is neither; -1 on a bad value (message printed). */
-int pd_cli_particle_option(const char *cmd, const char *opt, const char *val, double *density_g_cm3);
-
-/* Usage lines for the process options, and for the particle options (--density, --material). */
-extern const char pd_cli_process_usage[];
-extern const char pd_cli_particle_usage[];
+/* A PD_CLI_CALL parser for --material ID (a particle preset: Cu, Sn, ...) into its density, double *dst in
+ * g/cm3: 0, or -1 with the message printed. */
+int pd_cli_particle_option(const char *cmd, const char *opt, const char *val, void *dst);
 
 /* Add the nozzle's gas-flow summary and its settings to obj. */
 void pd_cli_nozzle_json(cJSON *obj, const pd_nozzle_input *in, const pd_nozzle_result *r);
@@ -40,30 +37,34 @@ double pd_cli_monotonic_s(void);
 /* A PD_CLI_CALL parser for --mesh coarse|standard|fine into pd_mesh_level *dst. */
 int pd_cli_mesh_option(const char *cmd, const char *opt, const char *val, void *dst);
 
+/* A PD_CLI_CALL parser for --method ale|erosion into pd_impact_method *dst. */
+int pd_cli_method_option(const char *cmd, const char *opt, const char *val, void *dst);
+
 /* ---- one option table per subcommand ----
  *
  * A subcommand describes its options as a table, one row an option: its name, its kind, where the value goes,
  * the accepted range, the unit (the placeholder of its value in the usage) and a help text. pd_cli_parse
  * walks argv against the table and pd_cli_usage prints the usage from the same rows, so an option and its
- * help cannot drift apart. Messages, on stderr: "polydep CMD: unknown option '--x' (see polydep CMD --help)",
- * "polydep CMD: --x needs a value", and the range messages of pd_cli_number. */
+ * help cannot drift apart. An option that takes a value takes it as the next argument or after '='
+ * (`--x 1` and `--x=1` are the same; `--x=` is a missing value). Messages, on stderr: "polydep CMD: unknown
+ * option '--x' (see polydep CMD --help)", "polydep CMD: --x needs a value", "polydep CMD: --flag takes no
+ * value, got '--flag=v'", and the range messages of pd_cli_number. An option given by more than one
+ * subcommand is one row definition below (pd_cli_row_*, PD_CLI_*_ROWS), so it reads the same everywhere. */
 typedef enum pd_cli_kind {
-    PD_CLI_NUMBER,   /* double *dst, a number in [lo, hi] (both infinite: any finite number) */
-    PD_CLI_LIST,     /* double dst[max], comma-separated numbers in [lo, hi]; int *count gets how many */
-    PD_CLI_TEXT,     /* const char **dst, the value as given */
-    PD_CLI_CALL,     /* parse(cmd, opt, val, dst): 0, or -1 with its message printed */
-    PD_CLI_PROCESS,  /* the process options (pd_cli_process_option) into pd_nozzle_input *dst; no name */
-    PD_CLI_PARTICLE, /* --density G_CM3 or --material ID (pd_cli_particle_option) into double *dst; no name */
-    PD_CLI_FLAG,     /* int *dst set to 1; takes no value */
-    PD_CLI_INT,      /* int *dst, a whole number in [lo, hi] */
-    PD_CLI_CHOICE,   /* int *dst, the index of the value in choices (NULL-terminated) */
-    PD_CLI_REPEAT,   /* const char *dst[max], one value per time the option is given; int *count gets how many */
-    PD_CLI_HEADING,  /* no option: help is a line of the usage (a heading over the rows below it) */
-    PD_CLI_ARGS,     /* char *dst[max] (pointers into argv), the operands (arguments not starting with '-'); no name */
+    PD_CLI_NUMBER,  /* double *dst, a number in [lo, hi] (both infinite: any finite number) */
+    PD_CLI_LIST,    /* double dst[max], comma-separated numbers in [lo, hi]; int *count gets how many */
+    PD_CLI_TEXT,    /* const char **dst, the value as given */
+    PD_CLI_CALL,    /* parse(cmd, opt, val, dst): 0, or -1 with its message printed */
+    PD_CLI_FLAG,    /* int *dst set to 1; takes no value */
+    PD_CLI_INT,     /* int *dst, a whole number in [lo, hi] */
+    PD_CLI_CHOICE,  /* int *dst, the index of the value in choices (NULL-terminated) */
+    PD_CLI_REPEAT,  /* const char *dst[max], one value per time the option is given; int *count gets how many */
+    PD_CLI_HEADING, /* no option: help is a line of the usage (a heading over the rows below it) */
+    PD_CLI_ARGS,    /* char *dst[max] (pointers into argv), the operands (arguments not starting with '-'); no name */
 } pd_cli_kind;
 
 typedef struct pd_cli_opt {
-    const char *name; /* "--diameter" (NULL for the PROCESS, PARTICLE, HEADING and ARGS rows) */
+    const char *name; /* "--diameter" (NULL for the HEADING and ARGS rows) */
     pd_cli_kind kind;
     void *dst;
     double lo, hi; /* NUMBER, LIST, INT */
@@ -89,5 +90,55 @@ int pd_cli_parse(const char *cmd, const pd_cli_opt *opts, int argc, char **argv)
  * the groups' own lines; a CHOICE row without a unit shows its choices as a|b|c; each '\n' in a help text
  * continues it on a line indented to column 30; no line for ARGS), then footer (may be NULL). */
 void pd_cli_usage(FILE *out, const char *synopsis, const pd_cli_opt *opts, const char *footer);
+
+/* ---- the rows that more than one subcommand has ---- */
+
+/* --substrate ID|FILE into const char **dst: a material set or its file; the help names *dst as the
+ * default (required when *dst is NULL). */
+pd_cli_opt pd_cli_row_substrate(const char **dst);
+/* --mesh coarse|standard|fine into pd_mesh_level *dst (standard). */
+pd_cli_opt pd_cli_row_mesh(pd_mesh_level *dst);
+/* --method ale|erosion into pd_impact_method *dst (ale). */
+pd_cli_opt pd_cli_row_method(pd_impact_method *dst);
+/* --diameter UM, one particle diameter in um (1..200), into double *dst; *count (may be NULL) 1 once given. */
+pd_cli_opt pd_cli_row_diameter_um(double *dst, int *count);
+
+/* The particle rows, --density G_CM3 (0.1..30) and --material ID (a preset's density), both into double
+ * *density_g_cm3. */
+#define PD_CLI_PARTICLE_ROWS(density_g_cm3)                                                                            \
+    {.name = "--density",                                                                                              \
+     .kind = PD_CLI_NUMBER,                                                                                            \
+     .dst = (density_g_cm3),                                                                                           \
+     .lo = 0.1,                                                                                                        \
+     .hi = 30,                                                                                                         \
+     .unit = "G_CM3",                                                                                                  \
+     .help = "particle density"},                                                                                      \
+    {                                                                                                                  \
+        .name = "--material", .kind = PD_CLI_CALL, .dst = (density_g_cm3), .parse = pd_cli_particle_option,            \
+        .unit = "ID", .help = "a particle preset in place of the density (Cu, Sn, Al, ...)"                            \
+    }
+
+/* One process row: NAME UNIT, help, into pd_nozzle_input *in; *given (may be NULL) 1 once any is given. */
+#define PD_CLI_PROCESS_ROW(name_, unit_, help_, in, given)                                                             \
+    {                                                                                                                  \
+        .name = name_, .kind = PD_CLI_CALL, .dst = (in), .count = (given), .parse = pd_cli_process_option,             \
+        .unit = unit_, .help = help_                                                                                   \
+    }
+
+/* The process options (the spray settings, nozzle.h) as rows into pd_nozzle_input *in (set to
+ * pd_nozzle_input_default first); *given (int, may be NULL) becomes 1 once any of them is given. */
+#define PD_CLI_PROCESS_ROWS(in, given)                                                                                 \
+    PD_CLI_PROCESS_ROW("--gas", "air|nitrogen|helium", "process gas (air)", in, given),                                \
+        PD_CLI_PROCESS_ROW("--pressure-mpa", "P", "inlet pressure, absolute, MPa (0.7)", in, given),                   \
+        PD_CLI_PROCESS_ROW("--temperature-c", "T", "inlet gas temperature, C (25)", in, given),                        \
+        PD_CLI_PROCESS_ROW("--nozzle", "NAME", "generic-low-pressure | generic-high-pressure (generic presets)", in,   \
+                           given),                                                                                     \
+        PD_CLI_PROCESS_ROW("--throat-mm", "D", "custom conical nozzle instead of a preset: throat diameter", in,       \
+                           given),                                                                                     \
+        PD_CLI_PROCESS_ROW("--exit-mm", "D", "custom nozzle: exit diameter", in, given),                               \
+        PD_CLI_PROCESS_ROW("--divergent-mm", "L", "custom nozzle: length of the divergent part", in, given),           \
+        PD_CLI_PROCESS_ROW("--standoff-mm", "S", "nozzle exit to substrate (30)", in, given),                          \
+        PD_CLI_PROCESS_ROW("--ambient-kpa", "P", "ambient pressure (101.325)", in, given),                             \
+        PD_CLI_PROCESS_ROW("--injection-m-s", "V", "particle speed at the throat (30)", in, given)
 
 #endif

@@ -236,7 +236,7 @@ int pd_cmd_coverage(int argc, char **argv)
         {.kind = PD_CLI_HEADING,
          .help = "velocity (default: from the process options below, the paper's LPCS settings):"},
         NUM("--velocity", v_all, 1, 5000, "V", "impact velocity at every size, m/s"),
-        {.kind = PD_CLI_PROCESS, .dst = &noz, .count = &use_nozzle},
+        PD_CLI_PROCESS_ROWS(&noz, &use_nozzle),
         {.kind = PD_CLI_HEADING, .help = "spray (default: the paper's experiment, feed rate and spot assumed):"},
         NUM("--feed-g-min", feed_g_min, 0, 10000, "F", "powder feed rate, g/min"),
         NUM("--traverse-mm-s", traverse_mm_s, 1e-3, 1e5, "V", "traverse speed, mm/s"),

@@ -35,8 +35,6 @@ static int show_progress(void *ctx, double fraction)
 
 static const char synopsis[] = "usage: polydep impact --density G_CM3 --diameter UM --velocity M_S [options]\n";
 
-static const char *const method_names[] = {"ale", "erosion", NULL};
-
 static int write_history(const char *path, const pd_impact_result *r)
 {
     FILE *f = fopen(path, "w");
@@ -66,42 +64,31 @@ int pd_cmd_impact(int argc, char **argv)
     const char *substrate = "pa6", *history = NULL;
     double density = NAN, diameter = NAN, velocity = NAN, youngs = NAN, poisson = NAN, sub_density = NAN;
     double failure = NAN;
-    int method = 0;
 #define ANY_NUMBER .kind = PD_CLI_NUMBER, .lo = -HUGE_VAL, .hi = HUGE_VAL
     const pd_cli_opt opts[] = {
-        {.name = "--density", ANY_NUMBER, .dst = &density, .unit = "G_CM3", .help = "particle density (required)"},
+        PD_CLI_PARTICLE_ROWS(&density),
         {.name = "--diameter", ANY_NUMBER, .dst = &diameter, .unit = "UM", .help = "particle diameter (required)"},
         {.name = "--velocity", ANY_NUMBER, .dst = &velocity, .unit = "M_S", .help = "impact velocity (required)"},
-        {.name = "--substrate",
-         .kind = PD_CLI_TEXT,
-         .dst = &substrate,
-         .unit = "ID|FILE|elastic",
-         .help = "material set (pa6, or a material JSON file; elastic: neo-Hookean,\nfor verification) (pa6)"},
-        {.name = "--youngs-gpa", ANY_NUMBER, .dst = &youngs, .unit = "E", .help = "elastic substrate: Young's modulus"},
+        pd_cli_row_substrate(&substrate),
+        {.name = "--youngs-gpa",
+         ANY_NUMBER,
+         .dst = &youngs,
+         .unit = "E",
+         .help = "--substrate elastic (neo-Hookean, for verification): Young's modulus"},
         {.name = "--poisson", ANY_NUMBER, .dst = &poisson, .unit = "NU", .help = "elastic substrate: Poisson's ratio"},
         {.name = "--substrate-density",
          ANY_NUMBER,
          .dst = &sub_density,
          .unit = "G_CM3",
          .help = "substrate density (a material set: the set's)"},
-        {.name = "--method",
-         .kind = PD_CLI_CHOICE,
-         .dst = &method,
-         .choices = method_names,
-         .help = "ale (default): relaxed and remapped mesh, no deletion; erosion: the\npaper's Lagrangian mesh with "
-                 "element deletion"},
+        pd_cli_row_method(&in.method),
         {.name = "--failure-strain",
          ANY_NUMBER,
          .dst = &failure,
          .unit = "EPS",
          .help = "erosion: von Mises log strain for element deletion (1.0; 0: none)"},
         {.name = "--friction", ANY_NUMBER, .dst = &in.friction, .unit = "MU", .help = "Coulomb coefficient (0.25)"},
-        {.name = "--mesh",
-         .kind = PD_CLI_CALL,
-         .dst = &in.mesh,
-         .parse = pd_cli_mesh_option,
-         .unit = "coarse|standard|fine",
-         .help = "fidelity level (standard)"},
+        pd_cli_row_mesh(&in.mesh),
         {.name = "--width-radii",
          ANY_NUMBER,
          .dst = &in.width_radii,
@@ -135,7 +122,6 @@ int pd_cmd_impact(int argc, char **argv)
     int prc = pd_cli_parse("impact", opts, argc, argv);
     if (prc < 0) pd_cli_usage(stdout, synopsis, opts, NULL);
     if (prc) return prc < 0 ? 0 : prc;
-    if (pd_impact_method_parse(method_names[method], &in.method)) return 2; /* a name from the list */
     if (isnan(density) || isnan(diameter) || isnan(velocity)) {
         fprintf(stderr, "polydep impact: --density, --diameter and --velocity are required\n");
         pd_cli_usage(stderr, synopsis, opts, NULL);

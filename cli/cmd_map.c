@@ -182,25 +182,20 @@ static double preset_density_kg_m3(const char *id)
 
 static const char synopsis[] =
     "usage: polydep map --substrate ID|FILE --grid SPEC --out FILE.db [--mesh LEVEL] [--method M]\n"
-    "                   [--shard i/N] [--threads N] [--dry-run] [--quiet]\n";
-
-static const char *const method_names[] = {"ale", "erosion", NULL};
+    "                   [--shard i/N] [--threads N] [--dry-run] [--quiet]\n"
+    "  Give the --mesh level the daemon runs (polydepd --mesh), so that its lookups find the points.\n";
 
 int pd_cmd_map(int argc, char **argv)
 {
     const char *substrate = NULL, *spec = NULL, *shard = "0/1", *out = NULL;
     pd_impact_method method = PD_METHOD_ALE;
     pd_mesh_level level = PD_MESH_STANDARD;
-    int dry = 0, quiet = 0, threads = default_threads(), method_i = 0;
+    int dry = 0, quiet = 0, threads = default_threads();
     char threads_help[96];
     snprintf(threads_help, sizeof threads_help, "solve N points at a time (default: one per online processor, here %d)",
              threads);
     const pd_cli_opt opts[] = {
-        {.name = "--substrate",
-         .kind = PD_CLI_TEXT,
-         .dst = &substrate,
-         .unit = "ID|FILE",
-         .help = "material set, or a set's file"},
+        pd_cli_row_substrate(&substrate),
         {.name = "--grid",
          .kind = PD_CLI_TEXT,
          .dst = &spec,
@@ -213,18 +208,8 @@ int pd_cmd_map(int argc, char **argv)
          .dst = &shard,
          .unit = "i/N",
          .help = "solve only the points k with k % N == i (default 0/1: all)"},
-        {.name = "--mesh",
-         .kind = PD_CLI_CALL,
-         .dst = &level,
-         .parse = pd_cli_mesh_option,
-         .unit = "LEVEL",
-         .help = "coarse, standard (default) or fine; use the daemon's level"},
-        {.name = "--method",
-         .kind = PD_CLI_CHOICE,
-         .dst = &method_i,
-         .choices = method_names,
-         .unit = "M",
-         .help = "ale (default) or erosion (the seed paper's element deletion);\npart of the key"},
+        pd_cli_row_mesh(&level),
+        pd_cli_row_method(&method),
         {.name = "--out",
          .kind = PD_CLI_TEXT,
          .dst = &out,
@@ -247,7 +232,6 @@ int pd_cmd_map(int argc, char **argv)
     int prc = pd_cli_parse("map", opts, argc, argv);
     if (prc < 0) pd_cli_usage(stdout, synopsis, opts, NULL);
     if (prc) return prc < 0 ? 0 : prc;
-    if (pd_impact_method_parse(method_names[method_i], &method)) return 2; /* a name from the list */
     if (!substrate || !spec || (!out && !dry)) {
         fprintf(stderr, "polydep map: --substrate, --grid and --out are required\n");
         pd_cli_usage(stderr, synopsis, opts, NULL);

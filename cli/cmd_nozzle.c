@@ -9,7 +9,9 @@
 
 #define MAX_SIZES 64
 
-static const char synopsis[] = "usage: polydep nozzle [process options] --diameter UM[,UM...] [--density G_CM3]\n";
+static const char synopsis[] =
+    "usage: polydep nozzle [process options] --diameter UM[,UM...] [--density G_CM3 | --material ID]\n"
+    "  The particle is copper (8.96 g/cm3) unless --density or --material says otherwise.\n";
 static const char footer[] = "Pressures are absolute. The presets are generic nozzles, not a vendor's drawing.\n";
 
 int pd_cmd_nozzle(int argc, char **argv)
@@ -29,14 +31,8 @@ int pd_cmd_nozzle(int argc, char **argv)
          .count = &nd,
          .unit = "UM[,UM...]",
          .help = "particle diameters in um (30)"},
-        {.name = "--density",
-         .kind = PD_CLI_NUMBER,
-         .dst = &density_g_cm3,
-         .lo = 0.1,
-         .hi = 30,
-         .unit = "G_CM3",
-         .help = "particle density (8.96, Cu)"},
-        {.kind = PD_CLI_PROCESS, .dst = &in},
+        PD_CLI_PARTICLE_ROWS(&density_g_cm3),
+        PD_CLI_PROCESS_ROWS(&in, NULL),
         {0},
     };
     int rc = pd_cli_parse("nozzle", opts, argc, argv);
