@@ -14,6 +14,7 @@
 #include <string.h>
 #include "answer.h"
 #include "critvel_api.h"
+#include "critvel_doc.h"
 #include "jsonutil.h"
 #include "maps.h"
 #include "particles.h"
@@ -306,87 +307,14 @@ static enum MHD_Result solve_samples(pd_request *req, pd_cache *c, const pd_subs
 
 /* ---- a powder: the velocities at which given mass fractions deposit ---- */
 
-#define MF_MAX 8
-#define PSD_NODES_DEFAULT 9 /* odd: the middle node is the D50, so the 50 % velocity falls on a node */
+#define MF_MAX PD_CRITVEL_FRACTIONS_MAX
 
-static int cmp_double(const void *a, const void *b)
+/* eta at v for a node of the powder: the lookup l at the node's diameter. */
+static pd_status cached_size_response(void *ctx, double diameter_m, double v, double *y, pd_error *err)
 {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-/* The mass fraction that deposits at v, F(v), is the mass share of the sizes whose eta reaches the threshold
- * at v. Each of the n equal-mass nodes (psd.h: node k is the mass median of its slice) gets its critical
- * velocity by the lowest-crossing search of one(); with them sorted ascending, F(v_(k)) = (k - 1/2) / n
- * exactly when the critical velocity changes monotonically with size (then the sizes that deposit at v_(k)
- * are those on one side of node k's median), and F is taken linear between the node velocities. F is
- * monotone, so the velocity of a fraction q is its inverse: v_q = v_(k) + (t - k)(v_(k+1) - v_(k)) with
- * t = q n + 1/2, k = floor(t); outside [1/(2n), 1 - 1/(2n)] the end node's velocity. A node whose crossing
- * lies outside the searched range makes the fractions that rest on it below_range / above_range. The JSON
- * rows, or NULL with *status (404: eta(v) not available at a node; 500) and err. */
-static cJSON *powder_fractions(pd_server *srv, pd_cache *c, const pd_substrate *sub, int method, double rho_kg_m3,
-                               const pd_psd_node *nodes, size_t n, const double *q, size_t nq, int *interpolated,
-                               unsigned *status, pd_error *err)
-{
-    pd_critvel_options o = {
-        .x_lo = SEARCH_LO_M_S, .x_hi = SEARCH_HI_M_S, .step = SEARCH_STEP_M_S, .tol = SEARCH_TOL_M_S};
-    double vs[PD_POWDER_NODES_MAX];
-    cJSON *j = cJSON_CreateObject();
-    cJSON *sizes = j ? cJSON_AddArrayToObject(j, "sizes") : NULL;
-    if (!sizes) {
-        cJSON_Delete(j);
-        *status = 500;
-        pd_fail(err, PD_ENOMEM, "out of memory");
-        return NULL;
-    }
-    *interpolated = 0;
-    for (size_t i = 0; i < n; i++) {
-        lookup l = {.srv = srv,
-                    .c = c,
-                    .sub = sub,
-                    .method = method,
-                    .density_kg_m3 = rho_kg_m3,
-                    .diameter_m = nodes[i].diameter_m};
-        pd_critvel_result r;
-        pd_status rc = pd_critvel_find(cached_response, &l, sub->eta_threshold, &o, &r, err);
-        if (rc) {
-            cJSON_Delete(j);
-            *status = l.db_failed ? 500 : rc == PD_ENOTFOUND ? 404 : 422;
-            return NULL;
-        }
-        *interpolated |= l.interpolated > 0;
-        vs[i] = r.outcome == PD_CRITVEL_FOUND ? r.x_crit : r.outcome == PD_CRITVEL_BELOW_RANGE ? -INFINITY : INFINITY;
-        cJSON *row = cJSON_CreateObject();
-        pd_json_add(sizes, NULL, row);
-        cJSON_AddNumberToObject(row, "diameter_um", 1e6 * nodes[i].diameter_m);
-        cJSON_AddNumberToObject(row, "mass_fraction", nodes[i].mass_fraction);
-        cJSON_AddStringToObject(row, "outcome", pd_critvel_outcome_str(r.outcome));
-        if (r.outcome == PD_CRITVEL_FOUND)
-            cJSON_AddNumberToObject(row, "critical_velocity_m_s", r.x_crit);
-        else
-            cJSON_AddNullToObject(row, "critical_velocity_m_s");
-    }
-    qsort(vs, n, sizeof vs[0], cmp_double);
-    cJSON *fr = cJSON_AddArrayToObject(j, "mass_fraction_velocities");
-    for (size_t i = 0; i < nq; i++) {
-        double t = q[i] * (double)n + 0.5, v;
-        size_t k = (size_t)floor(t);
-        if (k < 1)
-            v = vs[0];
-        else if (k >= n)
-            v = vs[n - 1];
-        else
-            v = t == (double)k ? vs[k - 1] : vs[k - 1] + (t - (double)k) * (vs[k] - vs[k - 1]);
-        cJSON *row = cJSON_CreateObject();
-        pd_json_add(fr, NULL, row);
-        cJSON_AddNumberToObject(row, "mass_fraction", q[i]);
-        cJSON_AddStringToObject(row, "outcome", isfinite(v) ? "found" : v < 0 ? "below_range" : "above_range");
-        if (isfinite(v))
-            cJSON_AddNumberToObject(row, "velocity_m_s", v);
-        else
-            cJSON_AddNullToObject(row, "velocity_m_s");
-    }
-    return j;
+    lookup *l = ctx;
+    l->diameter_m = diameter_m;
+    return cached_response(l, v, y, err);
 }
 
 /* "mass_fractions": [q, ...] (0 < q < 1, at most MF_MAX, increasing) into q; absent: 50 % and 90 %. Removed from
@@ -476,17 +404,26 @@ enum MHD_Result pd_critvel_post(pd_request *req)
     size_t nd = 1;
     pd_psd psd;
     pd_psd_node nodes[PD_POWDER_NODES_MAX];
+    pd_critvel_powder_result pr;
     cJSON *j;
     int interpolated = 0;
     if (q.has_psd) {
-        nd = nodes_given ? (size_t)pq.nodes : PSD_NODES_DEFAULT;
+        nd = nodes_given ? (size_t)pq.nodes : PD_CRITVEL_POWDER_NODES;
         if (pd_powder_psd(&pq, &psd, NULL, NULL, &err) || pd_psd_nodes(&psd, nd, nodes, &err)) {
             pd_server_cache_return(req->srv, c);
             return pd_http_problem(req, 422, NULL, "psd", err.msg);
         }
         for (size_t i = 0; i < nd; i++)
             d_m[i] = nodes[i].diameter_m;
-        j = powder_fractions(req->srv, c, sub, q.method, rho, nodes, nd, fractions, nq, &interpolated, &status, &err);
+        lookup l = {.srv = req->srv, .c = c, .sub = sub, .method = q.method, .density_kg_m3 = rho};
+        pd_critvel_options o = {
+            .x_lo = SEARCH_LO_M_S, .x_hi = SEARCH_HI_M_S, .step = SEARCH_STEP_M_S, .tol = SEARCH_TOL_M_S};
+        pd_status rc =
+            pd_critvel_powder(cached_size_response, &l, sub->eta_threshold, &o, nodes, nd, fractions, nq, &pr, &err);
+        status = !rc ? 0 : l.db_failed ? 500 : rc == PD_ENOTFOUND ? 404 : 422;
+        interpolated = l.interpolated > 0;
+        j = rc ? NULL : cJSON_CreateObject();
+        if (!rc && !j) status = 500, pd_fail(&err, PD_ENOMEM, "out of memory");
     } else {
         j = one(req->srv, c, sub, q.method, rho, d_m[0], 0, &status, &err);
     }
@@ -500,15 +437,12 @@ enum MHD_Result pd_critvel_post(pd_request *req)
     if (q.particle[0]) cJSON_AddStringToObject(part, "material", q.particle);
     cJSON_AddNumberToObject(part, "density_g_cm3", q.density_g_cm3);
     model_json(doc, req->srv, sub, q.method);
+    if (q.has_psd && pd_critvel_doc_powder(doc, &psd, nodes, &pr, &err)) {
+        cJSON_Delete(doc);
+        cJSON_Delete(j);
+        return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    }
     if (q.has_psd) {
-        cJSON *ps = cJSON_AddObjectToObject(doc, "psd");
-        cJSON_AddNumberToObject(ps, "d50_um", 1e6 * pd_psd_quantile_m(&psd, 0.5));
-        cJSON_AddNumberToObject(ps, "gsd", exp(psd.sigma_ln));
-        cJSON_AddNumberToObject(ps, "nodes", (double)nd);
-        cJSON_AddStringToObject(doc, "mass_fraction_method",
-                                "each equal-mass size slice's critical velocity from the cache; the deposited mass "
-                                "fraction F(v) is (k - 1/2)/n at the k-th lowest of them and linear between "
-                                "(docs/critical-velocity.md sec. 5)");
         cJSON_AddStringToObject(doc, "source", interpolated ? "interpolated" : "cache");
         pd_json_add(doc, "warnings", cJSON_CreateArray());
     }

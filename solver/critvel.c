@@ -2,6 +2,7 @@
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 #include "polydep/critvel.h"
 
@@ -195,4 +196,79 @@ pd_status pd_critvel_pressure(const pd_nozzle_input *in, double velocity_m_s, do
     pressure_ctx c = {.in = *in};
     pd_critvel_options opt = {.x_lo = p_lo_pa, .x_hi = p_hi_pa, .step = step_pa, .tol = tol_pa};
     return pd_critvel_find(impact_velocity_at, &c, velocity_m_s, &opt, res, err);
+}
+
+/* ---- a powder (critvel.h) ---- */
+
+typedef struct at_size {
+    pd_critvel_size_fn fn;
+    void *ctx;
+    double diameter_m;
+} at_size;
+
+static pd_status size_response(void *ctx, double x, double *y, pd_error *err)
+{
+    at_size *a = ctx;
+    return a->fn(a->ctx, a->diameter_m, x, y, err);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+pd_status pd_critvel_powder(pd_critvel_size_fn fn, void *ctx, double threshold, const pd_critvel_options *opt,
+                            const pd_psd_node *nodes, size_t n, const double *q, size_t nq,
+                            pd_critvel_powder_result *res, pd_error *err)
+{
+    memset(res, 0, sizeof *res);
+    if (!fn || !nodes || n < 1 || n > PD_PSD_MAX_NODES)
+        return pd_fail(err, PD_EINVAL, "critical velocity of a powder: 1 to %d size nodes, got %zu", PD_PSD_MAX_NODES,
+                       n);
+    if (!q || nq < 1 || nq > PD_CRITVEL_FRACTIONS_MAX)
+        return pd_fail(err, PD_EINVAL, "critical velocity of a powder: 1 to %d mass fractions, got %zu",
+                       PD_CRITVEL_FRACTIONS_MAX, nq);
+    for (size_t i = 0; i < nq; i++)
+        if (!(q[i] > 0 && q[i] < 1))
+            return pd_fail(err, PD_EINVAL, "a mass fraction lies strictly between 0 and 1 (0.9: 90 %%), got %g", q[i]);
+    /* each node's crossing: -inf below the range, +inf above, so that the sort puts them at the ends */
+    double v[PD_PSD_MAX_NODES];
+    for (size_t i = 0; i < n; i++) {
+        at_size a = {.fn = fn, .ctx = ctx, .diameter_m = nodes[i].diameter_m};
+        pd_critvel_result r;
+        pd_status rc = pd_critvel_find(size_response, &a, threshold, opt, &r, err);
+        if (rc) {
+            memset(res, 0, sizeof *res);
+            return rc;
+        }
+        res->node_outcome[i] = r.outcome;
+        res->node_x_crit[i] = r.outcome == PD_CRITVEL_FOUND ? r.x_crit : NAN;
+        res->node_evals[i] = r.n_evals;
+        v[i] = r.outcome == PD_CRITVEL_FOUND ? r.x_crit : r.outcome == PD_CRITVEL_BELOW_RANGE ? -INFINITY : INFINITY;
+    }
+    res->n_nodes = n;
+    qsort(v, n, sizeof v[0], cmp_double);
+    /* F(v_(k)) = (k - 1/2) / n, linear between: v_q at t = q n + 1/2 (docs/critical-velocity.md sec. 5) */
+    for (size_t i = 0; i < nq; i++) {
+        double t = q[i] * (double)n + 0.5, x;
+        size_t k = (size_t)floor(t);
+        if (k < 1)
+            x = v[0];
+        else if (k >= n)
+            x = v[n - 1];
+        else if (t == (double)k)
+            x = v[k - 1];
+        else if (!isfinite(v[k]) || !isfinite(v[k - 1])) /* between a node out of the range and another */
+            x = v[k] == INFINITY ? v[k] : v[k - 1];
+        else
+            x = v[k - 1] + (t - (double)k) * (v[k] - v[k - 1]);
+        res->fraction[i] = q[i];
+        res->fraction_outcome[i] = isfinite(x) ? PD_CRITVEL_FOUND
+                                   : x < 0     ? PD_CRITVEL_BELOW_RANGE
+                                               : PD_CRITVEL_ABOVE_RANGE;
+        res->fraction_x[i] = isfinite(x) ? x : NAN;
+    }
+    res->n_fractions = nq;
+    return PD_OK;
 }

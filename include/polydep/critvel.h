@@ -20,6 +20,7 @@
 #include <stddef.h>
 #include "polydep/status.h"
 #include "polydep/nozzle.h"
+#include "polydep/psd.h"
 
 /* The response at x (eta at a velocity, impact velocity at a pressure ...). A non-OK status stops the
  * search and is returned with its message. */
@@ -73,5 +74,40 @@ pd_status pd_critvel_interval(const pd_critvel_result *res, double y_half_lo, do
  * tol_pa. res->x are pressures, res->y impact velocities. */
 pd_status pd_critvel_pressure(const pd_nozzle_input *in, double velocity_m_s, double p_lo_pa, double p_hi_pa,
                               double step_pa, double tol_pa, pd_critvel_result *res, pd_error *err);
+
+/* ---- a powder: the velocities at which given mass fractions deposit (docs/critical-velocity.md sec. 5) ----
+ *
+ * The mass fraction that deposits at v, F(v), is the mass share of the sizes whose response reaches the
+ * threshold at v. Each of the n equal-mass nodes of a size distribution (psd.h: node k is the mass median of
+ * its slice) gets its critical velocity by pd_critvel_find over fn at its diameter; with them sorted ascending,
+ * F(v_(k)) = (k - 1/2) / n exactly when the critical velocity changes monotonically with size (the sizes that
+ * deposit at v_(k) are then those on one side of node k's median), and F is taken linear between the node
+ * velocities. F is monotone, so the velocity of a fraction q is its inverse: v_q = v_(k) + (t - k)(v_(k+1) -
+ * v_(k)) with t = q n + 1/2, k = floor(t); outside [1/(2n), 1 - 1/(2n)] the end node's velocity. A node whose
+ * crossing lies outside the searched range makes the fractions that rest on it BELOW_RANGE / ABOVE_RANGE. */
+
+#define PD_CRITVEL_FRACTIONS_MAX 8
+#define PD_CRITVEL_POWDER_NODES 9 /* the default: odd, so the middle node is the D50 and v_50 falls on it */
+
+/* The response at velocity x for a particle of diameter_m (eta from the cache, from solves ...). */
+typedef pd_status (*pd_critvel_size_fn)(void *ctx, double diameter_m, double x, double *y, pd_error *err);
+
+typedef struct pd_critvel_powder_result {
+    size_t n_nodes, n_fractions;
+    pd_critvel_outcome node_outcome[PD_PSD_MAX_NODES];
+    double node_x_crit[PD_PSD_MAX_NODES]; /* FOUND: the node's critical value; else NaN */
+    int node_evals[PD_PSD_MAX_NODES];     /* the evaluations of each node's search */
+    double fraction[PD_CRITVEL_FRACTIONS_MAX];
+    pd_critvel_outcome fraction_outcome[PD_CRITVEL_FRACTIONS_MAX];
+    double fraction_x[PD_CRITVEL_FRACTIONS_MAX]; /* FOUND: v_q; else NaN */
+} pd_critvel_powder_result;
+
+/* The critical value of each of nodes[0..n) (1 <= n <= PD_PSD_MAX_NODES) by pd_critvel_find(fn at the node's
+ * diameter, threshold, opt), then the value at which each mass fraction q[0..nq) (0 < q < 1, 1 <= nq <=
+ * PD_CRITVEL_FRACTIONS_MAX) deposits, as above. PD_EINVAL for bad n, nq or q; the search's status when a
+ * node's search fails (res then holds nothing). */
+pd_status pd_critvel_powder(pd_critvel_size_fn fn, void *ctx, double threshold, const pd_critvel_options *opt,
+                            const pd_psd_node *nodes, size_t n, const double *q, size_t nq,
+                            pd_critvel_powder_result *res, pd_error *err);
 
 #endif

@@ -1,6 +1,7 @@
 /* test_critvel.c — the lowest-crossing search (include/polydep/critvel.h) against closed-form responses
  * (an eta-like 1 - (v0/v)^2, a step, a response with two crossings, a line), its outcomes and errors,
- * and the lowest-pressure inverse of the nozzle model against the forward model. */
+ * the lowest-pressure inverse of the nozzle model against the forward model, and a powder's mass-fraction
+ * velocities (pd_critvel_powder) against the log-normal closed form. */
 #include <math.h>
 #include <string.h>
 #include "harness.h"
@@ -155,4 +156,72 @@ PD_TEST(critvel, lowest_pressure_inverts_the_nozzle)
     /* 2000 m/s is out of reach for air at up to 1 MPa */
     PD_EXPECT(pd_critvel_pressure(&in, 2000, 0.4e6, 1.0e6, 0.1e6, 100.0, &r, &e) == PD_OK, "%s", e.msg);
     PD_EXPECT(r.outcome == PD_CRITVEL_ABOVE_RANGE, "outcome %d", (int)r.outcome);
+}
+
+/* eta(v, d) = 0.6 + 0.0015 (v - 200) + 0.002 (d_um - 30): the critical velocity falls with size, v_cr(d) =
+ * 200 + (0.2 - 0.002 (d - 30)) / 0.0015 m/s, so the sizes that deposit at v are those above d*(v), and for a
+ * log-normal by mass (D50 30 um, sigma_g 1.08) v_q = v_cr(30 * 1.08^z) with z the standard-normal quantile of
+ * 1 - q (z(0.1) = -1.2815516, z(0.5) = 0, z(0.75) = 0.6744898). ctx counts the calls. */
+static pd_status eta_of_size(void *ctx, double diameter_m, double v, double *y, pd_error *err)
+{
+    (void)err;
+    (*(int *)ctx)++;
+    *y = 0.6 + 0.0015 * (v - 200) + 0.002 * (1e6 * diameter_m - 30);
+    return PD_OK;
+}
+
+static double vcr_of_um(double d_um)
+{
+    return 200 + (0.2 - 0.002 * (d_um - 30)) / 0.0015;
+}
+
+PD_TEST(critvel, powder_fractions_against_the_lognormal_closed_form)
+{
+    pd_psd psd;
+    pd_psd_node nodes[PD_CRITVEL_POWDER_NODES];
+    pd_error err;
+    PD_EXPECT(pd_psd_from_median_gsd(30e-6, 1.08, &psd, &err) == PD_OK, "psd: %s", err.msg);
+    PD_EXPECT(pd_psd_nodes(&psd, PD_CRITVEL_POWDER_NODES, nodes, &err) == PD_OK, "nodes: %s", err.msg);
+    const pd_critvel_options o = {.x_lo = 200, .x_hi = 400, .step = 50, .tol = 1};
+    static const double q[3] = {0.5, 0.9, 0.25}, z[3] = {0, -1.2815516, 0.6744898};
+    pd_critvel_powder_result r;
+    int calls = 0;
+    PD_EXPECT(pd_critvel_powder(eta_of_size, &calls, 0.8, &o, nodes, PD_CRITVEL_POWDER_NODES, q, 3, &r, &err) == PD_OK,
+              "search: %s", err.msg);
+    PD_EXPECT(r.n_nodes == PD_CRITVEL_POWDER_NODES && r.n_fractions == 3, "counts %zu, %zu", r.n_nodes, r.n_fractions);
+    int evals = 0;
+    for (size_t i = 0; i < r.n_nodes; i++) {
+        PD_EXPECT(r.node_outcome[i] == PD_CRITVEL_FOUND, "node %zu found", i);
+        PD_EXPECT(fabs(r.node_x_crit[i] - vcr_of_um(1e6 * nodes[i].diameter_m)) <= 1.0, "v_cr of node %zu: %g", i,
+                  r.node_x_crit[i]);
+        evals += r.node_evals[i];
+    }
+    PD_EXPECT_INT(evals, calls, "every evaluation is counted at its node");
+    for (int i = 0; i < 3; i++) {
+        PD_EXPECT(r.fraction[i] == q[i] && r.fraction_outcome[i] == PD_CRITVEL_FOUND, "fraction %g found", q[i]);
+        /* F linear between the nine slices' velocities: 0.2 m/s at 90 %; and the search's 1 m/s tolerance */
+        double want = vcr_of_um(30 * pow(1.08, z[i]));
+        PD_EXPECT(fabs(r.fraction_x[i] - want) <= 1.5, "v at %g of the mass: %g, closed form %g", q[i], r.fraction_x[i],
+                  want);
+    }
+    PD_EXPECT(r.fraction_x[0] == r.node_x_crit[PD_CRITVEL_POWDER_NODES / 2],
+              "an odd node count: v_50 is the middle (D50) node's critical velocity");
+
+    /* a range that the large sizes cross below and the small ones above: the fractions say which */
+    const pd_critvel_options narrow = {.x_lo = 330, .x_hi = 336, .step = 2, .tol = 1};
+    static const double q2[2] = {0.1, 0.95};
+    PD_EXPECT(pd_critvel_powder(eta_of_size, &calls, 0.8, &narrow, nodes, PD_CRITVEL_POWDER_NODES, q2, 2, &r, &err) ==
+                  PD_OK,
+              "narrow: %s", err.msg);
+    PD_EXPECT(r.fraction_outcome[0] == PD_CRITVEL_BELOW_RANGE && isnan(r.fraction_x[0]),
+              "10 %% deposits below 330 m/s (the largest sizes): %s", pd_critvel_outcome_str(r.fraction_outcome[0]));
+    PD_EXPECT(r.fraction_outcome[1] == PD_CRITVEL_ABOVE_RANGE && isnan(r.fraction_x[1]),
+              "95 %% needs more than 336 m/s (the smallest sizes): %s", pd_critvel_outcome_str(r.fraction_outcome[1]));
+
+    /* refusals */
+    static const double one[1] = {1.0};
+    PD_EXPECT(pd_critvel_powder(eta_of_size, &calls, 0.8, &o, nodes, 3, one, 1, &r, &err) == PD_EINVAL,
+              "a mass fraction of 1 is refused");
+    PD_EXPECT(pd_critvel_powder(eta_of_size, &calls, 0.8, &o, nodes, 0, q, 1, &r, &err) == PD_EINVAL,
+              "no nodes is refused");
 }
