@@ -417,3 +417,52 @@ pd_cli_opt pd_cli_row_diameter_um(double *dst, int *count)
                         .unit = "UM",
                         .help = "particle diameter in um"};
 }
+
+/* ---- a powder (cli_args.h) ---- */
+
+void pd_cli_powder_init(pd_cli_powder *pa)
+{
+    memset(pa, 0, sizeof *pa);
+    pa->d50_um = pa->gsd = NAN;
+}
+
+int pd_cli_powder_option(const char *cmd, const char *opt, const char *val, void *dst)
+{
+    pd_cli_powder *pa = dst;
+    pd_error e;
+    if (strcmp(opt, "--powder") == 0) {
+        if (pd_psd_paper_powder(val, &pa->psd, &pa->rho_kg_m3, &pa->fit_info, &e)) {
+            fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
+            return -1;
+        }
+        pa->powder = val;
+        return 0;
+    }
+    double q[3];
+    if (pd_cli_number_list(cmd, opt, val, 0.01, 2000, q, 3) != 3) {
+        fprintf(stderr, "polydep %s: %s takes three diameters D10,D50,D90 in um\n", cmd, opt);
+        return -1;
+    }
+    if (pd_psd_from_d10_d50_d90(q[0] * 1e-6, q[1] * 1e-6, q[2] * 1e-6, &pa->psd, &pa->fit_info, &e)) {
+        fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
+        return -1;
+    }
+    pa->powder = "custom";
+    return 0;
+}
+
+int pd_cli_powder_finish(const char *cmd, pd_cli_powder *pa)
+{
+    pd_error e;
+    if (isnan(pa->d50_um)) return 0;
+    if (isnan(pa->gsd)) {
+        fprintf(stderr, "polydep %s: --d50 needs --gsd\n", cmd);
+        return 2;
+    }
+    if (pd_psd_from_median_gsd(pa->d50_um * 1e-6, pa->gsd, &pa->psd, &e)) {
+        fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
+        return 2;
+    }
+    pa->powder = "custom";
+    return 0;
+}

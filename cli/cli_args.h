@@ -6,6 +6,7 @@
 #include <cjson/cJSON.h>
 #include "polydep/impact.h"
 #include "polydep/nozzle.h"
+#include "polydep/psd.h"
 
 /* Parse val as a finite number in [lo, hi]; on failure print "polydep CMD: --opt ..." and return -1. */
 int pd_cli_number(const char *cmd, const char *opt, const char *val, double lo, double hi, double *out);
@@ -116,6 +117,54 @@ pd_cli_opt pd_cli_row_diameter_um(double *dst, int *count);
     {                                                                                                                  \
         .name = "--material", .kind = PD_CLI_CALL, .dst = (density_g_cm3), .parse = pd_cli_particle_option,            \
         .unit = "ID", .help = "a particle preset in place of the density (Cu, Sn, Al, ...)"                            \
+    }
+
+/* A powder's size distribution from the rows PD_CLI_POWDER_ROWS: --powder (the paper's Table 1, with its density),
+ * --psd D10,D50,D90, or --d50 with --gsd (log-normal by mass), the last of --powder and --psd given, and --d50
+ * with --gsd over both (pd_cli_powder_finish). */
+typedef struct pd_cli_powder {
+    pd_psd psd;               /* the distribution by mass, once given */
+    pd_psd_fit_info fit_info; /* of --psd and --powder (their fit to a log-normal) */
+    double rho_kg_m3;         /* the --powder's density; 0 without --powder */
+    double d50_um, gsd;       /* --d50 and --gsd as given (NaN: not given) */
+    const char *powder;       /* the Table 1 name, "custom" (--psd, --d50), or NULL while none is given */
+} pd_cli_powder;
+
+/* Nothing given yet: no powder, d50_um and gsd NaN. */
+void pd_cli_powder_init(pd_cli_powder *pa);
+
+/* A PD_CLI_CALL parser for --powder ID and --psd D10,D50,D90 (um) into pd_cli_powder *dst: 0, or -1 with the
+ * message printed. */
+int pd_cli_powder_option(const char *cmd, const char *opt, const char *val, void *dst);
+
+/* After pd_cli_parse: --d50 with --gsd into pa->psd ("custom"). 0, or 2 after a message (--d50 without --gsd,
+ * or a distribution psd.h refuses). */
+int pd_cli_powder_finish(const char *cmd, pd_cli_powder *pa);
+
+/* The powder rows into pd_cli_powder *pa (pd_cli_powder_init first). */
+#define PD_CLI_POWDER_ROWS(pa)                                                                                         \
+    {.name = "--powder",                                                                                               \
+     .kind = PD_CLI_CALL,                                                                                              \
+     .dst = (pa),                                                                                                      \
+     .parse = pd_cli_powder_option,                                                                                    \
+     .unit = "Sn|Cu",                                                                                                  \
+     .help = "the paper's Table 1 powder (size distribution and density)"},                                            \
+        {.name = "--psd",                                                                                              \
+         .kind = PD_CLI_CALL,                                                                                          \
+         .dst = (pa),                                                                                                  \
+         .parse = pd_cli_powder_option,                                                                                \
+         .unit = "D10,D50,D90",                                                                                        \
+         .help = "size distribution by mass, um"},                                                                     \
+        {.name = "--d50",                                                                                              \
+         .kind = PD_CLI_NUMBER,                                                                                        \
+         .dst = &(pa)->d50_um,                                                                                         \
+         .lo = 0.01,                                                                                                   \
+         .hi = 2000,                                                                                                   \
+         .unit = "UM",                                                                                                 \
+         .help = "log-normal by mass from the median, um (with --gsd)"},                                               \
+    {                                                                                                                  \
+        .name = "--gsd", .kind = PD_CLI_NUMBER, .dst = &(pa)->gsd, .lo = 1, .hi = 19, .unit = "G",                     \
+        .help = "and the geometric standard deviation"                                                                 \
     }
 
 /* One process row: NAME UNIT, help, into pd_nozzle_input *in; *given (may be NULL) 1 once any is given. */

@@ -18,52 +18,18 @@
 static const char synopsis[] = "usage: polydep coverage [powder] [eta] [velocity | process options] [spray] [model]\n"
                                "       polydep coverage --calibrate\n";
 
-/* The powder options act in the order given: the last of --powder, --psd, --d50/--gsd or --diameter sets the
- * size distribution, and a --powder after --density sets the density again. */
-typedef struct powder_args {
-    pd_psd psd;
-    pd_psd_fit_info fit_info;
-    double rho_kg_m3, d50_um, gsd;
-    const char *powder;
-} powder_args;
-
-static int opt_powder(const char *cmd, const char *opt, const char *val, void *dst)
-{
-    powder_args *pa = dst;
-    pd_error e;
-    (void)opt;
-    pa->powder = val;
-    if (pd_psd_paper_powder(val, &pa->psd, &pa->rho_kg_m3, &pa->fit_info, &e)) {
-        fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
-        return -1;
-    }
-    return 0;
-}
-
-static int opt_psd(const char *cmd, const char *opt, const char *val, void *dst)
-{
-    powder_args *pa = dst;
-    double q[3];
-    pd_error e;
-    if (pd_cli_number_list(cmd, opt, val, 0.01, 2000, q, 3) != 3) return -1;
-    if (pd_psd_from_d10_d50_d90(q[0] * 1e-6, q[1] * 1e-6, q[2] * 1e-6, &pa->psd, &pa->fit_info, &e)) {
-        fprintf(stderr, "polydep %s: %s\n", cmd, e.msg);
-        return -1;
-    }
-    pa->powder = "custom";
-    return 0;
-}
-
+/* The powder options act in the order given: the last of --powder, --psd or --diameter sets the size
+ * distribution (--d50 with --gsd over them), and a --powder after --density sets the density again. */
 static int opt_diameter(const char *cmd, const char *opt, const char *val, void *dst)
 {
-    powder_args *pa = dst;
+    pd_cli_powder *pa = dst;
     pa->gsd = 1;
     return pd_cli_number(cmd, opt, val, 0.01, 2000, &pa->d50_um);
 }
 
 static int opt_density(const char *cmd, const char *opt, const char *val, void *dst)
 {
-    powder_args *pa = dst;
+    pd_cli_powder *pa = dst;
     double x;
     if (pd_cli_number(cmd, opt, val, 0.1, 30, &x)) return -1;
     pa->rho_kg_m3 = x * 1e3;
@@ -183,7 +149,9 @@ int pd_cmd_coverage(int argc, char **argv)
     pd_coverage_model_default(&model);
     pd_error e;
 
-    powder_args pa = {.rho_kg_m3 = 0, .d50_um = NAN, .gsd = NAN, .powder = "Cu"};
+    pd_cli_powder pa;
+    pd_cli_powder_init(&pa);
+    pa.powder = "Cu";
     if (pd_psd_paper_powder(pa.powder, &pa.psd, &pa.rho_kg_m3, &pa.fit_info, &e)) return 1;
     double nodes_x = nodes_n, feed_g_min = NAN, traverse_mm_s = NAN, spot_mm = NAN, passes = NAN;
     int calibrate = 0;
@@ -193,20 +161,7 @@ int pd_cmd_coverage(int argc, char **argv)
     }
     const pd_cli_opt opts[] = {
         {.kind = PD_CLI_HEADING, .help = "powder (default: --powder Cu, the paper's Table 1):"},
-        {.name = "--powder",
-         .kind = PD_CLI_CALL,
-         .dst = &pa,
-         .parse = opt_powder,
-         .unit = "Sn|Cu",
-         .help = "Table 1 powder (PSD and density)"},
-        {.name = "--psd",
-         .kind = PD_CLI_CALL,
-         .dst = &pa,
-         .parse = opt_psd,
-         .unit = "D10,D50,D90",
-         .help = "size distribution by mass, um"},
-        NUM("--d50", pa.d50_um, 0.01, 2000, "UM", "log-normal from the median (with --gsd)"),
-        NUM("--gsd", pa.gsd, 1, 19, "G", "and the geometric standard deviation"),
+        PD_CLI_POWDER_ROWS(&pa),
         {.name = "--diameter",
          .kind = PD_CLI_CALL,
          .dst = &pa,
@@ -260,22 +215,12 @@ int pd_cmd_coverage(int argc, char **argv)
     if (!isnan(traverse_mm_s)) spray.traverse_m_s = traverse_mm_s * 1e-3;
     if (!isnan(spot_mm)) spray.spot_width_m = spot_mm * 1e-3;
     if (!isnan(passes)) spray.passes = (int)passes;
+    if ((prc = pd_cli_powder_finish("coverage", &pa))) return prc;
+    if (!isnan(pa.d50_um) && pa.gsd == 1) nodes_n = 1; /* one size */
     pd_psd psd = pa.psd;
     pd_psd_fit_info fit_info = pa.fit_info;
-    double rho = pa.rho_kg_m3, d50_um = pa.d50_um, gsd = pa.gsd;
+    double rho = pa.rho_kg_m3;
     const char *powder = pa.powder;
-    if (!isnan(d50_um)) {
-        if (isnan(gsd)) {
-            fprintf(stderr, "polydep coverage: --d50 needs --gsd (or use --diameter)\n");
-            return 2;
-        }
-        if (pd_psd_from_median_gsd(d50_um * 1e-6, gsd, &psd, &e)) {
-            fprintf(stderr, "polydep coverage: %s\n", e.msg);
-            return 2;
-        }
-        powder = "custom";
-        if (gsd == 1) nodes_n = 1;
-    }
     eta_table table = {0};
     if (table_path) {
         if (read_eta_table(table_path, &table)) return 2;

@@ -2,7 +2,9 @@
  * substrate's threshold, by direct solves (critvel.h), for one diameter or, over a list of diameters,
  * the window of deposition with its upper limit (crater deeper than the particle diameter); optionally
  * its interval (cli_solve.h), a check by solves at v_cr +- 10 m/s, and the lowest inlet pressure that
- * reaches it through the nozzle model. Units at this edge: g/cm3, um, m/s, MPa; SI inside.
+ * reaches it through the nozzle model; for a powder (--powder, --psd, --d50 with --gsd) the velocities at which
+ * given shares of its mass deposit (pd_critvel_powder, written as the daemon writes them: critvel_doc.h).
+ * Units at this edge: g/cm3, um, m/s, MPa; SI inside.
  * docs/critical-velocity.md. */
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -12,6 +14,7 @@
 #include "cli_args.h"
 #include "cli_solve.h"
 #include "commands.h"
+#include "critvel_doc.h"
 #include "jsonutil.h"
 #include "polydep/critvel.h"
 
@@ -23,8 +26,12 @@
 static const char synopsis[] =
     "usage: polydep critical-velocity (--density G_CM3 | --material Cu) (--diameter UM | --diameters LIST)\n"
     "                                 [options]\n"
+    "       polydep critical-velocity (--density G_CM3 | --material Cu) (--powder Sn|Cu | --psd D10,D50,D90 |\n"
+    "                                 --d50 UM --gsd G) [--nodes N] [--mass-fractions Q,Q...] [options]\n"
     "  The lowest impact velocity at which eta reaches the substrate's threshold (0.8 for PA6), by\n"
-    "  sampling upward and Brent's method over direct solves; with --diameters the window of deposition.\n";
+    "  sampling upward and Brent's method over direct solves; with --diameters the window of deposition;\n"
+    "  with a powder the velocities at which shares of its mass deposit (each of --nodes size slices\n"
+    "  searched; docs/critical-velocity.md sec. 5).\n";
 
 static const char *const format_names[] = {"json", "csv", NULL};
 
@@ -194,6 +201,58 @@ static cJSON *one_diameter(const pd_material_set *mat, pd_mesh_level mesh, doubl
     return o;
 }
 
+/* eta at v for a size slice of the powder: a direct solve at the slice's diameter. */
+static pd_status size_response(void *ctx, double diameter_m, double v, double *y, pd_error *err)
+{
+    point_ctx *c = ctx;
+    c->diameter_m = diameter_m;
+    return response(c, v, y, err);
+}
+
+/* A powder: the critical velocity of each of n equal-mass slices and the velocities of the mass fractions
+ * q[0..nq), into doc. 0, or the exit status after a message. */
+static int powder_run(cJSON *doc, const pd_material_set *mat, pd_mesh_level mesh, double rho, const pd_cli_powder *pw,
+                      int n, const double *q, int nq, const pd_critvel_options *search)
+{
+    const char *cmd = "critical-velocity";
+    pd_error err;
+    pd_psd_node nodes[PD_PSD_MAX_NODES];
+    if (pd_psd_nodes(&pw->psd, (size_t)n, nodes, &err)) {
+        fprintf(stderr, "polydep %s: %s\n", cmd, err.msg);
+        return 2;
+    }
+    point_ctx c = {.mat = mat, .mesh = mesh, .density_kg_m3 = rho};
+    pd_critvel_powder_result r;
+    double thr = mat->eta_threshold > 0 ? mat->eta_threshold : 0.8;
+    pd_status rc = pd_critvel_powder(size_response, &c, thr, search, nodes, (size_t)n, q, (size_t)nq, &r, &err);
+    if (rc) {
+        fprintf(stderr, "polydep %s: %s\n", cmd, err.msg);
+        return rc == PD_EINVAL ? 2 : 1;
+    }
+    cJSON_AddStringToObject(doc, "powder", pw->powder);
+    if (pd_critvel_doc_powder(doc, &pw->psd, nodes, &r, &err)) {
+        fprintf(stderr, "polydep %s: %s\n", cmd, err.msg);
+        return 1;
+    }
+    cJSON *w = cJSON_AddArrayToObject(doc, "warnings");
+    for (size_t i = 0; i < r.n_fractions; i++) {
+        double v = r.fraction_x[i];
+        char msg[200];
+        if (r.fraction_outcome[i] != PD_CRITVEL_FOUND)
+            snprintf(msg, sizeof msg, "%g %% of the mass: %s the searched %g-%g m/s", 100 * r.fraction[i],
+                     r.fraction_outcome[i] == PD_CRITVEL_BELOW_RANGE ? "deposits already at the bottom of"
+                                                                     : "does not deposit within",
+                     search->x_lo, search->x_hi);
+        else if (v < VALIDATED_LO_M_S || v > VALIDATED_HI_M_S)
+            snprintf(msg, sizeof msg, "%g %% of the mass: %.0f m/s lies outside the 200-400 m/s the paper measured",
+                     100 * r.fraction[i], v);
+        else
+            continue;
+        pd_json_add(w, NULL, cJSON_CreateString(msg));
+    }
+    return 0;
+}
+
 int pd_cmd_critical_velocity(int argc, char **argv)
 {
     const char *cmd = "critical-velocity", *substrate = "pa6", *format = "json";
@@ -203,6 +262,10 @@ int pd_cmd_critical_velocity(int argc, char **argv)
     run_opts ro = {.search = {.x_lo = 100, .x_hi = 1000, .step = 50, .tol = 1}, .upper_to = 1500};
     pd_nozzle_input_default(&ro.process);
     int format_i = 0;
+    pd_cli_powder pw;
+    pd_cli_powder_init(&pw);
+    int n_nodes = PD_CRITVEL_POWDER_NODES, n_fractions = 2;
+    double fractions[PD_CRITVEL_FRACTIONS_MAX] = {0.5, 0.9};
     const pd_cli_opt opts[] = {
         PD_CLI_PARTICLE_ROWS(&density),
         pd_cli_row_diameter_um(diam, &n_diam),
@@ -273,6 +336,25 @@ int pd_cmd_critical_velocity(int argc, char **argv)
          .choices = format_names,
          .help = "csv: one row per diameter (json)"},
         {.kind = PD_CLI_HEADING,
+         .help = "  a powder in place of --diameter (with --from ... --tol; not with the options above them):"},
+        PD_CLI_POWDER_ROWS(&pw),
+        {.name = "--nodes",
+         .kind = PD_CLI_INT,
+         .dst = &n_nodes,
+         .lo = 1,
+         .hi = PD_PSD_MAX_NODES,
+         .unit = "N",
+         .help = "equal-mass size slices, each one critical-velocity search (9)"},
+        {.name = "--mass-fractions",
+         .kind = PD_CLI_LIST,
+         .dst = fractions,
+         .lo = 0,
+         .hi = 1,
+         .max = PD_CRITVEL_FRACTIONS_MAX,
+         .count = &n_fractions,
+         .unit = "Q[,Q...]",
+         .help = "the shares of the mass asked for, each in (0, 1) (0.5,0.9)"},
+        {.kind = PD_CLI_HEADING,
          .help = "  spray settings (any of them: also the lowest inlet pressure, searched over the nozzle's range):"},
         PD_CLI_PROCESS_ROWS(&ro.process, &ro.has_process),
         {0},
@@ -281,11 +363,34 @@ int pd_cmd_critical_velocity(int argc, char **argv)
     if (prc < 0) pd_cli_usage(stdout, synopsis, opts, NULL);
     if (prc) return prc < 0 ? 0 : prc;
     format = format_names[format_i];
-    if (isnan(density) || n_diam < 1) {
-        fprintf(stderr, "polydep %s: --density (or --material) and --diameter (or --diameters) are required\n", cmd);
+    if ((prc = pd_cli_powder_finish(cmd, &pw))) return prc;
+    int powder = pw.powder != NULL;
+    if (powder && isnan(density) && pw.rho_kg_m3 > 0) density = 1e-3 * pw.rho_kg_m3; /* the --powder's */
+    if (powder && n_diam) {
+        fprintf(stderr, "polydep %s: give --diameter (or --diameters) or a powder (--powder, --psd, --d50), not both\n",
+                cmd);
+        return 2;
+    }
+    if (isnan(density) || (n_diam < 1 && !powder)) {
+        fprintf(stderr,
+                "polydep %s: --density (or --material) and --diameter (or --diameters, or a powder) are required\n",
+                cmd);
         pd_cli_usage(stderr, synopsis, opts, NULL);
         return 2;
     }
+    if (powder && (ro.upper || ro.check || ro.interval_dir || ro.has_process || format_i != 0)) {
+        fprintf(stderr,
+                "polydep %s: a powder gives the mass fractions' velocities only: not with --upper, --check, "
+                "--interval, --format csv or the spray settings\n",
+                cmd);
+        return 2;
+    }
+    for (int i = 0; powder && i < n_fractions; i++)
+        if (!(fractions[i] > 0 && fractions[i] < 1)) {
+            fprintf(stderr, "polydep %s: --mass-fractions: each lies strictly between 0 and 1 (0.9: 90 %%), got %g\n",
+                    cmd, fractions[i]);
+            return 2;
+        }
     if (ro.upper && !(ro.upper_to > ro.search.x_lo)) {
         fprintf(stderr, "polydep %s: --upper-to must lie above --from\n", cmd);
         return 2;
@@ -307,6 +412,15 @@ int pd_cmd_critical_velocity(int argc, char **argv)
     pd_json_add_pair(doc, "searched_m_s", ro.search.x_lo, ro.search.x_hi);
     if (n_diam > 1) rows = cJSON_AddArrayToObject(doc, "window");
     int rc = 0;
+    if (powder) {
+        rc = powder_run(doc, &mat, mesh, 1000 * density, &pw, n_nodes, fractions, n_fractions, &ro.search);
+        pd_material_free(&mat);
+        if (rc) {
+            cJSON_Delete(doc);
+            return rc;
+        }
+        return pd_cli_print_json(doc);
+    }
     for (int k = 0; k < n_diam && !rc; k++) {
         cJSON *one = one_diameter(&mat, mesh, 1000 * density, diam[k], &ro);
         if (!one) {

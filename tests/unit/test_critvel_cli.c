@@ -1,7 +1,8 @@
 /* test_critvel_cli.c — `polydep critical-velocity` and `polydep eta-interval` end to end: the critical
  * velocity of Cu 30 um on PA6 (coarse mesh) against direct impacts at v_cr - 10 and v_cr + 10 m/s (eta on
  * the right side of the threshold at each), the lowest inlet pressure against the nozzle model, and the
- * interval of one point containing its finer-mesh eta. */
+ * interval of one point containing its finer-mesh eta, and a powder's mass-fraction velocities against the
+ * same command's critical velocity of its D50 and the rule that inverts F(v). */
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
@@ -94,6 +95,37 @@ PD_TEST(critvel_cli, interval_contains_the_finer_mesh)
     PD_EXPECT(deposit, "a point far above the threshold is a deposit, not borderline");
 }
 
+/* Cu, D50 30 um, sigma_g 1.08, three slices on the coarse mesh. The slice count is odd, so the middle slice is
+ * the D50 and F(v_(2)) = 1/2 falls on it: v_50 is the critical velocity of a 30 um particle, which the same
+ * command gives for --diameter 30 (to the searches' 1 m/s tolerance). v_90 is past the last slice's
+ * (k - 1/2)/n = 5/6, so it is the highest of the three slices' critical velocities (critvel.h). */
+PD_TEST(critvel_cli, powder_fractions_against_the_d50_and_the_slices)
+{
+    int status = -1;
+    cJSON *j = run_json("critical-velocity --material Cu --d50=30 --gsd=1.08 --nodes=3 --mesh=coarse", &status);
+    PD_EXPECT(j && status == 0, "polydep critical-velocity with a powder: exit status %d", status);
+    const cJSON *fr = cJSON_GetObjectItem(j, "mass_fraction_velocities"), *sizes = cJSON_GetObjectItem(j, "sizes");
+    PD_EXPECT(cJSON_GetArraySize(fr) == 2 && cJSON_GetArraySize(sizes) == 3, "two fractions, three slices");
+    double v50 = num(cJSON_GetArrayItem(fr, 0), "velocity_m_s"), v90 = num(cJSON_GetArrayItem(fr, 1), "velocity_m_s");
+    double vmax = -INFINITY, msum = 0;
+    for (const cJSON *x = sizes ? sizes->child : NULL; x; x = x->next) {
+        vmax = fmax(vmax, num(x, "critical_velocity_m_s"));
+        msum += num(x, "mass_fraction");
+    }
+    PD_EXPECT_NEAR(num(cJSON_GetArrayItem(fr, 0), "mass_fraction"), 0.5, 1e-12, "the default fractions: 50 %%");
+    PD_EXPECT_NEAR(msum, 1, 1e-9, "the slices hold all the mass");
+    PD_EXPECT(cJSON_IsString(cJSON_GetObjectItem(j, "mass_fraction_method")), "the answer says how F(v) is made");
+    cJSON_Delete(j);
+    cJSON *one = run_json("critical-velocity --material Cu --diameter 30 --mesh coarse", &status);
+    PD_EXPECT(one && status == 0, "the D50 alone: exit status %d", status);
+    double vd50 = num(one, "critical_velocity_m_s");
+    cJSON_Delete(one);
+    pd_test_note(t, "Cu D50 30 um sigma_g 1.08, coarse: v_50 %.2f m/s (the D50 alone %.2f), v_90 %.2f m/s", v50, vd50,
+                 v90);
+    PD_EXPECT_NEAR(v50, vd50, 1.0, "v_50 of the powder is the D50's critical velocity");
+    PD_EXPECT(v90 == vmax, "v_90 is the highest slice's critical velocity: %g, slices' highest %g", v90, vmax);
+}
+
 PD_TEST(critvel_cli, usage_errors)
 {
     char bin[4096], cmd[8192];
@@ -105,4 +137,17 @@ PD_TEST(critvel_cli, usage_errors)
              pd_test_bin("polydep", bin, sizeof bin));
     st = system(cmd);
     PD_EXPECT(WIFEXITED(st) && WEXITSTATUS(st) == 2, "unknown material: usage error 2, got %d", st);
+    static const char *const powder_errors[][2] = {
+        {"--material Cu --diameter 30 --powder Cu", "a diameter and a powder"},
+        {"--material Cu --d50 30", "--d50 without --gsd"},
+        {"--material Cu --powder Cu --mass-fractions 0.5,1", "a mass fraction of 1"},
+        {"--powder Cu --upper", "a powder with --upper"},
+        {"--material Cu --psd 20,30", "--psd with two diameters"},
+    };
+    for (size_t i = 0; i < sizeof powder_errors / sizeof powder_errors[0]; i++) {
+        snprintf(cmd, sizeof cmd, "%s critical-velocity %s 2>/dev/null", pd_test_bin("polydep", bin, sizeof bin),
+                 powder_errors[i][0]);
+        st = system(cmd);
+        PD_EXPECT(WIFEXITED(st) && WEXITSTATUS(st) == 2, "%s: usage error 2, got %d", powder_errors[i][1], st);
+    }
 }
