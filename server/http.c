@@ -14,7 +14,6 @@
 #include "budget.h"
 #include "http.h"
 #include "logfmt.h"
-#include "server.h"
 
 /* Bytes past the body limit read and discarded before the 413 (see pd_http_access): a client that sends its
  * whole body before reading gets the answer instead of a reset; longer bodies are cut off at once. */
@@ -54,7 +53,7 @@ enum MHD_Result pd_http_send(pd_request *req, unsigned status, const char *conte
     if (req->www_authenticate)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer realm=\"polydep\"");
     if (!req->status) /* once per request, when its answer is queued (deterministic for clients) */
-        pd_metrics_request(&req->srv->metrics, pd_metrics_route(req->method, req->url), status,
+        pd_metrics_request(req->site->metrics, pd_metrics_route(req->method, req->url), status,
                            pd_clock_monotonic_s() - req->start_s);
     req->status = status;
     enum MHD_Result r = MHD_queue_response(req->conn, status, resp);
@@ -201,9 +200,9 @@ pd_status pd_http_args_check(pd_request *req, const char *const *allowed, const 
 }
 
 /* The body limit of a route: a batch carries up to PD_BATCH_MAX queries, everything else one document. */
-static unsigned body_limit_for(const pd_server *srv, const char *url)
+static unsigned body_limit_for(const pd_http_site *site, const char *url)
 {
-    return strcmp(url, "/v1/predict/batch") == 0 ? srv->cfg.batch_body_limit : srv->cfg.body_limit;
+    return strcmp(url, "/v1/predict/batch") == 0 ? site->batch_body_limit : site->body_limit;
 }
 
 void *pd_http_uri_log(void *cls, const char *uri, struct MHD_Connection *conn)
@@ -278,7 +277,7 @@ static unsigned framing_check(struct MHD_Connection *conn, const char **detail)
 enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url, const char *method,
                                const char *version, const char *upload_data, size_t *upload_data_size, void **req_cls)
 {
-    pd_server *srv = cls;
+    const pd_http_site *site = cls;
     pd_request *req = *req_cls;
     (void)version;
     if (!req || !req->conn) { /* first call: headers only (req comes from pd_http_uri_log, if it could) */
@@ -287,7 +286,8 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
             if (!req) return MHD_NO;
             req->start_s = pd_clock_monotonic_s();
         }
-        req->srv = srv;
+        req->srv = site->srv;
+        req->site = site;
         req->conn = conn;
         req->method = method;
         req->url = url;
@@ -308,7 +308,7 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
          * instead of a reset on a half-sent body. Longer bodies are cut off at once (issue 8). */
         const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_LENGTH);
         unsigned long long declared = cl ? strtoull(cl, NULL, 10) : 0;
-        unsigned limit = body_limit_for(srv, url);
+        unsigned limit = body_limit_for(site, url);
         if (declared > limit) {
             const char *expect = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_EXPECT);
             req->body_too_large = 1;
@@ -324,7 +324,7 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
     if (*upload_data_size) { /* a body piece */
         size_t n = *upload_data_size;
         *upload_data_size = 0;
-        if (req->body_too_large || req->body_len + n > body_limit_for(srv, req->url)) {
+        if (req->body_too_large || req->body_len + n > body_limit_for(site, req->url)) {
             if (!req->body_too_large) {
                 req->body_too_large = 1;
                 req->close_conn = 1;
@@ -349,7 +349,7 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
     if (req->on_resume) { /* resumed after a suspend: answer now */
         enum MHD_Result (*fn)(pd_request *) = req->on_resume;
         req->on_resume = NULL;
-        pd_budget_scope_enter(srv->budget, conn);
+        pd_budget_scope_enter(site->budget, conn);
         r = fn(req);
         pd_budget_scope_leave();
         return r;
@@ -359,11 +359,11 @@ enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const cha
         char detail[192];
         req->close_conn = 1;
         snprintf(detail, sizeof detail, "request body exceeds the limit of %u bytes on %.96s",
-                 body_limit_for(srv, req->url), req->url);
+                 body_limit_for(site, req->url), req->url);
         return pd_http_problem(req, 413, NULL, "body", detail);
     }
-    pd_budget_scope_enter(srv->budget, conn);
-    r = srv->cfg.dispatch(req);
+    pd_budget_scope_enter(site->budget, conn);
+    r = site->dispatch(req);
     pd_budget_scope_leave();
     return r;
 }

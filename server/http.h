@@ -5,13 +5,29 @@
 #include <stddef.h>
 #include <cjson/cJSON.h>
 #include <microhttpd.h>
+#include "budget.h"
+#include "metrics.h"
 #include "waiter.h"
 
 struct pd_server;
+struct pd_request;
+
+/* What the HTTP layer needs of the daemon, filled by the life cycle (server.c) and handed to libmicrohttpd as
+ * the closure of its callbacks: where an answer is counted, the per-client budget, the body limits and the
+ * handler of a complete request. */
+typedef struct pd_http_site {
+    struct pd_server *srv;     /* handed on to the handlers as pd_request.srv */
+    pd_metrics *metrics;       /* every answer counted once (pd_metrics_request) */
+    pd_budget *budget;         /* the handlers run inside the client's budget scope (budget.h) */
+    unsigned body_limit;       /* request body limit in bytes */
+    unsigned batch_body_limit; /* POST /v1/predict/batch's */
+    enum MHD_Result (*dispatch)(struct pd_request *req);
+} pd_http_site;
 
 /* One request, alive from its first header callback until MHD reports it completed. */
 typedef struct pd_request {
     struct pd_server *srv;
+    const pd_http_site *site;
     struct MHD_Connection *conn;
     const char *method; /* owned by MHD */
     const char *url;    /* owned by MHD */
@@ -56,8 +72,9 @@ const char *pd_http_status_title(unsigned status);
  * them (libmicrohttpd 0.9.75 runs out of connection memory at ~960 and then holds the connection). */
 #define PD_HTTP_ARGS_MAX 64
 
-/* The MHD callbacks, for pd_server_start. pd_http_uri_log (MHD_OPTION_URI_LOG_CALLBACK) sees the raw request
- * target before libmicrohttpd decodes it and creates the pd_request. */
+/* The MHD callbacks, for pd_server_start, each with a pd_http_site as cls. pd_http_uri_log
+ * (MHD_OPTION_URI_LOG_CALLBACK) sees the raw request target before libmicrohttpd decodes it and creates the pd_request.
+ */
 void *pd_http_uri_log(void *cls, const char *uri, struct MHD_Connection *conn);
 enum MHD_Result pd_http_access(void *cls, struct MHD_Connection *conn, const char *url, const char *method,
                                const char *version, const char *upload_data, size_t *upload_data_size, void **req_cls);

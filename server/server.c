@@ -13,7 +13,6 @@
 #include "clock.h"
 #include "db.h"
 #include "http.h"
-#include "maps.h"
 #include "validate.h"
 #include "meta.h"
 #include "notify.h"
@@ -176,12 +175,13 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
         return pd_fail(err, PD_EINVAL, "--listen address '%s' is not an IPv4 address", cfg->listen_addr);
 
     unsigned flags = MHD_USE_EPOLL_INTERNAL_THREAD | MHD_ALLOW_SUSPEND_RESUME | MHD_USE_ERROR_LOG;
+    srv->site = (pd_http_site){srv, &srv->metrics, srv->budget, cfg->body_limit, cfg->batch_body_limit, cfg->dispatch};
     srv->httpd = MHD_start_daemon(
-        flags, (uint16_t)cfg->port, NULL, NULL, pd_http_access, srv, MHD_OPTION_SOCK_ADDR, &addr,
+        flags, (uint16_t)cfg->port, NULL, NULL, pd_http_access, &srv->site, MHD_OPTION_SOCK_ADDR, &addr,
         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg->http_threads, MHD_OPTION_CONNECTION_LIMIT, cfg->conn_limit,
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, cfg->per_ip_limit, MHD_OPTION_CONNECTION_TIMEOUT, cfg->conn_timeout_s,
-        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024), MHD_OPTION_NOTIFY_COMPLETED, pd_http_completed, srv,
-        MHD_OPTION_URI_LOG_CALLBACK, pd_http_uri_log, srv, MHD_OPTION_END);
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024), MHD_OPTION_NOTIFY_COMPLETED, pd_http_completed,
+        &srv->site, MHD_OPTION_URI_LOG_CALLBACK, pd_http_uri_log, &srv->site, MHD_OPTION_END);
     if (!srv->httpd)
         return pd_fail(err, PD_EIO, "cannot listen on %s:%d (in use, or not permitted)", cfg->listen_addr, cfg->port);
     const union MHD_DaemonInfo *info = MHD_get_daemon_info(srv->httpd, MHD_DAEMON_INFO_BIND_PORT);

@@ -59,6 +59,7 @@ typedef struct pd_cache_stack {
 
 typedef struct pd_server {
     pd_server_config cfg;
+    pd_http_site site; /* what http.c is told of this server (the closure of its callbacks) */
     struct MHD_Daemon *httpd;
     int port;           /* the port actually bound */
     atomic_int ready;   /* 1 once the database is migrated and the service can answer */
