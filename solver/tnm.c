@@ -164,19 +164,22 @@ pd_status pd_tnm_params_check(const pd_tnm_params *p, pd_error *err)
 
 /* tan x for 0 <= x <= 1.3341 (= IL_C2 IL_SWITCH) by the [9/10] convergent of Lambert's continued fraction
  * tan x = x / (1 - x^2 / (3 - x^2 / (5 - ...))) (Abramowitz & Stegun 4.3.94), truncated after 19: one
- * division, truncation error 1.9e-16 relative at x = 1.3341 and smaller below; measured 4 ulp with rounding. */
-static inline double tan_cf_parts(double x, double *den)
+ * division, truncation error 1.9e-16 relative at x = 1.3341 and smaller below; measured 4 ulp with rounding.
+ * tan x = x num(z) / den(z), z = x^2; p (optional) = (num - den) / z, for 1 - tan x / x without cancellation. */
+static inline double tan_cf_parts(double z, double *den, double *p)
 {
-    /* both polynomials in z = x^2 by Estrin's scheme (a shorter dependency chain than Horner's) */
-    double z = x * x, z2 = z * z, z4 = z2 * z2;
+    /* the polynomials in z by Estrin's scheme (a shorter dependency chain than Horner's) */
+    double z2 = z * z, z4 = z2 * z2;
     *den = (1.0 + z * (-9.0 / 19.0)) + z2 * (28.0 / 969.0 + z * (-7.0 / 14535.0)) +
            z4 * (1.0 / 440895.0 + z * (-1.0 / 654729075.0));
+    if (p)
+        *p = (1.0 / 3.0 + z * (-7.0 / 285.0)) + z2 * (1.0 / 2261.0 + z * (-2.0 / 915705.0)) + z4 * (1.0 / 654729075.0);
     return (1.0 + z * (-8.0 / 57.0)) + z2 * (7.0 / 1615.0 + z * (-4.0 / 101745.0)) + z4 * (1.0 / 11904165.0);
 }
 
 static inline double tan_cf(double x)
 {
-    double den, num = tan_cf_parts(x, &den);
+    double den, num = tan_cf_parts(x * x, &den, NULL);
     return x * num / den;
 }
 
@@ -286,21 +289,6 @@ double pd_tnm_inv_langevin(double y)
 double pd_tnm_inv_langevin_libm(double y)
 {
     return linv(y, 1);
-}
-
-double pd_tnm_elementary(pd_tnm_fn fn, double x, int exact)
-{
-    switch (fn) {
-    case PD_TNM_FN_TAN:
-        return tan_x(x, exact);
-    case PD_TNM_FN_EXP:
-        return expx(x, exact);
-    case PD_TNM_FN_LOG_NEAR1:
-        return log_near1(x, exact);
-    case PD_TNM_FN_J_M23:
-        return jm23_of(x, exact);
-    }
-    return NAN;
 }
 
 /* Value and derivative. */
@@ -616,25 +604,44 @@ typedef struct dev_terms {
 } dev_terms;
 
 /* The factor c of S = c dev B* at chain stretch lam = sqrt(m3), m3 = I1* / 3, and dc3 = (dc/dlam) / (3 lam).
- * On the fast path below the switch point of L^-1, tan x = x num / den (tan_cf) and 1 / lam share one
- * division: q = 1 / (den lam). Returns lam. */
-static inline double chain_c(const net_par *np, double m3, double *c_out, double *dc3_out)
+ * L^-1(y) / y is a function of y^2: on the fast path below the switch point of L^-1, with z = (C2 y)^2 =
+ * C2^2 m3 / lambda_L^2 and r = tan x / x = num / den (tan_cf), c = cj (C1 C2 r + C3) / lambda_L and
+ * dc3 = cj C1 C2^3 (r^2 - p / den) / (3 lambda_L^3), p = (num - den) / z (the same rational function as
+ * tan_cf and its derivative 1 + tan^2, rearranged: no square root, one division). */
+static inline void chain_c(const net_par *np, double m3, double *c_out, double *dc3_out)
 {
-    double lam = sqrt(m3), y = lam * np->il_l, li, dli, il;
-    if (!np->ex && y < IL_SWITCH) {
-        double x = IL_C2 * y, den, num = tan_cf_parts(x, &den), q = 1.0 / (den * lam);
-        double t = x * num * lam * q;
-        il = den * q;
-        li = IL_C1 * t + IL_C3 * y;
-        dli = IL_C1 * IL_C2 * (1.0 + t * t) + IL_C3;
-    } else {
-        li = linv_d(y, &dli, np->ex);
-        il = 1.0 / lam;
+    double il = np->il_l, cj = np->cj, z = (IL_C2 * IL_C2) * (m3 * (il * il));
+    if (!np->ex && z < (IL_C2 * IL_SWITCH) * (IL_C2 * IL_SWITCH)) {
+        double den, p, num = tan_cf_parts(z, &den, &p), s = 1.0 / den, r = num * s, ci = cj * il;
+        *c_out = ci * (IL_C1 * IL_C2 * r + IL_C3);
+        *dc3_out = ci * (il * il) * (IL_C1 * IL_C2 * IL_C2 * IL_C2 / 3.0) * (r * r - p * s);
+        return;
     }
-    double cj = np->cj;
-    *c_out = cj * li * il;
-    *dc3_out = cj * il * (dli * np->il_l - li * il) * il * (1.0 / 3.0);
-    return lam;
+    double lam = sqrt(m3), dli, li = linv_d(lam * il, &dli, np->ex), inv = 1.0 / lam;
+    *c_out = cj * li * inv;
+    *dc3_out = cj * inv * (dli * il - li * inv) * inv * (1.0 / 3.0);
+}
+
+double pd_tnm_elementary(pd_tnm_fn fn, double x, int exact)
+{
+    switch (fn) {
+    case PD_TNM_FN_TAN:
+        return tan_x(x, exact);
+    case PD_TNM_FN_EXP:
+        return expx(x, exact);
+    case PD_TNM_FN_LOG_NEAR1:
+        return log_near1(x, exact);
+    case PD_TNM_FN_J_M23:
+        return jm23_of(x, exact);
+    case PD_TNM_FN_CHAIN_C:
+    case PD_TNM_FN_CHAIN_DC3: {
+        net_par unit = {.cj = 1.0, .il_l = 1.0, .ex = exact != 0};
+        double c, dc3;
+        chain_c(&unit, x, &c, &dc3);
+        return fn == PD_TNM_FN_CHAIN_C ? c : dc3;
+    }
+    }
+    return NAN;
 }
 
 /* pre (optional): c and dc3 at these B (chain_c), from the caller */
@@ -713,8 +720,8 @@ static inline void lin_stress(double S[3], const dev_terms *t, const double de[3
 
 /* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
  * trial stretches squared; pre (optional): c, dc3 (chain_c) and ln tau at the trial.
- * Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), B = exp(2 e), S (deviatoric stress at e),
- * tau, dgamma. Returns 0, or -1 if Newton failed. */
+ * Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), S (deviatoric stress at e), tau, dgamma;
+ * B is scratch. Returns 0, or -1 if Newton failed. */
 static int net_return(const net_par *np, const double btr[3], const double *pre, double e[3], double B[3], double S[3],
                       double *tau_out, double *dg_out)
 {
@@ -779,7 +786,9 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
             E *= expx(-dv, 0);
             x = X * E;
             L = log_near1(1.0 - x, 0);
-            if (fabs(dv) < 1e-4) break; /* cubic convergence: the error left is ~dv^3 < 1e-12 */
+            /* cubic convergence: the error left is ~dv^3 < 1e-9, which the full Newton below removes (its
+             * first step then needs no more than with the converged start) */
+            if (fabs(dv) < 1e-3) break;
         }
         dg = x * tau / k;
         y = ln_dg_tr + v;
@@ -823,11 +832,21 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
         tau_ref = tau * ew / (1.0 + ew);
         ln_ref = ln_tau - sp;
     }
-    for (int i = 0; i < 3; i++)
-        de[i] = -dg * N[i];
+    {
+        /* the flow direction at the end to first order in dg, N(e) = N + (1 / tau) (I - N N^T) dS (e - e_tr),
+         * e - e_tr = -dg N: the first full Newton step below is then ~10x smaller (1e-7 of the elastic strain) */
+        double dn[3], g = dg / tau;
+        dev_apply(&dS, N, dn);
+        for (int i = 0; i < 3; i++)
+            de[i] = -dg * (N[i] + g * (k * N[i] - dn[i]));
+    }
     move(e, B, de, ex);
     /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y; ln tau is
-     * carried as ln of the ratio to the last stress (tau_ref, ln_ref). */
+     * carried as ln of the ratio to the last stress (tau_ref, ln_ref). The test after a step: below 1e-6 of the
+     * elastic strain and 1e-4 in ln dg (the exact_functions reference: 1e-5) leaves < 4e-11 of the elastic
+     * strain and < 3e-9 in ln dg (the next step's size, measured over the standard impact; quadratic
+     * convergence). */
+    const double dy_tol = ex ? 1e-5 : 1e-4;
     for (int it = 0; it < 40; it++) {
         dev_stress_pre(np, B, S, &dS, NULL);
         tau = norm3(S);
@@ -861,16 +880,17 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
             if (fabs(B[i] - 1.0) > emax) emax = fabs(B[i] - 1.0);
         }
         emax *= 0.5;
-        move(e, B, de, ex);
         y += damp * dy;
         dg = ex ? exp(y) : dg * expx(damp * dy, 0);
-        /* quadratic convergence: after a step this small the remaining error is ~1e-12 relative */
-        if (damp == 1.0 && demax <= 1e-6 * (emax + 1e-8) && fabs(dy) < 1e-5) {
+        if (damp == 1.0 && demax <= 1e-6 * (emax + 1e-8) && fabs(dy) < dy_tol) {
+            for (int i = 0; i < 3; i++) /* B is not needed after the last step */
+                e[i] += de[i];
             lin_stress(S, &dS, de);
             *tau_out = norm3(S);
             *dg_out = dg;
             return 0;
         }
+        move(e, B, de, ex);
     }
     return -1;
 }
@@ -1151,7 +1171,8 @@ static void axi_trial_of(const step_const *c, const double f[9], const double fv
     t->s22 = j * t->e8 * t->e8;
     t->m3 = (t->s00 + t->s11 + t->s22) / 3.0;
     net_par unit = {.cj = 1.0, .il_l = c->il_l, .ex = c->ex};
-    t->lam = chain_c(&unit, t->m3, &t->c1, &t->dc31);
+    chain_c(&unit, t->m3, &t->c1, &t->dc31);
+    t->lam = sqrt(t->m3);
     t->d00 = t->s00 - t->m3;
     t->d11 = t->s11 - t->m3;
     t->d22 = t->s22 - t->m3;

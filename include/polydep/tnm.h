@@ -107,8 +107,17 @@ double pd_tnm_inv_langevin_libm(double y);
 
 /* The fast elementary functions of the update (docs/tnm.md sec. 2.1), exposed so that tests can hold
  * them against libm: exact = 0 the fast form, 1 the libm call it replaces.
- *   TAN: tan x, 0 <= x <= 1.3341; EXP: e^x; LOG_NEAR1: ln x; J_M23: x^(-2/3). */
-typedef enum pd_tnm_fn { PD_TNM_FN_TAN, PD_TNM_FN_EXP, PD_TNM_FN_LOG_NEAR1, PD_TNM_FN_J_M23 } pd_tnm_fn;
+ *   TAN: tan x, 0 <= x <= 1.3341; EXP: e^x; LOG_NEAR1: ln x; J_M23: x^(-2/3);
+ *   CHAIN_C: the eight-chain factor L^-1(y) / y at x = y^2 (lambda_L = 1); CHAIN_DC3: its derivative
+ *   d(L^-1(y) / y)/dy / (3 y), both as the update evaluates them. */
+typedef enum pd_tnm_fn {
+    PD_TNM_FN_TAN,
+    PD_TNM_FN_EXP,
+    PD_TNM_FN_LOG_NEAR1,
+    PD_TNM_FN_J_M23,
+    PD_TNM_FN_CHAIN_C,
+    PD_TNM_FN_CHAIN_DC3
+} pd_tnm_fn;
 double pd_tnm_elementary(pd_tnm_fn fn, double x, int exact);
 
 /* Longitudinal wave speed sqrt((K + 4/3 G)/rho) for the stable time step, with G the current tangent

@@ -62,6 +62,34 @@ PD_TEST(tnm_fast, series_exp_log_and_j_power_within_stated_bounds)
     PD_EXPECT_NEAR(pd_tnm_elementary(PD_TNM_FN_J_M23, 0.8, 0), pow(0.8, -2.0 / 3.0), 1e-15, "J = 0.8");
 }
 
+/* The chain factor c = L^-1(y)/y and dc3 = (dc/dy)/(3y) as the update evaluates them, from y^2 without a square
+ * root (docs/tnm.md sec. 2.1), against the libm form through y = sqrt(y^2), over 0 < y < the switch point 0.839
+ * and a little past it (where both are the same code): rounding only (dc3 from y = 0.2). The value at y -> 0 is the
+ * closed form C1 C2 + C3 of Bergstrom's approximation, its derivative (2/3) C1 C2^3 / 3. */
+PD_TEST(tnm_fast, chain_factor_without_square_root_matches_the_libm_form)
+{
+    double wc = 0, wd = 0, at = 0;
+    for (int i = 1; i <= 100000; i++) {
+        double y = 0.9 * i / 100000, y2 = y * y;
+        double c = pd_tnm_elementary(PD_TNM_FN_CHAIN_C, y2, 0), cr = pd_tnm_elementary(PD_TNM_FN_CHAIN_C, y2, 1);
+        double d = pd_tnm_elementary(PD_TNM_FN_CHAIN_DC3, y2, 0), dr = pd_tnm_elementary(PD_TNM_FN_CHAIN_DC3, y2, 1);
+        if (fabs(c - cr) / cr > wc) wc = fabs(c - cr) / cr;
+        if (y >= 0.2 && fabs(d - dr) / dr > wd) {
+            wd = fabs(d - dr) / dr;
+            at = y;
+        }
+    }
+    pd_test_note(t, "chain factor: c within %.2e, dc3 within %.2e relative (at y = %.3f)", wc, wd, at);
+    PD_EXPECT(wc < 4e-15, "c off by %.2e relative (stated < 4e-15)", wc);
+    /* dc3 is a difference in the libm form (L^-1'(y) - L^-1(y)/y): its rounding grows as 1/y^2 at small y, so
+     * it is compared from y = 0.2 (the update has y >= 1 / lambda_L, lambda_L <= 5) */
+    PD_EXPECT(wd < 1e-13, "dc3 off by %.2e relative (stated < 1e-13)", wd);
+    double c1c2 = 1.31435 * 1.59;
+    PD_EXPECT_NEAR(pd_tnm_elementary(PD_TNM_FN_CHAIN_C, 1e-16, 0), c1c2 + 0.911249, 1e-13, "c at y -> 0");
+    PD_EXPECT_NEAR(pd_tnm_elementary(PD_TNM_FN_CHAIN_DC3, 1e-16, 0), 2.0 / 9.0 * c1c2 * 1.59 * 1.59, 1e-13,
+                   "dc3 at y -> 0");
+}
+
 /* Impact-like block deformation at step i of a cycle with amplitude amp (as tests/bench/tnm.c). */
 static void cycle_f(long i, double amp, double f[9])
 {
