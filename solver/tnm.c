@@ -226,12 +226,13 @@ static inline double log_ratio(double a, double b)
     return atanh2_series(u / (a + b));
 }
 
-/* J^(-2/3) = (1 + u)^(-2/3), u = J - 1, by the binomial series to u^9 where |u| < 1/64 (truncation 3e-19
- * relative; Estrin's scheme), cbrt otherwise. */
+/* J^(-2/3) = (1 + u)^(-2/3), u = J - 1, by the binomial series: to u^9 where |u| < 1/64 (truncation 3e-19
+ * relative), to u^17 where |u| < 1/8 (truncation |c_18| |u|^18 / (1 - |u|) = 1.8e-17 relative; both by Estrin's
+ * scheme), cbrt otherwise. */
 static inline double jm23_of(double J, int ex)
 {
-    double u = J - 1.0;
-    if (ex || !(fabs(u) < 0.015625)) {
+    double u = J - 1.0, a = fabs(u);
+    if (ex || !(a < 0.125)) {
         double cr = cbrt(J);
         return 1.0 / (cr * cr);
     }
@@ -239,7 +240,14 @@ static inline double jm23_of(double J, int ex)
     double p01 = 1.0 + u * (-2.0 / 3), p23 = 5.0 / 9 + u * (-40.0 / 81);
     double p45 = 110.0 / 243 + u * (-308.0 / 729), p67 = 2618.0 / 6561 + u * (-7480.0 / 19683);
     double p89 = 21505.0 / 59049 + u * (-559130.0 / 1594323);
-    return (p01 + u2 * p23) + u4 * (p45 + u2 * p67) + u8 * p89;
+    if (a < 0.015625) return (p01 + u2 * p23) + u4 * (p45 + u2 * p67) + u8 * p89;
+    /* binom(-2/3, n) for n = 10..17 */
+    double p1011 = 0.3390105601771619 + u * -0.3287375128990661;
+    double p1213 = 0.3196059153185365 + u * -0.3114108918488304;
+    double p1415 = 0.30399634680481064 + u * -0.29724087243137043;
+    double p1617 = 0.29104835425571685 + u * -0.28534152378011457;
+    return ((p01 + u2 * p23) + u4 * (p45 + u2 * p67)) +
+           u8 * ((p89 + u2 * p1011) + u4 * (p1213 + u2 * p1415) + u8 * p1617);
 }
 
 #define LN2 0.69314718055994530942
@@ -719,7 +727,7 @@ static inline void lin_stress(double S[3], const dev_terms *t, const double de[3
 }
 
 /* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
- * trial stretches squared; pre (optional): c, dc3 (chain_c) and ln tau at the trial.
+ * trial stretches squared; pre (optional): c, dc3 (chain_c), ln tau and tau at the trial.
  * Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), S (deviatoric stress at e), tau, dgamma;
  * B is scratch. Returns 0, or -1 if Newton failed. */
 static int net_return(const net_par *np, const double btr[3], const double *pre, double e[3], double B[3], double S[3],
@@ -730,7 +738,7 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
     e[0] = e[1] = e[2] = 0.0;
     memcpy(B, btr, 3 * sizeof *B);
     dev_stress_pre(np, B, S, &dS, pre);
-    double tau = norm3(S);
+    double tau = pre ? pre[3] : norm3(S);
     *dg_out = 0.0;
     *tau_out = tau;
     if (!(tau > 1e-300) || np->ln_a == -INFINITY) return 0;
@@ -886,7 +894,9 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
             for (int i = 0; i < 3; i++) /* B is not needed after the last step */
                 e[i] += de[i];
             lin_stress(S, &dS, de);
-            *tau_out = norm3(S);
+            /* |S| linearised as S: d|S| = N dS de = dtau de, the term dropped |(I - N N^T) dS de|^2 / (2 tau)
+             * is below 1e-12 of tau (de < 1e-6 of the elastic strain) */
+            *tau_out = tau + (dtau[0] * de[0] + dtau[1] * de[1] + dtau[2] * de[2]);
             *dg_out = dg;
             return 0;
         }
@@ -1187,7 +1197,7 @@ static int net_update_axi(const net_par *np, const axi_trial *tr, const double f
     double e0 = tr->e0, e1 = tr->e1, e3 = tr->e3, e4 = tr->e4, e8 = tr->e8;
     double b00 = tr->b00, b01 = tr->b01, b11 = tr->b11;
     double beta[3], cs, sn, btr[3], e[3], B[3], S[3], x[3];
-    double pre[3];
+    double pre[4];
     int have_pre = 0;
     if (np->ln_a != -INFINITY) {
         /* the fast path of fast_step (see there) on the block form */
@@ -1212,6 +1222,7 @@ static int net_update_axi(const net_par *np, const axi_trial *tr, const double f
         }
         double ln_t = t > 1e-300 ? log(t) : 0.0, ln_dg = np->ln_a + np->m * (ln_t - np->ln_s), g = 0;
         pre[2] = ln_t;
+        pre[3] = t;
         have_pre = t > 1e-300;
         /* little flow on the block form, without the eigen-decomposition (the tensor form of net_return's
          * small-flow branch, sec. 1.2): N = dev b* / |dev b*|, q = N b* (they commute), the stiffness along N

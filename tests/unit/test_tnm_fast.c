@@ -57,9 +57,14 @@ PD_TEST(tnm_fast, series_exp_log_and_j_power_within_stated_bounds)
     double e_j = worst_rel(PD_TNM_FN_J_M23, 1.0 - 0.0156, 1.0 + 0.0156, 100000, &at);
     pd_test_note(t, "J^(-2/3) series: %.2e at %.4f", e_j, at);
     PD_EXPECT(e_j < 2e-15, "J^(-2/3) off by %.2e (stated < 2e-15)", e_j);
+    /* the longer series to u^17 on 1/64 <= |J - 1| < 1/8 */
+    double e_j2 = worst_rel(PD_TNM_FN_J_M23, 1.0 - 0.1249, 1.0 + 0.1249, 100000, &at);
+    pd_test_note(t, "J^(-2/3) series to u^17: %.2e at %.4f", e_j2, at);
+    PD_EXPECT(e_j2 < 2e-15, "J^(-2/3) on |J - 1| < 1/8 off by %.2e (stated < 2e-15)", e_j2);
     /* outside the series ranges the fast forms are the libm calls */
     PD_EXPECT_NEAR(pd_tnm_elementary(PD_TNM_FN_EXP, 0.5, 0), exp(0.5), 0, "exp(0.5) is libm's");
     PD_EXPECT_NEAR(pd_tnm_elementary(PD_TNM_FN_J_M23, 0.8, 0), pow(0.8, -2.0 / 3.0), 1e-15, "J = 0.8");
+    PD_EXPECT_NEAR(pd_tnm_elementary(PD_TNM_FN_J_M23, 0.88, 0), pow(0.88, -2.0 / 3.0), 2e-15, "J = 0.88");
 }
 
 /* The chain factor c = L^-1(y)/y and dc3 = (dc/dy)/(3y) as the update evaluates them, from y^2 without a square
