@@ -855,18 +855,31 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
      * strain and < 3e-9 in ln dg (the next step's size, measured over the standard impact; quadratic
      * convergence). */
     const double dy_tol = ex ? 1e-5 : 1e-4;
+    double itr = tau_ref > 1e-300 ? 1.0 / tau_ref : 0.0; /* off the path of the step below */
     for (int it = 0; it < 40; it++) {
         dev_stress_pre(np, B, S, &dS, NULL);
-        tau = norm3(S);
-        if (!(tau > 1e-300)) tau = 1e-300;
-        double it_ = 1.0 / tau, mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
+        double q = S[0] * S[0] + S[1] * S[1] + S[2] * S[2], eps = q * itr * itr - 1.0, it_, ln_t;
+        if (!ex && fabs(eps) < 5e-4) {
+            /* tau = tau_ref sqrt(1 + eps), 1 / tau and ln tau = ln_ref + ln(1 + eps) / 2 by their series to eps^4
+             * (truncation < 1e-17 relative / absolute for |eps| < 5e-4; eps ~ 1e-5 in the first step): no
+             * square root, division or log on the path of the step */
+            tau = tau_ref * (1.0 + eps * (0.5 + eps * (-0.125 + eps * (0.0625 - eps * (5.0 / 128)))));
+            it_ = itr * (1.0 + eps * (-0.5 + eps * (0.375 + eps * (-0.3125 + eps * (35.0 / 128)))));
+            ln_t = ln_ref + eps * (0.5 + eps * (-0.25 + eps * (1.0 / 6 - eps * 0.125)));
+        } else {
+            tau = sqrt(q);
+            if (!(tau > 1e-300)) tau = 1e-300;
+            it_ = 1.0 / tau;
+            ln_t = ex || !(tau_ref > 1e-300) ? log(tau) : ln_ref + log_ratio(tau, tau_ref);
+        }
+        tau_ref = tau;
+        ln_ref = ln_t;
+        itr = it_;
+        double mt = np->m * it_, g1 = dg * it_, m1 = np->m - 1.0;
         for (int i = 0; i < 3; i++)
             N[i] = S[i] * it_;
         double jm[9], r[3];
         dev_tapply(&dS, N, dtau);
-        double ln_t = ex || !(tau_ref > 1e-300) ? log(tau) : ln_ref + log_ratio(tau, tau_ref);
-        tau_ref = tau;
-        ln_ref = ln_t;
         double r2 = np->ln_a + np->m * (ln_t - ln_s) - y;
         /* J = I + dg dN/de + dg N (m/tau) dtau/de = I + (dg/tau) [dS + (m - 1) N dtau], with
          * dS = 2 c diag(B) + (dc3 D - 2c/3) B^T (dev_terms) */
