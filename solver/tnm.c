@@ -188,15 +188,12 @@ static inline double tan_x(double x, int ex)
     return ex ? tan(x) : tan_cf(x);
 }
 
-/* exp(x) by its Taylor series where |x| < 1/64: degree 3 below 1e-4, 5 below 3e-3, 8 (Estrin's scheme)
- * below 1/64; truncation below 5e-18 relative in each band. The flow increments of one step are mostly
- * that small. */
+/* exp(x) by its Taylor series to x^8 (Estrin's scheme: as short a dependency chain as degree 5 by Horner's,
+ * and no branch on the size of x) where |x| < 1/64; truncation below 5e-18 relative. The flow increments of
+ * one step are mostly that small. */
 static inline double expx(double x, int ex)
 {
-    double a = fabs(x);
-    if (ex || !(a < 0.015625)) return exp(x);
-    if (a < 1e-4) return 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6)));
-    if (a < 3e-3) return 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6 + x * (1.0 / 24 + x * (1.0 / 120)))));
+    if (ex || !(fabs(x) < 0.015625)) return exp(x);
     double x2 = x * x, x4 = x2 * x2;
     double p01 = 1.0 + x, p23 = 0.5 + x * (1.0 / 6), p45 = 1.0 / 24 + x * (1.0 / 120),
            p67 = 1.0 / 720 + x * (1.0 / 5040);
@@ -784,7 +781,7 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
          * (increasing, convex), by Halley's method from the Lagrange series above (relative error
          * ~ (8/3) (m X)^3 <= 2e-2); E = e^v is carried by the series exp of the steps. ln dg = ln dg_tr + v. */
         double m = np->m, E = 1.0 - m * X * (1.0 - 0.5 * (3.0 * m - 1.0) * X), x = X * E;
-        double v = log_near1(E, 0), L = log_near1(1.0 - x, 0);
+        double v = log_near1(E, 0), L = log_near1(1.0 - x, 0), xl = x;
         for (int it = 0; it < 8; it++) {
             /* Halley's step dv = (F / F') / (1 - F F'' / (2 F'^2)), F' = P / Q, F'' = m x / Q^2 with
              * P = 1 - x + m x, Q = 1 - x, in one division */
@@ -792,15 +789,18 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
             double dv = A * Q * P / (P * P - 0.5 * A * m * x);
             v -= dv;
             E *= expx(-dv, 0);
+            xl = x;
             x = X * E;
-            L = log_near1(1.0 - x, 0);
             /* cubic convergence: the error left is ~dv^3 < 1e-9, which the full Newton below removes (its
              * first step then needs no more than with the converged start) */
             if (fabs(dv) < 1e-3) break;
+            L = log_near1(1.0 - x, 0);
         }
         dg = x * tau / k;
         y = ln_dg_tr + v;
-        tau_ref = tau * (1.0 - x);
+        /* the full Newton's reference stress: the linearised tau before the last step, whose log L is known
+         * (it differs from tau (1 - x) by ~2 x dv < 5e-5, within the range of the Newton's series) */
+        tau_ref = tau * (1.0 - xl);
         ln_ref = ln_tau + L;
     } else {
         if (X >= 0) {
@@ -1260,8 +1260,9 @@ static int net_update_axi(const net_par *np, const axi_trial *tr, const double f
             if (!np->ex) {
                 double k = dc3 * nd * nd + 2.0 * c * nq, m = np->m;
                 if (!(k > 0)) k = 2.0 * np->mu;
-                double X = k * exp(ln_dg) / t, x = X * (1.0 - m * X * (1.0 - 0.5 * (3.0 * m - 1.0) * X));
-                g = x * t / k;
+                /* g = x tau / k = dg_tr x / X: no second division */
+                double dgt = exp(ln_dg), X = k * dgt / t;
+                g = dgt * (1.0 - m * X * (1.0 - 0.5 * (3.0 * m - 1.0) * X));
                 cd = c - g * dc3 * nd;
                 *tau = t - k * g;
             } else {
@@ -1400,8 +1401,14 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
  * for the stable time step, not an exact tangent. d0 = L^-1'(y0). */
 static double stiffening(double i1_iso, double il_l, double id0, int ex)
 {
-    double d;
-    linv_d(sqrt(i1_iso * (1.0 / 3.0)) * il_l, &d, ex);
+    double d, z = (IL_C2 * IL_C2) * (i1_iso * (1.0 / 3.0) * (il_l * il_l));
+    if (!ex && z < (IL_C2 * IL_SWITCH) * (IL_C2 * IL_SWITCH)) {
+        /* L^-1'(y) = C1 C2 (1 + tan^2 x) + C3 from x^2 = z as in chain_c: no square root */
+        double den, num = tan_cf_parts(z, &den, NULL), r = num / den;
+        d = IL_C1 * IL_C2 * (1.0 + z * r * r) + IL_C3;
+    } else {
+        linv_d(sqrt(i1_iso * (1.0 / 3.0)) * il_l, &d, ex);
+    }
     double h = d * id0;
     return h > 1.0 ? h : 1.0;
 }

@@ -242,14 +242,17 @@ PD_TEST(tnm_fast, impact_eta_matches_the_reference_path)
 }
 
 /* The wave speed from the I1* the axisymmetric update keeps in the state equals the one recomputed from Fv
- * (kept values dropped), along a flowing cycle; a different F than the update's is recomputed. */
+ * (kept values dropped), along a flowing cycle, and the libm form (exact_functions, L^-1' through a square
+ * root and tan); a different F than the update's is recomputed. */
 PD_TEST(tnm_fast, wave_speed_from_kept_invariants)
 {
     pd_tnm_params p;
     pd_tnm_params_pa6_provisional(&p);
+    pd_tnm_params q = p;
+    q.exact_functions = 1;
     pd_tnm_state s;
     pd_tnm_state_init(&p, &s);
-    double worst = 0, cmin = INFINITY, cmax = 0;
+    double worst = 0, worst_ex = 0, cmin = INFINITY, cmax = 0;
     for (long i = 1; i <= 1600; i++) {
         double f[9], sig[9];
         cycle_f(i, 3.0, f);
@@ -259,6 +262,8 @@ PD_TEST(tnm_fast, wave_speed_from_kept_invariants)
         r.i1_a = r.i1_b = 0;
         double a = pd_tnm_wave_speed_m_s(&p, &s, f, 1140), b = pd_tnm_wave_speed_m_s(&p, &r, f, 1140);
         if (fabs(a - b) / b > worst) worst = fabs(a - b) / b;
+        double x = pd_tnm_wave_speed_m_s(&q, &r, f, 1140); /* libm's tan and square root */
+        if (fabs(a - x) / x > worst_ex) worst_ex = fabs(a - x) / x;
         if (b < cmin) cmin = b;
         if (b > cmax) cmax = b;
         double g[9];
@@ -270,6 +275,8 @@ PD_TEST(tnm_fast, wave_speed_from_kept_invariants)
     pd_test_note(t, "wave speed from kept I1*: %.2e relative (%.0f..%.0f m/s)", worst, cmin, cmax);
     PD_EXPECT(cmax > 1.05 * cmin, "the path did not stiffen: %g..%g m/s", cmin, cmax);
     PD_EXPECT(worst < 1e-12, "kept vs recomputed wave speed off by %.2e", worst);
+    pd_test_note(t, "wave speed fast vs exact_functions: %.2e relative", worst_ex);
+    PD_EXPECT(worst_ex < 1e-13, "wave speed fast vs exact_functions off by %.2e", worst_ex);
 }
 
 /* The per-thread cache of parameter-derived values starts empty in a new thread: the first updates there
