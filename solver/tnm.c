@@ -448,14 +448,15 @@ typedef struct step_const {
     double f_theta, g_theta;
     double ln_rate; /* ln(dt gamma_dot0 g_theta), -INFINITY when dt = 0 */
     double kap_a, kap_b, kap_c;
-    double linv0; /* L^-1(1 / lambda_L) */
-    double g0;    /* integral of L^-1 from 0 to 1 / lambda_L */
-    double ld[3]; /* 1st, 2nd, 3rd derivative of L^-1 at 1 / lambda_L (lambda_L >= 1.5; else NAN) */
-    double jm23;  /* J^(-2/3) of the step */
-    double il_l;  /* 1 / lambda_L */
-    double iq0;   /* cos^2(C2 / lambda_L) = 1 / (1 + tan^2), for G differences (NAN past the switch point) */
-    double ijl;   /* 1 / (J L^-1(1 / lambda_L)) */
-    double iq1;   /* 1 / (1 + q) */
+    double linv0;  /* L^-1(1 / lambda_L) */
+    double g0;     /* integral of L^-1 from 0 to 1 / lambda_L */
+    double ld[3];  /* 1st, 2nd, 3rd derivative of L^-1 at 1 / lambda_L (lambda_L >= 1.5; else NAN) */
+    double jm23;   /* J^(-2/3) of the step */
+    double il_l;   /* 1 / lambda_L */
+    double iq0;    /* cos^2(C2 / lambda_L) = 1 / (1 + tan^2), for G differences (NAN past the switch point) */
+    double ijl;    /* 1 / (J L^-1(1 / lambda_L)) */
+    double ilinv0; /* 1 / L^-1(1 / lambda_L) */
+    double iq1;    /* 1 / (1 + q) */
     int ex;
 } step_const;
 
@@ -465,6 +466,7 @@ typedef struct step_const {
 typedef struct derived_cache {
     double lam_l, il_l, iq0; /* lambda_L, 1 / lambda_L, cos^2(C2 / lambda_L) */
     double linv0, g0;        /* L^-1(1/lambda_L), G(1/lambda_L) */
+    double ilinv0;           /* 1 / L^-1(1/lambda_L) */
     double ld[3];            /* derivatives of L^-1 there */
     double rate, ln_rate;    /* dt gamma_dot0 g_theta and its log */
     double s[2], ln_s[2];    /* the last two flow resistances and their logs */
@@ -532,6 +534,7 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
             c->ld[2] = 2.0 * IL_C1 * IL_C2 * IL_C2 * IL_C2 * q * (1.0 + 3.0 * t * t);
         }
         c->il_l = 1.0 / lam_l;
+        c->ilinv0 = 1.0 / c->linv0;
         c->iq0 = NAN;
         if (c->il_l < IL_SWITCH) {
             double t0 = tan_x(IL_C2 * c->il_l, ex);
@@ -542,6 +545,7 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
             dcache.il_l = c->il_l;
             dcache.iq0 = c->iq0;
             dcache.linv0 = c->linv0;
+            dcache.ilinv0 = c->ilinv0;
             dcache.g0 = c->g0;
             memcpy(dcache.ld, c->ld, sizeof c->ld);
         }
@@ -549,6 +553,7 @@ static void step_init(const pd_tnm_params *p, double dt_s, double J, step_const 
         c->il_l = dcache.il_l;
         c->iq0 = dcache.iq0;
         c->linv0 = dcache.linv0;
+        c->ilinv0 = dcache.ilinv0;
         c->g0 = dcache.g0;
         memcpy(c->ld, dcache.ld, sizeof c->ld);
     }
@@ -705,12 +710,22 @@ static inline int solve3(const double m[9], const double r[3], double x[3])
     return 0;
 }
 
-/* Move the strain state by de: d += de, B *= exp(2 de). */
-static inline void move(double e[3], double B[3], const double de[3], int ex)
+/* exp-map factors exp(d_i), d = e - e_tr made exactly trace-free so det Fv is preserved. */
+static void flow_factors(const double d[3], double x[3], int ex)
+{
+    double m = (d[0] + d[1] + d[2]) / 3.0;
+    for (int i = 0; i < 3; i++)
+        x[i] = expx(d[i] - m, ex);
+}
+
+/* Move the strain state by de: e += de, F *= exp(de) (F = exp(e), the flow factors so far), B *= exp(2 de). */
+static inline void move(double e[3], double F[3], double B[3], const double de[3], int ex)
 {
     for (int i = 0; i < 3; i++) {
+        double E = expx(de[i], ex);
         e[i] += de[i];
-        B[i] *= expx(2.0 * de[i], ex);
+        F[i] *= E;
+        B[i] *= E * E;
     }
 }
 
@@ -725,14 +740,15 @@ static inline void lin_stress(double S[3], const dev_terms *t, const double de[3
 
 /* Implicit log-space return of one network (sec. 3.2 step 4). In: B_tr = exp(2 e_tr), the isochoric
  * trial stretches squared; pre (optional): c, dc3 (chain_c), ln tau and tau at the trial.
- * Out: e = d + e_tr (only d = e - e_tr = -dgamma N is needed), S (deviatoric stress at e), tau, dgamma;
- * B is scratch. Returns 0, or -1 if Newton failed. */
-static int net_return(const net_par *np, const double btr[3], const double *pre, double e[3], double B[3], double S[3],
+ * Out: xf = exp(d - tr(d)/3), the exp-map factors of the flow d = e - e_tr = -dgamma N (flow_factors), S
+ * (deviatoric stress at e), tau, dgamma; B is scratch. Returns 0, or -1 if Newton failed. */
+static int net_return(const net_par *np, const double btr[3], const double *pre, double xf[3], double B[3], double S[3],
                       double *tau_out, double *dg_out)
 {
     const int ex = np->ex;
     dev_terms dS;
-    e[0] = e[1] = e[2] = 0.0;
+    double e[3] = {0.0, 0.0, 0.0}, F[3] = {1.0, 1.0, 1.0};
+    xf[0] = xf[1] = xf[2] = 1.0;
     memcpy(B, btr, 3 * sizeof *B);
     dev_stress_pre(np, B, S, &dS, pre);
     double tau = pre ? pre[3] : norm3(S);
@@ -770,7 +786,7 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
         dg = x * tau / k;
         for (int i = 0; i < 3; i++)
             de[i] = -dg * N[i];
-        move(e, B, de, ex);
+        flow_factors(de, xf, ex);
         lin_stress(S, &dS, de);
         *tau_out = norm3(S);
         *dg_out = dg;
@@ -848,7 +864,7 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
         for (int i = 0; i < 3; i++)
             de[i] = -dg * (N[i] + g * (k * N[i] - dn[i]));
     }
-    move(e, B, de, ex);
+    move(e, F, B, de, ex);
     /* full Newton on (e, y = ln dg): R1 = e - e_tr + dg N(e), R2 = ln_a + m ln(tau(e)/s) - y; ln tau is
      * carried as ln of the ratio to the last stress (tau_ref, ln_ref). The test after a step: below 1e-6 of the
      * elastic strain and 1e-4 in ln dg (the exact_functions reference: 1e-5) leaves < 4e-11 of the elastic
@@ -904,8 +920,14 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
         y += damp * dy;
         dg = ex ? exp(y) : dg * expx(damp * dy, 0);
         if (damp == 1.0 && demax <= 1e-6 * (emax + 1e-8) && fabs(dy) < dy_tol) {
-            for (int i = 0; i < 3; i++) /* B is not needed after the last step */
-                e[i] += de[i];
+            /* B is not needed after the last step; the flow factors exp(e + de - mean) = F exp(de - mean), the
+             * last factor by its series to u^3 where |u| < 1e-5 (truncation u^4 / 24 < 5e-22) */
+            double mean = ((e[0] + de[0]) + (e[1] + de[1]) + (e[2] + de[2])) / 3.0;
+            for (int i = 0; i < 3; i++) {
+                double u = de[i] - mean;
+                xf[i] = ex ? exp(e[i] + de[i] - mean)
+                           : F[i] * (fabs(u) < 1e-5 ? 1.0 + u * (1.0 + u * (0.5 + u * (1.0 / 6))) : expx(u, 0));
+            }
             lin_stress(S, &dS, de);
             /* |S| linearised as S: d|S| = N dS de = dtau de, the term dropped |(I - N N^T) dS de|^2 / (2 tau)
              * is below 1e-12 of tau (de < 1e-6 of the elastic strain) */
@@ -913,7 +935,7 @@ static int net_return(const net_par *np, const double btr[3], const double *pre,
             *dg_out = dg;
             return 0;
         }
-        move(e, B, de, ex);
+        move(e, F, B, de, ex);
     }
     return -1;
 }
@@ -923,14 +945,6 @@ static void iso_b(const double beta[3], double jm23, double btr[3])
 {
     for (int i = 0; i < 3; i++)
         btr[i] = beta[i] * jm23;
-}
-
-/* exp-map factors exp(d_i), d = e - e_tr made exactly trace-free so det Fv is preserved. */
-static void flow_factors(const double d[3], double x[3], int ex)
-{
-    double m = (d[0] + d[1] + d[2]) / 3.0;
-    for (int i = 0; i < 3; i++)
-        x[i] = expx(d[i] - m, ex);
 }
 
 /* Network C stress (sec. 1.3) from b = F F^T, full 3x3. */
@@ -954,7 +968,8 @@ static void stress_c(const pd_tnm_params *p, const step_const *c, double J, cons
 
 /* Eight-chain energy per unit shear modulus at chain stretch lam (sec. 1.2):
  * 3 lambda_L [G(y) - G(y0)] / L^-1(y0), y = lam / lambda_L, y0 = 1 / lambda_L. */
-static double w8_c(const pd_tnm_params *p, const step_const *c, double lam)
+/* q1 (NAN: not known): 1 + tan^2(C2 lam / lambda_L), from the caller's chain factor at this stretch. */
+static double w8_c(const pd_tnm_params *p, const step_const *c, double lam, double q1)
 {
     double h = (lam - 1.0) * c->il_l, y = lam * c->il_l, dgi; /* h = y - y0 */
     if (!c->ex && fabs(h) < 2e-3 && isfinite(c->ld[2])) {
@@ -964,19 +979,22 @@ static double w8_c(const pd_tnm_params *p, const step_const *c, double lam)
     } else if (!c->ex && y < IL_SWITCH && isfinite(c->iq0)) {
         /* both below the switch point: -ln cos x = ln(1 + tan^2 x) / 2, the difference as the log of the
          * ratio (a series near 1, log_near1) instead of two log1p */
-        double t = tan_cf(IL_C2 * y);
-        dgi = (0.5 * IL_C1 / IL_C2) * log_near1((1.0 + t * t) * c->iq0, 0) + 0.5 * IL_C3 * h * (y + c->il_l);
+        if (!isfinite(q1)) {
+            double t = tan_cf(IL_C2 * y);
+            q1 = 1.0 + t * t;
+        }
+        dgi = (0.5 * IL_C1 / IL_C2) * log_near1(q1 * c->iq0, 0) + 0.5 * IL_C3 * h * (y + c->il_l);
     } else {
         dgi = linv_int(y, c->ex) - c->g0;
     }
-    return 3.0 * p->lambda_lock * dgi / c->linv0;
+    return 3.0 * p->lambda_lock * dgi * c->ilinv0;
 }
 
 /* T9: energy released by the softening of mu_B, psi_hat_B (mu_B,n - mu_B,n+1) >= 0, at chain stretch lam. */
-static double softening_release(const pd_tnm_params *p, const step_const *c, double lam, double dmu)
+static double softening_release(const pd_tnm_params *p, const step_const *c, double lam, double q1, double dmu)
 {
     if (!(dmu > 1e-12 * p->mu_bi_pa)) return 0.0; /* skip the energy of negligible softening */
-    return c->f_theta * w8_c(p, c, lam) * dmu;
+    return c->f_theta * w8_c(p, c, lam, q1) * dmu;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -1090,7 +1108,7 @@ static int fast_step(const net_par *np, double J, const double fe[9], const doub
 static int net_update3(const net_par *np, const double f[9], double J, double fv[9], double sig[9], double *tau,
                        double *dg, double *w8_trial)
 {
-    double fvi[9], fe[9], be[9], beta[3], v[9], btr[3], e[3], B[3], S[3], x[3];
+    double fvi[9], fe[9], be[9], beta[3], v[9], btr[3], B[3], S[3], x[3];
     inv3(fv, det3(fv), fvi);
     mul3(f, fvi, fe);
     aat3(fe, be);
@@ -1104,9 +1122,8 @@ static int net_update3(const net_par *np, const double f[9], double J, double fv
         if (!(beta[i] > 0)) return -1;
     iso_b(beta, np->jm23, btr);
     if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
-    if (net_return(np, btr, NULL, e, B, S, tau, dg)) return -1;
+    if (net_return(np, btr, NULL, x, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);
-    flow_factors(e, x, np->ex);
     double minv[9];
     for (int i = 0; i < 3; i++)
         for (int j = i; j < 3; j++) {
@@ -1155,7 +1172,7 @@ static pd_status step3(const pd_tnm_params *p, const double f[9], double dt_s, p
     for (int i = 0; i < 9; i++)
         sigma_pa[i] = sa[i] + sb[i] + sc[i];
     /* T9: D = J (dg_A tau_A + dg_B tau_B) + psi_hat_B (mu_B,n - mu_B,n+1) >= 0 */
-    n->dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, mu_b0 - n->mu_b_pa);
+    n->dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, NAN, mu_b0 - n->mu_b_pa);
     for (int i = 0; i < 9; i++)
         if (!isfinite(sigma_pa[i])) return PD_ENUMERIC;
     return PD_OK;
@@ -1209,7 +1226,7 @@ static int net_update_axi(const net_par *np, const axi_trial *tr, const double f
 {
     double e0 = tr->e0, e1 = tr->e1, e3 = tr->e3, e4 = tr->e4, e8 = tr->e8;
     double b00 = tr->b00, b01 = tr->b01, b11 = tr->b11;
-    double beta[3], cs, sn, btr[3], e[3], B[3], S[3], x[3];
+    double beta[3], cs, sn, btr[3], B[3], S[3], x[3];
     double pre[4];
     int have_pre = 0;
     if (np->ln_a != -INFINITY) {
@@ -1297,7 +1314,7 @@ static int net_update_axi(const net_par *np, const axi_trial *tr, const double f
     if (!(beta[0] > 0) || !(beta[1] > 0) || !(beta[2] > 0)) return -1;
     iso_b(beta, np->jm23, btr);
     if (w8_trial) *w8_trial = sqrt((btr[0] + btr[1] + btr[2]) / 3.0); /* chain stretch; energy by caller */
-    if (net_return(np, btr, have_pre ? pre : NULL, e, B, S, tau, dg)) return -1;
+    if (net_return(np, btr, have_pre ? pre : NULL, x, B, S, tau, dg)) return -1;
     double vol = np->kap * (J - 1.0);
     double cc = cs * cs, ss = sn * sn, csn = cs * sn;
     sig[0] = S[0] * cc + S[1] * ss + vol;
@@ -1305,7 +1322,6 @@ static int net_update_axi(const net_par *np, const axi_trial *tr, const double f
     sig[1] = sig[3] = (S[0] - S[1]) * csn;
     sig[8] = S[2] + vol;
     sig[2] = sig[5] = sig[6] = sig[7] = 0.0;
-    flow_factors(e, x, np->ex);
     double m00 = x[0] * cc + x[1] * ss, m11 = x[0] * ss + x[1] * cc, m01 = (x[0] - x[1]) * csn;
     /* Fe_new = Minv Fe; Fv_new = Fe_new^-1 F */
     double n0 = m00 * e0 + m01 * e3, n1 = m00 * e1 + m01 * e4;
@@ -1362,7 +1378,14 @@ static pd_status step_axi(const pd_tnm_params *p, const double f[9], double dt_s
     sigma_pa[8] = sa[8] + sb[8] + sc8;
     sigma_pa[1] = sigma_pa[3] = sa[1] + sb[1] + sc1;
     sigma_pa[2] = sigma_pa[5] = sigma_pa[6] = sigma_pa[7] = 0.0;
-    n->dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, mu_b0 - n->mu_b_pa);
+    /* 1 + tan^2 at B's trial stretch from its chain factor per unit cj, c1 = (C1 C2 r + C3) / lambda_L,
+     * r = tan x / x, x^2 = z (chain_c's fast path): 1 + z r^2 without tan's division */
+    double q1b = NAN, zb = (IL_C2 * IL_C2) * (tb.m3 * (c.il_l * c.il_l));
+    if (!c.ex && zb < (IL_C2 * IL_SWITCH) * (IL_C2 * IL_SWITCH)) {
+        double r = (tb.c1 * p->lambda_lock - IL_C3) * (1.0 / (IL_C1 * IL_C2));
+        q1b = 1.0 + zb * r * r;
+    }
+    n->dissipated_j_m3 += J * (dg_a * tau_a + dg_b * tau_b) + softening_release(p, &c, w8b, q1b, mu_b0 - n->mu_b_pa);
     if (!isfinite(sigma_pa[0] + sigma_pa[1] + sigma_pa[4] + sigma_pa[8])) return PD_ENUMERIC;
     return PD_OK;
 }
@@ -1372,7 +1395,7 @@ static double net_i1(const double f[9], const double fv[9], int ex);
 /* Elastic energy of network N from its Fv (per unit reference volume; volumetric part added by caller). */
 static double net_energy(const pd_tnm_params *p, const step_const *c, double mu, const double f[9], const double fv[9])
 {
-    return mu * w8_c(p, c, sqrt(net_i1(f, fv, c->ex) / 3.0));
+    return mu * w8_c(p, c, sqrt(net_i1(f, fv, c->ex) / 3.0), NAN);
 }
 
 double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, const double f[9])
@@ -1390,7 +1413,7 @@ double pd_tnm_free_energy_j_m3(const pd_tnm_params *p, const pd_tnm_state *s, co
     double i1 = b[0] + b[4] + b[8], i2 = 0.5 * (i1 * i1 - (bb[0] + bb[4] + bb[8]));
     double muc = p->mu_c_pa * c.f_theta / (1.0 + p->q);
     /* sec. 1.3: W_C = mu_C/(1+q) [W8 + (q/2)(I2* - 3)] */
-    double wc = muc * (w8_c(p, &c, sqrt(i1 / 3.0)) + 0.5 * p->q * (i2 - 3.0));
+    double wc = muc * (w8_c(p, &c, sqrt(i1 / 3.0), NAN) + 0.5 * p->q * (i2 - 3.0));
     double wv = 0.5 * (c.kap_a + c.kap_b + c.kap_c) * (J - 1.0) * (J - 1.0);
     return wa + wb + wc + wv;
 }
