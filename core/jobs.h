@@ -56,7 +56,7 @@ char *pd_job_map_spec(const pd_cache_key *like, const long *velocity_m_s, size_t
 
 /* The spec of the newest map job whose key matches like (substrate, versions, mesh) and whose grid has
  * velocity_m_s or brackets it between two of its velocity planes (process NULL; one that has it first), or that was
- * asked for those process settings (pd_powder_process_tag); *spec NULL when there is none (else malloc'd). */
+ * asked for those process settings (pd_query_process_tag); *spec NULL when there is none (else malloc'd). */
 pd_status pd_job_latest_map_spec(pd_cache *c, const pd_cache_key *like, long velocity_m_s, const char *process,
                                  char **spec, pd_error *err);
 

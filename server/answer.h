@@ -4,9 +4,7 @@
 #ifndef PD_ANSWER_H
 #define PD_ANSWER_H
 #include <cjson/cJSON.h>
-#include "cache.h"
 #include "http.h"
-#include "substrates.h"
 
 struct pd_server;
 
@@ -20,16 +18,6 @@ enum MHD_Result pd_answer_full(pd_request *req);
 enum MHD_Result pd_answer_unstored(pd_request *req, int disk_full, const char *why);
 /* One failed item of a batch: {"status": s, "problem": {...}}. */
 cJSON *pd_answer_item_problem(unsigned status, const char *field, const char *detail);
-/* The "model" object of an answer on sub solved under solver_version (a key's: it names the method,
- * core/solve.h) on mesh: solver_version, method, material set and version, the failure strain the solves use
- * (null under ALE: no element deletion), under ALE with damage the strain where it starts (damage_strain),
- * friction, mesh, the coverage model. NULL when out of memory. */
-cJSON *pd_answer_model(const pd_substrate *sub, const char *solver_version, const char *mesh);
-/* The warning of an answer whose run on key k ended without an eta (r perforated or unfinished, cache.h):
- * what happened, the block depth used, that the point is outside what the service can answer and what
- * would answer it. Appended to warnings (once). */
-void pd_answer_add_no_eta_warning(cJSON *warnings, const pd_substrate *sub, const pd_cache_key *k,
-                                  const pd_cache_result *r);
 /* Seconds a client should wait before retrying, from queue depth and mean solve time. */
 int pd_answer_retry_after_s(const struct pd_server *srv);
 

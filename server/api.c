@@ -8,9 +8,10 @@
 #include "auth.h"
 #include "embedded.h"
 #include "particles.h"
-#include "powder.h"
 #include "predict.h"
+#include "render.h"
 #include "server.h"
+#include "validate.h"
 #include "warnings.h"
 #include "jsonutil.h"
 
@@ -32,7 +33,7 @@ static cJSON *point_result(pd_server *srv, pd_cache *c, const pd_job_row *row)
     pd_cache_result r;
     int found = 0;
     if (pd_cache_get(c, &keys[0], &r, &found, &err) || !found) goto done;
-    out = pd_predict_render(srv, &q, sub, &keys[0], &r, PD_SOURCE_SOLVER, NULL);
+    out = pd_render_point(c, &q, sub, &keys[0], &r, PD_SOURCE_SOLVER, NULL);
     pd_cache_result_free(&r);
 done:
     cJSON_Delete(spec);
@@ -73,7 +74,7 @@ static cJSON *job_doc(pd_server *srv, pd_cache *c, pd_job_row *row)
         cJSON *r = pd_predict_batch_job_result(srv, c, row->spec);
         if (r) pd_json_add(j, "result", r);
     } else if ((row->kind == PD_JOB_POINT || powder) && row->state == PD_JOB_DONE) {
-        cJSON *r = powder ? pd_powder_job_result(srv, c, row->spec) : point_result(srv, c, row);
+        cJSON *r = powder ? pd_predict_powder_job_result(srv, c, row->spec) : point_result(srv, c, row);
         if (r) pd_json_add(j, "result", r);
     }
     return j;

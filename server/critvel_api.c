@@ -21,6 +21,7 @@
 #include "pool.h"
 #include "powder.h"
 #include "predict.h"
+#include "render.h"
 #include "server.h"
 #include "solve.h"
 #include "validate.h"
@@ -242,7 +243,7 @@ static cJSON *one(pd_server *srv, pd_cache *c, const pd_substrate *sub, int meth
 
 static void model_json(cJSON *j, pd_server *srv, const pd_substrate *sub, int method)
 {
-    cJSON *m = pd_answer_model(sub, pd_solve_model_version((pd_impact_method)method), srv->cfg.mesh);
+    cJSON *m = pd_render_model(sub, pd_solve_model_version((pd_impact_method)method), srv->cfg.mesh);
     cJSON_AddStringToObject(m, "eta_from", "cache and map interpolation");
     pd_json_add(j, "model", m); /* last: a failed add deletes m */
     cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
@@ -480,7 +481,7 @@ enum MHD_Result pd_critvel_post(pd_request *req)
     int interpolated = 0;
     if (q.has_psd) {
         nd = nodes_given ? (size_t)pq.nodes : PSD_NODES_DEFAULT;
-        if (pd_powder_psd(&pq, &psd, NULL, NULL, &err) || pd_psd_nodes(&psd, nd, nodes, &err)) {
+        if (pd_query_psd(&pq, &psd, NULL, NULL, &err) || pd_psd_nodes(&psd, nd, nodes, &err)) {
             pd_server_cache_return(req->srv, c);
             return pd_http_problem(req, 422, NULL, "psd", err.msg);
         }

@@ -132,7 +132,7 @@ static pd_status submit_process(pd_server *srv, pd_cache *c, const pd_substrate 
     pd_status rc = pd_server_key(srv, sub, method, 1e3, 1e-6, 1, &like, err);
     if (rc) return rc;
     char tag[256];
-    pd_powder_process_tag(proc, tag, sizeof tag);
+    pd_query_process_tag(proc, tag, sizeof tag);
     pd_cache_key *keys = malloc(nr * nd * sizeof *keys);
     cJSON *spec = cJSON_CreateObject(), *key = cJSON_AddObjectToObject(spec, "key");
     cJSON *pts = cJSON_AddArrayToObject(spec, "points");
@@ -469,7 +469,7 @@ static cJSON *grid_json(const grid *g)
                                 "velocity_m_s[i_diameter][i_density]: impact velocity from the nozzle model; eta is "
                                 "taken at it rounded to the cache's velocity step (0 below the solver's range)");
         cJSON *pr = cJSON_AddObjectToObject(j, "process");
-        if (pr) pd_powder_process_settings_json(pr, &g->proc);
+        if (pr) pd_query_process_json(pr, &g->proc);
     }
     cJSON *w = cJSON_AddArrayToObject(j, "warnings");
     if (w && g->sub->trust_warning[0]) pd_json_add(w, NULL, cJSON_CreateString(g->sub->trust_warning));
@@ -740,7 +740,7 @@ enum MHD_Result pd_maps_get(pd_request *req)
     /* The memo key: what the bytes depend on besides the data (substrate, versions, mesh and velocity in the
      * cache key; the format). The grid (newest map job) and the cells are data: the generation covers them. */
     char mkey[PD_CACHE_KEY_MAX + sizeof g->tag + 16];
-    if (proc) pd_powder_process_tag(&g->proc, g->tag, sizeof g->tag);
+    if (proc) pd_query_process_tag(&g->proc, g->tag, sizeof g->tag);
     int mkey_len = pd_cache_key_str(&g->like, mkey, PD_CACHE_KEY_MAX);
     mkey_len += snprintf(mkey + mkey_len, sizeof mkey - (size_t)mkey_len, "|%s|%s", proc ? g->tag : "-", format);
     pd_cache *c = pd_server_cache(req->srv, &err);

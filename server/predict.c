@@ -1,214 +1,225 @@
-/* predict.c — the prediction routes (predict.h).
+/* predict.c — the prediction routes (predict.h), point and powder queries alike.
  *
- * auto:   exact cache hit, else trilinear interpolation when every surrounding cached point is there and
- *         the cell is no larger than a map cell (lookup.h), else a solve;
- * cached: exact hit or interpolation, never a solve (404 when neither);
- * exact:  exact hit or a solve.
- * A solve is queued in the worker pool; the connection is suspended until the result or wait_s, then
- * answered 200 or 202 + Location: /v1/jobs/{id}. A full queue answers 503 + Retry-After. */
+ * A query becomes a plan (core/plan.h): a point query one node, a powder its size slices. Every node is looked
+ * up per mode:
+ *   auto:   exact cache hit, else trilinear interpolation when every surrounding cached point is there and
+ *           the cell is no larger than a map cell (lookup.h), else a solve;
+ *   cached: exact hit or interpolation, never a solve (404 when a node has neither);
+ *   exact:  exact hit or a solve.
+ * Every node there: 200 with the document of core/render.h. Otherwise the plan's keys go to the pool, a point
+ * as a point job (pd_pool_submit, its waiter linked at once), a powder as one interactive query job
+ * (pd_pool_submit_group: single-flight with every other query and map); the connection is suspended on the
+ * missing keys' flights one after the other until every node is there or wait_s has passed, then answered
+ * 200, or 202 + Location: /v1/jobs/{id}, whose GET renders the same document from the cache once it is done.
+ * A full queue answers 503 + Retry-After. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "answer_interval.h"
-#include "polydep/coverage.h"
-#include "polydep/version.h"
+#include "clock.h"
+#include "polydep/impact.h"
 #include "answer.h"
+#include "plan.h"
 #include "powder.h"
 #include "predict.h"
+#include "render.h"
 #include "server.h"
-#include "solve.h"
-#include "warnings.h"
 #include "jsonutil.h"
 
-/* ---- rendering ---- */
+/* ---- a query's plan ---- */
 
-cJSON *pd_predict_query_json(const pd_query *q)
+static pd_status counted_lookup(void *srv, pd_cache *c, const pd_cache_key *k, int allow_interpolation,
+                                pd_cache_result *r, pd_source *source, pd_interp *ip, pd_error *err)
 {
-    cJSON *j = cJSON_CreateObject();
-    cJSON_AddStringToObject(j, "substrate", q->substrate);
-    cJSON *p = cJSON_AddObjectToObject(j, "particle");
-    if (q->particle[0])
-        cJSON_AddStringToObject(p, "material", q->particle);
+    return pd_server_lookup(srv, c, k, allow_interpolation, r, source, ip, err);
+}
+
+/* The validated query q (of the request object obj) to its plan on this server: the powder members, the
+ * substrate, the model (q.method resolved), the nodes and keys; or PD_EINVAL with *p naming the field (429 when
+ * the client's budget refused a nozzle solve). */
+static pd_status plan_query(pd_server *srv, const cJSON *obj, const pd_query *q, const char *prefix, pd_plan *pl,
+                            pd_problem *p)
+{
+    pd_powder_query pq;
+    if (pd_powder_validate(obj, prefix, q, &pq, p)) return PD_EINVAL;
+    const pd_substrate *sub = pd_substrates_find(&srv->substrates, q->substrate);
+    if (!sub)
+        return pd_validate_fail(p, 422, prefix, "substrate", "unknown substrate '%s'; GET /v1/materials lists them",
+                                q->substrate);
+    if (pd_validate_model(&pq.q, srv->cfg.method, sub->failure_strain, prefix, p)) return PD_EINVAL;
+    pd_plan_env env;
+    memset(&env, 0, sizeof env);
+    snprintf(env.mesh, sizeof env.mesh, "%s", srv->cfg.mesh);
+    env.default_method = srv->cfg.method;
+    env.nozzle = pd_powder_nozzle_solve;
+    env.nozzle_ctx = srv;
+    env.lookup = counted_lookup;
+    env.lookup_ctx = srv;
+    const char *field = "body";
+    pd_error err = {{0}};
+    if (pd_plan_make(&env, &pq, sub, pl, &field, &err))
+        return pd_validate_fail(p, pd_budget_refused(NULL) ? 429 : 422, prefix, field, "%s", err.msg);
+    return PD_OK;
+}
+
+/* The detail of a 404 in mode cached: what is missing. */
+static void cached_miss_detail(const pd_plan *pl, size_t missing, int batch, char *buf, size_t n)
+{
+    if (pl->kind == PD_PLAN_POINT)
+        snprintf(buf, n, "%s",
+                 batch ? "not in the cache and cannot be interpolated"
+                       : "this point is not in the cache and cannot be interpolated; use mode \"auto\" "
+                         "or \"exact\" to solve it");
+    else if (batch)
+        snprintf(buf, n, "points of the powder are not in the cache and cannot be interpolated");
     else
-        cJSON_AddNumberToObject(p, "density_g_cm3", q->density_g_cm3);
-    cJSON_AddNumberToObject(j, "diameter_um", q->diameter_um);
-    cJSON_AddNumberToObject(j, "velocity_m_s", q->velocity_m_s);
-    cJSON_AddStringToObject(j, "mode", pd_mode_str(q->mode));
-    if (q->method >= 0) cJSON_AddStringToObject(j, "method", pd_impact_method_str((pd_impact_method)q->method));
-    if (q->failure_strain > 0) cJSON_AddNumberToObject(j, "failure_strain", q->failure_strain);
-    if (q->powder_mass_g_m2 > 0) cJSON_AddNumberToObject(j, "powder_mass_g_m2", q->powder_mass_g_m2);
-    return j;
+        snprintf(buf, n,
+                 "%zu of the powder's %zu points are not in the cache and cannot be interpolated; use mode \"auto\" "
+                 "or \"exact\" to solve them",
+                 missing, pl->n);
 }
 
-cJSON *pd_predict_render(pd_server *srv, const pd_query *q, const pd_substrate *sub, const pd_cache_key *k,
-                         const pd_cache_result *r, pd_source source, const pd_interp *ip)
+/* A request object's query as a job keeps it: without wait_s, with the method its keys were made with, so the
+ * job's result is read back under it whatever the daemon's default. */
+static cJSON *spec_query(const cJSON *obj, int method)
 {
-    cJSON *j = cJSON_CreateObject();
-    if (!j) return NULL;
-    double eta = r->eta;
-    int has_eta = pd_cache_result_has_eta(r); /* 0: perforated or unfinished, verdict "invalid" */
-    double rho = pd_cache_key_density_kg_m3(k), d = pd_cache_key_diameter_m(k);
-    double v = (double)k->velocity_m_s;
-    cJSON *warnings = cJSON_CreateArray();
-    if (sub->trust_warning[0]) pd_warnings_add_text(warnings, sub->trust_warning);
-    if (!has_eta) pd_answer_add_no_eta_warning(warnings, sub, k, r);
-
-    /* Deposition probability and coverage: include/polydep/coverage.h (branch coating), the paper's
-     * Table 4 calibration, one particle size. */
-    pd_coverage_model cm;
-    pd_coverage_model_default(&cm);
-    cm.eta_threshold = sub->eta_threshold;
-    /* the interval widens the probability's width (answer_interval.h; unchanged without a part) */
-    pd_answer_parts cached;
-    pd_error perr = {{0}};
-    if (!ip) { /* an exact result: the finer mesh's and the ensemble members' results, when cached */
-        pd_cache *pc = pd_server_cache(srv, &perr);
-        if (!pc || pd_answer_parts_lookup(pc, k, &cached, &perr)) {
-            memset(&cached, 0, sizeof cached);
-            cached.unread = 1;
-        }
-        pd_server_cache_return(srv, pc);
-    }
-    cJSON *ivj = cJSON_CreateObject();
-    if (!ivj || (has_eta && pd_answer_add_interval(ivj, eta, sub->eta_threshold, ip ? ip->error_estimate : -1.0,
-                                                   ip ? NULL : &cached, &cm))) {
-        cJSON_Delete(ivj);
-        cJSON_Delete(j);
-        cJSON_Delete(warnings);
-        return NULL;
-    }
-    double p_dep = has_eta ? pd_coverage_probability(&cm, eta) : 0;
-    double mass_kg_m2 = 0;
-    pd_error err;
-    if (q->powder_mass_g_m2 > 0) {
-        mass_kg_m2 = 1e-3 * q->powder_mass_g_m2;
-    } else {
-        pd_spray spray;
-        pd_spray_default(&spray);
-        if (pd_spray_mass_per_area(&spray, &mass_kg_m2, &err)) mass_kg_m2 = 0;
-    }
-    pd_psd_node node = {d, d, d, 1, 1, 1};
-    pd_coverage_input cin = {rho, d, &node, 1, &p_dep, &v, mass_kg_m2};
-    pd_coverage_result cov;
-    int have_cov = has_eta && pd_coverage_predict(&cm, &cin, &cov, &err) == PD_OK;
-
-    pd_json_add(j, "eta", has_eta ? cJSON_CreateNumber(eta) : cJSON_CreateNull());
-    cJSON_AddStringToObject(j, "verdict", !has_eta ? "invalid" : eta > sub->eta_threshold ? "deposit" : "rebound");
-    cJSON_AddNumberToObject(j, "eta_threshold", sub->eta_threshold);
-    pd_json_move_members(j, ivj);
-    pd_json_add(j, "deposition_probability", has_eta ? cJSON_CreateNumber(p_dep) : cJSON_CreateNull());
-    if (have_cov)
-        cJSON_AddNumberToObject(j, "coverage_pct", 100 * cov.coverage);
-    else
-        cJSON_AddNullToObject(j, "coverage_pct");
-    cJSON_AddNumberToObject(j, "rebound_velocity_m_s", r->rebound_velocity_m_s);
-    cJSON_AddStringToObject(j, "source", pd_source_str(source));
-    if (!ip) { /* a solved result: its stored history is at /v1/results/{result_id}/history */
-        char rid[PD_CACHE_RESULT_ID_LEN];
-        pd_cache_result_id(k, rid);
-        cJSON_AddStringToObject(j, "result_id", rid);
-    }
-
-    cJSON *in = cJSON_AddObjectToObject(j, "inputs");
-    cJSON_AddStringToObject(in, "substrate", sub->id);
-    cJSON *part = cJSON_AddObjectToObject(in, "particle");
-    if (q->particle[0]) cJSON_AddStringToObject(part, "material", q->particle);
-    cJSON_AddNumberToObject(part, "density_g_cm3", 1e-3 * rho);
-    cJSON_AddNumberToObject(in, "diameter_um", 1e6 * d);
-    cJSON_AddNumberToObject(in, "velocity_m_s", v);
-    cJSON_AddNumberToObject(in, "powder_mass_g_m2", 1e3 * mass_kg_m2);
-    char key[PD_CACHE_KEY_MAX];
-    pd_cache_key_str(k, key, sizeof key);
-    cJSON_AddStringToObject(in, "cache_key", key);
-
-    pd_json_add(j, "model", pd_answer_model(sub, k->solver_version, k->mesh));
-
-    if (ip) {
-        cJSON *ij = cJSON_AddObjectToObject(j, "interpolation");
-        cJSON_AddStringToObject(ij, "method", "trilinear in velocity, density, diameter");
-        cJSON_AddNumberToObject(ij, "corners", ip->corners);
-        cJSON_AddNumberToObject(ij, "error_estimate", ip->error_estimate);
-        cJSON *box = cJSON_AddObjectToObject(ij, "cell");
-        cJSON_AddNumberToObject(box, "velocity_lo_m_s", (double)ip->box.velocity_lo);
-        cJSON_AddNumberToObject(box, "velocity_hi_m_s", (double)ip->box.velocity_hi);
-        cJSON_AddNumberToObject(box, "density_lo_g_cm3", 1e-3 * (double)ip->box.density_lo);
-        cJSON_AddNumberToObject(box, "density_hi_g_cm3", 1e-3 * (double)ip->box.density_hi);
-        cJSON_AddNumberToObject(box, "diameter_lo_um", 1e-3 * (double)ip->box.diameter_lo);
-        cJSON_AddNumberToObject(box, "diameter_hi_um", 1e-3 * (double)ip->box.diameter_hi);
-        if (fabs(eta - sub->eta_threshold) < ip->error_estimate) pd_warnings_add(warnings, PD_WARN_VERDICT_UNCERTAIN);
-    }
-    pd_warnings_add_map_range(warnings, 1e-3 * rho, 1e6 * d, 1e6 * d, v, v, 0);
-    if (r->energy_drift_frac > 0.05) pd_warnings_add(warnings, PD_WARN_ENERGY_DRIFT);
-    if (strcmp(r->end_reason, "time_limit") == 0) pd_warnings_add(warnings, PD_WARN_TIME_LIMIT);
-    if (have_cov) pd_warnings_add_bits(warnings, "coverage", cov.warnings, PD_COV_WARN_COUNT, pd_coverage_warning_str);
-    pd_json_add(j, "warnings", warnings);
-
-    cJSON *det = cJSON_AddObjectToObject(j, "details");
-    cJSON_AddStringToObject(det, "end", r->end_reason);
-    cJSON_AddNumberToObject(det, "max_penetration_m", r->max_penetration_m);
-    cJSON_AddNumberToObject(det, "crater_radius_m", r->crater_radius_m);
-    cJSON_AddNumberToObject(det, "eroded_volume_m3", r->eroded_volume_m3);
-    cJSON_AddNumberToObject(det, "contact_time_s", r->contact_time_s);
-    if (!ip) {
-        cJSON_AddNumberToObject(det, "energy_drift_frac", r->energy_drift_frac);
-        cJSON_AddNumberToObject(det, "artificial_over_internal", r->artificial_over_internal);
-        cJSON *energy = cJSON_Parse(r->energy_json ? r->energy_json : "{}");
-        pd_json_add(det, "energy_j", energy ? energy : cJSON_CreateObject());
-        cJSON_AddNumberToObject(det, "wall_time_s", r->wall_time_s);
-        cJSON_AddNumberToObject(det, "steps", (double)r->steps);
-    }
-    return j;
+    cJSON *q = cJSON_Duplicate(obj, 1);
+    if (q) cJSON_DeleteItemFromObjectCaseSensitive(q, "wait_s");
+    if (q && !cJSON_GetObjectItemCaseSensitive(q, "method"))
+        cJSON_AddStringToObject(q, "method", pd_impact_method_str((pd_impact_method)method));
+    return q;
 }
 
-/* ---- shared request steps ---- */
-
-typedef struct predict_ctx {
-    pd_waiter waiter;
-    pd_query q;
-    const pd_substrate *sub;
-    pd_cache_key key;
-} predict_ctx;
-
-static void predict_cleanup(pd_request *req)
+/* A query job's spec: {"kind": kind, "key": {substrate, versions, mesh}, "points": [[v, rho, d_nm], ...], name:
+ * what} (the points in the form pd_job_spec_keys reads, so the job resumes). Takes what (NULL: null). */
+static char *job_spec(const char *kind, const pd_cache_key *keys, size_t n, const char *name, cJSON *what)
 {
-    predict_ctx *ctx = req->ctx;
-    if (!ctx) return;
-    pd_pool_waiter_abandon(req->srv->pool, &ctx->waiter);
-    free(ctx);
-    req->ctx = NULL;
-}
-
-/* A validated query to its substrate, its method (q->method resolved: the daemon's when not given) and key,
- * or a problem. */
-static int resolve(const pd_server *srv, pd_query *q, const char *prefix, const pd_substrate **sub, pd_cache_key *k,
-                   pd_problem *p)
-{
-    *sub = pd_substrates_find(&srv->substrates, q->substrate);
-    if (!*sub) {
-        p->status = 422;
-        snprintf(p->field, sizeof p->field, "%ssubstrate", prefix);
-        snprintf(p->detail, sizeof p->detail, "unknown substrate '%s'; GET /v1/materials lists them", q->substrate);
-        return -1;
+    cJSON *spec = cJSON_CreateObject();
+    cJSON_AddStringToObject(spec, "kind", kind);
+    cJSON *key = cJSON_AddObjectToObject(spec, "key");
+    cJSON_AddStringToObject(key, "substrate", keys[0].substrate);
+    cJSON_AddStringToObject(key, "material_version", keys[0].material_version);
+    cJSON_AddStringToObject(key, "solver_version", keys[0].solver_version);
+    cJSON_AddStringToObject(key, "mesh", keys[0].mesh);
+    cJSON *pts = cJSON_AddArrayToObject(spec, "points");
+    for (size_t i = 0; pts && i < n; i++) {
+        cJSON *pt = cJSON_CreateArray();
+        pd_json_add(pt, NULL, cJSON_CreateNumber((double)keys[i].velocity_m_s));
+        pd_json_add(pt, NULL, cJSON_CreateNumber((double)keys[i].density_kg_m3));
+        pd_json_add(pt, NULL, cJSON_CreateNumber((double)keys[i].diameter_nm));
+        pd_json_add(pts, NULL, pt);
     }
-    if (pd_validate_model(q, srv->cfg.method, (*sub)->failure_strain, prefix, p)) return -1;
-    pd_error err;
-    /* under ALE a failure strain is where the regularised damage starts: a model (key) of its own */
-    if (pd_server_key(srv, *sub, q->method, 1e3 * q->density_g_cm3, 1e-6 * q->diameter_um, q->velocity_m_s, k, &err) ||
-        (q->method == PD_METHOD_ALE && q->failure_strain > 0 && pd_solve_key_set_damage(k, q->failure_strain, &err))) {
-        p->status = 422;
-        snprintf(p->field, sizeof p->field, "%sbody", prefix);
-        snprintf(p->detail, sizeof p->detail, "%s", err.msg);
-        return -1;
-    }
-    return 0;
+    pd_json_add(spec, name, what ? what : cJSON_CreateNull());
+    char *text = cJSON_PrintUnformatted(spec);
+    cJSON_Delete(spec);
+    return text;
 }
 
 /* ---- POST /v1/predict ---- */
 
-static enum MHD_Result predict_resumed(pd_request *req)
+typedef struct query_ctx {
+    pd_waiter waiter;
+    pd_plan pl;
+    size_t waiting;    /* the node whose key's flight the waiter waits for */
+    double deadline_s; /* monotonic: the request waits no longer */
+    char job_id[PD_JOB_ID_LEN + 1];
+} query_ctx;
+
+static void query_cleanup(pd_request *req)
 {
-    predict_ctx *ctx = req->ctx;
+    query_ctx *ctx = req->ctx;
+    if (!ctx) return;
+    pd_pool_waiter_abandon(req->srv->pool, &ctx->waiter);
+    pd_plan_free(&ctx->pl);
+    free(ctx);
+    req->ctx = NULL;
+}
+
+/* 200 with the plan's document (every node there), rendered on c, which is given back. */
+static enum MHD_Result answer_plan(pd_request *req, pd_cache *c)
+{
+    query_ctx *ctx = req->ctx;
+    cJSON *doc = pd_render_prediction(c, &ctx->pl);
+    pd_server_cache_return(req->srv, c);
+    req->source = pd_source_str(pd_plan_source(&ctx->pl));
+    return pd_http_send_json(req, 200, doc);
+}
+
+/* 202 with the job and its live state. */
+static enum MHD_Result pending(pd_request *req)
+{
+    query_ctx *ctx = req->ctx;
+    pd_job_row row;
+    double progress = 0;
+    memset(&row, 0, sizeof row);
+    pd_pool_job_live(req->srv->pool, ctx->job_id, &row, &progress);
+    return pd_answer_accepted(req, ctx->job_id, pd_job_state_str(row.state), progress);
+}
+
+/* The answer of a job that could not be queued: 503 (queue full, shutting down), 507/503 (not stored) or 500. */
+static enum MHD_Result refused(pd_request *req, pd_status rc, int full, int disk_full, const char *why)
+{
+    if (full) return pd_answer_full(req);
+    if (rc == PD_ECANCELED) {
+        snprintf(req->retry_after, sizeof req->retry_after, "5");
+        return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
+    }
+    if (rc == PD_EIO) return pd_answer_unstored(req, disk_full, why);
+    return pd_http_problem(req, 500, NULL, NULL, why);
+}
+
+static enum MHD_Result query_resumed(pd_request *req);
+
+/* Every node there: 200. Time left: wait for the next missing node's flight. Else 202, or the job's end. */
+static enum MHD_Result answer_or_wait(pd_request *req)
+{
+    query_ctx *ctx = req->ctx;
+    pd_server *srv = req->srv;
+    pd_error err = {{0}};
+    size_t missing = 0;
+    pd_cache *c = pd_server_cache(srv, &err);
+    if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    if (pd_plan_lookup(&ctx->pl, c, &missing, &err)) {
+        pd_server_cache_return(srv, c);
+        return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    }
+    if (!missing) return answer_plan(req, c);
+    pd_server_cache_return(srv, c);
+    double left = ctx->deadline_s - pd_clock_monotonic_s();
+    if (left <= 0) return pending(req);
+    for (size_t i = 0; i < ctx->pl.n; i++) {
+        if (ctx->pl.have[i]) continue;
+        ctx->waiting = i;
+        req->on_resume = query_resumed; /* before the pool may suspend the connection */
+        if (pd_pool_wait_key(srv->pool, &ctx->pl.key[i], pd_http_waiter(req, &ctx->waiter), left)) return MHD_YES;
+        req->on_resume = NULL;
+    }
+    /* No missing node is in flight: it finished after the lookup, or the job ended without it. */
+    if (!(c = pd_server_cache(srv, &err))) return pd_http_problem(req, 500, NULL, NULL, err.msg);
+    pd_job_row row;
+    int found = 0;
+    memset(&row, 0, sizeof row);
+    pd_status rc = pd_plan_lookup(&ctx->pl, c, &missing, &err);
+    if (rc == PD_OK && !missing) return answer_plan(req, c);
+    if (rc == PD_OK) rc = pd_job_get(c, ctx->job_id, &row, &found, &err);
+    pd_server_cache_return(srv, c);
+    enum MHD_Result answer;
+    if (rc)
+        answer = pd_http_problem(req, 500, NULL, NULL, err.msg);
+    else if (found && row.state == PD_JOB_CANCELED)
+        answer = pd_http_problem(req, 409, NULL, NULL, "the job was canceled (DELETE /v1/jobs/{id})");
+    else if (found && (row.state == PD_JOB_FAILED || row.state == PD_JOB_DONE))
+        answer = pd_http_problem(req, 500, NULL, NULL, row.error[0] ? row.error : "a point could not be solved");
+    else
+        answer = pending(req);
+    pd_job_row_free(&row);
+    return answer;
+}
+
+/* The one resume path: the flight waited for ended (or the wait did). */
+static enum MHD_Result query_resumed(pd_request *req)
+{
+    query_ctx *ctx = req->ctx;
     pd_wait_state how = ctx->waiter.state;
     pd_flight_outcome o;
     pd_pool_waiter_finish(req->srv->pool, &ctx->waiter, &o);
@@ -216,13 +227,9 @@ static enum MHD_Result predict_resumed(pd_request *req)
     if (how == PD_WAIT_SHUTDOWN) {
         char detail[160];
         snprintf(req->retry_after, sizeof req->retry_after, "5");
-        snprintf(req->location, sizeof req->location, "/v1/jobs/%s", o.job_id);
-        snprintf(detail, sizeof detail, "the server is shutting down; job %s resumes after the restart", o.job_id);
+        snprintf(req->location, sizeof req->location, "/v1/jobs/%s", ctx->job_id);
+        snprintf(detail, sizeof detail, "the server is shutting down; job %s resumes after the restart", ctx->job_id);
         r = pd_http_problem(req, 503, NULL, NULL, detail);
-    } else if (o.state == PD_JOB_DONE) {
-        req->source = "solver";
-        r = pd_http_send_json(
-            req, 200, pd_predict_render(req->srv, &ctx->q, ctx->sub, &ctx->key, &o.result, PD_SOURCE_SOLVER, NULL));
     } else if (o.state == PD_JOB_FAILED) {
         char detail[320];
         snprintf(detail, sizeof detail, "the solver failed: %s", o.error);
@@ -230,10 +237,59 @@ static enum MHD_Result predict_resumed(pd_request *req)
     } else if (o.state == PD_JOB_CANCELED) {
         r = pd_http_problem(req, 409, NULL, NULL, "the job was canceled (DELETE /v1/jobs/{id})");
     } else {
-        r = pd_answer_accepted(req, o.job_id, pd_job_state_str(o.state), o.progress);
+        if (o.state == PD_JOB_DONE) pd_plan_solved(&ctx->pl, &ctx->pl.key[ctx->waiting], &o.result);
+        r = answer_or_wait(req); /* the rest, or 202 once the wait is over */
     }
     pd_cache_result_free(&o.result);
     return r;
+}
+
+/* Hand the plan's keys to the pool as the request's job (ctx->job_id): a point as a point job with the
+ * waiter linked at once (wait_s > 0), a powder as one query job. An answer is queued in *answer when it could
+ * not be; else *answer is MHD_YES when the connection is suspended, and 0 is returned on success. */
+static int submit(pd_request *req, pd_cache *c, const cJSON *obj, double wait_s, enum MHD_Result *answer)
+{
+    query_ctx *ctx = req->ctx;
+    pd_server *srv = req->srv;
+    pd_error err = {{0}};
+    pd_plan *pl = &ctx->pl;
+    if (pl->kind == PD_PLAN_POINT) {
+        cJSON *qj = pd_query_point_json(&pl->pq.q);
+        char *query_json = qj ? cJSON_PrintUnformatted(qj) : NULL;
+        cJSON_Delete(qj);
+        pd_point_submit s;
+        memset(&s, 0, sizeof s);
+        s.key = pl->key[0];
+        s.query_json = query_json;
+        ctx->waiting = 0;
+        if (wait_s > 0) req->on_resume = query_resumed; /* set before the pool may suspend the connection */
+        pd_pool_submit(srv->pool, c, &s, 1, wait_s > 0 ? pd_http_waiter(req, &ctx->waiter) : NULL, wait_s, &err);
+        cJSON_free(query_json);
+        snprintf(ctx->job_id, sizeof ctx->job_id, "%s", s.job_id);
+        if (s.outcome == PD_SUBMIT_QUEUED || s.outcome == PD_SUBMIT_JOINED) {
+            *answer = MHD_YES; /* suspended when wait_s > 0: query_resumed answers */
+            return wait_s > 0 ? 1 : 0;
+        }
+        req->on_resume = NULL;
+        pd_status rc = s.outcome == PD_SUBMIT_STOPPING   ? PD_ECANCELED
+                       : s.outcome == PD_SUBMIT_UNSTORED ? PD_EIO
+                                                         : PD_EINTERNAL;
+        *answer = refused(req, rc, s.outcome == PD_SUBMIT_FULL, s.disk_full,
+                          s.outcome == PD_SUBMIT_UNSTORED ? s.error : err.msg);
+        return 1;
+    }
+    pd_cache_key keys[PD_POWDER_NODES_MAX];
+    size_t nk = pd_plan_keys(pl, keys);
+    char *spec = job_spec("powder", keys, nk, "query", spec_query(obj, pl->pq.q.method));
+    int full = 0;
+    pd_status rc = spec ? pd_pool_submit_group(srv->pool, c, keys, nk, spec, ctx->job_id, &full, &err)
+                        : pd_fail(&err, PD_ENOMEM, "out of memory");
+    cJSON_free(spec);
+    if (rc) {
+        *answer = refused(req, rc, full, pd_cache_disk_full(c), err.msg);
+        return 1;
+    }
+    return 0;
 }
 
 enum MHD_Result pd_predict_post(pd_request *req)
@@ -245,94 +301,61 @@ enum MHD_Result pd_predict_post(pd_request *req)
     cJSON *root = pd_validate_parse(req->body, req->body_len, &p);
     if (!root) return pd_http_problem(req, p.status, NULL, p.field, p.detail);
     pd_query q;
+    query_ctx *ctx = NULL;
+    enum MHD_Result answer;
+    pd_cache *c = NULL;
+    size_t missing = 0;
     if (pd_validate_query(root, "", &q, &p)) {
-        cJSON_Delete(root);
-        return pd_http_problem(req, p.status, NULL, p.field, p.detail);
+        answer = pd_http_problem(req, p.status, NULL, p.field, p.detail);
+        goto done;
     }
-    if (q.has_psd || q.has_process || q.has_spray) { /* a powder, spray settings or a dose: powder.c */
-        enum MHD_Result answer = pd_powder_post(req, root, &q);
-        cJSON_Delete(root);
-        return answer;
+    if (!(ctx = calloc(1, sizeof *ctx))) {
+        answer = pd_http_problem(req, 500, NULL, NULL, "out of memory");
+        goto done;
     }
-    cJSON_Delete(root);
-    predict_ctx *ctx = calloc(1, sizeof *ctx);
-    if (!ctx) return pd_http_problem(req, 500, NULL, NULL, "out of memory");
     req->ctx = ctx;
-    req->cleanup = predict_cleanup;
-    ctx->q = q;
-    if (resolve(srv, &ctx->q, "", &ctx->sub, &ctx->key, &p))
-        return pd_http_problem(req, p.status, NULL, p.field, p.detail);
-
-    pd_cache *c = pd_server_cache(srv, &err);
-    if (!c) return pd_http_problem(req, 500, NULL, NULL, err.msg);
-    pd_cache_result r;
-    pd_interp ip;
-    pd_source source;
-    pd_status lrc = pd_server_lookup(srv, c, &ctx->key, ctx->q.mode != PD_MODE_EXACT, &r, &source, &ip, &err);
-    pd_server_cache_return(srv, c);
-    if (lrc) return pd_http_problem(req, 500, NULL, NULL, err.msg);
-    if (source != PD_SOURCE_NONE) {
-        req->source = pd_source_str(source);
-        cJSON *doc = pd_predict_render(srv, &ctx->q, ctx->sub, &ctx->key, &r, source,
-                                       source == PD_SOURCE_INTERPOLATED ? &ip : NULL);
-        pd_cache_result_free(&r);
-        return pd_http_send_json(req, 200, doc);
+    req->cleanup = query_cleanup;
+    if (plan_query(srv, root, &q, "", &ctx->pl, &p)) {
+        answer = pd_http_problem(req, p.status, NULL, p.field, p.detail);
+        goto done;
     }
-    if (ctx->q.mode == PD_MODE_CACHED) {
-        req->source = "miss";
-        return pd_http_problem(req, 404, NULL, NULL,
-                               "this point is not in the cache and cannot be interpolated; use mode \"auto\" or "
-                               "\"exact\" to solve it");
+    if (!(c = pd_server_cache(srv, &err)) || pd_plan_lookup(&ctx->pl, c, &missing, &err)) {
+        answer = pd_http_problem(req, 500, NULL, NULL, err.msg);
+        goto done;
     }
-
-    double wait_s = ctx->q.wait_s >= 0 ? ctx->q.wait_s : srv->cfg.default_wait_s;
-    cJSON *qj = pd_predict_query_json(&ctx->q);
-    char *query_json = qj ? cJSON_PrintUnformatted(qj) : NULL;
-    cJSON_Delete(qj);
-    pd_point_submit s;
-    memset(&s, 0, sizeof s);
-    s.key = ctx->key;
-    s.query_json = query_json;
-    if (pd_budget_charge_to(srv->job_budget, 1)) {
-        cJSON_free(query_json);
-        return pd_http_problem(req, 429, NULL, NULL,
-                               "this client creates jobs faster than the server allows "
-                               "(--job-rate); retry after Retry-After seconds");
+    if (!missing) {
+        answer = answer_plan(req, c);
+        c = NULL;
+        goto done;
+    }
+    req->source = "miss";
+    if (ctx->pl.pq.q.mode == PD_MODE_CACHED) {
+        char detail[200];
+        cached_miss_detail(&ctx->pl, missing, 0, detail, sizeof detail);
+        answer = pd_http_problem(req, 404, NULL, NULL, detail);
+        goto done;
     }
     char why[400];
+    if (pd_budget_charge_to(srv->job_budget, 1)) {
+        answer = pd_http_problem(req, 429, NULL, NULL,
+                                 "this client creates jobs faster than the server allows "
+                                 "(--job-rate); retry after Retry-After seconds");
+        goto done;
+    }
     if (pd_server_storage_refuses(srv, why, sizeof why)) { /* acknowledge nothing the storage may lose */
-        cJSON_free(query_json);
-        return pd_answer_unstored(req, 0, why);
+        answer = pd_answer_unstored(req, 0, why);
+        goto done;
     }
-    pd_cache *wc = pd_server_cache(srv, &err);
-    if (!wc) {
-        cJSON_free(query_json);
-        return pd_http_problem(req, 500, NULL, NULL, err.msg);
-    }
-    if (wait_s > 0) req->on_resume = predict_resumed; /* set before the pool may suspend the connection */
-    pd_pool_submit(srv->pool, wc, &s, 1, wait_s > 0 ? pd_http_waiter(req, &ctx->waiter) : NULL, wait_s, &err);
-    pd_server_cache_return(srv, wc);
-    cJSON_free(query_json);
-    req->source = "miss";
-    switch (s.outcome) {
-    case PD_SUBMIT_QUEUED:
-    case PD_SUBMIT_JOINED:
-        if (wait_s > 0) return MHD_YES; /* suspended; predict_resumed answers */
-        return pd_answer_accepted(req, s.job_id, "queued", 0);
-    case PD_SUBMIT_FULL:
-        req->on_resume = NULL;
-        return pd_answer_full(req);
-    case PD_SUBMIT_STOPPING:
-        req->on_resume = NULL;
-        snprintf(req->retry_after, sizeof req->retry_after, "5");
-        return pd_http_problem(req, 503, NULL, NULL, "the server is shutting down");
-    case PD_SUBMIT_UNSTORED:
-        req->on_resume = NULL;
-        return pd_answer_unstored(req, s.disk_full, s.error);
-    default:
-        req->on_resume = NULL;
-        return pd_http_problem(req, 500, NULL, NULL, err.msg);
-    }
+    double wait_s = ctx->pl.pq.q.wait_s >= 0 ? ctx->pl.pq.q.wait_s : srv->cfg.default_wait_s;
+    ctx->deadline_s = pd_clock_monotonic_s() + wait_s;
+    if (submit(req, c, root, wait_s, &answer)) goto done;
+    pd_server_cache_return(srv, c);
+    c = NULL;
+    answer = answer_or_wait(req);
+done:
+    if (c) pd_server_cache_return(srv, c);
+    cJSON_Delete(root);
+    return answer;
 }
 
 /* ---- POST /v1/predict/batch ---- */
@@ -356,31 +379,6 @@ static int misses_add(batch_misses *m, const pd_cache_key *k, size_t n)
     memcpy(m->keys + m->n_keys, k, n * sizeof *k);
     m->n_keys += n;
     return 0;
-}
-
-/* The batch job's spec: {"kind":"batch","key":{substrate, versions, mesh},"points":[[v, rho, d], ...],
- * "items":[{"index", "query"}]} (the points in the form pd_job_spec_keys reads, so the job resumes). */
-static char *batch_spec(const batch_misses *m)
-{
-    cJSON *spec = cJSON_CreateObject();
-    cJSON_AddStringToObject(spec, "kind", "batch");
-    cJSON *key = cJSON_AddObjectToObject(spec, "key");
-    cJSON_AddStringToObject(key, "substrate", m->keys[0].substrate);
-    cJSON_AddStringToObject(key, "material_version", m->keys[0].material_version);
-    cJSON_AddStringToObject(key, "solver_version", m->keys[0].solver_version);
-    cJSON_AddStringToObject(key, "mesh", m->keys[0].mesh);
-    cJSON *pts = cJSON_AddArrayToObject(spec, "points");
-    for (size_t i = 0; pts && i < m->n_keys; i++) {
-        cJSON *pt = cJSON_CreateArray();
-        pd_json_add(pt, NULL, cJSON_CreateNumber((double)m->keys[i].velocity_m_s));
-        pd_json_add(pt, NULL, cJSON_CreateNumber((double)m->keys[i].density_kg_m3));
-        pd_json_add(pt, NULL, cJSON_CreateNumber((double)m->keys[i].diameter_nm));
-        pd_json_add(pts, NULL, pt);
-    }
-    pd_json_add(spec, "items", cJSON_Duplicate(m->items, 1));
-    char *text = cJSON_PrintUnformatted(spec);
-    cJSON_Delete(spec);
-    return text;
 }
 
 /* A batch answers what it can at once (hits, interpolations, problems) and puts every miss into ONE job
@@ -410,10 +408,11 @@ enum MHD_Result pd_predict_batch(pd_request *req)
     }
     cJSON **items = calloc(n, sizeof *items);
     unsigned char *queued = calloc(n, 1);
+    pd_plan *pl = calloc(1, sizeof *pl);
     batch_misses m = {NULL, 0, 0, cJSON_CreateArray()};
-    pd_cache *c = items && queued && m.items ? pd_server_cache(srv, &err) : NULL;
+    pd_cache *c = items && queued && pl && m.items ? pd_server_cache(srv, &err) : NULL;
     if (!c) {
-        free(items), free(queued), cJSON_Delete(m.items);
+        free(items), free(queued), free(pl), cJSON_Delete(m.items);
         cJSON_Delete(root);
         return pd_http_problem(req, 500, NULL, NULL, err.msg[0] ? err.msg : "out of memory");
     }
@@ -423,41 +422,30 @@ enum MHD_Result pd_predict_batch(pd_request *req)
     for (const cJSON *e = arr->child; e; e = e->next, i++) {
         char prefix[32];
         pd_query q;
-        const pd_substrate *sub;
         pd_cache_key k[PD_POWDER_NODES_MAX];
-        size_t nk = 0;
+        size_t nk = 0, missing = 0;
         snprintf(prefix, sizeof prefix, "queries[%zu].", i);
-        if (pd_validate_query(e, prefix, &q, &p)) {
+        pd_plan_free(pl);
+        if (pd_validate_query(e, prefix, &q, &p) || plan_query(srv, e, &q, prefix, pl, &p)) {
             items[i] = pd_answer_item_problem(p.status, p.field, p.detail);
             continue;
         }
-        if (q.has_psd || q.has_process || q.has_spray) {
-            items[i] = pd_powder_batch_item(srv, c, e, &q, prefix, k, &nk);
-            if (items[i]) continue;
-        } else if (resolve(srv, &q, prefix, &sub, &k[0], &p)) {
-            items[i] = pd_answer_item_problem(p.status, p.field, p.detail);
+        if (pd_plan_lookup(pl, c, &missing, &err)) {
+            items[i] = pd_answer_item_problem(500, NULL, err.msg);
             continue;
-        } else {
-            pd_cache_result r;
-            pd_interp ip;
-            pd_source source;
-            if (pd_server_lookup(srv, c, &k[0], q.mode != PD_MODE_EXACT, &r, &source, &ip, &err)) {
-                items[i] = pd_answer_item_problem(500, NULL, err.msg);
-                continue;
-            }
-            if (source != PD_SOURCE_NONE) {
-                items[i] =
-                    pd_predict_render(srv, &q, sub, &k[0], &r, source, source == PD_SOURCE_INTERPOLATED ? &ip : NULL);
-                cJSON_AddNumberToObject(items[i], "status", 200);
-                pd_cache_result_free(&r);
-                continue;
-            }
-            if (q.mode == PD_MODE_CACHED) {
-                items[i] = pd_answer_item_problem(404, NULL, "not in the cache and cannot be interpolated");
-                continue;
-            }
-            nk = 1;
         }
+        if (!missing) {
+            items[i] = pd_render_prediction(c, pl);
+            cJSON_AddNumberToObject(items[i], "status", 200);
+            continue;
+        }
+        if (pl->pq.q.mode == PD_MODE_CACHED) {
+            char detail[200];
+            cached_miss_detail(pl, missing, 1, detail, sizeof detail);
+            items[i] = pd_answer_item_problem(404, NULL, detail);
+            continue;
+        }
+        nk = pd_plan_keys(pl, k); /* the batch's one job solves them (and is charged to --job-rate once) */
         int same_set = !m.n_keys || (strcmp(m.keys[0].substrate, k[0].substrate) == 0 &&
                                      strcmp(m.keys[0].material_version, k[0].material_version) == 0 &&
                                      strcmp(m.keys[0].solver_version, k[0].solver_version) == 0);
@@ -470,12 +458,7 @@ enum MHD_Result pd_predict_batch(pd_request *req)
             continue;
         }
         cJSON *it = cJSON_CreateObject();
-        cJSON *qd = cJSON_Duplicate(e, 1);
-        if (qd) cJSON_DeleteItemFromObjectCaseSensitive(qd, "wait_s");
-        /* the method the key was made with, so the job's result is read back under it whatever the default */
-        if (qd && !cJSON_GetObjectItemCaseSensitive(qd, "method"))
-            cJSON_AddStringToObject(
-                qd, "method", pd_impact_method_str((pd_impact_method)(q.method >= 0 ? q.method : srv->cfg.method)));
+        cJSON *qd = spec_query(e, pl->pq.q.method);
         if (!it || !qd || misses_add(&m, k, nk)) {
             cJSON_Delete(it), cJSON_Delete(qd);
             items[i] = pd_answer_item_problem(500, NULL, "out of memory");
@@ -488,6 +471,8 @@ enum MHD_Result pd_predict_batch(pd_request *req)
         queued[i] = 1;
     }
     cJSON_Delete(root);
+    pd_plan_free(pl);
+    free(pl);
     char job_id[PD_JOB_ID_LEN + 1] = "";
     char why[400] = "";
     int full = 0, disk_full = 0;
@@ -498,7 +483,7 @@ enum MHD_Result pd_predict_batch(pd_request *req)
     } else if (m.n_keys && pd_server_storage_refuses(srv, why, sizeof why)) { /* acknowledge nothing it may lose */
         refused = 503;
     } else if (m.n_keys) {
-        char *spec = batch_spec(&m);
+        char *spec = job_spec("batch", m.keys, m.n_keys, "items", cJSON_Duplicate(m.items, 1));
         rc = spec ? pd_pool_submit_group(srv->pool, c, m.keys, m.n_keys, spec, job_id, &full, &err)
                   : pd_fail(&err, PD_ENOMEM, "out of memory");
         cJSON_free(spec);
@@ -543,36 +528,44 @@ enum MHD_Result pd_predict_batch(pd_request *req)
     return pd_http_send_json(req, 200, doc);
 }
 
+/* ---- the results of query jobs ---- */
+
+/* The answer to one query (a request object) from the cache, as its finished job gives it: every node it
+ * needed is solved for it; NULL if a node is missing. */
+static cJSON *query_result(pd_server *srv, pd_cache *c, const cJSON *obj)
+{
+    pd_query q;
+    pd_problem p;
+    pd_error err = {{0}};
+    size_t missing = 1;
+    cJSON *out = NULL;
+    pd_plan *pl = calloc(1, sizeof *pl);
+    if (pl && obj && pd_validate_query(obj, "", &q, &p) == PD_OK && plan_query(srv, obj, &q, "", pl, &p) == PD_OK) {
+        for (size_t i = 0; i < pl->n; i++)
+            pl->was_missing[i] = 1; /* the job solved what was missing */
+        if (pd_plan_lookup(pl, c, &missing, &err) == PD_OK && !missing) out = pd_render_prediction(c, pl);
+    }
+    if (pl) pd_plan_free(pl);
+    free(pl);
+    return out;
+}
+
+cJSON *pd_predict_powder_job_result(pd_server *srv, pd_cache *c, const char *spec_json)
+{
+    cJSON *spec = cJSON_Parse(spec_json ? spec_json : "");
+    cJSON *out = query_result(srv, c, cJSON_GetObjectItemCaseSensitive(spec, "query"));
+    cJSON_Delete(spec);
+    return out;
+}
+
 cJSON *pd_predict_batch_job_result(pd_server *srv, pd_cache *c, const char *spec_json)
 {
     cJSON *spec = cJSON_Parse(spec_json ? spec_json : "");
     const cJSON *its = cJSON_GetObjectItemCaseSensitive(spec, "items");
     cJSON *out = cJSON_CreateObject(), *results = cJSON_AddArrayToObject(out, "results");
-    pd_error err = {{0}};
     for (const cJSON *it = cJSON_IsArray(its) ? its->child : NULL; results && it; it = it->next) {
-        const cJSON *obj = cJSON_GetObjectItemCaseSensitive(it, "query");
         double index = cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(it, "index"));
-        pd_query q;
-        pd_problem p;
-        const pd_substrate *sub;
-        pd_cache_key k;
-        cJSON *item = NULL;
-        if (pd_validate_query(obj, "", &q, &p) == 0) {
-            if (q.has_psd || q.has_process || q.has_spray) {
-                item = pd_powder_query_result(srv, c, obj);
-            } else if (resolve(srv, &q, "", &sub, &k, &p) == 0) {
-                pd_cache_result r;
-                pd_interp ip;
-                pd_source source;
-                if (pd_server_lookup(srv, c, &k, q.mode != PD_MODE_EXACT, &r, &source, &ip, &err) == PD_OK &&
-                    source != PD_SOURCE_NONE) {
-                    item =
-                        pd_predict_render(srv, &q, sub, &k, &r, source == PD_SOURCE_CACHE ? PD_SOURCE_SOLVER : source,
-                                          source == PD_SOURCE_INTERPOLATED ? &ip : NULL);
-                    pd_cache_result_free(&r);
-                }
-            }
-        }
+        cJSON *item = query_result(srv, c, cJSON_GetObjectItemCaseSensitive(it, "query"));
         if (item)
             cJSON_AddNumberToObject(item, "status", 200);
         else

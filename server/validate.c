@@ -46,11 +46,6 @@ pd_status pd_validate_fail(pd_problem *p, unsigned status, const char *prefix, c
     return PD_EINVAL;
 }
 
-const char *pd_mode_str(pd_mode m)
-{
-    return m == PD_MODE_CACHED ? "cached" : m == PD_MODE_EXACT ? "exact" : "auto";
-}
-
 /* Length of the RFC 8259 section 6 number at s (at most n bytes): -? (0 | [1-9][0-9]*) (.[0-9]+)? ([eE][+-]?[0-9]+)?;
  * 0 when s does not start with one. */
 static size_t json_number_len(const char *s, size_t n)

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <cjson/cJSON.h>
 #include "polydep/status.h"
+#include "query.h"
 
 /* What went wrong, for an RFC 9457 problem document: status 400 (not JSON), 422 (JSON, but not a valid
  * query), field the JSON path of the offending member ("particle.density_g_cm3", "queries[3]"). The
@@ -19,38 +20,10 @@ typedef struct pd_problem {
     char detail[256];
 } pd_problem;
 
-typedef enum pd_mode { PD_MODE_AUTO, PD_MODE_CACHED, PD_MODE_EXACT } pd_mode;
-
-/* Ranges accepted (outside them: 422). Inside them but outside the map the paper validated (density
- * 2.95-10.95 g/cm3, diameter 10-50 um, velocity 200-400 m/s) the answer carries a warning. */
-#define PD_DENSITY_MIN_G_CM3 0.5
-#define PD_DENSITY_MAX_G_CM3 25.0
-#define PD_DIAMETER_MIN_UM 1.0
-#define PD_DIAMETER_MAX_UM 200.0
-#define PD_VELOCITY_MIN_M_S 50.0
-#define PD_VELOCITY_MAX_M_S 1500.0
-#define PD_WAIT_MAX_S 60.0
-#define PD_POWDER_MASS_MAX_G_M2 1e6 /* above the default dose, 33 333 g/m2 (powder.h) */
-#define PD_FAILURE_STRAIN_MAX 10.0  /* von Mises log strain; the paper's range is 0.6-1.4 */
+/* The query types and their ranges are core/query.h's (what the plan and the renderer read). */
 #define PD_BATCH_MAX 1000
 #define PD_MAP_AXIS_MAX 64
 #define PD_MAP_POINTS_MAX 4096
-
-typedef struct pd_query {
-    char substrate[32];
-    char particle[16];    /* preset id ("Cu"), or "" when the density was given */
-    double density_g_cm3; /* the preset's, or the given one */
-    double diameter_um;
-    double velocity_m_s;
-    pd_mode mode;
-    double wait_s;           /* < 0: not given (the server's default applies) */
-    double powder_mass_g_m2; /* <= 0: not given (the coverage model's default applies) */
-    int method;              /* pd_impact_method; -1: not given (the daemon's default, polydepd --method) */
-    double failure_strain;   /* < 0: not given (erosion: the substrate's; ALE: none) */
-    /* Present in place of diameter_um / velocity_m_s, or for the dose: validated by pd_powder_validate
-     * (powder.h), which the caller runs when any is set. */
-    unsigned char has_psd, has_process, has_spray;
-} pd_query;
 
 typedef struct pd_map_request {
     char substrate[32];
@@ -94,8 +67,6 @@ pd_status pd_validate_method_arg(const char *text, int *method, pd_problem *p);
 
 /* A query-string number: strict decimal, finite, in [lo, hi]. */
 pd_status pd_validate_number_arg(const char *name, const char *text, double lo, double hi, double *out, pd_problem *p);
-
-const char *pd_mode_str(pd_mode m);
 
 /* The building blocks, for other strict validators (powder.c). prefix is prepended to field ("psd.").
  * Each returns PD_OK, or PD_EINVAL with *p filled (status 422; pd_validate_fail: the status given). */
