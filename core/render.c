@@ -191,6 +191,53 @@ static double eta_at(const pd_plan *pl, double d_m)
     return pl->eta[pl->n - 1];
 }
 
+/* One size slice of a powder's "distribution.sizes" (p_i its deposition probability), with the warnings of a
+ * slice outside the solver's sizes or below its velocities. */
+static cJSON *render_slice(const pd_plan *pl, size_t i, double p_i, cJSON *warnings)
+{
+    const pd_substrate *sub = pl->sub;
+    cJSON *s = cJSON_CreateObject();
+    const pd_psd_node *nd = &pl->nodes[i];
+    cJSON_AddNumberToObject(s, "diameter_um", 1e6 * nd->diameter_m);
+    cJSON_AddNumberToObject(s, "d_lo_um", 1e6 * nd->d_lo_m);
+    if (isfinite(nd->d_hi_m))
+        cJSON_AddNumberToObject(s, "d_hi_um", 1e6 * nd->d_hi_m);
+    else
+        cJSON_AddNullToObject(s, "d_hi_um");
+    cJSON_AddNumberToObject(s, "mass_fraction", nd->mass_fraction);
+    cJSON_AddNumberToObject(s, "number_fraction", nd->number_fraction);
+    cJSON_AddNumberToObject(s, "area_fraction", nd->area_fraction);
+    cJSON_AddNumberToObject(s, "velocity_m_s", pl->v_m_s[i]);
+    int slice_eta = !isnan(pl->eta[i]);
+    pd_json_add(s, "eta", slice_eta ? cJSON_CreateNumber(pl->eta[i]) : cJSON_CreateNull());
+    pd_json_add(s, "deposition_probability", slice_eta ? cJSON_CreateNumber(p_i) : cJSON_CreateNull());
+    cJSON_AddStringToObject(s, "verdict",
+                            !slice_eta                        ? "invalid"
+                            : pl->eta[i] > sub->eta_threshold ? "deposit"
+                                                              : "rebound");
+    cJSON_AddStringToObject(s, "source", pd_source_str(pl->source[i]));
+    if (pl->solvable[i]) {
+        char key[PD_CACHE_KEY_MAX];
+        pd_cache_key_str(&pl->key[i], key, sizeof key);
+        cJSON_AddStringToObject(s, "cache_key", key);
+    }
+    if (pl->d_key_m[i] != nd->diameter_m) {
+        char t[200];
+        snprintf(t, sizeof t, "the %.3g um size slice is outside the solver's 1-200 um: its eta is taken at %g um",
+                 1e6 * nd->diameter_m, 1e6 * pl->d_key_m[i]);
+        pd_warnings_add_text(warnings, t);
+    }
+    if (!pl->solvable[i]) {
+        char t[200];
+        snprintf(t, sizeof t,
+                 "the %.3g um size slice impacts at %.0f m/s, below the solver's 50 m/s: taken as "
+                 "not depositing (eta 0)",
+                 1e6 * nd->diameter_m, pl->v_m_s[i]);
+        pd_warnings_add_text(warnings, t);
+    }
+    return s;
+}
+
 static cJSON *render_powder(const pd_plan *pl)
 {
     const pd_substrate *sub = pl->sub;
@@ -285,49 +332,11 @@ static cJSON *render_powder(const pd_plan *pl)
     cJSON *sizes = cJSON_AddArrayToObject(dist, "sizes");
     double d_lo = INFINITY, d_hi = 0, v_lo = INFINITY, v_hi = 0, err_max = 0;
     for (size_t i = 0; i < pl->n; i++) {
-        cJSON *s = cJSON_CreateObject();
         const pd_psd_node *nd = &pl->nodes[i];
-        cJSON_AddNumberToObject(s, "diameter_um", 1e6 * nd->diameter_m);
-        cJSON_AddNumberToObject(s, "d_lo_um", 1e6 * nd->d_lo_m);
-        if (isfinite(nd->d_hi_m))
-            cJSON_AddNumberToObject(s, "d_hi_um", 1e6 * nd->d_hi_m);
-        else
-            cJSON_AddNullToObject(s, "d_hi_um");
-        cJSON_AddNumberToObject(s, "mass_fraction", nd->mass_fraction);
-        cJSON_AddNumberToObject(s, "number_fraction", nd->number_fraction);
-        cJSON_AddNumberToObject(s, "area_fraction", nd->area_fraction);
-        cJSON_AddNumberToObject(s, "velocity_m_s", pl->v_m_s[i]);
-        int slice_eta = !isnan(pl->eta[i]);
-        pd_json_add(s, "eta", slice_eta ? cJSON_CreateNumber(pl->eta[i]) : cJSON_CreateNull());
-        pd_json_add(s, "deposition_probability", slice_eta ? cJSON_CreateNumber(p[i]) : cJSON_CreateNull());
-        cJSON_AddStringToObject(s, "verdict",
-                                !slice_eta                        ? "invalid"
-                                : pl->eta[i] > sub->eta_threshold ? "deposit"
-                                                                  : "rebound");
-        cJSON_AddStringToObject(s, "source", pd_source_str(pl->source[i]));
-        if (pl->solvable[i]) {
-            char key[PD_CACHE_KEY_MAX];
-            pd_cache_key_str(&pl->key[i], key, sizeof key);
-            cJSON_AddStringToObject(s, "cache_key", key);
-        }
-        cJSON_AddItemToArray(sizes, s);
+        pd_json_add(sizes, NULL, render_slice(pl, i, p[i], warnings));
         d_lo = fmin(d_lo, nd->diameter_m), d_hi = fmax(d_hi, nd->diameter_m);
         if (pl->solvable[i]) v_lo = fmin(v_lo, pl->v_m_s[i]), v_hi = fmax(v_hi, pl->v_m_s[i]);
         err_max = fmax(err_max, pl->eta_err[i]);
-        if (pl->d_key_m[i] != nd->diameter_m) {
-            char t[200];
-            snprintf(t, sizeof t, "the %.3g um size slice is outside the solver's 1-200 um: its eta is taken at %g um",
-                     1e6 * nd->diameter_m, 1e6 * pl->d_key_m[i]);
-            pd_warnings_add_text(warnings, t);
-        }
-        if (!pl->solvable[i]) {
-            char t[200];
-            snprintf(t, sizeof t,
-                     "the %.3g um size slice impacts at %.0f m/s, below the solver's 50 m/s: taken as "
-                     "not depositing (eta 0)",
-                     1e6 * nd->diameter_m, pl->v_m_s[i]);
-            pd_warnings_add_text(warnings, t);
-        }
     }
 
     if (pq->q.has_process) {
