@@ -570,6 +570,17 @@ static pd_status with_owner_gone(sqlite3 *db, pd_error *err)
     return PD_OK;
 }
 
+/* sql prepared with ?1 bound to owner and ?2 to a number of seconds: the shape of the lease statements. */
+static pd_status prepare_owner_s(sqlite3 *db, const char *sql, const char *owner, double s, sqlite3_stmt **st,
+                                 pd_error *err)
+{
+    pd_status rc = prepare(db, sql, st, err);
+    if (rc) return rc;
+    sqlite3_bind_text(*st, 1, owner, -1, SQLITE_STATIC);
+    sqlite3_bind_double(*st, 2, s);
+    return PD_OK;
+}
+
 pd_status pd_job_claim_orphans(pd_cache *c, const char *owner, double lease_s, pd_job_row **rows, size_t *n,
                                pd_error *err)
 {
@@ -578,15 +589,13 @@ pd_status pd_job_claim_orphans(pd_cache *c, const char *owner, double lease_s, p
     *rows = NULL;
     *n = 0;
     pd_status rc = with_owner_gone(db, err);
-    if (rc) return rc;
-    rc = prepare(db,
-                 "UPDATE jobs SET owner = ?1, lease_until = " NOW_S " + ?2 WHERE state IN ('queued', 'running') "
-                 "AND (owner IS NULL OR lease_until IS NULL OR lease_until < " NOW_S " OR pd_owner_gone(owner)) "
-                 "RETURNING " ROW_COLS,
-                 &st, err);
-    if (rc) return rc;
-    sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
-    sqlite3_bind_double(st, 2, lease_s);
+    if (rc ||
+        (rc = prepare_owner_s(db,
+                              "UPDATE jobs SET owner = ?1, lease_until = " NOW_S " + ?2 WHERE state IN "
+                              "('queued', 'running') AND (owner IS NULL OR lease_until IS NULL OR lease_until < " NOW_S
+                              " OR pd_owner_gone(owner)) RETURNING " ROW_COLS,
+                              owner, lease_s, &st, err)))
+        return rc;
     return collect_rows(db, st, rows, n, "claiming jobs", err);
 }
 
@@ -596,33 +605,26 @@ pd_status pd_job_owned_stale(pd_cache *c, const char *owner, double idle_s, pd_j
     sqlite3_stmt *st;
     *rows = NULL;
     *n = 0;
-    pd_status rc = prepare(db,
-                           "SELECT " ROW_COLS " FROM jobs WHERE owner = ?1 AND state IN ('queued', 'running') "
-                           "AND updated_at < strftime('%Y-%m-%dT%H:%M:%fZ', 'now', '-' || ?2 || ' seconds')",
-                           &st, err);
-    if (rc) return rc;
-    sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
-    sqlite3_bind_double(st, 2, idle_s);
-    return collect_rows(db, st, rows, n, "listing this instance's idle jobs", err);
+    pd_status rc = prepare_owner_s(db,
+                                   "SELECT " ROW_COLS " FROM jobs WHERE owner = ?1 AND state IN ('queued', 'running') "
+                                   "AND updated_at < strftime('%Y-%m-%dT%H:%M:%fZ', 'now', '-' || ?2 || ' seconds')",
+                                   owner, idle_s, &st, err);
+    return rc ? rc : collect_rows(db, st, rows, n, "listing this instance's idle jobs", err);
 }
 
 pd_status pd_job_leases_renew(pd_cache *c, const char *owner, double lease_s, pd_error *err)
 {
     sqlite3 *db = pd_cache_db(c);
     sqlite3_stmt *st;
-    pd_status rc = prepare(db,
-                           "UPDATE jobs SET lease_until = " NOW_S " + ?2 WHERE owner = ?1 "
-                           "AND state IN ('queued', 'running')",
-                           &st, err);
-    if (rc) return rc;
-    sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
-    sqlite3_bind_double(st, 2, lease_s);
-    if ((rc = step_done(db, st, "lease renewal", err))) return rc;
+    pd_status rc = prepare_owner_s(db,
+                                   "UPDATE jobs SET lease_until = " NOW_S " + ?2 WHERE owner = ?1 "
+                                   "AND state IN ('queued', 'running')",
+                                   owner, lease_s, &st, err);
+    if (rc || (rc = step_done(db, st, "lease renewal", err))) return rc;
     /* the keys owner is solving now: a solve that outlasts the lease stays owner's, not solved twice */
-    if ((rc = prepare(db, "UPDATE claims SET lease_until = " NOW_S " + ?2 WHERE owner = ?1", &st, err))) return rc;
-    sqlite3_bind_text(st, 1, owner, -1, SQLITE_STATIC);
-    sqlite3_bind_double(st, 2, lease_s);
-    return step_done(db, st, "claim renewal", err);
+    rc = prepare_owner_s(db, "UPDATE claims SET lease_until = " NOW_S " + ?2 WHERE owner = ?1", owner, lease_s, &st,
+                         err);
+    return rc ? rc : step_done(db, st, "claim renewal", err);
 }
 
 pd_status pd_job_canceled_for(pd_cache *c, const char *owner, char (*ids)[PD_JOB_ID_LEN + 1], size_t max, size_t *n,

@@ -9,10 +9,10 @@
 #include "cache.h"
 #include "cli_solve.h"
 #include "harness.h"
-#include "jobs.h"
 #include "materials.h"
 #include "polydep/coverage.h"
 #include "polydep/version.h"
+#include "seed.h"
 #include "svc.h"
 
 static double eta_of(double v, double d_um)
@@ -53,20 +53,9 @@ static int seed(const char *db, pd_error *err)
      * interpolates in (jobs.h pd_job_map_grids) */
     static const long vs[3] = {200, 300, 400}, rs[2] = {8950, 9950}, ds[3] = {25000, 30000, 35000};
     pd_cache_key like;
-    char *spec = NULL;
     if (!rc && (pd_cache_key_make("pa6", m.version, PD_SOLVER_MODEL_VERSION, "coarse", 8950, 25e-6, 200, &like, err) ||
-                !(spec = pd_job_map_spec(&like, vs, 3, rs, 2, ds, 3))))
+                seed_done_map_job(c, &like, vs, 3, rs, 2, ds, 3, err)))
         rc = -1;
-    pd_job_row row;
-    memset(&row, 0, sizeof row);
-    if (!rc && pd_job_new_id(row.id, err)) rc = -1;
-    row.kind = PD_JOB_MAP;
-    row.priority = 1;
-    row.state = PD_JOB_DONE;
-    row.spec = spec;
-    row.total = row.done = 18;
-    if (!rc && pd_job_insert(c, &row, err)) rc = -1;
-    cJSON_free(spec);
     pd_cache_close(c);
     pd_material_free(&m);
     return rc;

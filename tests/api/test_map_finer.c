@@ -24,23 +24,45 @@ static cJSON *job(const pd_test_daemon *d, const char *loc)
     return j;
 }
 
+/* the daemon of the finer-precompute tests: one worker, so the order is the queues' */
+static const char *const finer_args[] = {"--finer-precompute", "--workers", "1", NULL};
+
+/* What POST /v1/maps of MAP_2 answered: the map job and its finer job ("" where absent). */
+typedef struct posted_map {
+    char map_loc[256], map_id[64], finer_loc[256], finer_id[64], finer_mesh[16];
+} posted_map;
+
+/* Start d with args (NULL: svc_start's, no finer precompute) and POST MAP_2 to it: NULL and *m, or what
+ * failed. */
+static const char *start_with_map(pd_test_daemon *d, const char *const *args, posted_map *m)
+{
+    pd_http_reply r;
+    cJSON *j = NULL;
+    memset(m, 0, sizeof *m);
+    if (svc_start(d, 0, args) != 0) return "daemon did not start";
+    long st = svc_post(d, "/v1/maps", MAP_2, 1, &r, &j);
+    const cJSON *fj = cJSON_GetObjectItemCaseSensitive(j, "finer_job");
+    snprintf(m->map_loc, sizeof m->map_loc, "%s", r.location);
+    snprintf(m->map_id, sizeof m->map_id, "%s", svc_str(j, "job_id"));
+    snprintf(m->finer_loc, sizeof m->finer_loc, "%s", svc_str(fj, "location"));
+    snprintf(m->finer_id, sizeof m->finer_id, "%s", svc_str(fj, "job_id"));
+    snprintf(m->finer_mesh, sizeof m->finer_mesh, "%s", svc_str(fj, "mesh"));
+    cJSON_Delete(j), pd_http_reply_free(&r);
+    return st == 202 ? NULL : "POST /v1/maps did not answer 202";
+}
+
 PD_TEST(api_map_finer, map_queues_the_next_mesh_level_below_a_query)
 {
     pd_test_daemon d;
     pd_http_reply r;
     cJSON *j = NULL;
-    const char *const args[] = {"--finer-precompute", "--workers", "1", NULL};
-    PD_EXPECT(svc_start(&d, 0, args) == 0, "daemon did not start");
-    PD_EXPECT_INT(svc_post(&d, "/v1/maps", MAP_2, 1, &r, &j), 202, "POST /v1/maps");
-    char map_loc[256], map_id[64], finer_loc[256];
-    snprintf(map_loc, sizeof map_loc, "%s", r.location);
-    snprintf(map_id, sizeof map_id, "%s", svc_str(j, "job_id"));
-    const cJSON *fj = cJSON_GetObjectItemCaseSensitive(j, "finer_job");
-    PD_EXPECT(fj && !strcmp(svc_str(fj, "mesh"), "standard"), "a standard-mesh finer job: %s", r.body);
-    snprintf(finer_loc, sizeof finer_loc, "%s", svc_str(fj, "location"));
-    cJSON_Delete(j), pd_http_reply_free(&r);
+    posted_map m;
+    const char *why = start_with_map(&d, finer_args, &m);
+    PD_EXPECT(!why, "%s", why);
+    PD_EXPECT(!strcmp(m.finer_mesh, "standard"), "a standard-mesh finer job, got '%s'", m.finer_mesh);
+    const char *map_loc = m.map_loc, *map_id = m.map_id, *finer_loc = m.finer_loc;
 
-    /* an interactive miss while the map and its finer grid wait: one worker, so the order is the queues' */
+    /* an interactive miss while the map and its finer grid wait */
     PD_EXPECT_INT(svc_post(&d, "/v1/predict", PT("40", ",\"wait_s\":0.05"), 0, &r, &j), 202, "a miss");
     char q_loc[256];
     snprintf(q_loc, sizeof q_loc, "%s", r.location);
@@ -96,15 +118,13 @@ PD_TEST(api_map_finer, map_queues_the_next_mesh_level_below_a_query)
 PD_TEST(api_map_finer, off_queues_nothing_finer)
 {
     pd_test_daemon d;
-    pd_http_reply r;
-    cJSON *j = NULL;
-    PD_EXPECT(svc_start(&d, 0, NULL) == 0, "daemon did not start"); /* svc_start: --no-finer-precompute */
-    PD_EXPECT_INT(svc_post(&d, "/v1/maps", MAP_2, 1, &r, &j), 202, "POST /v1/maps");
-    PD_EXPECT(cJSON_GetObjectItemCaseSensitive(j, "finer_job") == NULL, "no finer job: %s", r.body);
+    posted_map m;
+    const char *why = start_with_map(&d, NULL, &m); /* svc_start: --no-finer-precompute */
+    PD_EXPECT(!why, "%s", why);
+    PD_EXPECT(!m.finer_id[0] && !m.finer_loc[0], "no finer job, got '%s'", m.finer_id);
     double bg = svc_metric(&d, "polydep_queue_depth{priority=\"background\"}");
     PD_EXPECT(bg >= 0 && bg <= 2, "only the map's 2 points wait in the background (the finer queue counts there): %g",
               bg);
-    cJSON_Delete(j), pd_http_reply_free(&r);
     svc_finish(t, &d);
 }
 
@@ -113,16 +133,11 @@ PD_TEST(api_map_finer, a_restart_resumes_the_finer_job)
     pd_test_daemon d;
     pd_http_reply r;
     cJSON *j = NULL;
-    const char *const args[] = {"--finer-precompute", "--workers", "1", NULL};
-    PD_EXPECT(svc_start(&d, 0, args) == 0, "daemon did not start");
-    PD_EXPECT_INT(svc_post(&d, "/v1/maps", MAP_2, 1, &r, &j), 202, "POST /v1/maps");
-    char map_loc[256], finer_loc[256], finer_id[64];
-    snprintf(map_loc, sizeof map_loc, "%s", r.location);
-    const cJSON *fj = cJSON_GetObjectItemCaseSensitive(j, "finer_job");
-    snprintf(finer_loc, sizeof finer_loc, "%s", svc_str(fj, "location"));
-    snprintf(finer_id, sizeof finer_id, "%s", svc_str(fj, "job_id"));
-    PD_EXPECT(strlen(finer_id) == 32, "a finer job: %s", r.body);
-    cJSON_Delete(j), pd_http_reply_free(&r);
+    posted_map m;
+    const char *why = start_with_map(&d, finer_args, &m);
+    PD_EXPECT(!why, "%s", why);
+    PD_EXPECT(strlen(m.finer_id) == 32, "a finer job, got id '%s'", m.finer_id);
+    const char *map_loc = m.map_loc, *finer_loc = m.finer_loc, *finer_id = m.finer_id;
     j = svc_poll_job(&d, map_loc, 120 * svc_slow());
     PD_EXPECT(!strcmp(svc_str(j, "state"), "done"), "map job: %s", j ? cJSON_PrintUnformatted(j) : "none");
     cJSON_Delete(j);
@@ -132,7 +147,7 @@ PD_TEST(api_map_finer, a_restart_resumes_the_finer_job)
     cJSON_Delete(j);
     PD_EXPECT(pd_daemon_stop(&d, 1) == 128 + 9, "SIGKILL");
     if (!unfinished) pd_test_note(t, "the finer job finished before the kill: nothing to resume");
-    PD_EXPECT(svc_start(&d, 1, args) == 0, "restart failed");
+    PD_EXPECT(svc_start(&d, 1, finer_args) == 0, "restart failed");
     j = svc_poll_job(&d, finer_loc, 600 * svc_slow());
     PD_EXPECT(!strcmp(svc_str(j, "state"), "done") && svc_num(j, "done") == 2 &&
                   !strcmp(svc_str(j, "priority"), "finer"),

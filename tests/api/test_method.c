@@ -10,10 +10,10 @@
 #include <string.h>
 #include "cache.h"
 #include "harness.h"
-#include "jobs.h"
 #include "materials.h"
 #include "polydep/impact.h"
 #include "polydep/version.h"
+#include "seed.h"
 #include "solve.h"
 #include "svc.h"
 
@@ -307,22 +307,11 @@ static int seed_perforated(const char *db, pd_error *err)
     r.max_penetration_m = 4 * 15e-6; /* 4 radii */
     r.energy_json = "{}";
     static const long vs[2] = {300, 400}, rs[1] = {8950}, ds[1] = {30000};
-    char *spec = NULL;
     if (!rc && (pd_cache_key_make("pa6", m.version, PD_SOLVER_MODEL_VERSION, "coarse", 8950, 30e-6, 400, &k, err) ||
                 pd_cache_put(c, &k, &r, err) ||
                 pd_cache_key_make("pa6", m.version, PD_SOLVER_MODEL_VERSION, "coarse", 8950, 30e-6, 300, &like, err) ||
-                !(spec = pd_job_map_spec(&like, vs, 2, rs, 1, ds, 1))))
+                seed_done_map_job(c, &like, vs, 2, rs, 1, ds, 1, err)))
         rc = -1;
-    pd_job_row row;
-    memset(&row, 0, sizeof row);
-    if (!rc && pd_job_new_id(row.id, err)) rc = -1;
-    row.kind = PD_JOB_MAP;
-    row.priority = 1;
-    row.state = PD_JOB_DONE;
-    row.spec = spec;
-    row.total = row.done = 2;
-    if (!rc && pd_job_insert(c, &row, err)) rc = -1;
-    cJSON_free(spec);
     pd_cache_close(c);
     pd_material_free(&m);
     return rc;

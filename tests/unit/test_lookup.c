@@ -11,7 +11,7 @@
 #include <cjson/cJSON.h>
 #include "cache.h"
 #include "harness.h"
-#include "jobs.h"
+#include "api/seed.h"
 #include "lookup.h"
 
 static int put(pd_cache *c, long v, double eta, const char *end, pd_error *err)
@@ -55,17 +55,7 @@ PD_TEST(lookup, a_run_without_eta_is_stored_and_never_interpolated_through)
                   pd_cache_key_make("pa6", "1", "pd-test", "coarse", 8960, 30e-6, 300, &at300, &err) == PD_OK,
               "keys: %s", err.msg);
     like = mid;
-    char *spec = pd_job_map_spec(&like, vs, 2, rs, 1, ds, 1);
-    pd_job_row row;
-    memset(&row, 0, sizeof row);
-    PD_EXPECT(spec && pd_job_new_id(row.id, &err) == PD_OK, "map spec: %s", err.msg);
-    row.kind = PD_JOB_MAP;
-    row.priority = 1;
-    row.state = PD_JOB_DONE;
-    row.spec = spec;
-    row.total = row.done = 2;
-    PD_EXPECT(pd_job_insert(c, &row, &err) == PD_OK, "map job: %s", err.msg);
-    cJSON_free(spec);
+    PD_EXPECT(seed_done_map_job(c, &like, vs, 2, rs, 1, ds, 1, &err) == PD_OK, "map job: %s", err.msg);
 
     /* the exact hit: eta NaN, the end kept */
     pd_cache_result r;
