@@ -4,6 +4,16 @@
 #include <unistd.h>
 #include "cli_solve.h"
 
+int pd_cli_substrate_load(const char *cmd, const char *substrate, pd_material_set *mat)
+{
+    pd_error err = {{0}};
+    memset(mat, 0, sizeof *mat);
+    pd_status rc = pd_material_load_any(substrate, mat, &err);
+    if (rc == PD_OK) return 0;
+    fprintf(stderr, "polydep %s: substrate '%s': %s\n", cmd, substrate, err.msg);
+    return rc == PD_ENOTFOUND || rc == PD_EINVAL ? 2 : 1;
+}
+
 pd_status pd_cli_solve_impact(const pd_material_set *mat, pd_mesh_level mesh, double density_kg_m3, double diameter_m,
                               double velocity_m_s, pd_impact_result *out, pd_error *err)
 {

@@ -8,6 +8,11 @@
 #include "polydep/impact.h"
 #include "polydep/status.h"
 
+/* Load the material set substrate (an id or a file, materials.h) into *mat (zeroed first; free with
+ * pd_material_free): 0, or the exit status after "polydep CMD: substrate 'X': why" on stderr (2 for an
+ * unknown or invalid set, 1 for another failure). */
+int pd_cli_substrate_load(const char *cmd, const char *substrate, pd_material_set *mat);
+
 /* eta of one impact on substrate (a material set id or file, as `polydep impact --substrate`) with
  * the default friction and the set's failure strain, on mesh "coarse", "standard" or "fine". SI inputs. */
 pd_status pd_cli_solve_eta(const char *substrate, const char *mesh, double density_kg_m3, double diameter_m,

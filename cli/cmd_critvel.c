@@ -396,13 +396,8 @@ int pd_cmd_critical_velocity(int argc, char **argv)
         return 2;
     }
     pd_material_set mat;
-    memset(&mat, 0, sizeof mat);
-    pd_error err;
-    pd_status ms = pd_material_load_any(substrate, &mat, &err);
-    if (ms) {
-        fprintf(stderr, "polydep %s: substrate '%s': %s\n", cmd, substrate, err.msg);
-        return ms == PD_ENOTFOUND || ms == PD_EINVAL ? 2 : 1;
-    }
+    int ms = pd_cli_substrate_load(cmd, substrate, &mat);
+    if (ms) return ms;
     cJSON *doc = cJSON_CreateObject(), *rows = NULL;
     cJSON_AddStringToObject(doc, "substrate", mat.id);
     cJSON_AddStringToObject(doc, "substrate_version", mat.version);

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "cli_args.h"
+#include "cli_solve.h"
 #include "commands.h"
 #include "jsonutil.h"
 #include "materials.h"
@@ -141,12 +142,8 @@ int pd_cmd_impact(int argc, char **argv)
         in.substrate_density_kg_m3 = 1000 * sub_density;
     } else {
         /* a material set (core/materials.h): its TNM parameters, density and failure strain */
-        pd_error merr = {{0}};
-        pd_status ms = pd_material_load_any(substrate, &mat, &merr);
-        if (ms) {
-            fprintf(stderr, "polydep impact: substrate '%s': %s\n", substrate, merr.msg);
-            return ms == PD_ENOTFOUND || ms == PD_EINVAL ? 2 : 1;
-        }
+        int ms = pd_cli_substrate_load("impact", substrate, &mat);
+        if (ms) return ms;
         in.tnm = &mat.tnm;
         in.substrate_density_kg_m3 = isnan(sub_density) ? mat.density_kg_m3 : 1000 * sub_density;
         in.failure_strain = mat.failure_strain;

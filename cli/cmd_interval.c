@@ -46,13 +46,9 @@ int pd_cmd_eta_interval(int argc, char **argv)
         return 2;
     }
     pd_material_set mat;
-    memset(&mat, 0, sizeof mat);
     pd_error err;
-    pd_status ms = pd_material_load_any(substrate, &mat, &err);
-    if (ms) {
-        fprintf(stderr, "polydep %s: substrate '%s': %s\n", cmd, substrate, err.msg);
-        return ms == PD_ENOTFOUND || ms == PD_EINVAL ? 2 : 1;
-    }
+    int ms = pd_cli_substrate_load(cmd, substrate, &mat);
+    if (ms) return ms;
     pd_cli_interval iv;
     if (pd_cli_eta_interval(&mat, dir, mesh, 1000 * density, 1e-6 * diameter, velocity, &iv, &err)) {
         fprintf(stderr, "polydep %s: %s\n", cmd, err.msg);
