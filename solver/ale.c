@@ -131,6 +131,35 @@ double pd_ale_element_size(const double *x, const int nd[4])
     return A / sqrt(max2(d02, d13));
 }
 
+/* a > b ? a : b for numbers that are not NaN: one maxsd, no branch */
+static double maxd(double a, double b)
+{
+    return a > b ? a : b;
+}
+
+/* PD_ALE_SPREAD Gauss-Seidel sweeps need_k := max(need_k, decay max(4 neighbours)), in node order, on a copy
+ * with a ring of zeros (pad, (nr + 2) (nz + 2)) so that the inner loop has no bounds test. need is in [0, 1]
+ * (no NaN): max is then exact and order free, and the sweeps give the bounds-tested loop's values bit for bit
+ * (a neighbour off the mesh counted as 0 changes no maximum of numbers >= 0). */
+static void spread_need(int nr, int nz, double *need, double *pad)
+{
+    const size_t w = (size_t)nr + 2;
+    memset(pad, 0, w * ((size_t)nz + 2) * sizeof *pad);
+    for (int j = 0; j < nz; j++)
+        memcpy(pad + (size_t)(j + 1) * w + 1, need + (size_t)j * (size_t)nr, (size_t)nr * sizeof *need);
+    for (int pass = 0; pass < PD_ALE_SPREAD; pass++)
+        for (int j = 0; j < nz; j++) {
+            double *p = pad + (size_t)(j + 1) * w + 1;
+            const double *dn = p - w, *up = p + w;
+            for (int i = 0; i < nr; i++) {
+                double mx = maxd(maxd(p[i - 1], p[i + 1]), maxd(dn[i], up[i]));
+                p[i] = maxd(p[i], PD_ALE_SPREAD_DECAY * mx);
+            }
+        }
+    for (int j = 0; j < nz; j++)
+        memcpy(need + (size_t)j * (size_t)nr, pad + (size_t)(j + 1) * w + 1, (size_t)nr * sizeof *need);
+}
+
 void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref, const unsigned char *movable,
                   const double *x, double move_cap, double *xn, size_t *moved)
 {
@@ -143,8 +172,10 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
     double *target = malloc(2 * nn * sizeof *target);
     double *alpha = malloc(nn * sizeof *alpha);
     double *qual = malloc(ne * sizeof *qual), *need = malloc(nn * sizeof *need);
-    int *halved = malloc(nn * sizeof *halved);            /* the last guard pass that changed the node's move */
-    if (!target || !alpha || !qual || !need || !halved) { /* no relaxation this time: the mesh stays Lagrangian */
+    double *pad = malloc(((size_t)nr + 2) * ((size_t)nz + 2) * sizeof *pad);
+    int *halved = malloc(nn * sizeof *halved);                    /* the last guard pass that changed the node's move */
+    if (!target || !alpha || !qual || !need || !pad || !halved) { /* no relaxation: the mesh stays Lagrangian */
+        free(pad);
         free(target);
         free(alpha);
         free(qual);
@@ -169,18 +200,8 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
                 need[nd[c]] = max2(need[nd[c]], a);
         }
     /* spread it a few nodes out with a decay, so that a compressed zone can hand its deformation to the
-     * healthier mesh around it (the nodes there must move too) */
-    for (int pass = 0; pass < PD_ALE_SPREAD; pass++)
-        for (int j = 0; j < nz; j++)
-            for (int i = 0; i < nr; i++) {
-                int k = j * nr + i;
-                double mx = 0;
-                if (i > 0) mx = max2(mx, need[k - 1]);
-                if (i + 1 < nr) mx = max2(mx, need[k + 1]);
-                if (j > 0) mx = max2(mx, need[k - nr]);
-                if (j + 1 < nz) mx = max2(mx, need[k + nr]);
-                need[k] = max2(need[k], PD_ALE_SPREAD_DECAY * mx);
-            }
+     * healthier mesh around it (the nodes there must move too): PD_ALE_SPREAD in-place sweeps in node order */
+    spread_need(nr, nz, need, pad);
     for (int j = 0; j < nz; j++)
         for (int i = 0; i < nr; i++) {
             int k = j * nr + i;
@@ -272,6 +293,7 @@ void pd_ale_relax(const pd_ale_grid *g, const double *w, const double *size_ref,
     free(alpha);
     free(qual);
     free(need);
+    free(pad);
     free(halved);
 }
 
