@@ -18,7 +18,7 @@
 
 void pd_ale_controls_defaults(pd_ale_controls *c)
 {
-    c->every_n = 10;
+    c->every_n = 20;
     c->move_cap = 0.25;
     c->order = 2;
     c->zone_r_m = 0;

@@ -17,7 +17,7 @@
 #include "polydep/status.h"
 
 typedef struct pd_ale_controls {
-    int every_n;         /* remap after every N explicit steps (10, as Abaqus/Explicit; it allows 5-100) */
+    int every_n;         /* remap after every N explicit steps (20; Abaqus/Explicit: 10, it allows 5-100) */
     double move_cap;     /* largest node move per remap, as a fraction of the smallest adjacent element size (0.25) */
     int order;           /* 1: donor cell; 2: van Leer limited second order (2) */
     double zone_r_m;     /* nodes whose reference radius is below this move (<= 0: every node) */
