@@ -143,7 +143,7 @@ static void *map_worker_main(void *arg)
         if (!rc && found) {
             pd_cache_result_free(&res);
         } else if (!rc) {
-            rc = pd_solve_point((void *)r->subs, &key, on_progress, w, &res, &err);
+            rc = pd_solve_point((void *)r->subs, &key, 1, on_progress, w, &res, &err);
             solved = !rc;
         }
         pthread_mutex_lock(&r->lock);

@@ -159,8 +159,8 @@ double pd_solve_depth_radii(const pd_substrate *sub, const pd_cache_key *k)
     return solve_input(sub, k, &in, &err) ? NAN : pd_impact_default_depth_radii(&in);
 }
 
-pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double), void *progress_ctx,
-                         pd_cache_result *out, pd_error *err)
+pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int threads, int (*progress)(void *, double),
+                         void *progress_ctx, pd_cache_result *out, pd_error *err)
 {
     const pd_substrates *subs = solver_ctx;
     const pd_substrate *sub = pd_substrates_find(subs, k->substrate);
@@ -171,6 +171,7 @@ pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress
     if (rc) return rc;
     in.progress = progress;
     in.progress_ctx = progress_ctx;
+    in.threads = threads;
     in.keep_history = 1; /* stored with the result (history_json) */
     pd_impact_result r;
     memset(&r, 0, sizeof r);

@@ -34,12 +34,13 @@ pd_status pd_solve_key(const pd_substrate *sub, pd_impact_method m, const char *
 #define PD_SOLVE_HISTORY_SAMPLES 250
 
 /* A pd_solve_fn (the daemon's pool); solver_ctx is the const pd_substrates * the key's substrate is found
- * in. Uses the key's canonical (rounded) inputs and the method its solver version names, so the stored
+ * in; threads (1..PD_TEAM_MAX) is the impact's team (pd_impact_input.threads: the same answer bit for bit on
+ * any number). Uses the key's canonical (rounded) inputs and the method its solver version names, so the stored
  * result belongs exactly to its key. Fills out->history_json too (the energy history and the final crater
  * profile). A run that ends perforated or unfinished is a result (PD_OK) with eta NaN and that end_reason
  * (cache.h), not an error. */
-pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double), void *progress_ctx,
-                         pd_cache_result *out, pd_error *err);
+pd_status pd_solve_point(void *solver_ctx, const pd_cache_key *k, int threads, int (*progress)(void *, double),
+                         void *progress_ctx, pd_cache_result *out, pd_error *err);
 
 /* The substrate block depth, in particle radii, that a solve of k on sub uses (the solver's automatic depth,
  * pd_impact_default_depth_radii: the daemon never sets one); NaN when k is not this build's. */

@@ -244,6 +244,11 @@ char *pd_metrics_render(pd_metrics *m, size_t *len)
     counter(&o, "polydep_queue_rejected_total", "Misses refused with 503 because the queue was full.",
             atomic_load(&m->rejected_full));
     gauge(&o, "polydep_solves_running", "Impact solves running now.", atomic_load(&m->solves_running));
+    counter(&o, "polydep_solves_multithreaded_total",
+            "Impact solves run on more than one thread (an interactive miss on an idle pool).",
+            atomic_load(&m->solves_multithreaded));
+    gauge(&o, "polydep_solve_threads_lent", "Idle workers' cores lent to the running solve now.",
+          atomic_load(&m->solve_threads_lent));
     put(&o,
         "# HELP polydep_queue_depth Solves waiting for a worker, by priority.\n"
         "# TYPE polydep_queue_depth gauge\n"

@@ -26,6 +26,8 @@ typedef struct pd_metrics {
     atomic_ullong cache_hits, cache_misses, cache_interpolated;
     atomic_ullong solves_total, solves_failed, solves_canceled, singleflight_joins, rejected_full;
     atomic_int solves_running;
+    atomic_ullong solves_multithreaded; /* solves that borrowed idle workers' cores (pool.h, solve_threads) */
+    atomic_int solve_threads_lent;      /* cores lent to a running solve now */
     atomic_int queue_interactive, queue_background;
 } pd_metrics;
 

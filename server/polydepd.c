@@ -12,6 +12,7 @@
 #include "maps.h"
 #include "notify.h"
 #include "polydep/impact.h"
+#include "polydep/team.h"
 #include "polydep/version.h"
 #include "routes.h"
 #include "server.h"
@@ -19,13 +20,16 @@
 static void usage(FILE *out)
 {
     fprintf(out,
-            "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--http-threads N]\n"
+            "usage: polydepd [--listen ADDR:PORT] [--db PATH] [--workers N] [--solve-threads N] [--http-threads N]\n"
             "                [--port-file PATH] [--migrate-only] [--mesh LEVEL] [--method M] [--queue-limit N]\n"
             "                [--wait-s S] [--token-file PATH] [--no-precompute] [--no-finer-precompute]\n"
             "                [--per-ip-limit N]\n"
             "  --listen ADDR:PORT  address to serve on (default 127.0.0.1:8080; port 0 picks a free one)\n"
             "  --db PATH           SQLite file, created and migrated on start (default var/polydep.db)\n"
             "  --workers N         solver threads (default: number of cores)\n"
+            "  --solve-threads N   an interactive miss taken while every other worker is idle and nothing is\n"
+            "                      queued runs on up to N threads, borrowing the idle workers (counted busy\n"
+            "                      until it returns; the answer is bit-identical); 1: never (default: workers)\n"
             "  --http-threads N    libmicrohttpd thread pool size (default 2)\n"
             "  --port-file PATH    write the bound port there once listening (for tests)\n"
             "  --migrate-only      create/migrate the database and exit\n"
@@ -128,6 +132,7 @@ int main(int argc, char **argv)
     static const struct option opts[] = {{"listen", required_argument, NULL, 'l'},
                                          {"db", required_argument, NULL, 'd'},
                                          {"workers", required_argument, NULL, 'w'},
+                                         {"solve-threads", required_argument, NULL, 's'},
                                          {"http-threads", required_argument, NULL, 't'},
                                          {"port-file", required_argument, NULL, 'p'},
                                          {"migrate-only", no_argument, NULL, 'm'},
@@ -169,6 +174,12 @@ int main(int argc, char **argv)
         case 'w':
             if (parse_count(optarg, 1, 256, &cfg.workers)) {
                 fprintf(stderr, "polydepd: --workers wants 1..256, got '%s'\n", optarg);
+                return 2;
+            }
+            break;
+        case 's':
+            if (parse_count(optarg, 1, PD_TEAM_MAX, &cfg.solve_threads)) {
+                fprintf(stderr, "polydepd: --solve-threads wants 1..%d, got '%s'\n", PD_TEAM_MAX, optarg);
                 return 2;
             }
             break;

@@ -5,7 +5,9 @@
  *   table     flights by key string (single-flight, flight.h), while queued or running;
  *   q[]       the interactive, background and finer-mesh FIFO queues of queued flights (taken in that order);
  *   jobs      jobs with flights still outstanding (the database holds every job; this is the live part);
- *   waiters   suspended requests with a deadline (one list, waiter.h; the timer thread scans it).
+ *   waiters   suspended requests with a deadline (one list, waiter.h; the timer thread scans it);
+ *   running   workers inside a solve, lent the idle workers' cores a running solve borrowed (pool.h,
+ *             solve_threads): a worker takes a flight only while running + lent < workers.
  * A flight is referenced by the table, by a running worker and by each waiter; it is freed at zero.
  * A job is referenced by its flight links; when the last link goes it has finished (or was canceled).
  *
@@ -23,6 +25,7 @@
 #include "db.h"
 #include "flight.h"
 #include "logfmt.h"
+#include "polydep/team.h"
 #include "pool.h"
 
 #define PD_POOL_WRITE_WAIT_MS 2000 /* an HTTP thread waits this long for the daemon's own writers at most */
@@ -71,6 +74,8 @@ struct pd_pool {
     int lease_started;
     pthread_cond_t lease_cv;
     pd_cache *lease_db; /* the lease thread's own connection (never used under mu) */
+    int running;        /* workers from taking a flight to the end of its solve */
+    int lent;           /* cores lent to the running solve that borrowed them (its threads beyond the first) */
     char owner[64];
     atomic_int stopping;
     int joined;
@@ -324,6 +329,27 @@ static pd_status write_progress(void *arg, pd_error *err)
     return PD_OK;
 }
 
+/* The next flight to solve (interactive, then background, then finer), or NULL when none waits or every core
+ * is taken (a borrowing solve holds the idle workers' cores). */
+static pd_flight *next_flight(pd_pool *p)
+{
+    if (p->running + p->lent >= p->cfg.workers) return NULL;
+    for (int q = Q_INTERACTIVE; q < Q_COUNT; q++)
+        if (p->q[q].head) return p->q[q].head;
+    return NULL;
+}
+
+/* Threads for flight f just taken from queue `from`: every worker's core when it is an interactive solve, no
+ * other solve runs and nothing else waits (pool.h, solve_threads); else 1. */
+static int solve_threads_for(const pd_pool *p, int from)
+{
+    if (from != Q_INTERACTIVE || p->running > 0 || p->lent > 0) return 1;
+    for (int q = Q_INTERACTIVE; q < Q_COUNT; q++)
+        if (p->q[q].head) return 1;
+    int n = p->cfg.solve_threads < p->cfg.workers ? p->cfg.solve_threads : p->cfg.workers;
+    return n < 1 ? 1 : n > PD_TEAM_MAX ? PD_TEAM_MAX : n;
+}
+
 static void *worker_main(void *arg)
 {
     worker *w = arg;
@@ -332,12 +358,15 @@ static void *worker_main(void *arg)
     pthread_mutex_lock(&p->mu);
     for (;;) {
         pd_flight *f = NULL;
-        while (!atomic_load(&p->stopping) && !(f = p->q[Q_INTERACTIVE].head  ? p->q[Q_INTERACTIVE].head
-                                                   : p->q[Q_BACKGROUND].head ? p->q[Q_BACKGROUND].head
-                                                                             : p->q[Q_FINER].head))
+        while (!atomic_load(&p->stopping) && !(f = next_flight(p)))
             pthread_cond_wait(&p->work_cv, &p->mu);
         if (atomic_load(&p->stopping)) break;
+        int from = f->queue;
         dequeue(p, f);
+        int threads = solve_threads_for(p, from);
+        p->running++;
+        p->lent += threads - 1;
+        if (m) atomic_store(&m->solve_threads_lent, p->lent);
         f->state = PD_JOB_RUNNING;
         f->refs++;
         pthread_mutex_unlock(&p->mu);
@@ -359,11 +388,12 @@ static void *worker_main(void *arg)
             void *pair[3] = {p, f, w};
             if (m) atomic_fetch_add(&m->solves_running, 1);
             double t0 = now_s();
-            rc = p->cfg.solve(p->cfg.solver_ctx, &f->key, on_progress, pair, &res, &err);
+            rc = p->cfg.solve(p->cfg.solver_ctx, &f->key, threads, on_progress, pair, &res, &err);
             double dt = now_s() - t0;
             if (m) {
                 atomic_fetch_sub(&m->solves_running, 1);
                 atomic_fetch_add(&m->solves_total, 1);
+                if (threads > 1) atomic_fetch_add(&m->solves_multithreaded, 1);
                 pd_metrics_observe(&m->solve_time, dt);
                 if (rc == PD_ECANCELED)
                     atomic_fetch_add(&m->solves_canceled, 1);
@@ -377,12 +407,18 @@ static void *worker_main(void *arg)
             pd_error e3;
             if (claimed) pd_job_release_point(w->cache, f->key_str, p->owner, &e3);
             pd_db_write_unlock();
-            fprintf(stderr, "level=%s msg=solve key=%s status=%s wall_s=%.3f%s%s\n", rc ? "warn" : "info",
-                    PD_LOGQ(f->key_str), pd_status_str(rc), dt, rc ? " error=" : "", rc ? PD_LOGQ(err.msg) : "");
+            fprintf(stderr, "level=%s msg=solve key=%s status=%s wall_s=%.3f threads=%d%s%s\n", rc ? "warn" : "info",
+                    PD_LOGQ(f->key_str), pd_status_str(rc), dt, threads, rc ? " error=" : "",
+                    rc ? PD_LOGQ(err.msg) : "");
         }
         if (rc) pd_cache_result_free(&res);
 
         pthread_mutex_lock(&p->mu);
+        /* the solve is over: its cores (and any it borrowed) take work again */
+        p->running--;
+        p->lent -= threads - 1;
+        if (m) atomic_store(&m->solve_threads_lent, p->lent);
+        if (threads > 1) pthread_cond_broadcast(&p->work_cv);
         size_t n_snap = 0;
         snapshot *snap = flight_finish(p, f, rc, &res, err.msg, &n_snap);
         pd_wake wakes[PD_WAKE_BATCH];
@@ -454,6 +490,7 @@ pd_status pd_pool_start(const pd_pool_config *cfg, pd_pool **out, pd_error *err)
     p->cfg = *cfg;
     snprintf(p->owner, sizeof p->owner, "%s", cfg->owner ? cfg->owner : pd_job_instance_id());
     if (!(p->cfg.lease_s > 0)) p->cfg.lease_s = 30;
+    if (p->cfg.solve_threads <= 0) p->cfg.solve_threads = cfg->workers;
     p->cfg.owner = p->owner;
     pthread_mutex_init(&p->mu, NULL);
     pthread_cond_init(&p->lease_cv, NULL);

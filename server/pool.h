@@ -30,8 +30,9 @@
 
 typedef struct pd_pool pd_pool;
 
-/* The solve: fill out for key k. progress(ctx, fraction) returns non-zero to cancel. */
-typedef pd_status (*pd_solve_fn)(void *solver_ctx, const pd_cache_key *k, int (*progress)(void *, double),
+/* The solve: fill out for key k on `threads` threads (1..PD_TEAM_MAX; the result must not depend on it: the
+ * cache key has no thread count). progress(ctx, fraction) returns non-zero to cancel. */
+typedef pd_status (*pd_solve_fn)(void *solver_ctx, const pd_cache_key *k, int threads, int (*progress)(void *, double),
                                  void *progress_ctx, pd_cache_result *out, pd_error *err);
 
 typedef struct pd_pool_config {
@@ -47,6 +48,11 @@ typedef struct pd_pool_config {
      * solved by two instances. NULL / 0: pd_job_instance_id(), 30 s. */
     const char *owner;
     double lease_s;
+    /* An interactive solve that a worker takes while every other worker is idle and every queue empty borrows
+     * the idle workers' cores: it runs on up to solve_threads threads (0: one per worker; 1: never borrow), and
+     * until it returns the pool counts those cores busy, so no other solve starts on them (queued work waits
+     * for it; nothing is dropped). */
+    int solve_threads;
 } pd_pool_config;
 
 /* What a finished (or timed-out) wait saw. */

@@ -152,8 +152,8 @@ pd_status pd_server_start(pd_server *srv, const pd_server_config *cfg, pd_error 
         (rc = pd_memo_create(4096, 2u << 20, &srv->nozzle_memo, err)))
         return rc;
 
-    pd_pool_config pc = {cfg->db_path,     cfg->workers,  cfg->queue_limit,     pd_solve_point,
-                         &srv->substrates, &srv->metrics, pd_job_instance_id(), cfg->lease_s};
+    pd_pool_config pc = {cfg->db_path,  cfg->workers,         cfg->queue_limit, pd_solve_point,    &srv->substrates,
+                         &srv->metrics, pd_job_instance_id(), cfg->lease_s,     cfg->solve_threads};
     if ((rc = pd_pool_start(&pc, &srv->pool, err))) return rc;
     pd_cache *c = pd_server_cache(srv, err);
     if (!c) return PD_EIO;

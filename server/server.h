@@ -23,6 +23,7 @@ typedef struct pd_server_config {
     char db_path[1024];        /* default var/polydep.db */
     int http_threads;          /* libmicrohttpd thread-pool size (epoll) */
     int workers;               /* solver worker threads, default = cores */
+    int solve_threads;         /* most threads of an interactive solve on an idle pool (pool.h); 0 = workers */
     unsigned body_limit;       /* request body limit in bytes (64 KiB) */
     unsigned batch_body_limit; /* POST /v1/predict/batch: PD_BATCH_MAX queries of 1 KiB (1000 KiB) */
     unsigned conn_limit;       /* simultaneous connections */

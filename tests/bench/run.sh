@@ -20,6 +20,9 @@ else
 fi
 # issue 17: one impact on 2 threads against 1 (wall ratio, eta bit-identical)
 run impact_threads || echo "=== bench_impact_threads: failed, or eta differs between 1 and 2 threads"
+# issue 17: one interactive miss on an idle 2-worker daemon, borrowing the idle worker against one thread
+echo "=== solve threads (tests/bench/solve_threads.sh)"
+sh tests/bench/solve_threads.sh "$B" || echo "=== solve threads bench failed"
 # issue 17: TNM update and standard impact against the solver before the fast TNM (built here from git), and
 # eta at the 27 points of the 3 x 3 x 3 sub-grid against it
 echo "=== vs baseline (tests/bench/vs_baseline.sh)"

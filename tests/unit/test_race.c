@@ -36,10 +36,11 @@ static void sleep_ms(int ms)
     nanosleep(&ts, NULL);
 }
 
-static pd_status fake_solve(void *ctx, const pd_cache_key *k, int (*progress)(void *, double), void *pctx,
+static pd_status fake_solve(void *ctx, const pd_cache_key *k, int threads, int (*progress)(void *, double), void *pctx,
                             pd_cache_result *out, pd_error *err)
 {
     fake *f = ctx;
+    (void)threads;
     int i = (int)(k->velocity_m_s - 300) % N_KEYS;
     atomic_fetch_add(&f->calls, 1);
     if (atomic_fetch_add(&f->running[i], 1) > 0) atomic_store(&f->overlap, 1);
@@ -140,7 +141,7 @@ PD_TEST(race, single_flight_under_concurrent_identical_submits)
     pthread_cond_init(&f.cv, NULL);
     static pd_metrics m;
     pd_metrics_init(&m);
-    pd_pool_config cfg = {db, 3, 10000, fake_solve, &f, &m, NULL, 0};
+    pd_pool_config cfg = {db, 3, 10000, fake_solve, &f, &m, NULL, 0, 0};
     pd_pool *pool = NULL;
     pd_error err = {{0}};
     PD_EXPECT(pd_pool_start(&cfg, &pool, &err) == PD_OK, "pool start: %s", err.msg);
@@ -239,7 +240,7 @@ PD_TEST(race, cancel_finish_and_shutdown_at_once)
     pthread_cond_init(&f.cv, NULL);
     static pd_metrics m;
     pd_metrics_init(&m);
-    pd_pool_config cfg = {db, 3, 10000, fake_solve, &f, &m, NULL, 0};
+    pd_pool_config cfg = {db, 3, 10000, fake_solve, &f, &m, NULL, 0, 0};
     pd_pool *pool = NULL;
     pd_error err = {{0}};
     PD_EXPECT(pd_pool_start(&cfg, &pool, &err) == PD_OK, "pool start: %s", err.msg);
@@ -271,6 +272,114 @@ PD_TEST(race, cancel_finish_and_shutdown_at_once)
     PD_EXPECT(atomic_load(&f.calls) <= N_KEYS, "solves: %d", atomic_load(&f.calls));
     PD_EXPECT_INT(atomic_load(&f.overlap), 0, "two solves of one key at the same time");
     pd_test_note(t, "%d solves started, %d canceled inside the solve", atomic_load(&f.calls), atomic_load(&f.canceled));
+    rm_dir(dir);
+}
+
+/* A solve per key held at its own gate, recording the threads the pool gave it. */
+typedef struct lend_fake {
+    pthread_mutex_t mu;
+    int open[8], threads[8], started[8];
+} lend_fake;
+
+static pd_status lend_solve(void *ctx, const pd_cache_key *k, int threads, int (*progress)(void *, double), void *pctx,
+                            pd_cache_result *out, pd_error *err)
+{
+    lend_fake *f = ctx;
+    int i = (int)(k->velocity_m_s - 300) % 8;
+    pthread_mutex_lock(&f->mu);
+    f->threads[i] = threads;
+    f->started[i] = 1;
+    pthread_mutex_unlock(&f->mu);
+    for (;;) {
+        pthread_mutex_lock(&f->mu);
+        int open = f->open[i];
+        pthread_mutex_unlock(&f->mu);
+        if (open) break;
+        if (progress(pctx, 0.5)) return pd_fail(err, PD_ECANCELED, "canceled");
+        sleep_ms(2);
+    }
+    memset(out, 0, sizeof *out);
+    out->eta = 0.5;
+    snprintf(out->end_reason, sizeof out->end_reason, "separated");
+    out->energy_json = malloc(3);
+    if (!out->energy_json) return pd_fail(err, PD_ENOMEM, "oom");
+    memcpy(out->energy_json, "{}", 3);
+    return PD_OK;
+}
+
+/* threads and started of key i, 0 until its solve began (waits up to 5 s for it to) */
+static int lend_threads(lend_fake *f, int i, int wait)
+{
+    for (int w = 0; w < (wait ? 2500 : 1); w++) {
+        pthread_mutex_lock(&f->mu);
+        int st = f->started[i], th = f->threads[i];
+        pthread_mutex_unlock(&f->mu);
+        if (st) return th;
+        if (wait) sleep_ms(2);
+    }
+    return 0;
+}
+
+static void lend_open(lend_fake *f, int i)
+{
+    pthread_mutex_lock(&f->mu);
+    f->open[i] = 1;
+    pthread_mutex_unlock(&f->mu);
+}
+
+/* pool.h solve_threads: an interactive solve on an idle pool runs on every worker's core and holds them (a
+ * second miss waits for it); one taken while another solve runs (here two map points) gets one thread. */
+PD_TEST(race, an_idle_pool_lends_its_workers_to_one_interactive_solve)
+{
+    char dir[64], db[128];
+    PD_EXPECT(make_db(dir, sizeof dir, db, sizeof db) == 0, "mkdtemp");
+    static lend_fake f;
+    memset(&f, 0, sizeof f);
+    pthread_mutex_init(&f.mu, NULL);
+    static pd_metrics m;
+    pd_metrics_init(&m);
+    pd_pool_config cfg = {db, 2, 10000, lend_solve, &f, &m, NULL, 0, 0};
+    pd_pool *pool = NULL;
+    pd_error err = {{0}};
+    PD_EXPECT(pd_pool_start(&cfg, &pool, &err) == PD_OK, "pool start: %s", err.msg);
+    pd_cache *c = NULL;
+    PD_EXPECT(pd_cache_open(db, &c, &err) == PD_OK, "cache open: %s", err.msg);
+    pd_point_submit pt[2];
+    memset(pt, 0, sizeof pt);
+    key_of(0, &pt[0].key);
+    key_of(1, &pt[1].key);
+    PD_EXPECT(pd_pool_submit(pool, c, &pt[0], 1, NULL, 0, &err) == PD_OK, "submit 0: %s", err.msg);
+    PD_EXPECT_INT(lend_threads(&f, 0, 1), 2, "threads of a miss on an idle pool of 2 workers");
+    PD_EXPECT_INT(atomic_load(&m.solve_threads_lent), 1, "cores lent while it runs");
+    PD_EXPECT(pd_pool_submit(pool, c, &pt[1], 1, NULL, 0, &err) == PD_OK, "submit 1: %s", err.msg);
+    sleep_ms(100);
+    PD_EXPECT_INT(lend_threads(&f, 1, 0), 0, "a second miss started on the lent core");
+    lend_open(&f, 0);
+    PD_EXPECT_INT(lend_threads(&f, 1, 1), 2, "threads of the second miss, the pool idle again when it starts");
+    lend_open(&f, 1);
+
+    /* busy: two map points run (background: they never borrow), then a miss waits for a free worker and runs
+     * on one thread beside the other point */
+    pd_cache_key keys[2];
+    key_of(2, &keys[0]);
+    key_of(3, &keys[1]);
+    char map_id[PD_JOB_ID_LEN + 1];
+    PD_EXPECT(pd_pool_submit_map(pool, c, keys, 2, "{}", map_id, &err) == PD_OK, "map: %s", err.msg);
+    PD_EXPECT(lend_threads(&f, 2, 1) == 1 && lend_threads(&f, 3, 1) == 1, "map points on one thread each: %d %d",
+              lend_threads(&f, 2, 0), lend_threads(&f, 3, 0));
+    pd_point_submit p4;
+    memset(&p4, 0, sizeof p4);
+    key_of(4, &p4.key);
+    PD_EXPECT(pd_pool_submit(pool, c, &p4, 1, NULL, 0, &err) == PD_OK, "submit 4: %s", err.msg);
+    lend_open(&f, 2);
+    PD_EXPECT_INT(lend_threads(&f, 4, 1), 1, "threads of a miss beside a running solve");
+    PD_EXPECT_INT(atomic_load(&m.solve_threads_lent), 0, "cores lent beside a running solve");
+    lend_open(&f, 3);
+    lend_open(&f, 4);
+    PD_EXPECT_INT((long)atomic_load(&m.solves_multithreaded), 2, "solves on more than one thread");
+    pd_cache_close(c);
+    pd_pool_shutdown(pool);
+    pd_pool_free(pool);
     rm_dir(dir);
 }
 
