@@ -209,8 +209,9 @@ static int queued_ids(const char *db_path, char (*ids)[PD_TEST_ID], int max)
 static void interest(pd_test_ctx *t, pd_test_daemon *d)
 {
     enum { N = 100 };
-    /* the standard mesh: the solve must outlast 99 DELETEs on a loaded machine (coarse ALE took ~1 s) */
-    const char *extra[] = {"--workers", "1", "--job-rate", "0", "--mesh", "standard", NULL};
+    /* the fine mesh: the solve must outlast 99 DELETEs on a loaded machine (a standard ALE solve, about 0.8 s
+     * after issue 17, sometimes did not) */
+    const char *extra[] = {"--workers", "1", "--job-rate", "0", "--mesh", "fine", NULL};
     static char ids[N][PD_TEST_ID], buf[8192];
     int fds[N];
     PD_EXPECT(svc_start(d, 0, extra) == 0, "polydepd did not start (log in %s)", d->log_path);
