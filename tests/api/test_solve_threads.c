@@ -7,7 +7,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include "harness.h"
 #include "svc.h"
 
@@ -76,7 +75,7 @@ PD_TEST(api_solve_threads, a_miss_beside_running_map_points_takes_one_thread)
     double running = 0;
     for (int i = 0; i < 500 && running < 2; i++) {
         running = svc_metric(&d, "polydep_solves_running");
-        if (running < 2) nanosleep(&(struct timespec){0, 10 * 1000000L}, NULL);
+        if (running < 2) svc_sleep_ms(10);
     }
     PD_EXPECT_NEAR(running, 2, 0, "map points running on both workers");
     double eta = solved_eta(&d, t);

@@ -131,6 +131,15 @@ static void rm_dir(const char *dir)
     if (system(cmd) != 0) fprintf(stderr, "cannot remove %s\n", dir);
 }
 
+/* a pool of `workers` on db with solve(ctx), metrics into m (initialised here); lending as the daemon's default */
+static pd_status start_pool(const char *db, int workers, pd_solve_fn solve, void *ctx, pd_metrics *m, pd_pool **pool,
+                            pd_error *err)
+{
+    pd_metrics_init(m);
+    pd_pool_config cfg = {db, workers, 10000, solve, ctx, m, NULL, 0, 0};
+    return pd_pool_start(&cfg, pool, err);
+}
+
 PD_TEST(race, single_flight_under_concurrent_identical_submits)
 {
     char dir[64], db[128];
@@ -140,11 +149,9 @@ PD_TEST(race, single_flight_under_concurrent_identical_submits)
     pthread_mutex_init(&f.mu, NULL);
     pthread_cond_init(&f.cv, NULL);
     static pd_metrics m;
-    pd_metrics_init(&m);
-    pd_pool_config cfg = {db, 3, 10000, fake_solve, &f, &m, NULL, 0, 0};
     pd_pool *pool = NULL;
     pd_error err = {{0}};
-    PD_EXPECT(pd_pool_start(&cfg, &pool, &err) == PD_OK, "pool start: %s", err.msg);
+    PD_EXPECT(start_pool(db, 3, fake_solve, &f, &m, &pool, &err) == PD_OK, "pool start: %s", err.msg);
 
     /* Eight threads submit the same twenty keys twice each while every solve is held at the gate. */
     pthread_barrier_t start;
@@ -239,11 +246,9 @@ PD_TEST(race, cancel_finish_and_shutdown_at_once)
     pthread_mutex_init(&f.mu, NULL);
     pthread_cond_init(&f.cv, NULL);
     static pd_metrics m;
-    pd_metrics_init(&m);
-    pd_pool_config cfg = {db, 3, 10000, fake_solve, &f, &m, NULL, 0, 0};
     pd_pool *pool = NULL;
     pd_error err = {{0}};
-    PD_EXPECT(pd_pool_start(&cfg, &pool, &err) == PD_OK, "pool start: %s", err.msg);
+    PD_EXPECT(start_pool(db, 3, fake_solve, &f, &m, &pool, &err) == PD_OK, "pool start: %s", err.msg);
     static char ids[N_KEYS][PD_JOB_ID_LEN + 1];
     pd_cache *wc = NULL;
     PD_EXPECT(pd_cache_open(db, &wc, &err) == PD_OK, "cache open: %s", err.msg);
@@ -337,11 +342,9 @@ PD_TEST(race, an_idle_pool_lends_its_workers_to_one_interactive_solve)
     memset(&f, 0, sizeof f);
     pthread_mutex_init(&f.mu, NULL);
     static pd_metrics m;
-    pd_metrics_init(&m);
-    pd_pool_config cfg = {db, 2, 10000, lend_solve, &f, &m, NULL, 0, 0};
     pd_pool *pool = NULL;
     pd_error err = {{0}};
-    PD_EXPECT(pd_pool_start(&cfg, &pool, &err) == PD_OK, "pool start: %s", err.msg);
+    PD_EXPECT(start_pool(db, 2, lend_solve, &f, &m, &pool, &err) == PD_OK, "pool start: %s", err.msg);
     pd_cache *c = NULL;
     PD_EXPECT(pd_cache_open(db, &c, &err) == PD_OK, "cache open: %s", err.msg);
     pd_point_submit pt[2];
