@@ -7,7 +7,7 @@
 
 #define PD_NAME "polydep"
 #define PD_VERSION "0.1.0"
-#define PD_SOLVER_MODEL_BASE "pd-impact-0.2"
+#define PD_SOLVER_MODEL_BASE "pd-impact-0.3"
 #define PD_SOLVER_MODEL_VERSION PD_SOLVER_MODEL_BASE "-ale" /* the default method's */
 
 #endif
