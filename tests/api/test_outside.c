@@ -345,8 +345,10 @@ static void two(pd_test_ctx *t, pd_test_daemon *a, pd_test_daemon *b)
     double sa = svc_metric(a, "polydep_solves_total"), sb = svc_metric(b, "polydep_solves_total");
     PD_EXPECT(sa + sb == 4, "solves: %g on A + %g on B for 4 distinct points", sa, sb);
     pd_test_note(t, "one grid and its points asked of two daemons: %g + %g solves", sa, sb);
-    /* a requester waits on A; its job is canceled through B */
-    int fd = post_async(a->port, "/v1/predict", "{" CU ",\"diameter_um\":35,\"velocity_m_s\":333,\"wait_s\":30}");
+    /* a requester waits on A; its job is canceled through B. A 50 um particle at 800 m/s runs to the time limit,
+     * about 5 x the steps of the standard case, so the solve outlasts the cancel (35 um at 333 m/s on two borrowed
+     * cores sometimes finished first) */
+    int fd = post_async(a->port, "/v1/predict", "{" CU ",\"diameter_um\":50,\"velocity_m_s\":800,\"wait_s\":30}");
     PD_EXPECT(fd >= 0, "connect to A");
     char ids[4][PD_TEST_ID];
     int n = 0;
