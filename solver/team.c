@@ -1,5 +1,8 @@
-/* team.c — a fixed team of worker threads over index chunks (team.h): a generation counter under one mutex
- * starts a run, an atomic counter hands out the chunks, the last worker out signals the caller. */
+/* team.c — a fixed team of worker threads over index chunks (team.h): a generation counter starts a run, an
+ * atomic counter hands out the chunks, a count of busy workers tells the caller when the run is over. A run is
+ * one time step's element loop (about 0.2-0.5 ms on two threads), short next to a sleeping thread's wake-up on a
+ * virtual machine, so both sides spin on the atomics for a bounded while (SPIN_LOADS, some 0.1 ms) before they
+ * block on the mutex and condition variables; a team left idle (the solve over) sleeps after that while. */
 #include "polydep/team.h"
 #include <pthread.h>
 #include <stdatomic.h>
@@ -10,9 +13,9 @@ struct pd_team {
     pthread_t tid[PD_TEAM_MAX];
     pthread_mutex_t lock;
     pthread_cond_t start, done;
-    unsigned long generation; /* moves once per run; workers wait for it to change */
-    int busy;                 /* workers still in the current run */
-    int quit;
+    atomic_ulong generation; /* moves once per run (under lock); workers wait for it to change */
+    atomic_int busy;         /* workers still in the current run */
+    atomic_int quit;
     /* the current run */
     size_t n, chunk;
     pd_team_fn fn;
@@ -24,6 +27,28 @@ typedef struct team_arg {
     pd_team *t;
     int slot;
 } team_arg;
+
+/* How many times a waiting side reads the atomic it waits on before it blocks: about 0.1 ms of loads. */
+enum { SPIN_LOADS = 1 << 16 };
+
+static inline void spin_pause(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+}
+
+/* Spin until the generation moves from seen or quit is set; 1 if it did, 0 if the spin ran out. */
+static int spin_for_start(pd_team *t, unsigned long seen)
+{
+    for (int i = 0; i < SPIN_LOADS; i++) {
+        if (atomic_load_explicit(&t->generation, memory_order_acquire) != seen ||
+            atomic_load_explicit(&t->quit, memory_order_relaxed))
+            return 1;
+        spin_pause();
+    }
+    return 0;
+}
 
 static void run_chunks(pd_team *t, int slot)
 {
@@ -41,18 +66,24 @@ static void *team_worker(void *arg)
     free(arg);
     pd_team *t = a.t;
     unsigned long seen = 0;
-    pthread_mutex_lock(&t->lock);
     for (;;) {
-        while (!t->quit && t->generation == seen)
-            pthread_cond_wait(&t->start, &t->lock);
-        if (t->quit) break;
-        seen = t->generation;
-        pthread_mutex_unlock(&t->lock);
+        if (!spin_for_start(t, seen)) {
+            pthread_mutex_lock(&t->lock);
+            while (!atomic_load(&t->quit) && atomic_load(&t->generation) == seen)
+                pthread_cond_wait(&t->start, &t->lock);
+            pthread_mutex_unlock(&t->lock);
+        }
+        if (atomic_load(&t->quit)) break;
+        /* acquire: the run's n, chunk, fn and ctx were written before the generation moved */
+        seen = atomic_load_explicit(&t->generation, memory_order_acquire);
         run_chunks(t, a.slot);
-        pthread_mutex_lock(&t->lock);
-        if (--t->busy == 0) pthread_cond_signal(&t->done);
+        /* release: this worker's results are visible to the caller that sees busy reach 0 */
+        if (atomic_fetch_sub_explicit(&t->busy, 1, memory_order_acq_rel) == 1) {
+            pthread_mutex_lock(&t->lock); /* the caller checks busy under the lock before it waits */
+            pthread_cond_signal(&t->done);
+            pthread_mutex_unlock(&t->lock);
+        }
     }
-    pthread_mutex_unlock(&t->lock);
     return NULL;
 }
 
@@ -68,6 +99,9 @@ pd_status pd_team_create(int threads, pd_team **out, pd_error *err)
     pthread_cond_init(&t->start, NULL);
     pthread_cond_init(&t->done, NULL);
     atomic_init(&t->next, 0);
+    atomic_init(&t->generation, 0);
+    atomic_init(&t->busy, 0);
+    atomic_init(&t->quit, 0);
     for (int i = 1; i < threads; i++) {
         team_arg *a = malloc(sizeof *a);
         if (!a) {
@@ -91,7 +125,7 @@ void pd_team_destroy(pd_team *t)
 {
     if (!t) return;
     pthread_mutex_lock(&t->lock);
-    t->quit = 1;
+    atomic_store(&t->quit, 1);
     pthread_cond_broadcast(&t->start);
     pthread_mutex_unlock(&t->lock);
     for (int i = 1; i < t->threads; i++)
@@ -114,19 +148,23 @@ void pd_team_run(pd_team *t, size_t n, size_t chunk, pd_team_fn fn, void *ctx)
         fn(ctx, 0, n, 0);
         return;
     }
-    pthread_mutex_lock(&t->lock);
-    t->n = n;
+    t->n = n; /* no worker reads these until the generation moves */
     t->chunk = chunk ? chunk : 1;
     t->fn = fn;
     t->ctx = ctx;
     atomic_store_explicit(&t->next, 0, memory_order_relaxed);
-    t->busy = t->threads - 1;
-    t->generation++;
+    atomic_store_explicit(&t->busy, t->threads - 1, memory_order_relaxed);
+    pthread_mutex_lock(&t->lock); /* a worker about to block checks the generation under the lock */
+    atomic_fetch_add_explicit(&t->generation, 1, memory_order_release);
     pthread_cond_broadcast(&t->start);
     pthread_mutex_unlock(&t->lock);
     run_chunks(t, 0);
+    for (int i = 0; i < SPIN_LOADS; i++) {
+        if (atomic_load_explicit(&t->busy, memory_order_acquire) == 0) return;
+        spin_pause();
+    }
     pthread_mutex_lock(&t->lock);
-    while (t->busy > 0)
+    while (atomic_load_explicit(&t->busy, memory_order_acquire) > 0)
         pthread_cond_wait(&t->done, &t->lock);
     pthread_mutex_unlock(&t->lock);
 }

@@ -2,6 +2,7 @@
  * range, for any team size and chunk. */
 #include <stdatomic.h>
 #include <stdlib.h>
+#include <time.h>
 #include "harness.h"
 #include "polydep/team.h"
 
@@ -49,4 +50,43 @@ PD_TEST(team, every_index_runs_once_for_any_size_and_chunk)
     pd_error err;
     PD_EXPECT(pd_team_create(0, &team, &err) == PD_EINVAL && team == NULL, "a team of 0 is refused");
     PD_EXPECT(pd_team_create(PD_TEAM_MAX + 1, &team, &err) == PD_EINVAL, "a team above PD_TEAM_MAX is refused");
+}
+
+typedef struct {
+    int *out;
+    int round;
+} write_job;
+
+static void write_chunk(void *ctx, size_t b, size_t e, int slot)
+{
+    (void)slot;
+    write_job *j = ctx;
+    for (size_t i = b; i < e; i++)
+        j->out[i] = j->round * 4096 + (int)i; /* plain stores: the run's end must publish them to the caller */
+}
+
+/* Runs back to back (the workers catch them spinning) and runs after a pause longer than the spin (the workers
+ * have gone to sleep and must be woken): every plain store of the workers is seen by the caller after the run. */
+PD_TEST(team, runs_after_a_spin_or_a_sleep_publish_every_store)
+{
+    enum { N = 4000 };
+    int *out = calloc(N, sizeof *out);
+    PD_EXPECT(out != NULL, "memory");
+    pd_team *team = NULL;
+    pd_error err;
+    PD_EXPECT(pd_team_create(2, &team, &err) == PD_OK, "team of 2: %s", err.msg);
+    for (int round = 1; round <= 300; round++) {
+        if (round % 30 == 0) {
+            struct timespec ts = {0, 3000000}; /* 3 ms, far beyond the spin */
+            nanosleep(&ts, NULL);
+        }
+        write_job j = {out, round};
+        pd_team_run(team, N, 16, write_chunk, &j);
+        int wrong = -1;
+        for (int i = 0; i < N && wrong < 0; i++)
+            if (out[i] != round * 4096 + i) wrong = i;
+        PD_EXPECT(wrong < 0, "round %d: index %d holds %d", round, wrong, wrong < 0 ? 0 : out[wrong]);
+    }
+    pd_team_destroy(team);
+    free(out);
 }
