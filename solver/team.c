@@ -1,12 +1,14 @@
 /* team.c — a fixed team of worker threads over index chunks (team.h): a generation counter starts a run, an
  * atomic counter hands out the chunks, a count of busy workers tells the caller when the run is over. A run is
  * one time step's element loop (about 0.2-0.5 ms on two threads), short next to a sleeping thread's wake-up on a
- * virtual machine, so both sides spin on the atomics for a bounded while (SPIN_LOADS, some 0.1 ms) before they
- * block on the mutex and condition variables; a team left idle (the solve over) sleeps after that while. */
+ * virtual machine, so both sides spin on the atomics for a bounded time (SPIN_NS, 1 ms: longer than a step, so a
+ * solve's workers do not sleep between its steps) before they block on the mutex and condition variables; a team
+ * left idle (the solve over) sleeps after that time. */
 #include "polydep/team.h"
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdlib.h>
+#include <time.h>
 
 struct pd_team {
     int threads;
@@ -28,8 +30,9 @@ typedef struct team_arg {
     int slot;
 } team_arg;
 
-/* How many times a waiting side reads the atomic it waits on before it blocks: about 0.1 ms of loads. */
-enum { SPIN_LOADS = 1 << 16 };
+/* How long a waiting side spins before it blocks, checked by the clock every SPIN_CHECK pauses: a bound in time,
+ * since a pause instruction takes from a few to some 150 cycles depending on the processor. */
+enum { SPIN_NS = 1000000, SPIN_CHECK = 64 };
 
 static inline void spin_pause(void)
 {
@@ -38,16 +41,36 @@ static inline void spin_pause(void)
 #endif
 }
 
-/* Spin until the generation moves from seen or quit is set; 1 if it did, 0 if the spin ran out. */
-static int spin_for_start(pd_team *t, unsigned long seen)
+static long long mono_ns(void)
 {
-    for (int i = 0; i < SPIN_LOADS; i++) {
-        if (atomic_load_explicit(&t->generation, memory_order_acquire) != seen ||
-            atomic_load_explicit(&t->quit, memory_order_relaxed))
-            return 1;
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+/* The two conditions the sides wait for: a worker, a new run (the generation moved from `seen`) or quit; the
+ * caller, the end of its run (no worker busy). */
+static int run_started(const pd_team *t, unsigned long seen)
+{
+    return atomic_load_explicit(&t->generation, memory_order_acquire) != seen ||
+           atomic_load_explicit(&t->quit, memory_order_relaxed);
+}
+
+static int run_over(const pd_team *t, unsigned long unused)
+{
+    (void)unused;
+    return atomic_load_explicit(&t->busy, memory_order_acquire) == 0;
+}
+
+/* Spin until ready(t, arg); 1 once it holds, 0 if SPIN_NS ran out first. */
+static int spin_until(const pd_team *t, int (*ready)(const pd_team *, unsigned long), unsigned long arg)
+{
+    long long end = mono_ns() + SPIN_NS;
+    for (int i = 1;; i++) {
+        if (ready(t, arg)) return 1;
         spin_pause();
+        if (i % SPIN_CHECK == 0 && mono_ns() > end) return 0;
     }
-    return 0;
 }
 
 static void run_chunks(pd_team *t, int slot)
@@ -67,7 +90,7 @@ static void *team_worker(void *arg)
     pd_team *t = a.t;
     unsigned long seen = 0;
     for (;;) {
-        if (!spin_for_start(t, seen)) {
+        if (!spin_until(t, run_started, seen)) {
             pthread_mutex_lock(&t->lock);
             while (!atomic_load(&t->quit) && atomic_load(&t->generation) == seen)
                 pthread_cond_wait(&t->start, &t->lock);
@@ -159,10 +182,7 @@ void pd_team_run(pd_team *t, size_t n, size_t chunk, pd_team_fn fn, void *ctx)
     pthread_cond_broadcast(&t->start);
     pthread_mutex_unlock(&t->lock);
     run_chunks(t, 0);
-    for (int i = 0; i < SPIN_LOADS; i++) {
-        if (atomic_load_explicit(&t->busy, memory_order_acquire) == 0) return;
-        spin_pause();
-    }
+    if (spin_until(t, run_over, 0)) return;
     pthread_mutex_lock(&t->lock);
     while (atomic_load_explicit(&t->busy, memory_order_acquire) > 0)
         pthread_cond_wait(&t->done, &t->lock);

@@ -77,7 +77,7 @@ PD_TEST(team, runs_after_a_spin_or_a_sleep_publish_every_store)
     PD_EXPECT(pd_team_create(2, &team, &err) == PD_OK, "team of 2: %s", err.msg);
     for (int round = 1; round <= 300; round++) {
         if (round % 30 == 0) {
-            struct timespec ts = {0, 3000000}; /* 3 ms, far beyond the spin */
+            struct timespec ts = {0, 5000000}; /* 5 ms, beyond the 1 ms spin (SPIN_NS) */
             nanosleep(&ts, NULL);
         }
         write_job j = {out, round};
